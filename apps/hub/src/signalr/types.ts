@@ -1,0 +1,116 @@
+// Public API of the generic SignalR server library. It knows nothing of agents or topics.
+// Apps declare hubs with these types and map them on a SignalRServer (see server.ts).
+
+/** What a hub method may return: a value, a promise of one, or (for a server-to-client stream) an async iterable. */
+export type HubResult = unknown;
+
+/** Per-connection information available to hub methods and lifecycle hooks. */
+export interface HubCallerContext {
+  readonly connectionId: string;
+  /** What the authenticate hook returned for this connection (undefined when no hook is set). */
+  readonly user: unknown;
+  /** Free per-connection storage for the app; lives as long as the connection. */
+  readonly items: Map<string, unknown>;
+  /** Name of the negotiated hub protocol: 'json' or 'messagepack'. */
+  readonly protocol: string;
+  /** Name of the transport: 'WebSockets', 'ServerSentEvents' or 'LongPolling'. */
+  readonly transport: string;
+  /** Closes the connection from the server side (sends Close with the optional error). */
+  abort(error?: string): void;
+}
+
+export interface SendOptions {
+  /**
+   * For state-like messages: when the receiver's queue already holds a message with the same key,
+   * the newer one replaces it in place instead of being appended (so a slow receiver gets the newest
+   * value, never a backlog).
+   */
+  coalesceKey?: string;
+}
+
+/** A target of sends. `send` never waits for a slow receiver: it enqueues and returns. */
+export interface ClientProxy {
+  send(method: string, args: unknown[], options?: SendOptions): void;
+}
+
+/** A single connection as a target: it can also be asked for a client result. */
+export interface SingleClientProxy extends ClientProxy {
+  /** Invokes a client method that returns a result; rejects on the client's error or on timeout/disconnect. */
+  invoke(method: string, args: unknown[], options?: { timeoutMs?: number }): Promise<unknown>;
+}
+
+export interface HubClients {
+  readonly all: ClientProxy;
+  allExcept(connectionIds: readonly string[]): ClientProxy;
+  client(connectionId: string): SingleClientProxy;
+  clients(connectionIds: readonly string[]): ClientProxy;
+  group(name: string): ClientProxy;
+  groups(names: readonly string[]): ClientProxy;
+  groupExcept(name: string, connectionIds: readonly string[]): ClientProxy;
+}
+
+/** Clients as seen from inside an invocation: adds caller / others. */
+export interface HubCallerClients extends HubClients {
+  readonly caller: SingleClientProxy;
+  readonly others: ClientProxy;
+  othersInGroup(name: string): ClientProxy;
+}
+
+export interface GroupManager {
+  add(connectionId: string, group: string): void;
+  remove(connectionId: string, group: string): void;
+}
+
+/** Everything a hub method receives as `this` (class hubs) or as the first argument (object hubs). */
+export interface HubInvocationContext {
+  readonly context: HubCallerContext;
+  readonly clients: HubCallerClients;
+  readonly groups: GroupManager;
+  /** Aborted when the client cancels a stream invocation or the connection closes. */
+  readonly signal: AbortSignal;
+}
+
+/** Access to a hub from outside any invocation (timers, other hubs, the app). */
+export interface HubContext {
+  readonly clients: HubClients;
+  readonly groups: GroupManager;
+  /** Ids of the connections currently on this hub (in this process). */
+  connectionIds(): string[];
+  /** Closes one connection from the server. */
+  abort(connectionId: string, error?: string): void;
+}
+
+/**
+ * A hub method. Client-to-server stream arguments arrive as AsyncIterable<unknown>.
+ * Throwing an Error (or a HubError) answers the invocation with a Completion carrying its message.
+ */
+export type HubMethod = (this: HubInvocationContext, ...args: any[]) => HubResult;
+
+/** A hub declared as an object of methods plus optional lifecycle hooks. */
+export interface HubDefinition {
+  methods: Record<string, HubMethod>;
+  onConnected?(this: HubInvocationContext): void | Promise<void>;
+  onDisconnected?(this: HubInvocationContext, error?: Error): void | Promise<void>;
+}
+
+/** Limits and timings, each with a default (see server.ts for the values). */
+export interface HubOptions {
+  maximumReceiveMessageSize?: number;
+  maximumParallelInvocationsPerClient?: number;
+  handshakeTimeoutMs?: number;
+  keepAliveIntervalMs?: number;
+  clientTimeoutMs?: number;
+  /** Bound on queued outbound messages per connection; see server.ts for what happens when it fills. */
+  maxQueuedMessages?: number;
+  /** Stateful reconnect: bytes kept for replay per connection. */
+  statefulReconnectBufferSize?: number;
+  /** How long a stateful-reconnect connection may stay without a transport before it is closed. */
+  disconnectGraceMs?: number;
+  /** Long polling: how long a poll is held open; idle connections are cleaned up after some polls go missing. */
+  longPollTimeoutMs?: number;
+  /**
+   * Authentication hook: receives the bearer token (from `Authorization: Bearer` or `access_token`)
+   * and the request; returns the user (any value) or throws/returns false to refuse with 401.
+   */
+  authenticate?(token: string | undefined, req: import('node:http').IncomingMessage): unknown | Promise<unknown>;
+}
