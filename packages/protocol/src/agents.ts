@@ -1,0 +1,105 @@
+import { z } from 'zod';
+import { Attitude, FlightMode, Id, OwnerKind, Vec3, VehicleType } from './primitives';
+
+// Topics about agents: announcement, state, command, removal, ownership.
+
+/** One agent's kinematic state at one simulation instant, as its owner publishes it. */
+export const AgentState = z.object({
+  id: Id.describe('agent id'),
+  seq: z.number().int().nonnegative().describe('per-agent sequence number, grows by one per published state'),
+  t: z.number().nonnegative().describe('owner simulation time, seconds (tick * dt)'),
+  position: Vec3.describe('metres, local ENU'),
+  velocity: Vec3.describe('metres per second, local ENU'),
+  attitude: Attitude,
+  mode: FlightMode,
+  epoch: z.number().int().nonnegative().optional().describe('ownership epoch the owner believes it holds; a stale epoch is refused'),
+});
+export type AgentState = z.infer<typeof AgentState>;
+
+/** Several states in one message (the bulk of the traffic). */
+export const AgentStateBatch = z.object({
+  states: z.array(AgentState).min(1).max(5_000),
+});
+export type AgentStateBatch = z.infer<typeof AgentStateBatch>;
+
+export const AgentAnnouncement = z.object({
+  id: Id.describe('agent id, unique in the world'),
+  type: VehicleType,
+  ownerId: Id.describe('stable owner identity (a tab keeps it across reloads)'),
+  ownerKind: OwnerKind,
+  name: z.string().min(1).max(80).describe('display name'),
+  state: AgentState.describe('initial state'),
+  epoch: z.number().int().nonnegative().optional().describe('ownership epoch, set by the hub'),
+});
+export type AgentAnnouncement = z.infer<typeof AgentAnnouncement>;
+
+/** What a vehicle is told to do. Each kind maps onto one controller of packages/sim. */
+export const Command = z.discriminatedUnion('kind', [
+  z.object({
+    kind: z.literal('hold'),
+    position: Vec3.optional().describe('metres, local ENU; default: where the agent is now'),
+  }),
+  z.object({
+    kind: z.literal('takeoff'),
+    altitude: z.number().positive().max(3_000).describe('metres above the origin (ENU up)'),
+  }),
+  z.object({ kind: z.literal('land') }),
+  z.object({
+    kind: z.literal('waypoints'),
+    waypoints: z.array(Vec3).min(1).max(1_000).describe('metres, local ENU, flown in order'),
+    tolerance: z.number().positive().max(1_000).optional().describe('arrival radius, metres; default per vehicle'),
+    speed: z.number().positive().max(150).optional().describe('cruise speed, metres per second; default per vehicle'),
+    loop: z.boolean().optional().describe('start again at the first waypoint after the last'),
+  }),
+  z.object({
+    kind: z.literal('velocity'),
+    velocity: Vec3.describe('metres per second, local ENU'),
+  }),
+  z.object({
+    kind: z.literal('attitude'),
+    attitude: Attitude.describe('commanded [roll, pitch, yaw], radians'),
+    climbRate: z.number().min(-30).max(30).optional().describe('metres per second, up positive; default 0'),
+  }),
+  z.object({
+    kind: z.literal('convoy'),
+    convoyId: Id.describe('fly as a member of this convoy (see ConvoyPlan)'),
+  }),
+]);
+export type Command = z.infer<typeof Command>;
+export type CommandKind = Command['kind'];
+
+export const AgentCommand = z.object({
+  agentId: Id,
+  command: Command,
+  issuedBy: Id.describe('owner id of the issuer (a tab, service, operator)'),
+  commandId: Id.optional().describe('optional id for tracing'),
+});
+export type AgentCommand = z.infer<typeof AgentCommand>;
+
+export const RemovalReason = z.enum(['removed', 'operator', 'owner-left']);
+export type RemovalReason = z.infer<typeof RemovalReason>;
+
+export const AgentRemoved = z.object({
+  id: Id,
+  reason: RemovalReason,
+  by: Id.optional().describe('who removed it'),
+});
+export type AgentRemoved = z.infer<typeof AgentRemoved>;
+
+/** What a new owner needs to go on flying an agent without a jump. */
+export const AgentSnapshot = z.object({
+  announcement: AgentAnnouncement,
+  state: AgentState.describe('last state received by the hub'),
+  command: Command.optional().describe('the active command, if any'),
+});
+export type AgentSnapshot = z.infer<typeof AgentSnapshot>;
+
+export const OwnershipChanged = z.object({
+  id: Id.describe('agent id'),
+  ownerId: Id,
+  ownerKind: OwnerKind,
+  epoch: z.number().int().positive().describe('grows by at least one on every change'),
+  previousOwnerId: Id.optional(),
+  reason: z.enum(['owner-left', 'reclaimed', 'worker-left', 'assigned']),
+});
+export type OwnershipChanged = z.infer<typeof OwnershipChanged>;

@@ -1,0 +1,91 @@
+import { z } from 'zod';
+import {
+  AgentAnnouncement,
+  AgentCommand,
+  AgentRemoved,
+  AgentSnapshot,
+  AgentState,
+  AgentStateBatch,
+  OwnershipChanged,
+} from './agents';
+import { HubTime, Id, OwnerKind } from './primitives';
+import { ConvoyPlan, NoFlyZone, SarOperation, WorldDescription } from './world';
+
+// The CAM hub at /hub: the methods a client calls, and the client methods the hub calls.
+
+/** Bumped on any incompatible change of a schema below. */
+export const PROTOCOL_VERSION = 1;
+
+/** Topics: each arrives at a subscriber as the client method of the same name, with one argument. */
+export const TOPICS = {
+  AgentAnnouncement,
+  AgentState,
+  AgentStateBatch,
+  AgentCommand,
+  AgentRemoved,
+  OwnershipChanged,
+  NoFlyZone,
+  SarOperation,
+  ConvoyPlan,
+} as const;
+export type TopicName = keyof typeof TOPICS;
+export const TopicName = z.enum(Object.keys(TOPICS) as [TopicName, ...TopicName[]]);
+export type TopicPayload<T extends TopicName> = z.infer<(typeof TOPICS)[T]>;
+
+/** First call of every client: who it is and which protocol it speaks. */
+export const Hello = z.object({
+  protocolVersion: z.number().int().positive(),
+  ownerId: Id.describe('stable identity of this client (a tab keeps it across reloads)'),
+  ownerKind: OwnerKind,
+  name: z.string().max(80).optional(),
+  /** Workers only: how many agents this worker will adopt. */
+  capacity: z.number().int().nonnegative().max(100_000).optional(),
+});
+export type Hello = z.infer<typeof Hello>;
+
+export const Welcome = z.object({
+  protocolVersion: z.number().int().positive(),
+  connectionId: z.string(),
+  world: WorldDescription,
+  hubTime: HubTime,
+});
+export type Welcome = z.infer<typeof Welcome>;
+
+export const Subscription = z.object({
+  topics: z.array(TopicName).min(1),
+  /** Restrict agent topics to these agents; omit for every agent. */
+  agentIds: z.array(Id).max(10_000).optional(),
+  /** Receive states as AgentStateBatch messages instead of one AgentState per agent. */
+  batched: z.boolean().optional(),
+});
+export type Subscription = z.infer<typeof Subscription>;
+
+/** What a client that subscribes gets first: the world as it is now. */
+export const WorldSnapshot = z.object({
+  world: WorldDescription,
+  hubTime: HubTime,
+  agents: z.array(AgentSnapshot.extend({ epoch: z.number().int().nonnegative() })),
+  zones: z.array(NoFlyZone),
+  convoys: z.array(ConvoyPlan),
+  operations: z.array(SarOperation),
+});
+export type WorldSnapshot = z.infer<typeof WorldSnapshot>;
+
+/** Hub methods (client to server): name -> argument schema. */
+export const HUB_METHODS = {
+  Hello,
+  Subscribe: Subscription,
+  Unsubscribe: Subscription,
+  Announce: AgentAnnouncement,
+  PublishState: AgentState,
+  PublishStates: AgentStateBatch,
+  SendCommand: AgentCommand,
+  RemoveAgent: AgentRemoved,
+  PublishNoFlyZone: NoFlyZone,
+  PublishSarOperation: SarOperation,
+  PublishConvoyPlan: ConvoyPlan,
+} as const;
+export type HubMethodName = keyof typeof HUB_METHODS | 'GetSnapshot' | 'Time';
+
+/** Error sent as the `error` of a refused invocation: `<Topic>: <field path>: <problem>`. */
+export const ProtocolError = z.object({ message: z.string() });

@@ -1,0 +1,5 @@
+export * from './primitives';
+export * from './agents';
+export * from './world';
+export * from './hub';
+export * from './validate';
