@@ -17,11 +17,20 @@ fi
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
-if [ -f requirements-test.txt ]; then
-  stamp=.venv/.requirements-test.sha
-  sum=$(sha256sum requirements-test.txt $(ls bridges/dds/pyproject.toml 2>/dev/null) | sha256sum | cut -d' ' -f1)
+# Python packages: the Python SignalR client tests and the DDS bridge (editable, with its test extras).
+# A stamp of the requirement files' hashes keeps reruns instant.
+py_inputs=$(ls apps/hub/test/clients/python/requirements.txt bridges/dds/pyproject.toml 2>/dev/null || true)
+if [ -n "$py_inputs" ]; then
+  stamp=.venv/.deps.sha
+  sum=$(cat $py_inputs | sha256sum | cut -d' ' -f1)
   if [ "$(cat "$stamp" 2>/dev/null)" != "$sum" ]; then
-    .venv/bin/pip install -q --disable-pip-version-check -r requirements-test.txt
+    pip=(.venv/bin/pip install -q --disable-pip-version-check)
+    if [ -f apps/hub/test/clients/python/requirements.txt ]; then
+      "${pip[@]}" -r apps/hub/test/clients/python/requirements.txt
+    fi
+    if [ -f bridges/dds/pyproject.toml ]; then
+      "${pip[@]}" -e "bridges/dds[test]"
+    fi
     echo "$sum" > "$stamp"
   fi
 fi
