@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# The whole test suite: types, unit and integration tests, other-language clients, browsers.
+# `npm test`: the whole test suite: types, unit and integration tests, other-language clients, browsers.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+[ -x node_modules/.bin/tsx ] || npm ci --no-audit --no-fund
 bash scripts/ensure-deps.sh
 
 echo "== typecheck"; npm run --silent typecheck
