@@ -13,12 +13,12 @@ export const AgentState = z.object({
   attitude: Attitude,
   mode: FlightMode,
   epoch: z.number().int().nonnegative().optional().describe('ownership epoch the owner believes it holds; a stale epoch is refused'),
-});
+}).meta({ id: 'AgentState', description: "one agent's kinematic state at one simulation instant, as its owner publishes it" });
 export type AgentState = z.infer<typeof AgentState>;
 
 /** Several states in one message (the bulk of the traffic). */
 export const AgentStateBatch = z.object({
-  states: z.array(AgentState).min(1).max(5_000),
+  states: z.array(AgentState).min(1).max(5_000).describe('1 to 5000 states, any mix of agents'),
 });
 export type AgentStateBatch = z.infer<typeof AgentStateBatch>;
 
@@ -30,7 +30,7 @@ export const AgentAnnouncement = z.object({
   name: z.string().min(1).max(80).describe('display name'),
   state: AgentState.describe('initial state'),
   epoch: z.number().int().nonnegative().optional().describe('ownership epoch, set by the hub'),
-});
+}).meta({ id: 'AgentAnnouncement', description: 'a new agent enters the world, owned by its announcer' });
 export type AgentAnnouncement = z.infer<typeof AgentAnnouncement>;
 
 /** What a vehicle is told to do. Each kind maps onto one controller of packages/sim. */
@@ -38,49 +38,52 @@ export const Command = z.discriminatedUnion('kind', [
   z.object({
     kind: z.literal('hold'),
     position: Vec3.optional().describe('metres, local ENU; default: where the agent is now'),
-  }),
+  }).describe('hover at a point'),
   z.object({
     kind: z.literal('takeoff'),
     altitude: z.number().positive().max(3_000).describe('metres above the origin (ENU up)'),
-  }),
-  z.object({ kind: z.literal('land') }),
+  }).describe('climb vertically to an altitude and hold there'),
+  z.object({ kind: z.literal('land') }).describe('descend and land where the agent is'),
   z.object({
     kind: z.literal('waypoints'),
     waypoints: z.array(Vec3).min(1).max(1_000).describe('metres, local ENU, flown in order'),
     tolerance: z.number().positive().max(1_000).optional().describe('arrival radius, metres; default per vehicle'),
     speed: z.number().positive().max(150).optional().describe('cruise speed, metres per second; default per vehicle'),
     loop: z.boolean().optional().describe('start again at the first waypoint after the last'),
-  }),
+  }).describe('fly through waypoints in order'),
   z.object({
     kind: z.literal('velocity'),
     velocity: Vec3.describe('metres per second, local ENU'),
-  }),
+  }).describe('hold a velocity'),
   z.object({
     kind: z.literal('attitude'),
     attitude: Attitude.describe('commanded [roll, pitch, yaw], radians'),
     climbRate: z.number().min(-30).max(30).optional().describe('metres per second, up positive; default 0'),
-  }),
+  }).describe('hold an attitude (direct control)'),
   z.object({
     kind: z.literal('convoy'),
     convoyId: Id.describe('fly as a member of this convoy (see ConvoyPlan)'),
-  }),
-]);
+  }).describe('join a convoy and follow the N-convoy model'),
+]).meta({ id: 'Command', description: 'what a vehicle is told to do, chosen by kind' });
 export type Command = z.infer<typeof Command>;
 export type CommandKind = Command['kind'];
 
 export const AgentCommand = z.object({
-  agentId: Id,
+  agentId: Id.describe('the agent commanded'),
   command: Command,
   issuedBy: Id.describe('owner id of the issuer (a tab, service, operator)'),
   commandId: Id.optional().describe('optional id for tracing'),
 });
 export type AgentCommand = z.infer<typeof AgentCommand>;
 
-export const RemovalReason = z.enum(['removed', 'operator', 'owner-left']);
+export const RemovalReason = z.enum(['removed', 'operator', 'owner-left']).meta({
+  id: 'RemovalReason',
+  description: 'removed = by its owner; operator = by an operator; owner-left = its owner went away and nobody adopted it',
+});
 export type RemovalReason = z.infer<typeof RemovalReason>;
 
 export const AgentRemoved = z.object({
-  id: Id,
+  id: Id.describe('agent id'),
   reason: RemovalReason,
   by: Id.optional().describe('who removed it'),
 });
@@ -91,15 +94,17 @@ export const AgentSnapshot = z.object({
   announcement: AgentAnnouncement,
   state: AgentState.describe('last state received by the hub'),
   command: Command.optional().describe('the active command, if any'),
-});
+}).meta({ id: 'AgentSnapshot', description: 'what a new owner needs to go on flying an agent without a jump' });
 export type AgentSnapshot = z.infer<typeof AgentSnapshot>;
 
 export const OwnershipChanged = z.object({
   id: Id.describe('agent id'),
-  ownerId: Id,
+  ownerId: Id.describe('the new owner'),
   ownerKind: OwnerKind,
   epoch: z.number().int().positive().describe('grows by at least one on every change'),
-  previousOwnerId: Id.optional(),
-  reason: z.enum(['owner-left', 'reclaimed', 'worker-left', 'assigned']),
+  previousOwnerId: Id.optional().describe('the owner before this change'),
+  reason: z
+    .enum(['owner-left', 'reclaimed', 'worker-left', 'assigned'])
+    .describe('owner-left = adopted after its owner went away; reclaimed = its original owner came back; worker-left = moved off a worker that went away; assigned = given by the hub'),
 });
 export type OwnershipChanged = z.infer<typeof OwnershipChanged>;

@@ -34,41 +34,43 @@ export type TopicPayload<T extends TopicName> = z.infer<(typeof TOPICS)[T]>;
 
 /** First call of every client: who it is and which protocol it speaks. */
 export const Hello = z.object({
-  protocolVersion: z.number().int().positive(),
+  protocolVersion: z.number().int().positive().describe('the protocol version this client speaks; must equal the hub\'s'),
   ownerId: Id.describe('stable identity of this client (a tab keeps it across reloads)'),
   ownerKind: OwnerKind,
-  name: z.string().max(80).optional(),
+  name: z.string().max(80).optional().describe('display name'),
   /** Workers only: how many agents this worker will adopt. */
-  capacity: z.number().int().nonnegative().max(100_000).optional(),
-});
+  capacity: z.number().int().nonnegative().max(100_000).optional().describe('workers only: how many agents this worker will adopt'),
+}).meta({ id: 'Hello', description: 'first call of every client: who it is and which protocol it speaks' });
 export type Hello = z.infer<typeof Hello>;
 
 export const Welcome = z.object({
-  protocolVersion: z.number().int().positive(),
-  connectionId: z.string(),
+  protocolVersion: z.number().int().positive().describe('the hub\'s protocol version'),
+  connectionId: z.string().describe('SignalR connection id of this connection'),
   world: WorldDescription,
   hubTime: HubTime,
-});
+}).meta({ id: 'Welcome', description: 'the answer to Hello' });
 export type Welcome = z.infer<typeof Welcome>;
 
 export const Subscription = z.object({
-  topics: z.array(TopicName).min(1),
+  topics: z.array(TopicName).min(1).describe('topic names to receive (at least one)'),
   /** Restrict agent topics to these agents; omit for every agent. */
-  agentIds: z.array(Id).max(10_000).optional(),
+  agentIds: z.array(Id).max(10_000).optional().describe('restrict agent topics to these agents; omit for every agent'),
   /** Receive states as AgentStateBatch messages instead of one AgentState per agent. */
-  batched: z.boolean().optional(),
-});
+  batched: z.boolean().optional().describe('receive states as AgentStateBatch messages instead of one AgentState per agent'),
+}).meta({ id: 'Subscription', description: 'which topics (and agents) a connection receives' });
 export type Subscription = z.infer<typeof Subscription>;
 
 /** What a client that subscribes gets first: the world as it is now. */
 export const WorldSnapshot = z.object({
   world: WorldDescription,
   hubTime: HubTime,
-  agents: z.array(AgentSnapshot.extend({ epoch: z.number().int().nonnegative() })),
-  zones: z.array(NoFlyZone),
-  convoys: z.array(ConvoyPlan),
-  operations: z.array(SarOperation),
-});
+  agents: z
+    .array(AgentSnapshot.extend({ epoch: z.number().int().nonnegative().describe('current ownership epoch') }))
+    .describe('every live agent with its last state, active command and ownership epoch'),
+  zones: z.array(NoFlyZone).describe('no-fly zones known to the hub (inactive ones close nothing)'),
+  convoys: z.array(ConvoyPlan).describe('convoys'),
+  operations: z.array(SarOperation).describe('SAR operations known to the hub'),
+}).meta({ id: 'WorldSnapshot', description: 'the world as it is now: what a client that subscribes gets first' });
 export type WorldSnapshot = z.infer<typeof WorldSnapshot>;
 
 /** Hub methods (client to server): name -> argument schema. */

@@ -5,9 +5,9 @@ import { GeoArea, GeoPoint, Id, Vec3 } from './primitives';
 
 /** The world every client shares. Positions in states and commands are ENU metres around `origin`. */
 export const WorldDescription = z.object({
-  name: z.string().min(1).max(120),
+  name: z.string().min(1).max(120).describe('display name of the world'),
   origin: GeoPoint.describe('geodetic origin of the local ENU frame'),
-});
+}).meta({ id: 'WorldDescription', description: 'the world every client shares; positions are ENU metres around its origin' });
 export type WorldDescription = z.infer<typeof WorldDescription>;
 
 /** Oracle Park, San Francisco: the default world origin. */
@@ -17,29 +17,34 @@ export const DEFAULT_WORLD: WorldDescription = {
 };
 
 export const NoFlyZone = z.object({
-  id: Id,
+  id: Id.describe('zone id; publishing the same id again replaces the zone'),
   area: GeoArea,
   floor: z.number().min(-500).max(20_000).default(0).describe('metres, ENU up'),
   ceiling: z.number().min(-500).max(20_000).default(1_000).describe('metres, ENU up'),
   active: z.boolean().describe('false lifts the zone'),
-  reason: z.string().max(200).optional(),
-  issuedBy: Id.optional(),
-}).refine((zone) => zone.ceiling > zone.floor, { message: 'ceiling must be above floor', path: ['ceiling'] });
+  reason: z.string().max(200).optional().describe('free text shown to users'),
+  issuedBy: Id.optional().describe('owner id of the issuer'),
+})
+  .refine((zone) => zone.ceiling > zone.floor, { message: 'ceiling must be above floor', path: ['ceiling'] })
+  .meta({ id: 'NoFlyZone', description: 'closed airspace: an area between floor and ceiling (ceiling must be above floor)' });
 export type NoFlyZone = z.infer<typeof NoFlyZone>;
 
-export const SarStatus = z.enum(['announced', 'active', 'ended']);
+export const SarStatus = z.enum(['announced', 'active', 'ended']).meta({
+  id: 'SarStatus',
+  description: 'announced = planned; active = searching, airspace closed; ended = over, airspace reopened',
+});
 
 export const SarOperation = z.object({
-  id: Id,
-  name: z.string().min(1).max(120),
+  id: Id.describe('operation id; publishing the same id again updates the operation'),
+  name: z.string().min(1).max(120).describe('display name'),
   area: GeoArea,
   status: SarStatus,
   start: z.number().nonnegative().optional().describe('window start, hub time in ms (default: now)'),
   end: z.number().nonnegative().optional().describe('window end, hub time in ms'),
   units: z.array(Id).max(64).optional().describe('agent ids of the SAR quadrotors tasked'),
   coverage: z.number().min(0).max(1).optional().describe('fraction of the area searched so far'),
-  issuedBy: Id.optional(),
-});
+  issuedBy: Id.optional().describe('owner id of the issuer'),
+}).meta({ id: 'SarOperation', description: 'a search-and-rescue operation over an area' });
 export type SarOperation = z.infer<typeof SarOperation>;
 
 /** Parameters of the N-convoy model, named as in the paper. */
@@ -47,20 +52,22 @@ export const ConvoyParams = z.object({
   beta: z.number().nonnegative().describe('alignment (consensus) gain, 1/s'),
   sigma: z.number().positive().describe('support radius of phi, metres'),
   spacing: z.number().positive().describe('desired distance between neighbours, metres'),
-  minSeparation: z.number().positive().describe('metres'),
-});
+  minSeparation: z.number().positive().describe('metres; members repel each other closer than this'),
+}).meta({ id: 'ConvoyParams', description: 'parameters of the N-convoy model, named as in the paper' });
 export type ConvoyParams = z.infer<typeof ConvoyParams>;
 
 export const ConvoyPlan = z.object({
-  id: Id,
-  leaderId: Id,
+  id: Id.describe('convoy id; publishing the same id again replaces the plan'),
+  leaderId: Id.describe('agent id of the leader'),
   members: z.array(Id).min(1).max(200).describe('agent ids, leader included'),
   nominalRoute: z.array(Vec3).min(2).max(1_000).describe('metres, local ENU'),
   route: z.array(Vec3).min(2).max(1_000).describe('route flown now (after any replan), metres, local ENU'),
   revision: z.number().int().nonnegative().describe('grows with each replan'),
   params: ConvoyParams,
   speed: z.number().positive().max(150).describe('cruise speed, metres per second'),
-  status: z.enum(['forming', 'enroute', 'rerouted', 'arrived', 'disbanded']),
+  status: z
+    .enum(['forming', 'enroute', 'rerouted', 'arrived', 'disbanded'])
+    .describe('forming = gathering at the start; enroute = flying the route; rerouted = flying a replanned route; arrived; disbanded'),
   avoiding: z.array(Id).optional().describe('ids of the zones the current route avoids'),
-});
+}).meta({ id: 'ConvoyPlan', description: 'a convoy: members, leader, routes and N-convoy parameters' });
 export type ConvoyPlan = z.infer<typeof ConvoyPlan>;
