@@ -1,0 +1,1 @@
+export { DiagHub } from './diag-hub';

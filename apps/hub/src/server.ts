@@ -1,0 +1,106 @@
+// The hub process: an express 5 app on one HTTP server, with SignalR hubs mapped on it, health,
+// and the built web app. `mapHubs` is the one place where hubs are mapped.
+import { existsSync } from 'node:fs';
+import { createServer, type Server } from 'node:http';
+import type { AddressInfo } from 'node:net';
+import { fileURLToPath } from 'node:url';
+import path from 'node:path';
+import express from 'express';
+import { DiagHub } from './diag/diag-hub';
+import { SignalRServer } from './signalr/signalr-server';
+import type { HubOptionsExtra } from './signalr/options';
+import type { HubOptions } from './signalr/types';
+
+export interface StartHubOptions {
+  /** 0 picks a free port. Default 8080. */
+  port?: number;
+  /** Interface to listen on; default all interfaces. */
+  host?: string;
+  /** Map the diagnostics hub at /diag. Default: env CAM_DIAG=1. */
+  diag?: boolean;
+  /** SignalR limits and timings for the mapped hubs (tests shorten timeouts here). */
+  signalr?: HubOptions & HubOptionsExtra;
+  /** Folder of the built web app; default apps/web/dist. Served at / when it exists. */
+  webRoot?: string;
+}
+
+export interface RunningHub {
+  port: number;
+  url: string;
+  signalr: SignalRServer;
+  app: express.Express;
+  close(): Promise<void>;
+}
+
+const DEFAULT_WEB_ROOT = fileURLToPath(new URL('../../web/dist', import.meta.url));
+
+/** Every hub of the process is mapped here. */
+function mapHubs(signalr: SignalRServer, options: StartHubOptions): void {
+  if (options.diag ?? process.env.CAM_DIAG === '1') {
+    signalr.mapHub('/diag', new DiagHub(), options.signalr);
+  }
+}
+
+function serveWebApp(app: express.Express, root: string): void {
+  if (!existsSync(path.join(root, 'index.html'))) return;
+  app.use(express.static(root, { index: 'index.html' }));
+  // Client-side routes fall back to index.html; API paths were matched before this.
+  app.use((req, res, next) => {
+    if ((req.method === 'GET' || req.method === 'HEAD') && req.accepts('html')) {
+      res.sendFile(path.join(root, 'index.html'));
+      return;
+    }
+    next();
+  });
+}
+
+export async function startHub(options: StartHubOptions = {}): Promise<RunningHub> {
+  const app = express();
+  app.disable('x-powered-by');
+  const httpServer: Server = createServer(app);
+  const signalr = new SignalRServer(app, httpServer);
+  let ready = false;
+
+  app.get('/healthz', (_req, res) => {
+    if (!ready) {
+      res.status(503).json({ status: 'starting' });
+      return;
+    }
+    res.json({ status: 'ok' });
+  });
+  mapHubs(signalr, options);
+  serveWebApp(app, options.webRoot ?? DEFAULT_WEB_ROOT);
+
+  const port = options.port ?? 8080;
+  await new Promise<void>((resolve, reject) => {
+    httpServer.once('error', reject);
+    httpServer.listen(port, options.host, () => {
+      httpServer.off('error', reject);
+      resolve();
+    });
+  });
+  ready = true;
+  const actual = (httpServer.address() as AddressInfo).port;
+  const shownHost =
+    !options.host || options.host === '0.0.0.0' || options.host === '::' ? 'localhost' : options.host;
+  const url = `http://${shownHost.includes(':') ? `[${shownHost}]` : shownHost}:${actual}`;
+
+  let closing: Promise<void> | undefined;
+  return {
+    port: actual,
+    url,
+    signalr,
+    app,
+    close() {
+      closing ??= (async () => {
+        ready = false;
+        await signalr.close();
+        await new Promise<void>((resolve) => {
+          httpServer.close(() => resolve());
+          httpServer.closeAllConnections();
+        });
+      })();
+      return closing;
+    },
+  };
+}

@@ -1,0 +1,397 @@
+// One SignalR connection on the server: handshake, inbound parsing, the ordered bounded outbound
+// queue, keep-alive bookkeeping, stateful reconnect (sequence ids, Ack, replay) and shutdown.
+// Hub method dispatch lives in invocations.ts; sockets and HTTP in transports/.
+import { HANDSHAKE_OK, handshakeError, parseHandshake } from './handshake';
+import type { HubMessage } from './messages';
+import { isSequenced } from './messages';
+import { ProtocolError } from './errors';
+import type { ResolvedHubOptions } from './options';
+import { Outbound, OutboundQueue, ReplayBuffer } from './outbound';
+import type { HubProtocolCodec, MessageReader } from './protocols/protocol';
+import type { Transport, TransportName, TransportSink } from './transports/transport';
+import type { HubCallerContext } from './types';
+import type { Invocations } from './invocations';
+
+export type ConnectionState = 'negotiated' | 'handshake' | 'connected' | 'reconnecting' | 'closed';
+
+/** What a connection needs from the hub endpoint that owns it. */
+export interface ConnectionHost {
+  readonly options: ResolvedHubOptions;
+  readonly protocols: ReadonlyMap<string, HubProtocolCodec>;
+  /** Called once the handshake succeeded; returns the dispatcher for the connection's messages. */
+  connected(conn: ServerConnection): Invocations;
+  /** Called once when a connected connection ends. */
+  disconnected(conn: ServerConnection, error: Error | undefined): void;
+  /** Called when any connection ends (also one that never completed its handshake). */
+  forget(conn: ServerConnection): void;
+  log(level: 'debug' | 'warn' | 'error', message: string): void;
+}
+
+const PING = new Outbound({ type: 6 }, '\u0000ping');
+const KEY_ACK = '\u0000ack';
+
+export class ServerConnection implements TransportSink {
+  state: ConnectionState = 'negotiated';
+  transport: Transport | undefined;
+  protocol: HubProtocolCodec | undefined;
+  readonly items = new Map<string, unknown>();
+  /** True once stateful reconnect is in force (asked in negotiate, handshake version 2, WebSockets). */
+  stateful = false;
+  readonly createdAt = Date.now();
+  lastReceived = Date.now();
+  lastSent = Date.now();
+  transportOpenedAt = 0;
+  /** When the transport went away (stateful reconnect grace). */
+  lostAt = 0;
+
+  private readonly queue: OutboundQueue;
+  private replay: ReplayBuffer | undefined;
+  private reader: MessageReader | undefined;
+  private handshakeBuf: Buffer | undefined;
+  private invocations: Invocations | undefined;
+  /** Messages that arrived while the hub's onConnected was still running. */
+  private held: HubMessage[] | undefined;
+  private drainScheduled = false;
+  private draining = false;
+  private writableWaiters: (() => void)[] = [];
+  // Client-to-server sequencing (stateful reconnect).
+  private recvNext = 1;
+  private recvLatest = 0;
+  ackDueAt = 0;
+
+  constructor(
+    readonly connectionId: string,
+    /** The secret id used on transports (equal to connectionId under negotiate version 0). */
+    readonly token: string,
+    private readonly host: ConnectionHost,
+    readonly user: unknown,
+    readonly statefulRequested: boolean,
+  ) {
+    const max = host.options.maxQueuedMessages;
+    this.queue = new OutboundQueue(max, max * 8);
+    const self = this;
+    this.context = {
+      connectionId,
+      user,
+      items: this.items,
+      get protocol() {
+        return self.protocol?.name ?? '';
+      },
+      get transport() {
+        return self.transport?.name ?? '';
+      },
+      abort: (error?: string) => this.close(error, true),
+    };
+  }
+
+  get transportName(): TransportName | undefined {
+    return this.transport?.name;
+  }
+
+  /** What hub methods see of this connection. */
+  readonly context: HubCallerContext;
+
+  /** Attaches the first transport; the handshake follows. */
+  attach(transport: Transport): void {
+    this.transport = transport;
+    this.state = 'handshake';
+    this.transportOpenedAt = Date.now();
+    this.lastReceived = Date.now();
+  }
+
+  /** Attaches a new WebSocket to a stateful connection and replays what the client has not acknowledged. */
+  reattach(transport: Transport): void {
+    const old = this.transport;
+    this.transport = transport;
+    if (old && old !== transport) old.terminate();
+    const replay = this.replay!;
+    if (!replay.canReplay()) {
+      this.close(
+        `Stateful reconnect failed: unacknowledged messages exceeded the replay buffer of ${this.host.options.statefulReconnectBufferSize} bytes (statefulReconnectBufferSize).`,
+        true,
+      );
+      return;
+    }
+    this.state = 'connected';
+    this.lastReceived = Date.now();
+    const binary = this.protocol!.transferFormat === 'Binary';
+    transport.write(this.protocol!.write({ type: 9, sequenceId: replay.firstSequenceId() }), binary);
+    for (const e of replay.pending()) transport.write(e.bytes, binary);
+    this.lastSent = Date.now();
+    transport.flush();
+    this.drain();
+  }
+
+  // ---- inbound ----
+
+  receive(chunk: Buffer): void {
+    if (this.state === 'closed') return;
+    this.lastReceived = Date.now();
+    if (this.state === 'handshake') {
+      this.receiveHandshake(chunk);
+      return;
+    }
+    if (!this.reader) return;
+    try {
+      this.reader.feed(chunk, this.onMessage);
+    } catch (e) {
+      if (e instanceof ProtocolError) {
+        this.close(e.message, true);
+      } else {
+        this.host.log('error', `Connection ${this.connectionId}: ${(e as Error).stack ?? String(e)}`);
+        this.close('Internal server error while processing a message.', true);
+      }
+    }
+  }
+
+  private receiveHandshake(chunk: Buffer): void {
+    const data = this.handshakeBuf ? Buffer.concat([this.handshakeBuf, chunk]) : chunk;
+    const t = this.transport!;
+    const result = parseHandshake(data, this.host.protocols, t.formats, this.host.options.maximumReceiveMessageSize);
+    if (result.kind === 'incomplete') {
+      this.handshakeBuf = data;
+      return;
+    }
+    this.handshakeBuf = undefined;
+    if (result.kind === 'error') {
+      this.writeRaw(handshakeError(result.error), false);
+      this.close(result.error, false);
+      return;
+    }
+    this.protocol = result.protocol;
+    this.reader = result.protocol.createReader(this.host.options.maximumReceiveMessageSize);
+    this.stateful = this.statefulRequested && result.version >= 2 && t.name === 'WebSockets';
+    if (this.stateful) this.replay = new ReplayBuffer(this.host.options.statefulReconnectBufferSize);
+    this.writeRaw(HANDSHAKE_OK, result.protocol.transferFormat === 'Binary');
+    this.state = 'connected';
+    this.held = [];
+    this.invocations = this.host.connected(this);
+    if (result.rest.length > 0) this.receive(result.rest);
+  }
+
+  /** Called by the endpoint when the hub's onConnected finished; releases held messages. */
+  ready(): void {
+    const held = this.held;
+    this.held = undefined;
+    if (held) for (const m of held) this.dispatch(m);
+  }
+
+  private readonly onMessage = (m: HubMessage): void => {
+    if (this.stateful && isSequenced(m)) {
+      const id = this.recvNext++;
+      if (id <= this.recvLatest) return; // a duplicate the client resent after reconnecting
+      this.recvLatest = id;
+      if (this.ackDueAt === 0) this.ackDueAt = Date.now() + 1000;
+    }
+    if (this.held) {
+      // Control messages are handled at once; invocations wait for onConnected.
+      if (m.type === 1 || m.type === 2 || m.type === 3 || m.type === 4 || m.type === 5) {
+        this.held.push(m);
+        return;
+      }
+    }
+    this.dispatch(m);
+  };
+
+  private dispatch(m: HubMessage): void {
+    switch (m.type) {
+      case 6:
+        return;
+      case 7:
+        this.close(m.error, false);
+        return;
+      case 8:
+        this.replay?.ack(m.sequenceId);
+        return;
+      case 9:
+        if (!this.stateful) return;
+        if (m.sequenceId > this.recvNext) {
+          throw new ProtocolError(
+            `Invalid Sequence message: sequenceId ${m.sequenceId} is greater than the next expected id ${this.recvNext}.`,
+          );
+        }
+        this.recvNext = m.sequenceId;
+        return;
+      default:
+        if (this.state === 'closed') return;
+        this.invocations!.handle(m);
+    }
+  }
+
+  // ---- outbound ----
+
+  /** Queues a message; never waits. Overflow closes the connection with an error naming the limit. */
+  enqueue(out: Outbound): void {
+    if (this.state === 'closed') return;
+    if (this.queue.push(out) === 'overflow') {
+      const max = this.host.options.maxQueuedMessages;
+      this.close(
+        out.coalesceKey === undefined
+          ? `Outbound queue limit exceeded: more than ${max} messages waiting for a slow connection (maxQueuedMessages).`
+          : `Outbound queue limit exceeded: more than ${max * 8} distinct coalesce keys waiting (8 x maxQueuedMessages).`,
+        true,
+      );
+      return;
+    }
+    if (!this.drainScheduled) {
+      this.drainScheduled = true;
+      queueMicrotask(this.scheduledDrain);
+    }
+  }
+
+  /** Resolves once the queue has room (for producers that can wait, like server streams). */
+  whenWritable(): Promise<void> | undefined {
+    if (this.state === 'closed' || this.queue.plain < this.host.options.maxQueuedMessages / 2) return undefined;
+    return new Promise((resolve) => this.writableWaiters.push(resolve));
+  }
+
+  get queued(): number {
+    return this.queue.length;
+  }
+
+  private readonly scheduledDrain = (): void => {
+    this.drainScheduled = false;
+    this.drain();
+  };
+
+  writable(): void {
+    this.drain();
+  }
+
+  drain(): void {
+    const t = this.transport;
+    if (!t || this.draining || this.state !== 'connected') return;
+    const protocol = this.protocol!;
+    const binary = protocol.transferFormat === 'Binary';
+    const framer = t.framer;
+    this.draining = true;
+    let wrote = false;
+    try {
+      while (this.queue.length > 0 && t.canWrite()) {
+        const out = this.queue.shift()!;
+        let bytes: Buffer;
+        try {
+          bytes = out.bytes(protocol, framer);
+        } catch (e) {
+          this.host.log('warn', `Dropped a message that cannot be serialized as ${protocol.name}: ${(e as Error).message}`);
+          continue;
+        }
+        if (this.replay && out.sequenced) this.replay.push(bytes);
+        t.write(bytes, binary);
+        wrote = true;
+      }
+      if (wrote) {
+        this.lastSent = Date.now();
+        t.flush();
+      }
+    } finally {
+      this.draining = false;
+    }
+    if (this.writableWaiters.length > 0 && this.queue.plain < this.host.options.maxQueuedMessages / 2) {
+      this.releaseWaiters();
+    }
+  }
+
+  private releaseWaiters(): void {
+    const waiters = this.writableWaiters;
+    this.writableWaiters = [];
+    for (const w of waiters) w();
+  }
+
+  /** Writes bytes outside the queue (handshake answer, Close). */
+  private writeRaw(protocolBytes: Buffer, binary: boolean): void {
+    const t = this.transport;
+    if (!t) return;
+    t.write(t.framer ? t.framer.frame(protocolBytes) : protocolBytes, binary);
+    t.flush();
+    this.lastSent = Date.now();
+  }
+
+  /** Periodic duties, driven by the endpoint's timer. */
+  tick(now: number): void {
+    const o = this.host.options;
+    switch (this.state) {
+      case 'negotiated':
+        if (now - this.createdAt > o.connectTimeoutMs) this.close(undefined, false);
+        return;
+      case 'handshake':
+        if (now - this.transportOpenedAt > o.handshakeTimeoutMs) {
+          const error = `Handshake was not completed within ${o.handshakeTimeoutMs} ms (handshakeTimeoutMs).`;
+          this.writeRaw(handshakeError(error), false);
+          this.close(error, false);
+        }
+        return;
+      case 'reconnecting':
+        if (now - this.lostAt > o.disconnectGraceMs) {
+          this.close(`The client did not reconnect within ${o.disconnectGraceMs} ms (disconnectGraceMs).`, false);
+        }
+        return;
+      case 'connected': {
+        const t = this.transport!;
+        if (t.inherentKeepAlive) {
+          const idle = t.idleSince?.();
+          if (idle !== undefined && now - idle > o.clientTimeoutMs) {
+            this.close(`Long polling client stopped polling for ${o.clientTimeoutMs} ms (clientTimeoutMs).`, false);
+          }
+          return;
+        }
+        if (now - this.lastReceived > o.clientTimeoutMs) {
+          this.close(
+            `Client timeout: nothing received for ${o.clientTimeoutMs} ms (clientTimeoutMs).`,
+            true,
+          );
+          return;
+        }
+        if (this.ackDueAt !== 0 && now >= this.ackDueAt) {
+          this.ackDueAt = 0;
+          this.enqueue(new Outbound({ type: 8, sequenceId: this.recvLatest }, KEY_ACK));
+        }
+        if (now - this.lastSent >= o.keepAliveIntervalMs && this.queue.length === 0) this.enqueue(PING);
+        return;
+      }
+      default:
+        return;
+    }
+  }
+
+  transportClosed(transport: Transport, clean: boolean): void {
+    if (transport !== this.transport || this.state === 'closed') return;
+    if (this.stateful && !clean && this.state === 'connected') {
+      // Keep the connection (groups, streams, queued messages) while the client reconnects.
+      this.state = 'reconnecting';
+      this.lostAt = Date.now();
+      return;
+    }
+    this.close(undefined, false, clean ? undefined : new Error('The transport closed unexpectedly.'));
+  }
+
+  /**
+   * Ends the connection. With `sendClose` the client gets a Close message carrying `error` first.
+   * Idempotent.
+   */
+  close(error?: string, sendClose = true, cause?: Error): void {
+    if (this.state === 'closed') return;
+    const wasConnected = this.state === 'connected' || this.state === 'reconnecting';
+    const hadTransport = this.state !== 'negotiated' && this.state !== 'reconnecting';
+    this.state = 'closed';
+    this.queue.clear();
+    const t = this.transport;
+    if (t && hadTransport) {
+      if (sendClose && this.protocol) {
+        try {
+          this.writeRaw(this.protocol.write({ type: 7, error }), this.protocol.transferFormat === 'Binary');
+        } catch {
+          // the socket is already gone
+        }
+      }
+      t.close();
+    } else if (t) {
+      t.terminate();
+    }
+    this.releaseWaiters();
+    const err = error !== undefined ? new Error(error) : cause;
+    this.invocations?.dispose(err ?? new Error('The connection was closed.'));
+    if (wasConnected) this.host.disconnected(this, err);
+    this.host.forget(this);
+  }
+}

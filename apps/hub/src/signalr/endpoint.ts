@@ -1,0 +1,176 @@
+// One mapped hub: its connections, groups, periodic duties and the HubContext apps use.
+import { randomBytes } from 'node:crypto';
+import { ServerConnection, type ConnectionHost } from './connection';
+import { resolveHub, type Hub, type ResolvedHub } from './hub';
+import { Invocations } from './invocations';
+import type { ResolvedHubOptions } from './options';
+import type { HubProtocolCodec } from './protocols/protocol';
+import { CallerClients, Clients, type Registry } from './proxies';
+import type { GroupManager, HubContext, HubDefinition, HubInvocationContext } from './types';
+
+export type Logger = (level: 'debug' | 'warn' | 'error', message: string) => void;
+
+/** 16 random bytes, URL-safe: used for connection ids and the secret connection tokens. */
+export function newId(): string {
+  return randomBytes(16).toString('base64url');
+}
+
+export class HubEndpoint implements ConnectionHost, Registry, HubContext {
+  readonly hub: ResolvedHub;
+  /** Every connection by transport id (token), from negotiate until shortly after it closed. */
+  readonly byToken = new Map<string, ServerConnection>();
+  /** Connections that completed the handshake, by connection id. */
+  readonly connections = new Map<string, ServerConnection>();
+  readonly groupMembers = new Map<string, Set<ServerConnection>>();
+  private readonly memberships = new Map<ServerConnection, Set<string>>();
+  private readonly invocations = new Map<ServerConnection, Invocations>();
+  readonly clients: Clients;
+  readonly groups: GroupManager;
+  private readonly timer: NodeJS.Timeout;
+  /** Closed connections stay findable briefly so a late long poll gets 204, not 404. */
+  private readonly tombstones = new Map<string, number>();
+
+  constructor(
+    readonly path: string,
+    hub: Hub | HubDefinition,
+    readonly options: ResolvedHubOptions,
+    readonly protocols: ReadonlyMap<string, HubProtocolCodec>,
+    private readonly logger: Logger,
+  ) {
+    this.hub = resolveHub(hub);
+    this.clients = new Clients(this);
+    this.groups = {
+      add: (connectionId, group) => this.addToGroup(connectionId, group),
+      remove: (connectionId, group) => this.removeFromGroup(connectionId, group),
+    };
+    const o = options;
+    const period = Math.max(5, Math.min(1000, o.keepAliveIntervalMs / 2, o.clientTimeoutMs / 4, o.handshakeTimeoutMs / 2));
+    this.timer = setInterval(() => this.tick(), period);
+    this.timer.unref();
+  }
+
+  log(level: 'debug' | 'warn' | 'error', message: string): void {
+    this.logger(level, message);
+  }
+
+  /** A new connection, as negotiate (or a WebSocket without negotiate) creates it. */
+  create(opts: { user: unknown; negotiateVersion: number; statefulRequested: boolean }): ServerConnection {
+    const connectionId = newId();
+    const token = opts.negotiateVersion >= 1 ? newId() : connectionId;
+    const conn = new ServerConnection(connectionId, token, this, opts.user, opts.statefulRequested);
+    this.byToken.set(token, conn);
+    return conn;
+  }
+
+  // ---- ConnectionHost ----
+
+  connected(conn: ServerConnection): Invocations {
+    this.connections.set(conn.connectionId, conn);
+    const inv = new Invocations(conn, {
+      hub: this.hub,
+      clients: new CallerClients(this, conn.connectionId),
+      groups: this.groups,
+      options: this.options,
+      log: this.logger,
+    });
+    this.invocations.set(conn, inv);
+    const hook = this.hub.onConnected;
+    if (!hook) {
+      queueMicrotask(() => conn.ready());
+    } else {
+      Promise.resolve()
+        .then(() => hook.call(this.hub.bind(inv.context)))
+        .then(
+          () => conn.ready(),
+          (e: unknown) => conn.close(`onConnected failed: ${e instanceof Error ? e.message : String(e)}`),
+        );
+    }
+    return inv;
+  }
+
+  disconnected(conn: ServerConnection, error: Error | undefined): void {
+    const inv = this.invocations.get(conn);
+    this.connections.delete(conn.connectionId);
+    const groups = this.memberships.get(conn);
+    if (groups) {
+      for (const g of groups) {
+        const members = this.groupMembers.get(g);
+        members?.delete(conn);
+        if (members && members.size === 0) this.groupMembers.delete(g);
+      }
+      this.memberships.delete(conn);
+    }
+    this.invocations.delete(conn);
+    const hook = this.hub.onDisconnected;
+    if (hook && inv) {
+      Promise.resolve()
+        .then(() => hook.call(this.hub.bind(inv.context as HubInvocationContext), error))
+        .catch((e: unknown) => this.logger('warn', `onDisconnected failed: ${e instanceof Error ? e.message : String(e)}`));
+    }
+  }
+
+  forget(conn: ServerConnection): void {
+    this.tombstones.set(conn.token, Date.now());
+  }
+
+  invocationsOf(conn: ServerConnection): Invocations | undefined {
+    return this.invocations.get(conn);
+  }
+
+  // ---- groups ----
+
+  private addToGroup(connectionId: string, group: string): void {
+    if (typeof group !== 'string') throw new TypeError('groups.add: group must be a string.');
+    const conn = this.connections.get(connectionId);
+    if (!conn) return;
+    let members = this.groupMembers.get(group);
+    if (!members) this.groupMembers.set(group, (members = new Set()));
+    members.add(conn);
+    let mine = this.memberships.get(conn);
+    if (!mine) this.memberships.set(conn, (mine = new Set()));
+    mine.add(group);
+  }
+
+  private removeFromGroup(connectionId: string, group: string): void {
+    const conn = this.connections.get(connectionId);
+    if (!conn) return;
+    const members = this.groupMembers.get(group);
+    if (members) {
+      members.delete(conn);
+      if (members.size === 0) this.groupMembers.delete(group);
+    }
+    this.memberships.get(conn)?.delete(group);
+  }
+
+  // ---- HubContext ----
+
+  connectionIds(): string[] {
+    return [...this.connections.keys()];
+  }
+
+  abort(connectionId: string, error?: string): void {
+    this.connections.get(connectionId)?.close(error, true);
+  }
+
+  // ---- timers ----
+
+  private tick(): void {
+    const now = Date.now();
+    for (const conn of this.byToken.values()) conn.tick(now);
+    for (const [token, at] of this.tombstones) {
+      if (now - at > 5000) {
+        this.tombstones.delete(token);
+        const c = this.byToken.get(token);
+        if (c && c.state === 'closed') this.byToken.delete(token);
+      }
+    }
+  }
+
+  /** Closes every connection (server shutdown). */
+  shutdown(): void {
+    clearInterval(this.timer);
+    for (const conn of [...this.byToken.values()]) conn.close('Server is shutting down.', true);
+    this.byToken.clear();
+    this.tombstones.clear();
+  }
+}

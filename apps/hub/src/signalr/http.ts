@@ -1,0 +1,281 @@
+// HTTP side of a hub endpoint: CORS, negotiate, Server-Sent Events and long polling GETs, the POST
+// send half, DELETE, and WebSocket upgrades. Status codes: 401 refused by authenticate, 404 unknown
+// connection id, 409 transport mismatch / id already in use / second concurrent poll, 413 body too large.
+import type { IncomingMessage, ServerResponse } from 'node:http';
+import type { Duplex } from 'node:stream';
+import type { WebSocketServer } from 'ws';
+import type { ServerConnection } from './connection';
+import type { HubEndpoint } from './endpoint';
+import { LongPollingTransport } from './transports/longpolling';
+import { ServerSentEventsTransport } from './transports/sse';
+import { WebSocketTransport } from './transports/websocket';
+
+const ALLOWED_HEADERS = 'Authorization, X-Requested-With, X-SignalR-User-Agent, Content-Type, X-SignalR-Connection-Token';
+
+const TRANSPORTS = [
+  { transport: 'WebSockets', transferFormats: ['Text', 'Binary'] },
+  { transport: 'ServerSentEvents', transferFormats: ['Text'] },
+  { transport: 'LongPolling', transferFormats: ['Text', 'Binary'] },
+];
+
+class HttpFailure extends Error {
+  constructor(
+    readonly status: number,
+    message: string,
+  ) {
+    super(message);
+  }
+}
+
+function text(res: ServerResponse, status: number, body: string): void {
+  res.statusCode = status;
+  res.setHeader('Content-Type', 'text/plain; charset=utf-8');
+  res.end(body);
+}
+
+/** CORS with credentials: the Origin is echoed, never '*'. */
+export function applyCors(req: IncomingMessage, res: ServerResponse): void {
+  const origin = req.headers.origin;
+  if (!origin) return;
+  res.setHeader('Access-Control-Allow-Origin', origin);
+  res.setHeader('Access-Control-Allow-Credentials', 'true');
+  res.setHeader('Vary', 'Origin');
+  if (req.method === 'OPTIONS') {
+    const asked = req.headers['access-control-request-headers'];
+    res.setHeader('Access-Control-Allow-Headers', asked ? `${ALLOWED_HEADERS}, ${asked}` : ALLOWED_HEADERS);
+    res.setHeader('Access-Control-Allow-Methods', 'GET, POST, DELETE, OPTIONS');
+    res.setHeader('Access-Control-Max-Age', '600');
+  }
+}
+
+export function bearerToken(req: IncomingMessage, query: URLSearchParams): string | undefined {
+  const h = req.headers.authorization;
+  if (h) {
+    const m = /^Bearer\s+(.+)$/i.exec(h.trim());
+    if (m) return m[1];
+  }
+  return query.get('access_token') ?? undefined;
+}
+
+async function authenticate(endpoint: HubEndpoint, req: IncomingMessage, query: URLSearchParams): Promise<unknown> {
+  const hook = endpoint.options.authenticate;
+  if (!hook) return undefined;
+  let user: unknown;
+  try {
+    user = await hook(bearerToken(req, query), req);
+  } catch (e) {
+    throw new HttpFailure(401, `Unauthorized: ${e instanceof Error ? e.message : String(e)}`);
+  }
+  if (user === false) throw new HttpFailure(401, 'Unauthorized: the access token was refused.');
+  return user;
+}
+
+function readBody(req: IncomingMessage, limit: number): Promise<Buffer> {
+  return new Promise((resolve, reject) => {
+    const chunks: Buffer[] = [];
+    let size = 0;
+    req.on('data', (c: Buffer) => {
+      size += c.length;
+      if (size > limit) {
+        reject(new HttpFailure(413, `Request body exceeds ${limit} bytes.`));
+        req.destroy();
+        return;
+      }
+      chunks.push(c);
+    });
+    req.on('end', () => resolve(chunks.length === 1 ? chunks[0] : Buffer.concat(chunks)));
+    req.on('error', reject);
+  });
+}
+
+function postLimit(endpoint: HubEndpoint): number {
+  return Math.max(1024 * 1024, endpoint.options.maximumReceiveMessageSize * 4);
+}
+
+export class HttpEndpoint {
+  constructor(
+    readonly endpoint: HubEndpoint,
+    private readonly wss: WebSocketServer,
+  ) {}
+
+  /** Handles a request under the hub path; `sub` is the rest of the path ('' or '/negotiate'). */
+  async handle(req: IncomingMessage, res: ServerResponse, sub: string, query: URLSearchParams): Promise<void> {
+    applyCors(req, res);
+    try {
+      if (req.method === 'OPTIONS') {
+        res.statusCode = 204;
+        res.end();
+        return;
+      }
+      if (sub === '/negotiate') {
+        if (req.method !== 'POST') throw new HttpFailure(405, 'negotiate expects POST.');
+        await this.negotiate(req, res, query);
+        return;
+      }
+      if (sub !== '' && sub !== '/') throw new HttpFailure(404, 'Not found.');
+      switch (req.method) {
+        case 'GET':
+          this.get(req, res, query);
+          return;
+        case 'POST':
+          await this.post(req, res, query);
+          return;
+        case 'DELETE':
+          this.delete(res, query);
+          return;
+        default:
+          throw new HttpFailure(405, `Method ${req.method} is not supported on a hub endpoint.`);
+      }
+    } catch (e) {
+      if (res.headersSent) {
+        res.destroy();
+        return;
+      }
+      if (e instanceof HttpFailure) text(res, e.status, e.message);
+      else {
+        this.endpoint.log('error', `HTTP ${req.method} ${req.url}: ${(e as Error).stack ?? String(e)}`);
+        text(res, 500, 'Internal server error.');
+      }
+    }
+  }
+
+  private async negotiate(req: IncomingMessage, res: ServerResponse, query: URLSearchParams): Promise<void> {
+    const raw = query.get('negotiateVersion');
+    const asked = raw === null ? 0 : Number(raw);
+    if (!Number.isInteger(asked) || asked < 0) {
+      throw new HttpFailure(400, `negotiateVersion must be a non-negative integer, got '${raw}'.`);
+    }
+    const negotiateVersion = Math.min(asked, 1);
+    const user = await authenticate(this.endpoint, req, query);
+    // Drain any body the client sent; negotiate reads only the query.
+    await readBody(req, 64 * 1024);
+    const statefulRequested = query.get('useStatefulReconnect') === 'true';
+    const conn = this.endpoint.create({ user, negotiateVersion, statefulRequested });
+    const body: Record<string, unknown> = { negotiateVersion, connectionId: conn.connectionId };
+    if (negotiateVersion >= 1) body.connectionToken = conn.token;
+    body.availableTransports = TRANSPORTS;
+    if (statefulRequested) body.useStatefulReconnect = true;
+    res.statusCode = 200;
+    res.setHeader('Content-Type', 'application/json; charset=utf-8');
+    res.setHeader('Cache-Control', 'no-cache');
+    res.end(JSON.stringify(body));
+  }
+
+  private find(query: URLSearchParams): ServerConnection {
+    const id = query.get('id');
+    if (!id) throw new HttpFailure(400, "Missing the 'id' query parameter (the connection token from negotiate).");
+    const conn = this.endpoint.byToken.get(id);
+    if (!conn) throw new HttpFailure(404, `No connection with id '${id}'.`);
+    return conn;
+  }
+
+  private get(req: IncomingMessage, res: ServerResponse, query: URLSearchParams): void {
+    const conn = this.find(query);
+    const wantsSse = (req.headers.accept ?? '').includes('text/event-stream');
+    if (wantsSse) {
+      if (conn.state !== 'negotiated') {
+        throw new HttpFailure(409, 'This connection already has a transport; Server-Sent Events cannot attach to it.');
+      }
+      conn.attach(new ServerSentEventsTransport(res, conn));
+      return;
+    }
+    const t = conn.transport;
+    if (t instanceof LongPollingTransport) {
+      t.handlePoll(req, res);
+      return;
+    }
+    if (t || conn.state !== 'negotiated') {
+      if (conn.state === 'closed') {
+        res.statusCode = 204;
+        res.end();
+        return;
+      }
+      throw new HttpFailure(409, `This connection uses ${t?.name ?? 'another transport'}; a long poll cannot attach to it.`);
+    }
+    // The first poll only establishes the transport and returns at once, empty.
+    const lp = new LongPollingTransport(conn, this.endpoint.options.longPollTimeoutMs);
+    conn.attach(lp);
+    res.statusCode = 200;
+    res.setHeader('Cache-Control', 'no-cache');
+    res.setHeader('Content-Length', '0');
+    res.end();
+    lp.lastPollEnded = Date.now();
+  }
+
+  private async post(req: IncomingMessage, res: ServerResponse, query: URLSearchParams): Promise<void> {
+    const conn = this.find(query);
+    const t = conn.transport;
+    if (conn.state === 'closed') throw new HttpFailure(404, 'The connection has ended.');
+    if (!t) throw new HttpFailure(409, 'The connection has no transport yet; open Server-Sent Events or a long poll first.');
+    if (t.name === 'WebSockets') throw new HttpFailure(409, 'This connection uses WebSockets; POST is for Server-Sent Events and long polling.');
+    const body = await readBody(req, postLimit(this.endpoint));
+    if (body.length > 0) conn.receive(body);
+    res.statusCode = 200;
+    res.setHeader('Content-Length', '0');
+    res.end();
+  }
+
+  private delete(res: ServerResponse, query: URLSearchParams): void {
+    const conn = this.find(query);
+    if (conn.transport?.name === 'WebSockets') {
+      throw new HttpFailure(409, 'This connection uses WebSockets; close the socket instead.');
+    }
+    conn.close(undefined, false);
+    text(res, 202, '');
+  }
+
+  // ---- WebSockets ----
+
+  async upgrade(req: IncomingMessage, socket: Duplex, head: Buffer, query: URLSearchParams): Promise<void> {
+    try {
+      const id = query.get('id');
+      let conn: ServerConnection;
+      let reconnect = false;
+      if (id === null) {
+        // skipNegotiation: the WebSocket is the whole connection; no connectionToken, no stateful reconnect.
+        const user = await authenticate(this.endpoint, req, query);
+        conn = this.endpoint.create({ user, negotiateVersion: 0, statefulRequested: false });
+      } else {
+        const found = this.endpoint.byToken.get(id);
+        if (!found || found.state === 'closed') throw new HttpFailure(404, `No connection with id '${id}'.`);
+        conn = found;
+        if (conn.state === 'negotiated') {
+          // first transport
+        } else if (conn.stateful && (conn.state === 'reconnecting' || conn.state === 'connected')) {
+          reconnect = true;
+        } else {
+          throw new HttpFailure(
+            409,
+            conn.transport && conn.transport.name !== 'WebSockets'
+              ? `This connection uses ${conn.transport.name}; a WebSocket cannot attach to it.`
+              : 'This connection id is already in use by a WebSocket.',
+          );
+        }
+      }
+      this.wss.handleUpgrade(req, socket, head, (ws) => {
+        const transport = new WebSocketTransport(ws);
+        if (conn.state === 'closed') {
+          ws.close(1000);
+          return;
+        }
+        transport.bind(conn);
+        if (reconnect) conn.reattach(transport);
+        else conn.attach(transport);
+      });
+    } catch (e) {
+      const status = e instanceof HttpFailure ? e.status : 500;
+      const message = e instanceof Error ? e.message : String(e);
+      rejectUpgrade(socket, status, message);
+    }
+  }
+}
+
+const REASONS: Record<number, string> = { 400: 'Bad Request', 401: 'Unauthorized', 404: 'Not Found', 409: 'Conflict', 500: 'Internal Server Error' };
+
+export function rejectUpgrade(socket: Duplex, status: number, message: string): void {
+  const body = Buffer.from(message, 'utf8');
+  socket.end(
+    `HTTP/1.1 ${status} ${REASONS[status] ?? 'Error'}\r\nContent-Type: text/plain; charset=utf-8\r\nContent-Length: ${body.length}\r\nConnection: close\r\n\r\n` +
+      message,
+  );
+}

@@ -1,0 +1,7 @@
+// The generic SignalR server library.
+export * from './types';
+export { Hub } from './hub';
+export { HubError } from './errors';
+export { SignalRServer, type SignalRServerOptions, type MiddlewareHost } from './signalr-server';
+export type { HubOptionsExtra, ResolvedHubOptions } from './options';
+export type { Logger } from './endpoint';

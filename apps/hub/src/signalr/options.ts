@@ -1,0 +1,72 @@
+// Defaults for HubOptions. Each is documented here because clients and tests depend on them.
+import type { HubOptions } from './types';
+
+export interface ResolvedHubOptions {
+  /** 32 KiB, as ASP.NET Core. An oversized message closes the connection with an error naming this limit. */
+  maximumReceiveMessageSize: number;
+  /** 1, as ASP.NET Core. Further invocations wait in order (they do not fail). */
+  maximumParallelInvocationsPerClient: number;
+  /** 15 s to complete the handshake after the transport opened. */
+  handshakeTimeoutMs: number;
+  /** A Ping goes out when nothing else was sent for this long (15 s). */
+  keepAliveIntervalMs: number;
+  /** The connection is closed when nothing arrived from the client for this long (30 s). */
+  clientTimeoutMs: number;
+  /**
+   * Per-connection outbound queue bound (4096). It counts messages without a coalesce key; distinct
+   * coalesce keys are bounded separately at 8x this value. A connection whose queue overflows is closed
+   * with an error naming the limit; coalescible messages never grow the queue for a key already queued.
+   */
+  maxQueuedMessages: number;
+  /**
+   * Stateful reconnect replay buffer (100 000 bytes, as the official clients). When it is full the
+   * oldest unacknowledged message is dropped; a later reconnect that would need it fails with an error.
+   */
+  statefulReconnectBufferSize: number;
+  /** How long a stateful-reconnect connection survives without a transport (30 s). */
+  disconnectGraceMs: number;
+  /**
+   * How long a long poll is held before it returns empty (90 s: below the official clients' 100 s
+   * request timeout). A long-polling connection with no poll outstanding for clientTimeoutMs is closed.
+   */
+  longPollTimeoutMs: number;
+  /** A negotiated connection that opens no transport within this time is dropped (30 s). */
+  connectTimeoutMs: number;
+  /** Timeout for client results (SingleClientProxy.invoke) when the call gives none (30 s). */
+  clientResultTimeoutMs: number;
+  authenticate: HubOptions['authenticate'];
+}
+
+export interface HubOptionsExtra {
+  connectTimeoutMs?: number;
+  clientResultTimeoutMs?: number;
+}
+
+function positive(name: string, value: number | undefined, fallback: number): number {
+  if (value === undefined) return fallback;
+  if (typeof value !== 'number' || !Number.isFinite(value) || value <= 0) {
+    throw new RangeError(`Hub option '${name}' must be a positive number, got ${String(value)}.`);
+  }
+  return value;
+}
+
+export function resolveOptions(o: HubOptions & HubOptionsExtra = {}): ResolvedHubOptions {
+  return {
+    maximumReceiveMessageSize: positive('maximumReceiveMessageSize', o.maximumReceiveMessageSize, 32 * 1024),
+    maximumParallelInvocationsPerClient: positive(
+      'maximumParallelInvocationsPerClient',
+      o.maximumParallelInvocationsPerClient,
+      1,
+    ),
+    handshakeTimeoutMs: positive('handshakeTimeoutMs', o.handshakeTimeoutMs, 15_000),
+    keepAliveIntervalMs: positive('keepAliveIntervalMs', o.keepAliveIntervalMs, 15_000),
+    clientTimeoutMs: positive('clientTimeoutMs', o.clientTimeoutMs, 30_000),
+    maxQueuedMessages: positive('maxQueuedMessages', o.maxQueuedMessages, 4096),
+    statefulReconnectBufferSize: positive('statefulReconnectBufferSize', o.statefulReconnectBufferSize, 100_000),
+    disconnectGraceMs: positive('disconnectGraceMs', o.disconnectGraceMs, 30_000),
+    longPollTimeoutMs: positive('longPollTimeoutMs', o.longPollTimeoutMs, 90_000),
+    connectTimeoutMs: positive('connectTimeoutMs', o.connectTimeoutMs, 30_000),
+    clientResultTimeoutMs: positive('clientResultTimeoutMs', o.clientResultTimeoutMs, 30_000),
+    authenticate: o.authenticate,
+  };
+}

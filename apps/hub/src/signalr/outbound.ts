@@ -1,0 +1,185 @@
+// Outbound messages and the bounded per-connection queue.
+//
+// An Outbound is created once per send, however many receivers it has, and caches its bytes per
+// hub protocol and transport framing: a broadcast is serialized once per protocol, never once per
+// receiver. The queue keeps per-connection order; coalescible messages replace their queued
+// predecessor in place so a slow receiver gets the newest value instead of a backlog.
+import type { HubMessage } from './messages';
+import { isSequenced } from './messages';
+import type { HubProtocolCodec } from './protocols/protocol';
+
+/** Wraps protocol bytes for a transport that needs its own framing (Server-Sent Events). */
+export interface Framer {
+  readonly key: string;
+  frame(protocolBytes: Buffer): Buffer;
+}
+
+export class Outbound {
+  readonly sequenced: boolean;
+  // The first framing is kept in fields; further ones (a broadcast to mixed clients) in a map.
+  private key0: string | undefined;
+  private bytes0: Buffer | undefined;
+  private more: Map<string, Buffer> | undefined;
+
+  constructor(
+    readonly message: HubMessage,
+    readonly coalesceKey?: string,
+  ) {
+    this.sequenced = isSequenced(message);
+  }
+
+  bytes(protocol: HubProtocolCodec, framer: Framer | undefined): Buffer {
+    const key = framer ? protocol.name + framer.key : protocol.name;
+    if (this.key0 === key) return this.bytes0!;
+    const cached = this.more?.get(key);
+    if (cached) return cached;
+    let out: Buffer;
+    if (framer) {
+      out = framer.frame(this.bytes(protocol, undefined));
+    } else {
+      out = protocol.write(this.message);
+    }
+    if (this.key0 === undefined) {
+      this.key0 = key;
+      this.bytes0 = out;
+    } else {
+      (this.more ??= new Map()).set(key, out);
+    }
+    return out;
+  }
+}
+
+export type EnqueueResult = 'ok' | 'overflow';
+
+/**
+ * FIFO of Outbounds for one connection. At most `maxPlain` non-coalescible messages and
+ * `maxKeys` distinct coalesce keys may wait; beyond that `push` reports overflow and the caller
+ * closes the connection (memory stays bounded).
+ */
+export class OutboundQueue {
+  private items: (Outbound | undefined)[] = [];
+  private head = 0;
+  /** Absolute index of items[0], so coalesce positions survive compaction. */
+  private base = 0;
+  private readonly keyed = new Map<string, number>();
+  /** Queued messages without a coalesce key. */
+  plain = 0;
+
+  constructor(
+    readonly maxPlain: number,
+    readonly maxKeys: number,
+  ) {}
+
+  get length(): number {
+    return this.items.length - this.head;
+  }
+
+  push(out: Outbound): EnqueueResult {
+    const key = out.coalesceKey;
+    if (key !== undefined) {
+      const at = this.keyed.get(key);
+      if (at !== undefined) {
+        this.items[at - this.base] = out;
+        return 'ok';
+      }
+      if (this.keyed.size >= this.maxKeys) return 'overflow';
+      this.keyed.set(key, this.base + this.items.length);
+    } else {
+      if (this.plain >= this.maxPlain) return 'overflow';
+      this.plain++;
+    }
+    this.items.push(out);
+    return 'ok';
+  }
+
+  /** The next message, left in place. */
+  peek(): Outbound | undefined {
+    return this.head < this.items.length ? this.items[this.head] : undefined;
+  }
+
+  shift(): Outbound | undefined {
+    if (this.head >= this.items.length) return undefined;
+    const out = this.items[this.head]!;
+    this.items[this.head] = undefined;
+    const key = out.coalesceKey;
+    if (key !== undefined) {
+      if (this.keyed.get(key) === this.base + this.head) this.keyed.delete(key);
+    } else {
+      this.plain--;
+    }
+    this.head++;
+    if (this.head === this.items.length) {
+      this.base += this.head;
+      this.items = [];
+      this.head = 0;
+    } else if (this.head >= 1024 && this.head * 2 >= this.items.length) {
+      this.items = this.items.slice(this.head);
+      this.base += this.head;
+      this.head = 0;
+    }
+    return out;
+  }
+
+  clear(): void {
+    this.base += this.items.length;
+    this.items = [];
+    this.head = 0;
+    this.keyed.clear();
+    this.plain = 0;
+  }
+}
+
+/** Bytes sent under stateful reconnect and not yet acknowledged, for replay on a new transport. */
+export class ReplayBuffer {
+  private entries: { seq: number; bytes: Buffer }[] = [];
+  private size = 0;
+  /** Sequence id of the last message sent (ids start at 1, as the clients count). */
+  lastSent = 0;
+  private acked = 0;
+  /** Highest id dropped unacknowledged because the buffer was full. */
+  private evicted = 0;
+
+  constructor(private readonly limit: number) {}
+
+  push(bytes: Buffer): void {
+    const seq = ++this.lastSent;
+    this.entries.push({ seq, bytes });
+    this.size += bytes.length;
+    // Evict the oldest rather than stalling the sender; a reconnect that would need an evicted
+    // message fails loudly instead of losing it silently.
+    while (this.size > this.limit && this.entries.length > 1) {
+      const dropped = this.entries.shift()!;
+      this.size -= dropped.bytes.length;
+      this.evicted = dropped.seq;
+    }
+  }
+
+  ack(sequenceId: number): void {
+    if (sequenceId <= this.acked) return;
+    this.acked = Math.min(sequenceId, this.lastSent);
+    let n = 0;
+    while (n < this.entries.length && this.entries[n].seq <= this.acked) {
+      this.size -= this.entries[n].bytes.length;
+      n++;
+    }
+    if (n > 0) this.entries.splice(0, n);
+  }
+
+  /** False when messages the client has not acknowledged were evicted. */
+  canReplay(): boolean {
+    return this.evicted <= this.acked;
+  }
+
+  /** The id the Sequence message announces: the first replayed message, or the next new one. */
+  firstSequenceId(): number {
+    return this.entries.length > 0 ? this.entries[0].seq : this.lastSent + 1;
+  }
+
+  pending(): readonly { seq: number; bytes: Buffer }[] {
+    return this.entries;
+  }
+
+  get bytes(): number {
+    return this.size;
+  }
+}

@@ -1,0 +1,61 @@
+// A hub protocol turns bytes into HubMessages and back. One instance serves every connection;
+// readers hold the per-connection framing state.
+import type { HubMessage } from '../messages';
+import { ProtocolError } from '../errors';
+
+export type TransferFormat = 'Text' | 'Binary';
+
+export interface MessageReader {
+  /** Parses every complete message in `chunk` (plus bytes left from earlier chunks). Throws ProtocolError. */
+  feed(chunk: Buffer, onMessage: (message: HubMessage) => void): void;
+}
+
+export interface HubProtocolCodec {
+  readonly name: string;
+  readonly transferFormat: TransferFormat;
+  /** Highest hub protocol version spoken; handshakes asking for more are refused. */
+  readonly maxVersion: number;
+  createReader(maxMessageSize: number): MessageReader;
+  /** The framed bytes of one message (separator or length prefix included). */
+  write(message: HubMessage): Buffer;
+}
+
+// Field checks shared by the protocols; errors name the field and what was expected.
+export function expectString(value: unknown, field: string, messageName: string): string {
+  if (typeof value !== 'string') {
+    throw new ProtocolError(`Invalid ${messageName} message: '${field}' must be a string, got ${describe(value)}.`);
+  }
+  return value;
+}
+
+export function expectOptionalString(value: unknown, field: string, messageName: string): string | undefined {
+  if (value === undefined || value === null) return undefined;
+  return expectString(value, field, messageName);
+}
+
+export function expectArray(value: unknown, field: string, messageName: string): unknown[] {
+  if (!Array.isArray(value)) {
+    throw new ProtocolError(`Invalid ${messageName} message: '${field}' must be an array, got ${describe(value)}.`);
+  }
+  return value;
+}
+
+export function expectStreamIds(value: unknown, messageName: string): string[] | undefined {
+  if (value === undefined || value === null) return undefined;
+  const ids = expectArray(value, 'streamIds', messageName);
+  for (const id of ids) expectString(id, 'streamIds[]', messageName);
+  return ids.length === 0 ? undefined : (ids as string[]);
+}
+
+export function expectInteger(value: unknown, field: string, messageName: string): number {
+  if (typeof value !== 'number' || !Number.isInteger(value)) {
+    throw new ProtocolError(`Invalid ${messageName} message: '${field}' must be an integer, got ${describe(value)}.`);
+  }
+  return value;
+}
+
+export function describe(value: unknown): string {
+  if (value === null) return 'null';
+  if (Array.isArray(value)) return 'an array';
+  return typeof value;
+}

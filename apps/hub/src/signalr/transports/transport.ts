@@ -1,0 +1,37 @@
+// What a connection needs from a transport. Transports know sockets and HTTP; connections know
+// the hub protocol.
+import type { Framer } from '../outbound';
+import type { TransferFormat } from '../protocols/protocol';
+
+export type TransportName = 'WebSockets' | 'ServerSentEvents' | 'LongPolling';
+
+export interface Transport {
+  readonly name: TransportName;
+  /** Transfer formats the transport can carry. */
+  readonly formats: readonly TransferFormat[];
+  /** Long polling keeps itself alive: no pings, no client timeout (its own idle check instead). */
+  readonly inherentKeepAlive: boolean;
+  /** Extra framing around protocol bytes, if the transport needs it. */
+  readonly framer: Framer | undefined;
+  /** True when the transport takes more data now without growing its own buffers past a high-water mark. */
+  canWrite(): boolean;
+  /** Writes framed bytes; `binary` selects the WebSocket frame type. */
+  write(bytes: Buffer, binary: boolean): void;
+  /** End of a batch of writes (long polling answers the held poll here). */
+  flush(): void;
+  /** Ends the transport after what was written. */
+  close(): void;
+  /** Long polling: when the last poll ended, or undefined while a poll is held. */
+  idleSince?(): number | undefined;
+  /** Drops the transport at once, without a clean close (used to replace a stale stateful socket). */
+  terminate(): void;
+}
+
+/** Callbacks a transport makes into its connection. */
+export interface TransportSink {
+  receive(chunk: Buffer): void;
+  /** The transport can take data again after canWrite() returned false. */
+  writable(): void;
+  /** The transport ended. `clean` is false for a dropped socket (stateful reconnect may follow). */
+  transportClosed(transport: Transport, clean: boolean): void;
+}

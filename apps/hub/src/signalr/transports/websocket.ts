@@ -1,0 +1,73 @@
+// WebSockets transport. JSON goes in text frames and MessagePack in binary frames; incoming frames
+// of either type are accepted (some clients send JSON in binary frames). The ws send callback tells
+// us when buffered bytes drain, so a slow socket stops taking data and its connection queues instead.
+import WebSocket from 'ws';
+import type { Transport, TransportSink } from './transport';
+
+/** Past this many bytes buffered in the socket, the connection keeps messages in its own queue. */
+const HIGH_WATER_MARK = 256 * 1024;
+const TEXT = { binary: false };
+const BINARY = { binary: true };
+
+export class WebSocketTransport implements Transport {
+  readonly name = 'WebSockets' as const;
+  readonly formats = ['Text', 'Binary'] as const;
+  readonly inherentKeepAlive = false;
+  readonly framer = undefined;
+  private blocked = false;
+  private sink: TransportSink | undefined;
+
+  constructor(private readonly ws: WebSocket) {}
+
+  /** Starts delivering socket events to the connection. */
+  bind(sink: TransportSink): void {
+    this.sink = sink;
+    this.ws.on('message', (data: Buffer | ArrayBuffer | Buffer[]) => {
+      sink.receive(Array.isArray(data) ? Buffer.concat(data) : Buffer.isBuffer(data) ? data : Buffer.from(data));
+    });
+    this.ws.on('close', (code: number) => {
+      // 1006: the socket dropped without a close frame; a stateful client will come back.
+      sink.transportClosed(this, code !== 1006);
+    });
+    this.ws.on('error', () => {
+      // 'close' follows; nothing to add.
+    });
+  }
+
+  canWrite(): boolean {
+    if (this.ws.readyState !== WebSocket.OPEN) return false;
+    if (this.ws.bufferedAmount < HIGH_WATER_MARK) return true;
+    this.blocked = true;
+    return false;
+  }
+
+  write(bytes: Buffer, binary: boolean): void {
+    if (this.ws.readyState !== WebSocket.OPEN) return;
+    this.ws.send(bytes, binary ? BINARY : TEXT, this.sent);
+  }
+
+  private readonly sent = (): void => {
+    if (this.blocked && this.ws.bufferedAmount < HIGH_WATER_MARK) {
+      this.blocked = false;
+      this.sink?.writable();
+    }
+  };
+
+  flush(): void {}
+
+  close(): void {
+    if (this.ws.readyState === WebSocket.OPEN || this.ws.readyState === WebSocket.CONNECTING) this.ws.close(1000);
+  }
+
+  terminate(): void {
+    this.ws.removeAllListeners('close');
+    this.ws.removeAllListeners('message');
+    this.ws.on('error', () => undefined);
+    this.ws.terminate();
+  }
+
+  /** For tests and diagnostics: drops the socket as a network failure would. */
+  get socket(): WebSocket {
+    return this.ws;
+  }
+}
