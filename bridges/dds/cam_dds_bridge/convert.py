@@ -1,0 +1,207 @@
+"""Protocol messages (JSON-shaped dicts) to IdlStructs and back.
+
+Both directions are a walk over the same member names (types.py mirrors the JSON messages). An
+optional member that is absent in JSON is None in DDS and the other way round. Checks here are the
+ones a DDS sample can fail that JSON cannot (NaN, a kind with the members of another kind, a value
+outside the protocol's literals); ranges, identifier syntax and the rest are validated by the hub,
+like for any other client. Every error names the topic, the field path and the problem, in the
+hub's style: ``AgentState: position.2: must be a finite number``.
+"""
+
+import math
+from typing import Any
+
+from cyclonedds.idl import IdlStruct
+
+from .shapes import Member, Shape, members
+from .types import TOPIC_TYPES
+
+Json = dict[str, Any]
+
+
+class ConversionError(ValueError):
+    """A message or sample that does not fit its topic; the text names topic, field and problem."""
+
+
+# The protocol's literal values for the members that DDS carries as strings.
+LITERALS: dict[tuple[str, str], frozenset[str]] = {
+    ("cam::AgentState", "mode"): frozenset(
+        ["landed", "takeoff", "hold", "waypoint", "velocity", "attitude", "land", "convoy"]
+    ),
+    ("cam::AgentAnnouncement", "type"): frozenset(["vtol", "quadrotor"]),
+    ("cam::AgentAnnouncement", "ownerKind"): frozenset(["tab", "worker", "service", "bridge", "external"]),
+    ("cam::OwnershipChanged", "ownerKind"): frozenset(["tab", "worker", "service", "bridge", "external"]),
+    ("cam::OwnershipChanged", "reason"): frozenset(["owner-left", "reclaimed", "worker-left", "assigned"]),
+    ("cam::AgentRemoved", "reason"): frozenset(["removed", "operator", "owner-left"]),
+    ("cam::SarOperation", "status"): frozenset(["announced", "active", "ended"]),
+    ("cam::ConvoyPlan", "status"): frozenset(["forming", "enroute", "rerouted", "arrived", "disbanded"]),
+    ("cam::Command", "kind"): frozenset(["hold", "takeoff", "land", "waypoints", "velocity", "attitude", "convoy"]),
+    ("cam::GeoArea", "kind"): frozenset(["circle", "polygon"]),
+}
+
+# Variant structs: for each kind, the members it may set (beyond `kind`) and those it must set.
+VARIANTS: dict[str, dict[str, tuple[frozenset[str], frozenset[str]]]] = {
+    "cam::Command": {
+        "hold": (frozenset(["position"]), frozenset()),
+        "takeoff": (frozenset(["altitude"]), frozenset(["altitude"])),
+        "land": (frozenset(), frozenset()),
+        "waypoints": (frozenset(["waypoints", "tolerance", "speed", "loop"]), frozenset(["waypoints"])),
+        "velocity": (frozenset(["velocity"]), frozenset(["velocity"])),
+        "attitude": (frozenset(["attitude", "climbRate"]), frozenset(["attitude"])),
+        "convoy": (frozenset(["convoyId"]), frozenset(["convoyId"])),
+    },
+    "cam::GeoArea": {
+        "circle": (frozenset(["center", "radius"]), frozenset(["center", "radius"])),
+        "polygon": (frozenset(["points"]), frozenset(["points"])),
+    },
+}
+
+# Defaults the protocol applies when a member is absent (zod .default()).
+DEFAULTS: dict[tuple[str, str], Any] = {
+    ("cam::NoFlyZone", "floor"): 0.0,
+    ("cam::NoFlyZone", "ceiling"): 1000.0,
+}
+
+
+def _fail(topic: str, path: list[str], problem: str) -> ConversionError:
+    where = ".".join(path) if path else "(message)"
+    return ConversionError(f"{topic}: {where}: {problem}")
+
+
+def _typename(cls: type) -> str:
+    return cls.__idl_typename__  # type: ignore[attr-defined]
+
+
+def _check_variant(topic: str, path: list[str], cls: type, present: set[str], kind: Any) -> None:
+    variants = VARIANTS.get(_typename(cls))
+    if variants is None or kind not in variants:
+        return
+    allowed, required = variants[kind]
+    for name in sorted(present - allowed - {"kind"}):
+        raise _fail(topic, path + [name], f"not a member of kind '{kind}'")
+    for name in sorted(required - present):
+        raise _fail(topic, path + [name], f"required for kind '{kind}'")
+
+
+def _check_literal(topic: str, path: list[str], cls: type, name: str, value: Any) -> None:
+    allowed = LITERALS.get((_typename(cls), name))
+    if allowed is not None and value not in allowed:
+        raise _fail(topic, path, f"must be one of {', '.join(sorted(allowed))}")
+
+
+# ---- JSON -> IdlStruct ----------------------------------------------------------------------
+
+
+def to_struct(topic: str, message: Any) -> IdlStruct:
+    """Converts a protocol message of `topic` to its IdlStruct; raises ConversionError."""
+    cls = TOPIC_TYPES.get(topic)
+    if cls is None:
+        raise ConversionError(f"{topic}: no DDS type for this topic")
+    return _struct_from_json(topic, [], cls, message)
+
+
+def _struct_from_json(topic: str, path: list[str], cls: type, value: Any) -> IdlStruct:
+    if not isinstance(value, dict):
+        raise _fail(topic, path, "must be an object")
+    name_of = _typename(cls)
+    kwargs: dict[str, Any] = {}
+    present = {k for k, v in value.items() if v is not None}
+    for member in members(cls):
+        raw = value.get(member.name)
+        if raw is None:
+            default = DEFAULTS.get((name_of, member.name))
+            if default is not None:
+                raw = default
+            elif member.optional:
+                kwargs[member.name] = None
+                continue
+            else:
+                raise _fail(topic, path + [member.name], "required")
+        kwargs[member.name] = _from_json(topic, path + [member.name], member.shape, raw)
+        if member.shape.kind == "str":
+            _check_literal(topic, path + [member.name], cls, member.name, raw)
+    _check_variant(topic, path, cls, present, value.get("kind"))
+    return cls(**kwargs)
+
+
+def _from_json(topic: str, path: list[str], shape: Shape, value: Any) -> Any:
+    kind = shape.kind
+    if kind == "struct":
+        assert shape.struct is not None
+        return _struct_from_json(topic, path, shape.struct, value)
+    if kind == "float":
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise _fail(topic, path, "must be a finite number")
+        return float(value)
+    if kind == "int":
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value):
+            raise _fail(topic, path, "must be an integer")
+        ivalue = int(value)
+        if shape.idl_name.startswith("uint") and ivalue < 0:
+            raise _fail(topic, path, "must be non-negative")
+        if shape.idl_name.endswith("32") and abs(ivalue) >= 2**32:
+            raise _fail(topic, path, "does not fit in 32 bits")
+        return ivalue
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise _fail(topic, path, "must be a boolean")
+        return value
+    if kind == "str":
+        if not isinstance(value, str):
+            raise _fail(topic, path, "must be a string")
+        if shape.length is not None and len(value.encode()) > shape.length:
+            raise _fail(topic, path, f"longer than {shape.length} bytes")
+        return value
+    if kind in ("array", "sequence"):
+        if not isinstance(value, (list, tuple)):
+            raise _fail(topic, path, "must be an array")
+        if kind == "array" and len(value) != shape.length:
+            raise _fail(topic, path, f"must have exactly {shape.length} items")
+        if kind == "sequence" and shape.length is not None and len(value) > shape.length:
+            raise _fail(topic, path, f"must have at most {shape.length} items")
+        assert shape.element is not None
+        return [_from_json(topic, path + [str(i)], shape.element, item) for i, item in enumerate(value)]
+    raise _fail(topic, path, f"unsupported shape {kind}")
+
+
+# ---- IdlStruct -> JSON ----------------------------------------------------------------------
+
+
+def to_message(topic: str, sample: IdlStruct) -> Json:
+    """Converts a DDS sample of `topic` to a protocol message; raises ConversionError."""
+    cls = TOPIC_TYPES.get(topic)
+    if cls is None:
+        raise ConversionError(f"{topic}: no DDS type for this topic")
+    if not isinstance(sample, cls):
+        raise ConversionError(f"{topic}: (message): expected a {cls.__name__} sample")
+    return _struct_to_json(topic, [], sample)
+
+
+def _struct_to_json(topic: str, path: list[str], sample: IdlStruct) -> Json:
+    cls = type(sample)
+    out: Json = {}
+    for member in members(cls):
+        value = getattr(sample, member.name)
+        if value is None:
+            if member.optional:
+                continue
+            raise _fail(topic, path + [member.name], "required")
+        out[member.name] = _to_json(topic, path + [member.name], member, member.shape, value)
+        if member.shape.kind == "str":
+            _check_literal(topic, path + [member.name], cls, member.name, value)
+    _check_variant(topic, path, cls, set(out), out.get("kind"))
+    return out
+
+
+def _to_json(topic: str, path: list[str], member: Member, shape: Shape, value: Any) -> Any:
+    kind = shape.kind
+    if kind == "struct":
+        return _struct_to_json(topic, path, value)
+    if kind == "float":
+        if not math.isfinite(value):
+            raise _fail(topic, path, "must be a finite number")
+        return float(value)
+    if kind in ("array", "sequence"):
+        assert shape.element is not None
+        return [_to_json(topic, path + [str(i)], member, shape.element, item) for i, item in enumerate(value)]
+    return value
