@@ -69,6 +69,11 @@ export class Invocations {
     };
   }
 
+  /** Server-to-client streams still running (diagnostics and tests). */
+  get activeStreams(): number {
+    return this.serverStreams.size;
+  }
+
   handle(m: HubMessage): void {
     switch (m.type) {
       case 1:
