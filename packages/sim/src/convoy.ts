@@ -1,0 +1,175 @@
+import type { ConvoyParams } from '@cam/protocol';
+import { phi } from './phi';
+
+// The N-convoy model, for one agent i:
+//
+//   x_i' = v_i
+//   v_i' = beta * sum_j zeta_ij * phi(|x_i - x_j|) * (v_j - v_i) + l_i
+//
+// zeta_ij is the connection graph: members of the same convoy are connected with weight 1 / n_i
+// (n_i = members within sigma of i, so the consensus gain does not grow with the crowd); the leader
+// is connected to nobody (zeta_Lj = 0): it follows the route and the others follow it.
+// l_i = attraction + repulsion + leadership:
+//   spacing:    phi-weighted horizontal spring to each neighbour towards the desired `spacing`
+//   repulsion:  kRepulsion * (R / r - 1) + kClosing * closing speed, inside R = repulsionRange *
+//               minSeparation, every neighbour counted (not averaged) so a crowd cannot push through
+//   leadership: leader: kLeader * (v_route - v_i); follower: kFollow * (v_L - v_i), a pull to the
+//               leader's altitude and, beyond the cohesion radius, towards the leader's position.
+//
+// Arrays are flat [x0, y0, z0, x1, ...]; the function allocates nothing.
+
+/** Defaults for a convoy of 2 to 20 VTOL air taxis (metres, 1/s). */
+export const DEFAULT_CONVOY_PARAMS: Readonly<ConvoyParams> = Object.freeze({
+  beta: 1,
+  sigma: 250,
+  spacing: 80,
+  minSeparation: 30,
+});
+
+/** Gains of the leadership, attraction and repulsion terms of l_i. */
+export interface ConvoyGains {
+  /** Leader: pull towards the route velocity, 1/s. */
+  kLeader: number;
+  /** Follower: pull towards the leader's velocity, 1/s. */
+  kFollow: number;
+  /** Spacing spring, 1/s^2. */
+  kSpacing: number;
+  /** Follower: pull towards the leader's altitude, 1/s^2. */
+  kAltitude: number;
+  /** Follower: pull towards the leader's position beyond the cohesion radius, 1/s^2. */
+  kCohesion: number;
+  /** Repulsion scale, m/s^2. */
+  kRepulsion: number;
+  /** Repulsion acts within repulsionRange * minSeparation. */
+  repulsionRange: number;
+  /** Extra repulsion per m/s of closing speed inside that range, 1/s. */
+  kClosing: number;
+}
+
+export const DEFAULT_CONVOY_GAINS: Readonly<ConvoyGains> = Object.freeze({
+  kLeader: 0.6,
+  kFollow: 0.4,
+  kSpacing: 0.04,
+  kAltitude: 0.05,
+  kCohesion: 0.02,
+  kRepulsion: 3,
+  repulsionRange: 3,
+  kClosing: 0.5,
+});
+
+/**
+ * Role of an agent in its convoy. FollowerBlind: knows nothing of its leader (out of reach), so
+ * consensus, spacing and repulsion only. Follower: `ref` holds the leader's [x, y, z, vx, vy, vz].
+ * Leader: `ref[3..5]` holds the route velocity.
+ */
+export const ConvoyRole = { FollowerBlind: 0, Follower: 1, Leader: 2 } as const;
+export type ConvoyRole = (typeof ConvoyRole)[keyof typeof ConvoyRole];
+
+/** Radius within which followers gather without being pulled to the leader, metres. */
+export function cohesionRadius(params: Readonly<ConvoyParams>, members: number): number {
+  return params.spacing * Math.sqrt(Math.max(1, members));
+}
+
+/**
+ * Acceleration of agent i from the N-convoy model, written to out[o..o+2].
+ * `candidates[0..count)` are indices that may lie within sigma (a spatial-hash query, or everyone);
+ * i itself may be among them.
+ */
+export function convoyAcceleration(
+  i: number,
+  pos: Float64Array,
+  vel: Float64Array,
+  candidates: Int32Array,
+  count: number,
+  params: Readonly<ConvoyParams>,
+  gains: Readonly<ConvoyGains>,
+  role: ConvoyRole,
+  ref: Float64Array,
+  cohesion: number,
+  out: Float64Array,
+  o: number,
+): void {
+  const { beta, sigma, spacing, minSeparation } = params;
+  const sigma2 = sigma * sigma;
+  const repRange = gains.repulsionRange * minSeparation;
+  const xi = pos[3 * i];
+  const yi = pos[3 * i + 1];
+  const zi = pos[3 * i + 2];
+  const vxi = vel[3 * i];
+  const vyi = vel[3 * i + 1];
+  const vzi = vel[3 * i + 2];
+  let cx = 0;
+  let cy = 0;
+  let cz = 0;
+  let sx = 0;
+  let sy = 0;
+  let rx = 0;
+  let ry = 0;
+  let rz = 0;
+  let n = 0;
+  for (let c = 0; c < count; c++) {
+    const j = candidates[c];
+    if (j === i) continue;
+    const dx = pos[3 * j] - xi;
+    const dy = pos[3 * j + 1] - yi;
+    const dz = pos[3 * j + 2] - zi;
+    const r2 = dx * dx + dy * dy + dz * dz;
+    if (r2 >= sigma2) continue;
+    const r = Math.sqrt(r2);
+    const w = phi(r, sigma);
+    n++;
+    cx += w * (vel[3 * j] - vxi);
+    cy += w * (vel[3 * j + 1] - vyi);
+    cz += w * (vel[3 * j + 2] - vzi);
+    const rh = Math.sqrt(dx * dx + dy * dy);
+    if (rh > 1e-9) {
+      const k = (w * (rh - spacing)) / rh;
+      sx += k * dx;
+      sy += k * dy;
+    }
+    if (r < repRange) {
+      if (r > 1e-6) {
+        // Push apart, harder when closing in: (repRange / r - 1) plus the closing speed.
+        const closing = -((vel[3 * j] - vxi) * dx + (vel[3 * j + 1] - vyi) * dy + (vel[3 * j + 2] - vzi) * dz) / r;
+        const k = (gains.kRepulsion * (repRange / r - 1) + (closing > 0 ? gains.kClosing * closing : 0)) / r;
+        rx -= k * dx;
+        ry -= k * dy;
+        rz -= k * dz;
+      } else {
+        // Coincident: separate deterministically by index.
+        rx += i < j ? -gains.kRepulsion : gains.kRepulsion;
+      }
+    }
+  }
+  let ax = rx;
+  let ay = ry;
+  let az = rz;
+  if (role === ConvoyRole.Leader) {
+    ax += gains.kLeader * (ref[3] - vxi);
+    ay += gains.kLeader * (ref[4] - vyi);
+    az += gains.kLeader * (ref[5] - vzi);
+  } else {
+    if (n > 0) {
+      const zeta = 1 / n;
+      ax += beta * zeta * cx + gains.kSpacing * zeta * sx;
+      ay += beta * zeta * cy + gains.kSpacing * zeta * sy;
+      az += beta * zeta * cz;
+    }
+    if (role === ConvoyRole.Follower) {
+      ax += gains.kFollow * (ref[3] - vxi);
+      ay += gains.kFollow * (ref[4] - vyi);
+      az += gains.kFollow * (ref[5] - vzi) + gains.kAltitude * (ref[2] - zi);
+      const dx = ref[0] - xi;
+      const dy = ref[1] - yi;
+      const d = Math.sqrt(dx * dx + dy * dy);
+      if (d > cohesion) {
+        const k = (gains.kCohesion * (d - cohesion)) / d;
+        ax += k * dx;
+        ay += k * dy;
+      }
+    }
+  }
+  out[o] = ax;
+  out[o + 1] = ay;
+  out[o + 2] = az;
+}

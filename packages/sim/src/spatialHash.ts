@@ -1,0 +1,102 @@
+// A uniform-grid spatial hash over points in a flat Float64Array [x0, y0, z0, x1, ...]. Rebuilt each
+// step by counting sort (no per-point allocation); a query lists the points of the 27 cells around a
+// position, a superset of the points within one cell size. With cell size = sigma, neighbour search
+// costs O(k) per agent instead of O(N).
+
+export class SpatialHash {
+  readonly cellSize: number;
+  private inv: number;
+  private mask = 0;
+  private starts = new Int32Array(0);
+  private items = new Int32Array(0);
+  private cellOf = new Int32Array(0);
+  private seen = new Int32Array(27);
+  private count = 0;
+
+  constructor(cellSize: number) {
+    if (!(cellSize > 0) || !Number.isFinite(cellSize)) {
+      throw new Error(`SpatialHash: cellSize must be a positive finite number, got ${cellSize}`);
+    }
+    this.cellSize = cellSize;
+    this.inv = 1 / cellSize;
+  }
+
+  private bucket(cx: number, cy: number, cz: number): number {
+    return (Math.imul(cx, 73856093) ^ Math.imul(cy, 19349663) ^ Math.imul(cz, 83492791)) & this.mask;
+  }
+
+  /** Indexes the first `count` points of `positions` (3 numbers per point). */
+  build(positions: Float64Array, count: number): void {
+    if (this.items.length < count) {
+      const cap = Math.max(16, count + (count >> 1));
+      this.items = new Int32Array(cap);
+      this.cellOf = new Int32Array(cap);
+    }
+    let buckets = 16;
+    while (buckets < 2 * count) buckets <<= 1;
+    if (this.starts.length !== buckets + 1) this.starts = new Int32Array(buckets + 1);
+    else this.starts.fill(0);
+    this.mask = buckets - 1;
+    this.count = count;
+    const inv = this.inv;
+    const starts = this.starts;
+    const cellOf = this.cellOf;
+    for (let i = 0; i < count; i++) {
+      const b = this.bucket(
+        Math.floor(positions[3 * i] * inv),
+        Math.floor(positions[3 * i + 1] * inv),
+        Math.floor(positions[3 * i + 2] * inv),
+      );
+      cellOf[i] = b;
+      starts[b + 1]++;
+    }
+    for (let b = 0; b < buckets; b++) starts[b + 1] += starts[b];
+    // Place backwards: each bucket's end cursor moves down to its start, keeping ascending order
+    // inside a bucket. Afterwards starts[b + 1] holds bucket b's start; shift down by one slot.
+    const items = this.items;
+    for (let i = count - 1; i >= 0; i--) items[--starts[cellOf[i] + 1]] = i;
+    for (let b = 0; b < buckets; b++) starts[b] = starts[b + 1];
+    starts[buckets] = count;
+  }
+
+  /** Number of indexed points. */
+  get size(): number {
+    return this.count;
+  }
+
+  /**
+   * Writes into `out` the indices of the points in the 27 cells around (x, y, z) and returns how many.
+   * `out` must hold at least `size` entries. Includes the point itself if it is indexed.
+   */
+  query(x: number, y: number, z: number, out: Int32Array): number {
+    const inv = this.inv;
+    const cx = Math.floor(x * inv);
+    const cy = Math.floor(y * inv);
+    const cz = Math.floor(z * inv);
+    const starts = this.starts;
+    const items = this.items;
+    const seen = this.seen;
+    let nSeen = 0;
+    let n = 0;
+    for (let dx = -1; dx <= 1; dx++) {
+      for (let dy = -1; dy <= 1; dy++) {
+        for (let dz = -1; dz <= 1; dz++) {
+          const b = this.bucket(cx + dx, cy + dy, cz + dz);
+          // Different cells can share a bucket: visit each bucket once so no point is listed twice.
+          let dup = false;
+          for (let s = 0; s < nSeen; s++) {
+            if (seen[s] === b) {
+              dup = true;
+              break;
+            }
+          }
+          if (dup) continue;
+          seen[nSeen++] = b;
+          const end = starts[b + 1];
+          for (let j = starts[b]; j < end; j++) out[n++] = items[j];
+        }
+      }
+    }
+    return n;
+  }
+}
