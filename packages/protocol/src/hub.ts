@@ -48,7 +48,7 @@ export const Welcome = z.object({
   connectionId: z.string().describe('SignalR connection id of this connection'),
   world: WorldDescription,
   hubTime: HubTime,
-}).meta({ id: 'Welcome', description: 'the answer to Hello' });
+}).meta({ id: 'Welcome', description: 'what the hub tells a client that said Hello: its protocol version, the connection id, the world and the hub clock' });
 export type Welcome = z.infer<typeof Welcome>;
 
 export const Subscription = z.object({

@@ -1,0 +1,134 @@
+import { z } from 'zod';
+import { HUB_METHODS, HubTime, TOPICS, Welcome, WorldSnapshot } from '../src/index';
+import type { HubMethodName, TopicName } from '../src/index';
+
+// What the generator exports and documents: every topic, every hub method with its argument and result,
+// and, for the docs, who publishes and who receives each topic.
+
+/** The answer to Announce. Defined here because the protocol package types it inline. */
+export const AnnounceResult = z.object({
+  epoch: z.number().int().nonnegative().describe('ownership epoch the hub assigned; send it in your states'),
+});
+
+/**
+ * io 'input' describes what a sender may send: fields with a default (NoFlyZone floor/ceiling) are optional
+ * and unknown fields are ignored. io 'output' describes what the hub sends back after parsing: defaults are
+ * filled in, so those fields are always present, and nothing else is.
+ */
+export type SchemaIo = 'input' | 'output';
+
+export interface SchemaEntry {
+  name: string;
+  schema: z.ZodType;
+  io: SchemaIo;
+  /** Why this schema exists, one line, for index.json and the docs. */
+  role: string;
+}
+
+export interface TopicInfo {
+  name: TopicName;
+  publishedBy: string;
+  receivedBy: string;
+  /** Extra delivery rules worth knowing. */
+  notes: string[];
+}
+
+export interface MethodInfo {
+  name: HubMethodName;
+  /** Schema name of the single argument, or null for methods without one. */
+  argument: string | null;
+  /** Schema name of the result, or null when the method answers with no value (a void completion). */
+  result: string | null;
+  summary: string;
+}
+
+export const TOPIC_INFO: TopicInfo[] = [
+  {
+    name: 'AgentAnnouncement',
+    publishedBy: 'the owner of a new agent (tab, worker, service, external program), by calling `Announce`',
+    receivedBy: 'subscribers of the topic',
+    notes: ['The hub fills in `epoch` (the ownership epoch) before forwarding; the caller gets it as the result of `Announce`.'],
+  },
+  {
+    name: 'AgentState',
+    publishedBy: 'the current owner of the agent, by calling `PublishState` or `PublishStates`',
+    receivedBy: 'subscribers of the topic (restricted to `agentIds` when the subscription names some)',
+    notes: [
+      'State is state-like: when a receiver falls behind, a newer state of the same agent replaces the one still queued for it, so a slow receiver gets the newest state and never a backlog, and others are not delayed.',
+      'A subscription with `batched: true` receives states as `AgentStateBatch` messages instead.',
+    ],
+  },
+  {
+    name: 'AgentStateBatch',
+    publishedBy: 'an owner publishing many agents at once, by calling `PublishStates` (every state must be its own)',
+    receivedBy: 'subscribers of `AgentState` (or `AgentStateBatch`) whose subscription says `batched: true`',
+    notes: ['Each state in a batch obeys the same ownership and epoch rules as a single `AgentState`.'],
+  },
+  {
+    name: 'AgentCommand',
+    publishedBy: 'anyone (a tab, an operator, the convoy or SAR service), by calling `SendCommand`',
+    receivedBy: 'the current owner of the agent, whether or not it subscribed, plus subscribers of the topic',
+    notes: ['Commands are delivered reliably and in order per sender; they are never coalesced.'],
+  },
+  {
+    name: 'AgentRemoved',
+    publishedBy: 'the owner of the agent, by calling `RemoveAgent`; the hub itself (reason `owner-left`) when an owner went away and nobody adopted its agents',
+    receivedBy: 'subscribers of the topic',
+    notes: [],
+  },
+  {
+    name: 'OwnershipChanged',
+    publishedBy: 'the hub, when an agent changes owner (a worker adopts it, its tab reclaims it)',
+    receivedBy: 'subscribers of the topic',
+    notes: ['`epoch` only grows. After this message, states from the previous owner are refused.'],
+  },
+  {
+    name: 'NoFlyZone',
+    publishedBy: 'the SAR service, operators, any client, by calling `PublishNoFlyZone` (same `id` again replaces it; `active: false` lifts it)',
+    receivedBy: 'subscribers of the topic (the convoy service reroutes around active zones)',
+    notes: ['Senders may omit `floor` (default 0) and `ceiling` (default 1000); receivers always get both.'],
+  },
+  {
+    name: 'SarOperation',
+    publishedBy: 'the SAR service, by calling `PublishSarOperation` (same `id` again updates it)',
+    receivedBy: 'subscribers of the topic',
+    notes: [],
+  },
+  {
+    name: 'ConvoyPlan',
+    publishedBy: 'the convoy service, by calling `PublishConvoyPlan` (same `id` again replaces the plan; `revision` grows with each replan)',
+    receivedBy: 'subscribers of the topic; member agents are also sent an `AgentCommand` of kind `convoy`',
+    notes: [],
+  },
+];
+
+export const METHOD_INFO: MethodInfo[] = [
+  { name: 'Hello', argument: 'Hello', result: 'Welcome', summary: 'Identify yourself and check the protocol version. Must be the first call.' },
+  { name: 'Subscribe', argument: 'Subscription', result: 'WorldSnapshot', summary: 'Start receiving the named topics; answers with the world as it is now.' },
+  { name: 'Unsubscribe', argument: 'Subscription', result: null, summary: 'Stop receiving the named topics (and agents).' },
+  { name: 'Announce', argument: 'AgentAnnouncement', result: 'AnnounceResult', summary: 'Add an agent to the world, owned by the caller.' },
+  { name: 'PublishState', argument: 'AgentState', result: null, summary: "Publish one of your agents' state." },
+  { name: 'PublishStates', argument: 'AgentStateBatch', result: null, summary: 'Publish many of your agents\' states in one message (preferred).' },
+  { name: 'SendCommand', argument: 'AgentCommand', result: null, summary: "Send a command to an agent; the hub delivers it to the agent's owner." },
+  { name: 'RemoveAgent', argument: 'AgentRemoved', result: null, summary: 'Remove one of your agents from the world.' },
+  { name: 'PublishNoFlyZone', argument: 'NoFlyZone', result: null, summary: 'Create, replace or lift a no-fly zone.' },
+  { name: 'PublishSarOperation', argument: 'SarOperation', result: null, summary: 'Create or update a search-and-rescue operation.' },
+  { name: 'PublishConvoyPlan', argument: 'ConvoyPlan', result: null, summary: 'Create or replace a convoy plan.' },
+  { name: 'GetSnapshot', argument: null, result: 'WorldSnapshot', summary: 'The world as it is now, without subscribing.' },
+  { name: 'Time', argument: null, result: 'HubTime', summary: "The hub's clock, for estimating your offset to it." },
+];
+
+/** Every schema file the generator writes: topics, then method arguments, then results. */
+export function schemaEntries(): SchemaEntry[] {
+  const entries: SchemaEntry[] = [];
+  for (const info of TOPIC_INFO) {
+    entries.push({ name: info.name, schema: TOPICS[info.name], io: 'input', role: `topic ${info.name}` });
+  }
+  entries.push({ name: 'Hello', schema: HUB_METHODS.Hello, io: 'input', role: 'argument of Hello' });
+  entries.push({ name: 'Subscription', schema: HUB_METHODS.Subscribe, io: 'input', role: 'argument of Subscribe and Unsubscribe' });
+  entries.push({ name: 'Welcome', schema: Welcome, io: 'output', role: 'result of Hello' });
+  entries.push({ name: 'WorldSnapshot', schema: WorldSnapshot, io: 'output', role: 'result of Subscribe and GetSnapshot' });
+  entries.push({ name: 'AnnounceResult', schema: AnnounceResult, io: 'output', role: 'result of Announce' });
+  entries.push({ name: 'HubTime', schema: HubTime, io: 'output', role: 'result of Time' });
+  return entries;
+}

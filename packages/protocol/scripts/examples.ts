@@ -1,0 +1,190 @@
+import type {
+  AgentAnnouncement,
+  AgentCommand,
+  AgentRemoved,
+  AgentState,
+  AgentStateBatch,
+  ConvoyPlan,
+  Hello,
+  NoFlyZone,
+  OwnershipChanged,
+  SarOperation,
+  Subscription,
+  Welcome,
+  WorldSnapshot,
+} from '../src/index';
+import { DEFAULT_WORLD } from '../src/index';
+
+// Example messages for the docs and the JSON Schema files. One small, consistent scene over the
+// San Francisco waterfront: a tab flies an air taxi, the SAR service closes an area, a convoy reroutes.
+// Each value is checked by the tests to pass validation, so the page never shows an invalid message.
+
+const state: AgentState = {
+  id: 'vtol-1',
+  seq: 1200,
+  t: 60,
+  position: [-412.5, 233.1, 120],
+  velocity: [18.2, -3.4, 0],
+  attitude: [0, 0.02, -0.18],
+  mode: 'waypoint',
+  epoch: 1,
+};
+
+const quadState: AgentState = {
+  id: 'sar-quad-1',
+  seq: 88,
+  t: 4.4,
+  position: [310, -95.5, 45],
+  velocity: [0, 0, 2.5],
+  attitude: [0, 0, 1.5708],
+  mode: 'takeoff',
+  epoch: 1,
+};
+
+const announcement: AgentAnnouncement = {
+  id: 'vtol-1',
+  type: 'vtol',
+  ownerId: 'tab-7f3a',
+  ownerKind: 'tab',
+  name: 'Air taxi 1',
+  state: { ...state, seq: 0, t: 0, position: [-1500, 600, 0], velocity: [0, 0, 0], attitude: [0, 0, 0], mode: 'landed' },
+};
+
+const waypointCommand: AgentCommand = {
+  agentId: 'vtol-1',
+  command: {
+    kind: 'waypoints',
+    waypoints: [
+      [-1500, 600, 120],
+      [-200, 150, 120],
+      [650, -300, 80],
+    ],
+    speed: 25,
+    tolerance: 10,
+  },
+  issuedBy: 'tab-7f3a',
+  commandId: 'cmd-42',
+};
+
+/** One example of every command kind, in the order of the Command union. */
+export const COMMAND_EXAMPLES: AgentCommand[] = [
+  { agentId: 'vtol-1', command: { kind: 'hold', position: [0, 0, 100] }, issuedBy: 'tab-7f3a' },
+  { agentId: 'vtol-1', command: { kind: 'takeoff', altitude: 120 }, issuedBy: 'tab-7f3a' },
+  { agentId: 'vtol-1', command: { kind: 'land' }, issuedBy: 'tab-7f3a' },
+  waypointCommand,
+  { agentId: 'sar-quad-1', command: { kind: 'velocity', velocity: [3, -1.5, 0] }, issuedBy: 'sar-service' },
+  { agentId: 'sar-quad-1', command: { kind: 'attitude', attitude: [0.05, 0, 1.2], climbRate: 0.5 }, issuedBy: 'operator-1' },
+  { agentId: 'vtol-2', command: { kind: 'convoy', convoyId: 'convoy-bay' }, issuedBy: 'convoy-service' },
+];
+
+const removed: AgentRemoved = { id: 'vtol-1', reason: 'removed', by: 'tab-7f3a' };
+
+const ownership: OwnershipChanged = {
+  id: 'vtol-1',
+  ownerId: 'worker-1',
+  ownerKind: 'worker',
+  epoch: 2,
+  previousOwnerId: 'tab-7f3a',
+  reason: 'owner-left',
+};
+
+const zone: NoFlyZone = {
+  id: 'sar-zone-1',
+  area: { kind: 'circle', center: { lat: 37.775, lon: -122.385 }, radius: 400 },
+  floor: 0,
+  ceiling: 300,
+  active: true,
+  reason: 'search and rescue in progress',
+  issuedBy: 'sar-service',
+};
+
+const polygonZone: NoFlyZone = {
+  id: 'stadium-tfr',
+  area: {
+    kind: 'polygon',
+    points: [
+      { lat: 37.7795, lon: -122.3905 },
+      { lat: 37.7795, lon: -122.388 },
+      { lat: 37.7776, lon: -122.388 },
+      { lat: 37.7776, lon: -122.3905 },
+    ],
+  },
+  floor: 0,
+  ceiling: 900,
+  active: true,
+  reason: 'stadium event',
+  issuedBy: 'operator-1',
+};
+
+const operation: SarOperation = {
+  id: 'sar-1',
+  name: 'Person in water, pier 30',
+  area: { kind: 'circle', center: { lat: 37.775, lon: -122.385 }, radius: 400 },
+  status: 'active',
+  start: 1_797_163_200_000,
+  units: ['sar-quad-1', 'sar-quad-2'],
+  coverage: 0.35,
+  issuedBy: 'sar-service',
+};
+
+const convoy: ConvoyPlan = {
+  id: 'convoy-bay',
+  leaderId: 'vtol-2',
+  members: ['vtol-2', 'vtol-3', 'vtol-4'],
+  nominalRoute: [
+    [-1200, -800, 150],
+    [0, 0, 150],
+    [1500, 900, 150],
+  ],
+  route: [
+    [-1200, -800, 150],
+    [-300, -700, 150],
+    [700, 300, 150],
+    [1500, 900, 150],
+  ],
+  revision: 1,
+  params: { beta: 0.8, sigma: 120, spacing: 40, minSeparation: 15 },
+  speed: 30,
+  status: 'rerouted',
+  avoiding: ['sar-zone-1'],
+};
+
+const batch: AgentStateBatch = { states: [state, quadState] };
+
+const hello: Hello = { protocolVersion: 1, ownerId: 'python-demo', ownerKind: 'external', name: 'Python demo' };
+const workerHello: Hello = { protocolVersion: 1, ownerId: 'worker-1', ownerKind: 'worker', name: 'Headless worker', capacity: 2000 };
+
+const subscription: Subscription = { topics: ['AgentAnnouncement', 'AgentState', 'AgentRemoved', 'OwnershipChanged', 'NoFlyZone'] };
+const batchedSubscription: Subscription = { topics: ['AgentState'], agentIds: ['vtol-1', 'sar-quad-1'], batched: true };
+
+const hubTime = 1_797_163_260_000;
+
+const welcome: Welcome = { protocolVersion: 1, connectionId: 'b3JpZ2luLWNvbm4tMQ', world: DEFAULT_WORLD, hubTime };
+
+const snapshot: WorldSnapshot = {
+  world: DEFAULT_WORLD,
+  hubTime,
+  agents: [{ announcement: { ...announcement, epoch: 1 }, state, command: waypointCommand.command, epoch: 1 }],
+  zones: [zone],
+  convoys: [convoy],
+  operations: [operation],
+};
+
+/** Examples by schema name; the first of each list is the one the docs show in full. */
+export const EXAMPLES: Record<string, readonly unknown[]> = {
+  AgentAnnouncement: [announcement],
+  AgentState: [state, quadState],
+  AgentStateBatch: [batch],
+  AgentCommand: [waypointCommand, ...COMMAND_EXAMPLES.filter((c) => c !== waypointCommand)],
+  AgentRemoved: [removed, { id: 'vtol-9', reason: 'owner-left' }],
+  OwnershipChanged: [ownership],
+  NoFlyZone: [zone, polygonZone],
+  SarOperation: [operation],
+  ConvoyPlan: [convoy],
+  Hello: [hello, workerHello],
+  Subscription: [subscription, batchedSubscription],
+  Welcome: [welcome],
+  WorldSnapshot: [snapshot],
+  AnnounceResult: [{ epoch: 1 }],
+  HubTime: [hubTime],
+};
