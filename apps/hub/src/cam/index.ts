@@ -1,0 +1,77 @@
+import type { Express } from 'express';
+import { DEFAULT_WORLD, type WorldDescription } from '@cam/protocol';
+import type { HubContext, HubDefinition, HubOptions } from '../signalr/types';
+import { CamMetrics } from '../metrics';
+import { createCamHub, type CamConnectionInfo } from './hub';
+import { LocalFanout } from './local-fanout';
+import { MemoryWorldStore } from './memory-store';
+import { OwnershipService } from './ownership';
+import type { WorldStore } from './store';
+
+// Maps the CAM hub at /hub and the metrics at /metrics on a running SignalR server.
+
+export * from './errors';
+export * from './fanout';
+export * from './hub';
+export * from './local-fanout';
+export * from './memory-store';
+export * from './ownership';
+export * from './rules';
+export * from './session';
+export * from './store';
+export * from './subscriptions';
+export { CamMetrics } from '../metrics';
+
+/** The part of the SignalR server the CAM hub needs. */
+export interface HubHost {
+  mapHub(path: string, hub: HubDefinition, options?: HubOptions): HubContext;
+}
+
+export interface CamHubOptions {
+  path?: string;
+  world?: WorldDescription;
+  store?: WorldStore;
+  metrics?: CamMetrics;
+  /** SignalR limits for the CAM hub (message size, queue bound, ...). */
+  hubOptions?: HubOptions;
+}
+
+export interface CamHub {
+  readonly context: HubContext;
+  readonly store: WorldStore;
+  readonly fanout: LocalFanout;
+  readonly ownership: OwnershipService;
+  readonly metrics: CamMetrics;
+}
+
+/** Reads `?v=` from the request URL, so a client of another protocol version is turned away at once. */
+function connectionInfo(req: import('node:http').IncomingMessage): CamConnectionInfo {
+  const query = new URL(req.url ?? '/', 'http://hub').searchParams;
+  const v = query.get('v');
+  return v === null ? {} : { queryVersion: v };
+}
+
+export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptions = {}): CamHub {
+  const metrics = options.metrics ?? new CamMetrics();
+  const store = options.store ?? new MemoryWorldStore(options.world ?? DEFAULT_WORLD);
+  let context: HubContext | undefined;
+  const hubContext = () => {
+    if (!context) throw new Error('CAM hub used before it was mapped');
+    return context;
+  };
+  const fanout = new LocalFanout(hubContext, metrics);
+  const ownership = new OwnershipService(store, fanout);
+  metrics.countAgentsFrom(store);
+  const definition = createCamHub({ store, fanout, ownership, metrics });
+  const userAuthenticate = options.hubOptions?.authenticate;
+  context = signalr.mapHub(options.path ?? '/hub', definition, {
+    ...options.hubOptions,
+    authenticate: async (token, req) => {
+      const user = userAuthenticate ? await userAuthenticate(token, req) : undefined;
+      if (user === false) return false;
+      return { ...connectionInfo(req), user } satisfies CamConnectionInfo & { user: unknown };
+    },
+  });
+  app.get('/metrics', metrics.handler());
+  return { context, store, fanout, ownership, metrics };
+}

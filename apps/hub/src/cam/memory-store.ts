@@ -1,0 +1,185 @@
+import type {
+  AgentAnnouncement,
+  AgentState,
+  Command,
+  ConvoyPlan,
+  NoFlyZone,
+  OwnerKind,
+  SarOperation,
+  WorldDescription,
+} from '@cam/protocol';
+import { ownerViolation, stateViolation } from './rules';
+import type {
+  AgentRecord,
+  ApplyStatesResult,
+  ClaimResult,
+  OwnerRef,
+  RemoveResult,
+  StateRefusal,
+  WorldContents,
+  WorldStore,
+} from './store';
+import type { Session } from './session';
+
+// The registry of one hub process. Promises resolve at once; each method runs without yielding,
+// so a check and the change it guards cannot interleave with another caller.
+
+export class MemoryWorldStore implements WorldStore {
+  private readonly agents = new Map<string, AgentRecord>();
+  /** connectionId -> ids of the agents it holds. */
+  private readonly byConnection = new Map<string, Set<string>>();
+  private readonly zones = new Map<string, NoFlyZone>();
+  private readonly operations = new Map<string, SarOperation>();
+  private readonly convoys = new Map<string, ConvoyPlan>();
+  private readonly sessions = new Map<string, Session>();
+
+  constructor(readonly world: WorldDescription) {}
+
+  async claimAgent(announcement: AgentAnnouncement, owner: OwnerRef): Promise<ClaimResult> {
+    const previous = this.agents.get(announcement.id);
+    if (previous && previous.ownerId !== owner.ownerId) return { ok: false, current: previous };
+    let epoch = 1;
+    if (previous) epoch = previous.connectionId === owner.connectionId ? previous.epoch : previous.epoch + 1;
+    const record: AgentRecord = {
+      announcement: { ...announcement, ownerId: owner.ownerId, ownerKind: owner.ownerKind, epoch },
+      state: announcement.state,
+      command: previous?.command,
+      ownerId: owner.ownerId,
+      ownerKind: owner.ownerKind,
+      connectionId: owner.connectionId,
+      epoch,
+    };
+    this.put(record, previous);
+    return { ok: true, record, created: !previous, previous };
+  }
+
+  async applyStates(states: readonly AgentState[], owner: OwnerRef): Promise<ApplyStatesResult> {
+    const accepted: AgentState[] = [];
+    let refused: StateRefusal[] | undefined;
+    for (let index = 0; index < states.length; index++) {
+      const state = states[index];
+      const record = this.agents.get(state.id);
+      const violation = stateViolation(record, state, owner);
+      if (violation) {
+        (refused ??= []).push({ index, reason: violation.reason, message: violation.detail });
+        continue;
+      }
+      this.agents.set(state.id, { ...record!, state });
+      accepted.push(state);
+    }
+    return { accepted, refused: refused ?? [] };
+  }
+
+  async setCommand(agentId: string, command: Command): Promise<AgentRecord | undefined> {
+    const record = this.agents.get(agentId);
+    if (!record) return undefined;
+    const next = { ...record, command };
+    this.agents.set(agentId, next);
+    return next;
+  }
+
+  async removeAgent(agentId: string, owner: OwnerRef | null): Promise<RemoveResult> {
+    const record = this.agents.get(agentId);
+    if (!record) return { ok: false, reason: 'unknown-agent', message: `id: no agent '${agentId}'` };
+    if (owner) {
+      const violation = ownerViolation(record, owner);
+      if (violation) return { ok: false, reason: violation.reason, message: violation.detail };
+    }
+    this.agents.delete(agentId);
+    this.unindex(record);
+    return { ok: true, record };
+  }
+
+  async transferAgent(agentId: string, to: OwnerRef): Promise<AgentRecord | undefined> {
+    const previous = this.agents.get(agentId);
+    if (!previous) return undefined;
+    const epoch = previous.epoch + 1;
+    const record: AgentRecord = {
+      ...previous,
+      announcement: { ...previous.announcement, ownerId: to.ownerId, ownerKind: to.ownerKind, epoch },
+      ownerId: to.ownerId,
+      ownerKind: to.ownerKind,
+      connectionId: to.connectionId,
+      epoch,
+    };
+    this.put(record, previous);
+    return record;
+  }
+
+  async getAgent(agentId: string): Promise<AgentRecord | undefined> {
+    return this.agents.get(agentId);
+  }
+
+  async agentsOfConnection(connectionId: string): Promise<AgentRecord[]> {
+    const ids = this.byConnection.get(connectionId);
+    if (!ids) return [];
+    return [...ids].map((id) => this.agents.get(id)!);
+  }
+
+  async countAgentsByOwnerKind(): Promise<Partial<Record<OwnerKind, number>>> {
+    const counts: Partial<Record<OwnerKind, number>> = {};
+    for (const record of this.agents.values()) counts[record.ownerKind] = (counts[record.ownerKind] ?? 0) + 1;
+    return counts;
+  }
+
+  async putZone(zone: NoFlyZone): Promise<void> {
+    if (zone.active) this.zones.set(zone.id, zone);
+    else this.zones.delete(zone.id);
+  }
+
+  async putOperation(operation: SarOperation): Promise<void> {
+    if (operation.status === 'ended') this.operations.delete(operation.id);
+    else this.operations.set(operation.id, operation);
+  }
+
+  async putConvoy(plan: ConvoyPlan): Promise<void> {
+    if (plan.status === 'disbanded') this.convoys.delete(plan.id);
+    else this.convoys.set(plan.id, plan);
+  }
+
+  async contents(agentIds?: ReadonlySet<string>): Promise<WorldContents> {
+    let agents: AgentRecord[];
+    if (agentIds) {
+      agents = [];
+      for (const id of agentIds) {
+        const record = this.agents.get(id);
+        if (record) agents.push(record);
+      }
+    } else {
+      agents = [...this.agents.values()];
+    }
+    return {
+      agents,
+      zones: [...this.zones.values()],
+      convoys: [...this.convoys.values()],
+      operations: [...this.operations.values()],
+    };
+  }
+
+  async putSession(session: Session): Promise<void> {
+    this.sessions.set(session.connectionId, session);
+  }
+
+  async deleteSession(connectionId: string): Promise<void> {
+    this.sessions.delete(connectionId);
+  }
+
+  async listSessions(): Promise<Session[]> {
+    return [...this.sessions.values()];
+  }
+
+  private put(record: AgentRecord, previous: AgentRecord | undefined): void {
+    if (previous && previous.connectionId !== record.connectionId) this.unindex(previous);
+    this.agents.set(record.announcement.id, record);
+    let ids = this.byConnection.get(record.connectionId);
+    if (!ids) this.byConnection.set(record.connectionId, (ids = new Set()));
+    ids.add(record.announcement.id);
+  }
+
+  private unindex(record: AgentRecord): void {
+    const ids = this.byConnection.get(record.connectionId);
+    if (!ids) return;
+    ids.delete(record.announcement.id);
+    if (ids.size === 0) this.byConnection.delete(record.connectionId);
+  }
+}

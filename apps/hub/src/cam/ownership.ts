@@ -1,0 +1,101 @@
+import type { AgentAnnouncement, OwnershipChanged, RemovalReason } from '@cam/protocol';
+import { CamError } from './errors';
+import type { Fanout } from './fanout';
+import type { Session } from './session';
+import type { AgentRecord, OwnerRef, WorldStore } from './store';
+
+// Who owns which agent, and what happens when an owner goes away. The hand-over to workers plugs in
+// as a HandoverPolicy: the hub calls `ownerGone` from its one disconnect path.
+
+/** An owner's connection ended. */
+export interface OwnerGone {
+  readonly session: Session;
+  /** The agents held by that connection at the time. */
+  readonly agents: AgentRecord[];
+  /** True for a clean close; false for an abrupt loss (a grace period before hand-over fits there). */
+  readonly clean: boolean;
+}
+
+export interface HandoverPolicy {
+  ownerGone(event: OwnerGone, ownership: OwnershipService): Promise<void>;
+}
+
+/** With no worker to adopt them, an owner's agents leave with it. */
+export const removeOnOwnerLeft: HandoverPolicy = {
+  async ownerGone(event, ownership) {
+    for (const record of event.agents) await ownership.remove(record.announcement.id, 'owner-left');
+  },
+};
+
+export function ownerOf(session: Session): OwnerRef {
+  return { ownerId: session.ownerId, ownerKind: session.ownerKind, connectionId: session.connectionId };
+}
+
+export class OwnershipService {
+  constructor(
+    readonly store: WorldStore,
+    readonly fanout: Fanout,
+    private policy: HandoverPolicy = removeOnOwnerLeft,
+  ) {}
+
+  /** Replaces the policy (the worker hand-over installs its own). */
+  setPolicy(policy: HandoverPolicy): void {
+    this.policy = policy;
+  }
+
+  /** Registers or re-announces an agent for the caller and tells subscribers; returns its epoch. */
+  async announce(session: Session, announcement: AgentAnnouncement): Promise<number> {
+    const result = await this.store.claimAgent(announcement, ownerOf(session));
+    if (!result.ok) {
+      throw new CamError(
+        'conflict',
+        `AgentAnnouncement: id: agent '${announcement.id}' is already owned by '${result.current.ownerId}'`,
+      );
+    }
+    const { record, previous } = result;
+    this.fanout.publishEvent('AgentAnnouncement', record.announcement, { agentId: announcement.id });
+    if (previous && previous.epoch !== record.epoch) {
+      this.changed(record, previous, 'reclaimed');
+    }
+    return record.epoch;
+  }
+
+  /**
+   * Gives an agent to a new owner: epoch + 1, OwnershipChanged to subscribers. The new owner must
+   * be told the agent's snapshot by the caller (it knows how it reaches its workers).
+   */
+  async transfer(agentId: string, to: OwnerRef, reason: OwnershipChanged['reason']): Promise<AgentRecord | undefined> {
+    const previous = await this.store.getAgent(agentId);
+    if (!previous) return undefined;
+    const record = await this.store.transferAgent(agentId, to);
+    if (record) this.changed(record, previous, reason);
+    return record;
+  }
+
+  /** Removes an agent on the hub's own authority and tells subscribers. */
+  async remove(agentId: string, reason: RemovalReason, by?: string): Promise<boolean> {
+    const result = await this.store.removeAgent(agentId, null);
+    if (!result.ok) return false;
+    this.fanout.publishEvent('AgentRemoved', by ? { id: agentId, reason, by } : { id: agentId, reason }, { agentId });
+    return true;
+  }
+
+  /** The one disconnect path: every owner connection that ends comes through here. */
+  async connectionClosed(session: Session, clean: boolean): Promise<void> {
+    const agents = await this.store.agentsOfConnection(session.connectionId);
+    if (agents.length === 0) return;
+    await this.policy.ownerGone({ session, agents, clean }, this);
+  }
+
+  private changed(record: AgentRecord, previous: AgentRecord, reason: OwnershipChanged['reason']): void {
+    const event: OwnershipChanged = {
+      id: record.announcement.id,
+      ownerId: record.ownerId,
+      ownerKind: record.ownerKind,
+      epoch: record.epoch,
+      reason,
+    };
+    if (previous.ownerId !== record.ownerId) event.previousOwnerId = previous.ownerId;
+    this.fanout.publishEvent('OwnershipChanged', event, { agentId: record.announcement.id });
+  }
+}

@@ -1,0 +1,100 @@
+import type {
+  AgentAnnouncement,
+  AgentState,
+  Command,
+  ConvoyPlan,
+  NoFlyZone,
+  OwnerKind,
+  SarOperation,
+  WorldDescription,
+} from '@cam/protocol';
+import type { RejectReason } from './errors';
+import type { Session } from './session';
+
+// The world's registry behind an interface: the in-memory store serves one hub process; a shared
+// store (Redis) lets several processes serve one world. Every method that checks and then changes
+// a record is one call, so a shared implementation can make it atomic.
+
+/** An owner as the registry knows it: stable identity plus the live connection that speaks for it. */
+export interface OwnerRef {
+  readonly ownerId: string;
+  readonly ownerKind: OwnerKind;
+  readonly connectionId: string;
+}
+
+/** Everything the hub keeps about one agent (also what a new owner needs to take it over). */
+export interface AgentRecord {
+  readonly announcement: AgentAnnouncement;
+  readonly state: AgentState;
+  /** The last command addressed to the agent: the active one. */
+  readonly command?: Command;
+  readonly ownerId: string;
+  readonly ownerKind: OwnerKind;
+  readonly connectionId: string;
+  /** Ownership epoch: starts at 1, grows by one on every change of owner or owner connection. */
+  readonly epoch: number;
+}
+
+export type ClaimResult =
+  | { ok: true; record: AgentRecord; created: boolean; previous?: AgentRecord }
+  | { ok: false; current: AgentRecord };
+
+export interface StateRefusal {
+  /** Index of the state in the batch. */
+  readonly index: number;
+  readonly reason: RejectReason;
+  readonly message: string;
+}
+
+export interface ApplyStatesResult {
+  readonly accepted: AgentState[];
+  readonly refused: StateRefusal[];
+}
+
+export type RemoveResult =
+  | { ok: true; record: AgentRecord }
+  | { ok: false; reason: RejectReason; message: string };
+
+export interface WorldContents {
+  readonly agents: AgentRecord[];
+  readonly zones: NoFlyZone[];
+  readonly convoys: ConvoyPlan[];
+  readonly operations: SarOperation[];
+}
+
+export interface WorldStore {
+  readonly world: WorldDescription;
+
+  /**
+   * Creates the agent, or updates it when `owner` already owns it by ownerId (a re-announce on the
+   * same connection keeps the epoch; from a new connection of the same owner it is a reclaim and
+   * the epoch grows). Another owner's agent is not touched: `{ ok: false, current }`.
+   */
+  claimAgent(announcement: AgentAnnouncement, owner: OwnerRef): Promise<ClaimResult>;
+  /** Stores each state whose agent `owner` holds on its current connection and epoch; refuses the others. */
+  applyStates(states: readonly AgentState[], owner: OwnerRef): Promise<ApplyStatesResult>;
+  /** Records the agent's active command; undefined when the agent does not exist. */
+  setCommand(agentId: string, command: Command): Promise<AgentRecord | undefined>;
+  /** Removes the agent; with an owner, only when that owner holds it (null: the hub itself removes it). */
+  removeAgent(agentId: string, owner: OwnerRef | null): Promise<RemoveResult>;
+  /** Gives the agent to a new owner with epoch + 1 (the hand-over seam). */
+  transferAgent(agentId: string, to: OwnerRef): Promise<AgentRecord | undefined>;
+  getAgent(agentId: string): Promise<AgentRecord | undefined>;
+  agentsOfConnection(connectionId: string): Promise<AgentRecord[]>;
+  countAgentsByOwnerKind(): Promise<Partial<Record<OwnerKind, number>>>;
+
+  /** Active zones are kept; an inactive one is deleted (it was lifted). */
+  putZone(zone: NoFlyZone): Promise<void>;
+  /** Ended operations are deleted. */
+  putOperation(operation: SarOperation): Promise<void>;
+  /** Disbanded convoys are deleted. */
+  putConvoy(plan: ConvoyPlan): Promise<void>;
+
+  /** Everything live, for a snapshot; agents restricted to `agentIds` when given. */
+  contents(agentIds?: ReadonlySet<string>): Promise<WorldContents>;
+
+  /** Live sessions (in every hub process), e.g. to find a worker with spare capacity. */
+  putSession(session: Session): Promise<void>;
+  deleteSession(connectionId: string): Promise<void>;
+  listSessions(): Promise<Session[]>;
+}

@@ -1,0 +1,370 @@
+import {
+  HttpTransportType,
+  HubConnectionBuilder,
+  HubConnectionState,
+  LogLevel,
+  type HubConnection,
+  type IHubProtocol,
+} from '@microsoft/signalr';
+import { MessagePackHubProtocol } from '@microsoft/signalr-protocol-msgpack';
+import {
+  AgentAnnouncement,
+  AgentCommand,
+  AgentRemoved,
+  AgentState,
+  ConvoyPlan,
+  NoFlyZone,
+  PROTOCOL_VERSION,
+  SarOperation,
+  Subscription,
+  TOPICS,
+  validate,
+  type Hello,
+  type TopicName,
+  type TopicPayload,
+  type Welcome,
+  type WorldDescription,
+  type WorldSnapshot,
+} from '@cam/protocol';
+import { StateBatcher } from './batcher';
+import { measureClock, type ClockEstimate } from './clock';
+import type { CamClientOptions, CamLogLevel, CamStatus } from './options';
+
+// Typed client of the CAM hub over the official SignalR client, for browsers and Node.
+
+type Handler<T extends TopicName> = (payload: TopicPayload<T>) => void;
+type AnyHandler = (payload: unknown) => void;
+
+const LOG_LEVELS: Record<CamLogLevel, LogLevel> = {
+  none: LogLevel.None,
+  error: LogLevel.Error,
+  warning: LogLevel.Warning,
+  information: LogLevel.Information,
+  debug: LogLevel.Debug,
+};
+
+/** Checks an outgoing message; throws before anything is sent. */
+function check<S extends Parameters<typeof validate>[1]>(topic: string, schema: S, value: unknown) {
+  const result = validate(topic, schema, value);
+  if (!result.ok) throw new Error(result.error);
+  return result.value;
+}
+
+/** The hub's refusal as an Error that carries only the hub's message. */
+function hubError(error: unknown): Error {
+  if (!(error instanceof Error)) return new Error(String(error));
+  // The official client prefixes some errors; the hub's own message is what the caller needs.
+  const message = error.message.replace(/^An unexpected error occurred invoking '[^']+' on the server\. ?/, '');
+  const out = new Error(message || error.message);
+  out.cause = error;
+  return out;
+}
+
+export class CamClient {
+  /** Connection id on the hub (changes after a full reconnect). */
+  connectionId = '';
+  world: WorldDescription = { name: '', origin: { lat: 0, lon: 0 } };
+  /** The latest snapshot received (from subscribe or after a reconnect). */
+  lastSnapshot: WorldSnapshot | undefined;
+  /** The latest hub clock estimate. */
+  clock: ClockEstimate = { offset: 0, roundTrip: 0 };
+
+  private readonly connection: HubConnection;
+  private readonly handlers = new Map<TopicName, Set<AnyHandler>>();
+  private readonly snapshotHandlers = new Set<(snapshot: WorldSnapshot) => void>();
+  private readonly statusHandlers = new Set<(status: CamStatus) => void>();
+  private readonly errorHandlers = new Set<(error: Error) => void>();
+  /** Subscribe/Unsubscribe in the order made, replayed after a full reconnect. */
+  private readonly subscriptionLog: { op: 'Subscribe' | 'Unsubscribe'; value: Subscription }[] = [];
+  /** Live messages held back while a snapshot is on its way, so handlers see the snapshot first. */
+  private holding = 0;
+  private held: [TopicName, unknown][] = [];
+  private readonly batcher: StateBatcher;
+  private currentStatus: CamStatus = 'disconnected';
+  private closeError: Error | undefined;
+  private unreportedErrors = 0;
+  private closing = false;
+
+  private constructor(private readonly options: CamClientOptions) {
+    this.connection = this.build();
+    this.batcher = new StateBatcher(
+      (states) => {
+        this.connection.invoke('PublishStates', { states }).catch((error) => this.reportError(hubError(error)));
+      },
+      () => this.connection.state === HubConnectionState.Connected && this.currentStatus === 'connected',
+    );
+  }
+
+  /** Connects, says Hello (refused on a protocol version mismatch) and estimates the hub clock. */
+  static async connect(options: CamClientOptions): Promise<CamClient> {
+    const client = new CamClient(options);
+    await client.start();
+    return client;
+  }
+
+  get status(): CamStatus {
+    return this.currentStatus;
+  }
+
+  /** Handles a topic (and AgentCommand for own agents); returns a function that removes the handler. */
+  on<T extends TopicName>(topic: T, handler: Handler<T>): () => void {
+    let set = this.handlers.get(topic);
+    if (!set) this.handlers.set(topic, (set = new Set()));
+    set.add(handler as AnyHandler);
+    return () => set!.delete(handler as AnyHandler);
+  }
+
+  /** Every snapshot: the first subscribe's and each one after a reconnect. */
+  onSnapshot(handler: (snapshot: WorldSnapshot) => void): () => void {
+    this.snapshotHandlers.add(handler);
+    return () => this.snapshotHandlers.delete(handler);
+  }
+
+  onStatus(handler: (status: CamStatus) => void): () => void {
+    this.statusHandlers.add(handler);
+    return () => this.statusHandlers.delete(handler);
+  }
+
+  /** Errors of fire-and-forget calls (publishStates) and of re-subscribing after a reconnect. */
+  onError(handler: (error: Error) => void): () => void {
+    this.errorHandlers.add(handler);
+    return () => this.errorHandlers.delete(handler);
+  }
+
+  /** Subscribes and returns the world as it is now; live messages follow the snapshot. */
+  async subscribe(subscription: Subscription): Promise<WorldSnapshot> {
+    const value = check('Subscription', Subscription, subscription);
+    const snapshot = await this.runSubscribe(value);
+    this.subscriptionLog.push({ op: 'Subscribe', value });
+    return snapshot;
+  }
+
+  async unsubscribe(subscription: Subscription): Promise<void> {
+    const value = check('Subscription', Subscription, subscription);
+    await this.call('Unsubscribe', value);
+    this.subscriptionLog.push({ op: 'Unsubscribe', value });
+  }
+
+  async announce(announcement: AgentAnnouncement): Promise<{ epoch: number }> {
+    return this.call('Announce', check('AgentAnnouncement', AgentAnnouncement, announcement));
+  }
+
+  /** Fire-and-forget: states are checked now, then sent in batches (newest per agent); refusals go to onError. */
+  publishStates(states: readonly AgentState[]): void {
+    for (let i = 0; i < states.length; i++) {
+      const result = validate('AgentState', AgentState, states[i]);
+      if (!result.ok) throw new Error(states.length > 1 ? `${result.error} (state ${i})` : result.error);
+    }
+    this.batcher.add(states);
+  }
+
+  publishState(state: AgentState): void {
+    this.publishStates([state]);
+  }
+
+  async sendCommand(command: AgentCommand): Promise<void> {
+    await this.call('SendCommand', check('AgentCommand', AgentCommand, command));
+  }
+
+  async removeAgent(removal: AgentRemoved): Promise<void> {
+    await this.call('RemoveAgent', check('AgentRemoved', AgentRemoved, removal));
+  }
+
+  async publishNoFlyZone(zone: NoFlyZone): Promise<void> {
+    await this.call('PublishNoFlyZone', check('NoFlyZone', NoFlyZone, zone));
+  }
+
+  async publishSarOperation(operation: SarOperation): Promise<void> {
+    await this.call('PublishSarOperation', check('SarOperation', SarOperation, operation));
+  }
+
+  async publishConvoyPlan(plan: ConvoyPlan): Promise<void> {
+    await this.call('PublishConvoyPlan', check('ConvoyPlan', ConvoyPlan, plan));
+  }
+
+  async getSnapshot(): Promise<WorldSnapshot> {
+    return this.call('GetSnapshot');
+  }
+
+  /** The hub's current time, ms. */
+  async hubTime(): Promise<number> {
+    return this.call('Time');
+  }
+
+  /** Estimated hub clock, ms since the Unix epoch. */
+  hubNow(): number {
+    return Date.now() + this.clock.offset;
+  }
+
+  /** Measures the hub clock offset again. */
+  async syncClock(): Promise<ClockEstimate> {
+    this.clock = await measureClock(() => this.call<number>('Time'), this.options.clockSamples ?? 5);
+    return this.clock;
+  }
+
+  /** Sends pending states, then closes. */
+  async close(): Promise<void> {
+    this.closing = true;
+    this.batcher.flush();
+    this.batcher.clear();
+    await this.connection.stop();
+    this.setStatus('disconnected');
+  }
+
+  private build(): HubConnection {
+    const o = this.options;
+    const url = new URL(o.url);
+    url.searchParams.set('v', String(PROTOCOL_VERSION));
+    const builder = new HubConnectionBuilder()
+      .withUrl(url.toString(), {
+        ...(o.transport ? { transport: HttpTransportType[o.transport] } : {}),
+        ...(o.accessToken ? { accessTokenFactory: o.accessToken } : {}),
+      })
+      .configureLogging(LOG_LEVELS[o.logLevel ?? 'warning']);
+    if (o.protocol === 'messagepack') {
+      // Absent optional fields must stay absent: the hub reads null as "absent", but others may not.
+      builder.withHubProtocol(new MessagePackHubProtocol({ ignoreUndefined: true }) as IHubProtocol);
+    }
+    if (o.reconnect !== false) {
+      const delays = o.retryDelaysMs ?? [0, 250, 1000, 2000, 5000];
+      builder.withAutomaticReconnect({
+        nextRetryDelayInMilliseconds: (ctx) => delays[Math.min(ctx.previousRetryCount, delays.length - 1)],
+      });
+    }
+    if (o.statefulReconnect !== false) builder.withStatefulReconnect();
+    const connection = builder.build();
+    for (const topic of Object.keys(TOPICS) as TopicName[]) {
+      connection.on(topic, (payload: unknown) => this.deliver(topic, payload));
+    }
+    connection.onreconnecting(() => this.setStatus('reconnecting'));
+    connection.onreconnected(() => {
+      this.resume().catch((error) => {
+        this.reportError(hubError(error));
+        void this.connection.stop();
+      });
+    });
+    connection.onclose((error) => {
+      this.closeError = error;
+      this.setStatus('disconnected');
+    });
+    return connection;
+  }
+
+  private async start(): Promise<void> {
+    try {
+      await this.connection.start();
+    } catch (error) {
+      throw new Error(`CamClient: cannot connect to ${this.options.url}: ${(error as Error).message}`, { cause: error });
+    }
+    try {
+      await this.hello();
+      await this.syncClock();
+    } catch (error) {
+      await this.connection.stop().catch(() => undefined);
+      throw this.closeError ? hubError(this.closeError) : error;
+    }
+    this.setStatus('connected');
+  }
+
+  private async hello(): Promise<void> {
+    const hello: Hello = {
+      protocolVersion: PROTOCOL_VERSION,
+      ownerId: this.options.ownerId,
+      ownerKind: this.options.ownerKind,
+      ...(this.options.name !== undefined ? { name: this.options.name } : {}),
+      ...(this.options.capacity !== undefined ? { capacity: this.options.capacity } : {}),
+    };
+    const welcome = await this.call<Welcome>('Hello', hello);
+    if (welcome.protocolVersion !== PROTOCOL_VERSION) {
+      throw new Error(`CamClient: the hub speaks CAM protocol version ${welcome.protocolVersion}, this client ${PROTOCOL_VERSION}`);
+    }
+    this.connectionId = welcome.connectionId;
+    this.world = welcome.world;
+  }
+
+  /** After a full reconnect: a new connection, so Hello again and replay the subscriptions. */
+  private async resume(): Promise<void> {
+    await this.hello();
+    await this.syncClock();
+    for (const { op, value } of this.subscriptionLog) {
+      if (op === 'Subscribe') await this.runSubscribe(value);
+      else await this.call('Unsubscribe', value);
+    }
+    this.setStatus('connected');
+    this.batcher.resume();
+  }
+
+  private async runSubscribe(value: Subscription): Promise<WorldSnapshot> {
+    this.holding++;
+    try {
+      const snapshot = await this.call<WorldSnapshot>('Subscribe', value);
+      this.lastSnapshot = snapshot;
+      for (const handler of this.snapshotHandlers) this.safely(() => handler(snapshot));
+      return snapshot;
+    } finally {
+      // Release held messages after the caller has seen the snapshot too.
+      setTimeout(() => {
+        this.holding--;
+        if (this.holding === 0) this.releaseHeld();
+      }, 0);
+    }
+  }
+
+  private deliver(topic: TopicName, payload: unknown): void {
+    if (this.holding > 0) {
+      this.held.push([topic, payload]);
+      return;
+    }
+    const set = this.handlers.get(topic);
+    if (!set) return;
+    for (const handler of set) this.safely(() => handler(payload));
+  }
+
+  private releaseHeld(): void {
+    const held = this.held;
+    this.held = [];
+    for (const [topic, payload] of held) this.deliver(topic, payload);
+  }
+
+  private async call<T = void>(method: string, ...args: unknown[]): Promise<T> {
+    try {
+      return (await this.connection.invoke(method, ...args)) as T;
+    } catch (error) {
+      throw hubError(error);
+    }
+  }
+
+  private setStatus(status: CamStatus): void {
+    if (status === this.currentStatus) return;
+    if (status !== 'disconnected' && this.closing) return;
+    this.currentStatus = status;
+    for (const handler of this.statusHandlers) this.safely(() => handler(status));
+  }
+
+  private reportError(error: Error): void {
+    if (this.errorHandlers.size === 0) {
+      if (this.unreportedErrors++ % 100 === 0) console.warn(`CamClient: ${error.message}`);
+      return;
+    }
+    for (const handler of this.errorHandlers) this.safely(() => handler(error));
+  }
+
+  /** A handler's exception must not break delivery to the others. */
+  private safely(fn: () => void): void {
+    try {
+      fn();
+    } catch (error) {
+      if (this.errorHandlers.size > 0) {
+        for (const handler of this.errorHandlers) {
+          try {
+            handler(error as Error);
+          } catch {
+            // an error handler that throws is ignored
+          }
+        }
+      } else {
+        console.error('CamClient: a handler threw', error);
+      }
+    }
+  }
+}

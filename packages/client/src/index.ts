@@ -1,0 +1,4 @@
+export { CamClient } from './client';
+export type { CamClientOptions, CamLogLevel, CamProtocol, CamStatus, CamTransport } from './options';
+export { estimateClock, measureClock, type ClockEstimate, type ClockSample } from './clock';
+export { StateBatcher, MAX_BATCH } from './batcher';

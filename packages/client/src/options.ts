@@ -1,0 +1,33 @@
+import type { OwnerKind } from '@cam/protocol';
+
+export type CamProtocol = 'json' | 'messagepack';
+export type CamTransport = 'WebSockets' | 'ServerSentEvents' | 'LongPolling';
+export type CamStatus = 'connected' | 'reconnecting' | 'disconnected';
+export type CamLogLevel = 'none' | 'error' | 'warning' | 'information' | 'debug';
+
+export interface CamClientOptions {
+  /** The hub's URL, e.g. http://localhost:8080/hub */
+  url: string;
+  /** Stable identity: a tab keeps it across reloads, so it can reclaim its agents. */
+  ownerId: string;
+  ownerKind: OwnerKind;
+  name?: string;
+  /** Hub protocol; default 'json'. */
+  protocol?: CamProtocol;
+  /** Workers: how many agents they will adopt. */
+  capacity?: number;
+  /** Reconnect automatically after a lost connection (re-Hello, re-subscribe, new snapshot); default true. */
+  reconnect?: boolean;
+  /** Resume the same connection after a short socket loss, without losing messages; default true. */
+  statefulReconnect?: boolean;
+  /** Force one transport; default: the best the hub offers. */
+  transport?: CamTransport;
+  /** Bearer token for hubs that authenticate. */
+  accessToken?: () => string | Promise<string>;
+  /** Log level of the underlying SignalR connection; default 'warning'. */
+  logLevel?: CamLogLevel;
+  /** Round trips used to estimate the hub clock; default 5. */
+  clockSamples?: number;
+  /** Delays between reconnect attempts, ms; the last repeats forever. Default [0, 250, 1000, 2000, 5000]. */
+  retryDelaysMs?: number[];
+}
