@@ -6,6 +6,7 @@ import type { AddressInfo } from 'node:net';
 import { fileURLToPath } from 'node:url';
 import path from 'node:path';
 import express from 'express';
+import { mountCamHub, type CamHub, type CamHubOptions } from './cam/index';
 import { DiagHub } from './diag/diag-hub';
 import { SignalRServer } from './signalr/signalr-server';
 import type { HubOptionsExtra } from './signalr/options';
@@ -22,6 +23,8 @@ export interface StartHubOptions {
   signalr?: HubOptions & HubOptionsExtra;
   /** Folder of the built web app; default apps/web/dist. Served at / when it exists. */
   webRoot?: string;
+  /** The CAM hub at /hub: world, registry store, metrics. */
+  cam?: CamHubOptions;
 }
 
 export interface RunningHub {
@@ -29,16 +32,20 @@ export interface RunningHub {
   url: string;
   signalr: SignalRServer;
   app: express.Express;
+  /** The CAM hub (registry, fan-out, ownership, metrics). */
+  cam: CamHub;
   close(): Promise<void>;
 }
 
 const DEFAULT_WEB_ROOT = fileURLToPath(new URL('../../web/dist', import.meta.url));
 
 /** Every hub of the process is mapped here. */
-function mapHubs(signalr: SignalRServer, options: StartHubOptions): void {
+function mapHubs(signalr: SignalRServer, app: express.Express, options: StartHubOptions): CamHub {
+  const cam = mountCamHub(signalr, app, { hubOptions: options.signalr, ...options.cam });
   if (options.diag ?? process.env.CAM_DIAG === '1') {
     signalr.mapHub('/diag', new DiagHub(), options.signalr);
   }
+  return cam;
 }
 
 function serveWebApp(app: express.Express, root: string): void {
@@ -68,7 +75,7 @@ export async function startHub(options: StartHubOptions = {}): Promise<RunningHu
     }
     res.json({ status: 'ok' });
   });
-  mapHubs(signalr, options);
+  const cam = mapHubs(signalr, app, options);
   serveWebApp(app, options.webRoot ?? DEFAULT_WEB_ROOT);
 
   const port = options.port ?? 8080;
@@ -91,6 +98,7 @@ export async function startHub(options: StartHubOptions = {}): Promise<RunningHu
     url,
     signalr,
     app,
+    cam,
     close() {
       closing ??= (async () => {
         ready = false;
