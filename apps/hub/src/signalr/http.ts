@@ -22,6 +22,7 @@ class HttpFailure extends Error {
   constructor(
     readonly status: number,
     message: string,
+    readonly headers: Record<string, string> = {},
   ) {
     super(message);
   }
@@ -108,7 +109,7 @@ export class HttpEndpoint {
         return;
       }
       if (sub === '/negotiate') {
-        if (req.method !== 'POST') throw new HttpFailure(405, 'negotiate expects POST.');
+        if (req.method !== 'POST') throw new HttpFailure(405, 'negotiate expects POST.', { Allow: 'POST, OPTIONS' });
         await this.negotiate(req, res, query);
         return;
       }
@@ -124,14 +125,19 @@ export class HttpEndpoint {
           this.delete(res, query);
           return;
         default:
-          throw new HttpFailure(405, `Method ${req.method} is not supported on a hub endpoint.`);
+          throw new HttpFailure(405, `Method ${req.method} is not supported on a hub endpoint; use GET, POST or DELETE.`, {
+            Allow: 'GET, POST, DELETE, OPTIONS',
+          });
       }
     } catch (e) {
       if (res.headersSent) {
         res.destroy();
         return;
       }
-      if (e instanceof HttpFailure) text(res, e.status, e.message);
+      if (e instanceof HttpFailure) {
+        for (const [k, v] of Object.entries(e.headers)) res.setHeader(k, v);
+        text(res, e.status, e.message);
+      }
       else {
         this.endpoint.log('error', `HTTP ${req.method} ${req.url}: ${(e as Error).stack ?? String(e)}`);
         text(res, 500, 'Internal server error.');
