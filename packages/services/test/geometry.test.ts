@@ -121,7 +121,7 @@ describe('visibility graph shortest path', () => {
       const zones: Obstacle[] = [];
       for (let k = 0; k < 2; k++) zones.push(circle(`c${k}`, -400 + random() * 800, -200 + random() * 400, 100 + random() * 150));
       zones.push(polygon('p', [[-100 + random() * 50, 300], [100, 320 + random() * 50], [50, 500]]));
-      const hulls = inflateZones(zones, 30, 10).map((z) => z.hull);
+      const hulls = inflateZones(zones, 30, 8).map((z) => z.hull);
       const graph = buildVisibilityGraph([-1000, random() * 100], [1000, random() * 100 - 50], hulls);
       const found = shortestPath(graph);
       expect(found).not.toBeNull();
