@@ -106,7 +106,9 @@ export function takeoffControl(p: Readonly<VehicleParams>, k: Kinematics, altitu
 /** Landing: stop horizontally, descend, slowing to `landingSpeed` near the ground. */
 export function landControl(p: Readonly<VehicleParams>, k: Kinematics, out: ControlOutput): void {
   const h = Math.max(0, k.position[2]);
-  const vz = -clamp(Math.min(Math.sqrt(2 * planningDecel(p) * h), p.positionGain * h), p.landingSpeed, maxDescent(p, 0));
+  // A slow exponential flare (gain a quarter of the velocity loop's) so the loop keeps up and
+  // touches down at `landingSpeed`.
+  const vz = -clamp(Math.min(Math.sqrt(2 * planningDecel(p) * h), 0.25 * p.verticalGain * h), p.landingSpeed, maxDescent(p, 0));
   velocityControl(p, k, 0, 0, vz, out);
   out.yaw = NaN;
 }
