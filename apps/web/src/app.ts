@@ -1,0 +1,359 @@
+import type { CamClient } from '@cam/client';
+import {
+  AgentCommand as AgentCommandSchema,
+  DEFAULT_WORLD,
+  validate,
+  type AgentAnnouncement,
+  type AgentRemoved,
+  type AgentSnapshot,
+  type AgentState,
+  type Command,
+  type ConvoyPlan,
+  type NoFlyZone,
+  type OwnershipChanged,
+  type SarOperation,
+  type VehicleType,
+  type WorldDescription,
+  type WorldSnapshot,
+} from '@cam/protocol';
+import { geodeticToEnu } from '@cam/sim';
+import type { Identity } from './identity';
+import { HubLink, type LinkStatus } from './net/hubLink';
+import { FRAME_STRIDE, MODES } from './sim/messages';
+import { SimBridge } from './sim/simBridge';
+import { AgentStore, type AgentRecord } from './store';
+import { EventLog, WorldState } from './worldEvents';
+
+// The tab's controller: owns the agent store, the simulation worker and the hub link, and keeps
+// them consistent. Own agents: spawned in the worker, announced to the hub, their due states
+// published, commands for them (from anyone) handed to the worker. Everyone else's agents: kept
+// from announcements, states and snapshots for drawing.
+
+export interface SpawnRequest {
+  type: VehicleType;
+  /** ENU metres; default: a free spot near the ballpark, in the air. */
+  position?: [number, number, number];
+  name?: string;
+}
+
+const OBSERVE_EVERY_MS = 100;
+
+export class App {
+  readonly store: AgentStore;
+  readonly bridge = new SimBridge();
+  readonly link: HubLink;
+  readonly events = new EventLog();
+  readonly world = new WorldState();
+  worldDescription: WorldDescription = DEFAULT_WORLD;
+  statusDetail = '';
+  private observed: AgentState[] = [];
+  private lastObserve = 0;
+  private readonly statusListeners = new Set<(s: LinkStatus, detail: string) => void>();
+  private readonly worldListeners = new Set<() => void>();
+  private rand = 1;
+
+  constructor(
+    readonly identity: Identity,
+    hubUrl: string,
+  ) {
+    this.store = new AgentStore(identity.ownerId);
+    this.link = new HubLink({
+      url: hubUrl,
+      ownerId: identity.ownerId,
+      name: identity.name,
+      attach: (client) => this.attach(client),
+      onSnapshot: (s) => this.applySnapshot(s),
+      onStatus: (s, detail) => {
+        this.statusDetail = detail ?? '';
+        if (s !== 'connecting') this.events.add('connection', detail ? `${s}: ${detail}` : s);
+        for (const l of this.statusListeners) l(s, this.statusDetail);
+      },
+    });
+    this.bridge.onPublish((states) => this.publish(states));
+    this.bridge.onFrame((ids, modes, data) => this.applyFrame(ids, modes, data));
+    this.bridge.onWarning((message) => this.events.add('error', message));
+    this.store.on((e) => {
+      if (e.kind === 'removed') this.events.add('agent', `${e.record.name} removed (${e.reason})`);
+      if (e.kind === 'owner') this.events.add('ownership', `${e.record.name}: ${e.previousOwnerId} → ${e.record.ownerId} (${e.reason})`);
+    });
+  }
+
+  start(): void {
+    this.link.start();
+  }
+
+  get ownerId(): string {
+    return this.identity.ownerId;
+  }
+
+  onStatus(l: (s: LinkStatus, detail: string) => void): () => void {
+    this.statusListeners.add(l);
+    return () => this.statusListeners.delete(l);
+  }
+
+  onWorld(l: () => void): () => void {
+    this.worldListeners.add(l);
+    return () => this.worldListeners.delete(l);
+  }
+
+  private worldChanged(): void {
+    this.world.version++;
+    for (const l of this.worldListeners) l();
+  }
+
+  toEnu = (p: { lat: number; lon: number; alt?: number }): [number, number, number] => {
+    const v = geodeticToEnu({ lat: p.lat, lon: p.lon, alt: p.alt ?? this.worldDescription.origin.alt ?? 0 }, this.worldDescription.origin);
+    return [v[0], v[1], v[2]];
+  };
+
+  // ---- hub -> tab
+
+  private attach(client: CamClient): void {
+    this.worldDescription = client.world.origin.lat === 0 && client.world.origin.lon === 0 ? DEFAULT_WORLD : client.world;
+    client.on('AgentAnnouncement', (a) => this.onAnnouncement(a));
+    client.on('AgentState', (s) => this.onRemoteState(s));
+    client.on('AgentStateBatch', (b) => {
+      for (const s of b.states) this.onRemoteState(s);
+    });
+    client.on('AgentRemoved', (r) => this.onRemoved(r));
+    client.on('OwnershipChanged', (o) => void this.onOwnership(o));
+    client.on('AgentCommand', (c) => void this.onCommand(c.agentId, c.command, c.issuedBy));
+    client.on('NoFlyZone', (z) => this.onZone(z));
+    client.on('SarOperation', (o) => this.onOperation(o));
+    client.on('ConvoyPlan', (p) => this.onConvoy(p));
+    client.onError((err) => this.events.add('error', err.message));
+  }
+
+  private onAnnouncement(a: AgentAnnouncement): void {
+    const existing = this.store.get(a.id);
+    if (existing?.owned && a.ownerId === this.ownerId) return; // our own echo
+    const record = this.store.announce(a, a.epoch ?? 0, performance.now());
+    if (!existing) this.events.add('agent', `${record.name} (${record.type}) announced by ${a.ownerId}`);
+  }
+
+  private onRemoteState(s: AgentState): void {
+    const record = this.store.get(s.id);
+    if (!record || record.owned) return;
+    this.store.applyState(s, performance.now());
+    this.observed.push(s);
+  }
+
+  private onRemoved(r: AgentRemoved): void {
+    const record = this.store.get(r.id);
+    if (record?.owned) this.bridge.remove(r.id);
+    else this.bridge.forget(r.id);
+    this.store.remove(r.id, r.reason);
+  }
+
+  private async onOwnership(o: OwnershipChanged): Promise<void> {
+    const record = this.store.get(o.id);
+    if (!record) return;
+    const wasOwned = record.owned;
+    const nowOwned = o.ownerId === this.ownerId;
+    if (wasOwned && !nowOwned) this.bridge.remove(o.id);
+    this.store.setOwner(o.id, o.ownerId, o.ownerKind, o.epoch, o.reason);
+    if (!wasOwned && nowOwned) await this.host(record);
+  }
+
+  /** Takes over an agent handed to this tab: the worker adopts it from its last known state. */
+  private async host(record: AgentRecord): Promise<void> {
+    const snapshot: AgentSnapshot = {
+      announcement: { ...record.announcement, ownerId: this.ownerId, ownerKind: 'tab', epoch: record.epoch },
+      state: { ...record.state, epoch: record.epoch },
+      ...(record.command ? { command: record.command } : {}),
+    };
+    try {
+      await this.bridge.adopt(snapshot);
+    } catch (err) {
+      this.events.add('error', `cannot adopt ${record.id}: ${(err as Error).message}`);
+    }
+  }
+
+  private async onCommand(agentId: string, command: Command, issuedBy: string): Promise<void> {
+    const record = this.store.get(agentId);
+    if (!record?.owned) return;
+    record.command = command;
+    try {
+      await this.bridge.command(agentId, command);
+      this.events.add('command', `${record.name}: ${command.kind} from ${issuedBy === this.ownerId ? 'this tab' : issuedBy}`);
+    } catch (err) {
+      this.events.add('error', `${record.name} refused ${command.kind}: ${(err as Error).message}`);
+    }
+  }
+
+  private onZone(z: NoFlyZone): void {
+    this.world.zones.set(z.id, z);
+    this.events.add('zone', `no-fly zone ${z.id} ${z.active ? 'active' : 'lifted'}${z.reason ? `: ${z.reason}` : ''}`);
+    this.worldChanged();
+  }
+
+  private onOperation(o: SarOperation): void {
+    this.world.operations.set(o.id, o);
+    this.events.add('sar', `SAR ${o.name}: ${o.status}${o.coverage !== undefined ? ` (${Math.round(o.coverage * 100)} % covered)` : ''}`);
+    this.worldChanged();
+  }
+
+  private onConvoy(p: ConvoyPlan): void {
+    const previous = this.world.convoys.get(p.id);
+    this.world.convoys.set(p.id, p);
+    this.bridge.setConvoy(p);
+    if (!previous || previous.status !== p.status || previous.revision !== p.revision) this.events.add('convoy', `convoy ${p.id}: ${p.status}, revision ${p.revision}`);
+    this.worldChanged();
+  }
+
+  /** The world as the hub has it (first subscribe and after each reconnect): reconcile. */
+  private applySnapshot(snap: WorldSnapshot): void {
+    const now = performance.now();
+    const inSnapshot = new Set(snap.agents.map((a) => a.announcement.id));
+    // Remote agents the hub no longer has are gone; own agents stay and are announced again below.
+    for (const r of this.store.clearRemote((r) => r.owned || inSnapshot.has(r.id))) this.events.add('agent', `${r.name} no longer in the world`);
+    for (const entry of snap.agents) {
+      const a = entry.announcement;
+      const existing = this.store.get(a.id);
+      const mine = a.ownerId === this.ownerId;
+      if (existing?.owned && !mine) {
+        this.bridge.remove(a.id); // someone else flies it now
+        this.store.setOwner(a.id, a.ownerId, a.ownerKind, entry.epoch, 'snapshot');
+        this.store.applyState(entry.state, now);
+      } else if (existing?.owned && mine) {
+        existing.epoch = entry.epoch;
+        this.bridge.setEpoch(a.id, entry.epoch);
+      } else {
+        const record = this.store.announce(a, entry.epoch, now, entry.state, entry.command);
+        if (mine) void this.host(record); // ours from before a reload or a reconnect
+      }
+    }
+    for (const r of [...this.store.all()]) {
+      if (r.owned && !inSnapshot.has(r.id)) void this.reannounce(r);
+    }
+    this.world.clear();
+    for (const z of snap.zones) this.world.zones.set(z.id, z);
+    for (const o of snap.operations) this.world.operations.set(o.id, o);
+    for (const p of snap.convoys) {
+      this.world.convoys.set(p.id, p);
+      this.bridge.setConvoy(p);
+    }
+    this.events.add('connection', `world snapshot: ${snap.agents.length} agents, ${snap.zones.length} zones, ${snap.convoys.length} convoys, ${snap.operations.length} SAR operations`);
+    this.worldChanged();
+  }
+
+  private async reannounce(r: AgentRecord): Promise<void> {
+    try {
+      const { epoch: _stale, ...state } = r.state;
+      const { epoch } = await this.link.require().announce({ ...r.announcement, epoch: undefined, state });
+      r.epoch = epoch;
+      this.bridge.setEpoch(r.id, epoch);
+    } catch (err) {
+      this.events.add('error', `cannot announce ${r.id} again: ${(err as Error).message}`);
+    }
+  }
+
+  // ---- worker -> tab
+
+  private publish(states: AgentState[]): void {
+    const out: AgentState[] = [];
+    for (const s of states) {
+      const record = this.store.get(s.id);
+      if (!record?.owned) continue;
+      record.state = s;
+      if (record.mode !== s.mode) {
+        record.mode = s.mode;
+        record.version++;
+      }
+      out.push(record.epoch > 0 ? { ...s, epoch: record.epoch } : s);
+    }
+    const client = this.link.client;
+    if (out.length > 0 && client && this.link.status === 'connected') client.publishStates(out);
+  }
+
+  private applyFrame(ids: readonly string[], modes: Uint8Array, data: Float64Array): void {
+    const now = performance.now();
+    for (let i = 0; i < ids.length; i++) {
+      const record = this.store.get(ids[i]);
+      if (!record?.owned) continue;
+      const o = i * FRAME_STRIDE;
+      record.track.push(
+        { p: [data[o], data[o + 1], data[o + 2]], v: [data[o + 3], data[o + 4], data[o + 5]], a: [data[o + 6], data[o + 7], data[o + 8]], t: data[o + 9] },
+        now,
+      );
+      const mode = MODES[modes[i]];
+      if (mode && record.mode !== mode) {
+        record.mode = mode;
+        record.version++;
+      }
+    }
+  }
+
+  /** Called every frame: forwards remote states to the worker (neighbours for convoy flight). */
+  tick(nowMs: number): void {
+    if (nowMs - this.lastObserve < OBSERVE_EVERY_MS || this.observed.length === 0) return;
+    this.lastObserve = nowMs;
+    const latest = new Map<string, AgentState>();
+    for (const s of this.observed) latest.set(s.id, s);
+    this.observed = [];
+    this.bridge.observe([...latest.values()]);
+  }
+
+  // ---- tab actions (panels and __cam)
+
+  private random(): number {
+    // Spawn scatter only; not part of any simulation.
+    this.rand = (this.rand * 16807) % 2147483647;
+    return (this.rand - 1) / 2147483646;
+  }
+
+  defaultPosition(type: VehicleType): [number, number, number] {
+    const a = this.random() * Math.PI * 2;
+    const r = 60 + this.random() * 340;
+    const z = type === 'vtol' ? 90 + this.random() * 60 : 35 + this.random() * 40;
+    return [Math.round(r * Math.cos(a)), Math.round(r * Math.sin(a)), Math.round(z)];
+  }
+
+  async spawn(req: SpawnRequest): Promise<string> {
+    const client = this.link.require();
+    if (req.type !== 'vtol' && req.type !== 'quadrotor') throw new Error(`spawn: type: must be 'vtol' or 'quadrotor', got ${JSON.stringify(req.type)}`);
+    const position = req.position ?? this.defaultPosition(req.type);
+    if (!Array.isArray(position) || position.length !== 3 || !position.every(Number.isFinite)) throw new Error('spawn: position: must be [east, north, up] finite numbers (metres)');
+    const id = this.identity.nextAgentId(req.type === 'vtol' ? 'v' : 'q');
+    const state = await this.bridge.spawn({ id, type: req.type, position: [position[0], position[1], position[2]], mode: position[2] > 0.5 ? 'hold' : 'landed' });
+    const n = id.slice(id.lastIndexOf('.') + 1);
+    const announcement: AgentAnnouncement = {
+      id,
+      type: req.type,
+      ownerId: this.ownerId,
+      ownerKind: 'tab',
+      name: req.name ?? `${this.identity.name} ${req.type === 'vtol' ? 'VTOL' : 'Quad'} ${n.slice(1)}`,
+      state,
+    };
+    const record = this.store.announce(announcement, 0, performance.now());
+    try {
+      const { epoch } = await client.announce(announcement);
+      record.epoch = epoch;
+      this.bridge.setEpoch(id, epoch);
+      record.announcement = { ...announcement, epoch };
+    } catch (err) {
+      this.bridge.remove(id);
+      this.store.remove(id, 'refused');
+      throw err;
+    }
+    this.events.add('agent', `spawned ${announcement.name} at [${position.map((v) => Math.round(v)).join(', ')}]`);
+    return id;
+  }
+
+  /** Sends a command through the hub (which delivers it to the owner, maybe this tab). */
+  async command(agentId: string, command: Command): Promise<void> {
+    const message = { agentId, command, issuedBy: this.ownerId };
+    const checked = validate('AgentCommand', AgentCommandSchema, message);
+    if (!checked.ok) throw new Error(checked.error);
+    await this.link.require().sendCommand(checked.value);
+  }
+
+  async remove(agentId: string): Promise<void> {
+    const record = this.store.get(agentId);
+    if (!record) throw new Error(`remove: no agent ${agentId}`);
+    if (!record.owned) throw new Error(`remove: ${agentId} belongs to ${record.ownerId}; only its owner may remove it`);
+    await this.link.require().removeAgent({ id: agentId, reason: 'removed', by: this.ownerId });
+    this.bridge.remove(agentId);
+    this.store.remove(agentId, 'removed');
+  }
+}

@@ -1,0 +1,139 @@
+import * as THREE from 'three';
+import type { Command, ConvoyPlan, FlightMode, NoFlyZone, SarOperation, VehicleType } from '@cam/protocol';
+import type { App } from './app';
+import type { Renderer } from './render';
+import type { WorldEvent } from './worldEvents';
+
+// window.__cam: the test and scripting hook (a public contract; see README.md).
+
+export interface CamAgentInfo {
+  id: string;
+  type: VehicleType;
+  name: string;
+  ownerId: string;
+  ownerKind: string;
+  owned: boolean;
+  position: [number, number, number];
+  velocity: [number, number, number];
+  mode: FlightMode;
+}
+
+export interface CamHook {
+  connected(): boolean;
+  agents(): CamAgentInfo[];
+  spawn(req: { type: VehicleType; position?: [number, number, number]; name?: string }): Promise<string>;
+  command(agentId: string, command: Command): Promise<void>;
+  stats(): { fps: number; agentsDrawn: number; drawCalls: number; updateMs: number; updateMedianMs: number; frames: number };
+  ownerId(): string;
+  status(): string;
+  remove(agentId: string): Promise<void>;
+  zones(): NoFlyZone[];
+  operations(): SarOperation[];
+  convoys(): ConvoyPlan[];
+  events(): WorldEvent[];
+  select(ids: string[]): void;
+  selected(): string[];
+  /** Where an agent is drawn on screen, CSS pixels from the canvas's top left; undefined if off screen. */
+  screenPosition(agentId: string): [number, number] | undefined;
+  /** Moves the camera (ENU metres). */
+  view(position: [number, number, number], target: [number, number, number]): void;
+  /** Benchmarks: adds `count` synthetic remote agents that circle the ballpark, fed at 10 Hz without a hub. */
+  injectRemote(count: number): void;
+}
+
+declare global {
+  interface Window {
+    __cam: CamHook;
+  }
+}
+
+const v = new THREE.Vector3();
+
+function injectRemote(app: App, count: number): void {
+  const t0 = performance.now();
+  const ids: string[] = [];
+  const base = app.store.size;
+  for (let i = 0; i < count; i++) {
+    const id = `synthetic.${base + i}`;
+    ids.push(id);
+    const type: VehicleType = i % 3 === 0 ? 'vtol' : 'quadrotor';
+    const state = { id, seq: 0, t: 0, position: [0, 0, 100] as [number, number, number], velocity: [0, 0, 0] as [number, number, number], attitude: [0, 0, 0] as [number, number, number], mode: 'waypoint' as FlightMode };
+    app.store.announce({ id, type, ownerId: 'synthetic', ownerKind: 'external', name: `Synthetic ${base + i}`, state }, 1, t0);
+  }
+  let seq = 0;
+  const feed = () => {
+    const now = performance.now();
+    const t = (now - t0) / 1000;
+    seq++;
+    ids.forEach((id, i) => {
+      const r = 150 + (i % 50) * 30;
+      const w = (i % 2 ? 1 : -1) * (12 / r); // 12 m/s along the circle
+      const phase = (i * 2.399) % (Math.PI * 2);
+      const a = phase + w * t;
+      const z = 40 + (i % 17) * 12;
+      app.store.applyState(
+        { id, seq, t, position: [r * Math.cos(a), r * Math.sin(a), z], velocity: [-r * w * Math.sin(a), r * w * Math.cos(a), 0], attitude: [0, 0, a + (w > 0 ? Math.PI / 2 : -Math.PI / 2)], mode: 'waypoint' },
+        now,
+      );
+    });
+  };
+  feed();
+  setInterval(feed, 100);
+}
+
+export function installHook(app: App, renderer: Renderer): void {
+  const hook: CamHook = {
+    connected: () => app.link.connected(),
+    agents: () =>
+      [...app.store.all()].map((r) => {
+        const s = r.track.latest();
+        return {
+          id: r.id,
+          type: r.type,
+          name: r.name,
+          ownerId: r.ownerId,
+          ownerKind: r.ownerKind,
+          owned: r.owned,
+          position: s ? [s.p[0], s.p[1], s.p[2]] : [...r.state.position],
+          velocity: s ? [s.v[0], s.v[1], s.v[2]] : [...r.state.velocity],
+          mode: r.mode,
+        };
+      }),
+    spawn: (req) => app.spawn(req),
+    command: (agentId, command) => app.command(agentId, command),
+    stats: () => {
+      const s = renderer.stats;
+      return { fps: s.fps, agentsDrawn: s.agentsDrawn, drawCalls: s.drawCalls, updateMs: s.updateMs, updateMedianMs: s.updateMedianMs, frames: s.frames };
+    },
+    ownerId: () => app.ownerId,
+    status: () => app.link.status,
+    remove: (agentId) => app.remove(agentId),
+    zones: () => [...app.world.zones.values()],
+    operations: () => [...app.world.operations.values()],
+    convoys: () => [...app.world.convoys.values()],
+    events: () => [...app.events.items],
+    select: (ids) => {
+      renderer.selected.clear();
+      for (const id of ids) renderer.selected.add(id);
+    },
+    selected: () => [...renderer.selected],
+    screenPosition: (agentId) => {
+      let found: [number, number] | undefined;
+      const canvas = renderer.stage.renderer.domElement;
+      renderer.fleet.forEachDrawn((r, x, y, z) => {
+        if (r.id !== agentId) return;
+        v.set(x, y, z).project(renderer.stage.camera);
+        if (Math.abs(v.x) <= 1 && Math.abs(v.y) <= 1 && v.z <= 1) found = [((v.x + 1) / 2) * canvas.clientWidth, ((1 - v.y) / 2) * canvas.clientHeight];
+      });
+      return found;
+    },
+    view: (position, target) => {
+      const { camera, controls } = renderer.stage;
+      camera.position.set(...position);
+      controls.target.set(...target);
+      controls.update();
+    },
+    injectRemote: (count) => injectRemote(app, count),
+  };
+  window.__cam = hook;
+}

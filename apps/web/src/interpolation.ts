@@ -1,0 +1,117 @@
+// Smooth motion from sparse states. Each agent keeps its last few states, stamped with the
+// owner's simulation time. The owner's clock is mapped onto ours with the smallest observed
+// (arrival - sent) offset, which tracks the fastest delivery and ignores jitter; we then draw
+// the agent `delayMs` in the past, between the two states that bracket that instant, and only
+// extrapolate along the velocity (for at most `maxExtrapolateMs`) when no newer state is there.
+
+export interface Sample {
+  t: number; // owner simulation time, seconds
+  p: [number, number, number];
+  v: [number, number, number];
+  a: [number, number, number]; // roll, pitch, yaw
+}
+
+export interface Pose {
+  p: [number, number, number];
+  v: [number, number, number];
+  a: [number, number, number];
+}
+
+const CAPACITY = 8;
+/** The offset estimate may grow this fast (ms per ms) so that a slowed owner clock is followed. */
+const OFFSET_RELAX = 0.002;
+/** A jump of the owner's clock beyond this (new owner, restarted sim) resets the track. */
+const RESET_MS = 1_500;
+
+export class Track {
+  private readonly samples: Sample[] = [];
+  private offsetMs = Number.NaN;
+  private lastArrival = 0;
+
+  constructor(
+    readonly delayMs: number,
+    readonly maxExtrapolateMs = 500,
+  ) {}
+
+  get size(): number {
+    return this.samples.length;
+  }
+
+  latest(): Sample | undefined {
+    return this.samples[this.samples.length - 1];
+  }
+
+  /** Adds a state received at local time `arrivalMs`. Out-of-order states are dropped. */
+  push(sample: Sample, arrivalMs: number): void {
+    const last = this.latest();
+    const offset = arrivalMs - sample.t * 1000;
+    if (last && (sample.t < last.t - RESET_MS / 1000 || Math.abs(offset - this.offsetMs) > RESET_MS + this.delayMs)) {
+      this.samples.length = 0; // the owner's clock jumped: start over rather than glide
+      this.offsetMs = Number.NaN;
+    } else if (last && sample.t <= last.t) {
+      return;
+    }
+    if (Number.isNaN(this.offsetMs)) this.offsetMs = offset;
+    else {
+      const relaxed = this.offsetMs + (arrivalMs - this.lastArrival) * OFFSET_RELAX;
+      this.offsetMs = Math.min(relaxed, offset);
+    }
+    this.lastArrival = arrivalMs;
+    this.samples.push(sample);
+    if (this.samples.length > CAPACITY) this.samples.shift();
+  }
+
+  /** Writes the pose to draw at local time `nowMs` into `out`; false if there is no state yet. */
+  sample(nowMs: number, out: Pose): boolean {
+    const n = this.samples.length;
+    if (n === 0) return false;
+    const t = (nowMs - this.offsetMs - this.delayMs) / 1000;
+    const first = this.samples[0];
+    if (n === 1 || t <= first.t) {
+      const s = t <= first.t ? first : this.samples[n - 1];
+      copy(s, out);
+      return true;
+    }
+    const last = this.samples[n - 1];
+    if (t >= last.t) {
+      const dt = Math.min(t - last.t, this.maxExtrapolateMs / 1000);
+      for (let k = 0; k < 3; k++) {
+        out.p[k] = last.p[k] + last.v[k] * dt;
+        out.v[k] = last.v[k];
+        out.a[k] = last.a[k];
+      }
+      return true;
+    }
+    let i = n - 2;
+    while (i > 0 && this.samples[i].t > t) i--;
+    const s0 = this.samples[i];
+    const s1 = this.samples[i + 1];
+    const f = (t - s0.t) / (s1.t - s0.t);
+    for (let k = 0; k < 3; k++) {
+      out.p[k] = s0.p[k] + (s1.p[k] - s0.p[k]) * f;
+      out.v[k] = s0.v[k] + (s1.v[k] - s0.v[k]) * f;
+      out.a[k] = lerpAngle(s0.a[k], s1.a[k], f);
+    }
+    return true;
+  }
+}
+
+function copy(s: Sample, out: Pose): void {
+  for (let k = 0; k < 3; k++) {
+    out.p[k] = s.p[k];
+    out.v[k] = s.v[k];
+    out.a[k] = s.a[k];
+  }
+}
+
+/** Interpolates angles the short way round. */
+export function lerpAngle(a: number, b: number, f: number): number {
+  let d = (b - a) % (2 * Math.PI);
+  if (d > Math.PI) d -= 2 * Math.PI;
+  else if (d < -Math.PI) d += 2 * Math.PI;
+  return a + d * f;
+}
+
+export function newPose(): Pose {
+  return { p: [0, 0, 0], v: [0, 0, 0], a: [0, 0, 0] };
+}

@@ -1,0 +1,45 @@
+import './style.css';
+import { App } from './app';
+import { installHook } from './hook';
+import { claimIdentity } from './identity';
+import { Renderer } from './render';
+import { Input } from './ui/input';
+import { Panels } from './ui/panels';
+
+// Boot: identity, controller, renderer, input, panels, the test hook; then connect.
+
+async function boot(): Promise<void> {
+  const identity = await claimIdentity();
+  const params = new URLSearchParams(location.search);
+  // ?hub=<url> points the tab at another hub; default: the one that served the page.
+  const hubUrl = new URL(params.get('hub') ?? '/hub', location.href).toString();
+  const app = new App(identity, hubUrl);
+  const canvas = document.getElementById('view') as HTMLCanvasElement;
+  const renderer = new Renderer(canvas, document.getElementById('labels')!, app);
+  const input = new Input(canvas, renderer);
+  const panels = new Panels(app, renderer, input);
+  input.handlers = {
+    flyTo: (ids, [x, y]) => {
+      const altitude = Number((document.querySelector('input[name=altitude]') as HTMLInputElement | null)?.value) || 120;
+      void panels.commandSelected(() => ({ kind: 'waypoints', waypoints: [[x, y, altitude]] }));
+      void ids;
+    },
+    spawnAt: (type, count, [x, y]) => {
+      const altitude = type === 'vtol' ? 100 : 50;
+      void panels.spawnMany(type, count, [x, y, altitude]);
+    },
+    selectionChanged: () => undefined,
+  };
+  installHook(app, renderer);
+  renderer.start();
+  app.start();
+}
+
+boot().catch((err: unknown) => {
+  const banner = document.getElementById('banner');
+  if (banner) {
+    banner.hidden = false;
+    banner.textContent = `CAM Sim could not start: ${(err as Error).message}`;
+  }
+  console.error(err);
+});

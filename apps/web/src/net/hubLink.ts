@@ -1,0 +1,96 @@
+import { CamClient, type CamStatus } from '@cam/client';
+import type { TopicName, WorldSnapshot } from '@cam/protocol';
+
+// Keeps this tab connected to the CAM hub. The SignalR client lives on the main thread: remote
+// states go straight to the renderer without a second postMessage hop, and __cam.command() can
+// hand the hub's own error back to its caller. The worker only ever exchanges own agents.
+// CamClient reconnects by itself after a lost connection; this adds the first connection (and a
+// new one after the client gave up), retried with backoff while the hub is unreachable.
+
+export type LinkStatus = CamStatus | 'connecting' | 'unreachable';
+
+export const SUBSCRIBED_TOPICS: TopicName[] = ['AgentAnnouncement', 'AgentState', 'AgentRemoved', 'OwnershipChanged', 'NoFlyZone', 'SarOperation', 'ConvoyPlan'];
+
+export interface LinkOptions {
+  url: string;
+  ownerId: string;
+  name: string;
+  /** Wires topic handlers onto a fresh client, before it subscribes. */
+  attach(client: CamClient): void;
+  onSnapshot(snapshot: WorldSnapshot): void;
+  onStatus(status: LinkStatus, detail?: string): void;
+}
+
+const BACKOFF_MS = [500, 1000, 2000, 4000, 8000];
+
+export class HubLink {
+  client: CamClient | undefined;
+  status: LinkStatus = 'connecting';
+  private attempt = 0;
+  private stopped = false;
+  private timer: ReturnType<typeof setTimeout> | undefined;
+
+  constructor(private readonly options: LinkOptions) {}
+
+  start(): void {
+    void this.connect();
+  }
+
+  private set(status: LinkStatus, detail?: string): void {
+    this.status = status;
+    this.options.onStatus(status, detail);
+  }
+
+  private async connect(): Promise<void> {
+    if (this.stopped) return;
+    this.set(this.attempt === 0 ? 'connecting' : 'unreachable', this.attempt === 0 ? undefined : 'retrying');
+    let client: CamClient;
+    try {
+      client = await CamClient.connect({ url: this.options.url, ownerId: this.options.ownerId, ownerKind: 'tab', name: this.options.name });
+    } catch (err) {
+      const delay = BACKOFF_MS[Math.min(this.attempt, BACKOFF_MS.length - 1)];
+      this.attempt++;
+      this.set('unreachable', `${(err as Error).message}; retrying in ${Math.round(delay / 1000)} s`);
+      this.timer = setTimeout(() => void this.connect(), delay);
+      return;
+    }
+    this.attempt = 0;
+    this.client = client;
+    this.options.attach(client);
+    client.onSnapshot((s) => this.options.onSnapshot(s));
+    client.onStatus((s) => {
+      if (this.client !== client) return;
+      this.set(s);
+      if (s === 'disconnected' && !this.stopped) {
+        // The client gave up (or the hub closed us): start over with a new connection.
+        this.client = undefined;
+        this.timer = setTimeout(() => void this.connect(), 1000);
+      }
+    });
+    try {
+      await client.subscribe({ topics: SUBSCRIBED_TOPICS });
+      this.set('connected');
+    } catch (err) {
+      this.set('unreachable', `subscribe failed: ${(err as Error).message}`);
+      this.client = undefined;
+      await client.close().catch(() => undefined);
+      this.timer = setTimeout(() => void this.connect(), 2000);
+    }
+  }
+
+  connected(): boolean {
+    return this.status === 'connected' && this.client !== undefined;
+  }
+
+  /** The client, or a clear error when there is none right now. */
+  require(): CamClient {
+    if (!this.client || this.status !== 'connected') throw new Error(`not connected to the hub (${this.status})`);
+    return this.client;
+  }
+
+  async stop(): Promise<void> {
+    this.stopped = true;
+    clearTimeout(this.timer);
+    await this.client?.close();
+  }
+}

@@ -1,0 +1,153 @@
+import * as THREE from 'three';
+import type { App } from './app';
+import { Fleet } from './scene/fleet';
+import { Labels, type LabelSpec } from './scene/labels';
+import { Overlays } from './scene/overlays';
+import { Trails } from './scene/trails';
+import { createStage, pixelsPer100m, type Stage } from './scene/view';
+
+// The render loop: samples every agent's pose, writes the instance buffers, trails and labels,
+// then draws. The scene update is timed on its own (performance.now()) so that its cost can be
+// told apart from the GPU's, which under software rendering dominates the frame.
+
+export interface RenderStats {
+  fps: number;
+  agentsDrawn: number;
+  drawCalls: number;
+  /** Main-thread milliseconds spent updating the scene in the last frame, and the median of the last 120. */
+  updateMs: number;
+  updateMedianMs: number;
+  frames: number;
+}
+
+function median(values: number[]): number {
+  if (values.length === 0) return 0;
+  const s = [...values].sort((a, b) => a - b);
+  const m = s.length >> 1;
+  return s.length % 2 ? s[m] : (s[m - 1] + s[m]) / 2;
+}
+
+export class Renderer {
+  readonly stage: Stage;
+  readonly fleet = new Fleet();
+  readonly trails = new Trails();
+  readonly overlays: Overlays;
+  private readonly labels: Labels;
+  readonly selected = new Set<string>();
+  hovered: string | undefined;
+  labelsEnabled = true;
+  private frameTimes: number[] = [];
+  private updateTimes: number[] = [];
+  private worldVersion = -1;
+  readonly stats: RenderStats = { fps: 0, agentsDrawn: 0, drawCalls: 0, updateMs: 0, updateMedianMs: 0, frames: 0 };
+  private running = false;
+  private readonly scaleBar: HTMLElement | null;
+  private readonly scaleText: HTMLElement | null;
+
+  constructor(
+    canvas: HTMLCanvasElement,
+    labelRoot: HTMLElement,
+    private readonly app: App,
+  ) {
+    this.stage = createStage(canvas);
+    this.overlays = new Overlays(app.toEnu);
+    this.labels = new Labels(labelRoot);
+    this.stage.scene.add(this.fleet.group, this.trails.lines, this.overlays.group);
+    this.scaleBar = document.querySelector('#scalebar .bar');
+    this.scaleText = document.querySelector('#scalebar span');
+  }
+
+  start(): void {
+    if (this.running) return;
+    this.running = true;
+    const loop = () => {
+      if (!this.running) return;
+      this.frame(performance.now());
+      requestAnimationFrame(loop);
+    };
+    requestAnimationFrame(loop);
+  }
+
+  stop(): void {
+    this.running = false;
+  }
+
+  private syncWorld(): void {
+    const w = this.app.world;
+    if (w.version === this.worldVersion) return;
+    this.worldVersion = w.version;
+    this.overlays.clear();
+    for (const z of w.zones.values()) this.overlays.setZone(z);
+    for (const o of w.operations.values()) this.overlays.setOperation(o);
+    for (const p of w.convoys.values()) this.overlays.setConvoy(p);
+  }
+
+  /** Samples every agent and writes the GPU buffers; returns the milliseconds it took. */
+  updateScene(now: number): number {
+    const t0 = performance.now();
+    const { camera, renderer } = this.stage;
+    const height = renderer.domElement.clientHeight || window.innerHeight;
+    const width = renderer.domElement.clientWidth || window.innerWidth;
+    const store = this.app.store;
+    this.fleet.sync(store.all(), store.membership);
+    this.fleet.update(now, camera, height, this.selected, this.hovered);
+    this.trails.update(now, (fn) => this.fleet.forEachDrawn(fn), this.fleet.drawnCount());
+    if (this.labelsEnabled) {
+      const specs: LabelSpec[] = [];
+      const wanted = new Set(this.selected);
+      if (this.hovered) wanted.add(this.hovered);
+      if (wanted.size > 0 && wanted.size <= 50) {
+        this.fleet.forEachDrawn((r, x, y, z) => {
+          if (!wanted.has(r.id)) return;
+          const v = r.state.velocity;
+          const speed = Math.hypot(v[0], v[1], v[2]);
+          const owner = r.owned ? 'this tab' : r.ownerId;
+          specs.push({ id: r.id, x, y, z, text: `${r.name} · ${r.type} · ${owner} · ${r.mode} · ${speed.toFixed(1)} m/s · ${Math.round(z)} m` });
+        });
+      }
+      this.labels.update(specs, camera, width, height);
+    } else {
+      this.labels.update([], camera, width, height);
+    }
+    return performance.now() - t0;
+  }
+
+  private frame(now: number): void {
+    const { renderer, scene, camera, controls } = this.stage;
+    this.app.tick(now);
+    this.syncWorld();
+    controls.update();
+    const ms = this.updateScene(now);
+    renderer.render(scene, camera);
+
+    this.stats.frames++;
+    this.stats.updateMs = ms;
+    this.updateTimes.push(ms);
+    if (this.updateTimes.length > 120) this.updateTimes.shift();
+    this.frameTimes.push(now);
+    while (this.frameTimes.length > 0 && now - this.frameTimes[0] > 1000) this.frameTimes.shift();
+    this.stats.fps = this.frameTimes.length;
+    this.stats.agentsDrawn = this.fleet.drawnCount();
+    this.stats.drawCalls = renderer.info.render.calls;
+    if (this.stats.frames % 30 === 0) this.stats.updateMedianMs = median(this.updateTimes);
+    this.updateScaleBar(controls.target);
+  }
+
+  private updateScaleBar(target: THREE.Vector3): void {
+    if (!this.scaleBar || !this.scaleText) return;
+    const h = this.stage.renderer.domElement.clientHeight || window.innerHeight;
+    let px = pixelsPer100m(this.stage.camera, target, h);
+    let metres = 100;
+    // Keep the bar between 60 and 200 pixels: 10 m, 100 m, 1 km...
+    while (px < 60 && metres < 100_000) {
+      px *= 10;
+      metres *= 10;
+    }
+    while (px > 200 && metres > 1) {
+      px /= 10;
+      metres /= 10;
+    }
+    this.scaleBar.style.width = `${px.toFixed(0)}px`;
+    this.scaleText.textContent = metres >= 1000 ? `${metres / 1000} km` : `${metres} m`;
+  }
+}

@@ -1,0 +1,55 @@
+import * as THREE from 'three';
+import { mergeGeometries } from 'three/examples/jsm/utils/BufferGeometryUtils.js';
+
+// One merged BufferGeometry per vehicle type, so each type is drawn by a single InstancedMesh.
+// Body frame: x forward (yaw 0 faces east), y left, z up; metres at true size. Parts carry
+// vertex colours; light parts take the per-instance tint (owner, selection), dark parts stay dark.
+
+const LIGHT = new THREE.Color(0xf2f2f2);
+const DARK = new THREE.Color(0x2a2d33);
+const GLASS = new THREE.Color(0x4a6f8f);
+
+function part(geometry: THREE.BufferGeometry, color: THREE.Color): THREE.BufferGeometry {
+  const g = geometry.index ? geometry.toNonIndexed() : geometry;
+  g.deleteAttribute('uv');
+  const n = g.getAttribute('position').count;
+  const colors = new Float32Array(n * 3);
+  for (let i = 0; i < n; i++) color.toArray(colors, i * 3);
+  g.setAttribute('color', new THREE.BufferAttribute(colors, 3));
+  return g;
+}
+
+/** A flat rotor disc lying in the body's xy plane. */
+function rotor(radius: number, x: number, y: number, z: number): THREE.BufferGeometry {
+  return new THREE.CylinderGeometry(radius, radius, radius * 0.06, 20).rotateX(Math.PI / 2).translate(x, y, z);
+}
+
+/** VTOL air taxi: a 7 m fuselage, an 11 m wing with four tilt rotors, a V-tail with two more. */
+export function vtolGeometry(): THREE.BufferGeometry {
+  const parts = [
+    part(new THREE.CapsuleGeometry(0.85, 5.2, 6, 14).rotateZ(Math.PI / 2).scale(1, 1, 0.9), LIGHT),
+    part(new THREE.SphereGeometry(0.75, 12, 8).scale(1.3, 0.9, 0.6).translate(2.3, 0, 0.45), GLASS),
+    part(new THREE.BoxGeometry(1.5, 11.5, 0.18).translate(0.4, 0, 0.55), LIGHT),
+    part(new THREE.BoxGeometry(0.9, 3.6, 0.12).rotateX(0.55).translate(-3.3, 1.3, 0.9), LIGHT),
+    part(new THREE.BoxGeometry(0.9, 3.6, 0.12).rotateX(-0.55).translate(-3.3, -1.3, 0.9), LIGHT),
+  ];
+  for (const y of [-5.2, -2.7, 2.7, 5.2]) {
+    parts.push(part(new THREE.CylinderGeometry(0.22, 0.22, 1.4, 8).rotateZ(Math.PI / 2).translate(1.1, y, 0.55), DARK));
+    parts.push(part(rotor(1.25, 1.8, y, 0.75), DARK));
+  }
+  for (const y of [-2.4, 2.4]) parts.push(part(rotor(1.0, -3.6, y, 1.55), DARK));
+  return mergeGeometries(parts);
+}
+
+/** Quadrotor: a 0.7 m X frame, four 0.25 m rotors, a body with a nose marker. */
+export function quadrotorGeometry(): THREE.BufferGeometry {
+  const parts = [part(new THREE.BoxGeometry(0.3, 0.22, 0.12), LIGHT), part(new THREE.BoxGeometry(0.08, 0.1, 0.06).translate(0.18, 0, 0.02), GLASS)];
+  for (const a of [Math.PI / 4, (3 * Math.PI) / 4, (5 * Math.PI) / 4, (7 * Math.PI) / 4]) {
+    const x = Math.cos(a) * 0.35;
+    const y = Math.sin(a) * 0.35;
+    parts.push(part(new THREE.BoxGeometry(0.7, 0.04, 0.03).rotateZ(a).translate(x / 2, y / 2, 0), LIGHT));
+    parts.push(part(new THREE.CylinderGeometry(0.02, 0.02, 0.08, 6).rotateX(Math.PI / 2).translate(x, y, 0.05), DARK));
+    parts.push(part(rotor(0.2, x, y, 0.09), DARK));
+  }
+  return mergeGeometries(parts);
+}

@@ -1,0 +1,98 @@
+import * as THREE from 'three';
+import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import { buildBallpark } from './ballpark';
+import { buildCity, buildTerrain } from './city';
+
+// The static stage: renderer, a z-up camera (the scene is in ENU metres: x east, y north, z up),
+// orbit/pan/zoom controls, sky, light, a 100 m grid and the waterfront.
+
+export interface Stage {
+  renderer: THREE.WebGLRenderer;
+  scene: THREE.Scene;
+  camera: THREE.PerspectiveCamera;
+  controls: OrbitControls;
+  grid: THREE.GridHelper;
+  resize(): void;
+}
+
+function sky(): THREE.Mesh {
+  const geometry = new THREE.SphereGeometry(25_000, 32, 16);
+  const position = geometry.getAttribute('position');
+  const colors = new Float32Array(position.count * 3);
+  const zenith = new THREE.Color(0x3f7fc9);
+  const horizon = new THREE.Color(0xdfe9f2);
+  const c = new THREE.Color();
+  for (let i = 0; i < position.count; i++) {
+    // SphereGeometry's poles are on y; after the rotation below, y becomes up (z).
+    const up = Math.max(0, position.getY(i) / 25_000);
+    c.copy(horizon).lerp(zenith, Math.pow(up, 0.6));
+    c.toArray(colors, i * 3);
+  }
+  geometry.setAttribute('color', new THREE.BufferAttribute(colors, 3));
+  geometry.rotateX(Math.PI / 2);
+  const mesh = new THREE.Mesh(geometry, new THREE.MeshBasicMaterial({ vertexColors: true, side: THREE.BackSide, fog: false, depthWrite: false }));
+  mesh.name = 'sky';
+  mesh.renderOrder = -1;
+  return mesh;
+}
+
+export function createStage(canvas: HTMLCanvasElement): Stage {
+  const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true, powerPreference: 'high-performance' });
+  renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+  renderer.info.autoReset = true;
+
+  const scene = new THREE.Scene();
+  scene.background = new THREE.Color(0xdfe9f2);
+  scene.fog = new THREE.Fog(0xdfe9f2, 4_000, 16_000);
+
+  const camera = new THREE.PerspectiveCamera(50, 1, 1, 40_000);
+  camera.up.set(0, 0, 1);
+  camera.position.set(-650, -1100, 620);
+
+  const controls = new OrbitControls(camera, canvas);
+  controls.target.set(0, 0, 40);
+  controls.enableDamping = true;
+  controls.dampingFactor = 0.12;
+  controls.screenSpacePanning = false; // pan along the ground
+  controls.maxPolarAngle = Math.PI * 0.49;
+  controls.minDistance = 20;
+  controls.maxDistance = 12_000;
+  controls.update();
+
+  const hemi = new THREE.HemisphereLight(0xeaf2ff, 0x6b6355, 1.6);
+  hemi.position.set(0, 0, 1);
+  const sun = new THREE.DirectionalLight(0xfff1dc, 2.2);
+  sun.position.set(-1200, -800, 2000);
+  scene.add(sky(), hemi, sun);
+
+  scene.add(buildTerrain(), buildBallpark(), buildCity());
+
+  // 100 m grid, 4 km across, lying on the ground (GridHelper is built in the xz plane).
+  const grid = new THREE.GridHelper(4_000, 40, 0x50606f, 0x7a8794);
+  grid.rotation.x = Math.PI / 2;
+  grid.position.z = 0.6;
+  const gm = grid.material as THREE.Material;
+  gm.transparent = true;
+  gm.opacity = 0.35;
+  gm.depthWrite = false;
+  grid.name = 'grid-100m';
+  scene.add(grid);
+
+  const resize = () => {
+    const w = canvas.clientWidth || window.innerWidth;
+    const h = canvas.clientHeight || window.innerHeight;
+    renderer.setSize(w, h, false);
+    camera.aspect = w / h;
+    camera.updateProjectionMatrix();
+  };
+  resize();
+  window.addEventListener('resize', resize);
+  return { renderer, scene, camera, controls, grid, resize };
+}
+
+/** Pixels that 100 m span at the orbit target: drives the DOM scale bar. */
+export function pixelsPer100m(camera: THREE.PerspectiveCamera, target: THREE.Vector3, viewportHeight: number): number {
+  const dist = camera.position.distanceTo(target);
+  const visible = 2 * dist * Math.tan(THREE.MathUtils.degToRad(camera.fov) / 2);
+  return (100 / visible) * viewportHeight;
+}

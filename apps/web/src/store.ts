@@ -1,0 +1,163 @@
+import type { AgentAnnouncement, AgentState, Command, FlightMode, OwnerKind, VehicleType } from '@cam/protocol';
+import { Track, type Sample } from './interpolation';
+
+// Every agent this tab knows, its own and everyone else's: identity, owner, the latest state and
+// the track the renderer samples. Plain data; the network and the worker feed it.
+
+/** Remote agents are drawn this far in the past: one 10 Hz update plus jitter. */
+export const REMOTE_DELAY_MS = 120;
+/** Own agents come from the worker at ~30 Hz over postMessage. */
+export const OWN_DELAY_MS = 50;
+
+export interface AgentRecord {
+  id: string;
+  type: VehicleType;
+  name: string;
+  ownerId: string;
+  ownerKind: OwnerKind;
+  owned: boolean;
+  epoch: number;
+  mode: FlightMode;
+  state: AgentState;
+  announcement: AgentAnnouncement;
+  command?: Command;
+  track: Track;
+  /** Bumped when anything drawn from the record other than its pose changes (owner, selection). */
+  version: number;
+}
+
+export type StoreEvent =
+  | { kind: 'added'; record: AgentRecord }
+  | { kind: 'removed'; record: AgentRecord; reason: string }
+  | { kind: 'owner'; record: AgentRecord; previousOwnerId: string; reason: string };
+
+export function sampleOf(state: AgentState): Sample {
+  return {
+    t: state.t,
+    p: [state.position[0], state.position[1], state.position[2]],
+    v: [state.velocity[0], state.velocity[1], state.velocity[2]],
+    a: [state.attitude[0], state.attitude[1], state.attitude[2]],
+  };
+}
+
+export class AgentStore {
+  private readonly records = new Map<string, AgentRecord>();
+  private readonly listeners = new Set<(e: StoreEvent) => void>();
+  /** Bumped on add, remove and owner change: lets views rebuild lists only when needed. */
+  membership = 0;
+
+  constructor(readonly ownerId: string) {}
+
+  on(listener: (e: StoreEvent) => void): () => void {
+    this.listeners.add(listener);
+    return () => this.listeners.delete(listener);
+  }
+
+  private emit(e: StoreEvent): void {
+    for (const l of this.listeners) l(e);
+  }
+
+  get size(): number {
+    return this.records.size;
+  }
+
+  get(id: string): AgentRecord | undefined {
+    return this.records.get(id);
+  }
+
+  all(): IterableIterator<AgentRecord> {
+    return this.records.values();
+  }
+
+  /** Adds or refreshes an agent from its announcement (or a snapshot entry). */
+  announce(a: AgentAnnouncement, epoch: number, nowMs: number, state: AgentState = a.state, command?: Command): AgentRecord {
+    const owned = a.ownerId === this.ownerId;
+    const existing = this.records.get(a.id);
+    if (existing) {
+      const ownerChanged = existing.ownerId !== a.ownerId;
+      const previous = existing.ownerId;
+      Object.assign(existing, { type: a.type, name: a.name, ownerId: a.ownerId, ownerKind: a.ownerKind, owned, announcement: a, epoch: Math.max(existing.epoch, epoch) });
+      if (command) existing.command = command;
+      if (!owned) this.applyState(state, nowMs);
+      existing.version++;
+      if (ownerChanged) {
+        this.membership++;
+        this.emit({ kind: 'owner', record: existing, previousOwnerId: previous, reason: 'announced' });
+      }
+      return existing;
+    }
+    const record: AgentRecord = {
+      id: a.id,
+      type: a.type,
+      name: a.name,
+      ownerId: a.ownerId,
+      ownerKind: a.ownerKind,
+      owned,
+      epoch,
+      mode: state.mode,
+      state,
+      announcement: a,
+      command,
+      track: new Track(owned ? OWN_DELAY_MS : REMOTE_DELAY_MS),
+      version: 0,
+    };
+    record.track.push(sampleOf(state), nowMs);
+    this.records.set(a.id, record);
+    this.membership++;
+    this.emit({ kind: 'added', record });
+    return record;
+  }
+
+  /** A state from the hub (remote agents) or from the worker (own agents). Unknown ids are ignored. */
+  applyState(state: AgentState, nowMs: number): AgentRecord | undefined {
+    const record = this.records.get(state.id);
+    if (!record) return undefined;
+    if (state.seq < record.state.seq && state.t >= record.state.t - 1) return record; // stale duplicate
+    record.state = state;
+    if (record.mode !== state.mode) {
+      record.mode = state.mode;
+      record.version++;
+    }
+    record.track.push(sampleOf(state), nowMs);
+    return record;
+  }
+
+  setOwner(id: string, ownerId: string, ownerKind: OwnerKind, epoch: number, reason: string): AgentRecord | undefined {
+    const record = this.records.get(id);
+    if (!record) return undefined;
+    if (epoch < record.epoch) return record; // an older change arriving late
+    const previous = record.ownerId;
+    const owned = ownerId === this.ownerId;
+    const wasOwned = record.owned;
+    Object.assign(record, { ownerId, ownerKind, owned, epoch });
+    record.announcement = { ...record.announcement, ownerId, ownerKind, epoch };
+    if (owned !== wasOwned) record.track = new Track(owned ? OWN_DELAY_MS : REMOTE_DELAY_MS);
+    record.track.push(sampleOf(record.state), performance.now());
+    record.version++;
+    this.membership++;
+    this.emit({ kind: 'owner', record, previousOwnerId: previous, reason });
+    return record;
+  }
+
+  remove(id: string, reason: string): AgentRecord | undefined {
+    const record = this.records.get(id);
+    if (!record) return undefined;
+    this.records.delete(id);
+    this.membership++;
+    this.emit({ kind: 'removed', record, reason });
+    return record;
+  }
+
+  /** Drops every remote agent (before a fresh world snapshot is applied). */
+  clearRemote(keep: (r: AgentRecord) => boolean): AgentRecord[] {
+    const dropped: AgentRecord[] = [];
+    for (const r of this.records.values()) {
+      if (!keep(r)) {
+        this.records.delete(r.id);
+        dropped.push(r);
+      }
+    }
+    if (dropped.length > 0) this.membership++;
+    return dropped;
+  }
+}
