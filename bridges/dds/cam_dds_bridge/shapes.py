@@ -32,6 +32,10 @@ class Member:
 
 
 def _shape(hint: typing.Any) -> Shape:
+    # Once cyclonedds has built a type's serializer, element types may be stored normalised:
+    # the annotation object itself (array[float64, 3]) or a primitive's name ('float64').
+    if isinstance(hint, (str, idl.array, idl.sequence, idl.bounded_str)):
+        hint = typing.Annotated[typing.Any, hint]
     if isinstance(hint, type) and issubclass(hint, IdlStruct):
         return Shape("struct", struct=hint, idl_name=hint.__idl_typename__)
     if hint is bool:

@@ -55,7 +55,7 @@ class AgentAnnouncement(IdlStruct, typename="cam::AgentAnnouncement"):
     type: Kind
     ownerId: Id
     ownerKind: Kind
-    name: idl.bounded_str[80]
+    name: idl.bounded_str[320]
     state: AgentState
     epoch: Optional[idl.uint32] = None
 
@@ -116,7 +116,7 @@ class NoFlyZone(IdlStruct, typename="cam::NoFlyZone"):
     floor: idl.float64
     ceiling: idl.float64
     active: bool
-    reason: Optional[idl.bounded_str[200]] = None
+    reason: Optional[idl.bounded_str[800]] = None
     issuedBy: Optional[Id] = None
 
 
@@ -125,7 +125,7 @@ class NoFlyZone(IdlStruct, typename="cam::NoFlyZone"):
 class SarOperation(IdlStruct, typename="cam::SarOperation"):
     id: Id
     key("id")
-    name: idl.bounded_str[120]
+    name: idl.bounded_str[480]
     area: GeoArea
     status: Kind
     start: Optional[idl.float64] = None

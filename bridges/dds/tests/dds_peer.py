@@ -1,0 +1,260 @@
+"""A DDS participant that knows nothing of the bridge: its own IdlStructs, written from idl/cam.idl.
+
+The tests drive it over stdin/stdout, one JSON object per line:
+  {"op": "write", "topic": "AgentCommand", "sample": {...}}        -> {"ok": true}
+  {"op": "dispose", "topic": "AgentAnnouncement", "sample": {...}}  -> {"ok": true}
+  {"op": "wait", "topic": "AgentState", "match": {"id": "a1", "seq": 3}, "timeout": 10}
+        -> {"ok": true, "sample": {...}} for the first sample received whose fields equal `match`
+  {"op": "count", "topic": "NoFlyZone", "match": {"id": "z1"}}      -> {"ok": true, "count": n}
+  {"op": "samples", "topic": "AgentState"}                          -> {"ok": true, "samples": [...]}
+Samples are plain dicts with the IDL member names; absent optionals are null. Its readers ignore
+its own writers, so everything it sees came from another participant (the bridge).
+"""
+
+import dataclasses
+import json
+import math
+import sys
+import threading
+import time
+from dataclasses import dataclass
+from typing import Any, Optional
+
+from cyclonedds.core import Policy, Qos
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.idl import IdlStruct
+from cyclonedds.idl import types as T
+from cyclonedds.idl.annotations import appendable, key
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+from cyclonedds.util import duration
+
+V3 = T.array[T.float64, 3]
+S16 = T.bounded_str[16]
+S128 = T.bounded_str[128]
+
+
+@appendable
+@dataclass(kw_only=True)
+class GeoPoint(IdlStruct, typename="cam::GeoPoint"):
+    lat: T.float64
+    lon: T.float64
+    alt: Optional[T.float64] = None
+
+
+@appendable
+@dataclass(kw_only=True)
+class GeoArea(IdlStruct, typename="cam::GeoArea"):
+    kind: S16
+    center: Optional[GeoPoint] = None
+    radius: Optional[T.float64] = None
+    points: Optional[T.sequence[GeoPoint, 256]] = None
+
+
+@appendable
+@dataclass(kw_only=True)
+class AgentState(IdlStruct, typename="cam::AgentState"):
+    id: S128
+    key("id")
+    seq: T.uint32
+    t: T.float64
+    position: V3
+    velocity: V3
+    attitude: V3
+    mode: S16
+    epoch: Optional[T.uint32] = None
+
+
+@appendable
+@dataclass(kw_only=True)
+class AgentAnnouncement(IdlStruct, typename="cam::AgentAnnouncement"):
+    id: S128
+    key("id")
+    type: S16
+    ownerId: S128
+    ownerKind: S16
+    name: T.bounded_str[320]
+    state: AgentState
+    epoch: Optional[T.uint32] = None
+
+
+@appendable
+@dataclass(kw_only=True)
+class Command(IdlStruct, typename="cam::Command"):
+    kind: S16
+    position: Optional[V3] = None
+    altitude: Optional[T.float64] = None
+    waypoints: Optional[T.sequence[V3, 1000]] = None
+    tolerance: Optional[T.float64] = None
+    speed: Optional[T.float64] = None
+    loop: Optional[bool] = None
+    velocity: Optional[V3] = None
+    attitude: Optional[V3] = None
+    climbRate: Optional[T.float64] = None
+    convoyId: Optional[S128] = None
+
+
+@appendable
+@dataclass(kw_only=True)
+class AgentCommand(IdlStruct, typename="cam::AgentCommand"):
+    agentId: S128
+    key("agentId")
+    command: Command
+    issuedBy: S128
+    commandId: Optional[S128] = None
+
+
+@appendable
+@dataclass(kw_only=True)
+class AgentRemoved(IdlStruct, typename="cam::AgentRemoved"):
+    id: S128
+    key("id")
+    reason: S16
+    by: Optional[S128] = None
+
+
+@appendable
+@dataclass(kw_only=True)
+class NoFlyZone(IdlStruct, typename="cam::NoFlyZone"):
+    id: S128
+    key("id")
+    area: GeoArea
+    floor: T.float64
+    ceiling: T.float64
+    active: bool
+    reason: Optional[T.bounded_str[800]] = None
+    issuedBy: Optional[S128] = None
+
+
+@appendable
+@dataclass(kw_only=True)
+class SarOperation(IdlStruct, typename="cam::SarOperation"):
+    id: S128
+    key("id")
+    name: T.bounded_str[480]
+    area: GeoArea
+    status: S16
+    start: Optional[T.float64] = None
+    end: Optional[T.float64] = None
+    units: Optional[T.sequence[S128, 64]] = None
+    coverage: Optional[T.float64] = None
+    issuedBy: Optional[S128] = None
+
+
+TYPES = {"AgentState": AgentState, "AgentAnnouncement": AgentAnnouncement, "AgentCommand": AgentCommand,
+         "AgentRemoved": AgentRemoved, "NoFlyZone": NoFlyZone, "SarOperation": SarOperation}
+NESTED = {("AgentAnnouncement", "state"): AgentState, ("AgentCommand", "command"): Command,
+          ("NoFlyZone", "area"): GeoArea, ("SarOperation", "area"): GeoArea}
+
+
+def build(topic: str, fields: dict[str, Any]) -> IdlStruct:
+    # JSON cannot carry NaN; the tests spell it "NaN" to send a bad sample on purpose.
+    fields = _nan(dict(fields))
+    for (owner, name), cls in NESTED.items():
+        if owner == topic and isinstance(fields.get(name), dict):
+            inner = dict(fields[name])
+            if cls is GeoArea:
+                if isinstance(inner.get("center"), dict):
+                    inner["center"] = GeoPoint(**inner["center"])
+                if inner.get("points") is not None:
+                    inner["points"] = [GeoPoint(**p) for p in inner["points"]]
+            fields[name] = cls(**inner)
+    return TYPES[topic](**fields)
+
+
+def _nan(value: Any) -> Any:
+    if value == "NaN":
+        return math.nan
+    if isinstance(value, list):
+        return [_nan(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _nan(v) for k, v in value.items()}
+    return value
+
+
+def plain(sample: IdlStruct) -> dict[str, Any]:
+    return dataclasses.asdict(sample)
+
+
+def matches(sample: dict[str, Any], match: dict[str, Any]) -> bool:
+    return all(sample.get(k) == v for k, v in match.items())
+
+
+def main() -> None:
+    domain = int(sys.argv[1])
+    participant = DomainParticipant(domain)
+    reliable = Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100))
+    latched = {"AgentAnnouncement", "NoFlyZone", "SarOperation"}
+    readers: dict[str, DataReader] = {}
+    writers: dict[str, DataWriter] = {}
+    received: dict[str, list[dict[str, Any]]] = {name: [] for name in TYPES}
+    lock = threading.Condition()
+    for name, cls in TYPES.items():
+        topic = Topic(participant, "cam/" + name, cls)
+        if name == "AgentState":
+            wq = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(1))
+            rq = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(64), Policy.IgnoreLocal.Participant)
+        else:
+            durability = Policy.Durability.TransientLocal if name in latched else Policy.Durability.Volatile
+            wq = Qos(reliable, durability, Policy.History.KeepLast(8))
+            rq = Qos(reliable, durability, Policy.History.KeepLast(64), Policy.IgnoreLocal.Participant)
+        writers[name] = DataWriter(participant, topic, wq)
+        readers[name] = DataReader(participant, topic, rq)
+
+    def pump() -> None:
+        while True:
+            got = False
+            for name, reader in readers.items():
+                for sample in reader.take(N=256):
+                    info = getattr(sample, "sample_info", None)
+                    if info is not None and not info.valid_data:
+                        continue
+                    got = True
+                    with lock:
+                        received[name].append(plain(sample))
+                        lock.notify_all()
+            if not got:
+                time.sleep(0.002)
+
+    threading.Thread(target=pump, daemon=True).start()
+    print(json.dumps({"ready": True, "domain": domain}), flush=True)
+
+    for line in sys.stdin:
+        if not line.strip():
+            continue
+        request = json.loads(line)
+        op, topic = request["op"], request.get("topic")
+        try:
+            if op == "write":
+                writers[topic].write(build(topic, request["sample"]))
+                reply: dict[str, Any] = {"ok": True}
+            elif op == "dispose":
+                writers[topic].dispose(build(topic, request["sample"]))
+                reply = {"ok": True}
+            elif op == "wait":
+                deadline = time.monotonic() + float(request.get("timeout", 10))
+                found = None
+                with lock:
+                    while found is None:
+                        found = next((s for s in received[topic] if matches(s, request.get("match", {}))), None)
+                        left = deadline - time.monotonic()
+                        if found is not None or left <= 0:
+                            break
+                        lock.wait(left)
+                reply = {"ok": True, "sample": found} if found else {"ok": False, "error": f"no {topic} matching {request.get('match')}"}
+            elif op == "count":
+                with lock:
+                    reply = {"ok": True, "count": sum(1 for s in received[topic] if matches(s, request.get("match", {})))}
+            elif op == "samples":
+                with lock:
+                    reply = {"ok": True, "samples": list(received[topic])}
+            else:
+                reply = {"ok": False, "error": f"unknown op {op}"}
+        except Exception as exc:  # report, keep serving
+            reply = {"ok": False, "error": f"{type(exc).__name__}: {exc}"}
+        print(json.dumps(reply), flush=True)
+
+
+if __name__ == "__main__":
+    main()

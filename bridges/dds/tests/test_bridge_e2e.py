@@ -1,0 +1,170 @@
+"""End to end: a real hub, the bridge CLI, SignalR clients (cam_dds_bridge.client over pysignalr)
+and a separate DDS participant process (dds_peer.py, its own IdlStructs, cyclonedds directly)."""
+
+import asyncio
+from typing import Any
+
+from conftest import run
+from inbox import Inbox, same
+
+from cam_dds_bridge.client import CamClient
+
+ALL = ["AgentAnnouncement", "AgentState", "AgentRemoved", "OwnershipChanged", "NoFlyZone", "SarOperation", "ConvoyPlan"]
+
+
+def state(agent_id: str, seq: int, position: list[float], **extra: Any) -> dict[str, Any]:
+    return {"id": agent_id, "seq": seq, "t": seq * 0.1, "position": position, "velocity": [1.5, -0.25, 0.125],
+            "attitude": [0.01, -0.02, 1.5707963267948966], "mode": "hold", **extra}
+
+
+async def thread(fn: Any, *args: Any, **kwargs: Any) -> Any:
+    return await asyncio.to_thread(fn, *args, **kwargs)
+
+
+def test_hub_agents_and_states_appear_on_dds_with_units_unchanged(hub: str, peer: Any) -> None:
+    async def body() -> None:
+        owner = await CamClient.connect(hub, "tab-e2e-1", "tab", "Tab 1")
+        try:
+            first = state("vtol-e2e-1", 0, [-1500.25, 600.5, 120.0])
+            announcement = {"id": "vtol-e2e-1", "type": "vtol", "ownerId": "tab-e2e-1", "ownerKind": "tab",
+                            "name": "VTOL one", "state": first}
+            epoch = (await owner.announce(announcement))["epoch"]
+            seen = await thread(peer.wait, "AgentAnnouncement", {"id": "vtol-e2e-1"})
+            same(seen, dict(announcement, epoch=epoch))
+
+            last = None
+            for seq in range(1, 6):
+                last = state("vtol-e2e-1", seq, [-1500.25 + seq * 2.5, 600.5 - seq, 120.0 + seq / 8], epoch=epoch)
+                owner.publish_state(last)
+                await asyncio.sleep(0.02)
+            seen = await thread(peer.wait, "AgentState", {"id": "vtol-e2e-1", "seq": 5})
+            same(seen, last)
+        finally:
+            await owner.close()
+
+    run(body())
+
+
+def test_dds_waypoint_command_reaches_the_owner_exactly(hub: str, peer: Any) -> None:
+    async def body() -> None:
+        owner = await CamClient.connect(hub, "tab-e2e-2", "tab", "Tab 2")
+        inbox = Inbox(owner, ["AgentCommand"])
+        try:
+            await owner.announce({"id": "vtol-e2e-2", "type": "vtol", "ownerId": "tab-e2e-2", "ownerKind": "tab",
+                                  "name": "VTOL two", "state": state("vtol-e2e-2", 0, [10.0, 20.0, 0.0])})
+            await thread(peer.wait, "AgentAnnouncement", {"id": "vtol-e2e-2"})
+            command = {"agentId": "vtol-e2e-2", "issuedBy": "aeon-mission", "commandId": "cmd-dds-1",
+                       "command": {"kind": "waypoints", "waypoints": [[-1500.0, 600.25, 120.0], [650.5, -300.0, 80.0]],
+                                   "speed": 25.5, "tolerance": 10.0, "loop": False}}
+            await thread(peer.write, "AgentCommand", command)
+            received = await inbox.wait("AgentCommand", {"commandId": "cmd-dds-1"})
+            assert received == command
+            assert received["command"]["waypoints"][0] == [-1500.0, 600.25, 120.0]  # metres ENU, untouched
+        finally:
+            await owner.close()
+
+    run(body())
+
+
+def test_dds_no_fly_zone_reaches_signalr_clients_and_is_not_echoed(hub: str, peer: Any) -> None:
+    async def body() -> None:
+        watcher = await CamClient.connect(hub, "tab-e2e-3", "tab", "Watcher")
+        inbox = Inbox(watcher, ["NoFlyZone"])
+        try:
+            await watcher.subscribe(["NoFlyZone"])
+            zone = {"id": "zone-from-dds", "area": {"kind": "circle", "center": {"lat": 37.775, "lon": -122.385, "alt": 4.5},
+                                                    "radius": 400.0},
+                    "floor": 0.0, "ceiling": 300.0, "active": True, "reason": "SAR in progress", "issuedBy": "aeon-sar"}
+            await thread(peer.write, "NoFlyZone", zone)
+            received = await inbox.wait("NoFlyZone", {"id": "zone-from-dds"})
+            assert received == zone
+
+            # A later zone from SignalR crosses to DDS; had the bridge echoed the first, it would be there before it.
+            marker = {"id": "zone-marker", "area": {"kind": "polygon", "points": [
+                {"lat": 37.7795, "lon": -122.3905}, {"lat": 37.7795, "lon": -122.388}, {"lat": 37.7776, "lon": -122.388}]},
+                "floor": 10.0, "ceiling": 900.0, "active": True}
+            await watcher.publish_no_fly_zone(marker)
+            seen = await thread(peer.wait, "NoFlyZone", {"id": "zone-marker"})
+            same(seen, marker)
+            assert await thread(peer.count, "NoFlyZone", {"id": "zone-from-dds"}) == 0
+        finally:
+            await watcher.close()
+
+    run(body())
+
+
+def test_dds_vehicle_is_owned_through_the_bridge_and_commanded_from_signalr(hub: str, peer: Any) -> None:
+    async def body() -> None:
+        tab = await CamClient.connect(hub, "tab-e2e-4", "tab", "Tab 4")
+        inbox = Inbox(tab, ["AgentAnnouncement", "AgentState"])
+        try:
+            await tab.subscribe(["AgentAnnouncement", "AgentState"])
+            first = state("dds-quad-1", 0, [5.0, 6.0, 0.0])
+            await thread(peer.write, "AgentAnnouncement", {"id": "dds-quad-1", "type": "quadrotor", "ownerId": "aeon-sim",
+                                                           "ownerKind": "external", "name": "AEON quad", "state": first})
+            announced = await inbox.wait("AgentAnnouncement", {"id": "dds-quad-1"})
+            assert announced["ownerKind"] == "bridge" and announced["ownerId"].startswith("dds-bridge-")
+            assert announced["type"] == "quadrotor" and announced["name"] == "AEON quad"
+            same({k: v for k, v in first.items()}, announced["state"])
+
+            for seq in range(1, 4):
+                await thread(peer.write, "AgentState", state("dds-quad-1", seq, [5.0 + seq, 6.0, 10.0 * seq]))
+            received = await inbox.wait("AgentState", {"id": "dds-quad-1", "seq": 3})
+            expected = state("dds-quad-1", 3, [8.0, 6.0, 30.0])
+            for name in ("id", "seq", "t", "position", "velocity", "attitude", "mode"):
+                assert received[name] == expected[name], name
+
+            command = {"agentId": "dds-quad-1", "issuedBy": "tab-e2e-4", "commandId": "cmd-tab-1",
+                       "command": {"kind": "velocity", "velocity": [3.0, -1.5, 0.5]}}
+            await tab.send_command(command)
+            seen = await thread(peer.wait, "AgentCommand", {"commandId": "cmd-tab-1"})
+            same(seen, command)
+            # The hub's echo of the vehicle's own states is not written back to DDS.
+            assert await thread(peer.count, "AgentState", {"id": "dds-quad-1"}) == 0
+            assert await thread(peer.count, "AgentAnnouncement", {"id": "dds-quad-1"}) == 0
+        finally:
+            await tab.close()
+
+    run(body())
+
+
+def test_bad_dds_samples_are_logged_with_the_field_and_dropped(hub: str, peer: Any, bridge: Any) -> None:
+    async def body() -> None:
+        owner = await CamClient.connect(hub, "tab-e2e-5", "tab", "Tab 5")
+        inbox = Inbox(owner, ["AgentCommand"])
+        try:
+            await owner.announce({"id": "vtol-e2e-5", "type": "vtol", "ownerId": "tab-e2e-5", "ownerKind": "tab",
+                                  "name": "VTOL five", "state": state("vtol-e2e-5", 0, [0.0, 0.0, 0.0])})
+            await thread(peer.wait, "AgentAnnouncement", {"id": "vtol-e2e-5"})
+
+            mark = bridge.mark()
+            await thread(peer.write, "AgentState", state("dds-never-announced", 1, [0.0, 0.0, 0.0]))
+            await thread(bridge.wait_line, r"AgentState: id: agent dds-never-announced was not announced", 15, mark)
+
+            await thread(peer.write, "AgentCommand", {"agentId": "vtol-e2e-5", "issuedBy": "aeon", "commandId": "bad-1",
+                                                      "command": {"kind": "velocity", "velocity": [1.0, "NaN", 0.0]}})
+            await thread(bridge.wait_line, r"DDS sample dropped: AgentCommand: command\.velocity\.1: must be a finite number", 15, mark)
+
+            await thread(peer.write, "AgentCommand", {"agentId": "vtol-e2e-5", "issuedBy": "aeon", "commandId": "bad-2",
+                                                      "command": {"kind": "takeoff"}})
+            await thread(bridge.wait_line, r"AgentCommand: command\.altitude: required for kind 'takeoff'", 15, mark)
+
+            await thread(peer.write, "AgentCommand", {"agentId": "vtol-e2e-5", "issuedBy": "aeon", "commandId": "bad-3",
+                                                      "command": {"kind": "takeoff", "altitude": -5.0}})
+            await thread(bridge.wait_line, r"refused by the hub: AgentCommand: command\.altitude", 15, mark)
+
+            await thread(peer.write, "NoFlyZone", {"id": "bad zone", "area": {"kind": "circle", "radius": 5.0,
+                                                   "center": {"lat": 137.0, "lon": 0.0}}, "floor": 0.0, "ceiling": 10.0,
+                                                   "active": True})
+            await thread(bridge.wait_line, r"refused by the hub: NoFlyZone: \S*(id|area)", 15, mark)
+
+            # Still running, and good samples still cross.
+            good = {"agentId": "vtol-e2e-5", "issuedBy": "aeon", "commandId": "good-1", "command": {"kind": "land"}}
+            await thread(peer.write, "AgentCommand", good)
+            assert await inbox.wait("AgentCommand", {"commandId": "good-1"}) == good
+            assert [m["commandId"] for m in inbox.messages["AgentCommand"]] == ["good-1"]
+            assert bridge.alive()
+        finally:
+            await owner.close()
+
+    run(body())
