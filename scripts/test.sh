@@ -7,3 +7,5 @@ bash scripts/ensure-deps.sh
 
 echo "== typecheck"; npm run --silent typecheck
 echo "== vitest"; npx vitest run
+echo "== java client"; bash scripts/test-java.sh
+echo "== python clients"; bash scripts/test-python-clients.sh
