@@ -157,7 +157,7 @@ class ConvoyPlan(IdlStruct, typename="cam::ConvoyPlan"):
     params: ConvoyParams
     speed: idl.float64
     status: Kind
-    avoiding: Optional[idl.sequence[Id, 1024]] = None
+    avoiding: Optional[idl.sequence[Id]] = None
 
 
 #: Top-level structs, one per DDS topic, by protocol topic name.
