@@ -327,6 +327,8 @@ export class CamClient {
   }
 
   private async call<T = void>(method: string, ...args: unknown[]): Promise<T> {
+    // States published before this call go first: the hub sees one sender's messages in order.
+    this.batcher.flush();
     try {
       return (await this.connection.invoke(method, ...args)) as T;
     } catch (error) {
