@@ -9,7 +9,7 @@ project=apps/hub/test/clients/java
 command -v mvn >/dev/null 2>&1 || { echo "test-java: mvn is not installed (scripts/ensure-deps.sh installs it)" >&2; exit 1; }
 
 echo "== java: resolving Maven dependencies (first run downloads them)"
-(cd "$project" && mvn -q -B dependency:go-offline >/dev/null) || (cd "$project" && mvn -B dependency:go-offline)
+(cd "$project" && mvn -q -B -Dstyle.color=never dependency:go-offline >/dev/null) || (cd "$project" && mvn -B -Dstyle.color=never dependency:go-offline)
 
 port=$(node -e "const s=require('net').createServer().listen(0,'127.0.0.1',()=>{console.log(s.address().port);s.close()})")
 log=$(mktemp)
@@ -32,6 +32,13 @@ curl -fsS -o /dev/null --max-time 1 "$url/healthz" || { echo "test-java: the hub
 
 echo "== java: mvn test against $url"
 status=0
-(cd "$project" && CAM_HUB_URL="$url" timeout 300 mvn -q -B test) || status=$?
+rm -rf "$project/target/surefire-reports"
+(cd "$project" && CAM_HUB_URL="$url" timeout 300 mvn -q -B -Dstyle.color=never test) || status=$?
+# -q hides Surefire's own summary: print it from its reports, in its words.
+if ls "$project"/target/surefire-reports/*.txt >/dev/null 2>&1; then
+  grep -h '^Tests run:' "$project"/target/surefire-reports/*.txt | awk -F'[:,]' '
+    { run += $2; fail += $4; err += $6; skip += $8 }
+    END { printf "Tests run: %d, Failures: %d, Errors: %d, Skipped: %d\n", run, fail, err, skip }'
+fi
 if [ "$status" -ne 0 ]; then echo "== hub log"; tail -50 "$log"; fi
 exit "$status"

@@ -15,7 +15,8 @@
     <project.build.sourceEncoding>UTF-8</project.build.sourceEncoding>
     <signalr.version>9.0.3</signalr.version>
     <junit.version>5.14.3</junit.version>
-    <slf4j.version>2.0.17</slf4j.version>
+    <!-- the client is built against the SLF4J 1.7 API: a 2.x binding would not bind -->
+    <slf4j.version>1.7.36</slf4j.version>
   </properties>
 
   <dependencies>

@@ -1,6 +1,7 @@
 """The /diag hub driven by signalrcore (threads, negotiate version 0, handshake version 0)."""
+import socket
 import threading
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from typing import Any, Iterator
 
 from signalrcore.hub_connection_builder import HubConnectionBuilder
@@ -39,6 +40,15 @@ def connected(url: str, transport: HttpTransportType = HttpTransportType.web_soc
         opened.get(f"signalrcore to connect to {url}")
         yield connection
     finally:
+        # signalrcore's stop() closes its socket and joins a reader thread blocked in recv(), which
+        # only returns when the server next sends something (a keep-alive Ping, 15 s). Shutting the
+        # socket down first wakes the reader at once; the server sees TCP end without a close frame,
+        # as it does whenever signalrcore stops.
+        client = getattr(connection.transport, "_client", None)
+        sock = getattr(client, "sock", None)
+        if isinstance(sock, socket.socket):
+            with suppress(OSError):
+                sock.shutdown(socket.SHUT_RDWR)
         connection.stop()
 
 
