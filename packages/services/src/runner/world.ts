@@ -39,7 +39,7 @@ export class InProcessBus implements ServiceBus {
   spawnUnits(ids: string[], base: Vec3): void {
     // Spawned at once so the service can command them in the same breath.
     ids.forEach((id, i) => {
-      if (!this.host.has(id)) this.host.spawn({ id, type: 'quadrotor', position: [base[0] + 12 * i, base[1], base[2]] });
+      if (!this.host.has(id)) this.host.spawn({ id, type: 'quadrotor', position: [base[0] + 25 * i, base[1], base[2]] });
     });
     this.queue.push({ topic: 'Spawn', value: { ids, base } });
   }

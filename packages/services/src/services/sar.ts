@@ -1,5 +1,5 @@
 import type { GeoArea, NoFlyZone, SarOperation, Vec3 } from '@cam/protocol';
-import type { Shape } from '../geometry/obstacles';
+import { shapeBounds, type Shape } from '../geometry/obstacles';
 import { planCoverage, type CoveragePlan } from '../sar/coverage';
 import { CoverageGrid } from '../sar/grid';
 import type { ServiceBus } from './bus';
@@ -18,7 +18,7 @@ export interface SarServiceOptions {
   /** Existing quadrotors the service may task, in order of preference. */
   units: string[];
   /** Else spawn this many units at base (needs a bus that can spawn). */
-  spawn?: { count: number; base: Vec3 };
+  spawn?: { count: number; base?: Vec3 };
   zoneMargin: number;
   floor: number;
   ceiling: number;
@@ -56,7 +56,6 @@ interface Running {
 export class SarService {
   private readonly running = new Map<string, Running>();
   private readonly busy = new Set<string>();
-  private spawned = 0;
   readonly operations: OperationRecord[] = [];
 
   constructor(private readonly bus: ServiceBus, private readonly options: SarServiceOptions) {}
@@ -76,7 +75,7 @@ export class SarService {
   private activate(announced: SarOperation): void {
     const now = this.bus.now();
     const shape = areaToShape(announced.area, this.bus.origin);
-    const units = this.takeUnits();
+    const units = this.takeUnits(announced.id, shape);
     if (units.length === 0) {
       this.bus.warn(`SAR operation ${announced.id}: no units available; operation not started`);
       return;
@@ -130,7 +129,7 @@ export class SarService {
     this.bus.publishNoFlyZone(this.zoneFor(op, true));
   }
 
-  private takeUnits(): string[] {
+  private takeUnits(opId: string, shape: Shape): string[] {
     const free = this.options.units.filter((id) => !this.busy.has(id) && this.bus.state(id));
     if (free.length > 0) {
       free.forEach((id) => this.busy.add(id));
@@ -138,10 +137,16 @@ export class SarService {
     }
     const spawn = this.options.spawn;
     if (!spawn || !this.bus.spawnUnits) return [];
-    const ids = Array.from({ length: spawn.count }, () => `sar-unit-${++this.spawned}`);
-    this.bus.spawnUnits(ids, spawn.base);
+    const ids = Array.from({ length: spawn.count }, (_, k) => `${opId}-unit-${k + 1}`);
+    this.bus.spawnUnits(ids, spawn.base ?? this.defaultBase(shape));
     ids.forEach((id) => this.busy.add(id));
     return ids;
+  }
+
+  /** Where spawned units start without a configured base: just south of the area, low. */
+  private defaultBase(shape: Shape): Vec3 {
+    const [x0, y0, x1] = shapeBounds(shape);
+    return [(x0 + x1) / 2, y0 - 50, 30];
   }
 
   private zoneFor(op: SarOperation, active: boolean): NoFlyZone {
