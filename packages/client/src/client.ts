@@ -26,6 +26,7 @@ import {
   type WorldDescription,
   type WorldSnapshot,
 } from '@cam/protocol';
+import type { z } from 'zod';
 import { StateBatcher } from './batcher';
 import { measureClock, type ClockEstimate } from './clock';
 import type { CamClientOptions, CamLogLevel, CamStatus } from './options';
@@ -170,7 +171,8 @@ export class CamClient {
     await this.call('RemoveAgent', check('AgentRemoved', AgentRemoved, removal));
   }
 
-  async publishNoFlyZone(zone: NoFlyZone): Promise<void> {
+  /** Floor and ceiling may be left out (defaults 0 and 1000 m). */
+  async publishNoFlyZone(zone: z.input<typeof NoFlyZone>): Promise<void> {
     await this.call('PublishNoFlyZone', check('NoFlyZone', NoFlyZone, zone));
   }
 
