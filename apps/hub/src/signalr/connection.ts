@@ -233,7 +233,11 @@ export class ServerConnection implements TransportSink {
       );
       return;
     }
-    if (!this.drainScheduled) {
+    const t = this.transport;
+    if (t && !t.batches) {
+      // Straight to the socket while it keeps up; the queue only holds what a slow socket cannot take.
+      this.drain();
+    } else if (!this.drainScheduled) {
       this.drainScheduled = true;
       queueMicrotask(this.scheduledDrain);
     }

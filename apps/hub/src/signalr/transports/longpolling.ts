@@ -12,6 +12,7 @@ export class LongPollingTransport implements Transport {
   readonly name = 'LongPolling' as const;
   readonly formats = ['Text', 'Binary'] as const;
   readonly inherentKeepAlive = true;
+  readonly batches = true;
   readonly framer = undefined;
   private poll: ServerResponse | undefined;
   private pollTimer: NodeJS.Timeout | undefined;

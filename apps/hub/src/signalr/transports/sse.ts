@@ -22,6 +22,7 @@ export class ServerSentEventsTransport implements Transport {
   readonly name = 'ServerSentEvents' as const;
   readonly formats = ['Text'] as const;
   readonly inherentKeepAlive = false;
+  readonly batches = false;
   readonly framer = sseFramer;
   private blocked = false;
   private ended = false;

@@ -11,6 +11,11 @@ export interface Transport {
   readonly formats: readonly TransferFormat[];
   /** Long polling keeps itself alive: no pings, no client timeout (its own idle check instead). */
   readonly inherentKeepAlive: boolean;
+  /**
+   * True when the transport gains from collecting messages before writing (long polling answers a
+   * poll with a batch). Others write as soon as a message is queued.
+   */
+  readonly batches: boolean;
   /** Extra framing around protocol bytes, if the transport needs it. */
   readonly framer: Framer | undefined;
   /** True when the transport takes more data now without growing its own buffers past a high-water mark. */

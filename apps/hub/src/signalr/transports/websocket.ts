@@ -13,6 +13,7 @@ export class WebSocketTransport implements Transport {
   readonly name = 'WebSockets' as const;
   readonly formats = ['Text', 'Binary'] as const;
   readonly inherentKeepAlive = false;
+  readonly batches = false;
   readonly framer = undefined;
   private blocked = false;
   private sink: TransportSink | undefined;
