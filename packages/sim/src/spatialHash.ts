@@ -22,7 +22,13 @@ export class SpatialHash {
   }
 
   private bucket(cx: number, cy: number, cz: number): number {
-    return (Math.imul(cx, 73856093) ^ Math.imul(cy, 19349663) ^ Math.imul(cz, 83492791)) & this.mask;
+    // Mix the three cell coordinates, then a murmur-style finaliser: a plain XOR of products maps
+    // mirrored cells such as (-1, 1) and (1, -1) to the same bucket.
+    let h = (Math.imul(cx, 0x9e3779b1) + Math.imul(cy, 0x85ebca77) + Math.imul(cz, 0xc2b2ae3d)) | 0;
+    h ^= h >>> 16;
+    h = Math.imul(h, 0x7feb352d);
+    h ^= h >>> 15;
+    return h & this.mask;
   }
 
   /** Indexes the first `count` points of `positions` (3 numbers per point). */
@@ -32,8 +38,9 @@ export class SpatialHash {
       this.items = new Int32Array(cap);
       this.cellOf = new Int32Array(cap);
     }
+    // About 4 buckets per point: a query reads 27 buckets, so collisions add ~27/4 stray candidates.
     let buckets = 16;
-    while (buckets < 2 * count) buckets <<= 1;
+    while (buckets < 4 * count) buckets <<= 1;
     if (this.starts.length !== buckets + 1) this.starts = new Int32Array(buckets + 1);
     else this.starts.fill(0);
     this.mask = buckets - 1;
@@ -57,6 +64,11 @@ export class SpatialHash {
     for (let i = count - 1; i >= 0; i--) items[--starts[cellOf[i] + 1]] = i;
     for (let b = 0; b < buckets; b++) starts[b] = starts[b + 1];
     starts[buckets] = count;
+  }
+
+  /** Number of buckets of the table (a power of two). */
+  get buckets(): number {
+    return this.mask + 1;
   }
 
   /** Number of indexed points. */
