@@ -370,10 +370,10 @@ export class ServerConnection implements TransportSink {
   }
 
   /**
-   * Ends the connection. With `sendClose` the client gets a Close message carrying `error` first.
-   * Idempotent.
+   * Ends the connection. With `sendClose` the client gets a Close message carrying `error` first;
+   * `allowReconnect` tells clients with automatic reconnect to come back (server shutdown). Idempotent.
    */
-  close(error?: string, sendClose = true, cause?: Error): void {
+  close(error?: string, sendClose = true, cause?: Error, allowReconnect = false): void {
     if (this.state === 'closed') return;
     const wasConnected = this.state === 'connected' || this.state === 'reconnecting';
     const hadTransport = this.state !== 'negotiated' && this.state !== 'reconnecting';
@@ -383,7 +383,10 @@ export class ServerConnection implements TransportSink {
     if (t && hadTransport) {
       if (sendClose && this.protocol) {
         try {
-          this.writeRaw(this.protocol.write({ type: 7, error }), this.protocol.transferFormat === 'Binary');
+          this.writeRaw(
+            this.protocol.write({ type: 7, error, allowReconnect }),
+            this.protocol.transferFormat === 'Binary',
+          );
         } catch {
           // the socket is already gone
         }

@@ -169,7 +169,8 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext {
   /** Closes every connection (server shutdown). */
   shutdown(): void {
     clearInterval(this.timer);
-    for (const conn of [...this.byToken.values()]) conn.close('Server is shutting down.', true);
+    // allowReconnect: clients with automatic reconnect try again (another instance may be up by then).
+    for (const conn of [...this.byToken.values()]) conn.close('Server is shutting down.', true, undefined, true);
     this.byToken.clear();
     this.tombstones.clear();
   }

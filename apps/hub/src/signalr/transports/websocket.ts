@@ -6,6 +6,8 @@ import type { Transport, TransportSink } from './transport';
 
 /** Past this many bytes buffered in the socket, the connection keeps messages in its own queue. */
 const HIGH_WATER_MARK = 256 * 1024;
+/** How long a closing socket waits for the peer's close frame. */
+const CLOSE_TIMEOUT_MS = 2000;
 const TEXT = { binary: false };
 const BINARY = { binary: true };
 
@@ -57,7 +59,10 @@ export class WebSocketTransport implements Transport {
   flush(): void {}
 
   close(): void {
-    if (this.ws.readyState === WebSocket.OPEN || this.ws.readyState === WebSocket.CONNECTING) this.ws.close(1000);
+    if (this.ws.readyState !== WebSocket.OPEN && this.ws.readyState !== WebSocket.CONNECTING) return;
+    this.ws.close(1000);
+    // A peer that never answers the close frame must not hold the socket (or a shutdown) for long.
+    setTimeout(() => this.ws.terminate(), CLOSE_TIMEOUT_MS).unref();
   }
 
   terminate(): void {
