@@ -1,7 +1,11 @@
 // A uniform-grid spatial hash over points in a flat Float64Array [x0, y0, z0, x1, ...]. Rebuilt each
-// step by counting sort (no per-point allocation); a query lists the points of the 27 cells around a
-// position, a superset of the points within one cell size. With cell size = sigma, neighbour search
-// costs O(k) per agent instead of O(N).
+// step by counting sort (no per-point allocation); a query lists the points of the 3 x 3 columns of
+// cells around a position, a superset of the points within one cell size. With cell size = sigma,
+// neighbour search costs O(k) per agent instead of O(N).
+//
+// Cells are columns (east, north only): air traffic lives in thin layers, so indexing height too
+// would triple the buckets a query reads while rejecting almost nothing. Callers check the 3-D
+// distance anyway.
 
 export class SpatialHash {
   readonly cellSize: number;
@@ -10,7 +14,9 @@ export class SpatialHash {
   private starts = new Int32Array(0);
   private items = new Int32Array(0);
   private cellOf = new Int32Array(0);
-  private seen = new Int32Array(27);
+  /** Per bucket: the last query that read it (different cells can share a bucket: read it once). */
+  private stamp = new Int32Array(0);
+  private query_ = 0;
   private count = 0;
 
   constructor(cellSize: number) {
@@ -21,10 +27,10 @@ export class SpatialHash {
     this.inv = 1 / cellSize;
   }
 
-  private bucket(cx: number, cy: number, cz: number): number {
+  private bucket(cx: number, cy: number): number {
     // Mix the three cell coordinates, then a murmur-style finaliser: a plain XOR of products maps
     // mirrored cells such as (-1, 1) and (1, -1) to the same bucket.
-    let h = (Math.imul(cx, 0x9e3779b1) + Math.imul(cy, 0x85ebca77) + Math.imul(cz, 0xc2b2ae3d)) | 0;
+    let h = (Math.imul(cx, 0x9e3779b1) + Math.imul(cy, 0x85ebca77)) | 0;
     h ^= h >>> 16;
     h = Math.imul(h, 0x7feb352d);
     h ^= h >>> 15;
@@ -38,22 +44,21 @@ export class SpatialHash {
       this.items = new Int32Array(cap);
       this.cellOf = new Int32Array(cap);
     }
-    // About 4 buckets per point: a query reads 27 buckets, so collisions add ~27/4 stray candidates.
+    // About 4 buckets per point: a query reads 9 buckets, so collisions add ~9/4 stray candidates.
     let buckets = 16;
     while (buckets < 4 * count) buckets <<= 1;
-    if (this.starts.length !== buckets + 1) this.starts = new Int32Array(buckets + 1);
-    else this.starts.fill(0);
+    if (this.starts.length !== buckets + 1) {
+      this.starts = new Int32Array(buckets + 1);
+      this.stamp = new Int32Array(buckets);
+      this.query_ = 0;
+    } else this.starts.fill(0);
     this.mask = buckets - 1;
     this.count = count;
     const inv = this.inv;
     const starts = this.starts;
     const cellOf = this.cellOf;
     for (let i = 0; i < count; i++) {
-      const b = this.bucket(
-        Math.floor(positions[3 * i] * inv),
-        Math.floor(positions[3 * i + 1] * inv),
-        Math.floor(positions[3 * i + 2] * inv),
-      );
+      const b = this.bucket(Math.floor(positions[3 * i] * inv), Math.floor(positions[3 * i + 1] * inv));
       cellOf[i] = b;
       starts[b + 1]++;
     }
@@ -77,36 +82,30 @@ export class SpatialHash {
   }
 
   /**
-   * Writes into `out` the indices of the points in the 27 cells around (x, y, z) and returns how many.
-   * `out` must hold at least `size` entries. Includes the point itself if it is indexed.
+   * Writes into `out` the indices of the points in the 3 x 3 cell columns around (x, y) and returns
+   * how many. `out` must hold at least `size` entries. Includes the point itself if it is indexed.
+   * `z` is accepted for symmetry and not used.
    */
-  query(x: number, y: number, z: number, out: Int32Array): number {
+  query(x: number, y: number, _z: number, out: Int32Array): number {
     const inv = this.inv;
     const cx = Math.floor(x * inv);
     const cy = Math.floor(y * inv);
-    const cz = Math.floor(z * inv);
     const starts = this.starts;
     const items = this.items;
-    const seen = this.seen;
-    let nSeen = 0;
+    const stamp = this.stamp;
+    let q = ++this.query_;
+    if (q === 0x7fffffff) {
+      stamp.fill(0);
+      q = this.query_ = 1;
+    }
     let n = 0;
     for (let dx = -1; dx <= 1; dx++) {
       for (let dy = -1; dy <= 1; dy++) {
-        for (let dz = -1; dz <= 1; dz++) {
-          const b = this.bucket(cx + dx, cy + dy, cz + dz);
-          // Different cells can share a bucket: visit each bucket once so no point is listed twice.
-          let dup = false;
-          for (let s = 0; s < nSeen; s++) {
-            if (seen[s] === b) {
-              dup = true;
-              break;
-            }
-          }
-          if (dup) continue;
-          seen[nSeen++] = b;
-          const end = starts[b + 1];
-          for (let j = starts[b]; j < end; j++) out[n++] = items[j];
-        }
+        const b = this.bucket(cx + dx, cy + dy);
+        if (stamp[b] === q) continue;
+        stamp[b] = q;
+        const end = starts[b + 1];
+        for (let j = starts[b]; j < end; j++) out[n++] = items[j];
       }
     }
     return n;

@@ -5,7 +5,7 @@ import { Rng } from '../src/rng';
 import { SpatialHash } from '../src/spatialHash';
 
 describe('SpatialHash', () => {
-  it('lists every point within one cell size, each once, and only points from nearby cells', () => {
+  it('lists every point within one cell size, each once, and only points from nearby cell columns', () => {
     const rng = new Rng(11);
     for (const [n, extent] of [[50, 300], [2000, 5000], [3000, 200]] as const) {
       const cell = 100;
@@ -33,14 +33,14 @@ describe('SpatialHash', () => {
         // Buckets are shared by distant cells only by hash collision: the list stays short.
         let inBox = 0;
         for (const j of found) {
-          const far = Math.max(Math.abs(pos[3 * j] - x), Math.abs(pos[3 * j + 1] - y), Math.abs(pos[3 * j + 2] - z));
+          const far = Math.max(Math.abs(pos[3 * j] - x), Math.abs(pos[3 * j + 1] - y)); // cells are columns
           if (far < 2 * cell) inBox++;
         }
         extra += count - inBox;
         queries++;
       }
-      // Expected strays: 27 buckets read, n / buckets points each.
-      expect(extra / queries).toBeLessThan((2 * 27 * n) / hash.buckets + 1);
+      // Expected strays: 9 buckets read, n / buckets points each.
+      expect(extra / queries).toBeLessThan((2 * 9 * n) / hash.buckets + 1);
     }
   });
 

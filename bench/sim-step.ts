@@ -1,0 +1,94 @@
+// Convoy step cost: the N-convoy model over N agents with the spatial hash (cell = sigma), next to
+// the same math with an all-pairs neighbour loop, in the same run. Also AgentHost.step with full
+// vehicle models. Prints medians (ms/step), the ratio naive/hash and the per-agent cost.
+// Run: node --import tsx bench/sim-step.ts
+import { mkdirSync, writeFileSync } from 'node:fs';
+import { AgentHost, ConvoySwarm, DEFAULT_CONVOY_PARAMS, Rng } from '@cam/sim';
+import { median } from './lib/stats';
+
+const DT = 0.02;
+
+/** A convoy laid out on a jittered grid at the desired spacing: ~30 neighbours within sigma each. */
+function swarm(n: number): ConvoySwarm {
+  const params = { ...DEFAULT_CONVOY_PARAMS };
+  const s = new ConvoySwarm({ n, params, route: [[0, 0, 150], [1e6, 0, 150]], speed: 40, maxAccel: 3, maxSpeed: 60 });
+  const rng = new Rng(n);
+  const side = Math.ceil(Math.sqrt(n));
+  for (let i = 0; i < n; i++) {
+    s.pos[3 * i] = (i % side) * params.spacing + rng.range(-10, 10);
+    s.pos[3 * i + 1] = Math.floor(i / side) * params.spacing + rng.range(-10, 10);
+    s.pos[3 * i + 2] = 150 + rng.range(-5, 5);
+    s.vel[3 * i] = 30 + rng.range(-3, 3);
+    s.vel[3 * i + 1] = rng.range(-3, 3);
+  }
+  return s;
+}
+
+function timeSteps(run: () => void, iterations: number, warmup: number): number {
+  for (let i = 0; i < warmup; i++) run();
+  const samples: number[] = [];
+  for (let i = 0; i < iterations; i++) {
+    const t0 = process.hrtime.bigint();
+    run();
+    samples.push(Number(process.hrtime.bigint() - t0) / 1e6);
+  }
+  return median(samples);
+}
+
+interface Row {
+  n: number;
+  hashMs: number;
+  naiveMs: number;
+  ratio: number;
+  perAgentUs: number;
+}
+
+const plan: { n: number; hashIters: number; naiveIters: number }[] = [
+  { n: 100, hashIters: 400, naiveIters: 400 },
+  { n: 1_000, hashIters: 200, naiveIters: 40 },
+  { n: 10_000, hashIters: 100, naiveIters: 3 },
+];
+
+const rows: Row[] = [];
+for (const { n, hashIters, naiveIters } of plan) {
+  const hashed = swarm(n);
+  const hashMs = timeSteps(() => hashed.step(DT, false), hashIters, Math.min(50, hashIters));
+  const naive = swarm(n);
+  const naiveMs = timeSteps(() => naive.step(DT, true), naiveIters, 1);
+  rows.push({ n, hashMs, naiveMs, ratio: naiveMs / hashMs, perAgentUs: (hashMs * 1000) / n });
+}
+
+console.log('convoy step (N-convoy model + point-mass integration), medians');
+console.log('       N   hash ms/step  naive ms/step  naive/hash  hash us/agent  us/agent vs N=100');
+for (const r of rows) {
+  console.log(
+    `${String(r.n).padStart(8)}  ${r.hashMs.toFixed(4).padStart(12)}  ${r.naiveMs.toFixed(4).padStart(13)}  ${r.ratio.toFixed(1).padStart(10)}  ${r.perAgentUs.toFixed(3).padStart(13)}  ${(r.perAgentUs / rows[0].perAgentUs).toFixed(2).padStart(17)}`,
+  );
+}
+
+// AgentHost with full vehicle models: 1,000 agents (hold, waypoints, velocity) and a 200-taxi convoy.
+const host = new AgentHost();
+const rng = new Rng(3);
+for (let i = 0; i < 1_000; i++) {
+  const id = `a${i}`;
+  host.spawn({ id, type: i % 2 ? 'vtol' : 'quadrotor', position: [rng.range(-5000, 5000), rng.range(-5000, 5000), rng.range(50, 300)] });
+  if (i % 3 === 1) host.command(id, { kind: 'waypoints', waypoints: [[rng.range(-5000, 5000), rng.range(-5000, 5000), 200], [0, 0, 150]], loop: true });
+  if (i % 3 === 2) host.command(id, { kind: 'velocity', velocity: [rng.range(-10, 10), rng.range(-10, 10), 0] });
+}
+const hostMs = timeSteps(() => host.step(), 200, 50);
+const convoyHost = new AgentHost();
+const members: string[] = [];
+for (let i = 0; i < 200; i++) {
+  const id = `t${i}`;
+  members.push(id);
+  convoyHost.spawn({ id, type: 'vtol', position: [(i % 15) * 80, Math.floor(i / 15) * 80, 150] });
+}
+const route: [number, number, number][] = [[0, 0, 150], [1e6, 0, 150]];
+convoyHost.setConvoy({ id: 'c', leaderId: 't0', members, nominalRoute: route, route, revision: 0, params: { ...DEFAULT_CONVOY_PARAMS }, speed: 40, status: 'enroute' });
+for (const id of members) convoyHost.command(id, { kind: 'convoy', convoyId: 'c' });
+const convoyHostMs = timeSteps(() => convoyHost.step(), 200, 50);
+console.log(`AgentHost.step, 1,000 agents (hold / waypoints / velocity): ${hostMs.toFixed(3)} ms/step median (${((hostMs * 1000) / 1000).toFixed(2)} us/agent)`);
+console.log(`AgentHost.step, one 200-taxi convoy:                         ${convoyHostMs.toFixed(3)} ms/step median (${((convoyHostMs * 1000) / 200).toFixed(2)} us/agent)`);
+
+mkdirSync('bench/results', { recursive: true });
+writeFileSync('bench/results/sim-step.json', `${JSON.stringify({ dt: DT, convoy: rows, agentHost1000Ms: hostMs, agentHostConvoy200Ms: convoyHostMs }, null, 2)}\n`);
