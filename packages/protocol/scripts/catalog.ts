@@ -47,7 +47,11 @@ export const TOPIC_INFO: TopicInfo[] = [
     name: 'AgentAnnouncement',
     publishedBy: 'the owner of a new agent (tab, worker, service, external program), by calling `Announce`',
     receivedBy: 'subscribers of the topic',
-    notes: ['The hub fills in `epoch` (the ownership epoch) before forwarding; the caller gets it as the result of `Announce`.'],
+    notes: [
+      'The hub fills in `epoch` (the ownership epoch) before forwarding; the caller gets it as the result of `Announce`.',
+      '`ownerId` and `ownerKind` must be the ones the caller gave in `Hello`, and `state.id` must equal `id`.',
+      'Announcing an id again from the same `ownerId` (a reloaded tab) reclaims the agent: its epoch grows and `OwnershipChanged` (reason `reclaimed`) follows. An id owned by someone else is refused.',
+    ],
   },
   {
     name: 'AgentState',
@@ -56,25 +60,33 @@ export const TOPIC_INFO: TopicInfo[] = [
     notes: [
       'State is state-like: when a receiver falls behind, a newer state of the same agent replaces the one still queued for it, so a slow receiver gets the newest state and never a backlog, and others are not delayed.',
       'A subscription with `batched: true` receives states as `AgentStateBatch` messages instead.',
+      'The publisher receives its own states too when it subscribed to the topic.',
     ],
   },
   {
     name: 'AgentStateBatch',
     publishedBy: 'an owner publishing many agents at once, by calling `PublishStates` (every state must be its own)',
-    receivedBy: 'subscribers of `AgentState` (or `AgentStateBatch`) whose subscription says `batched: true`',
-    notes: ['Each state in a batch obeys the same ownership and epoch rules as a single `AgentState`.'],
+    receivedBy: 'subscribers of `AgentState` whose subscription says `batched: true`, and subscribers of the topic `AgentStateBatch` itself',
+    notes: [
+      'Each state in a batch obeys the same ownership and epoch rules as a single `AgentState`. A batch that fails validation is refused as a whole; when only some states break an ownership rule, the others are applied and delivered, and the error names the first refused one (`AgentStateBatch: states.3.id: ...`) and how many were refused.',
+      'Receivers get one batch per publisher batch (restricted to their `agentIds`); a newer batch of the same publisher and shape replaces one still queued for a slow receiver.',
+    ],
   },
   {
     name: 'AgentCommand',
     publishedBy: 'anyone (a tab, an operator, the convoy or SAR service), by calling `SendCommand`',
-    receivedBy: 'the current owner of the agent, whether or not it subscribed, plus subscribers of the topic',
-    notes: ['Commands are delivered reliably and in order per sender; they are never coalesced.'],
+    receivedBy: 'the current owner of the agent, whether or not it subscribed; subscribers of the topic (monitors) get a copy',
+    notes: [
+      'Commands are delivered reliably and in order per sender; they are never coalesced.',
+      'The hub keeps the last command of each agent; it is part of the agent\'s entry in `WorldSnapshot` and goes with the agent when a worker adopts it.',
+      'A command for an agent that does not exist is refused: `AgentCommand: agentId: no agent \'vtol-9\'`.',
+    ],
   },
   {
     name: 'AgentRemoved',
     publishedBy: 'the owner of the agent, by calling `RemoveAgent`; the hub itself (reason `owner-left`) when an owner went away and nobody adopted its agents',
     receivedBy: 'subscribers of the topic',
-    notes: [],
+    notes: ['The hub sets `by` to the remover\'s `ownerId`. Only the owner may remove an agent.'],
   },
   {
     name: 'OwnershipChanged',
@@ -86,7 +98,7 @@ export const TOPIC_INFO: TopicInfo[] = [
     name: 'NoFlyZone',
     publishedBy: 'the SAR service, operators, any client, by calling `PublishNoFlyZone` (same `id` again replaces it; `active: false` lifts it)',
     receivedBy: 'subscribers of the topic (the convoy service reroutes around active zones)',
-    notes: ['Senders may omit `floor` (default 0) and `ceiling` (default 1000); receivers always get both.'],
+    notes: ['Senders may omit `floor` (default 0) and `ceiling` (default 1000); receivers always get both, as the hub parsed them.'],
   },
   {
     name: 'SarOperation',

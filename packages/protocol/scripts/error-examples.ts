@@ -3,8 +3,11 @@ import type { z } from 'zod';
 
 // Real error texts for the docs, produced by the same `validate` the hub runs on every inbound message.
 
-interface ErrorExample {
+export interface ErrorExample {
   what: string;
+  /** The hub method that was called, and its argument. */
+  method: string;
+  value: unknown;
   error: string;
 }
 
@@ -14,7 +17,9 @@ const circle = { kind: 'circle', center: { lat: 37.775, lon: -122.385 }, radius:
 function refused(what: string, topic: string, schema: z.ZodType, value: unknown): ErrorExample {
   const result = validate(topic, schema, value);
   if (result.ok) throw new Error(`error example "${what}" was accepted; fix scripts/error-examples.ts`);
-  return { what, error: result.error };
+  const method = what.match(/^`(\w+)`/)?.[1];
+  if (!method) throw new Error(`error example "${what}" must start with the method name in backticks`);
+  return { what, method, value, error: result.error };
 }
 
 export const ERROR_EXAMPLES: ErrorExample[] = [
@@ -36,8 +41,6 @@ export const ERROR_EXAMPLES: ErrorExample[] = [
     id: 'z-1', area: circle, floor: 200, ceiling: 100, active: true,
   }),
   refused('`Subscribe` to an unknown topic', 'Subscription', HUB_METHODS.Subscribe, { topics: ['Weather'] }),
-  refused('`Hello` with `name: null` (send nothing instead of null)', 'Hello', HUB_METHODS.Hello, {
-    protocolVersion: 1, ownerId: 'py-1', ownerKind: 'external', name: null,
-  }),
+  refused('`Hello` without `ownerKind`', 'Hello', HUB_METHODS.Hello, { protocolVersion: 1, ownerId: 'py-1' }),
   refused('`RemoveAgent` with an id containing a space', 'AgentRemoved', TOPICS.AgentRemoved, { id: 'vtol 1', reason: 'removed' }),
 ];

@@ -1,18 +1,12 @@
 // dotnet add package Microsoft.AspNetCore.SignalR.Client
 // Connects to the CAM hub, says Hello, subscribes to AgentState and prints every state.
 using System.Text.Json;
-using System.Text.Json.Serialization;
 using Microsoft.AspNetCore.SignalR.Client;
-using Microsoft.Extensions.DependencyInjection;
 
 const int ProtocolVersion = 1;
 var url = args.Length > 0 ? args[0] : "http://localhost:8080/hub";
 
-var connection = new HubConnectionBuilder()
-    .WithUrl(url)
-    // The hub refuses null for an optional field: leave unset fields out instead.
-    .AddJsonProtocol(o => o.PayloadSerializerOptions.DefaultIgnoreCondition = JsonIgnoreCondition.WhenWritingNull)
-    .Build();
+var connection = new HubConnectionBuilder().WithUrl(url).Build();
 
 connection.On<AgentState>("AgentState", s =>
     Console.WriteLine($"{s.Id} seq={s.Seq} at [{string.Join(", ", s.Position)}] m, {s.Mode}"));
@@ -24,7 +18,8 @@ var snapshot = await connection.InvokeAsync<JsonElement>("Subscribe", new Subscr
 Console.WriteLine($"{snapshot.GetProperty("agents").GetArrayLength()} agents in the world now");
 await Task.Delay(Timeout.Infinite);
 
-// Property names become camelCase on the wire (the SignalR JSON protocol's default), matching the schemas.
+// Property names become camelCase on the wire (the SignalR JSON protocol's default), matching the schemas;
+// unset optional fields go out as null, which the hub reads as absent.
 record Hello(int ProtocolVersion, string OwnerId, string OwnerKind, string? Name = null, int? Capacity = null);
 record Subscription(string[] Topics, string[]? AgentIds = null, bool? Batched = null);
 record GeoPoint(double Lat, double Lon, double? Alt);

@@ -25,7 +25,7 @@ async def main() -> None:
     async def on_welcome(message: CompletionMessage) -> None:
         if message.error is not None:
             return  # on_error below has printed it
-        print(f"connected to world {message.result['world']['name']!r}", flush=True)
+        print(f"connected to world {message.result['world']['name']}", flush=True)
         await client.send("Subscribe", [{"topics": ["AgentState"]}], on_invocation=on_subscribed)
 
     async def on_open() -> None:

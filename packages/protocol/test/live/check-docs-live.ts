@@ -1,0 +1,255 @@
+// Checks docs/protocol.md against a running hub: the examples it shows are accepted, the refusal texts it
+// quotes are the hub's own, and its Python, JavaScript and Java snippets connect, say Hello, subscribe and
+// print the states of an agent. Run by scripts/test-protocol-docs.sh; exits non-zero on any failure.
+import { spawn, spawnSync } from 'node:child_process';
+import { existsSync, readFileSync } from 'node:fs';
+import { join } from 'node:path';
+import * as signalR from '@microsoft/signalr';
+import { NoFlyZone, PROTOCOL_VERSION, type AgentState } from '../../src/index';
+import { COMMAND_EXAMPLES, EXAMPLES } from '../../scripts/examples';
+import { ERROR_EXAMPLES } from '../../scripts/error-examples';
+import { REPO_ROOT } from '../../scripts/outputs';
+import { startHubProcess } from './hub-process';
+
+const DOC = readFileSync(join(REPO_ROOT, 'docs/protocol.md'), 'utf8');
+const SNIPPETS = join(REPO_ROOT, 'packages/protocol/scripts/snippets');
+const failures: string[] = [];
+
+function check(name: string, ok: boolean, detail = ''): void {
+  console.log(`${ok ? 'ok  ' : 'FAIL'} ${name}${ok || !detail ? '' : `\n     ${detail}`}`);
+  if (!ok) failures.push(name);
+}
+
+function withTimeout<T>(promise: Promise<T>, ms: number, what: string): Promise<T> {
+  let timer: NodeJS.Timeout | undefined;
+  const timeout = new Promise<never>((_, reject) => {
+    timer = setTimeout(() => reject(new Error(`${what}: no answer within ${ms} ms`)), ms);
+  });
+  return Promise.race([promise, timeout]).finally(() => clearTimeout(timer));
+}
+
+async function connect(url: string): Promise<signalR.HubConnection> {
+  const connection = new signalR.HubConnectionBuilder()
+    .withUrl(`${url}/hub`, { transport: signalR.HttpTransportType.WebSockets })
+    .configureLogging(signalR.LogLevel.None)
+    .build();
+  await withTimeout(connection.start(), 10_000, 'connect');
+  return connection;
+}
+
+async function hello(connection: signalR.HubConnection, ownerId: string, ownerKind: string): Promise<void> {
+  await withTimeout(connection.invoke('Hello', { protocolVersion: PROTOCOL_VERSION, ownerId, ownerKind }), 5_000, 'Hello');
+}
+
+/** The error text of a refused invocation (the hub's Completion error). */
+async function refusal(connection: signalR.HubConnection, method: string, arg?: unknown): Promise<string> {
+  try {
+    await withTimeout(arg === undefined ? connection.invoke(method) : connection.invoke(method, arg), 5_000, method);
+    return '(accepted)';
+  } catch (error) {
+    return error instanceof Error ? error.message : String(error);
+  }
+}
+
+function quoted(text: string): boolean {
+  return DOC.includes(`\`${text}\``) || DOC.includes(`\`${text.replace(/\|/g, '\\|')}\``);
+}
+
+function state(id: string, seq: number, epoch?: number): AgentState {
+  return { id, seq, t: seq / 10, position: [seq, 0, 50], velocity: [1, 0, 0], attitude: [0, 0, 0], mode: 'hold', ...(epoch ? { epoch } : {}) };
+}
+
+function announcement(id: string, ownerId: string, ownerKind: string, type: 'vtol' | 'quadrotor' = 'vtol') {
+  return { id, type, ownerId, ownerKind, name: id, state: { ...state(id, 0), mode: 'landed' } };
+}
+
+/** The refusal table of the Errors section, case by case, against the live hub. */
+async function checkRefusals(url: string): Promise<void> {
+  const tab = await connect(url);
+  await hello(tab, 'tab-7f3a', 'tab');
+  await tab.invoke('Announce', announcement('vtol-1', 'tab-7f3a', 'tab'));
+
+  const fresh = await connect(url);
+  check('refusal before Hello is the documented text', quoted(await refusal(fresh, 'Subscribe', { topics: ['AgentState'] })));
+  const versionText = await refusal(fresh, 'Hello', { protocolVersion: PROTOCOL_VERSION + 1, ownerId: 'python-demo', ownerKind: 'external' });
+  check('protocol version mismatch is the documented text', quoted(versionText), versionText);
+  await fresh.stop();
+
+  const py = await connect(url);
+  await hello(py, 'python-demo', 'external');
+  const texts: Array<[string, string]> = [
+    ['second Hello as someone else', await refusal(tab, 'Hello', { protocolVersion: PROTOCOL_VERSION, ownerId: 'tab-other', ownerKind: 'tab' })],
+    ['state of an agent owned by another', await refusal(py, 'PublishState', state('vtol-1', 1))],
+    ['state of an unknown agent', await refusal(py, 'PublishState', state('vtol-9', 1))],
+    ['announce of an id owned by another', await refusal(py, 'Announce', announcement('vtol-1', 'python-demo', 'external'))],
+    ['announce with another ownerId', await refusal(py, 'Announce', announcement('vtol-5', 'tab-1', 'external'))],
+    ['remove by a non-owner', await refusal(py, 'RemoveAgent', { id: 'vtol-1', reason: 'removed' })],
+    ['command to an unknown agent', await refusal(py, 'SendCommand', { agentId: 'vtol-9', command: { kind: 'land' }, issuedBy: 'python-demo' })],
+  ];
+  // A batch of 10 where the states at 3 and 7 belong to someone else.
+  const mine = Array.from({ length: 8 }, (_, i) => `py-${i}`);
+  for (const id of mine) await py.invoke('Announce', announcement(id, 'python-demo', 'external'));
+  const batch = Array.from({ length: 10 }, (_, i) => (i === 3 || i === 7 ? state('vtol-1', 2) : state(mine[i < 3 ? i : i < 7 ? i - 1 : i - 2], 1)));
+  texts.push(['batch with 2 of 10 states not yours', await refusal(py, 'PublishStates', { states: batch })]);
+  // A reload of the tab reclaims vtol-1 at a higher epoch; a state with the old epoch is stale.
+  const reloaded = await connect(url);
+  await hello(reloaded, 'tab-7f3a', 'tab');
+  const { epoch } = (await reloaded.invoke('Announce', announcement('vtol-1', 'tab-7f3a', 'tab'))) as { epoch: number };
+  check('re-announcing from the same ownerId raises the epoch', epoch === 2, `epoch ${epoch}`);
+  texts.push(['state with a stale epoch', await refusal(reloaded, 'PublishState', state('vtol-1', 3, 1))]);
+  for (const [what, text] of texts) check(`refusal "${what}" is quoted in the doc`, quoted(text), text);
+  for (const example of ERROR_EXAMPLES) {
+    const text = await refusal(py, example.method, example.value);
+    check(`validation example "${example.what}" is what the hub answers`, text === example.error, text);
+  }
+  await Promise.all([tab.stop(), py.stop(), reloaded.stop()]);
+}
+
+/** Every example message of the page is accepted by the hub, and a subscriber gets it back as documented. */
+async function checkExamples(url: string): Promise<void> {
+  const monitor = await connect(url);
+  const received: Record<string, unknown[]> = {};
+  for (const topic of ['NoFlyZone', 'SarOperation', 'ConvoyPlan', 'AgentCommand', 'AgentAnnouncement']) {
+    monitor.on(topic, (value: unknown) => (received[topic] ??= []).push(value));
+  }
+  await hello(monitor, 'docs-monitor', 'external');
+  await monitor.invoke('Subscribe', { topics: ['NoFlyZone', 'SarOperation', 'ConvoyPlan', 'AgentCommand', 'AgentAnnouncement'] });
+
+  const owner = await connect(url);
+  await hello(owner, 'tab-7f3a', 'tab');
+  const ann = await refusal(owner, 'Announce', EXAMPLES.AgentAnnouncement[0]);
+  check('the AgentAnnouncement example is accepted', ann === '(accepted)', ann);
+  for (const id of ['sar-quad-1', 'vtol-2']) await owner.invoke('Announce', announcement(id, 'tab-7f3a', 'tab', id.startsWith('sar') ? 'quadrotor' : 'vtol'));
+  const stateText = await refusal(owner, 'PublishStates', EXAMPLES.AgentStateBatch[0]);
+  check('the AgentStateBatch example is accepted', stateText === '(accepted)', stateText);
+  for (const command of COMMAND_EXAMPLES) {
+    const text = await refusal(owner, 'SendCommand', command);
+    check(`the ${command.command.kind} command example is accepted`, text === '(accepted)', text);
+  }
+  for (const [method, topic] of [['PublishNoFlyZone', 'NoFlyZone'], ['PublishSarOperation', 'SarOperation'], ['PublishConvoyPlan', 'ConvoyPlan']]) {
+    for (const example of EXAMPLES[topic]) {
+      const text = await refusal(owner, method, example);
+      check(`the ${topic} example ${(example as { id: string }).id} is accepted`, text === '(accepted)', text);
+    }
+  }
+  const sparse = { id: 'sparse-zone', area: { kind: 'circle', center: { lat: 37.77, lon: -122.39 }, radius: 50 }, active: true, note: 'dropped' };
+  await owner.invoke('PublishNoFlyZone', sparse);
+  const snapshot = (await owner.invoke('GetSnapshot')) as { zones: unknown[] };
+  const stored = snapshot.zones.find((z) => (z as { id: string }).id === 'sparse-zone');
+  const expected = NoFlyZone.parse(sparse);
+  check('receivers get defaults filled in and unknown fields dropped', JSON.stringify(stored) === JSON.stringify(expected), JSON.stringify(stored));
+  const deadline = Date.now() + 5_000;
+  while ((received.NoFlyZone?.length ?? 0) < 3 && Date.now() < deadline) await new Promise((r) => setTimeout(r, 20));
+  check('a subscriber received the zone examples as published', JSON.stringify(received.NoFlyZone?.[0]) === JSON.stringify(EXAMPLES.NoFlyZone[0]));
+  await Promise.all([monitor.stop(), owner.stop()]);
+}
+
+/** The documented message size limit: a batch just over 32 KiB ends the connection with an error naming it. */
+async function checkSizeLimit(url: string): Promise<void> {
+  const big = await connect(url);
+  await hello(big, 'size-probe', 'external');
+  const closed = new Promise<string>((resolve) => big.onclose((error) => resolve(error?.message ?? '(no error)')));
+  const full = (i: number): AgentState => {
+    const r = (k: number) => Math.sin(i * 7.31 + k) * 1_000;
+    return { id: `tab-7f3a:vtol-${i}`, seq: 100_000 + i, t: 1234.56, position: [r(1), r(2), r(3)], velocity: [r(4) / 50, r(5) / 50, r(6) / 100], attitude: [r(7) / 1e3, r(8) / 1e3, r(9) / 300], mode: 'waypoint', epoch: 1 };
+  };
+  const states = Array.from({ length: 400 }, (_, i) => full(i));
+  const size = JSON.stringify({ states }).length;
+  void big.send('PublishStates', { states }).catch(() => undefined);
+  const text = await withTimeout(closed, 10_000, 'close after an oversized message');
+  check(`a ${size}-byte message closes the connection with an error naming the 32 KiB limit`, size > 32_768 && /32768|32 ?KiB|maximumReceiveMessageSize/.test(text), text);
+  const fits = JSON.stringify({ states: states.slice(0, 100) }).length;
+  check(`100 full-precision states fit in 32 KiB (${fits} bytes), as the doc says`, fits < 32_768 && DOC.includes('100 to 200 states'));
+}
+
+interface SnippetRun {
+  name: string;
+  command: string;
+  args: string[];
+}
+
+/** Runs a snippet until it has printed the Hello answer and a state of `agentId`, or the time is up. */
+function runSnippet(run: SnippetRun, agentId: string, timeoutMs = 60_000): Promise<void> {
+  return new Promise((resolve) => {
+    const child = spawn(run.command, run.args, { cwd: REPO_ROOT, stdio: ['ignore', 'pipe', 'pipe'] });
+    let out = '';
+    let done = false;
+    const statePattern = new RegExp(`^${agentId} seq=\\d+ at \\[-?[\\d.]+, -?[\\d.]+, -?[\\d.]+\\] m, hold$`, 'm');
+    const finish = (ok: boolean, detail: string) => {
+      if (done) return;
+      done = true;
+      clearTimeout(timer);
+      child.kill('SIGKILL');
+      check(`${run.name} snippet connects, says Hello, subscribes and prints AgentState`, ok, detail);
+      resolve();
+    };
+    const tail = () => (out.length > 2_000 ? `...${out.slice(-2_000)}` : out);
+    const timer = setTimeout(() => finish(false, `timed out after ${timeoutMs} ms; output:\n${tail()}`), timeoutMs);
+    const onData = (chunk: Buffer) => {
+      out += chunk.toString();
+      if (out.includes('connected to world San Francisco waterfront') && /agents in the world now/.test(out) && statePattern.test(out)) {
+        finish(true, '');
+      }
+    };
+    child.stdout.on('data', onData);
+    child.stderr.on('data', (chunk: Buffer) => (out += chunk.toString()));
+    child.once('error', (error) => finish(false, String(error)));
+    child.once('exit', (code) => finish(false, `exited with ${code}; output:\n${tail()}`));
+  });
+}
+
+/** The Java snippet's classpath, built with Maven; undefined (and a failure) when that does not work. */
+function buildJava(): string | undefined {
+  const project = join(REPO_ROOT, 'packages/protocol/test/live/java');
+  const result = spawnSync('mvn', ['-q', '-B', '-Dstyle.color=never', 'compile', 'dependency:build-classpath', '-Dmdep.outputFile=target/classpath.txt'], {
+    cwd: project,
+    encoding: 'utf8',
+    timeout: 300_000,
+  });
+  if (result.status !== 0) {
+    check('the Java snippet compiles', false, `${result.stdout}${result.stderr}`);
+    return undefined;
+  }
+  check('the Java snippet compiles', true);
+  return `${join(project, 'target/classes')}:${readFileSync(join(project, 'target/classpath.txt'), 'utf8').trim()}`;
+}
+
+async function checkSnippets(url: string): Promise<void> {
+  // An agent that keeps flying, so every snippet has states to print.
+  const publisher = await connect(url);
+  await hello(publisher, 'snippet-publisher', 'external');
+  await publisher.invoke('Announce', announcement('snippet-agent-1', 'snippet-publisher', 'external'));
+  let seq = 1;
+  const ticker = setInterval(() => void publisher.send('PublishStates', { states: [state('snippet-agent-1', seq++)] }), 100);
+  try {
+    const hubUrl = `${url}/hub`;
+    const python = join(REPO_ROOT, '.venv/bin/python');
+    if (existsSync(python)) await runSnippet({ name: 'Python', command: python, args: [join(SNIPPETS, 'cam_demo.py'), hubUrl] }, 'snippet-agent-1');
+    else check('Python snippet (needs .venv with pysignalr: scripts/ensure-deps.sh)', false);
+    await runSnippet({ name: 'JavaScript', command: process.execPath, args: [join(SNIPPETS, 'demo.mjs'), hubUrl] }, 'snippet-agent-1');
+    const classpath = buildJava();
+    if (classpath) await runSnippet({ name: 'Java', command: 'java', args: ['-cp', classpath, 'CamDemo', hubUrl] }, 'snippet-agent-1');
+    console.log('skip C# snippet: no .NET SDK on this machine');
+  } finally {
+    clearInterval(ticker);
+    await publisher.stop();
+  }
+}
+
+const hub = await startHubProcess(REPO_ROOT);
+console.log(`hub at ${hub.url}`);
+try {
+  await checkRefusals(hub.url);
+  await checkExamples(hub.url);
+  await checkSizeLimit(hub.url);
+  await checkSnippets(hub.url);
+} catch (error) {
+  check('the checks ran to the end', false, error instanceof Error ? (error.stack ?? error.message) : String(error));
+} finally {
+  await hub.stop();
+}
+if (failures.length > 0) {
+  console.log(`\n${failures.length} check(s) failed:\n- ${failures.join('\n- ')}`);
+  process.exit(1);
+}
+console.log('\nall checks passed');
