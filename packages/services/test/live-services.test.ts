@@ -128,5 +128,10 @@ describe('services against a real hub', () => {
     const back = await waitFor('ConvoyPlan', (p) => p.id === 'convoy-x' && p.status === 'enroute' && p.revision > rerouted.revision);
     expect(back.avoiding).toEqual([]);
     for (const p of back.route) expect(Math.abs(p[1])).toBeLessThan(200);
+
+    // A second operation tasks the same (now idle) units instead of spawning new ones.
+    await observer.publishSarOperation({ ...op, id: 'sar-again', area: { kind: 'circle', center: { lat: 37.775, lon: -122.395 }, radius: 60 } });
+    const again = await waitFor('SarOperation', (o) => o.id === 'sar-again' && o.status === 'active');
+    expect(again.units).toEqual(active.units);
   }, 40_000);
 });

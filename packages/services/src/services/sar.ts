@@ -56,6 +56,8 @@ interface Running {
 export class SarService {
   private readonly running = new Map<string, Running>();
   private readonly busy = new Set<string>();
+  /** Units this service spawned: idle ones are tasked again before any new one is spawned. */
+  private readonly pool: string[] = [];
   readonly operations: OperationRecord[] = [];
 
   constructor(private readonly bus: ServiceBus, private readonly options: SarServiceOptions) {}
@@ -130,7 +132,7 @@ export class SarService {
   }
 
   private takeUnits(opId: string, shape: Shape): string[] {
-    const free = this.options.units.filter((id) => !this.busy.has(id) && this.bus.state(id));
+    const free = [...this.options.units, ...this.pool].filter((id) => !this.busy.has(id) && this.bus.state(id));
     if (free.length > 0) {
       free.forEach((id) => this.busy.add(id));
       return free;
@@ -139,6 +141,7 @@ export class SarService {
     if (!spawn || !this.bus.spawnUnits) return [];
     const ids = Array.from({ length: spawn.count }, (_, k) => `${opId}-unit-${k + 1}`);
     this.bus.spawnUnits(ids, spawn.base ?? this.defaultBase(shape));
+    this.pool.push(...ids);
     ids.forEach((id) => this.busy.add(id));
     return ids;
   }
