@@ -18,6 +18,7 @@ import {
   SarOperation,
   Subscription,
   TOPICS,
+  isPlainAgentState,
   validate,
   type Hello,
   type TopicName,
@@ -153,6 +154,7 @@ export class CamClient {
   /** Fire-and-forget: states are checked now, then sent in batches (newest per agent); refusals go to onError. */
   publishStates(states: readonly AgentState[]): void {
     for (let i = 0; i < states.length; i++) {
+      if (isPlainAgentState(states[i])) continue;
       const result = validate('AgentState', AgentState, states[i]);
       if (!result.ok) throw new Error(states.length > 1 ? `${result.error} (state ${i})` : result.error);
     }

@@ -3,3 +3,4 @@ export * from './agents';
 export * from './world';
 export * from './hub';
 export * from './validate';
+export * from './fast-state';

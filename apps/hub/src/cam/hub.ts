@@ -2,8 +2,6 @@ import {
   AgentAnnouncement,
   AgentCommand,
   AgentRemoved,
-  AgentState,
-  AgentStateBatch,
   ConvoyPlan,
   Hello,
   NoFlyZone,
@@ -18,7 +16,7 @@ import type { HubDefinition, HubInvocationContext } from '../signalr/types';
 import type { CamMetrics } from '../metrics';
 import { CamError } from './errors';
 import type { Fanout } from './fanout';
-import { parse } from './inbound';
+import { parse, parseState, parseStateBatch } from './inbound';
 import { OwnershipService, ownerOf } from './ownership';
 import { peekSession, requireSession, setSession, type Session } from './session';
 import type { WorldStore } from './store';
@@ -160,14 +158,14 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
       PublishState(this: HubInvocationContext, state: unknown): Promise<void> {
         return guarded(async () => {
           const session = requireSession(this.context, 'PublishState');
-          await publishStates(session, [parse('AgentState', AgentState, state)], 'AgentState');
+          await publishStates(session, [parseState(state)], 'AgentState');
         });
       },
 
       PublishStates(this: HubInvocationContext, batch: unknown): Promise<void> {
         return guarded(async () => {
           const session = requireSession(this.context, 'PublishStates');
-          const value = parse('AgentStateBatch', AgentStateBatch, batch);
+          const value = parseStateBatch(batch);
           metrics.in('AgentStateBatch');
           await publishStates(session, value.states, 'AgentStateBatch');
         });

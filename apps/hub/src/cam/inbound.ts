@@ -1,4 +1,4 @@
-import { validate, type TopicName } from '@cam/protocol';
+import { AgentState, AgentStateBatch, isPlainAgentState, isPlainAgentStateList, validate, type TopicName } from '@cam/protocol';
 import type { z } from 'zod';
 import { CamError } from './errors';
 
@@ -27,4 +27,20 @@ export function parse<S extends z.ZodType>(topic: TopicName | 'Hello' | 'Subscri
   const result = validate(topic, schema, dropNulls(value));
   if (!result.ok) throw new CamError('invalid', result.error);
   return result.value;
+}
+
+/** A state: plain valid ones pass without a copy; anything else goes through the schema. */
+export function parseState(value: unknown): AgentState {
+  return isPlainAgentState(value) ? value : parse('AgentState', AgentState, value);
+}
+
+/** A batch of states, the hot path: same fast check per state, schema on anything unusual. */
+export function parseStateBatch(value: unknown): AgentStateBatch {
+  if (typeof value === 'object' && value !== null) {
+    const batch = value as Record<string, unknown>;
+    let keys = 0;
+    for (const _ in batch) keys++;
+    if (keys === 1 && isPlainAgentStateList(batch.states)) return batch as AgentStateBatch;
+  }
+  return parse('AgentStateBatch', AgentStateBatch, value);
 }
