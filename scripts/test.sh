@@ -9,3 +9,6 @@ echo "== typecheck"; npm run --silent typecheck
 echo "== vitest"; npx vitest run
 echo "== java client"; bash scripts/test-java.sh
 echo "== python clients"; bash scripts/test-python-clients.sh
+echo "== DDS bridge"; bash scripts/test-dds.sh
+echo "== protocol docs"; bash scripts/test-protocol-docs.sh
+echo "== browsers"; bash scripts/test-e2e.sh
