@@ -14,7 +14,7 @@ from typing import Any
 from cyclonedds.idl import IdlStruct
 
 from .shapes import Member, Shape, members
-from .types import TOPIC_TYPES
+from .types import TOPIC_TYPES, AgentState
 
 Json = dict[str, Any]
 
@@ -94,6 +94,10 @@ def _check_literal(topic: str, path: list[str], cls: type, name: str, value: Any
 
 def to_struct(topic: str, message: Any) -> IdlStruct:
     """Converts a protocol message of `topic` to its IdlStruct; raises ConversionError."""
+    if topic == "AgentState":
+        fast = _state_from_json(message)
+        if fast is not None:
+            return fast
     cls = TOPIC_TYPES.get(topic)
     if cls is None:
         raise ConversionError(f"{topic}: no DDS type for this topic")
@@ -169,6 +173,10 @@ def _from_json(topic: str, path: list[str], shape: Shape, value: Any) -> Any:
 
 def to_message(topic: str, sample: IdlStruct) -> Json:
     """Converts a DDS sample of `topic` to a protocol message; raises ConversionError."""
+    if topic == "AgentState" and type(sample) is AgentState:
+        fast = _state_to_json(sample)
+        if fast is not None:
+            return fast
     cls = TOPIC_TYPES.get(topic)
     if cls is None:
         raise ConversionError(f"{topic}: no DDS type for this topic")
@@ -205,3 +213,63 @@ def _to_json(topic: str, path: list[str], member: Member, shape: Shape, value: A
         assert shape.element is not None
         return [_to_json(topic, path + [str(i)], member, shape.element, item) for i, item in enumerate(value)]
     return value
+
+
+# ---- AgentState fast paths ------------------------------------------------------------------
+# States are the bulk of the traffic. These handle the well-formed case in a few microseconds and
+# return None for anything else, which then takes the generic walk above (and its error text).
+
+_STATE_KEYS = frozenset(["id", "seq", "t", "position", "velocity", "attitude", "mode", "epoch"])
+_MODES = LITERALS[("cam::AgentState", "mode")]
+_isfinite = math.isfinite
+
+
+def _vector(value: Any) -> list[float] | None:
+    if type(value) is not list or len(value) != 3:
+        return None
+    out = []
+    for item in value:
+        if type(item) is float:
+            if not _isfinite(item):
+                return None
+            out.append(item)
+        elif type(item) is int:
+            out.append(float(item))
+        else:
+            return None
+    return out
+
+
+def _state_from_json(message: Any) -> AgentState | None:
+    if type(message) is not dict or not _STATE_KEYS.issuperset(message):
+        return None
+    ident, seq, t, mode, epoch = (message.get("id"), message.get("seq"), message.get("t"), message.get("mode"),
+                                  message.get("epoch"))
+    if type(ident) is not str or len(ident) > 128 or (not ident.isascii() and len(ident.encode()) > 128):
+        return None
+    if type(seq) is not int or not 0 <= seq < 2**32 or mode not in _MODES:
+        return None
+    if type(t) is int:
+        t = float(t)
+    elif type(t) is not float or not _isfinite(t):
+        return None
+    if epoch is not None and (type(epoch) is not int or not 0 <= epoch < 2**32):
+        return None
+    position, velocity, attitude = (_vector(message.get("position")), _vector(message.get("velocity")),
+                                    _vector(message.get("attitude")))
+    if position is None or velocity is None or attitude is None:
+        return None
+    return AgentState(id=ident, seq=seq, t=t, position=position, velocity=velocity, attitude=attitude, mode=mode,
+                      epoch=epoch)
+
+
+def _state_to_json(sample: AgentState) -> Json | None:
+    numbers = [sample.t, *sample.position, *sample.velocity, *sample.attitude]
+    if len(numbers) != 10 or not all(_isfinite(x) for x in numbers) or sample.mode not in _MODES:
+        return None
+    out: Json = {"id": sample.id, "seq": sample.seq, "t": float(sample.t), "position": [float(x) for x in sample.position],
+                 "velocity": [float(x) for x in sample.velocity], "attitude": [float(x) for x in sample.attitude],
+                 "mode": sample.mode}
+    if sample.epoch is not None:
+        out["epoch"] = sample.epoch
+    return out

@@ -5,11 +5,13 @@ the same names (see convert.py). tests/test_idl_matches_structs.py keeps this fi
 """
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Any, Optional
 
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl import types as idl
 from cyclonedds.idl.annotations import appendable, key
+
+from . import fast_state
 
 Vec3 = idl.array[idl.float64, 3]
 Id = idl.bounded_str[128]
@@ -45,6 +47,18 @@ class AgentState(IdlStruct, typename="cam::AgentState"):
     attitude: Vec3
     mode: Kind
     epoch: Optional[idl.uint32] = None
+
+    # The bulk of the traffic: a hand-written codec producing the same bytes (see fast_state.py).
+    def serialize(self, buffer: Any = None, endianness: Any = None, use_version_2: Optional[bool] = None) -> bytes:
+        if buffer is None and endianness is None and use_version_2 is not False:
+            return fast_state.encode(self)
+        return super().serialize(buffer, endianness, use_version_2)
+
+    @classmethod
+    def deserialize(cls, data: bytes, has_header: bool = True, use_version_2: Optional[bool] = None) -> "AgentState":
+        if has_header and use_version_2 is not False and bytes(data[:2]) == fast_state.HEADER[:2]:
+            return fast_state.decode(cls, data)
+        return super().deserialize(data, has_header, use_version_2)
 
 
 @appendable

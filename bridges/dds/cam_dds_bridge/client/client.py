@@ -16,6 +16,7 @@ from collections import defaultdict
 from collections.abc import Awaitable, Callable
 from typing import Any, Literal
 
+import orjson
 from pysignalr.client import SignalRClient
 from pysignalr.messages import CompletionMessage
 
@@ -70,6 +71,7 @@ class CamClient:
         backoff_initial: float = 0.25,
         backoff_max: float = 5.0,
         seed: int | None = None,
+        max_batch_bytes: int = 24_000,
     ) -> None:
         self.url = url
         self.owner_id = owner_id
@@ -82,6 +84,7 @@ class CamClient:
         self.backoff_initial = backoff_initial
         self.backoff_max = backoff_max
         self._random = random.Random(seed)
+        self.max_batch_bytes = max_batch_bytes
 
         self.connection_id: str | None = None
         self.world: WorldDescription | None = None
@@ -287,8 +290,18 @@ class CamClient:
         if self._sr is None or not self._connected.is_set():
             self.dropped_states += len(states)
             return
-        for start in range(0, len(states), 2000):
-            self.send("PublishStates", {"states": states[start:start + 2000]})
+        # Batches stay below the hub's message size limit (32 KB by default, as in ASP.NET Core).
+        batch: list[AgentState] = []
+        size = 0
+        for state in states:
+            length = len(orjson.dumps(state)) + 1
+            if batch and size + length > self.max_batch_bytes:
+                self.send("PublishStates", {"states": batch})
+                batch, size = [], 0
+            batch.append(state)
+            size += length
+        if batch:
+            self.send("PublishStates", {"states": batch})
 
     async def _supervise(self) -> None:
         attempt = 0
