@@ -116,8 +116,18 @@ export const TOPIC_INFO: TopicInfo[] = [
 
 export const METHOD_INFO: MethodInfo[] = [
   { name: 'Hello', argument: 'Hello', result: 'Welcome', summary: 'Identify yourself and check the protocol version. Must be the first call.' },
-  { name: 'Subscribe', argument: 'Subscription', result: 'WorldSnapshot', summary: 'Start receiving the named topics; answers with the world as it is now.' },
-  { name: 'Unsubscribe', argument: 'Subscription', result: null, summary: 'Stop receiving the named topics (and agents).' },
+  {
+    name: 'Subscribe',
+    argument: 'Subscription',
+    result: 'WorldSnapshot',
+    summary: 'Start receiving the named topics (added to what the connection already gets); answers with the world as it is now, its agents narrowed to `agentIds` when given.',
+  },
+  {
+    name: 'Unsubscribe',
+    argument: 'Subscription',
+    result: null,
+    summary: 'Stop receiving the named topics; with `agentIds`, only those agents of a subscription that named agents.',
+  },
   { name: 'Announce', argument: 'AgentAnnouncement', result: 'AnnounceResult', summary: 'Add an agent to the world, owned by the caller.' },
   { name: 'PublishState', argument: 'AgentState', result: null, summary: "Publish one of your agents' state." },
   { name: 'PublishStates', argument: 'AgentStateBatch', result: null, summary: 'Publish many of your agents\' states in one message (preferred).' },

@@ -162,6 +162,41 @@ async function checkSizeLimit(url: string): Promise<void> {
   check(`100 full-precision states fit in 32 KiB (${fits} bytes), as the doc says`, fits < 32_768 && DOC.includes('100 to 200 states'));
 }
 
+/** `?v=` of another protocol version: the hub closes the connection at once, naming both versions. */
+async function checkQueryVersion(url: string): Promise<void> {
+  const other = PROTOCOL_VERSION + 1;
+  const connection = new signalR.HubConnectionBuilder()
+    .withUrl(`${url}/hub?v=${other}`, { transport: signalR.HttpTransportType.WebSockets })
+    .configureLogging(signalR.LogLevel.None)
+    .build();
+  const closed = new Promise<string>((resolve) => connection.onclose((error) => resolve(error?.message ?? '(no error)')));
+  const started = await connection.start().then(() => 'started', (error: Error) => error.message);
+  const text = started === 'started' ? await withTimeout(closed, 10_000, 'close after ?v= mismatch') : started;
+  check('a ?v= of another version is turned away, naming both versions', text.includes(`version ${PROTOCOL_VERSION}`) && text.includes(`v=${other}`), text);
+}
+
+/** The same messages work over MessagePack: a zone published in MessagePack reaches a JSON subscriber intact. */
+async function checkMessagePack(url: string): Promise<void> {
+  const { MessagePackHubProtocol } = await import('@microsoft/signalr-protocol-msgpack');
+  const packed = new signalR.HubConnectionBuilder()
+    .withUrl(`${url}/hub`, { transport: signalR.HttpTransportType.WebSockets })
+    .withHubProtocol(new MessagePackHubProtocol())
+    .configureLogging(signalR.LogLevel.None)
+    .build();
+  await withTimeout(packed.start(), 10_000, 'connect (MessagePack)');
+  const listener = await connect(url);
+  const got = new Promise<unknown>((resolve) => listener.on('NoFlyZone', resolve));
+  await hello(listener, 'mp-listener', 'external');
+  await listener.invoke('Subscribe', { topics: ['NoFlyZone'] });
+  const welcome = (await packed.invoke('Hello', EXAMPLES.Hello[0])) as { protocolVersion: number };
+  check('Hello over MessagePack is answered with a Welcome', welcome.protocolVersion === PROTOCOL_VERSION);
+  const zone = EXAMPLES.NoFlyZone[1];
+  await packed.invoke('PublishNoFlyZone', zone);
+  const received = await withTimeout(got, 5_000, 'NoFlyZone from a MessagePack publisher');
+  check('a MessagePack publisher reaches a JSON subscriber with the same message', JSON.stringify(received) === JSON.stringify(zone), JSON.stringify(received));
+  await Promise.all([packed.stop(), listener.stop()]);
+}
+
 interface SnippetRun {
   name: string;
   command: string;
@@ -238,13 +273,22 @@ async function checkSnippets(url: string): Promise<void> {
 
 const hub = await startHubProcess(REPO_ROOT);
 console.log(`hub at ${hub.url}`);
+const sections: Array<[string, (url: string) => Promise<void>]> = [
+  ['refusal texts', checkRefusals],
+  ['examples', checkExamples],
+  ['size limit', checkSizeLimit],
+  ['?v= version check', checkQueryVersion],
+  ['MessagePack', checkMessagePack],
+  ['snippets', checkSnippets],
+];
 try {
-  await checkRefusals(hub.url);
-  await checkExamples(hub.url);
-  await checkSizeLimit(hub.url);
-  await checkSnippets(hub.url);
-} catch (error) {
-  check('the checks ran to the end', false, error instanceof Error ? (error.stack ?? error.message) : String(error));
+  for (const [name, run] of sections) {
+    try {
+      await run(hub.url);
+    } catch (error) {
+      check(`${name}: the checks ran to the end`, false, error instanceof Error ? (error.stack ?? error.message) : String(error));
+    }
+  }
 } finally {
   await hub.stop();
 }
