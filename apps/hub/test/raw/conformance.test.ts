@@ -61,6 +61,16 @@ describe('JSON invocation and completion', () => {
     await b.close();
   });
 
+  it('invocations sent back to back complete in the order sent (one at a time per client)', async () => {
+    const c = await RawClient.connect(hub.url);
+    const ids = Array.from({ length: 50 }, (_, i) => `o${i}`);
+    c.send(ids.map((id, i) => write.json.invocation(id, 'Echo', [i])).join(''));
+    await c.next((m) => m.type === 3 && m.invocationId === 'o49');
+    const order = [...c.received.filter((m) => m.type === 3).map((m) => m.invocationId), 'o49'];
+    expect(order).toEqual(ids);
+    await c.close();
+  });
+
   it('the server answers client pings with nothing and keeps the connection', async () => {
     const c = await RawClient.connect(hub.url);
     c.send(write.json.ping());
@@ -232,18 +242,36 @@ describe('keep-alive and close', () => {
     expect(closed.code).not.toBe(1006);
   });
 
-  it('a closing hub sends Close to each connection before closing its socket', async () => {
+  it('a closing hub sends Close with an error and allowReconnect: true, then closes the socket', async () => {
     const own = await startDiagHub({ keepAliveIntervalMs: KEEP_ALIVE_MS });
     const c = await RawClient.connect(own.url);
     const m = await RawClient.connect(own.url, 'messagepack');
     const closing = own.close();
     const { close, socket } = await c.expectClose();
     expect(close.type).toBe(7);
-    // allowReconnect, when present, says a client may come back (a restart, not a refusal)
-    if (close.allowReconnect !== undefined) expect(typeof close.allowReconnect).toBe('boolean');
+    expect(typeof close.error).toBe('string');
+    // a shutdown is not a refusal: clients with automatic reconnect should come back
+    expect(close.allowReconnect).toBe(true);
     expect(socket.code).not.toBe(1006);
     const mc = await m.expectClose();
-    expect((mc.close.raw as unknown[])[0]).toBe(7);
+    const raw = mc.close.raw as unknown[];
+    expect(raw[0]).toBe(7);
+    expect(typeof raw[1]).toBe('string');
+    expect(raw[2]).toBe(true);
     await closing;
+  });
+
+  it('a connection aborted from the hub gets Close with that error and no allowReconnect', async () => {
+    const c = await RawClient.connect(hub.url);
+    const other = await RawClient.connect(hub.url);
+    const id = String((await c.invoke('ConnectionId', [])).result);
+    const diag = hub.signalr.hub('/diag');
+    expect(diag, 'the /diag hub context').toBeDefined();
+    diag!.abort(id, 'kicked by the operator');
+    const { close } = await c.expectClose();
+    expect(close.error).toBe('kicked by the operator');
+    expect(close.raw).not.toHaveProperty('allowReconnect');
+    expect((await other.invoke('Echo', ['unaffected'])).result).toBe('unaffected');
+    await other.close();
   });
 });
