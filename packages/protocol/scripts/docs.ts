@@ -18,7 +18,27 @@ const TEMPLATE = join(HERE, 'protocol.template.md');
 const SNIPPETS = join(HERE, 'snippets');
 
 const fence = (lang: string, body: string) => `\`\`\`${lang}\n${body.replace(/\n+$/, '')}\n\`\`\``;
-const json = (value: unknown) => fence('json', JSON.stringify(value, null, 2));
+const json = (value: unknown) => fence('json', readableJson(value));
+
+/**
+ * JSON for reading: two-space indent like JSON.stringify, but arrays of plain values and small flat objects
+ * stay on one line, so a vector reads `[-412.5, 233.1, 120]` instead of five lines.
+ */
+export function readableJson(value: unknown, indent = ''): string {
+  const flat = (v: unknown) => v === null || typeof v !== 'object';
+  if (flat(value)) return JSON.stringify(value);
+  const inner = `${indent}  `;
+  if (Array.isArray(value)) {
+    if (value.length === 0) return '[]';
+    if (value.every(flat)) return `[${value.map((v) => JSON.stringify(v)).join(', ')}]`;
+    return `[\n${value.map((v) => inner + readableJson(v, inner)).join(',\n')}\n${indent}]`;
+  }
+  const entries = Object.entries(value as Record<string, unknown>).filter(([, v]) => v !== undefined);
+  if (entries.length === 0) return '{}';
+  const oneLine = `{ ${entries.map(([k, v]) => `${JSON.stringify(k)}: ${JSON.stringify(v)}`).join(', ')} }`;
+  if (entries.every(([, v]) => flat(v)) && oneLine.length <= 72) return oneLine;
+  return `{\n${entries.map(([k, v]) => `${inner}${JSON.stringify(k)}: ${readableJson(v, inner)}`).join(',\n')}\n${indent}}`;
+}
 
 function bySchemaName(schemas: GeneratedSchema[]): Map<string, GeneratedSchema> {
   return new Map(schemas.map((s) => [s.entry.name, s]));

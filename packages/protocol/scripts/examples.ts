@@ -47,7 +47,7 @@ const announcement: AgentAnnouncement = {
   ownerId: 'tab-7f3a',
   ownerKind: 'tab',
   name: 'Air taxi 1',
-  state: { ...state, seq: 0, t: 0, position: [-1500, 600, 0], velocity: [0, 0, 0], attitude: [0, 0, 0], mode: 'landed' },
+  state: { id: 'vtol-1', seq: 0, t: 0, position: [-1500, 600, 0], velocity: [0, 0, 0], attitude: [0, 0, 0], mode: 'landed' },
 };
 
 const waypointCommand: AgentCommand = {

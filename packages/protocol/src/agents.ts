@@ -18,8 +18,8 @@ export type AgentState = z.infer<typeof AgentState>;
 
 /** Several states in one message (the bulk of the traffic). */
 export const AgentStateBatch = z.object({
-  states: z.array(AgentState).min(1).max(5_000).describe('1 to 5000 states, any mix of agents'),
-});
+  states: z.array(AgentState).min(1).max(5_000).describe("states of any of the publisher's agents, in any order"),
+}).describe('several states in one message (the bulk of the traffic)');
 export type AgentStateBatch = z.infer<typeof AgentStateBatch>;
 
 export const AgentAnnouncement = z.object({
