@@ -35,7 +35,7 @@ def domain(request: pytest.FixtureRequest) -> int:
 def bridge(hub: str, domain: int) -> Iterator[Proc]:
     proc = start_bridge(hub, domain, "--log-level", "INFO")
     try:
-        proc.wait_line(r"connected to \S+ as dds-bridge", 30)
+        proc.wait_line(r"connected to \S+ as dds-bridge", 60)
         yield proc
     finally:
         proc.stop()

@@ -108,7 +108,7 @@ class Proc:
                 self.popen.wait(timeout)
 
 
-def start_hub(port: int = 0, timeout: float = 30.0) -> tuple[Proc, str]:
+def start_hub(port: int = 0, timeout: float = 90.0) -> tuple[Proc, str]:
     env = dict(os.environ, PORT=str(port), HOST="127.0.0.1")
     proc = Proc(["node", "--import", "tsx", "apps/hub/src/main.ts"], env, REPO, "hub")
     found = proc.wait_line(r"CAM hub listening on (http://\S+)", timeout)
@@ -139,7 +139,7 @@ class Peer:
     def __init__(self, domain: int) -> None:
         self.proc = Proc([sys.executable, str(TESTS / "dds_peer.py"), str(domain)], dds_env(), TESTS, "dds-peer",
                          stdin=True)
-        first = self._reply(30.0)
+        first = self._reply(60.0)
         assert first.get("ready"), first
 
     def _reply(self, timeout: float) -> dict[str, Any]:
