@@ -73,7 +73,7 @@ export class App {
     this.bridge.onFrame((ids, modes, data) => this.applyFrame(ids, modes, data));
     this.bridge.onWarning((message) => this.events.add('error', message));
     this.store.on((e) => {
-      if (e.kind === 'removed') this.events.add('agent', `${e.record.name} removed (${e.reason})`);
+      if (e.kind === 'removed') this.events.add('agent', `${e.record.name} (${e.record.id}) removed (${e.reason})`);
       if (e.kind === 'owner') this.events.add('ownership', `${e.record.name}: ${e.previousOwnerId} → ${e.record.ownerId} (${e.reason})`);
     });
   }

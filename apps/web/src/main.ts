@@ -15,7 +15,8 @@ async function boot(): Promise<void> {
   const hubUrl = new URL(params.get('hub') ?? '/hub', location.href).toString();
   const app = new App(identity, hubUrl);
   const canvas = document.getElementById('view') as HTMLCanvasElement;
-  const renderer = new Renderer(canvas, document.getElementById('labels')!, app);
+  const ratio = Number(params.get('pixelRatio'));
+  const renderer = new Renderer(canvas, document.getElementById('labels')!, app, { pixelRatio: ratio > 0 && ratio <= 4 ? ratio : undefined });
   const input = new Input(canvas, renderer);
   const panels = new Panels(app, renderer, input);
   input.handlers = {
@@ -31,8 +32,10 @@ async function boot(): Promise<void> {
     selectionChanged: () => undefined,
   };
   installHook(app, renderer);
-  renderer.start();
+  const maxFps = Number(params.get('maxFps'));
+  if (maxFps > 0) renderer.maxFps = maxFps;
   app.start();
+  renderer.start();
 }
 
 boot().catch((err: unknown) => {

@@ -4,7 +4,7 @@ import { Fleet } from './scene/fleet';
 import { Labels, type LabelSpec } from './scene/labels';
 import { Overlays } from './scene/overlays';
 import { Trails } from './scene/trails';
-import { createStage, pixelsPer100m, type Stage } from './scene/view';
+import { createStage, pixelsPer100m, type Stage, type StageOptions } from './scene/view';
 
 // The render loop: samples every agent's pose, writes the instance buffers, trails and labels,
 // then draws. The scene update is timed on its own (performance.now()) so that its cost can be
@@ -48,8 +48,9 @@ export class Renderer {
     canvas: HTMLCanvasElement,
     labelRoot: HTMLElement,
     private readonly app: App,
+    options: StageOptions = {},
   ) {
-    this.stage = createStage(canvas);
+    this.stage = createStage(canvas, options);
     this.overlays = new Overlays(app.toEnu);
     this.labels = new Labels(labelRoot);
     this.stage.scene.add(this.fleet.group, this.trails.lines, this.overlays.group);
@@ -57,12 +58,21 @@ export class Renderer {
     this.scaleText = document.querySelector('#scalebar span');
   }
 
+  /** Frames per second at most (0: as fast as the display refreshes). */
+  maxFps = 0;
+
   start(): void {
     if (this.running) return;
     this.running = true;
+    let last = 0;
     const loop = () => {
       if (!this.running) return;
-      this.frame(performance.now());
+      const now = performance.now();
+      // A frame cap leaves CPU to other tabs and programs when WebGL runs on the CPU.
+      if (this.maxFps <= 0 || now - last >= 1000 / this.maxFps - 2) {
+        last = now;
+        this.frame(now);
+      }
       requestAnimationFrame(loop);
     };
     requestAnimationFrame(loop);

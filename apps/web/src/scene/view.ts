@@ -36,16 +36,33 @@ function sky(): THREE.Mesh {
   return mesh;
 }
 
-export function createStage(canvas: HTMLCanvasElement): Stage {
-  const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true, powerPreference: 'high-performance' });
-  renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+/** True when WebGL runs on a CPU rasteriser (SwiftShader, llvmpipe): then every pixel counts. */
+export function softwareRendering(): boolean {
+  const gl = document.createElement('canvas').getContext('webgl2');
+  if (!gl) return true;
+  const info = gl.getExtension('WEBGL_debug_renderer_info');
+  const name = String(info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER));
+  gl.getExtension('WEBGL_lose_context')?.loseContext();
+  return /swiftshader|llvmpipe|software/i.test(name);
+}
+
+export interface StageOptions {
+  /** Render resolution relative to CSS pixels; default 0.5 on a CPU rasteriser (fill rate is what it lacks), else the device's (max 2). */
+  pixelRatio?: number;
+}
+
+export function createStage(canvas: HTMLCanvasElement, options: StageOptions = {}): Stage {
+  const software = softwareRendering();
+  // preserveDrawingBuffer lets tests and screenshots read back the last frame.
+  const renderer = new THREE.WebGLRenderer({ canvas, antialias: !software, preserveDrawingBuffer: true, powerPreference: 'high-performance' });
+  renderer.setPixelRatio(options.pixelRatio ?? (software ? 0.5 : Math.min(window.devicePixelRatio, 2)));
   renderer.info.autoReset = true;
 
   const scene = new THREE.Scene();
   scene.background = new THREE.Color(0xdfe9f2);
   scene.fog = new THREE.Fog(0xdfe9f2, 4_000, 16_000);
 
-  const camera = new THREE.PerspectiveCamera(50, 1, 1, 40_000);
+  const camera = new THREE.PerspectiveCamera(50, 1, 3, 40_000);
   camera.up.set(0, 0, 1);
   camera.position.set(-650, -1100, 620);
 
@@ -70,7 +87,7 @@ export function createStage(canvas: HTMLCanvasElement): Stage {
   // 100 m grid, 4 km across, lying on the ground (GridHelper is built in the xz plane).
   const grid = new THREE.GridHelper(4_000, 40, 0x50606f, 0x7a8794);
   grid.rotation.x = Math.PI / 2;
-  grid.position.z = 0.6;
+  grid.position.z = 1.2;
   const gm = grid.material as THREE.Material;
   gm.transparent = true;
   gm.opacity = 0.35;
