@@ -280,7 +280,9 @@ describe('abrupt disconnects', () => {
     await bothWitnessesServe();
   });
 
-  it('many abrupt disconnects in a row leave the hub serving', async () => {
+  it('many abrupt disconnects in a row leave the hub serving, and no connection behind', async () => {
+    const diag = hub.signalr.hub('/diag')!;
+    const before = new Set(diag.connectionIds());
     for (let i = 0; i < 20; i++) {
       const c = await RawClient.connect(hub.url, i % 2 === 0 ? 'json' : 'messagepack');
       if (i % 3 === 0) c.socket.write(halfFrame(), () => c.socket.destroy());
@@ -288,5 +290,14 @@ describe('abrupt disconnects', () => {
       await c.socketClosed();
     }
     await bothWitnessesServe();
+    // the hub notices each reset (TCP close) and forgets the connection; bounded wait
+    const deadline = Date.now() + 5_000;
+    let leftover = diag.connectionIds().filter((id) => !before.has(id));
+    while (leftover.length > 0 && Date.now() < deadline) {
+      await new Promise<void>((resolve) => setTimeout(resolve, 20));
+      leftover = diag.connectionIds().filter((id) => !before.has(id));
+    }
+    expect(leftover).toEqual([]);
+    expect(diag.connectionIds()).toEqual(expect.arrayContaining([...before]));
   });
 });
