@@ -144,8 +144,9 @@ async function checkExamples(url: string): Promise<void> {
   await Promise.all([monitor.stop(), owner.stop()]);
 }
 
-/** The documented message size limit: a batch just over 32 KiB ends the connection with an error naming it. */
+/** The documented message size limit: a batch over 1 MiB ends the connection with an error naming it. */
 async function checkSizeLimit(url: string): Promise<void> {
+  const limit = 1024 * 1024;
   const big = await connect(url);
   await hello(big, 'size-probe', 'external');
   const closed = new Promise<string>((resolve) => big.onclose((error) => resolve(error?.message ?? '(no error)')));
@@ -153,13 +154,13 @@ async function checkSizeLimit(url: string): Promise<void> {
     const r = (k: number) => Math.sin(i * 7.31 + k) * 1_000;
     return { id: `tab-7f3a:vtol-${i}`, seq: 100_000 + i, t: 1234.56, position: [r(1), r(2), r(3)], velocity: [r(4) / 50, r(5) / 50, r(6) / 100], attitude: [r(7) / 1e3, r(8) / 1e3, r(9) / 300], mode: 'waypoint', epoch: 1 };
   };
-  const states = Array.from({ length: 400 }, (_, i) => full(i));
+  const states = Array.from({ length: 5_000 }, (_, i) => full(i));
   const size = JSON.stringify({ states }).length;
   void big.send('PublishStates', { states }).catch(() => undefined);
   const text = await withTimeout(closed, 10_000, 'close after an oversized message');
-  check(`a ${size}-byte message closes the connection with an error naming the 32 KiB limit`, size > 32_768 && /32768|32 ?KiB|maximumReceiveMessageSize/.test(text), text);
-  const fits = JSON.stringify({ states: states.slice(0, 100) }).length;
-  check(`100 full-precision states fit in 32 KiB (${fits} bytes), as the doc says`, fits < 32_768 && DOC.includes('100 to 200 states'));
+  check(`a ${size}-byte message closes the connection with an error naming the 1 MiB limit`, size > limit && /1048576|maximumReceiveMessageSize/.test(text), text);
+  const fits = JSON.stringify({ states: states.slice(0, 3_500) }).length;
+  check(`3,500 full-precision states fit in 1 MiB (${fits} bytes), as the doc says`, fits < limit && DOC.includes('3,500 to 5,000 states'));
 }
 
 /** `?v=` of another protocol version: the hub closes the connection at once, naming both versions. */
@@ -293,6 +294,8 @@ try {
   await hub.stop();
 }
 if (failures.length > 0) {
+  const log = hub.log();
+  console.log(`\n== hub log (last 3000 characters)\n${log.slice(-3_000)}`);
   console.log(`\n${failures.length} check(s) failed:\n- ${failures.join('\n- ')}`);
   process.exit(1);
 }
