@@ -5,6 +5,7 @@ The tests drive it over stdin/stdout, one JSON object per line:
   {"op": "dispose", "topic": "AgentAnnouncement", "sample": {...}}  -> {"ok": true}
   {"op": "wait", "topic": "AgentState", "match": {"id": "a1", "seq": 3}, "timeout": 10}
         -> {"ok": true, "sample": {...}} for the first sample received whose fields equal `match`
+     (optional "near": {"field": "position", "point": [x, y, z], "within": metres})
   {"op": "count", "topic": "NoFlyZone", "match": {"id": "z1"}}      -> {"ok": true, "count": n}
   {"op": "samples", "topic": "AgentState"}                          -> {"ok": true, "samples": [...]}
 Samples are plain dicts with the IDL member names; absent optionals are null. Its readers ignore
@@ -177,8 +178,13 @@ def plain(sample: IdlStruct) -> dict[str, Any]:
     return dataclasses.asdict(sample)
 
 
-def matches(sample: dict[str, Any], match: dict[str, Any]) -> bool:
-    return all(sample.get(k) == v for k, v in match.items())
+def matches(sample: dict[str, Any], match: dict[str, Any], near: dict[str, Any] | None = None) -> bool:
+    if not all(sample.get(k) == v for k, v in match.items()):
+        return False
+    if near is None:
+        return True
+    value = sample.get(near["field"]) or []
+    return len(value) == len(near["point"]) and math.dist(value, near["point"]) <= near["within"]
 
 
 def main() -> None:
@@ -237,7 +243,8 @@ def main() -> None:
                 found = None
                 with lock:
                     while found is None:
-                        found = next((s for s in received[topic] if matches(s, request.get("match", {}))), None)
+                        found = next((s for s in received[topic]
+                                      if matches(s, request.get("match", {}), request.get("near"))), None)
                         left = deadline - time.monotonic()
                         if found is not None or left <= 0:
                             break

@@ -158,8 +158,9 @@ class Peer:
         reply = self.call("write", topic=topic, sample=sample)
         assert reply["ok"], reply
 
-    def wait(self, topic: str, match: dict[str, Any], timeout: float = 15.0) -> dict[str, Any]:
-        reply = self.call("wait", topic=topic, match=match, timeout=timeout)
+    def wait(self, topic: str, match: dict[str, Any], timeout: float = 15.0,
+             near: dict[str, Any] | None = None) -> dict[str, Any]:
+        reply = self.call("wait", topic=topic, match=match, timeout=timeout, near=near)
         assert reply["ok"], reply
         return reply["sample"]
 
