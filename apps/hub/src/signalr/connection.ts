@@ -91,12 +91,27 @@ export class ServerConnection implements TransportSink {
   /** What hub methods see of this connection. */
   readonly context: HubCallerContext;
 
+  /** Bytes POSTed before any transport was attached. */
+  private early: Buffer[] | undefined;
+  private earlyBytes = 0;
+
+  /** Keeps bytes that arrived before the transport; false when they pass `limit`. */
+  receiveEarly(chunk: Buffer, limit: number): boolean {
+    if (this.earlyBytes + chunk.length > limit) return false;
+    (this.early ??= []).push(chunk);
+    this.earlyBytes += chunk.length;
+    return true;
+  }
+
   /** Attaches the first transport; the handshake follows. */
   attach(transport: Transport): void {
     this.transport = transport;
     this.state = 'handshake';
     this.transportOpenedAt = Date.now();
     this.lastReceived = Date.now();
+    const early = this.early;
+    this.early = undefined;
+    if (early) for (const chunk of early) this.receive(chunk);
   }
 
   /** Attaches a new WebSocket to a stateful connection and replays what the client has not acknowledged. */

@@ -212,10 +212,19 @@ export class HttpEndpoint {
     const conn = this.find(query);
     const t = conn.transport;
     if (conn.state === 'closed') throw new HttpFailure(404, 'The connection has ended.');
-    if (!t) throw new HttpFailure(409, 'The connection has no transport yet; open Server-Sent Events or a long poll first.');
-    if (t.name === 'WebSockets') throw new HttpFailure(409, 'This connection uses WebSockets; POST is for Server-Sent Events and long polling.');
+    if (t && t.name === 'WebSockets') {
+      throw new HttpFailure(409, 'This connection uses WebSockets; POST is for Server-Sent Events and long polling.');
+    }
     const body = await readBody(req, postLimit(this.endpoint));
-    if (body.length > 0) conn.receive(body);
+    if (!t) {
+      // Some clients POST the handshake before their first poll (ASP.NET Core accepts it): keep
+      // the bytes until a transport attaches.
+      if (!conn.receiveEarly(body, postLimit(this.endpoint))) {
+        throw new HttpFailure(413, `More than ${postLimit(this.endpoint)} bytes posted before a transport was opened.`);
+      }
+    } else if (body.length > 0) {
+      conn.receive(body);
+    }
     res.statusCode = 200;
     res.setHeader('Content-Length', '0');
     res.end();
@@ -259,14 +268,20 @@ export class HttpEndpoint {
         }
       }
       this.wss.handleUpgrade(req, socket, head, (ws) => {
-        const transport = new WebSocketTransport(ws);
-        if (conn.state === 'closed') {
-          ws.close(1000);
-          return;
+        // The socket speaks WebSocket from here on: failures end it, never with an HTTP answer.
+        try {
+          if (conn.state === 'closed') {
+            ws.close(1000);
+            return;
+          }
+          const transport = new WebSocketTransport(ws);
+          transport.bind(conn);
+          if (reconnect) conn.reattach(transport);
+          else conn.attach(transport);
+        } catch (e) {
+          this.endpoint.log('error', `WebSocket attach failed: ${(e as Error).stack ?? String(e)}`);
+          ws.terminate();
         }
-        transport.bind(conn);
-        if (reconnect) conn.reattach(transport);
-        else conn.attach(transport);
       });
     } catch (e) {
       const status = e instanceof HttpFailure ? e.status : 500;

@@ -109,8 +109,9 @@ export class OutboundQueue {
     }
     this.head++;
     if (this.head === this.items.length) {
+      // Emptied: reuse the array (the common case for a socket that keeps up).
       this.base += this.head;
-      this.items = [];
+      this.items.length = 0;
       this.head = 0;
     } else if (this.head >= 1024 && this.head * 2 >= this.items.length) {
       this.items = this.items.slice(this.head);

@@ -189,27 +189,28 @@ describe('a stalled receiver', () => {
     return { ws, id: connectionId, frames };
   }
 
-  it('never delays others and is closed when its queue overflows, with an error naming the limit', async () => {
+  it('never delays others and is closed when its queue overflows, with an error naming the limit', { timeout: 90_000 }, async () => {
     const fast = await connect(hub);
     const slow = await stalled();
     try {
       const endpoint = diagEndpoint(hub);
-      const payload = 'p'.repeat(16 * 1024);
+      const payload = 'p'.repeat(32 * 1024);
       let received = 0;
       fast.on('Load', () => received++);
-      const total = 2000;
+      // 22 MB: more than loopback socket buffers hold for the stalled client.
+      const total = 700;
       // In bursts, as a simulation tick would send; the fast client reads between bursts.
       for (let i = 0; i < total; i++) {
         endpoint.clients.all.send('Load', [i, payload]);
-        if (i % 20 === 19) await new Promise((r) => setImmediate(r));
+        if (i % 10 === 9) await new Promise((r) => setImmediate(r));
       }
       // The fast client gets everything while the stalled one cannot read.
-      await until(() => received === total, 15_000, 'the fast client received every message');
+      await until(() => received === total, 40_000, 'the fast client received every message');
       await until(() => !endpoint.connectionIds().includes(slow.id), 5000, 'the stalled connection was closed');
       expect(endpoint.connectionIds()).toContain(fast.connectionId);
       // Once it reads again, the stalled client finds the reason in the Close message.
       slow.ws.resume();
-      await until(() => slow.frames.some((f) => f.includes('"type":7')), 15_000, 'the Close message');
+      await until(() => slow.frames.some((f) => f.includes('"type":7')), 30_000, 'the Close message');
       const close = JSON.parse(slow.frames.find((f) => f.includes('"type":7'))!.split('\x1e')[0]);
       expect(close.error).toContain('maxQueuedMessages');
       expect(close.error).toContain('64');

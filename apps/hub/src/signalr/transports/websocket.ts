@@ -1,6 +1,7 @@
 // WebSockets transport. JSON goes in text frames and MessagePack in binary frames; incoming frames
 // of either type are accepted (some clients send JSON in binary frames). The ws send callback tells
 // us when buffered bytes drain, so a slow socket stops taking data and its connection queues instead.
+import type { Socket } from 'node:net';
 import WebSocket from 'ws';
 import type { Transport, TransportSink } from './transport';
 
@@ -20,7 +21,12 @@ export class WebSocketTransport implements Transport {
   private blocked = false;
   private sink: TransportSink | undefined;
 
-  constructor(private readonly ws: WebSocket) {}
+  /** The TCP socket under ws (not part of ws's typed API, hence optional). */
+  private readonly socket_: Socket | undefined;
+
+  constructor(private readonly ws: WebSocket) {
+    this.socket_ = (ws as unknown as { _socket?: Socket })._socket;
+  }
 
   /** Starts delivering socket events to the connection. */
   bind(sink: TransportSink): void {
@@ -46,8 +52,21 @@ export class WebSocketTransport implements Transport {
 
   write(bytes: Buffer, binary: boolean): void {
     if (this.ws.readyState !== WebSocket.OPEN) return;
+    // Cork the socket for the rest of this tick: every frame written meanwhile (a burst of
+    // broadcasts) leaves in one writev instead of one system call per frame.
+    if (!this.corked && this.socket_) {
+      this.corked = true;
+      this.socket_.cork();
+      process.nextTick(this.uncork);
+    }
     this.ws.send(bytes, binary ? BINARY : TEXT, this.sent);
   }
+
+  private corked = false;
+  private readonly uncork = (): void => {
+    this.corked = false;
+    this.socket_?.uncork();
+  };
 
   private readonly sent = (): void => {
     if (this.blocked && this.ws.bufferedAmount < HIGH_WATER_MARK) {
