@@ -3,6 +3,7 @@
 // vehicle models. Prints medians (ms/step), the ratio naive/hash and the per-agent cost.
 // Run: node --import tsx bench/sim-step.ts
 import { mkdirSync, writeFileSync } from 'node:fs';
+import { cpus, loadavg } from 'node:os';
 import { AgentHost, ConvoySwarm, DEFAULT_CONVOY_PARAMS, Rng } from '@cam/sim';
 import { median } from './lib/stats';
 
@@ -24,23 +25,43 @@ function swarm(n: number): ConvoySwarm {
   return s;
 }
 
-function timeSteps(run: () => void, iterations: number, warmup: number): number {
+/** Median wall time per call, ms; and median CPU time of this process per call (it shows contention). */
+function timeSteps(run: () => void, iterations: number, warmup: number): { wall: number; cpu: number } {
   for (let i = 0; i < warmup; i++) run();
-  const samples: number[] = [];
+  const wall: number[] = [];
+  const cpu: number[] = [];
   for (let i = 0; i < iterations; i++) {
+    const c0 = process.cpuUsage();
     const t0 = process.hrtime.bigint();
     run();
-    samples.push(Number(process.hrtime.bigint() - t0) / 1e6);
+    wall.push(Number(process.hrtime.bigint() - t0) / 1e6);
+    const c = process.cpuUsage(c0);
+    cpu.push((c.user + c.system) / 1e3);
   }
-  return median(samples);
+  return { wall: median(wall), cpu: median(cpu) };
 }
 
 interface Row {
   n: number;
+  neighbours: number;
   hashMs: number;
+  hashCpuMs: number;
   naiveMs: number;
   ratio: number;
   perAgentUs: number;
+}
+
+/** Mean number of other agents within sigma. */
+function meanNeighbours(s: ConvoySwarm): number {
+  const sigma = s.options.params.sigma;
+  let total = 0;
+  const probe = Math.min(s.n, 500);
+  for (let i = 0; i < probe; i++) {
+    for (let j = 0; j < s.n; j++) {
+      if (j !== i && Math.hypot(s.pos[3 * i] - s.pos[3 * j], s.pos[3 * i + 1] - s.pos[3 * j + 1], s.pos[3 * i + 2] - s.pos[3 * j + 2]) < sigma) total++;
+    }
+  }
+  return total / probe;
 }
 
 const plan: { n: number; hashIters: number; naiveIters: number }[] = [
@@ -52,17 +73,18 @@ const plan: { n: number; hashIters: number; naiveIters: number }[] = [
 const rows: Row[] = [];
 for (const { n, hashIters, naiveIters } of plan) {
   const hashed = swarm(n);
-  const hashMs = timeSteps(() => hashed.step(DT, false), hashIters, Math.min(50, hashIters));
+  const neighbours = meanNeighbours(hashed);
+  const hash = timeSteps(() => hashed.step(DT, false), hashIters, Math.min(50, hashIters));
   const naive = swarm(n);
-  const naiveMs = timeSteps(() => naive.step(DT, true), naiveIters, 1);
-  rows.push({ n, hashMs, naiveMs, ratio: naiveMs / hashMs, perAgentUs: (hashMs * 1000) / n });
+  const naiveMs = timeSteps(() => naive.step(DT, true), naiveIters, 1).wall;
+  rows.push({ n, neighbours, hashMs: hash.wall, hashCpuMs: hash.cpu, naiveMs, ratio: naiveMs / hash.wall, perAgentUs: (hash.wall * 1000) / n });
 }
 
-console.log('convoy step (N-convoy model + point-mass integration), medians');
-console.log('       N   hash ms/step  naive ms/step  naive/hash  hash us/agent  us/agent vs N=100');
+console.log(`convoy step (N-convoy model + point-mass integration), medians; load average ${loadavg()[0].toFixed(1)} on ${cpus().length} CPUs`);
+console.log('       N  k(<sigma)  hash ms/step  (cpu ms)  naive ms/step  naive/hash  hash us/agent  us/agent vs N=100');
 for (const r of rows) {
   console.log(
-    `${String(r.n).padStart(8)}  ${r.hashMs.toFixed(4).padStart(12)}  ${r.naiveMs.toFixed(4).padStart(13)}  ${r.ratio.toFixed(1).padStart(10)}  ${r.perAgentUs.toFixed(3).padStart(13)}  ${(r.perAgentUs / rows[0].perAgentUs).toFixed(2).padStart(17)}`,
+    `${String(r.n).padStart(8)}  ${r.neighbours.toFixed(1).padStart(9)}  ${r.hashMs.toFixed(4).padStart(12)}  ${r.hashCpuMs.toFixed(3).padStart(8)}  ${r.naiveMs.toFixed(4).padStart(13)}  ${r.ratio.toFixed(1).padStart(10)}  ${r.perAgentUs.toFixed(3).padStart(13)}  ${(r.perAgentUs / rows[0].perAgentUs).toFixed(2).padStart(17)}`,
   );
 }
 
@@ -75,7 +97,7 @@ for (let i = 0; i < 1_000; i++) {
   if (i % 3 === 1) host.command(id, { kind: 'waypoints', waypoints: [[rng.range(-5000, 5000), rng.range(-5000, 5000), 200], [0, 0, 150]], loop: true });
   if (i % 3 === 2) host.command(id, { kind: 'velocity', velocity: [rng.range(-10, 10), rng.range(-10, 10), 0] });
 }
-const hostMs = timeSteps(() => host.step(), 200, 50);
+const hostMs = timeSteps(() => host.step(), 200, 50).wall;
 const convoyHost = new AgentHost();
 const members: string[] = [];
 for (let i = 0; i < 200; i++) {
@@ -86,7 +108,7 @@ for (let i = 0; i < 200; i++) {
 const route: [number, number, number][] = [[0, 0, 150], [1e6, 0, 150]];
 convoyHost.setConvoy({ id: 'c', leaderId: 't0', members, nominalRoute: route, route, revision: 0, params: { ...DEFAULT_CONVOY_PARAMS }, speed: 40, status: 'enroute' });
 for (const id of members) convoyHost.command(id, { kind: 'convoy', convoyId: 'c' });
-const convoyHostMs = timeSteps(() => convoyHost.step(), 200, 50);
+const convoyHostMs = timeSteps(() => convoyHost.step(), 200, 50).wall;
 console.log(`AgentHost.step, 1,000 agents (hold / waypoints / velocity): ${hostMs.toFixed(3)} ms/step median (${((hostMs * 1000) / 1000).toFixed(2)} us/agent)`);
 console.log(`AgentHost.step, one 200-taxi convoy:                         ${convoyHostMs.toFixed(3)} ms/step median (${((convoyHostMs * 1000) / 200).toFixed(2)} us/agent)`);
 

@@ -7,7 +7,7 @@ import type {
   Vec3,
   VehicleType,
 } from '@cam/protocol';
-import { type ConvoyGains, ConvoyRole, DEFAULT_CONVOY_GAINS, cohesionRadius, convoyAcceleration } from './convoy';
+import { type ConvoyGains, ConvoyRole, DEFAULT_CONVOY_GAINS, SUM_STRIDE, cohesionRadius, convoyAcceleration } from './convoy';
 import {
   attitudeControl,
   holdControl,
@@ -107,6 +107,7 @@ export class AgentHost {
   private cVel = new Float64Array(0);
   private cAcc = new Float64Array(0);
   private cCand = new Int32Array(0);
+  private cSums = new Float64Array(0);
   private readonly ref = new Float64Array(6);
   private readonly routeVel = new Float64Array(3);
   private readonly convoyAccel = new Map<string, [number, number, number]>();
@@ -543,6 +544,7 @@ export class AgentHost {
       this.cVel = new Float64Array(3 * m);
       this.cAcc = new Float64Array(3 * m);
       this.cCand = new Int32Array(m);
+      this.cSums = new Float64Array(SUM_STRIDE * m);
     }
     const pos = this.cPos;
     const vel = this.cVel;
@@ -584,7 +586,7 @@ export class AgentHost {
         }
       }
       const count = hash ? hash.query(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], this.cCand) : n;
-      convoyAcceleration(i, pos, vel, this.cCand, count, params, this.gains, role, ref, cohesion, this.cAcc, 3 * i);
+      convoyAcceleration(i, pos, vel, this.cCand, count, params, this.gains, role, ref, cohesion, this.cSums, this.cAcc, 3 * i);
       this.convoyAccel.set(agent.id, [this.cAcc[3 * i], this.cAcc[3 * i + 1], this.cAcc[3 * i + 2]]);
     }
   }

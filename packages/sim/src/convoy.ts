@@ -70,10 +70,142 @@ export function cohesionRadius(params: Readonly<ConvoyParams>, members: number):
   return params.spacing * Math.sqrt(Math.max(1, members));
 }
 
+/** Per-agent sums of the pair terms, stride SUM_STRIDE: consensus xyz, spacing xy, repulsion xyz, n. */
+export const SUM_STRIDE = 9;
+
+/**
+ * Adds the pair terms of agents i and j to i's sums (and, when `both`, the mirrored terms to j's:
+ * every pair term is antisymmetric, so one evaluation serves both). Nothing is added beyond sigma.
+ */
+export function addPair(
+  i: number,
+  j: number,
+  pos: Float64Array,
+  vel: Float64Array,
+  params: Readonly<ConvoyParams>,
+  gains: Readonly<ConvoyGains>,
+  sums: Float64Array,
+  both: boolean,
+): void {
+  const dx = pos[3 * j] - pos[3 * i];
+  const dy = pos[3 * j + 1] - pos[3 * i + 1];
+  const dz = pos[3 * j + 2] - pos[3 * i + 2];
+  const r2 = dx * dx + dy * dy + dz * dz;
+  const sigma = params.sigma;
+  if (r2 >= sigma * sigma) return;
+  const r = Math.sqrt(r2);
+  const w = phi(r, sigma);
+  const dvx = vel[3 * j] - vel[3 * i];
+  const dvy = vel[3 * j + 1] - vel[3 * i + 1];
+  const dvz = vel[3 * j + 2] - vel[3 * i + 2];
+  // consensus
+  const cx = w * dvx;
+  const cy = w * dvy;
+  const cz = w * dvz;
+  // spacing spring, horizontal
+  let sx = 0;
+  let sy = 0;
+  const rh = Math.sqrt(dx * dx + dy * dy);
+  if (rh > 1e-9) {
+    const k = (w * (rh - params.spacing)) / rh;
+    sx = k * dx;
+    sy = k * dy;
+  }
+  // repulsion: (R / r - 1), plus the closing speed
+  let rx = 0;
+  let ry = 0;
+  let rz = 0;
+  const range = gains.repulsionRange * params.minSeparation;
+  if (r < range) {
+    if (r > 1e-6) {
+      const closing = -(dvx * dx + dvy * dy + dvz * dz) / r;
+      const k = (gains.kRepulsion * (range / r - 1) + (closing > 0 ? gains.kClosing * closing : 0)) / r;
+      rx = -k * dx;
+      ry = -k * dy;
+      rz = -k * dz;
+    } else {
+      rx = i < j ? -gains.kRepulsion : gains.kRepulsion; // coincident: the lower index goes west
+    }
+  }
+  let o = SUM_STRIDE * i;
+  sums[o] += cx;
+  sums[o + 1] += cy;
+  sums[o + 2] += cz;
+  sums[o + 3] += sx;
+  sums[o + 4] += sy;
+  sums[o + 5] += rx;
+  sums[o + 6] += ry;
+  sums[o + 7] += rz;
+  sums[o + 8] += 1;
+  if (!both) return;
+  o = SUM_STRIDE * j;
+  sums[o] -= cx;
+  sums[o + 1] -= cy;
+  sums[o + 2] -= cz;
+  sums[o + 3] -= sx;
+  sums[o + 4] -= sy;
+  sums[o + 5] -= rx;
+  sums[o + 6] -= ry;
+  sums[o + 7] -= rz;
+  sums[o + 8] += 1;
+}
+
+/** Turns agent i's sums into its acceleration (out[o..o+2]): normalisation, leadership terms. */
+export function finishAcceleration(
+  i: number,
+  pos: Float64Array,
+  vel: Float64Array,
+  sums: Float64Array,
+  params: Readonly<ConvoyParams>,
+  gains: Readonly<ConvoyGains>,
+  role: ConvoyRole,
+  ref: Float64Array,
+  cohesion: number,
+  out: Float64Array,
+  o: number,
+): void {
+  const s = SUM_STRIDE * i;
+  const vxi = vel[3 * i];
+  const vyi = vel[3 * i + 1];
+  const vzi = vel[3 * i + 2];
+  let ax = sums[s + 5];
+  let ay = sums[s + 6];
+  let az = sums[s + 7];
+  if (role === ConvoyRole.Leader) {
+    ax += gains.kLeader * (ref[3] - vxi);
+    ay += gains.kLeader * (ref[4] - vyi);
+    az += gains.kLeader * (ref[5] - vzi);
+  } else {
+    const n = sums[s + 8];
+    if (n > 0) {
+      const zeta = 1 / n;
+      ax += params.beta * zeta * sums[s] + gains.kSpacing * zeta * sums[s + 3];
+      ay += params.beta * zeta * sums[s + 1] + gains.kSpacing * zeta * sums[s + 4];
+      az += params.beta * zeta * sums[s + 2];
+    }
+    if (role === ConvoyRole.Follower) {
+      ax += gains.kFollow * (ref[3] - vxi);
+      ay += gains.kFollow * (ref[4] - vyi);
+      az += gains.kFollow * (ref[5] - vzi) + gains.kAltitude * (ref[2] - pos[3 * i + 2]);
+      const dx = ref[0] - pos[3 * i];
+      const dy = ref[1] - pos[3 * i + 1];
+      const d = Math.sqrt(dx * dx + dy * dy);
+      if (d > cohesion) {
+        const k = (gains.kCohesion * (d - cohesion)) / d;
+        ax += k * dx;
+        ay += k * dy;
+      }
+    }
+  }
+  out[o] = ax;
+  out[o + 1] = ay;
+  out[o + 2] = az;
+}
+
 /**
  * Acceleration of agent i from the N-convoy model, written to out[o..o+2].
  * `candidates[0..count)` are indices that may lie within sigma (a spatial-hash query, or everyone);
- * i itself may be among them.
+ * i itself may be among them. `sums` is scratch space of at least SUM_STRIDE * (i + 1) numbers.
  */
 export function convoyAcceleration(
   i: number,
@@ -86,90 +218,14 @@ export function convoyAcceleration(
   role: ConvoyRole,
   ref: Float64Array,
   cohesion: number,
+  sums: Float64Array,
   out: Float64Array,
   o: number,
 ): void {
-  const { beta, sigma, spacing, minSeparation } = params;
-  const sigma2 = sigma * sigma;
-  const repRange = gains.repulsionRange * minSeparation;
-  const xi = pos[3 * i];
-  const yi = pos[3 * i + 1];
-  const zi = pos[3 * i + 2];
-  const vxi = vel[3 * i];
-  const vyi = vel[3 * i + 1];
-  const vzi = vel[3 * i + 2];
-  let cx = 0;
-  let cy = 0;
-  let cz = 0;
-  let sx = 0;
-  let sy = 0;
-  let rx = 0;
-  let ry = 0;
-  let rz = 0;
-  let n = 0;
+  sums.fill(0, SUM_STRIDE * i, SUM_STRIDE * (i + 1));
   for (let c = 0; c < count; c++) {
     const j = candidates[c];
-    if (j === i) continue;
-    const dx = pos[3 * j] - xi;
-    const dy = pos[3 * j + 1] - yi;
-    const dz = pos[3 * j + 2] - zi;
-    const r2 = dx * dx + dy * dy + dz * dz;
-    if (r2 >= sigma2) continue;
-    const r = Math.sqrt(r2);
-    const w = phi(r, sigma);
-    n++;
-    cx += w * (vel[3 * j] - vxi);
-    cy += w * (vel[3 * j + 1] - vyi);
-    cz += w * (vel[3 * j + 2] - vzi);
-    const rh = Math.sqrt(dx * dx + dy * dy);
-    if (rh > 1e-9) {
-      const k = (w * (rh - spacing)) / rh;
-      sx += k * dx;
-      sy += k * dy;
-    }
-    if (r < repRange) {
-      if (r > 1e-6) {
-        // Push apart, harder when closing in: (repRange / r - 1) plus the closing speed.
-        const closing = -((vel[3 * j] - vxi) * dx + (vel[3 * j + 1] - vyi) * dy + (vel[3 * j + 2] - vzi) * dz) / r;
-        const k = (gains.kRepulsion * (repRange / r - 1) + (closing > 0 ? gains.kClosing * closing : 0)) / r;
-        rx -= k * dx;
-        ry -= k * dy;
-        rz -= k * dz;
-      } else {
-        // Coincident: separate deterministically by index.
-        rx += i < j ? -gains.kRepulsion : gains.kRepulsion;
-      }
-    }
+    if (j !== i) addPair(i, j, pos, vel, params, gains, sums, false);
   }
-  let ax = rx;
-  let ay = ry;
-  let az = rz;
-  if (role === ConvoyRole.Leader) {
-    ax += gains.kLeader * (ref[3] - vxi);
-    ay += gains.kLeader * (ref[4] - vyi);
-    az += gains.kLeader * (ref[5] - vzi);
-  } else {
-    if (n > 0) {
-      const zeta = 1 / n;
-      ax += beta * zeta * cx + gains.kSpacing * zeta * sx;
-      ay += beta * zeta * cy + gains.kSpacing * zeta * sy;
-      az += beta * zeta * cz;
-    }
-    if (role === ConvoyRole.Follower) {
-      ax += gains.kFollow * (ref[3] - vxi);
-      ay += gains.kFollow * (ref[4] - vyi);
-      az += gains.kFollow * (ref[5] - vzi) + gains.kAltitude * (ref[2] - zi);
-      const dx = ref[0] - xi;
-      const dy = ref[1] - yi;
-      const d = Math.sqrt(dx * dx + dy * dy);
-      if (d > cohesion) {
-        const k = (gains.kCohesion * (d - cohesion)) / d;
-        ax += k * dx;
-        ay += k * dy;
-      }
-    }
-  }
-  out[o] = ax;
-  out[o + 1] = ay;
-  out[o + 2] = az;
+  finishAcceleration(i, pos, vel, sums, params, gains, role, ref, cohesion, out, o);
 }

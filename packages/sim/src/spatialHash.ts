@@ -14,6 +14,8 @@ export class SpatialHash {
   private starts = new Int32Array(0);
   private items = new Int32Array(0);
   private cellOf = new Int32Array(0);
+  private cellX = new Int32Array(0);
+  private cellY = new Int32Array(0);
   /** Per bucket: the last query that read it (different cells can share a bucket: read it once). */
   private stamp = new Int32Array(0);
   private query_ = 0;
@@ -43,6 +45,8 @@ export class SpatialHash {
       const cap = Math.max(16, count + (count >> 1));
       this.items = new Int32Array(cap);
       this.cellOf = new Int32Array(cap);
+      this.cellX = new Int32Array(cap);
+      this.cellY = new Int32Array(cap);
     }
     // About 4 buckets per point: a query reads 9 buckets, so collisions add ~9/4 stray candidates.
     let buckets = 16;
@@ -57,8 +61,14 @@ export class SpatialHash {
     const inv = this.inv;
     const starts = this.starts;
     const cellOf = this.cellOf;
+    const cellX = this.cellX;
+    const cellY = this.cellY;
     for (let i = 0; i < count; i++) {
-      const b = this.bucket(Math.floor(positions[3 * i] * inv), Math.floor(positions[3 * i + 1] * inv));
+      const cx = Math.floor(positions[3 * i] * inv);
+      const cy = Math.floor(positions[3 * i + 1] * inv);
+      cellX[i] = cx;
+      cellY[i] = cy;
+      const b = this.bucket(cx, cy);
       cellOf[i] = b;
       starts[b + 1]++;
     }
@@ -106,6 +116,37 @@ export class SpatialHash {
         stamp[b] = q;
         const end = starts[b + 1];
         for (let j = starts[b]; j < end; j++) out[n++] = items[j];
+      }
+    }
+    return n;
+  }
+
+  /**
+   * Half of the neighbourhood of indexed point i, for sweeps that evaluate each pair once: the points
+   * of i's own cell with a higher index, and the points of 4 of its 8 neighbour cells (east, and the
+   * three cells north of those). Over all i, every pair of points in the same or adjacent cells is
+   * listed exactly once. Returns the count written to `out`.
+   */
+  forwardNeighbours(i: number, out: Int32Array): number {
+    const cellX = this.cellX;
+    const cellY = this.cellY;
+    const starts = this.starts;
+    const items = this.items;
+    const cx = cellX[i];
+    const cy = cellY[i];
+    let n = 0;
+    for (let c = 0; c < 5; c++) {
+      // (0,0), (1,-1), (1,0), (1,1), (0,1)
+      const fx = c === 0 ? cx : c === 4 ? cx : cx + 1;
+      const fy = c === 0 ? cy : c === 4 ? cy + 1 : cy + c - 2;
+      const b = this.bucket(fx, fy);
+      const end = starts[b + 1];
+      for (let k = starts[b]; k < end; k++) {
+        const j = items[k];
+        // Buckets are shared by hash collisions: keep only points of exactly this cell.
+        if (cellX[j] !== fx || cellY[j] !== fy) continue;
+        if (c === 0 && j <= i) continue;
+        out[n++] = j;
       }
     }
     return n;

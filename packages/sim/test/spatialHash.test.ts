@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { DEFAULT_CONVOY_PARAMS } from '../src/convoy';
+import { ConvoyRole, DEFAULT_CONVOY_GAINS, DEFAULT_CONVOY_PARAMS, SUM_STRIDE, addPair, convoyAcceleration, finishAcceleration } from '../src/convoy';
 import { ConvoySwarm } from '../src/convoySwarm';
 import { Rng } from '../src/rng';
 import { SpatialHash } from '../src/spatialHash';
@@ -55,6 +55,78 @@ describe('SpatialHash', () => {
     hash.build(pos, 2);
     expect(within(hash.query(0, 0, 0, out))).toEqual([0, 1]);
     expect(() => new SpatialHash(0)).toThrow(/cellSize/);
+  });
+});
+
+describe('SpatialHash.forwardNeighbours', () => {
+  it('lists every pair within one cell size exactly once over all points', () => {
+    const rng = new Rng(21);
+    const n = 1500;
+    const cell = 50;
+    const pos = new Float64Array(3 * n);
+    for (let i = 0; i < 3 * n; i++) pos[i] = rng.range(-600, 600) * (i % 3 === 2 ? 0.05 : 1);
+    const hash = new SpatialHash(cell);
+    hash.build(pos, n);
+    const out = new Int32Array(n);
+    const seen = new Map<string, number>();
+    for (let i = 0; i < n; i++) {
+      const count = hash.forwardNeighbours(i, out);
+      for (let c = 0; c < count; c++) {
+        const j = out[c];
+        const key = i < j ? `${i}-${j}` : `${j}-${i}`;
+        seen.set(key, (seen.get(key) ?? 0) + 1);
+      }
+    }
+    for (const times of seen.values()) expect(times).toBe(1);
+    let close = 0;
+    for (let i = 0; i < n; i++) {
+      for (let j = i + 1; j < n; j++) {
+        if (Math.hypot(pos[3 * i] - pos[3 * j], pos[3 * i + 1] - pos[3 * j + 1], pos[3 * i + 2] - pos[3 * j + 2]) < cell) {
+          close++;
+          expect(seen.has(`${i}-${j}`)).toBe(true);
+        }
+      }
+    }
+    expect(close).toBeGreaterThan(1000);
+  });
+
+  it('a pair sweep gives the same accelerations as per-agent queries', () => {
+    const rng = new Rng(8);
+    const n = 400;
+    const params = { ...DEFAULT_CONVOY_PARAMS };
+    const pos = new Float64Array(3 * n);
+    const vel = new Float64Array(3 * n);
+    for (let i = 0; i < n; i++) {
+      pos[3 * i] = rng.range(0, 2000);
+      pos[3 * i + 1] = rng.range(0, 2000);
+      pos[3 * i + 2] = rng.range(140, 160);
+      for (let d = 0; d < 3; d++) vel[3 * i + d] = rng.range(-5, 5);
+    }
+    const ref = new Float64Array([0, 0, 150, 10, 0, 0]);
+    const hash = new SpatialHash(params.sigma);
+    hash.build(pos, n);
+    const sweep = new Float64Array(SUM_STRIDE * n);
+    const cand = new Int32Array(n);
+    for (let i = 0; i < n; i++) {
+      const count = hash.forwardNeighbours(i, cand);
+      for (let c = 0; c < count; c++) addPair(i, cand[c], pos, vel, params, DEFAULT_CONVOY_GAINS, sweep, true);
+    }
+    const a = new Float64Array(3 * n);
+    const b = new Float64Array(3 * n);
+    const scratch = new Float64Array(SUM_STRIDE * n);
+    for (let i = 0; i < n; i++) {
+      finishAcceleration(i, pos, vel, sweep, params, DEFAULT_CONVOY_GAINS, ConvoyRole.Follower, ref, 500, a, 3 * i);
+      const count = hash.query(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], cand);
+      convoyAcceleration(i, pos, vel, cand, count, params, DEFAULT_CONVOY_GAINS, ConvoyRole.Follower, ref, 500, scratch, b, 3 * i);
+    }
+    let worst = 0;
+    let largest = 0;
+    for (let k = 0; k < 3 * n; k++) {
+      worst = Math.max(worst, Math.abs(a[k] - b[k]));
+      largest = Math.max(largest, Math.abs(b[k]));
+    }
+    expect(largest).toBeGreaterThan(0.1);
+    expect(worst).toBeLessThan(1e-9);
   });
 });
 
