@@ -1,5 +1,5 @@
 // Public API of the generic SignalR server library. It knows nothing of agents or topics.
-// Apps declare hubs with these types and map them on a SignalRServer (see server.ts).
+// Apps declare hubs with these types and map them on a SignalRServer (see signalr-server.ts).
 
 /** What a hub method may return: a value, a promise of one, or (for a server-to-client stream) an async iterable. */
 export type HubResult = unknown;
@@ -61,7 +61,7 @@ export interface GroupManager {
   remove(connectionId: string, group: string): void;
 }
 
-/** Everything a hub method receives as `this` (class hubs) or as the first argument (object hubs). */
+/** What a hub method receives as `this`, in class hubs and object hubs alike. */
 export interface HubInvocationContext {
   readonly context: HubCallerContext;
   readonly clients: HubCallerClients;
@@ -93,14 +93,14 @@ export interface HubDefinition {
   onDisconnected?(this: HubInvocationContext, error?: Error): void | Promise<void>;
 }
 
-/** Limits and timings, each with a default (see server.ts for the values). */
+/** Limits and timings, each with a default (options.ts has the values; README.md explains them). */
 export interface HubOptions {
   maximumReceiveMessageSize?: number;
   maximumParallelInvocationsPerClient?: number;
   handshakeTimeoutMs?: number;
   keepAliveIntervalMs?: number;
   clientTimeoutMs?: number;
-  /** Bound on queued outbound messages per connection; see server.ts for what happens when it fills. */
+  /** Bound on queued outbound messages per connection; README.md says what happens when it fills. */
   maxQueuedMessages?: number;
   /** Stateful reconnect: bytes kept for replay per connection. */
   statefulReconnectBufferSize?: number;
