@@ -1,4 +1,5 @@
 import type { AgentState, ConvoyPlan } from '@cam/protocol';
+import { SpatialHash } from '@cam/sim';
 import { signedDistance, type Obstacle } from '../geometry/obstacles';
 
 // The figures a scenario report gives, gathered from samples of every agent's state: convoy cohesion and
@@ -122,8 +123,13 @@ export class Metrics {
   private losses = 0;
   private readonly lossPairs = new Set<string>();
   private samples = 0;
+  private readonly hash: SpatialHash;
+  private pos = new Float64Array(0);
+  private candidates = new Int32Array(0);
 
-  constructor(private readonly separation: number, private readonly dtSample: number, private readonly seriesPoints: number) {}
+  constructor(private readonly separation: number, private readonly dtSample: number, private readonly seriesPoints: number) {
+    this.hash = new SpatialHash(Math.max(separation, 100));
+  }
 
   zoneChanged(id: string, t: number, active: boolean, exempt: readonly string[]): void {
     const tally = this.zones.get(id);
@@ -151,35 +157,34 @@ export class Metrics {
   }
 
   private separationSample(t: number, states: readonly AgentState[]): void {
-    // Grid of cells at least the threshold wide (and 100 m): pairs closer than that are always found.
-    const cell = Math.max(this.separation, 100);
-    const grid = new Map<number, number[]>();
-    const key = (x: number, y: number, z: number) => (Math.imul(x, 73856093) ^ Math.imul(y, 19349663) ^ Math.imul(z, 83492791)) | 0;
-    const cells = states.map((s) => [Math.floor(s.position[0] / cell), Math.floor(s.position[1] / cell), Math.floor(s.position[2] / cell)]);
-    cells.forEach((c, i) => {
-      const k = key(c[0], c[1], c[2]);
-      const list = grid.get(k);
-      if (list) list.push(i);
-      else grid.set(k, [i]);
-    });
-    const seen = new Set<number>();
-    for (let i = 0; i < states.length; i++) {
-      const [cx, cy, cz] = cells[i];
-      seen.clear();
-      for (let dx = -1; dx <= 1; dx++) for (let dy = -1; dy <= 1; dy++) for (let dz = -1; dz <= 1; dz++) {
-        const k = key(cx + dx, cy + dy, cz + dz);
-        if (seen.has(k)) continue;
-        seen.add(k);
-        for (const j of grid.get(k) ?? []) {
-          if (j <= i) continue;
-          const a = states[i].position;
-          const b = states[j].position;
-          const d = Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
-          if (d < this.closest.value) this.closest = { value: d, between: [states[i].id, states[j].id].sort() as [string, string], t };
-          if (d < this.separation) {
-            this.losses++;
-            this.lossPairs.add([states[i].id, states[j].id].sort().join(' '));
-          }
+    // Spatial hash with cells at least the threshold wide (and 100 m): pairs closer than that are always found.
+    const n = states.length;
+    if (this.pos.length < 3 * n) {
+      this.pos = new Float64Array(3 * n);
+      this.candidates = new Int32Array(n);
+    }
+    const pos = this.pos;
+    for (let i = 0; i < n; i++) {
+      const p = states[i].position;
+      pos[3 * i] = p[0];
+      pos[3 * i + 1] = p[1];
+      pos[3 * i + 2] = p[2];
+    }
+    this.hash.build(pos, n);
+    const out = this.candidates;
+    for (let i = 0; i < n; i++) {
+      const count = this.hash.query(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], out);
+      for (let c = 0; c < count; c++) {
+        const j = out[c];
+        if (j <= i) continue;
+        const dx = pos[3 * i] - pos[3 * j];
+        const dy = pos[3 * i + 1] - pos[3 * j + 1];
+        const dz = pos[3 * i + 2] - pos[3 * j + 2];
+        const d = Math.sqrt(dx * dx + dy * dy + dz * dz);
+        if (d < this.closest.value) this.closest = { value: d, between: [states[i].id, states[j].id].sort() as [string, string], t };
+        if (d < this.separation) {
+          this.losses++;
+          this.lossPairs.add([states[i].id, states[j].id].sort().join(' '));
         }
       }
     }
