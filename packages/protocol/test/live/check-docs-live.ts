@@ -260,8 +260,13 @@ async function checkSnippets(url: string): Promise<void> {
   try {
     const hubUrl = `${url}/hub`;
     const python = join(REPO_ROOT, '.venv/bin/python');
-    if (existsSync(python)) await runSnippet({ name: 'Python', command: python, args: [join(SNIPPETS, 'cam_demo.py'), hubUrl] }, 'snippet-agent-1');
-    else check('Python snippet (needs .venv with pysignalr: scripts/ensure-deps.sh)', false);
+    if (existsSync(python)) {
+      await runSnippet({ name: 'Python', command: python, args: [join(SNIPPETS, 'cam_demo.py'), hubUrl] }, 'snippet-agent-1');
+      const msgpack = join(REPO_ROOT, 'packages/protocol/test/live/msgpack_demo.py');
+      await runSnippet({ name: 'Python (MessagePack)', command: python, args: [msgpack, hubUrl] }, 'snippet-agent-1');
+    } else {
+      check('Python snippet (needs .venv with pysignalr: scripts/ensure-deps.sh)', false);
+    }
     await runSnippet({ name: 'JavaScript', command: process.execPath, args: [join(SNIPPETS, 'demo.mjs'), hubUrl] }, 'snippet-agent-1');
     const classpath = buildJava();
     if (classpath) await runSnippet({ name: 'Java', command: 'java', args: ['-cp', classpath, 'CamDemo', hubUrl] }, 'snippet-agent-1');
