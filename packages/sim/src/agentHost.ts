@@ -79,6 +79,9 @@ interface Agent {
   lastPublishTick: number;
   dueNow: boolean;
   out: ControlOutput;
+  /** Convoy acceleration computed for tick `convoyTick`. */
+  convoyAccel: Vec3;
+  convoyTick: number;
 }
 
 interface Observed {
@@ -110,7 +113,7 @@ export class AgentHost {
   private cSums = new Float64Array(0);
   private readonly ref = new Float64Array(6);
   private readonly routeVel = new Float64Array(3);
-  private readonly convoyAccel = new Map<string, [number, number, number]>();
+  private hash: SpatialHash | null = null;
 
   constructor(options: AgentHostOptions = {}) {
     const dt = options.dt ?? 0.02;
@@ -207,15 +210,25 @@ export class AgentHost {
     this.apply(agent, checkCommand(id, command));
   }
 
+  /** A convoy plan (new or replanned). A 'disbanded' plan clears the convoy (see clearConvoy). */
   setConvoy(plan: ConvoyPlan): void {
     const p = checkPlan(plan);
     if (!p.members.includes(p.leaderId)) throw new Error(`setConvoy: leaderId '${p.leaderId}' is not in members`);
+    if (p.status === 'disbanded') {
+      this.clearConvoy(p.id);
+      return;
+    }
     this.plans.set(p.id, p);
   }
 
-  /** Removes a convoy plan (disbanded); its members hold where they are. */
+  /** Removes a convoy plan; the members owned here that flew it hold where they are. */
   clearConvoy(convoyId: string): void {
     this.plans.delete(convoyId);
+    for (const agent of this.agents.values()) {
+      if (agent.mode === 'convoy' && agent.command?.kind === 'convoy' && agent.command.convoyId === convoyId) {
+        this.apply(agent, { kind: 'hold' });
+      }
+    }
   }
 
   /** States of agents owned elsewhere, as received. Returns how many were taken (invalid ones are skipped). */
@@ -327,6 +340,8 @@ export class AgentHost {
       lastPublishTick: this.tickCount,
       dueNow: false,
       out: newControlOutput(),
+      convoyAccel: [0, 0, 0],
+      convoyTick: -1,
     };
     this.agents.set(id, agent);
     return agent;
@@ -473,11 +488,11 @@ export class AgentHost {
         if (c?.kind === 'attitude') attitudeControl(p, k, c.attitude, c.climbRate ?? 0, out);
         return;
       case 'convoy': {
-        const a = this.convoyAccel.get(agent.id);
-        if (!a) {
+        if (agent.convoyTick !== this.tickCount) {
           holdControl(p, k, agent.hold ?? k.position, out);
           return;
         }
+        const a = agent.convoyAccel;
         out.accel[0] = a[0];
         out.accel[1] = a[1];
         out.accel[2] = a[2];
@@ -523,7 +538,6 @@ export class AgentHost {
   }
 
   private computeConvoys(): void {
-    this.convoyAccel.clear();
     for (const plan of this.plans.values()) {
       let ownsMember = false;
       for (const id of plan.members) {
@@ -557,7 +571,8 @@ export class AgentHost {
     const cohesion = cohesionRadius(params, m);
     let hash: SpatialHash | null = null;
     if (n > 32) {
-      hash = new SpatialHash(params.sigma);
+      if (!this.hash || this.hash.cellSize !== params.sigma) this.hash = new SpatialHash(params.sigma);
+      hash = this.hash;
       hash.build(pos, n);
     } else {
       for (let j = 0; j < n; j++) this.cCand[j] = j;
@@ -587,7 +602,10 @@ export class AgentHost {
       }
       const count = hash ? hash.query(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], this.cCand) : n;
       convoyAcceleration(i, pos, vel, this.cCand, count, params, this.gains, role, ref, cohesion, this.cSums, this.cAcc, 3 * i);
-      this.convoyAccel.set(agent.id, [this.cAcc[3 * i], this.cAcc[3 * i + 1], this.cAcc[3 * i + 2]]);
+      agent.convoyAccel[0] = this.cAcc[3 * i];
+      agent.convoyAccel[1] = this.cAcc[3 * i + 1];
+      agent.convoyAccel[2] = this.cAcc[3 * i + 2];
+      agent.convoyTick = this.tickCount;
     }
   }
 }

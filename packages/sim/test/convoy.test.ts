@@ -167,4 +167,30 @@ describe('N-convoy of VTOL air taxis', () => {
     expect(distanceToRoute(detour, leader.position)).toBeLessThan(120);
     expect(leader.position[1]).toBeLessThan(-2000);
   });
+  it('waits in hold while the plan is unknown, and holds where it is when the convoy is disbanded', () => {
+    const host = new AgentHost();
+    host.spawn({ id: 'a', type: 'vtol', position: [0, 0, 150] });
+    host.command('a', { kind: 'convoy', convoyId: 'later' });
+    for (let t = 0; t < 200; t++) host.step();
+    expect(host.state('a')!.mode).toBe('convoy');
+    expect(host.state('a')!.position).toEqual([0, 0, 150]);
+    const plan: ConvoyPlan = {
+      id: 'later',
+      leaderId: 'a',
+      members: ['a'],
+      nominalRoute: ROUTE,
+      route: ROUTE,
+      revision: 0,
+      params: { ...DEFAULT_CONVOY_PARAMS },
+      speed: SPEED,
+      status: 'enroute',
+    };
+    host.setConvoy(plan);
+    for (let t = 0; t < Math.round(30 / host.dt); t++) host.step();
+    const moving = host.state('a')!;
+    expect(moving.position[0]).toBeGreaterThan(300);
+    host.setConvoy({ ...plan, status: 'disbanded' });
+    expect(host.state('a')!.mode).toBe('hold');
+    expect(host.snapshot('a')!.command).toEqual({ kind: 'hold', position: moving.position });
+  });
 });
