@@ -9,7 +9,9 @@ project=apps/hub/test/clients/java
 command -v mvn >/dev/null 2>&1 || { echo "test-java: mvn is not installed (scripts/ensure-deps.sh installs it)" >&2; exit 1; }
 
 echo "== java: resolving Maven dependencies (first run downloads them)"
-(cd "$project" && mvn -q -B -Dstyle.color=never dependency:go-offline >/dev/null) || (cd "$project" && mvn -B -Dstyle.color=never dependency:go-offline)
+# Maven 3.8 prints bare ANSI resets even in batch mode; strip them so logs stay readable.
+plain() { sed -u 's/\x1b\[[0-9;]*m//g'; }
+(cd "$project" && mvn -q -B -Dstyle.color=never dependency:go-offline >/dev/null 2>&1) || (cd "$project" && mvn -B -Dstyle.color=never dependency:go-offline | plain)
 
 port=$(node -e "const s=require('net').createServer().listen(0,'127.0.0.1',()=>{console.log(s.address().port);s.close()})")
 log=$(mktemp)
@@ -33,7 +35,7 @@ curl -fsS -o /dev/null --max-time 1 "$url/healthz" || { echo "test-java: the hub
 echo "== java: mvn test against $url"
 status=0
 rm -rf "$project/target/surefire-reports"
-(cd "$project" && CAM_HUB_URL="$url" timeout 300 mvn -q -B -Dstyle.color=never test) || status=$?
+(cd "$project" && CAM_HUB_URL="$url" timeout 300 mvn -q -B -Dstyle.color=never test) 2>&1 | plain || status=$?
 # -q hides Surefire's own summary: print it from its reports, in its words.
 if ls "$project"/target/surefire-reports/*.txt >/dev/null 2>&1; then
   grep -h '^Tests run:' "$project"/target/surefire-reports/*.txt | awk -F'[:,]' '

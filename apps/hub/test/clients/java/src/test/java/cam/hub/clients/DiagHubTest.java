@@ -12,9 +12,11 @@ import com.microsoft.signalr.HubConnectionState;
 import com.microsoft.signalr.HubException;
 import com.microsoft.signalr.TransportEnum;
 import io.reactivex.rxjava3.core.Single;
+import io.reactivex.rxjava3.subjects.ReplaySubject;
 import java.util.ArrayList;
 import java.util.List;
 import java.util.concurrent.CompletableFuture;
+import java.util.concurrent.CopyOnWriteArrayList;
 import java.util.concurrent.TimeUnit;
 import org.junit.jupiter.api.AfterEach;
 import org.junit.jupiter.api.Test;
@@ -115,6 +117,18 @@ class DiagHubTest {
     }
 
     @Test
+    void sumOfAClientToServerStream() {
+        HubConnection c = connect();
+        ReplaySubject<Double> up = ReplaySubject.create();
+        Single<Double> sum = c.invoke(Double.class, "Sum", up);
+        up.onNext(1.5);
+        up.onNext(2.0);
+        up.onNext(10.0);
+        up.onComplete();
+        assertEquals(13.5, sum.timeout(WAIT_S, TimeUnit.SECONDS).blockingGet());
+    }
+
+    @Test
     void broadcastReachesBothConnections() throws Exception {
         HubConnection a = connect();
         HubConnection b = connect();
@@ -122,7 +136,7 @@ class DiagHubTest {
         CompletableFuture<String> atB = new CompletableFuture<>();
         a.on("Broadcast", atA::complete, String.class);
         b.on("Broadcast", atB::complete, String.class);
-        a.invoke("Broadcast", "to everyone").blockingAwait(WAIT_S, TimeUnit.SECONDS);
+        assertTrue(a.invoke("Broadcast", "to everyone").blockingAwait(WAIT_S, TimeUnit.SECONDS));
         assertEquals("to everyone", atA.get(WAIT_S, TimeUnit.SECONDS));
         assertEquals("to everyone", atB.get(WAIT_S, TimeUnit.SECONDS));
     }
@@ -132,7 +146,7 @@ class DiagHubTest {
         HubConnection member = connect();
         HubConnection outsider = connect();
         CompletableFuture<String> atMember = new CompletableFuture<>();
-        List<String> atOutsider = new ArrayList<>();
+        List<String> atOutsider = new CopyOnWriteArrayList<>();
         member.on("GroupMessage", (g, x) -> atMember.complete(g + ":" + x), String.class, String.class);
         outsider.on("GroupMessage", (g, x) -> atOutsider.add(g + ":" + x), String.class, String.class);
         CompletableFuture<String> marker = new CompletableFuture<>();
@@ -142,7 +156,7 @@ class DiagHubTest {
         assertTrue(outsider.invoke("SendToGroup", "tower", "cleared").blockingAwait(WAIT_S, TimeUnit.SECONDS));
         assertEquals("tower:cleared", atMember.get(WAIT_S, TimeUnit.SECONDS));
         // a later broadcast reaches the outsider; had it been in the group, the group message came first
-        outsider.invoke("Broadcast", "marker").blockingAwait(WAIT_S, TimeUnit.SECONDS);
+        assertTrue(outsider.invoke("Broadcast", "marker").blockingAwait(WAIT_S, TimeUnit.SECONDS));
         assertEquals("marker", marker.get(WAIT_S, TimeUnit.SECONDS));
         assertEquals(List.of(), atOutsider);
     }
