@@ -143,8 +143,9 @@ export const METHOD_INFO: MethodInfo[] = [
 /** Every schema file the generator writes: topics, then method arguments, then results. */
 export function schemaEntries(): SchemaEntry[] {
   const entries: SchemaEntry[] = [];
-  for (const info of TOPIC_INFO) {
-    entries.push({ name: info.name, schema: TOPICS[info.name], io: 'input', role: `topic ${info.name}` });
+  // Every topic of the protocol, in its order; a topic missing from TOPIC_INFO fails the docs with a clear error.
+  for (const name of Object.keys(TOPICS) as TopicName[]) {
+    entries.push({ name, schema: TOPICS[name], io: 'input', role: `topic ${name}` });
   }
   entries.push({ name: 'Hello', schema: HUB_METHODS.Hello, io: 'input', role: 'argument of Hello' });
   entries.push({ name: 'Subscription', schema: HUB_METHODS.Subscribe, io: 'input', role: 'argument of Subscribe and Unsubscribe' });

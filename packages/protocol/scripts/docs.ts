@@ -1,7 +1,7 @@
 import { readFileSync } from 'node:fs';
 import { dirname, join } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { PROTOCOL_VERSION } from '../src/index';
+import { HUB_METHODS, PROTOCOL_VERSION, TOPICS } from '../src/index';
 import { METHOD_INFO, TOPIC_INFO } from './catalog';
 import { ERROR_EXAMPLES } from './error-examples';
 import { EXAMPLES } from './examples';
@@ -50,6 +50,11 @@ function schemaLink(name: string | null): string {
 }
 
 function methodTable(): string {
+  for (const name of Object.keys(HUB_METHODS)) {
+    if (!METHOD_INFO.some((m) => m.name === name)) {
+      throw new Error(`hub method ${name} has no entry in packages/protocol/scripts/catalog.ts METHOD_INFO: give its argument, result and summary`);
+    }
+  }
   const lines = ['| Method | Argument | Result | What it does |', '| --- | --- | --- | --- |'];
   for (const m of METHOD_INFO) {
     lines.push(`| \`${m.name}\` | ${schemaLink(m.argument)} | ${m.result === null ? 'nothing' : schemaLink(m.result)} | ${m.summary} |`);
@@ -96,6 +101,11 @@ function capitalize(s: string): string {
 function topicSections(schemas: GeneratedSchema[]): string {
   const byName = bySchemaName(schemas);
   const parts: string[] = [];
+  for (const name of Object.keys(TOPICS)) {
+    if (!TOPIC_INFO.some((t) => t.name === name)) {
+      throw new Error(`topic ${name} has no entry in packages/protocol/scripts/catalog.ts TOPIC_INFO: say who publishes and who receives it`);
+    }
+  }
   for (const topic of TOPIC_INFO) {
     const s = byName.get(topic.name);
     if (!s) throw new Error(`topic ${topic.name} has no generated schema`);

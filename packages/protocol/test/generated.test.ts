@@ -68,9 +68,10 @@ describe('generated files', () => {
   });
 
   it('the catalog covers every topic and hub method of the protocol, and nothing else', () => {
-    expect(TOPIC_INFO.map((t) => t.name).sort()).toEqual(Object.keys(TOPICS).sort());
+    const hint = 'packages/protocol/scripts/catalog.ts (TOPIC_INFO, METHOD_INFO) must list every topic and hub method';
+    expect(TOPIC_INFO.map((t) => t.name).sort(), hint).toEqual(Object.keys(TOPICS).sort());
     const documented = METHOD_INFO.map((m) => m.name);
-    expect(documented.filter((n) => n !== 'GetSnapshot' && n !== 'Time').sort()).toEqual(Object.keys(HUB_METHODS).sort());
+    expect(documented.filter((n) => n !== 'GetSnapshot' && n !== 'Time').sort(), hint).toEqual(Object.keys(HUB_METHODS).sort());
     expect(documented).toContain('GetSnapshot');
     expect(documented).toContain('Time');
   });
