@@ -5,14 +5,16 @@ from typing import Any, AsyncIterator
 
 from pysignalr.client import SignalRClient
 from pysignalr.messages import CompletionMessage
+from pysignalr.protocol.abstract import Protocol
+from pysignalr.protocol.messagepack import MessagepackProtocol
 
 WAIT_S = 10
 
 
 @asynccontextmanager
-async def running(url: str) -> AsyncIterator[SignalRClient]:
+async def running(url: str, protocol: Protocol | None = None) -> AsyncIterator[SignalRClient]:
     """A connected client; its run loop is stopped on the way out."""
-    client = SignalRClient(url, retry_count=1)
+    client = SignalRClient(url, protocol=protocol, retry_count=1)
     opened = asyncio.Event()
 
     async def on_open() -> None:
@@ -128,5 +130,39 @@ def test_client_result(diag_url: str) -> None:
             done = await invoke(client, "AskClient", ["how"])
             assert done.error is None
             assert done.result == "pysignalr answers how"
+
+    asyncio.run(scenario())
+
+
+def test_messagepack_echo_stream_and_broadcast(diag_url: str) -> None:
+    async def scenario() -> None:
+        async with running(diag_url, MessagepackProtocol()) as a, running(diag_url, MessagepackProtocol()) as b:
+            loop = asyncio.get_running_loop()
+            done = await invoke(a, "Echo", [{"n": 3, "list": [1, 2]}])
+            assert done.error is None
+            assert done.result == {"n": 3, "list": [1, 2]}
+
+            items: list[int] = []
+            finished: asyncio.Future[Any] = loop.create_future()
+
+            async def on_next(item: Any) -> None:
+                items.append(item)
+
+            async def on_complete(message: Any) -> None:
+                finished.set_result(message)
+
+            await a.stream("Counter", [3, 5], on_next=on_next, on_complete=on_complete)
+            await asyncio.wait_for(finished, WAIT_S)
+            assert items == [0, 1, 2]
+
+            at_b: asyncio.Future[Any] = loop.create_future()
+
+            async def on_broadcast(args: list[Any]) -> None:
+                if not at_b.done():
+                    at_b.set_result(args)
+
+            b.on("Broadcast", on_broadcast)
+            await invoke(a, "Broadcast", ["packed"])
+            assert await asyncio.wait_for(at_b, WAIT_S) == ["packed"]
 
     asyncio.run(scenario())
