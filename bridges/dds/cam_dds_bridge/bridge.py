@@ -23,7 +23,7 @@ from typing import Any
 from cyclonedds.idl import IdlStruct
 
 from .client import CamClient, HubError, HubUnavailable
-from .convert import ConversionError, to_message, to_struct
+from .convert import ConversionError, state_cdr, to_message, to_struct
 from .dds import DdsSide
 
 log = logging.getLogger("cam.bridge")
@@ -135,7 +135,12 @@ class Bridge:
         if isinstance(state, dict) and state.get("id") in self.dds_owned:
             self.counters["echo_dropped"] += 1  # DDS readers have it from the vehicle itself
             return
-        self._write("AgentState", state)
+        data = state_cdr(state)
+        if data is None or self.dds is None:
+            self._write("AgentState", state)  # the generic path, which names what is wrong
+            return
+        self.dds.write_cdr("AgentState", data)
+        self.counters["to_dds"] += 1
 
     def _on_hub_state_batch(self, batch: Any) -> None:
         for state in batch.get("states", []) if isinstance(batch, dict) else []:

@@ -14,6 +14,7 @@ from typing import Any
 from cyclonedds.idl import IdlStruct
 
 from .shapes import Member, Shape, members
+from . import fast_state
 from .types import TOPIC_TYPES, AgentState
 
 Json = dict[str, Any]
@@ -240,7 +241,8 @@ def _vector(value: Any) -> list[float] | None:
     return out
 
 
-def _state_from_json(message: Any) -> AgentState | None:
+def _state_fields(message: Any) -> tuple[Any, ...] | None:
+    """The members of a well-formed AgentState message, floats as floats; None for anything else."""
     if type(message) is not dict or not _STATE_KEYS.issuperset(message):
         return None
     ident, seq, t, mode, epoch = (message.get("id"), message.get("seq"), message.get("t"), message.get("mode"),
@@ -259,8 +261,23 @@ def _state_from_json(message: Any) -> AgentState | None:
                                     _vector(message.get("attitude")))
     if position is None or velocity is None or attitude is None:
         return None
+    return ident, seq, t, position, velocity, attitude, mode, epoch
+
+
+def _state_from_json(message: Any) -> AgentState | None:
+    fields = _state_fields(message)
+    if fields is None:
+        return None
+    ident, seq, t, position, velocity, attitude, mode, epoch = fields
     return AgentState(id=ident, seq=seq, t=t, position=position, velocity=velocity, attitude=attitude, mode=mode,
                       epoch=epoch)
+
+
+def state_cdr(message: Any) -> bytes | None:
+    """CDR bytes of a well-formed AgentState message, without building an IdlStruct; None otherwise
+    (then to_struct gives the error)."""
+    fields = _state_fields(message)
+    return None if fields is None else fast_state.pack(*fields)
 
 
 def _state_to_json(sample: AgentState) -> Json | None:

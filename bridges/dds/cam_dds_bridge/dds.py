@@ -9,7 +9,8 @@ import logging
 import threading
 from collections.abc import Callable
 
-from cyclonedds.core import Listener
+from cyclonedds._clayer import ddspy_write
+from cyclonedds.core import DDSException, Listener
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.idl import IdlStruct
 from cyclonedds.pub import DataWriter
@@ -52,6 +53,16 @@ class DdsSide:
 
     def write(self, topic: str, sample: IdlStruct) -> None:
         self.writers[topic].write(sample)
+        self.written += 1
+
+    def write_cdr(self, topic: str, data: bytes) -> None:
+        """Writes an already serialised sample (XCDR2 with its encapsulation header)."""
+        writer = self.writers[topic]
+        if len(data) % 4:
+            data += b"\x00" * (4 - len(data) % 4)
+        result = ddspy_write(writer._ref, data)
+        if result < 0:
+            raise DDSException(result, f"writing a {topic} sample")
         self.written += 1
 
     def dispose(self, topic: str, sample: IdlStruct) -> None:

@@ -17,19 +17,23 @@ _PAD = (b"", b"\x00\x00\x00", b"\x00\x00", b"\x00")  # indexed by length % 4
 
 
 def encode(state: Any) -> bytes:
-    ident = state.id.encode() + b"\x00"
-    mode = state.mode.encode() + b"\x00"
-    p, v, a = state.position, state.velocity, state.attitude
+    return pack(state.id, state.seq, state.t, state.position, state.velocity, state.attitude, state.mode, state.epoch)
+
+
+def pack(ident_text: str, seq: int, t: float, p: Any, v: Any, a: Any, mode_text: str, epoch: int | None) -> bytes:
+    """The CDR bytes of one AgentState from its members (already checked by the caller)."""
+    ident = ident_text.encode() + b"\x00"
+    mode = mode_text.encode() + b"\x00"
     parts = [_U32.pack(len(ident)), ident, _PAD[len(ident) % 4],
-             _NUMBERS.pack(state.seq, state.t, p[0], p[1], p[2], v[0], v[1], v[2], a[0], a[1], a[2]),
+             _NUMBERS.pack(seq, t, p[0], p[1], p[2], v[0], v[1], v[2], a[0], a[1], a[2]),
              _U32.pack(len(mode)), mode]
     size = 4 + len(ident) + len(_PAD[len(ident) % 4]) + _NUMBERS.size + 4 + len(mode)
-    if state.epoch is None:
+    if epoch is None:
         parts.append(b"\x00")
         size += 1
     else:
         pad = _PAD[(size + 1) % 4]
-        parts += [b"\x01", pad, _U32.pack(state.epoch)]
+        parts += [b"\x01", pad, _U32.pack(epoch)]
         size += 1 + len(pad) + 4
     return HEADER + _U32.pack(size) + b"".join(parts)
 

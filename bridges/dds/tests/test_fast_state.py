@@ -78,3 +78,11 @@ def test_conversion_fast_path_equals_the_generic_walk_and_its_errors() -> None:
         with pytest.raises(ConversionError) as generic_error:
             generic_to_struct(bad)
         assert str(fast_error.value) == str(generic_error.value)
+
+
+def test_state_cdr_from_a_message_equals_the_struct_bytes() -> None:
+    rng = random.Random(11)
+    for _ in range(200):
+        message = convert._struct_to_json("AgentState", [], random_state(rng))
+        assert convert.state_cdr(message) == IdlStruct.serialize(to_struct("AgentState", message))
+        assert convert.state_cdr(mutate(rng, message)) is None
