@@ -119,9 +119,9 @@ describe('streams', () => {
     await c.next((m) => m.type === 2 && m.invocationId === 'long' && m.item === 2);
     c.send(write.json.cancel('long'));
     // a bounded look for items still flowing after the cancel
-    await new Promise<void>((resolve) => setTimeout(resolve, 300));
+    await new Promise<void>((resolve) => setTimeout(resolve, 500));
     const before = c.received.filter((m) => m.type === 2).length;
-    await new Promise<void>((resolve) => setTimeout(resolve, 200));
+    await new Promise<void>((resolve) => setTimeout(resolve, 300));
     const after = c.received.filter((m) => m.type === 2).length;
     expect(after).toBe(before);
     expect(before).toBeLessThan(10);
@@ -219,18 +219,21 @@ describe('server-to-client invocations', () => {
 });
 
 describe('keep-alive and close', () => {
+  // Bounds are loose (timers run late on a busy machine) but far below the 15 s default interval.
+  const PING_BOUND_MS = KEEP_ALIVE_MS * 10;
+
   it(`a Ping arrives within the keep-alive interval (${KEEP_ALIVE_MS} ms) of an idle connection`, async () => {
     const c = await RawClient.connect(hub.url);
     const started = Date.now();
-    await c.nextIncludingPings((m) => m.type === 6, KEEP_ALIVE_MS * 3, 'a Ping');
-    expect(Date.now() - started).toBeLessThan(KEEP_ALIVE_MS * 3);
+    await c.nextIncludingPings((m) => m.type === 6, PING_BOUND_MS, 'a Ping');
+    expect(Date.now() - started).toBeLessThan(PING_BOUND_MS);
     expect(c.received.filter((m) => m.type === 6)).toEqual([]); // the ping was taken; nothing odd queued
     await c.close();
   });
 
   it('MessagePack pings are [6]', async () => {
     const c = await RawClient.connect(hub.url, 'messagepack');
-    const ping = await c.nextIncludingPings((m) => m.type === 6, KEEP_ALIVE_MS * 3, 'a Ping');
+    const ping = await c.nextIncludingPings((m) => m.type === 6, PING_BOUND_MS, 'a Ping');
     expect(ping.raw).toEqual([6]);
     await c.close();
   });

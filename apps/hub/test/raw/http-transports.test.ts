@@ -6,13 +6,13 @@ import { RawClient, negotiateToken } from './raw-client';
 import { jsonRecord, splitRecords, write } from './wire';
 import { expectStillServes, startDiagHub, type TestHub } from './hub';
 
-const WAIT_MS = 5_000;
+const WAIT_MS = 8_000;
 
 let hub: TestHub;
 let witness: RawClient;
 
 beforeAll(async () => {
-  hub = await startDiagHub({ longPollTimeoutMs: 1_000 });
+  hub = await startDiagHub({ longPollTimeoutMs: 3_000 });
   witness = await RawClient.connect(hub.url);
 });
 
@@ -31,7 +31,7 @@ async function call(method: string, token: string, body?: string): Promise<{ sta
   return { status: res.status, text: await res.text() };
 }
 
-/** Polls until `count` records arrived (each poll is bounded by the 1 s poll timeout). */
+/** Polls until `count` records arrived (each poll is bounded by the 3 s poll timeout). */
 async function pollRecords(token: string, count: number): Promise<Array<Record<string, unknown>>> {
   const out: Array<Record<string, unknown>> = [];
   const deadline = Date.now() + WAIT_MS;
@@ -55,7 +55,7 @@ describe('long polling', () => {
     const first = await call('GET', token);
     expect(first.status).toBe(200);
     expect(first.text).toBe('');
-    expect(Date.now() - started).toBeLessThan(900); // not held for the poll timeout
+    expect(Date.now() - started).toBeLessThan(2_000); // not held for the 3 s poll timeout
     expect((await call('POST', token, jsonRecord({ protocol: 'json', version: 1 }))).status).toBe(200);
     const [handshake] = await pollRecords(token, 1);
     expect(handshake).toEqual({});
