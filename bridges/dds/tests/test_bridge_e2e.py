@@ -60,6 +60,13 @@ def test_dds_waypoint_command_reaches_the_owner_exactly(hub: str, peer: Any) -> 
             received = await inbox.wait("AgentCommand", {"commandId": "cmd-dds-1"})
             assert received == command
             assert received["command"]["waypoints"][0] == [-1500.0, 600.25, 120.0]  # metres ENU, untouched
+
+            # Commands issued on SignalR reach DDS; the hub's echo of the DDS command did not come back.
+            marker = {"agentId": "vtol-e2e-2", "issuedBy": "tab-e2e-2", "commandId": "cmd-marker",
+                      "command": {"kind": "hold", "position": [1.0, 2.0, 3.0]}}
+            await owner.send_command(marker)
+            same(await thread(peer.wait, "AgentCommand", {"commandId": "cmd-marker"}), marker)
+            assert await thread(peer.count, "AgentCommand", {"commandId": "cmd-dds-1"}) == 0
         finally:
             await owner.close()
 
@@ -157,6 +164,10 @@ def test_bad_dds_samples_are_logged_with_the_field_and_dropped(hub: str, peer: A
                                                    "center": {"lat": 137.0, "lon": 0.0}}, "floor": 0.0, "ceiling": 10.0,
                                                    "active": True})
             await thread(bridge.wait_line, r"refused by the hub: NoFlyZone: \S*(id|area)", 15, mark)
+
+            await thread(peer.write, "AgentCommand", {"agentId": "no-such-agent", "issuedBy": "aeon", "commandId": "bad-4",
+                                                      "command": {"kind": "land"}})
+            await thread(bridge.wait_line, r"refused by the hub: AgentCommand: agentId: no agent 'no-such-agent'", 15, mark)
 
             # Still running, and good samples still cross.
             good = {"agentId": "vtol-e2e-5", "issuedBy": "aeon", "commandId": "good-1", "command": {"kind": "land"}}
