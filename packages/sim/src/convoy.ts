@@ -40,7 +40,7 @@ export interface ConvoyGains {
   kCohesion: number;
   /** Repulsion scale, m/s^2. */
   kRepulsion: number;
-  /** Repulsion acts within repulsionRange * minSeparation. */
+  /** Repulsion acts within repulsionRange * minSeparation (keep it below the spacing). */
   repulsionRange: number;
   /** Extra repulsion per m/s of closing speed inside that range, 1/s. */
   kClosing: number;
@@ -52,9 +52,9 @@ export const DEFAULT_CONVOY_GAINS: Readonly<ConvoyGains> = Object.freeze({
   kSpacing: 0.04,
   kAltitude: 0.05,
   kCohesion: 0.02,
-  kRepulsion: 3,
-  repulsionRange: 3,
-  kClosing: 0.5,
+  kRepulsion: 4,
+  repulsionRange: 2.6,
+  kClosing: 2,
 });
 
 /**

@@ -102,7 +102,10 @@ export function routeVelocity(
   const dy = cy - p[1];
   const dz = cz - p[2];
   const d = Math.hypot(dx, dy, dz);
-  const v = Math.min(speed, Math.sqrt(2 * decel * remaining), 0.5 * remaining);
+  // Near the end the carrot is the end point itself: brake on the straight-line distance to it, so a
+  // vehicle pushed off to the side of the end comes back instead of idling there.
+  const toGo = i > last ? Math.max(remaining, d) : remaining;
+  const v = Math.min(speed, Math.sqrt(2 * decel * toGo), 0.5 * toGo);
   if (d < 1e-9) {
     out[0] = 0;
     out[1] = 0;

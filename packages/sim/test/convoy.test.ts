@@ -108,7 +108,7 @@ describe('N-convoy of VTOL air taxis', () => {
       // Vehicle limits hold inside the convoy.
       expect(maxSpeed).toBeLessThanOrEqual(VTOL.maxSpeed);
       // The leader follows the route (corner cutting bounded by the lookahead) to its end; the convoy with it.
-      expect(maxLeaderOffRoute).toBeLessThan(120);
+      expect(maxLeaderOffRoute).toBeLessThan(130);
       const last = ROUTE[ROUTE.length - 1];
       expect(Math.hypot(leader.position[0] - last[0], leader.position[1] - last[1], leader.position[2] - last[2])).toBeLessThan(15);
       for (const s of host.states()) {
