@@ -6,6 +6,7 @@ from typing import Any
 
 from conftest import run
 from inbox import Inbox, same
+from procs import Peer
 
 from cam_dds_bridge.client import CamClient
 
@@ -177,5 +178,63 @@ def test_bad_dds_samples_are_logged_with_the_field_and_dropped(hub: str, peer: A
             assert bridge.alive()
         finally:
             await owner.close()
+
+    run(body())
+
+
+def test_dds_sar_operation_reaches_signalr_clients(hub: str, peer: Any) -> None:
+    async def body() -> None:
+        watcher = await CamClient.connect(hub, "tab-e2e-7", "tab", "SAR watcher")
+        inbox = Inbox(watcher, ["SarOperation"])
+        try:
+            await watcher.subscribe(["SarOperation"])
+            now = float(int(watcher.hub_now()))
+            operation = {"id": "sar-from-dds", "name": "Pier 39 search", "status": "active", "start": now,
+                         "end": now + 900_000.0, "units": ["sar-q1", "sar-q2"], "coverage": 0.25, "issuedBy": "aeon-sar",
+                         "area": {"kind": "polygon", "points": [{"lat": 37.8087, "lon": -122.4098, "alt": 2.0},
+                                                                {"lat": 37.8087, "lon": -122.4080},
+                                                                {"lat": 37.8075, "lon": -122.4089}]}}
+            await thread(peer.write, "SarOperation", operation)
+            assert await inbox.wait("SarOperation", {"id": "sar-from-dds"}) == operation
+        finally:
+            await watcher.close()
+
+    run(body())
+
+
+def test_removals_cross_both_ways_and_removed_agents_are_disposed(hub: str, peer: Any, domain: int) -> None:
+    async def body() -> None:
+        tab = await CamClient.connect(hub, "tab-e2e-8", "tab", "Tab 8")
+        inbox = Inbox(tab, ["AgentAnnouncement", "AgentRemoved"])
+        late = None
+        try:
+            await tab.subscribe(["AgentAnnouncement", "AgentRemoved"])
+            for agent_id in ("vtol-e2e-8", "vtol-e2e-9"):
+                await tab.announce({"id": agent_id, "type": "vtol", "ownerId": "tab-e2e-8", "ownerKind": "tab",
+                                    "name": agent_id, "state": state(agent_id, 0, [0.0, 0.0, 0.0])})
+                await thread(peer.wait, "AgentAnnouncement", {"id": agent_id})
+            await tab.remove_agent({"id": "vtol-e2e-8", "reason": "removed"})
+            removed = await thread(peer.wait, "AgentRemoved", {"id": "vtol-e2e-8"})
+            assert removed["reason"] == "removed"
+
+            # A reader that joins now learns vtol-e2e-9 but not the removed vtol-e2e-8.
+            late = await thread(Peer, domain)
+            await thread(late.wait, "AgentAnnouncement", {"id": "vtol-e2e-9"})
+            assert await thread(late.count, "AgentAnnouncement", {"id": "vtol-e2e-8"}) == 0
+
+            # A vehicle owned on DDS, removed on DDS, leaves the hub.
+            await thread(peer.write, "AgentAnnouncement", {"id": "dds-quad-2", "type": "quadrotor", "ownerId": "aeon-sim",
+                                                           "ownerKind": "external", "name": "AEON quad 2",
+                                                           "state": state("dds-quad-2", 0, [1.0, 1.0, 0.0])})
+            await inbox.wait("AgentAnnouncement", {"id": "dds-quad-2"})
+            await thread(peer.write, "AgentRemoved", {"id": "dds-quad-2", "reason": "removed", "by": "aeon-sim"})
+            gone = await inbox.wait("AgentRemoved", {"id": "dds-quad-2"})
+            assert gone["reason"] == "removed"
+            snapshot = await tab.get_snapshot()
+            assert "dds-quad-2" not in {a["announcement"]["id"] for a in snapshot["agents"]}
+        finally:
+            if late is not None:
+                await thread(late.stop)
+            await tab.close()
 
     run(body())

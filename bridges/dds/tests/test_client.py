@@ -40,6 +40,8 @@ def test_hello_subscribe_publish_and_refusals(hub: str) -> None:
 
             with pytest.raises(HubError, match=r"AgentState: position"):
                 await owner.invoke("PublishState", dict(state(3), position=[1.0, 2.0]))
+            with pytest.raises(HubError, match=r"AgentState: position\.1"):  # NaN goes out as null
+                await owner.invoke("PublishState", dict(state(3), position=[1.0, float("nan"), 2.0]))
             with pytest.raises(HubError, match=r"NoFlyZone: area\.radius"):
                 await owner.publish_no_fly_zone({"id": "z-bad", "active": True,
                                                  "area": {"kind": "circle", "center": {"lat": 1.0, "lon": 2.0}, "radius": -1}})

@@ -18,7 +18,8 @@ from typing import Any, Literal
 
 import orjson
 from pysignalr.client import SignalRClient
-from pysignalr.messages import CompletionMessage
+from pysignalr.messages import CompletionMessage, Message
+from pysignalr.protocol.json import JSONProtocol
 
 from .messages import (
     PROTOCOL_VERSION,
@@ -42,6 +43,14 @@ Status = Literal["connecting", "connected", "reconnecting", "disconnected"]
 Handler = Callable[[Any], Awaitable[None] | None]
 
 log = logging.getLogger("cam.client")
+
+
+class _JsonProtocol(JSONProtocol):
+    """pysignalr's JSON hub protocol, encoding with orjson: several times faster, and a NaN or
+    infinity becomes null (which the hub refuses, naming the field) instead of invalid JSON."""
+
+    def encode(self, message: Message | Any) -> str:
+        return orjson.dumps(message.dump()).decode() + self.record_separator
 
 
 class HubError(Exception):
@@ -331,7 +340,8 @@ class CamClient:
 
     async def _connect_once(self) -> bool:
         """One connection from negotiate to loss; returns True if it got as far as Hello."""
-        sr = SignalRClient(self.url, retry_count=1, connection_timeout=int(max(1, self.connect_timeout)))
+        sr = SignalRClient(self.url, protocol=_JsonProtocol(), retry_count=1,
+                           connection_timeout=int(max(1, self.connect_timeout)))
         opened, closed = asyncio.Event(), asyncio.Event()
 
         async def on_open() -> None:
