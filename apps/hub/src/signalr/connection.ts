@@ -120,7 +120,12 @@ export class ServerConnection implements TransportSink {
     this.transport = transport;
     if (old && old !== transport) old.terminate();
     const replay = this.replay!;
+    const binary = this.protocol!.transferFormat === 'Binary';
     if (!replay.canReplay()) {
+      // The client drops everything until a Sequence arrives; announce one it accepts (it has at
+      // least everything it acknowledged) so that it reads the Close that follows.
+      this.state = 'connected';
+      transport.write(this.protocol!.write({ type: 9, sequenceId: replay.acknowledged + 1 }), binary);
       this.close(
         `Stateful reconnect failed: unacknowledged messages exceeded the replay buffer of ${this.host.options.statefulReconnectBufferSize} bytes (statefulReconnectBufferSize).`,
         true,
@@ -129,7 +134,6 @@ export class ServerConnection implements TransportSink {
     }
     this.state = 'connected';
     this.lastReceived = Date.now();
-    const binary = this.protocol!.transferFormat === 'Binary';
     transport.write(this.protocol!.write({ type: 9, sequenceId: replay.firstSequenceId() }), binary);
     for (const e of replay.pending()) transport.write(e.bytes, binary);
     this.lastSent = Date.now();

@@ -166,6 +166,11 @@ export class ReplayBuffer {
     if (n > 0) this.entries.splice(0, n);
   }
 
+  /** Highest id the client acknowledged. */
+  get acknowledged(): number {
+    return this.acked;
+  }
+
   /** False when messages the client has not acknowledged were evicted. */
   canReplay(): boolean {
     return this.evicted <= this.acked;

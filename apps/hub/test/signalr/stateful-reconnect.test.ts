@@ -4,7 +4,7 @@ import * as signalR from '@microsoft/signalr';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { RunningHub } from '../../src/server';
 import { WebSocketTransport } from '../../src/signalr/transports/websocket';
-import { connect, diagEndpoint, startDiag, stopAll, until, within, type ProtocolName } from './helpers';
+import { closed, connect, diagEndpoint, startDiag, stopAll, until, within, type ProtocolName } from './helpers';
 
 function cut(hub: RunningHub, connectionId: string): void {
   const conn = diagEndpoint(hub).connections.get(connectionId);
@@ -89,6 +89,25 @@ describe.each<ProtocolName>(['json', 'messagepack'])('stateful reconnect with %s
       expect(got).toEqual(Array.from({ length: 200 }, (_, i) => i));
     } finally {
       await stopAll(c);
+    }
+  });
+
+  it('fails a reconnect loudly when unacknowledged messages overflowed the replay buffer', async () => {
+    const small = await startDiag({ statefulReconnectBufferSize: 600 });
+    try {
+      const c = await connect(small, { variant: { transport: 'WebSockets', protocol }, stateful: true });
+      const id = c.connectionId!;
+      const done = closed(c, 10_000);
+      const endpoint = diagEndpoint(small);
+      // Well over 600 bytes within the client's 1 s ack delay, then a cut.
+      for (let i = 0; i < 40; i++) endpoint.clients.client(id).send('Load', [i, 'x'.repeat(40)]);
+      await until(() => (endpoint.connections.get(id)?.queued ?? 1) === 0, 2000, 'the messages left');
+      cut(small, id);
+      const error = await done;
+      expect(error?.message).toContain('statefulReconnectBufferSize');
+      await until(() => !endpoint.connectionIds().includes(id), 5000, 'the connection ended');
+    } finally {
+      await small.close();
     }
   });
 
