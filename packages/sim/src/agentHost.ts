@@ -164,7 +164,8 @@ export class AgentHost {
   adopt(snapshot: AgentSnapshot): void {
     const { announcement, state } = snapshot;
     if (!announcement || !state) throw new Error('adopt: snapshot needs announcement and state');
-    const id = state.id;
+    const id = announcement.id;
+    if (state.id !== id) throw new Error(`adopt: state.id '${state.id}' differs from announcement.id '${id}'`);
     if (this.agents.has(id)) throw new Error(`adopt: id '${id}' is already owned here`);
     check('adopt', SpawnSpecSchema, { id, type: announcement.type, position: state.position, velocity: state.velocity, yaw: state.attitude?.[2], mode: state.mode });
     const command = snapshot.command ? checkCommand(id, snapshot.command) : undefined;

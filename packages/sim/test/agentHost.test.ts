@@ -174,6 +174,11 @@ describe('AgentHost: hand-over', () => {
     const state: AgentState = { id: 'x', seq: 4, t: 12, position: [5, 5, 40], velocity: [0, 0, 0], attitude: [0, 0, 0], mode: 'hold' };
     host.adopt({ announcement: announce(state, 'vtol'), state, command: { kind: 'takeoff', altitude: 40 } });
     expect(host.snapshot('x')!.command).toEqual({ kind: 'hold', position: [5, 5, 40] });
+    expect(() => host.adopt({ announcement: announce(state, 'vtol'), state })).toThrow(/adopt: id 'x' is already owned here/);
+    expect(() => host.adopt({ announcement: announce({ ...state, id: 'y' }, 'vtol'), state })).toThrow(/adopt: state\.id 'x' differs from announcement\.id 'y'/);
+    const bad = { ...state, id: 'z', position: [0, Number.NaN, 0] as Vec3 };
+    expect(() => host.adopt({ announcement: announce(bad, 'vtol'), state: bad })).toThrow(/adopt: position\.1/);
+    expect(host.has('z')).toBe(false);
   });
 });
 
