@@ -67,7 +67,14 @@ def summary(name: str, latencies: list[float], count: int, seconds: float, expec
     return result
 
 
-async def publish_and_listen(url: str, agents: int, rate: float, start: float, stop: float) -> tuple[list[float], int]:
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process, from /proc (Linux)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+async def publish_and_listen(url: str, agents: int, rate: float, start: float, stop: float,
+                             bridge_pid: int) -> tuple[list[float], int, float, int]:
     publisher = await CamClient.connect(url, "bench-publisher", "external", "bench publisher")
     listener = await CamClient.connect(url, "bench-listener", "external", "bench listener")
     latencies: list[float] = []
@@ -90,6 +97,7 @@ async def publish_and_listen(url: str, agents: int, rate: float, start: float, s
                                   "ownerKind": "external", "name": agent_id, "state": _state(agent_id, 0, i, time.time())})
     period, tick = 1.0 / rate, 0
     next_at = time.monotonic()
+    cpu_before = cpu_seconds(bridge_pid)
     while time.time() < stop + 0.5:
         tick += 1
         now = time.time()
@@ -97,9 +105,10 @@ async def publish_and_listen(url: str, agents: int, rate: float, start: float, s
         next_at += period
         await asyncio.sleep(max(0.0, next_at - time.monotonic()))
     await asyncio.sleep(1.0)  # let the last ticks arrive
+    bridge_cpu = cpu_seconds(bridge_pid) - cpu_before
     await publisher.close()
     await listener.close()
-    return latencies, count
+    return latencies, count, bridge_cpu, tick * agents
 
 
 def _state(agent_id: str, seq: int, index: int, now: float) -> dict:
@@ -129,7 +138,8 @@ def main() -> None:
         reader = Proc([sys.executable, "-c", READER, str(domain), str(start), str(stop), "1" if args.reliable else "0"],
                       dds_env(), REPO, "dds-reader")
         reader.wait_line(r'"ready"', 30)
-        direct, direct_count = asyncio.run(publish_and_listen(url, args.agents, args.rate, start, stop))
+        direct, direct_count, bridge_cpu, published = asyncio.run(
+            publish_and_listen(url, args.agents, args.rate, start, stop, bridge.popen.pid))
         line = reader.wait_line(r'"count"', 60)
         dds = json.loads(line.string)
         expected = int(args.agents * args.rate * args.seconds)
@@ -140,6 +150,8 @@ def main() -> None:
         base_result = summary("direct SignalR (base)", direct, direct_count, args.seconds, expected)
         dds_result = summary("hub -> bridge -> DDS", dds["latencies"], dds["count"], args.seconds, expected)
         ratio = dds_result["median_ms"] / base_result["median_ms"]
+        print(f"{'bridge CPU':>22}: {bridge_cpu:.2f} s for {published} states published = "
+              f"{1e6 * bridge_cpu / max(1, published):.1f} us per state")
         print(f"{'ratio':>22}: median latency bridge/direct = {ratio:.2f}x; "
               f"added by the bridge (median) {dds_result['median_ms'] - base_result['median_ms']:.2f} ms")
     finally:
