@@ -154,6 +154,12 @@ def main() -> None:
               f"{1e6 * bridge_cpu / max(1, published):.1f} us per state")
         print(f"{'ratio':>22}: median latency bridge/direct = {ratio:.2f}x; "
               f"added by the bridge (median) {dds_result['median_ms'] - base_result['median_ms']:.2f} ms")
+        results = REPO / "bench" / "results"
+        results.mkdir(parents=True, exist_ok=True)
+        (results / "dds-bridge.json").write_text(json.dumps({
+            "agents": args.agents, "rateHz": args.rate, "seconds": args.seconds, "reliable": args.reliable,
+            "loadAverage": load[0], "direct": base_result, "bridge": dds_result, "medianRatio": ratio,
+            "bridgeCpuUsPerState": 1e6 * bridge_cpu / max(1, published)}, indent=2) + "\n")
     finally:
         for proc in (reader, bridge, hub):
             if proc is not None:
