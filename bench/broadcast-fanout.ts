@@ -59,6 +59,9 @@ interface Figures {
   /** CPU time over the measured phase and its drain, in % of one core: the server child, and this process (clients). */
   serverCpuPct: number;
   clientCpuPct: number;
+  /** CPU microseconds per delivery: less sensitive to a busy machine than rates and latencies. */
+  serverCpuUsPerDelivery: number;
+  clientCpuUsPerDelivery: number;
 }
 
 /** Counts deliveries of the measured phase across all receivers. */
@@ -146,8 +149,8 @@ async function measure(
   const expected = sent * receivers;
   await tally.reach(expected, DRAIN_MS);
   const wall = performance.now() - cpu0.wall;
-  const serverCpuPct = ((childCpuMs(serverPid) - cpu0.server) / wall) * 100;
-  const clientCpuPct = ((ownCpuMs() - cpu0.client) / wall) * 100;
+  const serverCpu = childCpuMs(serverPid) - cpu0.server;
+  const clientCpu = ownCpuMs() - cpu0.client;
   const delivered = tally.latencies.length;
   const span = Math.max(tally.lastArrival - start, SECONDS * 1000);
   return {
@@ -159,8 +162,10 @@ async function measure(
     p99Ms: quantile(tally.latencies, 0.99),
     maxMs: quantile(tally.latencies, 1),
     disconnected: tally.disconnected,
-    serverCpuPct,
-    clientCpuPct,
+    serverCpuPct: (serverCpu / wall) * 100,
+    clientCpuPct: (clientCpu / wall) * 100,
+    serverCpuUsPerDelivery: (serverCpu * 1000) / Math.max(1, tally.latencies.length),
+    clientCpuUsPerDelivery: (clientCpu * 1000) / Math.max(1, tally.latencies.length),
   };
 }
 
@@ -291,6 +296,8 @@ function medianFigures(rounds: Figures[]): Figures {
     disconnected: Math.max(...rounds.map((f) => f.disconnected)),
     serverCpuPct: m((f) => f.serverCpuPct),
     clientCpuPct: m((f) => f.clientCpuPct),
+    serverCpuUsPerDelivery: m((f) => f.serverCpuUsPerDelivery),
+    clientCpuUsPerDelivery: m((f) => f.clientCpuUsPerDelivery),
   };
 }
 
@@ -331,6 +338,7 @@ async function main(): Promise<void> {
       raw: Figures;
       ratio: number;
       p50Ratio: number;
+      serverCpuRatio: number;
       rounds: { signalr: Figures[]; raw: Figures[] };
     }> = [];
     let run = 10;
@@ -344,18 +352,27 @@ async function main(): Promise<void> {
       }
       const sr = medianFigures(rounds.signalr);
       const rw = medianFigures(rounds.raw);
-      rows.push({ n, ratePerSec, signalr: sr, raw: rw, ratio: sr.deliveredPerSec / rw.deliveredPerSec, p50Ratio: sr.p50Ms / rw.p50Ms, rounds });
+      rows.push({
+        n,
+        ratePerSec,
+        signalr: sr,
+        raw: rw,
+        ratio: sr.deliveredPerSec / rw.deliveredPerSec,
+        p50Ratio: sr.p50Ms / rw.p50Ms,
+        serverCpuRatio: sr.serverCpuUsPerDelivery / rw.serverCpuUsPerDelivery,
+        rounds,
+      });
       console.log(`N=${n} done (${fmt((performance.now() - started) / 1000)} s)`);
     }
 
-    const header = ['N', 'send/s', 'impl', 'delivered', 'of', 'deliv/s', 'p50 ms', 'p99 ms', 'max ms', 'lost conns', 'server cpu%', 'client cpu%'];
+    const header = ['N', 'send/s', 'impl', 'delivered', 'of', 'deliv/s', 'p50 ms', 'p99 ms', 'max ms', 'lost conns', 'server cpu%', 'client cpu%', 'server us/deliv', 'client us/deliv'];
     const lines: string[][] = [];
     for (const r of rows) {
       for (const [impl, f] of [['signalr', r.signalr], ['raw ws', r.raw]] as const) {
         lines.push([
           String(r.n), String(r.ratePerSec), impl, String(f.delivered), String(f.expected),
           fmt(f.deliveredPerSec, 0), fmt(f.p50Ms, 2), fmt(f.p99Ms, 2), fmt(f.maxMs, 2), String(f.disconnected),
-          fmt(f.serverCpuPct, 0), fmt(f.clientCpuPct, 0),
+          fmt(f.serverCpuPct, 0), fmt(f.clientCpuPct, 0), fmt(f.serverCpuUsPerDelivery, 2), fmt(f.clientCpuUsPerDelivery, 2),
         ]);
       }
     }
@@ -365,8 +382,10 @@ async function main(): Promise<void> {
     console.log(`\nbroadcast fan-out: ~${size} byte frames, ${SECONDS} s per round, offered ${DELIVERIES} deliveries/s, median of ${REPS} rounds`);
     console.log(show(header));
     for (const l of lines) console.log(show(l));
-    console.log('\nratio SignalR / raw ws (delivered per second; p50 latency):');
-    for (const r of rows) console.log(`  N=${String(r.n).padStart(3)}: rate ${fmt(r.ratio, 3)}  p50 latency x${fmt(r.p50Ratio, 2)}`);
+    console.log('\nSignalR / raw ws: delivered rate ratio, p50 latency factor, server CPU per delivery factor');
+    for (const r of rows) {
+      console.log(`  N=${String(r.n).padStart(3)}: rate ${fmt(r.ratio, 3)}  p50 latency x${fmt(r.p50Ratio, 2)}  server CPU/delivery x${fmt(r.serverCpuRatio, 2)}`);
+    }
 
     const out = path.join(ROOT, 'bench', 'results');
     mkdirSync(out, { recursive: true });
