@@ -206,7 +206,7 @@ export class App {
     const now = performance.now();
     const inSnapshot = new Set(snap.agents.map((a) => a.announcement.id));
     // Remote agents the hub no longer has are gone; own agents stay and are announced again below.
-    for (const r of this.store.clearRemote((r) => r.owned || inSnapshot.has(r.id))) this.events.add('agent', `${r.name} no longer in the world`);
+    for (const r of this.store.clearRemote((r) => r.owned || r.local === true || inSnapshot.has(r.id))) this.events.add('agent', `${r.name} no longer in the world`);
     for (const entry of snap.agents) {
       const a = entry.announcement;
       const existing = this.store.get(a.id);

@@ -37,6 +37,14 @@ export interface CamHook {
   screenPosition(agentId: string): [number, number] | undefined;
   /** Moves the camera (ENU metres). */
   view(position: [number, number, number], target: [number, number, number]): void;
+  /** Benchmarks: records every frame for `durationMs`, then reports frame rate and scene-update times. */
+  profile(durationMs: number): Promise<{ frames: number; fps: number; updateMedianMs: number; updateP95Ms: number; drawCalls: number; agentsDrawn: number }>;
+  /**
+   * Benchmarks: runs the scene update alone (no drawing) in `batches` batches of 10 calls, one
+   * simulated frame apart; returns ms per call, one value per batch (batching beats the browser's
+   * coarse performance.now()).
+   */
+  timeUpdates(batches: number): number[];
   /** Benchmarks: adds `count` synthetic remote agents that circle the ballpark, fed at 10 Hz without a hub. */
   injectRemote(count: number): void;
 }
@@ -58,7 +66,7 @@ function injectRemote(app: App, count: number): void {
     ids.push(id);
     const type: VehicleType = i % 3 === 0 ? 'vtol' : 'quadrotor';
     const state = { id, seq: 0, t: 0, position: [0, 0, 100] as [number, number, number], velocity: [0, 0, 0] as [number, number, number], attitude: [0, 0, 0] as [number, number, number], mode: 'waypoint' as FlightMode };
-    app.store.announce({ id, type, ownerId: 'synthetic', ownerKind: 'external', name: `Synthetic ${base + i}`, state }, 1, t0);
+    app.store.announce({ id, type, ownerId: 'synthetic', ownerKind: 'external', name: `Synthetic ${base + i}`, state }, 1, t0).local = true;
   }
   let seq = 0;
   const feed = () => {
@@ -134,6 +142,43 @@ export function installHook(app: App, renderer: Renderer): void {
       controls.update();
     },
     injectRemote: (count) => injectRemote(app, count),
+    timeUpdates: (batches) => {
+      const out: number[] = [];
+      let now = performance.now();
+      for (let b = 0; b < batches; b++) {
+        const t0 = performance.now();
+        for (let i = 0; i < 10; i++) renderer.updateScene((now += 1000 / 60));
+        out.push((performance.now() - t0) / 10);
+      }
+      return out;
+    },
+    profile: (durationMs) =>
+      new Promise((resolve) => {
+        const times: number[] = [];
+        let first = 0;
+        let last = 0;
+        const listener = (ms: number, now: number) => {
+          if (times.length === 0) first = now;
+          last = now;
+          times.push(ms);
+        };
+        renderer.frameListeners.add(listener);
+        setTimeout(() => {
+          renderer.frameListeners.delete(listener);
+          const sorted = [...times].sort((a, b) => a - b);
+          const q = (f: number) => (sorted.length ? sorted[Math.min(sorted.length - 1, Math.floor(f * sorted.length))] : 0);
+          const m = sorted.length >> 1;
+          const median = sorted.length === 0 ? 0 : sorted.length % 2 ? sorted[m] : (sorted[m - 1] + sorted[m]) / 2;
+          resolve({
+            frames: times.length,
+            fps: times.length > 1 ? ((times.length - 1) * 1000) / (last - first) : 0,
+            updateMedianMs: median,
+            updateP95Ms: q(0.95),
+            drawCalls: renderer.stats.drawCalls,
+            agentsDrawn: renderer.stats.agentsDrawn,
+          });
+        }, durationMs);
+      }),
   };
   window.__cam = hook;
 }

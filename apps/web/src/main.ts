@@ -16,7 +16,7 @@ async function boot(): Promise<void> {
   const app = new App(identity, hubUrl);
   const canvas = document.getElementById('view') as HTMLCanvasElement;
   const ratio = Number(params.get('pixelRatio'));
-  const renderer = new Renderer(canvas, document.getElementById('labels')!, app, { pixelRatio: ratio > 0 && ratio <= 4 ? ratio : undefined });
+  const renderer = new Renderer(canvas, document.getElementById('labels')!, app, { pixelRatio: ratio > 0 && ratio <= 4 ? ratio : undefined, naiveFleet: params.get('fleet') === 'naive' });
   const input = new Input(canvas, renderer);
   const panels = new Panels(app, renderer, input);
   input.handlers = {

@@ -1,6 +1,7 @@
 import * as THREE from 'three';
 import type { App } from './app';
-import { Fleet } from './scene/fleet';
+import { Fleet, type FleetLike } from './scene/fleet';
+import { NaiveFleet } from './scene/naiveFleet';
 import { Labels, type LabelSpec } from './scene/labels';
 import { Overlays } from './scene/overlays';
 import { Trails } from './scene/trails';
@@ -29,7 +30,7 @@ function median(values: number[]): number {
 
 export class Renderer {
   readonly stage: Stage;
-  readonly fleet = new Fleet();
+  readonly fleet: FleetLike;
   readonly trails = new Trails();
   readonly overlays: Overlays;
   private readonly labels: Labels;
@@ -48,9 +49,10 @@ export class Renderer {
     canvas: HTMLCanvasElement,
     labelRoot: HTMLElement,
     private readonly app: App,
-    options: StageOptions = {},
+    options: StageOptions & { naiveFleet?: boolean } = {},
   ) {
     this.stage = createStage(canvas, options);
+    this.fleet = options.naiveFleet ? new NaiveFleet() : new Fleet();
     this.overlays = new Overlays(app.toEnu);
     this.labels = new Labels(labelRoot);
     this.stage.scene.add(this.fleet.group, this.trails.lines, this.overlays.group);
@@ -58,6 +60,8 @@ export class Renderer {
     this.scaleText = document.querySelector('#scalebar span');
   }
 
+  /** Called after every frame with its scene-update time (ms): profiling. */
+  readonly frameListeners = new Set<(updateMs: number, now: number) => void>();
   /** Frames per second at most (0: as fast as the display refreshes). */
   maxFps = 0;
 
@@ -141,6 +145,7 @@ export class Renderer {
     this.stats.drawCalls = renderer.info.render.calls;
     if (this.stats.frames % 30 === 0) this.stats.updateMedianMs = median(this.updateTimes);
     this.updateScaleBar(controls.target);
+    for (const l of this.frameListeners) l(ms, now);
   }
 
   private updateScaleBar(target: THREE.Vector3): void {

@@ -22,6 +22,8 @@ export interface AgentRecord {
   announcement: AgentAnnouncement;
   command?: Command;
   track: Track;
+  /** Made up inside this tab (benchmarks), never from the hub: a world snapshot leaves it alone. */
+  local?: boolean;
   /** Bumped when anything drawn from the record other than its pose changes (owner, selection). */
   version: number;
 }

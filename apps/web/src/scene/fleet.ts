@@ -154,7 +154,17 @@ function writeMatrix(te: Float32Array, o: number, x: number, y: number, z: numbe
   te[o + 15] = 1;
 }
 
-export class Fleet {
+/** What the renderer needs of a fleet drawer (the instanced one, or the benchmark's naive one). */
+export interface FleetLike {
+  readonly group: THREE.Group;
+  minPixels: number;
+  sync(records: Iterable<AgentRecord>, membership: number): void;
+  update(nowMs: number, camera: THREE.PerspectiveCamera, viewportHeight: number, selected: ReadonlySet<string>, hovered?: string): void;
+  forEachDrawn(fn: (r: AgentRecord, x: number, y: number, z: number) => void): void;
+  drawnCount(): number;
+}
+
+export class Fleet implements FleetLike {
   readonly group = new THREE.Group();
   private readonly layers: Record<VehicleType, TypeLayer>;
   private readonly pose = newPose();

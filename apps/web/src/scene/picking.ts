@@ -1,12 +1,12 @@
 import * as THREE from 'three';
-import type { Fleet } from './fleet';
+import type { FleetLike } from './fleet';
 
 // Picking in screen space: the nearest drawn agent within a few pixels of the pointer. Cheaper
 // than ray casts against thousands of instances and works however small a vehicle is drawn.
 
 const v = new THREE.Vector3();
 
-export function pickAgent(fleet: Fleet, camera: THREE.Camera, px: number, py: number, width: number, height: number, radiusPx = 14): string | undefined {
+export function pickAgent(fleet: FleetLike, camera: THREE.Camera, px: number, py: number, width: number, height: number, radiusPx = 14): string | undefined {
   let best: string | undefined;
   let bestD = radiusPx * radiusPx;
   fleet.forEachDrawn((r, x, y, z) => {

@@ -21,20 +21,20 @@ function part(geometry: THREE.BufferGeometry, color: THREE.Color): THREE.BufferG
 
 /** A flat rotor disc lying in the body's xy plane. */
 function rotor(radius: number, x: number, y: number, z: number): THREE.BufferGeometry {
-  return new THREE.CylinderGeometry(radius, radius, radius * 0.06, 20).rotateX(Math.PI / 2).translate(x, y, z);
+  return new THREE.CylinderGeometry(radius, radius, radius * 0.06, 10, 1, false).rotateX(Math.PI / 2).translate(x, y, z);
 }
 
 /** VTOL air taxi: a 7 m fuselage, an 11 m wing with four tilt rotors, a V-tail with two more. */
 export function vtolGeometry(): THREE.BufferGeometry {
   const parts = [
-    part(new THREE.CapsuleGeometry(0.85, 5.2, 6, 14).rotateZ(Math.PI / 2).scale(1, 1, 0.9), LIGHT),
-    part(new THREE.SphereGeometry(0.75, 12, 8).scale(1.3, 0.9, 0.6).translate(2.3, 0, 0.45), GLASS),
+    part(new THREE.CapsuleGeometry(0.85, 5.2, 2, 8).rotateZ(Math.PI / 2).scale(1, 1, 0.9), LIGHT),
+    part(new THREE.SphereGeometry(0.75, 8, 4).scale(1.3, 0.9, 0.6).translate(2.3, 0, 0.45), GLASS),
     part(new THREE.BoxGeometry(1.5, 11.5, 0.18).translate(0.4, 0, 0.55), LIGHT),
     part(new THREE.BoxGeometry(0.9, 3.6, 0.12).rotateX(0.55).translate(-3.3, 1.3, 0.9), LIGHT),
     part(new THREE.BoxGeometry(0.9, 3.6, 0.12).rotateX(-0.55).translate(-3.3, -1.3, 0.9), LIGHT),
   ];
   for (const y of [-5.2, -2.7, 2.7, 5.2]) {
-    parts.push(part(new THREE.CylinderGeometry(0.22, 0.22, 1.4, 8).rotateZ(Math.PI / 2).translate(1.1, y, 0.55), DARK));
+    parts.push(part(new THREE.CylinderGeometry(0.22, 0.22, 1.4, 5, 1, true).rotateZ(Math.PI / 2).translate(1.1, y, 0.55), DARK));
     parts.push(part(rotor(1.25, 1.8, y, 0.75), DARK));
   }
   for (const y of [-2.4, 2.4]) parts.push(part(rotor(1.0, -3.6, y, 1.55), DARK));
@@ -48,7 +48,7 @@ export function quadrotorGeometry(): THREE.BufferGeometry {
     const x = Math.cos(a) * 0.35;
     const y = Math.sin(a) * 0.35;
     parts.push(part(new THREE.BoxGeometry(0.7, 0.04, 0.03).rotateZ(a).translate(x / 2, y / 2, 0), LIGHT));
-    parts.push(part(new THREE.CylinderGeometry(0.02, 0.02, 0.08, 6).rotateX(Math.PI / 2).translate(x, y, 0.05), DARK));
+    parts.push(part(new THREE.CylinderGeometry(0.02, 0.02, 0.08, 4, 1, true).rotateX(Math.PI / 2).translate(x, y, 0.05), DARK));
     parts.push(part(rotor(0.2, x, y, 0.09), DARK));
   }
   return mergeGeometries(parts);

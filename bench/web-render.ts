@@ -1,0 +1,116 @@
+// Main-thread cost of drawing many agents in the web app, in headless Chromium (software WebGL).
+// For 1,000 and 5,000 moving agents (synthetic remote agents fed at 10 Hz inside the tab, so no
+// network noise), measures the scene update per frame (interpolation, instance matrices, colours,
+// trails: timed with performance.now() around the update, not the GPU) and the frame rate, and
+// compares with a naive baseline in the same run: one Mesh per agent, for 1,000.
+// Run: node --import tsx bench/web-render.ts [--rounds 3] [--seconds 6] [--skip-build]
+import { spawnSync } from 'node:child_process';
+import { fileURLToPath } from 'node:url';
+import { chromium, type Browser } from 'playwright-core';
+import { CHROMIUM_ARGS } from '../e2e/playwright.config';
+import { spawnReady } from './lib/child';
+import { median } from './lib/stats';
+
+const ROOT = fileURLToPath(new URL('..', import.meta.url));
+const arg = (name: string, fallback: number): number => {
+  const i = process.argv.indexOf(`--${name}`);
+  return i > 0 ? Number(process.argv[i + 1]) : fallback;
+};
+const ROUNDS = arg('rounds', 3);
+const SECONDS = arg('seconds', 6);
+
+interface Case {
+  label: string;
+  fleet: 'instanced' | 'naive';
+  agents: number;
+}
+const CASES: Case[] = [
+  { label: 'instanced 1000', fleet: 'instanced', agents: 1000 },
+  { label: 'naive 1000 (Mesh per agent)', fleet: 'naive', agents: 1000 },
+  { label: 'instanced 5000', fleet: 'instanced', agents: 5000 },
+];
+
+interface Sample {
+  /** Scene update called back to back (no drawing in between): robust even when frames are slow. */
+  isolatedMedianMs: number;
+  updateMedianMs: number;
+  updateP95Ms: number;
+  fps: number;
+  drawCalls: number;
+  agentsDrawn: number;
+  frames: number;
+}
+
+async function measure(browser: Browser, url: string, c: Case): Promise<Sample> {
+  const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+  const page = await context.newPage();
+  await page.goto(`${url}/?pixelRatio=0.5${c.fleet === 'naive' ? '&fleet=naive' : ''}`);
+  // Connected first: the hub's world snapshot would otherwise arrive after the synthetic agents.
+  await page.waitForFunction(() => window.__cam?.connected() === true, undefined, { polling: 50, timeout: 60_000 });
+  await page.evaluate((n) => {
+    window.__cam.injectRemote(n);
+    window.__cam.view([-1400, -1600, 1300], [0, 0, 100]);
+  }, c.agents);
+  await page.evaluate(() => window.__cam.profile(2_000)); // warm-up: shaders, buffers, JIT
+  const s = await page.evaluate((ms) => window.__cam.profile(ms), SECONDS * 1000);
+  const isolated = await page.evaluate(() => window.__cam.timeUpdates(30));
+  if (process.env.BENCH_DEBUG) console.log(c.label, s);
+  await context.close();
+  if (s.agentsDrawn !== c.agents) throw new Error(`${c.label}: ${s.agentsDrawn} agents drawn, expected ${c.agents}`);
+  return { ...s, isolatedMedianMs: median(isolated) };
+}
+
+async function main(): Promise<void> {
+  if (!process.argv.includes('--skip-build')) {
+    const build = spawnSync('npm', ['run', 'build', '-w', '@cam/web'], { cwd: ROOT, stdio: 'ignore' });
+    if (build.status !== 0) throw new Error('building the web app failed');
+  }
+  const hub = await spawnReady(process.execPath, ['--import', 'tsx', 'apps/hub/src/main.ts'], {
+    cwd: ROOT,
+    env: { ...process.env, PORT: '0', HOST: '127.0.0.1' },
+    ready: /CAM hub listening on (\S+)/,
+    timeoutMs: 30_000,
+    name: 'hub',
+  });
+  const browser = await chromium.launch({ executablePath: process.env.CHROMIUM_PATH ?? '/usr/bin/chromium', args: CHROMIUM_ARGS });
+  const results = new Map<string, Sample[]>(CASES.map((c) => [c.label, []]));
+  try {
+    // Interleaved rounds, so that drifting machine load hits every case alike.
+    for (let r = 0; r < ROUNDS; r++) {
+      for (const c of CASES) results.get(c.label)!.push(await measure(browser, hub.value, c));
+    }
+  } finally {
+    await browser.close();
+    await hub.stop();
+  }
+
+  const summary = CASES.map((c) => {
+    const s = results.get(c.label)!;
+    return {
+      case: c.label,
+      agents: c.agents,
+      isolatedMedianMs: median(s.map((x) => x.isolatedMedianMs)),
+      updateMedianMs: median(s.map((x) => x.updateMedianMs)),
+      updateP95Ms: median(s.map((x) => x.updateP95Ms)),
+      fps: median(s.map((x) => x.fps)),
+      drawCalls: median(s.map((x) => x.drawCalls)),
+      frames: s.reduce((a, x) => a + x.frames, 0),
+    };
+  });
+  console.log(`web-render: headless Chromium, software WebGL, 1280x800 at pixel ratio 0.5; ${ROUNDS} rounds of ${SECONDS} s; medians over rounds`);
+  console.log('update ms: the scene update per frame; "isolated" = 300 updates back to back (30 batches of 10), "in loop" = during real frames');
+  console.log('case                          agents  isolated ms  in-loop ms  in-loop p95  fps    draw calls  frames');
+  for (const s of summary) {
+    console.log(
+      `${s.case.padEnd(30)}${String(s.agents).padStart(6)}  ${s.isolatedMedianMs.toFixed(3).padStart(11)}  ${s.updateMedianMs.toFixed(3).padStart(10)}  ${s.updateP95Ms.toFixed(3).padStart(11)}  ${s.fps.toFixed(1).padStart(5)}  ${String(s.drawCalls).padStart(10)}  ${String(s.frames).padStart(6)}`,
+    );
+  }
+  const [inst1k, naive1k, inst5k] = summary;
+  console.log(`ratio naive/instanced at 1000: update ${(naive1k.isolatedMedianMs / inst1k.isolatedMedianMs).toFixed(2)}x slower (isolated), ${(naive1k.updateMedianMs / inst1k.updateMedianMs).toFixed(2)}x (in loop); fps ${(inst1k.fps / naive1k.fps).toFixed(2)}x in favour of instanced; draw calls ${naive1k.drawCalls} vs ${inst1k.drawCalls}`);
+  console.log(`ratio instanced 5000/1000: update ${(inst5k.isolatedMedianMs / inst1k.isolatedMedianMs).toFixed(2)}x (isolated) for 5x the agents`);
+}
+
+main().catch((err: unknown) => {
+  console.error(err);
+  process.exit(1);
+});
