@@ -205,6 +205,11 @@ export class ServerConnection implements TransportSink {
     if (this.held) {
       // Control messages are handled at once; invocations wait for onConnected.
       if (m.type === 1 || m.type === 2 || m.type === 3 || m.type === 4 || m.type === 5) {
+        if (this.held.length >= this.host.options.maxQueuedMessages) {
+          throw new ProtocolError(
+            `More than ${this.host.options.maxQueuedMessages} messages arrived before the hub finished onConnected (maxQueuedMessages).`,
+          );
+        }
         this.held.push(m);
         return;
       }

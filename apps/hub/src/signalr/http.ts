@@ -78,8 +78,10 @@ function readBody(req: IncomingMessage, limit: number): Promise<Buffer> {
     req.on('data', (c: Buffer) => {
       size += c.length;
       if (size > limit) {
-        reject(new HttpFailure(413, `Request body exceeds ${limit} bytes.`));
-        req.destroy();
+        // Answer 413 and drop the socket once the answer is out (the rest of the body is not read).
+        reject(new HttpFailure(413, `Request body exceeds ${limit} bytes.`, { Connection: 'close' }));
+        req.removeAllListeners('data');
+        req.pause();
         return;
       }
       chunks.push(c);
@@ -137,6 +139,7 @@ export class HttpEndpoint {
       if (e instanceof HttpFailure) {
         for (const [k, v] of Object.entries(e.headers)) res.setHeader(k, v);
         text(res, e.status, e.message);
+        if (e.status === 413) res.once('finish', () => req.destroy());
       }
       else {
         this.endpoint.log('error', `HTTP ${req.method} ${req.url}: ${(e as Error).stack ?? String(e)}`);
