@@ -1,0 +1,50 @@
+import { describe, expect, it } from 'vitest';
+import type { AgentAnnouncement, AgentState } from '@cam/protocol';
+import { AgentStore, type StoreEvent } from '../src/store';
+
+const state = (id: string, seq: number, x = 0): AgentState => ({ id, seq, t: seq * 0.1, position: [x, 0, 50], velocity: [0, 0, 0], attitude: [0, 0, 0], mode: 'hold' });
+const ann = (id: string, ownerId: string, ownerKind: AgentAnnouncement['ownerKind'] = 'tab'): AgentAnnouncement => ({ id, type: 'vtol', ownerId, ownerKind, name: id, state: state(id, 0) });
+
+describe('AgentStore', () => {
+  it('tells own agents from everyone else’s', () => {
+    const store = new AgentStore('tab-me');
+    expect(store.announce(ann('a', 'tab-me'), 1, 0).owned).toBe(true);
+    expect(store.announce(ann('b', 'tab-other'), 1, 0).owned).toBe(false);
+  });
+
+  it('applies newer states, ignores unknown ids and stale duplicates', () => {
+    const store = new AgentStore('tab-me');
+    store.announce(ann('b', 'tab-other'), 1, 0);
+    expect(store.applyState(state('nobody', 1), 0)).toBeUndefined();
+    store.applyState(state('b', 5, 50), 100);
+    store.applyState(state('b', 4, 40), 110);
+    expect(store.get('b')!.state.position[0]).toBe(50);
+  });
+
+  it('changes owners by epoch and ignores an older change arriving late', () => {
+    const store = new AgentStore('tab-me');
+    const events: StoreEvent[] = [];
+    store.on((e) => events.push(e));
+    store.announce(ann('a', 'tab-other'), 1, 0);
+    store.setOwner('a', 'worker-1', 'worker', 3, 'owner-left');
+    store.setOwner('a', 'tab-other', 'tab', 2, 'late');
+    const r = store.get('a')!;
+    expect([r.ownerId, r.ownerKind, r.epoch, r.owned]).toEqual(['worker-1', 'worker', 3, false]);
+    store.setOwner('a', 'tab-me', 'tab', 4, 'reclaimed');
+    expect(store.get('a')!.owned).toBe(true);
+    expect(events.filter((e) => e.kind === 'owner')).toHaveLength(2);
+  });
+
+  it('drops remote agents before a snapshot, keeping own and local ones', () => {
+    const store = new AgentStore('tab-me');
+    store.announce(ann('mine', 'tab-me'), 1, 0);
+    store.announce(ann('theirs', 'tab-other'), 1, 0);
+    store.announce(ann('synthetic', 'bench', 'external'), 1, 0).local = true;
+    const before = store.membership;
+    const dropped = store.clearRemote((r) => r.owned || r.local === true);
+    expect(dropped.map((r) => r.id)).toEqual(['theirs']);
+    expect(store.get('mine')).toBeDefined();
+    expect(store.get('synthetic')).toBeDefined();
+    expect(store.membership).toBeGreaterThan(before);
+  });
+});
