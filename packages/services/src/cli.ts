@@ -64,6 +64,7 @@ async function run(argv: string[]): Promise<number> {
   const bar = args.options.has('quiet') ? null : progressBar(process.stderr, scenario.name);
   const onProgress = bar ? (t: number, d: number) => bar.update(t, d) : undefined;
   const hub = args.options.get('hub');
+  if (hub === true) throw new Error('--hub needs the hub URL, e.g. --hub http://localhost:8080');
   let result: { report: unknown; wallSeconds: number; speedup?: number };
   if (typeof hub === 'string') {
     result = await runLive(scenario, { url: hubUrl(hub), services: !args.options.has('external-services'), keep: args.options.has('keep'), onProgress });

@@ -50,6 +50,8 @@ export function buildReport(input: ReportInput) {
         delay: arrivedAt === null ? null : r(arrivedAt - nominalTime, 2),
         arrivalRadius,
         revisions: plan.revision,
+        /** The route of the last plan, metres ENU (rounded to 0.1 m). */
+        lastRoute: plan.route.map((p) => p.map((x) => r(x, 1))),
         replans: input.replans
           .filter((p) => p.convoyId === plan.id)
           .map((p) => ({ t: r(p.t, 2), revision: p.revision, status: p.status, avoiding: p.avoiding, remainingLength: r(p.routeLength, 1) })),
