@@ -49,6 +49,7 @@ interface Row {
   naiveMs: number;
   ratio: number;
   perAgentUs: number;
+  perAgentCpuUs: number;
 }
 
 /** Mean number of other agents within sigma. */
@@ -77,14 +78,14 @@ for (const { n, hashIters, naiveIters } of plan) {
   const hash = timeSteps(() => hashed.step(DT, false), hashIters, Math.min(50, hashIters));
   const naive = swarm(n);
   const naiveMs = timeSteps(() => naive.step(DT, true), naiveIters, 1).wall;
-  rows.push({ n, neighbours, hashMs: hash.wall, hashCpuMs: hash.cpu, naiveMs, ratio: naiveMs / hash.wall, perAgentUs: (hash.wall * 1000) / n });
+  rows.push({ n, neighbours, hashMs: hash.wall, hashCpuMs: hash.cpu, naiveMs, ratio: naiveMs / hash.wall, perAgentUs: (hash.wall * 1000) / n, perAgentCpuUs: (hash.cpu * 1000) / n });
 }
 
 console.log(`convoy step (N-convoy model + point-mass integration), medians; load average ${loadavg()[0].toFixed(1)} on ${cpus().length} CPUs`);
-console.log('       N  k(<sigma)  hash ms/step  (cpu ms)  naive ms/step  naive/hash  hash us/agent  us/agent vs N=100');
+console.log('       N  k(<sigma)  hash ms/step  (cpu ms)  naive ms/step  naive/hash  hash us/agent  (cpu us)  cpu us/agent vs N=100');
 for (const r of rows) {
   console.log(
-    `${String(r.n).padStart(8)}  ${r.neighbours.toFixed(1).padStart(9)}  ${r.hashMs.toFixed(4).padStart(12)}  ${r.hashCpuMs.toFixed(3).padStart(8)}  ${r.naiveMs.toFixed(4).padStart(13)}  ${r.ratio.toFixed(1).padStart(10)}  ${r.perAgentUs.toFixed(3).padStart(13)}  ${(r.perAgentUs / rows[0].perAgentUs).toFixed(2).padStart(17)}`,
+    `${String(r.n).padStart(8)}  ${r.neighbours.toFixed(1).padStart(9)}  ${r.hashMs.toFixed(4).padStart(12)}  ${r.hashCpuMs.toFixed(3).padStart(8)}  ${r.naiveMs.toFixed(4).padStart(13)}  ${r.ratio.toFixed(1).padStart(10)}  ${r.perAgentUs.toFixed(3).padStart(13)}  ${r.perAgentCpuUs.toFixed(3).padStart(8)}  ${(r.perAgentCpuUs / rows[0].perAgentCpuUs).toFixed(2).padStart(21)}`,
   );
 }
 
