@@ -85,12 +85,12 @@ export function createStage(canvas: HTMLCanvasElement, options: StageOptions = {
   scene.add(buildTerrain(), buildBallpark(), buildCity());
 
   // 100 m grid, 4 km across, lying on the ground (GridHelper is built in the xz plane).
-  const grid = new THREE.GridHelper(4_000, 40, 0x50606f, 0x7a8794);
+  const grid = new THREE.GridHelper(4_000, 40, 0x2f3b47, 0x46525e);
   grid.rotation.x = Math.PI / 2;
   grid.position.z = 1.2;
   const gm = grid.material as THREE.Material;
   gm.transparent = true;
-  gm.opacity = 0.35;
+  gm.opacity = 0.45;
   gm.depthWrite = false;
   grid.name = 'grid-100m';
   scene.add(grid);
