@@ -68,6 +68,8 @@ describe('scenario schema', () => {
     const all = err.issues.join('\n');
     expect(all).toMatch(/convoys\.0\.leader: leader 'z' is not among the members/);
     expect(all).toMatch(/convoys\.0\.members\.1: unknown agent 'ghost'/);
+    const clash = errorOf(JSON.stringify({ ...base, agents: [...base.agents, { id: 'traffic-2', type: 'quadrotor', position: [0, 0, 50] }], traffic: { count: 5 } }, null, 1), 'c.json');
+    expect(clash.issues.join('\n')).toMatch(/agents\.2\.id: 'traffic-2' is also the id of a traffic agent/);
     const typo = errorOf(JSON.stringify({ ...base, durration: 5 }), 't.json');
     expect(typo.issues[0]).toMatch(/durration/);
   });

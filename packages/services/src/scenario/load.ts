@@ -59,6 +59,10 @@ function crossCheck(s: Scenario): { path: PathKey[]; message: string }[] {
     if (ids.has(a.id)) out.push({ path: ['agents', i, 'id'], message: `duplicate agent id '${a.id}'` });
     ids.add(a.id);
   });
+  if (s.traffic) {
+    const clash = s.agents.findIndex((a) => /^traffic-\d+$/.test(a.id) && Number(a.id.slice(8)) <= s.traffic!.count);
+    if (clash >= 0) out.push({ path: ['agents', clash, 'id'], message: `'${s.agents[clash].id}' is also the id of a traffic agent` });
+  }
   const inConvoy = new Map<string, string>();
   s.convoys.forEach((c, i) => {
     if (!c.members.includes(c.leader)) out.push({ path: ['convoys', i, 'leader'], message: `leader '${c.leader}' is not among the members` });
