@@ -4,7 +4,7 @@ import { AgentHost } from '../src/agentHost';
 import { DEFAULT_CONVOY_PARAMS, cohesionRadius } from '../src/convoy';
 import { distanceToRoute } from '../src/route';
 import { Rng } from '../src/rng';
-import { VTOL } from '../src/vehicles';
+import { VTOL, horizontalAccelLimit } from '../src/vehicles';
 
 // Convoys of VTOL air taxis from seeded, scattered starts, measured every tick.
 
@@ -80,6 +80,9 @@ describe('N-convoy of VTOL air taxis', () => {
       let maxDiameter = 0;
       let maxLeaderOffRoute = 0;
       let maxSpeed = 0;
+      let maxAccel = 0;
+      let maxVerticalAccel = 0;
+      let prev = host.states();
       let straight: Metrics | undefined;
       const ticks = Math.round(600 / host.dt);
       for (let t = 1; t <= ticks; t++) {
@@ -88,7 +91,13 @@ describe('N-convoy of VTOL air taxis', () => {
         const m = measure(states);
         minDistance = Math.min(minDistance, m.minDistance);
         maxDiameter = Math.max(maxDiameter, m.diameter);
-        for (const s of states) maxSpeed = Math.max(maxSpeed, Math.hypot(s.velocity[0], s.velocity[1]));
+        states.forEach((s, k) => {
+          maxSpeed = Math.max(maxSpeed, Math.hypot(s.velocity[0], s.velocity[1]));
+          const p = prev[k].velocity;
+          maxAccel = Math.max(maxAccel, Math.hypot(s.velocity[0] - p[0], s.velocity[1] - p[1]) / host.dt);
+          maxVerticalAccel = Math.max(maxVerticalAccel, Math.abs(s.velocity[2] - p[2]) / host.dt);
+        });
+        prev = states;
         if (host.time >= 30) maxLeaderOffRoute = Math.max(maxLeaderOffRoute, distanceToRoute(plan.route, states[0].position));
         if (t === Math.round(140 / host.dt)) straight = m; // end of the first straight leg
       }
@@ -105,8 +114,10 @@ describe('N-convoy of VTOL air taxis', () => {
       expect(end.diameter).toBeLessThan(2 * cohesion + params.spacing);
       // Separated at every tick.
       expect(minDistance).toBeGreaterThanOrEqual(params.minSeparation);
-      // Vehicle limits hold inside the convoy.
+      // Vehicle limits hold inside the convoy (every tick, every member).
       expect(maxSpeed).toBeLessThanOrEqual(VTOL.maxSpeed);
+      expect(maxAccel).toBeLessThanOrEqual(horizontalAccelLimit(VTOL, VTOL.maxSpeed) + 1e-9);
+      expect(maxVerticalAccel).toBeLessThanOrEqual(VTOL.maxVerticalAccel + 0.6); // climb limit eases in transition
       // The leader follows the route (corner cutting bounded by the lookahead) to its end; the convoy with it.
       expect(maxLeaderOffRoute).toBeLessThan(130);
       const last = ROUTE[ROUTE.length - 1];
@@ -192,5 +203,35 @@ describe('N-convoy of VTOL air taxis', () => {
     host.setConvoy({ ...plan, status: 'disbanded' });
     expect(host.state('a')!.mode).toBe('hold');
     expect(host.snapshot('a')!.command).toEqual({ kind: 'hold', position: moving.position });
+  });
+  it('hands the leader over mid-route: the new owner picks the route up where it was, without a jump', () => {
+    const a = new AgentHost();
+    a.spawn({ id: 'lead', type: 'vtol', position: [0, 0, 150] });
+    const plan: ConvoyPlan = {
+      id: 'c3',
+      leaderId: 'lead',
+      members: ['lead'],
+      nominalRoute: ROUTE,
+      route: ROUTE,
+      revision: 0,
+      params: { ...DEFAULT_CONVOY_PARAMS },
+      speed: SPEED,
+      status: 'enroute',
+    };
+    a.setConvoy(plan);
+    a.command('lead', { kind: 'convoy', convoyId: 'c3' });
+    for (let t = 0; t < Math.round(200 / a.dt); t++) a.step(); // past the first corner
+    const snap = a.snapshot('lead')!;
+    expect(snap.state.position[1]).toBeGreaterThan(500);
+    const b = new AgentHost();
+    b.setConvoy(plan);
+    b.adopt({ announcement: { id: 'lead', type: 'vtol', ownerId: 'w', ownerKind: 'worker', name: 'lead', state: snap.state }, state: snap.state, command: snap.command });
+    for (let t = 0; t < Math.round(100 / a.dt); t++) {
+      a.step();
+      b.step();
+    }
+    // Same route progress, same flight: the adopter computes exactly what the first owner does.
+    expect(b.state('lead')!.position).toEqual(a.state('lead')!.position);
+    expect(distanceToRoute(ROUTE, b.state('lead')!.position)).toBeLessThan(130);
   });
 });
