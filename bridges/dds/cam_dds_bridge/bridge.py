@@ -81,7 +81,8 @@ class Bridge:
     # ---- lifecycle --------------------------------------------------------------------------
 
     async def start(self) -> None:
-        self.dds = DdsSide(self.domain_id, self._on_dds_sample, state_reliable=self.state_reliable)
+        self.dds = DdsSide(self.domain_id, self._on_dds_sample, state_reliable=self.state_reliable,
+                           on_gone=self._on_dds_gone)
         for topic in HUB_TOPICS:
             self.client.on(topic, self._hub_handler(topic))  # type: ignore[arg-type]
         self.client.on("AgentStateBatch", self._on_hub_state_batch)
@@ -246,6 +247,17 @@ class Bridge:
             publish = {"NoFlyZone": self.client.publish_no_fly_zone, "SarOperation": self.client.publish_sar_operation,
                        "ConvoyPlan": self.client.publish_convoy_plan}[topic]
             self._spawn(self._to_hub(topic, publish(message), message))
+
+    def _on_dds_gone(self, topic: str, key_sample: Any, disposed: bool) -> None:
+        """A DDS vehicle's announcement was disposed, or its writer went away: it leaves the hub too."""
+        agent_id = getattr(key_sample, "id", None)
+        if topic != "AgentAnnouncement" or agent_id not in self.dds_owned:
+            return
+        self.dds_owned[agent_id]["removing"] = True
+        reason = "removed" if disposed else "owner-left"
+        log.info("agent %s %s on DDS: removing it from the hub", agent_id, "disposed" if disposed else "lost its writer")
+        removed = {"id": agent_id, "reason": reason, "by": self.owner_id}
+        self._spawn(self._to_hub("AgentRemoved", self.client.remove_agent(removed), removed))  # type: ignore[arg-type]
 
     def _dds_state(self, state: dict[str, Any]) -> None:
         agent_id = state["id"]

@@ -26,14 +26,18 @@ log = logging.getLogger("cam.dds")
 INBOUND = ("AgentAnnouncement", "AgentState", "AgentCommand", "AgentRemoved", "NoFlyZone", "SarOperation", "ConvoyPlan")
 
 SampleHandler = Callable[[str, IdlStruct], None]
+# (topic, key-only sample, disposed): an instance was disposed, or (False) lost all its writers.
+GoneHandler = Callable[[str, IdlStruct, bool], None]
+NOT_ALIVE_DISPOSED, NOT_ALIVE_NO_WRITERS = 32, 64  # DDS instance states
 
 
 class DdsSide:
     def __init__(self, domain_id: int, on_sample: SampleHandler, *, state_reliable: bool = False,
-                 loop: asyncio.AbstractEventLoop | None = None) -> None:
+                 on_gone: GoneHandler | None = None, loop: asyncio.AbstractEventLoop | None = None) -> None:
         self.domain_id = domain_id
         self._loop = loop or asyncio.get_running_loop()
         self._on_sample = on_sample
+        self._on_gone = on_gone
         self.participant = DomainParticipant(domain_id)
         self.topics: dict[str, Topic] = {}
         self.writers: dict[str, DataWriter] = {}
@@ -101,10 +105,14 @@ class DdsSide:
                 return
             for sample in samples:
                 info = getattr(sample, "sample_info", None)
-                if info is not None and not info.valid_data:
-                    continue  # an instance was disposed or lost its writers: no data to forward
-                self.taken += 1
                 try:
+                    if info is not None and not info.valid_data:
+                        # No data: the instance was disposed or lost its writers.
+                        state = info.instance_state
+                        if self._on_gone is not None and state in (NOT_ALIVE_DISPOSED, NOT_ALIVE_NO_WRITERS):
+                            self._on_gone(topic, sample.key_sample, state == NOT_ALIVE_DISPOSED)
+                        continue
+                    self.taken += 1
                     self._on_sample(topic, sample)
                 except Exception:
                     log.exception("%s: handling a DDS sample failed", topic)

@@ -232,6 +232,24 @@ def test_removals_cross_both_ways_and_removed_agents_are_disposed(hub: str, peer
             assert gone["reason"] == "removed"
             snapshot = await tab.get_snapshot()
             assert "dds-quad-2" not in {a["announcement"]["id"] for a in snapshot["agents"]}
+
+            # Disposing the announcement instance on DDS removes the vehicle as well.
+            quad3 = {"id": "dds-quad-3", "type": "quadrotor", "ownerId": "aeon-sim", "ownerKind": "external",
+                     "name": "AEON quad 3", "state": state("dds-quad-3", 0, [2.0, 2.0, 0.0])}
+            await thread(peer.write, "AgentAnnouncement", quad3)
+            await inbox.wait("AgentAnnouncement", {"id": "dds-quad-3"})
+            reply = await thread(peer.call, "dispose", topic="AgentAnnouncement", sample=quad3)
+            assert reply["ok"], reply
+            assert (await inbox.wait("AgentRemoved", {"id": "dds-quad-3"}))["reason"] == "removed"
+
+            # So does the end of the DDS process that wrote it: its writers go away (at the latest when its
+            # DDS lease, 10 s by default, expires); Cyclone reports such instances disposed.
+            await thread(late.write, "AgentAnnouncement", dict(quad3, id="dds-quad-4", name="AEON quad 4",
+                                                                   state=state("dds-quad-4", 0, [3.0, 3.0, 0.0])))
+            await inbox.wait("AgentAnnouncement", {"id": "dds-quad-4"})
+            await thread(late.stop)
+            late = None
+            assert (await inbox.wait("AgentRemoved", {"id": "dds-quad-4"}, 40))["reason"] in ("removed", "owner-left")
         finally:
             if late is not None:
                 await thread(late.stop)
