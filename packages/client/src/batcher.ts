@@ -1,9 +1,11 @@
 import type { AgentState } from '@cam/protocol';
 
 // Collects the states published during one turn of the event loop and sends them as few
-// PublishStates batches: the newest state per agent wins, batches hold at most `maxBatch` states.
+// PublishStates batches: the newest state per agent wins, batches hold at most `maxBatch` states
+// (1,000 states are about 200 KB of JSON, well inside the hub's 1 MiB message limit, and short
+// enough not to hold up other messages of the connection).
 
-export const MAX_BATCH = 5_000;
+export const MAX_BATCH = 1_000;
 
 export class StateBatcher {
   private pending = new Map<string, AgentState>();

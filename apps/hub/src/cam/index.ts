@@ -22,6 +22,8 @@ export * from './store';
 export * from './subscriptions';
 export { CamMetrics } from '../metrics';
 
+export const CAM_MAX_MESSAGE_BYTES = 1024 * 1024;
+
 /** The part of the SignalR server the CAM hub needs. */
 export interface HubHost {
   mapHub(path: string, hub: HubDefinition, options?: HubOptions): HubContext;
@@ -65,6 +67,8 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
   const definition = createCamHub({ store, fanout, ownership, metrics });
   const userAuthenticate = options.hubOptions?.authenticate;
   context = signalr.mapHub(options.path ?? '/hub', definition, {
+    // State batches are the point of PublishStates: allow 1 MiB messages (about 4,000 states in JSON).
+    maximumReceiveMessageSize: CAM_MAX_MESSAGE_BYTES,
     ...options.hubOptions,
     authenticate: async (token, req) => {
       const user = userAuthenticate ? await userAuthenticate(token, req) : undefined;
