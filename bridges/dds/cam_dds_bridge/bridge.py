@@ -16,6 +16,7 @@ the bridge just published) is recognised and not written to DDS again.
 import asyncio
 import json
 import logging
+import time
 from collections import OrderedDict
 from collections.abc import Callable
 from typing import Any
@@ -58,6 +59,29 @@ class RecentSet:
         return self._items.pop(item, False) is None
 
 
+class QuietLog:
+    """Warnings that a flood of identical bad samples would repeat: the first one is logged at once,
+    repeats at most once per `interval` seconds, with how many were left out."""
+
+    def __init__(self, logger: logging.Logger, interval: float = 5.0, capacity: int = 256) -> None:
+        self._log = logger
+        self._interval = interval
+        self._seen: OrderedDict[str, tuple[float, int]] = OrderedDict()
+        self._capacity = capacity
+
+    def warning(self, text: str) -> None:
+        now = time.monotonic()
+        last, skipped = self._seen.get(text, (None, 0))
+        if last is not None and now - last < self._interval:
+            self._seen[text] = (last, skipped + 1)
+            return
+        self._seen[text] = (now, 0)
+        self._seen.move_to_end(text)
+        while len(self._seen) > self._capacity:
+            self._seen.popitem(last=False)
+        self._log.warning("%s%s", text, f" ({skipped} more like this left out)" if skipped else "")
+
+
 class Bridge:
     def __init__(self, hub_url: str, domain_id: int, *, owner_id: str | None = None, name: str | None = None,
                  state_reliable: bool = False, client: CamClient | None = None) -> None:
@@ -75,6 +99,7 @@ class Bridge:
         self._from_dds_events: dict[tuple[str, str], str] = {}
         self._from_dds_commands = RecentSet()
         self._tasks: set[asyncio.Task[Any]] = set()
+        self._quiet = QuietLog(log)
         self.counters: dict[str, int] = {"to_dds": 0, "to_hub": 0, "echo_dropped": 0, "invalid_dds": 0,
                                          "invalid_hub": 0, "refused_by_hub": 0}
 
@@ -126,7 +151,7 @@ class Bridge:
             sample = to_struct(topic, message)
         except ConversionError as exc:
             self.counters["invalid_hub"] += 1
-            log.warning("from the hub, not written to DDS: %s", exc)
+            self._quiet.warning(f"from the hub, not written to DDS: {exc}")
             return None
         self.dds.write(topic, sample)
         self.counters["to_dds"] += 1
@@ -228,7 +253,7 @@ class Bridge:
             message = to_message(topic, sample)
         except ConversionError as exc:
             self.counters["invalid_dds"] += 1
-            log.warning("DDS sample dropped: %s", exc)
+            self._quiet.warning(f"DDS sample dropped: {exc}")
             return
         if topic == "AgentState":
             self._dds_state(message)
@@ -267,8 +292,8 @@ class Bridge:
         owned = self.dds_owned.get(agent_id)
         if owned is None:
             self.counters["invalid_dds"] += 1
-            log.warning("DDS sample dropped: AgentState: id: agent %s was not announced on DDS "
-                        "(write cam/AgentAnnouncement first)", agent_id)
+            self._quiet.warning(f"DDS sample dropped: AgentState: id: agent {agent_id} was not announced on DDS "
+                                "(write cam/AgentAnnouncement first)")
             return
         if "epoch" not in state and owned.get("epoch") is not None:
             state["epoch"] = owned["epoch"]
@@ -306,7 +331,7 @@ class Bridge:
             self.counters["to_hub"] += 1
         except HubError as exc:
             self.counters["refused_by_hub"] += 1
-            log.warning("DDS sample refused by the hub: %s", exc)
+            self._quiet.warning(f"DDS sample refused by the hub: {exc}")
             self._forget(topic, message)
         except HubUnavailable as exc:
             log.warning("DDS sample not delivered (%s): %s", topic, exc)
