@@ -6,7 +6,7 @@ import type { HubMessage } from './messages';
 import { isSequenced } from './messages';
 import { ProtocolError } from './errors';
 import type { ResolvedHubOptions } from './options';
-import { Outbound, OutboundQueue, ReplayBuffer } from './outbound';
+import { Outbound, OutboundQueue, ReplayBuffer, framingKey } from './outbound';
 import type { HubProtocolCodec, MessageReader } from './protocols/protocol';
 import type { Transport, TransportName, TransportSink } from './transports/transport';
 import type { HubCallerContext } from './types';
@@ -52,6 +52,8 @@ export class ServerConnection implements TransportSink {
   /** Messages that arrived while the hub's onConnected was still running. */
   private held: HubMessage[] | undefined;
   private drainScheduled = false;
+  /** Cache key of this connection's protocol and framing in Outbound (fixed after the handshake). */
+  private framingKey: string | undefined;
   private draining = false;
   private writableWaiters: (() => void)[] = [];
   // Client-to-server sequencing (stateful reconnect).
@@ -125,7 +127,7 @@ export class ServerConnection implements TransportSink {
       // The client drops everything until a Sequence arrives; announce one it accepts (it has at
       // least everything it acknowledged) so that it reads the Close that follows.
       this.state = 'connected';
-      transport.write(this.protocol!.write({ type: 9, sequenceId: replay.acknowledged + 1 }), binary);
+      this.writeRaw(this.protocol!.write({ type: 9, sequenceId: replay.acknowledged + 1 }), binary);
       this.close(
         `Stateful reconnect failed: unacknowledged messages exceeded the replay buffer of ${this.host.options.statefulReconnectBufferSize} bytes (statefulReconnectBufferSize).`,
         true,
@@ -134,7 +136,8 @@ export class ServerConnection implements TransportSink {
     }
     this.state = 'connected';
     this.lastReceived = Date.now();
-    transport.write(this.protocol!.write({ type: 9, sequenceId: replay.firstSequenceId() }), binary);
+    // Replayed bytes were framed for the same kind of transport (stateful reconnect is WebSockets only).
+    this.writeRaw(this.protocol!.write({ type: 9, sequenceId: replay.firstSequenceId() }), binary);
     for (const e of replay.pending()) transport.write(e.bytes, binary);
     this.lastSent = Date.now();
     transport.flush();
@@ -292,6 +295,7 @@ export class ServerConnection implements TransportSink {
     const protocol = this.protocol!;
     const binary = protocol.transferFormat === 'Binary';
     const framer = t.framer;
+    const key = this.framingKey ?? (this.framingKey = framingKey(protocol, framer));
     this.draining = true;
     let wrote = false;
     try {
@@ -299,7 +303,7 @@ export class ServerConnection implements TransportSink {
         const out = this.queue.shift()!;
         let bytes: Buffer;
         try {
-          bytes = out.bytes(protocol, framer);
+          bytes = out.bytes(protocol, framer, key);
         } catch (e) {
           this.host.log('warn', `Dropped a message that cannot be serialized as ${protocol.name}: ${(e as Error).message}`);
           continue;
@@ -330,7 +334,7 @@ export class ServerConnection implements TransportSink {
   private writeRaw(protocolBytes: Buffer, binary: boolean): void {
     const t = this.transport;
     if (!t) return;
-    t.write(t.framer ? t.framer.frame(protocolBytes) : protocolBytes, binary);
+    t.write(t.framer ? t.framer.frame(protocolBytes, binary) : protocolBytes, binary);
     t.flush();
     this.lastSent = Date.now();
   }

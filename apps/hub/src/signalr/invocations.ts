@@ -301,7 +301,7 @@ export class Invocations {
     if (protocol) {
       // Serialize now so a value the protocol cannot encode becomes an error the caller sees.
       try {
-        out.bytes(protocol, this.conn.transport?.framer);
+        out.bytes(protocol, undefined);
       } catch (e) {
         this.sendError(invocationId, `The result could not be serialized as ${protocol.name}: ${errorText(e)}`);
         return;

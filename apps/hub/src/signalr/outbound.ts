@@ -8,10 +8,18 @@ import type { HubMessage } from './messages';
 import { isSequenced } from './messages';
 import type { HubProtocolCodec } from './protocols/protocol';
 
-/** Wraps protocol bytes for a transport that needs its own framing (Server-Sent Events). */
+/**
+ * Wraps protocol bytes in a transport's own framing (a WebSocket frame header, Server-Sent Events
+ * data lines), so that the framed bytes too are built once per message, not once per receiver.
+ */
 export interface Framer {
   readonly key: string;
-  frame(protocolBytes: Buffer): Buffer;
+  frame(protocolBytes: Buffer, binary: boolean): Buffer;
+}
+
+/** The cache key of a protocol plus framing (computed once per connection). */
+export function framingKey(protocol: HubProtocolCodec, framer: Framer | undefined): string {
+  return framer ? protocol.name + framer.key : protocol.name;
 }
 
 export class Outbound {
@@ -28,14 +36,13 @@ export class Outbound {
     this.sequenced = isSequenced(message);
   }
 
-  bytes(protocol: HubProtocolCodec, framer: Framer | undefined): Buffer {
-    const key = framer ? protocol.name + framer.key : protocol.name;
+  bytes(protocol: HubProtocolCodec, framer: Framer | undefined, key = framingKey(protocol, framer)): Buffer {
     if (this.key0 === key) return this.bytes0!;
     const cached = this.more?.get(key);
     if (cached) return cached;
     let out: Buffer;
     if (framer) {
-      out = framer.frame(this.bytes(protocol, undefined));
+      out = framer.frame(this.bytes(protocol, undefined, protocol.name), protocol.transferFormat === 'Binary');
     } else {
       out = protocol.write(this.message);
     }

@@ -37,6 +37,20 @@ describe.each(MATRIX)('/diag over $transport with $protocol', (variant) => {
     }
   });
 
+  it('delivers large server messages intact (multi-byte lengths in every framing)', async () => {
+    const c = await connect(hub, { variant });
+    try {
+      for (const size of [125, 126, 65_535, 65_536, 300_000]) {
+        const got = nextCall(c, 'Big');
+        const text = 'ä'.repeat(size / 2) + 'z'.repeat(size % 2);
+        diagEndpoint(hub).clients.client(c.connectionId!).send('Big', [text, size]);
+        expect(await got).toEqual([text, size]);
+      }
+    } finally {
+      await stopAll(c);
+    }
+  });
+
   it('reports the thrown message, unknown methods and wrong argument counts as errors', async () => {
     const c = await connect(hub, { variant });
     try {

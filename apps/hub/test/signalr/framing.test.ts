@@ -6,6 +6,7 @@ import type { HubMessage } from '../../src/signalr/messages';
 import { jsonProtocol } from '../../src/signalr/protocols/json';
 import { messagePackProtocol } from '../../src/signalr/protocols/messagepack';
 import { sseFramer } from '../../src/signalr/transports/sse';
+import { webSocketFramer } from '../../src/signalr/transports/websocket';
 
 /** Deterministic PRNG (mulberry32) so chunk boundaries are random but reproducible. */
 function rng(seed: number): () => number {
@@ -175,7 +176,27 @@ describe('JSON output', () => {
 
 describe('Server-Sent Events framing', () => {
   it('wraps one line in one data field, and splits a multi-line payload over several', () => {
-    expect(sseFramer.frame(Buffer.from('{"type":6}\x1e')).toString()).toBe('data: {"type":6}\x1e\n\n');
-    expect(sseFramer.frame(Buffer.from('a\nb\r\nc')).toString()).toBe('data: a\ndata: b\ndata: c\n\n');
+    expect(sseFramer.frame(Buffer.from('{"type":6}\x1e'), false).toString()).toBe('data: {"type":6}\x1e\n\n');
+    expect(sseFramer.frame(Buffer.from('a\nb\r\nc'), false).toString()).toBe('data: a\ndata: b\ndata: c\n\n');
+  });
+});
+
+describe('WebSocket framing', () => {
+  it.each([
+    [0, [0x81, 0]],
+    [125, [0x81, 125]],
+    [126, [0x81, 126, 0, 126]],
+    [65535, [0x81, 126, 0xff, 0xff]],
+    [65536, [0x81, 127, 0, 0, 0, 0, 0, 1, 0, 0]],
+  ])('frames a %i-byte text payload with the RFC 6455 header', (n, header) => {
+    const payload = Buffer.alloc(n, 0x61);
+    const frame = webSocketFramer.frame(payload, false);
+    expect([...frame.subarray(0, header.length)]).toEqual(header);
+    expect(frame.length).toBe(header.length + n);
+    expect(frame.subarray(header.length).equals(payload)).toBe(true);
+  });
+
+  it('uses the binary opcode for binary payloads', () => {
+    expect(webSocketFramer.frame(Buffer.from([1, 2]), true)[0]).toBe(0x82);
   });
 });

@@ -8,6 +8,7 @@ import type { Transport, TransportSink } from './transport';
 export const sseFramer: Framer = {
   key: ':sse',
   frame(bytes: Buffer): Buffer {
+    // Text only: the binary flag never applies.
     if (bytes.indexOf(0x0a) < 0 && bytes.indexOf(0x0d) < 0) {
       return Buffer.concat([DATA, bytes, END]);
     }

@@ -1,8 +1,13 @@
 // WebSockets transport. JSON goes in text frames and MessagePack in binary frames; incoming frames
-// of either type are accepted (some clients send JSON in binary frames). The ws send callback tells
-// us when buffered bytes drain, so a slow socket stops taking data and its connection queues instead.
+// of either type are accepted (some clients send JSON in binary frames). A write callback tells us
+// when buffered bytes drain, so a slow socket stops taking data and its connection queues instead.
+//
+// Server frames are never masked and, with permessage-deflate off, a frame is a fixed header plus
+// the payload: the framer builds the whole frame once per message, and each receiver's write is one
+// socket write of shared bytes. ws keeps the handshake, reading, control frames and close.
 import type { Socket } from 'node:net';
 import WebSocket from 'ws';
+import type { Framer } from '../outbound';
 import type { Transport, TransportSink } from './transport';
 
 /** Past this many bytes buffered in the socket, the connection keeps messages in its own queue. */
@@ -12,12 +17,35 @@ const CLOSE_TIMEOUT_MS = 2000;
 const TEXT = { binary: false };
 const BINARY = { binary: true };
 
+/** A complete, unmasked, final WebSocket frame (RFC 6455 section 5.2) around a payload. */
+export const webSocketFramer: Framer = {
+  key: ':ws',
+  frame(payload: Buffer, binary: boolean): Buffer {
+    const n = payload.length;
+    const header = n < 126 ? 2 : n < 65536 ? 4 : 10;
+    const out = Buffer.allocUnsafe(header + n);
+    out[0] = binary ? 0x82 : 0x81;
+    if (n < 126) {
+      out[1] = n;
+    } else if (n < 65536) {
+      out[1] = 126;
+      out.writeUInt16BE(n, 2);
+    } else {
+      out[1] = 127;
+      out.writeUInt32BE(Math.floor(n / 2 ** 32), 2);
+      out.writeUInt32BE(n >>> 0, 6);
+    }
+    payload.copy(out, header);
+    return out;
+  },
+};
+
 export class WebSocketTransport implements Transport {
   readonly name = 'WebSockets' as const;
   readonly formats = ['Text', 'Binary'] as const;
   readonly inherentKeepAlive = false;
   readonly batches = false;
-  readonly framer = undefined;
+  readonly framer: Framer | undefined;
   private blocked = false;
   private sink: TransportSink | undefined;
 
@@ -26,6 +54,8 @@ export class WebSocketTransport implements Transport {
 
   constructor(private readonly ws: WebSocket) {
     this.socket_ = (ws as unknown as { _socket?: Socket })._socket;
+    // Without access to the socket, fall back to ws.send (it frames per call).
+    this.framer = this.socket_ ? webSocketFramer : undefined;
   }
 
   /** Starts delivering socket events to the connection. */
@@ -59,7 +89,8 @@ export class WebSocketTransport implements Transport {
       this.socket_.cork();
       process.nextTick(this.uncork);
     }
-    this.ws.send(bytes, binary ? BINARY : TEXT, this.sent);
+    if (this.socket_) this.socket_.write(bytes, this.sent);
+    else this.ws.send(bytes, binary ? BINARY : TEXT, this.sent);
   }
 
   private corked = false;
