@@ -26,6 +26,7 @@ from cyclonedds.idl import IdlStruct
 from .client import CamClient, HubError, HubUnavailable
 from .convert import ConversionError, state_cdr, to_message, to_struct
 from .dds import DdsSide
+from .types import AgentState
 
 log = logging.getLogger("cam.bridge")
 
@@ -191,9 +192,12 @@ class Bridge:
         self._dispose_agent(agent_id)
 
     def _dispose_agent(self, agent_id: Any) -> None:
+        """The agent left: readers drop its announcement and state instances; late joiners never see it."""
         sample = self._hub_agents.pop(agent_id, None)
         if sample is not None and self.dds is not None:
             self.dds.dispose("AgentAnnouncement", sample)
+            self.dds.dispose("AgentState", AgentState(id=agent_id, seq=0, t=0.0, position=[0.0, 0.0, 0.0],
+                                                      velocity=[0.0, 0.0, 0.0], attitude=[0.0, 0.0, 0.0], mode="landed"))
 
     def _ownership_to_dds(self, change: Any) -> None:
         self._write("OwnershipChanged", change)
