@@ -14,3 +14,6 @@ export * from './services/convoy';
 export * from './services/sar';
 export { runScenario, type RunOptions, type RunResult } from './runner/inprocess';
 export type { Report } from './runner/report';
+export { LiveHost, type LiveHostOptions } from './live/host';
+export { startServices, type RunningServices, type StartServicesOptions } from './live/services';
+export { runLive, type LiveRunOptions } from './live/runner';
