@@ -143,10 +143,35 @@ class SarOperation(IdlStruct, typename="cam::SarOperation"):
     issuedBy: Optional[S128] = None
 
 
+@appendable
+@dataclass(kw_only=True)
+class ConvoyParams(IdlStruct, typename="cam::ConvoyParams"):
+    beta: T.float64
+    sigma: T.float64
+    spacing: T.float64
+    minSeparation: T.float64
+
+
+@appendable
+@dataclass(kw_only=True)
+class ConvoyPlan(IdlStruct, typename="cam::ConvoyPlan"):
+    id: S128
+    key("id")
+    leaderId: S128
+    members: T.sequence[S128, 200]
+    nominalRoute: T.sequence[V3, 1000]
+    route: T.sequence[V3, 1000]
+    revision: T.uint32
+    params: ConvoyParams
+    speed: T.float64
+    status: S16
+    avoiding: Optional[T.sequence[S128]] = None
+
+
 TYPES = {"AgentState": AgentState, "AgentAnnouncement": AgentAnnouncement, "AgentCommand": AgentCommand,
-         "AgentRemoved": AgentRemoved, "NoFlyZone": NoFlyZone, "SarOperation": SarOperation}
+         "AgentRemoved": AgentRemoved, "NoFlyZone": NoFlyZone, "SarOperation": SarOperation, "ConvoyPlan": ConvoyPlan}
 NESTED = {("AgentAnnouncement", "state"): AgentState, ("AgentCommand", "command"): Command,
-          ("NoFlyZone", "area"): GeoArea, ("SarOperation", "area"): GeoArea}
+          ("NoFlyZone", "area"): GeoArea, ("SarOperation", "area"): GeoArea, ("ConvoyPlan", "params"): ConvoyParams}
 
 
 def build(topic: str, fields: dict[str, Any]) -> IdlStruct:
@@ -191,7 +216,7 @@ def main() -> None:
     domain = int(sys.argv[1])
     participant = DomainParticipant(domain)
     reliable = Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100))
-    latched = {"AgentAnnouncement", "NoFlyZone", "SarOperation"}
+    latched = {"AgentAnnouncement", "NoFlyZone", "SarOperation", "ConvoyPlan"}
     readers: dict[str, DataReader] = {}
     writers: dict[str, DataWriter] = {}
     received: dict[str, list[dict[str, Any]]] = {name: [] for name in TYPES}

@@ -256,3 +256,28 @@ def test_removals_cross_both_ways_and_removed_agents_are_disposed(hub: str, peer
             await tab.close()
 
     run(body())
+
+
+def test_convoy_plans_cross_both_ways(hub: str, peer: Any) -> None:
+    async def body() -> None:
+        planner = await CamClient.connect(hub, "tab-e2e-10", "tab", "Planner")
+        inbox = Inbox(planner, ["ConvoyPlan"])
+        try:
+            await planner.subscribe(["ConvoyPlan"])
+            plan = {"id": "convoy-from-dds", "leaderId": "v-1", "members": ["v-1", "v-2", "v-3"],
+                    "nominalRoute": [[-2500.0, 0.0, 300.0], [2500.0, 0.0, 300.0]],
+                    "route": [[-2500.0, 0.0, 300.0], [0.0, 450.5, 300.0], [2500.0, 0.0, 300.0]], "revision": 2,
+                    "params": {"beta": 0.8, "sigma": 120.0, "spacing": 40.0, "minSeparation": 15.0}, "speed": 40.0,
+                    "status": "rerouted", "avoiding": ["zone-from-dds"]}
+            await thread(peer.write, "ConvoyPlan", plan)
+            assert await inbox.wait("ConvoyPlan", {"id": "convoy-from-dds"}) == plan
+
+            from_hub = dict(plan, id="convoy-from-hub", status="enroute", revision=0, route=plan["nominalRoute"])
+            del from_hub["avoiding"]
+            await planner.publish_convoy_plan(from_hub)
+            same(await thread(peer.wait, "ConvoyPlan", {"id": "convoy-from-hub"}), from_hub)
+            assert await thread(peer.count, "ConvoyPlan", {"id": "convoy-from-dds"}) == 0  # not echoed
+        finally:
+            await planner.close()
+
+    run(body())
