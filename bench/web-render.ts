@@ -35,6 +35,7 @@ interface Sample {
   isolatedMedianMs: number;
   updateMedianMs: number;
   updateP95Ms: number;
+  renderMedianMs: number;
   fps: number;
   drawCalls: number;
   agentsDrawn: number;
@@ -92,21 +93,23 @@ async function main(): Promise<void> {
       isolatedMedianMs: median(s.map((x) => x.isolatedMedianMs)),
       updateMedianMs: median(s.map((x) => x.updateMedianMs)),
       updateP95Ms: median(s.map((x) => x.updateP95Ms)),
+      renderMedianMs: median(s.map((x) => x.renderMedianMs)),
       fps: median(s.map((x) => x.fps)),
       drawCalls: median(s.map((x) => x.drawCalls)),
       frames: s.reduce((a, x) => a + x.frames, 0),
     };
   });
   console.log(`web-render: headless Chromium, software WebGL, 1280x800 at pixel ratio 0.5; ${ROUNDS} rounds of ${SECONDS} s; medians over rounds`);
-  console.log('update ms: the scene update per frame; "isolated" = 300 updates back to back (30 batches of 10), "in loop" = during real frames');
-  console.log('case                          agents  isolated ms  in-loop ms  in-loop p95  fps    draw calls  frames');
+  console.log('update ms: the scene update per frame (poses, instance buffers, trails, world matrices); "isolated" = 300 updates');
+  console.log('back to back (30 batches of 10), "in loop" = during real frames; render ms = main-thread time of renderer.render()');
+  console.log('case                          agents  isolated ms  in-loop ms  in-loop p95  render ms  fps    draw calls  frames');
   for (const s of summary) {
     console.log(
-      `${s.case.padEnd(30)}${String(s.agents).padStart(6)}  ${s.isolatedMedianMs.toFixed(3).padStart(11)}  ${s.updateMedianMs.toFixed(3).padStart(10)}  ${s.updateP95Ms.toFixed(3).padStart(11)}  ${s.fps.toFixed(1).padStart(5)}  ${String(s.drawCalls).padStart(10)}  ${String(s.frames).padStart(6)}`,
+      `${s.case.padEnd(30)}${String(s.agents).padStart(6)}  ${s.isolatedMedianMs.toFixed(3).padStart(11)}  ${s.updateMedianMs.toFixed(3).padStart(10)}  ${s.updateP95Ms.toFixed(3).padStart(11)}  ${s.renderMedianMs.toFixed(3).padStart(9)}  ${s.fps.toFixed(1).padStart(5)}  ${String(s.drawCalls).padStart(10)}  ${String(s.frames).padStart(6)}`,
     );
   }
   const [inst1k, naive1k, inst5k] = summary;
-  console.log(`ratio naive/instanced at 1000: update ${(naive1k.isolatedMedianMs / inst1k.isolatedMedianMs).toFixed(2)}x slower (isolated), ${(naive1k.updateMedianMs / inst1k.updateMedianMs).toFixed(2)}x (in loop); fps ${(inst1k.fps / naive1k.fps).toFixed(2)}x in favour of instanced; draw calls ${naive1k.drawCalls} vs ${inst1k.drawCalls}`);
+  console.log(`ratio naive/instanced at 1000: update ${(naive1k.isolatedMedianMs / inst1k.isolatedMedianMs).toFixed(2)}x slower (isolated), ${(naive1k.updateMedianMs / inst1k.updateMedianMs).toFixed(2)}x (in loop); render call ${(naive1k.renderMedianMs / inst1k.renderMedianMs).toFixed(2)}x; fps ${(inst1k.fps / naive1k.fps).toFixed(2)}x in favour of instanced; draw calls ${naive1k.drawCalls} vs ${inst1k.drawCalls}`);
   console.log(`ratio instanced 5000/1000: update ${(inst5k.isolatedMedianMs / inst1k.isolatedMedianMs).toFixed(2)}x (isolated) for 5x the agents`);
 }
 

@@ -38,7 +38,7 @@ export interface CamHook {
   /** Moves the camera (ENU metres). */
   view(position: [number, number, number], target: [number, number, number]): void;
   /** Benchmarks: records every frame for `durationMs`, then reports frame rate and scene-update times. */
-  profile(durationMs: number): Promise<{ frames: number; fps: number; updateMedianMs: number; updateP95Ms: number; drawCalls: number; agentsDrawn: number }>;
+  profile(durationMs: number): Promise<{ frames: number; fps: number; updateMedianMs: number; updateP95Ms: number; renderMedianMs: number; drawCalls: number; agentsDrawn: number }>;
   /**
    * Benchmarks: runs the scene update alone (no drawing) in `batches` batches of 10 calls, one
    * simulated frame apart; returns ms per call, one value per batch (batching beats the browser's
@@ -155,25 +155,32 @@ export function installHook(app: App, renderer: Renderer): void {
     profile: (durationMs) =>
       new Promise((resolve) => {
         const times: number[] = [];
+        const renders: number[] = [];
         let first = 0;
         let last = 0;
         const listener = (ms: number, now: number) => {
           if (times.length === 0) first = now;
           last = now;
           times.push(ms);
+          renders.push(renderer.stats.renderMs);
         };
         renderer.frameListeners.add(listener);
         setTimeout(() => {
           renderer.frameListeners.delete(listener);
           const sorted = [...times].sort((a, b) => a - b);
           const q = (f: number) => (sorted.length ? sorted[Math.min(sorted.length - 1, Math.floor(f * sorted.length))] : 0);
-          const m = sorted.length >> 1;
-          const median = sorted.length === 0 ? 0 : sorted.length % 2 ? sorted[m] : (sorted[m - 1] + sorted[m]) / 2;
+          const med = (values: number[]) => {
+            const v = [...values].sort((a, b) => a - b);
+            const m = v.length >> 1;
+            return v.length === 0 ? 0 : v.length % 2 ? v[m] : (v[m - 1] + v[m]) / 2;
+          };
+          const median = med(times);
           resolve({
             frames: times.length,
             fps: times.length > 1 ? ((times.length - 1) * 1000) / (last - first) : 0,
             updateMedianMs: median,
             updateP95Ms: q(0.95),
+            renderMedianMs: med(renders),
             drawCalls: renderer.stats.drawCalls,
             agentsDrawn: renderer.stats.agentsDrawn,
           });

@@ -18,6 +18,8 @@ export interface RenderStats {
   /** Main-thread milliseconds spent updating the scene in the last frame, and the median of the last 120. */
   updateMs: number;
   updateMedianMs: number;
+  /** Main-thread ms of the last renderer.render() call (command submission; the GPU works elsewhere). */
+  renderMs: number;
   frames: number;
 }
 
@@ -40,7 +42,7 @@ export class Renderer {
   private frameTimes: number[] = [];
   private updateTimes: number[] = [];
   private worldVersion = -1;
-  readonly stats: RenderStats = { fps: 0, agentsDrawn: 0, drawCalls: 0, updateMs: 0, updateMedianMs: 0, frames: 0 };
+  readonly stats: RenderStats = { fps: 0, agentsDrawn: 0, drawCalls: 0, updateMs: 0, updateMedianMs: 0, renderMs: 0, frames: 0 };
   private running = false;
   private readonly scaleBar: HTMLElement | null;
   private readonly scaleText: HTMLElement | null;
@@ -123,6 +125,8 @@ export class Renderer {
     } else {
       this.labels.update([], camera, width, height);
     }
+    // World matrices are part of the update (a Mesh per agent pays here); render() then skips them.
+    this.stage.scene.updateMatrixWorld();
     return performance.now() - t0;
   }
 
@@ -132,7 +136,9 @@ export class Renderer {
     this.syncWorld();
     controls.update();
     const ms = this.updateScene(now);
+    const r0 = performance.now();
     renderer.render(scene, camera);
+    this.stats.renderMs = performance.now() - r0;
 
     this.stats.frames++;
     this.stats.updateMs = ms;

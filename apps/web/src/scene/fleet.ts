@@ -101,7 +101,10 @@ class TypeLayer {
       pos[i * 3 + 1] = y;
       pos[i * 3 + 2] = z;
       // Never smaller than a few pixels: scale up with distance past the true size.
-      const dist = Math.hypot(x - camera.x, y - camera.y, z - camera.z);
+      const dx = x - camera.x;
+      const dy = y - camera.y;
+      const dz = z - camera.z;
+      const dist = Math.sqrt(dx * dx + dy * dy + dz * dz); // Math.hypot is several times slower
       const k = Math.max(1, (pxFactor * dist) / size);
       writeMatrix(m, i * 16, x, y, z, pose.a[0], pose.a[1], pose.a[2], k);
       const isSel = selected.has(r.id);

@@ -59,6 +59,7 @@ export function createStage(canvas: HTMLCanvasElement, options: StageOptions = {
   renderer.info.autoReset = true;
 
   const scene = new THREE.Scene();
+  scene.matrixWorldAutoUpdate = false; // the renderer's update does it once per frame, timed
   scene.background = new THREE.Color(0xdfe9f2);
   scene.fog = new THREE.Fog(0xdfe9f2, 4_000, 16_000);
 
