@@ -1,7 +1,8 @@
 // Broadcast fan-out through the hub's /diag hub with N official @microsoft/signalr Node clients
-// (WebSockets, JSON), against a baseline in the same run: a bare `ws` server forwarding the same
-// bytes to N bare `ws` clients. One sender offers small (~100 byte) messages at a fixed rate; every
-// receiver timestamps arrival against the send time carried inside the message (one clock: all
+// (WebSockets, JSON), against a baseline in the same run: a bare WebSocket server
+// (bench/lib/raw-fanout-server.ts) that frames each received message once and writes those same
+// bytes to N bare `ws` clients, one coalesced write per socket per event-loop turn. One sender
+// offers small (~100 byte) messages at a fixed rate; every receiver timestamps arrival against the send time carried inside the message (one clock: all
 // clients live in this process, each server in its own child process).
 //
 // Run: node --import tsx bench/broadcast-fanout.ts
@@ -224,7 +225,7 @@ async function signalrRound(hubUrl: string, serverPid: number | undefined, n: nu
   }
 }
 
-// --- Raw: a bare ws server in a child process, bare ws clients here ------------------------------
+// --- Raw: the bare WebSocket server in a child process, bare ws clients here ------------------------------
 
 function openRaw(url: string, onFrame?: (data: Buffer) => void): Promise<WebSocket> {
   return new Promise((resolve, reject) => {
@@ -327,7 +328,7 @@ async function main(): Promise<void> {
       env: process.env,
       ready: /RAW fan-out listening on (\S+)/,
       timeoutMs: 30_000,
-      name: 'the raw ws server',
+      name: 'the raw WebSocket server',
     });
     children.push(raw);
 
