@@ -2,8 +2,9 @@
 // (WebSockets, JSON), against a baseline in the same run: a bare WebSocket server
 // (bench/lib/raw-fanout-server.ts) that frames each received message once and writes those same
 // bytes to N bare `ws` clients, one coalesced write per socket per event-loop turn. One sender
-// offers small (~100 byte) messages at a fixed rate; every receiver timestamps arrival against the send time carried inside the message (one clock: all
-// clients live in this process, each server in its own child process).
+// offers small (~100 byte) messages at a fixed rate; every receiver timestamps arrival against the
+// send time carried inside the message (one clock: all clients live in this process, each server
+// in its own child process).
 //
 // Run: node --import tsx bench/broadcast-fanout.ts
 // Env: BENCH_NS (default "10,50,200"), BENCH_SECONDS (measured send time per round, default 3),

@@ -40,7 +40,7 @@ function fanOut(opcode: number, payload: Buffer): void {
 
 /** Reads masked client frames (unfragmented, as the benchmark's clients send them). */
 function reader(socket: Socket): (chunk: Buffer) => void {
-  let buffered = Buffer.alloc(0);
+  let buffered: Buffer = Buffer.alloc(0);
   return (chunk) => {
     buffered = buffered.length ? Buffer.concat([buffered, chunk]) : chunk;
     for (;;) {
