@@ -1,4 +1,7 @@
-// Entry point: `node --import tsx apps/hub/src/main.ts`. Reads PORT (default 8080), HOST and CAM_DIAG.
+// Entry point: `node --import tsx apps/hub/src/main.ts`. Reads PORT (default 8080), HOST, CAM_DIAG,
+// CAM_WORKERS (embedded headless workers, default 1; 0 for none), CAM_WORKER_CAPACITY and
+// CAM_HANDOVER_GRACE_MS (default 3000).
+import { startEmbeddedWorkers, workerCountFromEnv } from './cam/handover/index';
 import { startHub } from './server';
 
 function parsePort(raw: string | undefined): number {
@@ -11,12 +14,39 @@ function parsePort(raw: string | undefined): number {
   return port;
 }
 
+function parseCount(name: string, raw: string | undefined, min: number, max: number): number | undefined {
+  if (raw === undefined || raw === '') return undefined;
+  const n = Number(raw);
+  if (!Number.isInteger(n) || n < min || n > max) {
+    console.error(`${name} must be an integer from ${min} to ${max}, got '${raw}'.`);
+    process.exit(2);
+  }
+  return n;
+}
+
+let workerCount: number;
+try {
+  workerCount = workerCountFromEnv(process.env.CAM_WORKERS);
+} catch (error) {
+  console.error(`${(error as Error).message}.`);
+  process.exit(2);
+}
+const graceMs = parseCount('CAM_HANDOVER_GRACE_MS', process.env.CAM_HANDOVER_GRACE_MS, 0, 600_000);
+const capacity = parseCount('CAM_WORKER_CAPACITY', process.env.CAM_WORKER_CAPACITY, 1, 100_000);
+
 const hub = await startHub({
   port: parsePort(process.env.PORT),
   host: process.env.HOST || undefined,
   diag: process.env.CAM_DIAG === '1',
+  // Workers (embedded or started elsewhere) adopt the agents of owners that leave.
+  handover: graceMs === undefined ? true : { graceMs },
 });
 console.log(`CAM hub listening on ${hub.url}`);
+// The embedded workers reach the hub over loopback, whatever interface it listens on.
+const workers =
+  workerCount > 0
+    ? startEmbeddedWorkers({ hubUrl: `http://127.0.0.1:${hub.port}`, count: workerCount, ...(capacity !== undefined ? { capacity } : {}) })
+    : undefined;
 
 let stopping = false;
 async function shutdown(signal: string): Promise<void> {
@@ -25,6 +55,7 @@ async function shutdown(signal: string): Promise<void> {
   console.log(`CAM hub stopping (${signal})`);
   const force = setTimeout(() => process.exit(1), 5000);
   force.unref();
+  await workers?.stop();
   await hub.close();
   process.exit(0);
 }

@@ -7,6 +7,7 @@ import { fileURLToPath } from 'node:url';
 import path from 'node:path';
 import express from 'express';
 import { mountCamHub, type CamHub, type CamHubOptions } from './cam/index';
+import { DEFAULT_GRACE_MS, installHandover, type HandoverOptions, type WorkerHandover } from './cam/handover/index';
 import { DiagHub } from './diag/diag-hub';
 import { SignalRServer } from './signalr/signalr-server';
 import type { HubOptionsExtra } from './signalr/options';
@@ -25,6 +26,11 @@ export interface StartHubOptions {
   webRoot?: string;
   /** The CAM hub at /hub: world, registry store, metrics. */
   cam?: CamHubOptions;
+  /**
+   * Hand the agents of an owner that left to headless workers (and back to a tab that returns).
+   * Off by default: then an owner's agents leave with it (reason owner-left). `npm start` turns it on.
+   */
+  handover?: boolean | HandoverOptions;
 }
 
 export interface RunningHub {
@@ -34,6 +40,8 @@ export interface RunningHub {
   app: express.Express;
   /** The CAM hub (registry, fan-out, ownership, metrics). */
   cam: CamHub;
+  /** The worker hand-over, when enabled. */
+  handover?: WorkerHandover;
   close(): Promise<void>;
 }
 
@@ -41,11 +49,19 @@ const DEFAULT_WEB_ROOT = fileURLToPath(new URL('../../web/dist', import.meta.url
 
 /** Every hub of the process is mapped here. */
 function mapHubs(signalr: SignalRServer, app: express.Express, options: StartHubOptions): CamHub {
-  const cam = mountCamHub(signalr, app, { hubOptions: options.signalr, ...options.cam });
+  const handover = handoverOptions(options);
+  // With hand-over, a stateful reconnect must come back within the grace period to keep its agents.
+  const hubOptions = handover ? { disconnectGraceMs: Math.max(1, handover.graceMs ?? DEFAULT_GRACE_MS), ...options.signalr } : options.signalr;
+  const cam = mountCamHub(signalr, app, { hubOptions, ...options.cam });
   if (options.diag ?? process.env.CAM_DIAG === '1') {
     signalr.mapHub('/diag', new DiagHub(), options.signalr);
   }
   return cam;
+}
+
+function handoverOptions(options: StartHubOptions): HandoverOptions | undefined {
+  if (!options.handover) return undefined;
+  return options.handover === true ? {} : options.handover;
 }
 
 function serveWebApp(app: express.Express, root: string): void {
@@ -76,6 +92,8 @@ export async function startHub(options: StartHubOptions = {}): Promise<RunningHu
     res.json({ status: 'ok' });
   });
   const cam = mapHubs(signalr, app, options);
+  const handoverConfig = handoverOptions(options);
+  const handover = handoverConfig ? installHandover(cam, handoverConfig) : undefined;
   serveWebApp(app, options.webRoot ?? DEFAULT_WEB_ROOT);
 
   const port = options.port ?? 8080;
@@ -99,9 +117,11 @@ export async function startHub(options: StartHubOptions = {}): Promise<RunningHu
     signalr,
     app,
     cam,
+    ...(handover ? { handover } : {}),
     close() {
       closing ??= (async () => {
         ready = false;
+        handover?.dispose();
         await signalr.close();
         await new Promise<void>((resolve) => {
           httpServer.close(() => resolve());

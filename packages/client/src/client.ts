@@ -8,6 +8,7 @@ import {
 } from '@microsoft/signalr';
 import { MessagePackHubProtocol } from '@microsoft/signalr-protocol-msgpack';
 import {
+  AdoptAgents,
   AgentAnnouncement,
   AgentCommand,
   AgentRemoved,
@@ -15,6 +16,7 @@ import {
   ConvoyPlan,
   NoFlyZone,
   PROTOCOL_VERSION,
+  ReleaseAgents,
   SarOperation,
   Subscription,
   TOPICS,
@@ -76,6 +78,8 @@ export class CamClient {
   private readonly snapshotHandlers = new Set<(snapshot: WorldSnapshot) => void>();
   private readonly statusHandlers = new Set<(status: CamStatus) => void>();
   private readonly errorHandlers = new Set<(error: Error) => void>();
+  private readonly adoptHandlers = new Set<(adoption: AdoptAgents) => void>();
+  private earlyAdoptions: unknown[] = [];
   /** Subscribe/Unsubscribe in the order made, replayed after a full reconnect. */
   private readonly subscriptionLog: { op: 'Subscribe' | 'Unsubscribe'; value: Subscription }[] = [];
   /** Live messages held back while a snapshot is on its way, so handlers see the snapshot first. */
@@ -114,6 +118,19 @@ export class CamClient {
     if (!set) this.handlers.set(topic, (set = new Set()));
     set.add(handler as AnyHandler);
     return () => set!.delete(handler as AnyHandler);
+  }
+
+  /**
+   * Workers: agents the hub hands to this client (client method AdoptAgents), checked against the
+   * schema first (a malformed hand-over goes to onError). Returns a function that removes the handler.
+   */
+  onAdopt(handler: (adoption: AdoptAgents) => void): () => void {
+    this.adoptHandlers.add(handler);
+    // Hand-overs that came before any handler (the hub may send some right after Hello) go to the first one.
+    const early = this.earlyAdoptions;
+    this.earlyAdoptions = [];
+    for (const payload of early) this.adopted(payload);
+    return () => this.adoptHandlers.delete(handler);
   }
 
   /** Every snapshot: the first subscribe's and each one after a reconnect. */
@@ -171,6 +188,11 @@ export class CamClient {
 
   async removeAgent(removal: AgentRemoved): Promise<void> {
     await this.call('RemoveAgent', check('AgentRemoved', AgentRemoved, removal));
+  }
+
+  /** Hands some of this client's agents to the hub, which gives them to a worker now. */
+  async releaseAgents(release: ReleaseAgents): Promise<void> {
+    await this.call('ReleaseAgents', check('ReleaseAgents', ReleaseAgents, release));
   }
 
   /** Floor and ceiling may be left out (defaults 0 and 1000 m). */
@@ -240,6 +262,7 @@ export class CamClient {
     for (const topic of Object.keys(TOPICS) as TopicName[]) {
       connection.on(topic, (payload: unknown) => this.deliver(topic, payload));
     }
+    connection.on('AdoptAgents', (payload: unknown) => this.adopted(payload));
     connection.onreconnecting(() => this.setStatus('reconnecting'));
     connection.onreconnected(() => {
       this.resume().catch((error) => {
@@ -324,6 +347,19 @@ export class CamClient {
     for (const handler of set) this.safely(() => handler(payload));
   }
 
+  private adopted(payload: unknown): void {
+    if (this.adoptHandlers.size === 0) {
+      if (this.earlyAdoptions.length < 1_000) this.earlyAdoptions.push(payload);
+      return;
+    }
+    const result = validate('AdoptAgents', AdoptAgents, payload);
+    if (!result.ok) {
+      this.reportError(new Error(result.error));
+      return;
+    }
+    for (const handler of this.adoptHandlers) this.safely(() => handler(result.value));
+  }
+
   private releaseHeld(): void {
     const held = this.held;
     this.held = [];
@@ -348,6 +384,8 @@ export class CamClient {
   }
 
   private reportError(error: Error): void {
+    // Calls cut short by close() are not news to the caller.
+    if (this.closing) return;
     if (this.errorHandlers.size === 0) {
       if (this.unreportedErrors++ % 100 === 0) console.warn(`CamClient: ${error.message}`);
       return;

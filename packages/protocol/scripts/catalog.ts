@@ -1,5 +1,5 @@
 import { z } from 'zod';
-import { HUB_METHODS, HubTime, TOPICS, Welcome, WorldSnapshot } from '../src/index';
+import { CLIENT_METHODS, HUB_METHODS, HubTime, TOPICS, Welcome, WorldSnapshot } from '../src/index';
 import type { HubMethodName, TopicName } from '../src/index';
 
 // What the generator exports and documents: every topic, every hub method with its argument and result,
@@ -92,7 +92,10 @@ export const TOPIC_INFO: TopicInfo[] = [
     name: 'OwnershipChanged',
     publishedBy: 'the hub, when an agent changes owner (a worker adopts it, its tab reclaims it)',
     receivedBy: 'subscribers of the topic',
-    notes: ['`epoch` only grows. After this message, states from the previous owner are refused.'],
+    notes: [
+      '`epoch` only grows. After this message, states from the previous owner are refused.',
+      'A worker that adopts agents gets them as the client method `AdoptAgents` (see [AdoptAgents](#adoptagents)); the `OwnershipChanged` of each goes to subscribers as usual.',
+    ],
   },
   {
     name: 'NoFlyZone',
@@ -133,6 +136,12 @@ export const METHOD_INFO: MethodInfo[] = [
   { name: 'PublishStates', argument: 'AgentStateBatch', result: null, summary: 'Publish many of your agents\' states in one message (preferred).' },
   { name: 'SendCommand', argument: 'AgentCommand', result: null, summary: "Send a command to an agent; the hub delivers it to the agent's owner." },
   { name: 'RemoveAgent', argument: 'AgentRemoved', result: null, summary: 'Remove one of your agents from the world.' },
+  {
+    name: 'ReleaseAgents',
+    argument: 'ReleaseAgents',
+    result: null,
+    summary: 'Hand some of your own agents to a headless worker now, as if you had left (hubs with worker hand-over only).',
+  },
   { name: 'PublishNoFlyZone', argument: 'NoFlyZone', result: null, summary: 'Create, replace or lift a no-fly zone.' },
   { name: 'PublishSarOperation', argument: 'SarOperation', result: null, summary: 'Create or update a search-and-rescue operation.' },
   { name: 'PublishConvoyPlan', argument: 'ConvoyPlan', result: null, summary: 'Create or replace a convoy plan.' },
@@ -149,6 +158,8 @@ export function schemaEntries(): SchemaEntry[] {
   }
   entries.push({ name: 'Hello', schema: HUB_METHODS.Hello, io: 'input', role: 'argument of Hello' });
   entries.push({ name: 'Subscription', schema: HUB_METHODS.Subscribe, io: 'input', role: 'argument of Subscribe and Unsubscribe' });
+  entries.push({ name: 'ReleaseAgents', schema: HUB_METHODS.ReleaseAgents, io: 'input', role: 'argument of ReleaseAgents' });
+  entries.push({ name: 'AdoptAgents', schema: CLIENT_METHODS.AdoptAgents, io: 'output', role: 'client method AdoptAgents, sent by the hub to a worker' });
   entries.push({ name: 'Welcome', schema: Welcome, io: 'output', role: 'result of Hello' });
   entries.push({ name: 'WorldSnapshot', schema: WorldSnapshot, io: 'output', role: 'result of Subscribe and GetSnapshot' });
   entries.push({ name: 'AnnounceResult', schema: AnnounceResult, io: 'output', role: 'result of Announce' });

@@ -1,4 +1,5 @@
 import type {
+  AdoptAgents,
   AgentAnnouncement,
   AgentCommand,
   AgentRemoved,
@@ -8,6 +9,7 @@ import type {
   Hello,
   NoFlyZone,
   OwnershipChanged,
+  ReleaseAgents,
   SarOperation,
   Subscription,
   Welcome,
@@ -170,6 +172,21 @@ const snapshot: WorldSnapshot = {
   operations: [operation],
 };
 
+const release: ReleaseAgents = { ids: ['vtol-1'] };
+
+const adoption: AdoptAgents = {
+  agents: [
+    {
+      announcement: { ...announcement, ownerId: 'worker-1', ownerKind: 'worker', epoch: 2 },
+      state,
+      command: waypointCommand.command,
+      receivedAt: hubTime - 120,
+    },
+  ],
+  reason: 'owner-left',
+  hubTime,
+};
+
 /** Examples by schema name; the first of each list is the one the docs show in full. */
 export const EXAMPLES: Record<string, readonly unknown[]> = {
   AgentAnnouncement: [announcement],
@@ -186,5 +203,7 @@ export const EXAMPLES: Record<string, readonly unknown[]> = {
   Welcome: [welcome],
   WorldSnapshot: [snapshot],
   AnnounceResult: [{ epoch: 1 }],
+  ReleaseAgents: [release],
+  AdoptAgents: [adoption],
   HubTime: [hubTime],
 };

@@ -1,5 +1,5 @@
 import { z } from 'zod';
-import { Attitude, FlightMode, Id, OwnerKind, Vec3, VehicleType } from './primitives';
+import { Attitude, FlightMode, HubTime, Id, OwnerKind, Vec3, VehicleType } from './primitives';
 
 // Topics about agents: announcement, state, command, removal, ownership.
 
@@ -94,6 +94,7 @@ export const AgentSnapshot = z.object({
   announcement: AgentAnnouncement,
   state: AgentState.describe('last state received by the hub'),
   command: Command.optional().describe('the active command, if any'),
+  receivedAt: HubTime.optional().describe('hub time at which the hub received `state`; an adopter extrapolates from it'),
 }).meta({ id: 'AgentSnapshot', description: 'what a new owner needs to go on flying an agent without a jump' });
 export type AgentSnapshot = z.infer<typeof AgentSnapshot>;
 

@@ -73,6 +73,26 @@ export const WorldSnapshot = z.object({
 }).meta({ id: 'WorldSnapshot', description: 'the world as it is now: what a client that subscribes gets first' });
 export type WorldSnapshot = z.infer<typeof WorldSnapshot>;
 
+/** Hub method ReleaseAgents: an owner hands some of its agents to the hub, which gives them to a worker now. */
+export const ReleaseAgents = z.object({
+  ids: z.array(Id).min(1).max(5_000).describe("ids of the caller's own agents to hand over"),
+}).meta({ id: 'ReleaseAgents', description: 'an owner hands some of its agents over to a worker now (as if it had left)' });
+export type ReleaseAgents = z.infer<typeof ReleaseAgents>;
+
+/** Client method AdoptAgents (hub to worker): agents this worker owns from now on, with what it needs to fly them on. */
+export const AdoptAgents = z.object({
+  agents: z.array(AgentSnapshot).min(1).max(5_000).describe("each agent's announcement (with the new epoch), last state, active command and the hub time of that state"),
+  reason: OwnershipChanged.shape.reason.describe('why the agents changed owner (as in OwnershipChanged)'),
+  hubTime: HubTime.describe('hub time at which the hand-over was decided'),
+}).meta({ id: 'AdoptAgents', description: 'sent by the hub to a worker: agents it owns from now on, to fly on from their last state without a jump' });
+export type AdoptAgents = z.infer<typeof AdoptAgents>;
+
+/** Client methods that are not topics: name -> argument schema (the hub calls them on one connection). */
+export const CLIENT_METHODS = {
+  AdoptAgents,
+} as const;
+export type ClientMethodName = keyof typeof CLIENT_METHODS;
+
 /** Hub methods (client to server): name -> argument schema. */
 export const HUB_METHODS = {
   Hello,
@@ -83,6 +103,7 @@ export const HUB_METHODS = {
   PublishStates: AgentStateBatch,
   SendCommand: AgentCommand,
   RemoveAgent: AgentRemoved,
+  ReleaseAgents,
   PublishNoFlyZone: NoFlyZone,
   PublishSarOperation: SarOperation,
   PublishConvoyPlan: ConvoyPlan,

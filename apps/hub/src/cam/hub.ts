@@ -6,6 +6,7 @@ import {
   Hello,
   NoFlyZone,
   PROTOCOL_VERSION,
+  ReleaseAgents,
   SarOperation,
   Subscription,
   type AgentStateBatch as AgentStateBatchType,
@@ -68,6 +69,7 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
           epoch: record.epoch,
         };
         if (record.command) agent.command = record.command;
+        if (record.stateAt !== undefined) agent.receivedAt = record.stateAt;
         return agent;
       }),
       zones: contents.zones,
@@ -114,6 +116,7 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
             setSession(this.context, session);
             await store.putSession(session);
             metrics.connected(session.ownerKind);
+            await ownership.ownerArrived(session);
           }
           return { protocolVersion: PROTOCOL_VERSION, connectionId: this.context.connectionId, world: store.world, hubTime: now() };
         });
@@ -195,6 +198,14 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
         });
       },
 
+      ReleaseAgents(this: HubInvocationContext, release: unknown): Promise<void> {
+        return guarded(async () => {
+          const session = requireSession(this.context, 'ReleaseAgents');
+          const value = parse('ReleaseAgents', ReleaseAgents, release);
+          await ownership.release(session, value.ids);
+        });
+      },
+
       PublishNoFlyZone(this: HubInvocationContext, zone: unknown): Promise<void> {
         return guarded(async () => {
           requireSession(this.context, 'PublishNoFlyZone');
@@ -256,7 +267,7 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
       if (!session) return;
       metrics.disconnected(session.ownerKind);
       await store.deleteSession(connectionId);
-      await ownership.connectionClosed(session, error === undefined);
+      await ownership.connectionClosed(session, error === undefined, error?.message);
     },
   };
 }

@@ -23,7 +23,7 @@ export function dropNulls(value: unknown): unknown {
 }
 
 /** The parsed value, or a CamError `<topic>: <field path>: <problem>`. */
-export function parse<S extends z.ZodType>(topic: TopicName | 'Hello' | 'Subscription', schema: S, value: unknown): z.infer<S> {
+export function parse<S extends z.ZodType>(topic: TopicName | 'Hello' | 'Subscription' | 'ReleaseAgents', schema: S, value: unknown): z.infer<S> {
   const result = validate(topic, schema, dropNulls(value));
   if (!result.ok) throw new CamError('invalid', result.error);
   return result.value;

@@ -43,6 +43,7 @@ export class MemoryWorldStore implements WorldStore {
     const record: AgentRecord = {
       announcement: { ...announcement, ownerId: owner.ownerId, ownerKind: owner.ownerKind, epoch },
       state: announcement.state,
+      stateAt: Date.now(),
       command: previous?.command,
       ownerId: owner.ownerId,
       ownerKind: owner.ownerKind,
@@ -56,6 +57,7 @@ export class MemoryWorldStore implements WorldStore {
   async applyStates(states: readonly AgentState[], owner: OwnerRef): Promise<ApplyStatesResult> {
     const accepted: AgentState[] = [];
     let refused: StateRefusal[] | undefined;
+    const stateAt = Date.now();
     for (let index = 0; index < states.length; index++) {
       const state = states[index];
       const record = this.agents.get(state.id);
@@ -64,7 +66,7 @@ export class MemoryWorldStore implements WorldStore {
         (refused ??= []).push({ index, reason: violation.reason, message: violation.detail });
         continue;
       }
-      this.agents.set(state.id, { ...record!, state });
+      this.agents.set(state.id, { ...record!, state, stateAt });
       accepted.push(state);
     }
     return { accepted, refused: refused ?? [] };

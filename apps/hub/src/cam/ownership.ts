@@ -14,10 +14,16 @@ export interface OwnerGone {
   readonly agents: AgentRecord[];
   /** True for a clean close; false for an abrupt loss (a grace period before hand-over fits there). */
   readonly clean: boolean;
+  /** Why the connection ended, when it did not end cleanly (the SignalR layer's message). */
+  readonly cause?: string;
 }
 
 export interface HandoverPolicy {
   ownerGone(event: OwnerGone, ownership: OwnershipService): Promise<void>;
+  /** A connection said Hello (a worker with capacity, or an owner coming back for its agents). */
+  ownerArrived?(session: Session, ownership: OwnershipService): Promise<void>;
+  /** An owner hands some of its agents over on purpose (ReleaseAgents). */
+  released?(session: Session, agents: AgentRecord[], ownership: OwnershipService): Promise<void>;
 }
 
 /** With no worker to adopt them, an owner's agents leave with it. */
@@ -80,11 +86,31 @@ export class OwnershipService {
     return true;
   }
 
+  /** After Hello: the policy may hand agents to the new connection. */
+  async ownerArrived(session: Session): Promise<void> {
+    await this.policy.ownerArrived?.(session, this);
+  }
+
+  /** ReleaseAgents: only the caller's own agents, and only with a policy that can take them. */
+  async release(session: Session, ids: readonly string[]): Promise<void> {
+    if (!this.policy.released) throw new CamError('conflict', 'ReleaseAgents: this hub has no worker hand-over; remove the agents instead');
+    const records: AgentRecord[] = [];
+    for (const [index, id] of ids.entries()) {
+      const record = await this.store.getAgent(id);
+      if (!record) throw new CamError('unknown-agent', `ReleaseAgents: ids.${index}: no agent '${id}'`);
+      if (record.connectionId !== session.connectionId) {
+        throw new CamError('not-owner', `ReleaseAgents: ids.${index}: agent '${id}' is owned by '${record.ownerId}', not by this connection of '${session.ownerId}'`);
+      }
+      records.push(record);
+    }
+    await this.policy.released(session, records, this);
+  }
+
   /** The one disconnect path: every owner connection that ends comes through here. */
-  async connectionClosed(session: Session, clean: boolean): Promise<void> {
+  async connectionClosed(session: Session, clean: boolean, cause?: string): Promise<void> {
     const agents = await this.store.agentsOfConnection(session.connectionId);
     if (agents.length === 0) return;
-    await this.policy.ownerGone({ session, agents, clean }, this);
+    await this.policy.ownerGone(cause === undefined ? { session, agents, clean } : { session, agents, clean, cause }, this);
   }
 
   private changed(record: AgentRecord, previous: AgentRecord, reason: OwnershipChanged['reason']): void {

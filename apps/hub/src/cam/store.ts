@@ -26,6 +26,8 @@ export interface OwnerRef {
 export interface AgentRecord {
   readonly announcement: AgentAnnouncement;
   readonly state: AgentState;
+  /** Hub time (ms) at which `state` was stored: a new owner extrapolates from it. */
+  readonly stateAt?: number;
   /** The last command addressed to the agent: the active one. */
   readonly command?: Command;
   readonly ownerId: string;

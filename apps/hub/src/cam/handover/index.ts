@@ -1,0 +1,21 @@
+import type { AdoptAgents } from '@cam/protocol';
+import type { CamHub } from '../index';
+import { WorkerHandover, type HandoverOptions } from './policy';
+
+// Plugs the worker hand-over into a mounted CAM hub: AdoptAgents goes to the chosen worker's connection.
+
+export * from './placement';
+export * from './policy';
+export * from './embedded';
+
+export function installHandover(cam: CamHub, options: HandoverOptions = {}): WorkerHandover {
+  const handover = new WorkerHandover(
+    cam.store,
+    (connectionId: string, adoption: AdoptAgents) => {
+      cam.context.clients.client(connectionId).send('AdoptAgents', [adoption]);
+    },
+    options,
+  );
+  cam.ownership.setPolicy(handover);
+  return handover;
+}

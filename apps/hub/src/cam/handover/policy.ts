@@ -1,0 +1,221 @@
+import type { AdoptAgents, AgentSnapshot, OwnershipChanged } from '@cam/protocol';
+import type { HandoverPolicy, OwnerGone, OwnershipService } from '../ownership';
+import { ownerOf } from '../ownership';
+import type { Session } from '../session';
+import type { AgentRecord, OwnerRef, WorldStore } from '../store';
+import { placeAgents, type WorkerLoad } from './placement';
+
+// The worker hand-over. When an owner's connection ends, its agents go to headless workers (spread by
+// free capacity) with their last state and active command, under a higher epoch; a tab that comes back
+// with the same ownerId takes them home again on Hello. Agents no worker has room for are held by the
+// hub (unchanged, their owner gone) and adopted as soon as a worker has room. Every decision runs one at
+// a time, and reads the registry afresh, so two decisions never give one agent to two owners.
+
+export interface HandoverOptions {
+  /** After an abrupt loss, how long an owner has to come back before its agents move, ms (default 3000). */
+  graceMs?: number;
+  /** How often held agents are offered to workers again, ms (default 1000). */
+  retryMs?: number;
+  /** Hub clock, ms. */
+  now?: () => number;
+  log?: (message: string) => void;
+}
+
+/** Sends AdoptAgents to one worker connection. */
+export type DeliverAdoption = (connectionId: string, adoption: AdoptAgents) => void;
+
+export const DEFAULT_GRACE_MS = 3_000;
+
+/** The SignalR layer's message when a stateful connection was given up: its grace is already spent. */
+const RECONNECT_EXPIRED = /did not reconnect within/;
+
+export class WorkerHandover implements HandoverPolicy {
+  readonly graceMs: number;
+  /** agentId -> ownerId of the owner it returns to when that owner comes back. */
+  private readonly home = new Map<string, string>();
+  /** Agents whose owner is gone and that no worker had room for. */
+  private readonly held = new Set<string>();
+  /** connectionId -> grace timer of an owner lost abruptly. */
+  private readonly timers = new Map<string, NodeJS.Timeout>();
+  private readonly retry: NodeJS.Timeout;
+  private chain: Promise<void> = Promise.resolve();
+  private readonly now: () => number;
+  private readonly log: (message: string) => void;
+  private ownership: OwnershipService | undefined;
+
+  constructor(
+    private readonly store: WorldStore,
+    private readonly deliver: DeliverAdoption,
+    options: HandoverOptions = {},
+  ) {
+    const grace = options.graceMs ?? DEFAULT_GRACE_MS;
+    if (!Number.isFinite(grace) || grace < 0) throw new RangeError(`handover graceMs must be a number >= 0, got ${grace}`);
+    this.graceMs = grace;
+    this.now = options.now ?? Date.now;
+    this.log = options.log ?? (() => {});
+    this.retry = setInterval(() => {
+      if (this.held.size > 0 && this.ownership) void this.serial(() => this.placeHeld(this.ownership!));
+    }, options.retryMs ?? 1_000);
+    this.retry.unref();
+  }
+
+  /** Agents waiting for a worker with room. */
+  heldAgents(): string[] {
+    return [...this.held];
+  }
+
+  /** The owner an adopted agent goes back to, if any. */
+  homeOf(agentId: string): string | undefined {
+    return this.home.get(agentId);
+  }
+
+  /** Resolves when every decision queued so far is done (tests, shutdown). */
+  idle(): Promise<void> {
+    return this.chain;
+  }
+
+  dispose(): void {
+    clearInterval(this.retry);
+    for (const timer of this.timers.values()) clearTimeout(timer);
+    this.timers.clear();
+  }
+
+  async ownerGone(event: OwnerGone, ownership: OwnershipService): Promise<void> {
+    this.ownership = ownership;
+    const { session } = event;
+    const reason: OwnershipChanged['reason'] = session.ownerKind === 'worker' ? 'worker-left' : 'owner-left';
+    // A worker's successor is another worker, not itself come back: no grace. A tab lost abruptly
+    // gets the grace period, unless the SignalR layer already waited that long for it.
+    const wait = session.ownerKind === 'worker' || event.clean || RECONNECT_EXPIRED.test(event.cause ?? '') ? 0 : this.graceMs;
+    if (wait === 0) {
+      await this.serial(() => this.handOutConnection(session.connectionId, reason, ownership));
+      return;
+    }
+    this.log(`owner ${session.ownerId} lost (${event.cause ?? 'abruptly'}); its ${event.agents.length} agents move in ${wait} ms unless it comes back`);
+    const timer = setTimeout(() => {
+      this.timers.delete(session.connectionId);
+      void this.serial(() => this.handOutConnection(session.connectionId, reason, ownership));
+    }, wait);
+    timer.unref();
+    this.timers.set(session.connectionId, timer);
+  }
+
+  async ownerArrived(session: Session, ownership: OwnershipService): Promise<void> {
+    this.ownership = ownership;
+    if (session.ownerKind === 'worker') {
+      await this.serial(() => this.placeHeld(ownership));
+    } else if (session.ownerKind === 'tab') {
+      await this.serial(() => this.reclaim(session, ownership));
+    }
+  }
+
+  async released(session: Session, agents: AgentRecord[], ownership: OwnershipService): Promise<void> {
+    this.ownership = ownership;
+    await this.serial(async () => {
+      const still = [];
+      for (const record of agents) {
+        const current = await this.store.getAgent(record.announcement.id);
+        if (current && current.connectionId === session.connectionId) still.push(current);
+      }
+      await this.handOut(still, 'assigned', ownership);
+    });
+  }
+
+  // ---- decisions (each runs alone)
+
+  private serial(body: () => Promise<void>): Promise<void> {
+    const run = this.chain.then(body).catch((error: unknown) => this.log(`handover failed: ${(error as Error).message}`));
+    this.chain = run;
+    return run;
+  }
+
+  private async handOutConnection(connectionId: string, reason: OwnershipChanged['reason'], ownership: OwnershipService): Promise<void> {
+    // Read afresh: agents given to this connection after it ended, or reclaimed meanwhile, are counted right.
+    const agents = await this.store.agentsOfConnection(connectionId);
+    if (agents.length > 0) await this.handOut(agents, reason, ownership);
+  }
+
+  /** Gives agents to workers by free capacity; the rest are held. */
+  private async handOut(records: readonly AgentRecord[], reason: OwnershipChanged['reason'], ownership: OwnershipService): Promise<void> {
+    if (records.length === 0) return;
+    const workers = await this.workerLoads();
+    const byId = new Map(records.map((r) => [r.announcement.id, r]));
+    const { assigned, unplaced } = placeAgents([...byId.keys()], workers.map((w) => w.load));
+    for (const id of unplaced) this.held.add(id);
+    if (unplaced.length > 0) this.log(`no worker has room for ${unplaced.length} agents; the hub holds them`);
+    for (const [connectionId, ids] of assigned) {
+      const worker = workers.find((w) => w.load.connectionId === connectionId)!.ref;
+      const snapshots: AgentSnapshot[] = [];
+      for (const id of ids) {
+        const previous = byId.get(id)!;
+        const record = await ownership.transfer(id, worker, reason);
+        if (!record) continue; // removed meanwhile
+        this.held.delete(id);
+        if (previous.ownerKind !== 'worker') this.home.set(id, previous.ownerId);
+        snapshots.push(snapshotOf(record));
+      }
+      if (snapshots.length > 0) this.deliver(connectionId, { agents: snapshots, reason, hubTime: this.now() });
+    }
+  }
+
+  /** A tab is back: its agents (on workers, held, or on its own dead connection) come home. */
+  private async reclaim(session: Session, ownership: OwnershipService): Promise<void> {
+    const live = new Set((await this.store.listSessions()).map((s) => s.connectionId));
+    const { agents } = await this.store.contents();
+    const to = ownerOf(session);
+    let moved = 0;
+    for (const record of agents) {
+      const id = record.announcement.id;
+      const home = this.home.get(id) ?? (record.ownerKind === 'worker' ? undefined : record.ownerId);
+      if (home !== session.ownerId || record.connectionId === session.connectionId) continue;
+      // Never take an agent from a live connection of the same owner (another tab of it is flying it).
+      if (record.ownerKind !== 'worker' && live.has(record.connectionId)) continue;
+      if (await ownership.transfer(id, to, 'reclaimed')) {
+        this.home.delete(id);
+        this.held.delete(id);
+        moved++;
+      }
+    }
+    if (moved > 0) {
+      this.log(`${session.ownerId} reclaimed ${moved} agents`);
+      await this.placeHeld(ownership);
+    }
+  }
+
+  /** Offers held agents to the workers again. */
+  private async placeHeld(ownership: OwnershipService): Promise<void> {
+    if (this.held.size === 0) return;
+    const live = new Set((await this.store.listSessions()).map((s) => s.connectionId));
+    const records: AgentRecord[] = [];
+    for (const id of [...this.held]) {
+      const record = await this.store.getAgent(id);
+      // Gone, or someone live flies it now (it was re-announced or reclaimed): no longer held.
+      if (!record || live.has(record.connectionId)) this.held.delete(id);
+      else records.push(record);
+    }
+    if (records.length === 0) return;
+    this.held.clear();
+    const workerLeft = records.filter((r) => r.ownerKind === 'worker');
+    const ownerLeft = records.filter((r) => r.ownerKind !== 'worker');
+    await this.handOut(workerLeft, 'worker-left', ownership);
+    await this.handOut(ownerLeft, 'owner-left', ownership);
+  }
+
+  private async workerLoads(): Promise<{ ref: OwnerRef; load: WorkerLoad }[]> {
+    const out: { ref: OwnerRef; load: WorkerLoad }[] = [];
+    for (const session of await this.store.listSessions()) {
+      if (session.ownerKind !== 'worker' || !session.capacity) continue;
+      const load = (await this.store.agentsOfConnection(session.connectionId)).length;
+      out.push({ ref: ownerOf(session), load: { connectionId: session.connectionId, capacity: session.capacity, load } });
+    }
+    return out;
+  }
+}
+
+/** What the adopter needs: the announcement under the new epoch, last state, active command, state time. */
+export function snapshotOf(record: AgentRecord): AgentSnapshot {
+  const snapshot: AgentSnapshot = { announcement: record.announcement, state: record.state };
+  if (record.command) snapshot.command = record.command;
+  if (record.stateAt !== undefined) snapshot.receivedAt = record.stateAt;
+  return snapshot;
+}

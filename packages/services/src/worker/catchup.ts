@@ -1,0 +1,38 @@
+import type { AgentSnapshot } from '@cam/protocol';
+import { AgentHost } from '@cam/sim';
+
+// A hand-over takes time (the owner's last state is some way in the past when a worker gets it), and
+// everyone else's view of the agent went on moving meanwhile. So the adopter first flies the agent
+// alone, under its active command, for as long as the state is old, and takes over from there.
+
+/** Longest catch-up, s: an agent held longer than this by the hub goes on from where it stopped. */
+export const MAX_CATCH_UP_S = 30;
+
+export interface CaughtUp {
+  /** The snapshot advanced by `ageSeconds` (same announcement; state and command as flown). */
+  snapshot: AgentSnapshot;
+  /** How far it was flown, s (whole time steps, at most the cap). */
+  flownSeconds: number;
+}
+
+/** Age of the snapshot's state at `hubNowMs`, s (0 without a receive time, never negative). */
+export function snapshotAge(snapshot: AgentSnapshot, hubNowMs: number, fallbackHubMs: number): number {
+  const at = snapshot.receivedAt ?? fallbackHubMs;
+  return Math.max(0, (hubNowMs - at) / 1000);
+}
+
+/** Flies the agent of `snapshot` for `ageSeconds` (capped at `maxSeconds`) on a step of `dt`. */
+export function catchUp(snapshot: AgentSnapshot, ageSeconds: number, dt: number, maxSeconds = MAX_CATCH_UP_S): CaughtUp {
+  const id = snapshot.announcement.id;
+  const seconds = Math.min(Math.max(0, ageSeconds), maxSeconds);
+  const ticks = Math.floor(seconds / dt + 1e-9);
+  if (ticks === 0) return { snapshot, flownSeconds: 0 };
+  const scratch = new AgentHost({ dt, maxElapsed: ticks * dt + 1 });
+  scratch.adopt(snapshot);
+  for (let i = 0; i < ticks; i++) scratch.step();
+  const flown = scratch.snapshot(id)!;
+  const out: AgentSnapshot = { announcement: snapshot.announcement, state: flown.state };
+  if (flown.command) out.command = flown.command;
+  if (snapshot.receivedAt !== undefined) out.receivedAt = snapshot.receivedAt;
+  return { snapshot: out, flownSeconds: ticks * dt };
+}

@@ -1,0 +1,100 @@
+// Shared pieces of the worker tests: a hub with hand-over on an ephemeral port, worker processes,
+// simulated tabs (CamClient connections that own agents), and bounded waits.
+import { spawn, type ChildProcess } from 'node:child_process';
+import { fileURLToPath } from 'node:url';
+import { CamClient, type CamClientOptions } from '@cam/client';
+import type { AgentAnnouncement, AgentState, OwnerKind, TopicName, TopicPayload } from '@cam/protocol';
+import { startHub, type RunningHub } from '../../../../apps/hub/src/server';
+import type { HandoverOptions } from '../../../../apps/hub/src/cam/handover/index';
+
+const ROOT = fileURLToPath(new URL('../../../../', import.meta.url));
+const WORKER_MAIN = fileURLToPath(new URL('../../src/worker/main.ts', import.meta.url));
+
+export async function startHandoverHub(handover: HandoverOptions = {}): Promise<RunningHub> {
+  return startHub({ port: 0, host: '127.0.0.1', handover });
+}
+
+export const hubUrl = (hub: { url: string }) => `${hub.url}/hub`;
+
+/** Rejects after `ms` with a message naming what was awaited. */
+export function within<T>(promise: Promise<T>, ms: number, what: string): Promise<T> {
+  let timer: NodeJS.Timeout;
+  const timeout = new Promise<never>((_, reject) => {
+    timer = setTimeout(() => reject(new Error(`timed out after ${ms} ms waiting for ${what}`)), ms);
+  });
+  return Promise.race([promise, timeout]).finally(() => clearTimeout(timer));
+}
+
+/** Polls `check` every 20 ms until it returns a value other than undefined/false, within `ms`. */
+export async function until<T>(check: () => T | undefined | false | Promise<T | undefined | false>, ms: number, what: string): Promise<T> {
+  const deadline = Date.now() + ms;
+  for (;;) {
+    const value = await check();
+    if (value !== undefined && value !== false) return value;
+    if (Date.now() > deadline) throw new Error(`timed out after ${ms} ms waiting for ${what}`);
+    await new Promise((r) => setTimeout(r, 20));
+  }
+}
+
+export function connect(hub: { url: string }, ownerId: string, ownerKind: OwnerKind = 'tab', extra: Partial<CamClientOptions> = {}): Promise<CamClient> {
+  return CamClient.connect({ url: hubUrl(hub), ownerId, ownerKind, logLevel: 'none', reconnect: false, ...extra });
+}
+
+/** The next message of `topic` that matches, within `ms`. */
+export function nextEvent<T extends TopicName>(client: CamClient, topic: T, match: (p: TopicPayload<T>) => boolean = () => true, ms = 5_000): Promise<TopicPayload<T>> {
+  let off = () => {};
+  const got = new Promise<TopicPayload<T>>((resolve) => {
+    off = client.on(topic, (p) => {
+      if (match(p)) resolve(p);
+    });
+  });
+  return within(got, ms, topic).finally(() => off());
+}
+
+export function state(id: string, seq: number, position: [number, number, number], velocity: [number, number, number] = [0, 0, 0]): AgentState {
+  return { id, seq, t: seq * 0.1, position, velocity, attitude: [0, 0, 0], mode: 'hold' };
+}
+
+export function announcement(id: string, ownerId: string, position: [number, number, number], ownerKind: OwnerKind = 'tab'): AgentAnnouncement {
+  return { id, type: 'quadrotor', ownerId, ownerKind, name: id, state: state(id, 0, position) };
+}
+
+export interface WorkerProcess {
+  readonly child: ChildProcess;
+  readonly ownerId: string;
+  /** Everything it wrote to stderr. */
+  output(): string;
+  /** Resolves when it exited. */
+  readonly exited: Promise<void>;
+  stop(signal?: NodeJS.Signals): Promise<void>;
+}
+
+/** Starts `packages/services/src/worker/main.ts` as its own process; resolves when it is connected. */
+export async function startWorker(hub: { url: string }, ownerId: string, capacity = 100): Promise<WorkerProcess> {
+  const child = spawn(process.execPath, ['--import', 'tsx', WORKER_MAIN, '--hub', hub.url, '--id', ownerId, '--capacity', String(capacity)], {
+    cwd: ROOT,
+    stdio: ['ignore', 'pipe', 'pipe'],
+  });
+  let out = '';
+  const exited = new Promise<void>((resolve) => child.once('exit', () => resolve()));
+  const ready = new Promise<void>((resolve, reject) => {
+    child.stderr!.on('data', (chunk: Buffer) => {
+      out += chunk.toString();
+      if (out.includes(`${ownerId} ready`)) resolve();
+    });
+    child.stdout!.on('data', (chunk: Buffer) => (out += chunk.toString()));
+    void exited.then(() => reject(new Error(`worker ${ownerId} exited before it was ready: ${out}`)));
+  });
+  await within(ready, 20_000, `worker ${ownerId} to connect`);
+  return {
+    child,
+    ownerId,
+    output: () => out,
+    exited,
+    async stop(signal: NodeJS.Signals = 'SIGTERM') {
+      if (child.exitCode !== null || child.signalCode !== null) return;
+      child.kill(signal);
+      await within(exited, 10_000, `worker ${ownerId} to exit`);
+    },
+  };
+}
