@@ -89,6 +89,21 @@ describe('MessagePack invocation and completion', () => {
     await c.close();
   });
 
+  it('server-to-client Invocation is [1, headers, invocationId|nil, target, args, streamIds]: six elements, as ASP.NET Core writes (signalrcore reads index 5)', async () => {
+    const c = await RawClient.connect(hub.url, 'messagepack');
+    c.send(msgpackMessage([1, {}, 'b1', 'Broadcast', ['six'], []]));
+    const b = await c.next((m) => m.type === 1 && m.target === 'Broadcast');
+    expect(b.raw).toEqual([1, {}, null, 'Broadcast', ['six'], []]);
+    c.send(msgpackMessage([1, {}, 'a1', 'AskClient', ['q'], []]));
+    const ask = await c.next((m) => m.type === 1 && m.target === 'Ask');
+    const raw = ask.raw as unknown[];
+    expect(raw.length).toBe(6);
+    expect(raw[5]).toEqual([]);
+    c.send(msgpackMessage([3, {}, ask.invocationId, 3, 'answer']));
+    expect((await c.next((m) => m.type === 3 && m.invocationId === 'a1')).result).toBe('answer');
+    await c.close();
+  });
+
   it('Throw: [3, headers, invocationId, 1, error]', async () => {
     const c = await RawClient.connect(hub.url, 'messagepack');
     c.send(msgpackMessage([1, {}, 'm2', 'Throw', ['bad thing'], []]));

@@ -5,6 +5,7 @@ from contextlib import contextmanager, suppress
 from typing import Any, Iterator
 
 from signalrcore.hub_connection_builder import HubConnectionBuilder
+from signalrcore.protocol.messagepack_protocol import MessagePackHubProtocol
 from signalrcore.types import HttpTransportType
 
 WAIT_S = 10
@@ -28,9 +29,12 @@ class Box:
 
 
 @contextmanager
-def connected(url: str, transport: HttpTransportType = HttpTransportType.web_sockets) -> Iterator[Any]:
+def connected(url: str, transport: HttpTransportType = HttpTransportType.web_sockets, messagepack: bool = False) -> Iterator[Any]:
     errors: list[Any] = []
-    connection = HubConnectionBuilder().with_url(url, options={"transport": transport}).build()
+    builder = HubConnectionBuilder().with_url(url, options={"transport": transport})
+    if messagepack:
+        builder = builder.with_hub_protocol(MessagePackHubProtocol())
+    connection = builder.build()
     opened = Box()
     connection.on_open(lambda: opened.put(True))
     connection.on_error(lambda message: errors.append(message))
@@ -106,3 +110,12 @@ def test_echo_over_long_polling(diag_url: str) -> None:
 def test_echo_over_server_sent_events(diag_url: str) -> None:
     with connected(diag_url, HttpTransportType.server_sent_events) as c:
         assert invoke(c, "Echo", ["streamed"]).result == "streamed"
+
+
+def test_messagepack_echo_and_broadcast(diag_url: str) -> None:
+    with connected(diag_url, messagepack=True) as a, connected(diag_url, messagepack=True) as b:
+        assert invoke(a, "Echo", [{"packed": [1, 2, 3]}]).result == {"packed": [1, 2, 3]}
+        at_b = Box()
+        b.on("Broadcast", at_b.put)
+        invoke(a, "Broadcast", ["packed broadcast"])
+        assert at_b.get("Broadcast at b") == ["packed broadcast"]
