@@ -277,8 +277,6 @@ async function checkSnippets(url: string): Promise<void> {
   }
 }
 
-const hub = await startHubProcess(REPO_ROOT);
-console.log(`hub at ${hub.url}`);
 const sections: Array<[string, (url: string) => Promise<void>]> = [
   ['refusal texts', checkRefusals],
   ['examples', checkExamples],
@@ -287,20 +285,22 @@ const sections: Array<[string, (url: string) => Promise<void>]> = [
   ['MessagePack', checkMessagePack],
   ['snippets', checkSnippets],
 ];
-try {
-  for (const [name, run] of sections) {
-    try {
-      await run(hub.url);
-    } catch (error) {
-      check(`${name}: the checks ran to the end`, false, error instanceof Error ? (error.stack ?? error.message) : String(error));
-    }
+// Each section gets a hub of its own, so agents left behind by one (or adopted by the embedded worker)
+// cannot change what the next one sees.
+for (const [name, run] of sections) {
+  const hub = await startHubProcess(REPO_ROOT);
+  console.log(`== ${name} (hub at ${hub.url})`);
+  const before = failures.length;
+  try {
+    await run(hub.url);
+  } catch (error) {
+    check(`${name}: the checks ran to the end`, false, error instanceof Error ? (error.stack ?? error.message) : String(error));
+  } finally {
+    await hub.stop();
   }
-} finally {
-  await hub.stop();
+  if (failures.length > before) console.log(`-- hub log (last 3000 characters)\n${hub.log().slice(-3_000)}`);
 }
 if (failures.length > 0) {
-  const log = hub.log();
-  console.log(`\n== hub log (last 3000 characters)\n${log.slice(-3_000)}`);
   console.log(`\n${failures.length} check(s) failed:\n- ${failures.join('\n- ')}`);
   process.exit(1);
 }
