@@ -1,12 +1,13 @@
 import { expect, test } from '@playwright/test';
 import { openTab, POLL, waitForAgents } from './helpers';
 
-// Closing a tab abruptly (page.close()) is seen by the others at once. What happens to its
-// agents is the hub's policy: without a headless worker they are removed ('owner-left'); with
-// one they are adopted and keep flying. CAM_E2E_HANDOFF says which the hub under test does
-// ('removed', the default of the hub as shipped today, or 'worker'; 'either' accepts both).
+// Closing a tab (page.close()) is seen by the others at once: the tab says a clean goodbye on
+// pagehide, so the hub does not wait out the grace period of a lost connection. What happens to
+// its agents is the hub's policy: with a headless worker (`npm start` embeds one) they are adopted
+// and keep flying; without one (CAM_WORKERS=0) they are removed ('owner-left'). CAM_E2E_HANDOFF
+// says which the hub under test does: 'worker' (default), 'removed', or 'either'.
 
-const EXPECTED = (process.env.CAM_E2E_HANDOFF ?? 'removed') as 'removed' | 'worker' | 'either';
+const EXPECTED = (process.env.CAM_E2E_HANDOFF ?? 'worker') as 'removed' | 'worker' | 'either';
 
 test('a closed tab is seen by the others at once', async ({ browser }) => {
   const a = await openTab(browser);
@@ -35,9 +36,23 @@ test('a closed tab is seen by the others at once', async ({ browser }) => {
     const events = await b.page.evaluate(() => window.__cam.events().map((e) => e.text));
     for (const id of ids) expect(events.some((t) => t.includes(`(${id}) removed (owner-left)`))).toBe(true);
   } else {
-    // Adopted agents keep flying: their states keep arriving.
-    const before = await b.page.evaluate((id) => window.__cam.agents().find((x) => x.id === id)?.position, ids[0]);
-    expect(before).toBeDefined();
+    // Adopted: owned by a worker now, and still flying — a command sent from the other tab moves it.
+    const adopted = await b.page.evaluate((id) => window.__cam.agents().find((x) => x.id === id), ids[0]);
+    expect(adopted).toMatchObject({ ownerKind: 'worker', owned: false });
+    expect(adopted!.ownerId).not.toBe(a.ownerId);
+    const events = await b.page.evaluate(() => window.__cam.events().map((e) => e.text));
+    expect(events.some((t) => t.includes(`→ ${adopted!.ownerId} (owner-left)`))).toBe(true);
+    const start = adopted!.position;
+    const target: [number, number, number] = [start[0] + 200, start[1], start[2]];
+    await b.page.evaluate(([id, wp]) => window.__cam.command(id, { kind: 'waypoints', waypoints: [wp], speed: 20 }), [ids[0], target] as const);
+    await b.page.waitForFunction(
+      ([id, x0]) => {
+        const it = window.__cam.agents().find((x) => x.id === id);
+        return !!it && it.mode === 'waypoint' && it.position[0] > x0 + 20;
+      },
+      [ids[0], start[0]] as const,
+      { ...POLL, timeout: 15_000 },
+    );
   }
   await a.context.close();
   await b.context.close();

@@ -4,12 +4,24 @@ import { hubUrl, openTab, POLL } from './helpers';
 // A tab's owner identity survives a reload (localStorage), two tabs of one browser never share
 // one (Web Locks), and a hub that cannot be reached is reported clearly instead of hanging.
 
-test('the owner identity survives a reload and is not shared by two tabs of one browser', async ({ browser }) => {
+test('the owner identity survives a reload, with its agents, and is not shared by two tabs of one browser', async ({ browser }) => {
   const tab = await openTab(browser);
   expect(tab.ownerId).toMatch(/^tab-[0-9a-f]{8}$/);
+  const id = await tab.page.evaluate(() => window.__cam.spawn({ type: 'vtol', position: [-200, 100, 110] }));
   await tab.page.reload();
   await tab.page.waitForFunction(() => window.__cam?.connected() === true, undefined, { ...POLL, timeout: 45_000 });
   expect(await tab.page.evaluate(() => window.__cam.ownerId())).toBe(tab.ownerId);
+  // The reloaded tab gets its agent back (a worker held it meanwhile) and flies it again.
+  await tab.page.waitForFunction((agentId) => window.__cam.agents().some((a) => a.id === agentId && a.owned), id, { ...POLL, timeout: 15_000 });
+  await tab.page.evaluate((agentId) => window.__cam.command(agentId, { kind: 'waypoints', waypoints: [[0, 100, 110]], speed: 20 }), id);
+  await tab.page.waitForFunction(
+    (agentId) => {
+      const a = window.__cam.agents().find((x) => x.id === agentId);
+      return !!a && a.owned && a.mode === 'waypoint' && a.position[0] > -180;
+    },
+    id,
+    { ...POLL, timeout: 15_000 },
+  );
 
   // A second tab in the same browser context (same localStorage) takes another identity.
   const second = await tab.context.newPage();

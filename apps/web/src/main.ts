@@ -36,6 +36,11 @@ async function boot(): Promise<void> {
   if (maxFps > 0) renderer.maxFps = maxFps;
   app.start();
   renderer.start();
+  // Leaving (close, reload, navigation): a clean goodbye, so the others see it at once.
+  window.addEventListener('pagehide', () => void app.link.stop().catch(() => undefined));
+  window.addEventListener('pageshow', (e) => {
+    if (e.persisted) app.link.restart();
+  });
 }
 
 boot().catch((err: unknown) => {

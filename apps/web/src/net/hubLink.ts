@@ -88,9 +88,24 @@ export class HubLink {
     return this.client;
   }
 
+  /**
+   * Says goodbye: the hub is told this is a clean close (SignalR Close message), so it hands this
+   * tab's agents over at once instead of waiting out the grace period for a lost connection.
+   */
   async stop(): Promise<void> {
     this.stopped = true;
     clearTimeout(this.timer);
-    await this.client?.close();
+    const client = this.client;
+    this.client = undefined;
+    this.set('disconnected', 'closed by this tab');
+    await client?.close();
+  }
+
+  /** Connects again after stop() (a page restored from the back-forward cache). */
+  restart(): void {
+    if (!this.stopped) return;
+    this.stopped = false;
+    this.attempt = 0;
+    void this.connect();
   }
 }
