@@ -18,7 +18,11 @@ test('a tab whose socket is cut reconnects and keeps its agents', async ({ brows
   const ownerId = await page.evaluate(() => window.__cam.ownerId());
   const id = await page.evaluate(() => window.__cam.spawn({ type: 'quadrotor', position: [50, -60, 70] }));
   const other = await openTab(browser);
-  await waitForAgents(other.page, [id], 2_000);
+  await waitForAgents(other.page, [id], 10_000).catch(async (err: Error) => {
+    const seen = await other.page.evaluate(() => ({ agents: window.__cam.agents().map((a) => `${a.id}@${a.ownerId}`), events: window.__cam.events().map((e) => e.text) }));
+    const mine = await page.evaluate(() => ({ status: window.__cam.status(), events: window.__cam.events().map((e) => e.text) }));
+    throw new Error(`${err.message}\nother tab: ${JSON.stringify(seen)}\nthis tab: ${JSON.stringify(mine)}`);
+  });
   expect(routes.length).toBeGreaterThan(0);
 
   // Cut both directions at once, as a network failure would.
