@@ -20,6 +20,7 @@ import {
 const encoder = new Encoder({ ignoreUndefined: false });
 const decoder = new Decoder();
 const NO_HEADERS = {};
+const NO_STREAMS: string[] = [];
 
 function expectLength(a: unknown[], min: number, name: string): void {
   if (a.length < min) {
@@ -100,9 +101,8 @@ export function parseMessagePackMessage(bytes: Uint8Array): HubMessage | undefin
 function toArray(m: HubMessage): unknown[] {
   switch (m.type) {
     case 1:
-      return m.streamIds && m.streamIds.length > 0
-        ? [1, NO_HEADERS, m.invocationId ?? null, m.target, m.arguments, m.streamIds]
-        : [1, NO_HEADERS, m.invocationId ?? null, m.target, m.arguments];
+      // Six elements, streamIds always present (as ASP.NET Core writes; some clients read index 5).
+      return [1, NO_HEADERS, m.invocationId ?? null, m.target, m.arguments, m.streamIds ?? NO_STREAMS];
     case 2:
       return [2, NO_HEADERS, m.invocationId, m.item ?? null];
     case 3:
