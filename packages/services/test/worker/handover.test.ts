@@ -2,7 +2,7 @@ import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { CamClient } from '@cam/client';
 import type { OwnershipChanged } from '@cam/protocol';
 import type { RunningHub } from '../../../../apps/hub/src/server';
-import { announcement, connect, nextEvent, startHandoverHub, startWorker, state, until, type WorkerProcess } from './helpers';
+import { announcement, connect, cutSocket, nextEvent, startHandoverHub, startWorker, state, until, type WorkerProcess } from './helpers';
 
 // The hand-over end to end: a real hub, a worker process, simulated tabs over the official client.
 
@@ -136,9 +136,3 @@ describe('worker hand-over', () => {
     expect(await hub.cam.store.getAgent('rm-1')).toBeUndefined();
   });
 });
-
-/** Destroys the client's WebSocket without a close frame (what a lost network looks like to the hub). */
-function cutSocket(client: CamClient): void {
-  const connection = (client as unknown as { connection: { connection: { transport: { _webSocket: { _socket: { destroy(): void } } } } } }).connection;
-  connection.connection.transport._webSocket._socket.destroy();
-}

@@ -98,3 +98,11 @@ export async function startWorker(hub: { url: string }, ownerId: string, capacit
     },
   };
 }
+
+/** Destroys the client's WebSocket without a close frame (what a lost network looks like to the hub). */
+export function cutSocket(client: CamClient): void {
+  type Internals = { connection: { connection: { transport: { _webSocket?: { _socket?: { destroy(): void } } } } } };
+  const socket = (client as unknown as Internals).connection.connection.transport._webSocket?._socket;
+  if (!socket) throw new Error('cutSocket: the client has no WebSocket to cut (another transport?)');
+  socket.destroy();
+}
