@@ -1,14 +1,16 @@
 // State fan-out through the CAM hub, next to a raw `ws` fan-out baseline in the same run.
 //
 //   node --import tsx bench/hub-states.ts            (or: npm run bench -- hub-states)
-//   BENCH_SECONDS=8 BENCH_WARMUP=2 BENCH_SUBSCRIBERS=10 BENCH_PUBLISHERS=5 to change the shape
+//   BENCH_SECONDS=5 BENCH_WARMUP=2 BENCH_SUBSCRIBERS=10 BENCH_PUBLISHERS=5 to change the shape
 //
-// Agents publish at 10 Hz from 5 publisher connections (each a CamClient that batches its agents'
-// states into PublishStates) in one process; 10 subscriber connections in another process receive
-// every state. The hub runs in its own process, sampled through /proc for CPU and memory. Latency is publish-to-receipt on one machine
-// clock. The baseline is a raw ws server that forwards the same kind of pre-serialized SignalR
-// frames (one AgentStateBatch invocation per publisher tick) to 10 plain ws clients, with no
-// validation, registry, queues or SignalR framing on the server.
+// Agents publish at 10 Hz from 5 publisher connections in one process (each sends its agents' states
+// as PublishStates batches of up to 1,000); 10 subscriber connections in another process receive
+// every state. The hub runs in its own process, sampled through /proc for CPU and memory. Latency
+// is publish-to-receipt on one machine clock. Publishers and subscribers are SignalR JSON clients on
+// bare WebSockets, so the load generator costs the same as the baseline's: a raw ws server that
+// forwards the same kind of pre-serialized frames (one AgentStateBatch invocation per batch) to 10
+// plain ws clients, with no validation, registry, queues or SignalR on the server. One scenario
+// uses the official client (@cam/client) as subscriber instead.
 import { fork, spawn, type ChildProcess } from 'node:child_process';
 import { readFileSync } from 'node:fs';
 import net from 'node:net';
@@ -16,11 +18,11 @@ import { cpus, loadavg } from 'node:os';
 import { fileURLToPath } from 'node:url';
 import WebSocket, { WebSocketServer } from 'ws';
 import { CamClient } from '@cam/client';
-import type { AgentState, AgentStateBatch } from '@cam/protocol';
+import { PROTOCOL_VERSION, type AgentState, type AgentStateBatch } from '@cam/protocol';
 
 const SELF = fileURLToPath(import.meta.url);
 const ROOT = fileURLToPath(new URL('..', import.meta.url));
-const SECONDS = Number(process.env.BENCH_SECONDS ?? 8);
+const SECONDS = Number(process.env.BENCH_SECONDS ?? 5);
 const WARMUP = Number(process.env.BENCH_WARMUP ?? 2);
 const SUBSCRIBERS = Number(process.env.BENCH_SUBSCRIBERS ?? 10);
 const PUBLISHERS = Number(process.env.BENCH_PUBLISHERS ?? 5);
@@ -38,9 +40,9 @@ type Report = { type: 'report'; connections: { perSecond: number[]; histogram: n
 /** Latency histogram: 0.1 ms buckets up to 10 s. */
 class Histogram {
   readonly buckets = new Uint32Array(100_000);
-  add(ms: number): void {
+  add(ms: number, count = 1): void {
     const i = Math.min(this.buckets.length - 1, Math.max(0, Math.round(ms * 10)));
-    this.buckets[i]++;
+    this.buckets[i] += count;
   }
 }
 
@@ -71,6 +73,15 @@ class Recorder {
     this.perSecond[second] = (this.perSecond[second] ?? 0) + states.length;
     for (const s of states) this.histogram.add(at - s.t * 1000);
   }
+
+  /** `count` states stamped `t` (s): one publisher tick stamps all its states within microseconds. */
+  gotCount(count: number, t: number): void {
+    if (!measuring || count === 0) return;
+    const at = now();
+    const second = Math.floor((at - measureStart) / 1000);
+    this.perSecond[second] = (this.perSecond[second] ?? 0) + count;
+    this.histogram.add(at - t * 1000, count);
+  }
 }
 
 let measuring = false;
@@ -90,6 +101,18 @@ function reportFor(recorders: Recorder[]): void {
       } satisfies Report);
     }
   });
+}
+
+/**
+ * States in one JSON hub message, and the `t` of the first, without parsing it: the bare-socket
+ * subscribers (hub and baseline alike) scan instead of JSON.parse, so one process can take 10
+ * connections' worth of traffic and the measurement is of the servers, not of the load generator.
+ */
+function scanStates(record: string): { count: number; t: number } {
+  let count = 0;
+  for (let at = record.indexOf('"seq":'); at >= 0; at = record.indexOf('"seq":', at + 6)) count++;
+  const tAt = record.indexOf('"t":');
+  return { count, t: tAt >= 0 ? Number.parseFloat(record.slice(tAt + 4, tAt + 40)) : Number.NaN };
 }
 
 function agentIds(publisher: number, count: number): string[] {
@@ -119,22 +142,85 @@ function ticker(tick: (seq: number) => void): void {
   });
 }
 
-async function hubPublishers(url: string, publishers: number, perPublisher: number): Promise<void> {
-  const clients = await Promise.all(
-    Array.from({ length: publishers }, (_, p) =>
-      CamClient.connect({ url, ownerId: `bench-pub-${p}`, ownerKind: 'external', logLevel: 'error' }),
-    ),
-  );
-  const fleets = clients.map((_, p) => agentIds(p, perPublisher));
-  await Promise.all(
-    clients.map(async (client, p) => {
-      for (const id of fleets[p]) {
-        await client.announce({ id, type: 'vtol', ownerId: `bench-pub-${p}`, ownerKind: 'external', name: id, state: makeState(id, 0) });
+/** A SignalR JSON connection on a bare WebSocket: the same load generator as the raw baseline. */
+class SignalRSocket {
+  private buffer = '';
+  private nextId = 1;
+  private readonly pending = new Map<string, (error?: string) => void>();
+  /** States arrived (AgentState or AgentStateBatch), scanned, not parsed. */
+  onStates: (count: number, t: number) => void = () => {};
+
+  private constructor(private readonly ws: WebSocket) {
+    ws.on('message', (data) => {
+      this.buffer += data.toString();
+      let end: number;
+      let start = 0;
+      while ((end = this.buffer.indexOf(RS, start)) >= 0) {
+        const record = this.buffer.slice(start, end);
+        start = end + 1;
+        if (record.startsWith('{"type":1,"target":"AgentState')) {
+          const { count, t } = scanStates(record);
+          this.onStates(count, t);
+          continue;
+        }
+        const m = JSON.parse(record) as { type: number; invocationId?: string; error?: string };
+        if (m.type === 3 && m.invocationId) this.pending.get(m.invocationId)?.(m.error);
       }
+      this.buffer = this.buffer.slice(start);
+    });
+    // Keep the hub's client timeout satisfied.
+    setInterval(() => ws.send(JSON.stringify({ type: 6 }) + RS), 5_000).unref();
+  }
+
+  static async open(url: string): Promise<SignalRSocket> {
+    const res = await fetch(`${url}/negotiate?negotiateVersion=1`, { method: 'POST' });
+    const { connectionToken } = (await res.json()) as { connectionToken: string };
+    const ws = new WebSocket(`${url.replace(/^http/, 'ws')}?id=${connectionToken}`, { perMessageDeflate: false });
+    await new Promise((resolve, reject) => ws.once('open', resolve).once('error', reject));
+    const handshake = new Promise((resolve) => ws.once('message', resolve));
+    ws.send(JSON.stringify({ protocol: 'json', version: 1 }) + RS);
+    await handshake;
+    return new SignalRSocket(ws);
+  }
+
+  invoke(target: string, arg: unknown): Promise<void> {
+    const invocationId = String(this.nextId++);
+    const done = new Promise<void>((resolve, reject) =>
+      this.pending.set(invocationId, (error) => (error ? reject(new Error(`${target}: ${error}`)) : resolve())),
+    );
+    this.ws.send(JSON.stringify({ type: 1, invocationId, target, arguments: [arg] }) + RS);
+    return done;
+  }
+
+  /** Fire-and-forget (no completion), as the raw publishers send. */
+  sendText(text: string): void {
+    this.ws.send(text);
+  }
+}
+
+async function hubPublishers(url: string, publishers: number, perPublisher: number): Promise<void> {
+  const sockets = await Promise.all(
+    Array.from({ length: publishers }, async (_, p) => {
+      const socket = await SignalRSocket.open(url);
+      const ownerId = `bench-pub-${p}`;
+      await socket.invoke('Hello', { protocolVersion: PROTOCOL_VERSION, ownerId, ownerKind: 'external' });
+      await Promise.all(
+        agentIds(p, perPublisher).map((id) =>
+          socket.invoke('Announce', { id, type: 'vtol', ownerId, ownerKind: 'external', name: id, state: makeState(id, 0) }),
+        ),
+      );
+      return socket;
     }),
   );
+  const fleets = sockets.map((_, p) => agentIds(p, perPublisher));
   ticker((seq) => {
-    clients.forEach((client, p) => client.publishStates(fleets[p].map((id) => makeState(id, seq))));
+    sockets.forEach((socket, p) => {
+      const ids = fleets[p];
+      for (let start = 0; start < ids.length; start += 1000) {
+        const batch: AgentStateBatch = { states: ids.slice(start, start + 1000).map((id) => makeState(id, seq)) };
+        socket.sendText(JSON.stringify({ type: 1, target: 'PublishStates', arguments: [batch] }) + RS);
+      }
+    });
   });
   send({ type: 'ready' });
 }
@@ -143,12 +229,28 @@ async function hubSubscribers(url: string, count: number, batched: boolean): Pro
   const recorders: Recorder[] = [];
   await Promise.all(
     Array.from({ length: count }, async (_, i) => {
-      const client = await CamClient.connect({ url, ownerId: `bench-sub-${i}`, ownerKind: 'external', logLevel: 'error' });
+      const socket = await SignalRSocket.open(url);
       const recorder = new Recorder();
       recorders.push(recorder);
-      if (batched) client.on('AgentStateBatch', (b) => recorder.got(b.states));
-      else client.on('AgentState', (s) => recorder.got([s]));
-      await client.subscribe({ topics: ['AgentState'], batched });
+      socket.onStates = (count, t) => recorder.gotCount(count, t);
+      await socket.invoke('Hello', { protocolVersion: PROTOCOL_VERSION, ownerId: `bench-sub-${i}`, ownerKind: 'external' });
+      await socket.invoke('Subscribe', { topics: ['AgentState'], batched });
+    }),
+  );
+  reportFor(recorders);
+  send({ type: 'ready' });
+}
+
+/** The official client as a subscriber (heavier per message than the bare sockets above). */
+async function clientSubscribers(url: string, count: number): Promise<void> {
+  const recorders: Recorder[] = [];
+  await Promise.all(
+    Array.from({ length: count }, async (_, i) => {
+      const client = await CamClient.connect({ url, ownerId: `bench-client-${i}`, ownerKind: 'external', logLevel: 'error' });
+      const recorder = new Recorder();
+      recorders.push(recorder);
+      client.on('AgentStateBatch', (b) => recorder.got(b.states));
+      await client.subscribe({ topics: ['AgentState'], batched: true });
     }),
   );
   reportFor(recorders);
@@ -184,10 +286,10 @@ async function rawSubscribers(url: string, count: number): Promise<void> {
       const recorder = new Recorder();
       recorders.push(recorder);
       ws.on('message', (data) => {
-        for (const frame of data.toString().split(RS)) {
-          if (frame.length === 0) continue;
-          const m = JSON.parse(frame) as { arguments: [AgentStateBatch] };
-          recorder.got(m.arguments[0].states);
+        for (const record of data.toString().split(RS)) {
+          if (record.length === 0) continue;
+          const { count, t } = scanStates(record);
+          recorder.gotCount(count, t);
         }
       });
       await new Promise((resolve, reject) => ws.once('open', resolve).once('error', reject));
@@ -302,23 +404,27 @@ interface Result {
   rssMb: number;
 }
 
-async function scenario(name: string, kind: 'hub' | 'raw', agents: number, batched: boolean): Promise<Result> {
+async function scenario(name: string, kind: 'hub' | 'client' | 'raw', agents: number, batched: boolean): Promise<Result> {
   const port = await freePort();
   const server =
-    kind === 'hub'
-      ? await startServer(process.execPath, ['--import', 'tsx', 'apps/hub/src/main.ts'], { PORT: String(port), HOST: '127.0.0.1' }, /listening on/)
+    kind !== 'raw'
+      ? await startServer(process.execPath, ['--import', 'tsx', SELF, 'hub-server', String(port)], {}, /listening on/)
       : await startServer(process.execPath, ['--import', 'tsx', SELF, 'raw-server', String(port)], {}, /listening on/);
-  const url = kind === 'hub' ? `http://127.0.0.1:${port}/hub` : `ws://127.0.0.1:${port}`;
+  const url = kind !== 'raw' ? `http://127.0.0.1:${port}/hub` : `ws://127.0.0.1:${port}`;
   progress(`${name}: server up`);
   const children: ChildProcess[] = [];
   try {
     const subscribers = await forkRole(
-      kind === 'hub' ? ['hub-subscribers', url, String(SUBSCRIBERS), batched ? '1' : '0'] : ['raw-subscribers', url, String(SUBSCRIBERS)],
+      kind === 'hub'
+        ? ['hub-subscribers', url, String(SUBSCRIBERS), batched ? '1' : '0']
+        : kind === 'client'
+          ? ['client-subscribers', url, String(SUBSCRIBERS)]
+          : ['raw-subscribers', url, String(SUBSCRIBERS)],
     );
     children.push(subscribers);
     progress(`${name}: subscribers ready`);
     const perPublisher = Math.ceil(agents / PUBLISHERS);
-    const publishers = await forkRole([kind === 'hub' ? 'hub-publishers' : 'raw-publishers', url, String(PUBLISHERS), String(perPublisher)]);
+    const publishers = await forkRole([kind !== 'raw' ? 'hub-publishers' : 'raw-publishers', url, String(PUBLISHERS), String(perPublisher)]);
     children.push(publishers);
     progress(`${name}: publishers ready`);
     publishers.send({ type: 'go' } satisfies Control);
@@ -386,18 +492,20 @@ async function main(): Promise<void> {
       `${WARMUP} s warm-up, ${SECONDS} s measured per scenario; medians over seconds (throughput, CPU, memory) and over subscribers (latency)`,
   );
   const results: [Result, Result | undefined][] = [];
-  if (process.env.BENCH_ONLY === 'hub') {
-    results.push([await scenario('hub, 1k agents, batched', 'hub', 1000, true), undefined]);
-    for (const [r] of results) console.log(row(r));
-    return;
-  }
-  const raw1k = await scenario('raw ws fan-out, 1k agents', 'raw', 1000, true);
-  results.push([raw1k, undefined]);
-  results.push([await scenario('hub, 1k agents, batched', 'hub', 1000, true), raw1k]);
-  results.push([await scenario('hub, 1k agents, one per state', 'hub', 1000, false), raw1k]);
-  const raw5k = await scenario('raw ws fan-out, 5k agents', 'raw', 5000, true);
-  results.push([raw5k, undefined]);
-  results.push([await scenario('hub, 5k agents, batched', 'hub', 5000, true), raw5k]);
+  // BENCH_ONLY=<text> runs only the scenarios whose name contains it (baselines lose their ratio).
+  const only = process.env.BENCH_ONLY;
+  const run = async (name: string, kind: 'hub' | 'client' | 'raw', agents: number, batched: boolean, base?: Result) => {
+    if (only && !name.includes(only)) return undefined;
+    const result = await scenario(name, kind, agents, batched);
+    results.push([result, base]);
+    return result;
+  };
+  const raw1k = await run('raw ws fan-out, 1k agents', 'raw', 1000, true);
+  await run('hub, 1k agents, batched', 'hub', 1000, true, raw1k);
+  await run('hub, 1k agents, one per state', 'hub', 1000, false, raw1k);
+  await run('hub, 1k, official-client subscribers', 'client', 1000, true, raw1k);
+  const raw5k = await run('raw ws fan-out, 5k agents', 'raw', 5000, true);
+  await run('hub, 5k agents, batched', 'hub', 5000, true, raw5k);
   console.log(
     `${'scenario'.padEnd(34)} ${'agents'.padStart(6)} ${'deliveries/s got/expected'.padStart(25)} ${'p50'.padStart(18)} ${'p99'.padStart(18)} ${'server CPU'.padStart(15)} ${'RSS'.padStart(7)}`,
   );
@@ -410,6 +518,13 @@ switch (role) {
   case undefined:
     await main();
     break;
+  case 'hub-server': {
+    // The hub alone (no embedded workers or web app), in-memory registry.
+    const { startHub } = await import('../apps/hub/src/server');
+    const hub = await startHub({ port: Number(args[0]), host: '127.0.0.1' });
+    console.log(`CAM hub listening on ${hub.url}`);
+    break;
+  }
   case 'raw-server':
     await rawServer(Number(args[0]));
     break;
@@ -418,6 +533,9 @@ switch (role) {
     break;
   case 'hub-subscribers':
     await hubSubscribers(args[0], Number(args[1]), args[2] === '1');
+    break;
+  case 'client-subscribers':
+    await clientSubscribers(args[0], Number(args[1]));
     break;
   case 'raw-publishers':
     await rawPublishers(args[0], Number(args[1]), Number(args[2]));
