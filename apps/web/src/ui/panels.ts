@@ -185,19 +185,22 @@ export class Panels {
   }
 
   async spawnMany(type: VehicleType, n: number, at?: [number, number, number]): Promise<void> {
+    // Several at one point: a square pattern 25 m apart, so they do not overlap.
+    const side = Math.ceil(Math.sqrt(n));
+    const positions = Array.from({ length: n }, (_, i): [number, number, number] | undefined =>
+      at ? [at[0] + ((i % side) - (side - 1) / 2) * 25, at[1] + (Math.floor(i / side) - (side - 1) / 2) * 25, at[2]] : undefined,
+    );
     let ok = 0;
-    for (let i = 0; i < n; i++) {
-      // Several at one point: a square pattern 25 m apart, so they do not overlap.
-      const side = Math.ceil(Math.sqrt(n));
-      const pos: [number, number, number] | undefined = at ? [at[0] + ((i % side) - (side - 1) / 2) * 25, at[1] + (Math.floor(i / side) - (side - 1) / 2) * 25, at[2]] : undefined;
-      try {
-        await this.app.spawn({ type, position: pos });
-        ok++;
-      } catch (err) {
-        this.say(`Spawn refused: ${(err as Error).message}`, 'error');
-        break;
+    let failure: Error | undefined;
+    // A few announcements in flight at a time: fast for hundreds, without flooding the hub.
+    for (let i = 0; i < n && !failure; i += 20) {
+      const results = await Promise.allSettled(positions.slice(i, i + 20).map((position) => this.app.spawn({ type, position })));
+      for (const r of results) {
+        if (r.status === 'fulfilled') ok++;
+        else failure ??= r.reason as Error;
       }
     }
+    if (failure) this.say(`Spawn refused: ${failure.message}`, 'error');
     if (ok > 0) toast(`Spawned ${ok} ${type === 'vtol' ? 'VTOL air taxi' : 'quadrotor'}${ok > 1 ? 's' : ''}`);
   }
 
