@@ -1,4 +1,4 @@
-// Wire helpers for driving the SignalR layer over raw sockets, written from the protocol specs
+// Framing and message shapes for driving the SignalR layer over raw sockets, written from the protocol specs
 // (HubProtocol.md, TransportProtocols.md), independent of the server's own code: JSON records end
 // with 0x1E, MessagePack messages carry a VarInt length prefix.
 import { decode, encode } from '@msgpack/msgpack';

@@ -1,9 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Conformance tests of the CAM hub's SignalR layer with Microsoft's Java client.
      The hub URL comes from CAM_HUB_URL (scripts/test-java.sh starts a hub and sets it). -->
-<project xmlns="http://maven.apache.org/POM/4.0.0"
-         xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
-         xsi:schemaLocation="http://maven.apache.org/POM/4.0.0 http://maven.apache.org/xsd/maven-4.0.0.xsd">
+<project>
   <modelVersion>4.0.0</modelVersion>
   <groupId>cam.sim</groupId>
   <artifactId>hub-java-client-tests</artifactId>

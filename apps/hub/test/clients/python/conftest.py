@@ -4,7 +4,7 @@ import os
 import pytest
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture
 def diag_url() -> str:
     base = os.environ.get("CAM_HUB_URL")
     if not base:
