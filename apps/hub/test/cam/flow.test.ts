@@ -148,6 +148,30 @@ describe.each(['json', 'messagepack'] as const)('CAM hub flow over %s', (protoco
     expect(snap.zones.map((z) => z.id)).not.toContain(zoneId);
   });
 
+  it('delivers commands reliably and in order while states stream (events are never coalesced)', async () => {
+    const owner = await open(`tab-order-${protocol}`);
+    const svc = await open(`svc-order-${protocol}`, 'service');
+    const id = `order-${protocol}`;
+    await owner.announce(announcement(id, `tab-order-${protocol}`));
+    const altitudes: number[] = [];
+    owner.on('AgentCommand', (c) => c.command.kind === 'takeoff' && altitudes.push(c.command.altitude));
+    let seq = 1;
+    const timer = setInterval(() => owner.publishStates([state(id, seq++)]), 1);
+    try {
+      await Promise.all(
+        Array.from({ length: 100 }, (_, i) =>
+          svc.sendCommand({ agentId: id, issuedBy: `svc-order-${protocol}`, command: { kind: 'takeoff', altitude: i + 1 } }),
+        ),
+      );
+      await until(() => altitudes.length === 100, 5_000, 'all 100 commands');
+    } finally {
+      clearInterval(timer);
+    }
+    expect(altitudes).toEqual(Array.from({ length: 100 }, (_, i) => i + 1));
+    const snap = await owner.getSnapshot();
+    expect(snap.agents.find((a) => a.announcement.id === id)?.command).toEqual({ kind: 'takeoff', altitude: 100 });
+  });
+
   it('removes the agents of an owner that leaves, with reason owner-left', async () => {
     const owner = await open(`tab-leaving-${protocol}`);
     const watcher = await open(`tab-stays-${protocol}`);

@@ -60,3 +60,47 @@ describe('metrics', () => {
     expect(sample(after, 'cam_connections{owner_kind="tab"}')).toBe(0);
   });
 });
+
+describe('bounded queues', () => {
+  let hub: RunningHub;
+  beforeAll(async () => {
+    // A small queue bound, so a receiver that stops reading overflows after the socket buffers fill.
+    hub = await startCamHub({ signalr: { maxQueuedMessages: 16 } });
+  });
+  afterAll(async () => {
+    await hub.close();
+  });
+
+  it('closes a receiver whose queue of events overflows, counts it, and keeps serving the others', async () => {
+    const { RawCamSocket } = await import('./helpers');
+    const slow = await RawCamSocket.open(hub);
+    expect((await slow.invoke('Hello', { protocolVersion: 1, ownerId: 'raw-stuck', ownerKind: 'external' })).error).toBeUndefined();
+    expect((await slow.invoke('Subscribe', { topics: ['NoFlyZone'] })).error).toBeUndefined();
+    slow.pause();
+    const svc = await connect(hub, 'svc-flood', 'service');
+    const watcher = await connect(hub, 'tab-flood-watch');
+    await watcher.subscribe({ topics: ['NoFlyZone'] });
+    let seen = 0;
+    watcher.on('NoFlyZone', () => seen++);
+    // Big polygons (about 10 KB each): a few MB fill the socket buffers, then the queue overflows.
+    const points = Array.from({ length: 256 }, (_, i) => ({ lat: 37.7 + Math.sin(i / 40) / 100, lon: -122.4 + Math.cos(i / 40) / 100 }));
+    let sent = 0;
+    const overflowed = async () => {
+      const text = await (await fetch(`${hub.url}/metrics`)).text();
+      return sample(text, 'cam_queue_drops_total{kind="overflow"}') === 1;
+    };
+    while (!(await overflowed())) {
+      if (sent >= 3_000) throw new Error('the paused receiver never overflowed');
+      for (let round = 0; round < 10; round++) {
+        // 8 at a time: the publisher's own invocations are bounded by the queue limit too.
+        await Promise.all(
+          Array.from({ length: 8 }, () => svc.publishNoFlyZone({ id: `flood-${sent++}`, area: { kind: 'polygon', points }, active: false })),
+        );
+      }
+    }
+    await until(() => seen === sent, 10_000, 'the reading watcher got every zone');
+    console.log(`bounded queues: the paused receiver overflowed after ${sent} zones of about 10 KB`);
+    slow.close();
+    await Promise.all([svc.close(), watcher.close()]);
+  });
+});
