@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { HUB_METHODS, TOPICS, validate } from '../src/index';
+import { CLIENT_METHODS, HUB_METHODS, TOPICS, validate } from '../src/index';
 import { EXAMPLES } from '../scripts/examples';
 import { generateSchemas } from '../scripts/outputs';
 import { checkJsonSchema } from './json-schema-check';
@@ -20,7 +20,13 @@ interface Case {
   jsonSchema?: boolean;
 }
 
-const SCHEMAS: Record<string, import('zod').ZodType> = { ...TOPICS, Hello: HUB_METHODS.Hello, Subscription: HUB_METHODS.Subscribe };
+const SCHEMAS: Record<string, import('zod').ZodType> = {
+  ...TOPICS,
+  Hello: HUB_METHODS.Hello,
+  Subscription: HUB_METHODS.Subscribe,
+  ReleaseAgents: HUB_METHODS.ReleaseAgents,
+  AdoptAgents: CLIENT_METHODS.AdoptAgents,
+};
 
 function base(name: string, index = 0): Json {
   return structuredClone(EXAMPLES[name][index]) as Json;
@@ -135,6 +141,18 @@ const CASES: Record<string, Case[]> = {
     { what: 'no owner id', value: withField('Hello', 'ownerId', undefined), path: 'ownerId' },
     { what: 'capacity above 100000', value: withField('Hello', 'capacity', 100_001), path: 'capacity' },
     { what: 'null for an optional name', value: withField('Hello', 'name', null), path: 'name', problem: /received null/ },
+  ],
+  ReleaseAgents: [
+    { what: 'no ids', value: { ids: [] }, path: 'ids', problem: />=1/ },
+    { what: 'a bad id', value: { ids: ['vtol-1', 'vtol 2'] }, path: 'ids.1' },
+    { what: 'ids not an array', value: { ids: 'vtol-1' }, path: 'ids' },
+  ],
+  AdoptAgents: [
+    { what: 'no agents', value: withField('AdoptAgents', 'agents', []), path: 'agents' },
+    { what: 'an unknown reason', value: withField('AdoptAgents', 'reason', 'stolen'), path: 'reason' },
+    { what: 'a bad state inside', value: withField('AdoptAgents', 'agents.0.state.position', [0, 0]), path: 'agents.0.state.position' },
+    { what: 'a negative receivedAt', value: withField('AdoptAgents', 'agents.0.receivedAt', -1), path: 'agents.0.receivedAt' },
+    { what: 'no hubTime', value: withField('AdoptAgents', 'hubTime', undefined), path: 'hubTime' },
   ],
   Subscription: [
     { what: 'no topics', value: { topics: [] }, path: 'topics' },

@@ -5,7 +5,7 @@ import { spawn, spawnSync } from 'node:child_process';
 import { existsSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
 import * as signalR from '@microsoft/signalr';
-import { NoFlyZone, PROTOCOL_VERSION, type AgentState } from '../../src/index';
+import { CLIENT_METHODS, NoFlyZone, PROTOCOL_VERSION, validate, type AgentState, type OwnershipChanged } from '../../src/index';
 import { COMMAND_EXAMPLES, EXAMPLES } from '../../scripts/examples';
 import { ERROR_EXAMPLES } from '../../scripts/error-examples';
 import { REPO_ROOT } from '../../scripts/outputs';
@@ -198,6 +198,76 @@ async function checkMessagePack(url: string): Promise<void> {
   await Promise.all([packed.stop(), listener.stop()]);
 }
 
+/** Waits until `pick` finds something in `list` (filled by handlers), within a bound. */
+async function waitFor<T>(list: T[], pick: (item: T) => boolean, ms: number, what: string): Promise<T> {
+  const deadline = Date.now() + ms;
+  for (;;) {
+    const found = list.find(pick);
+    if (found !== undefined) return found;
+    if (Date.now() > deadline) throw new Error(`${what}: not within ${ms} ms`);
+    await new Promise((r) => setTimeout(r, 20));
+  }
+}
+
+/** The hand-over rules of the Ownership section, with a worker of our own (the hub runs none). */
+async function checkHandover(url: string): Promise<void> {
+  const changes: OwnershipChanged[] = [];
+  const monitor = await connect(url);
+  monitor.on('OwnershipChanged', (c: OwnershipChanged) => changes.push(c));
+  await hello(monitor, 'docs-monitor', 'external');
+  await monitor.invoke('Subscribe', { topics: ['OwnershipChanged'] });
+
+  const adoptions: unknown[] = [];
+  const worker = await connect(url);
+  worker.on('AdoptAgents', (a: unknown) => adoptions.push(a));
+  await worker.invoke('Hello', { protocolVersion: PROTOCOL_VERSION, ownerId: 'docs-worker', ownerKind: 'worker', capacity: 10 });
+
+  const tab = await connect(url);
+  await hello(tab, 'tab-7f3a', 'tab');
+  const first = (await tab.invoke('Announce', announcement('vtol-1', 'tab-7f3a', 'tab'))) as { epoch: number };
+  await tab.invoke('PublishState', state('vtol-1', 1, first.epoch));
+  await tab.stop(); // a clean close: hand-over at once
+
+  const adopted = await waitFor(adoptions, () => true, 5_000, 'AdoptAgents after the owner closed');
+  const valid = validate('AdoptAgents', CLIENT_METHODS.AdoptAgents, adopted);
+  check('a clean close hands the agent to a worker with an AdoptAgents that passes its schema', valid.ok, valid.ok ? '' : valid.error);
+  if (!valid.ok) return;
+  const entry = valid.value.agents[0];
+  check(
+    'the adoption carries the new owner, a higher epoch, the last state and its hub time',
+    valid.value.reason === 'owner-left' && entry.announcement.ownerId === 'docs-worker' && (entry.announcement.epoch ?? 0) > first.epoch &&
+      entry.state.seq === 1 && typeof entry.receivedAt === 'number',
+    JSON.stringify(valid.value),
+  );
+  const workerEpoch = entry.announcement.epoch ?? 0;
+  const change = await waitFor(changes, (c) => c.id === 'vtol-1' && c.reason === 'owner-left', 5_000, 'OwnershipChanged owner-left');
+  check('subscribers see OwnershipChanged (owner-left) to the worker', change.ownerId === 'docs-worker' && change.epoch === workerEpoch && change.previousOwnerId === 'tab-7f3a', JSON.stringify(change));
+  const workerState = await refusal(worker, 'PublishState', state('vtol-1', 2, workerEpoch));
+  check('the worker publishes under the new epoch', workerState === '(accepted)', workerState);
+
+  // The tab comes back with the same ownerId: Hello alone reclaims its agents.
+  const back = await connect(url);
+  await hello(back, 'tab-7f3a', 'tab');
+  const reclaimed = await waitFor(changes, (c) => c.id === 'vtol-1' && c.reason === 'reclaimed', 5_000, 'OwnershipChanged reclaimed');
+  const snapshot = (await back.invoke('Subscribe', { topics: ['AgentState'] })) as { agents: Array<{ announcement: { id: string; ownerId: string }; epoch: number }> };
+  const mine = snapshot.agents.find((a) => a.announcement.id === 'vtol-1');
+  check('a tab that says Hello again reclaims its agent at a higher epoch, and its snapshot says so',
+    reclaimed.ownerId === 'tab-7f3a' && reclaimed.epoch > workerEpoch && mine?.announcement.ownerId === 'tab-7f3a' && mine.epoch === reclaimed.epoch,
+    `${JSON.stringify(reclaimed)} ${JSON.stringify(mine)}`);
+  const stale = await refusal(worker, 'PublishState', state('vtol-1', 3, workerEpoch));
+  check('the former owner is refused after the reclaim', stale !== '(accepted)' && stale.startsWith('AgentState: id: '), stale);
+
+  // ReleaseAgents (the page's example) hands it over on purpose.
+  const before = adoptions.length;
+  const released = await refusal(back, 'ReleaseAgents', EXAMPLES.ReleaseAgents[0]);
+  check('the ReleaseAgents example is accepted', released === '(accepted)', released);
+  await waitFor(adoptions.slice(before), () => true, 5_000, 'AdoptAgents after ReleaseAgents').then(
+    () => check('ReleaseAgents gives the agent to the worker at once', true),
+    (error: Error) => check('ReleaseAgents gives the agent to the worker at once', false, error.message),
+  );
+  await Promise.all([monitor.stop(), worker.stop(), back.stop()]);
+}
+
 interface SnippetRun {
   name: string;
   command: string;
@@ -277,8 +347,9 @@ async function checkSnippets(url: string): Promise<void> {
   }
 }
 
-const sections: Array<[string, (url: string) => Promise<void>]> = [
+const sections: Array<[string, (url: string) => Promise<void>, Record<string, string>?]> = [
   ['refusal texts', checkRefusals],
+  ['hand-over', checkHandover, { CAM_WORKERS: '0' }],
   ['examples', checkExamples],
   ['size limit', checkSizeLimit],
   ['?v= version check', checkQueryVersion],
@@ -287,8 +358,8 @@ const sections: Array<[string, (url: string) => Promise<void>]> = [
 ];
 // Each section gets a hub of its own, so agents left behind by one (or adopted by the embedded worker)
 // cannot change what the next one sees.
-for (const [name, run] of sections) {
-  const hub = await startHubProcess(REPO_ROOT);
+for (const [name, run, env] of sections) {
+  const hub = await startHubProcess(REPO_ROOT, env);
   console.log(`== ${name} (hub at ${hub.url})`);
   const before = failures.length;
   try {

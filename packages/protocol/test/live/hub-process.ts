@@ -9,10 +9,10 @@ export interface HubProcess {
   log(): string;
 }
 
-export async function startHubProcess(repoRoot: string, timeoutMs = 30_000): Promise<HubProcess> {
+export async function startHubProcess(repoRoot: string, env: Record<string, string> = {}, timeoutMs = 30_000): Promise<HubProcess> {
   const child: ChildProcess = spawn(process.execPath, ['--import', 'tsx', join(repoRoot, 'apps/hub/src/main.ts')], {
     cwd: repoRoot,
-    env: { ...process.env, PORT: '0', HOST: '127.0.0.1' },
+    env: { ...process.env, PORT: '0', HOST: '127.0.0.1', ...env },
     stdio: ['ignore', 'pipe', 'pipe'],
   });
   let output = '';
