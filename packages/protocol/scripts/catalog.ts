@@ -84,7 +84,7 @@ export const TOPIC_INFO: TopicInfo[] = [
   },
   {
     name: 'AgentRemoved',
-    publishedBy: 'the owner of the agent, by calling `RemoveAgent`; the hub itself (reason `owner-left`) when an owner went away and nobody adopted its agents',
+    publishedBy: 'the owner of the agent, by calling `RemoveAgent`; the hub itself (reason `owner-left`) when an owner went away, on a hub without worker hand-over',
     receivedBy: 'subscribers of the topic',
     notes: ['The hub sets `by` to the remover\'s `ownerId`. Only the owner may remove an agent.'],
   },
