@@ -183,3 +183,31 @@ describe.each(['json', 'messagepack'] as const)('CAM hub flow over %s', (protoco
     expect(await removed).toEqual({ id, reason: 'owner-left' });
   });
 });
+
+describe.each(['ServerSentEvents', 'LongPolling'] as const)('CAM hub over %s', (transport) => {
+  let hub: RunningHub;
+  beforeAll(async () => {
+    hub = await startCamHub();
+  });
+  afterAll(async () => {
+    await hub.close();
+  });
+
+  it('says hello, subscribes with a snapshot, and gets states and commands', async () => {
+    const owner = await connect(hub, `tab-${transport}`, 'tab', { transport });
+    const watcher = await connect(hub, `watch-${transport}`, 'tab', { transport });
+    try {
+      await owner.announce(announcement(`t-${transport}`, `tab-${transport}`));
+      const snap = await watcher.subscribe({ topics: ['AgentState'] });
+      expect(snap.agents.map((a) => a.announcement.id)).toEqual([`t-${transport}`]);
+      const seen = nextEvent(watcher, 'AgentState', (s) => s.seq === 2);
+      owner.publishStates([state(`t-${transport}`, 2)]);
+      expect((await seen).id).toBe(`t-${transport}`);
+      const command = nextEvent(owner, 'AgentCommand');
+      await watcher.sendCommand({ agentId: `t-${transport}`, issuedBy: `watch-${transport}`, command: { kind: 'land' } });
+      expect((await command).command).toEqual({ kind: 'land' });
+    } finally {
+      await Promise.all([owner.close(), watcher.close()]);
+    }
+  });
+});
