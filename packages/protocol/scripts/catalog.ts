@@ -86,7 +86,10 @@ export const TOPIC_INFO: TopicInfo[] = [
     name: 'AgentRemoved',
     publishedBy: 'the owner of the agent, by calling `RemoveAgent`; the hub itself (reason `owner-left`) when an owner went away, on a hub without worker hand-over',
     receivedBy: 'subscribers of the topic',
-    notes: ['The hub sets `by` to the remover\'s `ownerId`. Only the owner may remove an agent.'],
+    notes: [
+      'The hub sets `by` to the remover\'s `ownerId`. Only the owner may remove an agent, except an operator: a client of `ownerKind` `external` or `service` may remove any agent with reason `operator`.',
+      'With worker hand-over, this is the only way an agent leaves the world: agents of an owner that went away are adopted, not removed.',
+    ],
   },
   {
     name: 'OwnershipChanged',

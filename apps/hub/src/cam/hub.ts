@@ -192,7 +192,9 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
           const session = requireSession(this.context, 'RemoveAgent');
           const value = parse('AgentRemoved', AgentRemoved, removal);
           metrics.in('AgentRemoved');
-          const result = await store.removeAgent(value.id, ownerOf(session));
+          // An operator (an external program or a service) may end any agent with reason 'operator'.
+          const operator = value.reason === 'operator' && (session.ownerKind === 'external' || session.ownerKind === 'service');
+          const result = await store.removeAgent(value.id, operator ? null : ownerOf(session));
           if (!result.ok) throw new CamError(result.reason, `AgentRemoved: ${result.message}`);
           fanout.publishEvent('AgentRemoved', { id: value.id, reason: value.reason, by: session.ownerId }, { agentId: value.id });
         });

@@ -135,4 +135,19 @@ describe('worker hand-over', () => {
     await tab.close();
     expect(await hub.cam.store.getAgent('rm-1')).toBeUndefined();
   });
+
+  it('an operator ends an adopted agent; a tab may not end what it does not own', async () => {
+    const tab = await connect(hub, 'tab-op');
+    await tab.announce(announcement('op-1', 'tab-op', [0, 200, 50]));
+    const adopted = nextEvent(watcher, 'OwnershipChanged', (o) => o.id === 'op-1');
+    await tab.close();
+    expect((await adopted).ownerId).toBe('worker-a');
+    const other = await connect(hub, 'tab-other');
+    await expect(other.removeAgent({ id: 'op-1', reason: 'operator' })).rejects.toThrow(/AgentRemoved: id: agent 'op-1' is owned by 'worker-a', not by 'tab-other'/);
+    await other.close();
+    const removed = nextEvent(watcher, 'AgentRemoved', (r) => r.id === 'op-1');
+    await watcher.removeAgent({ id: 'op-1', reason: 'operator' });
+    expect(await removed).toMatchObject({ id: 'op-1', reason: 'operator', by: 'watcher' });
+    expect(await hub.cam.store.getAgent('op-1')).toBeUndefined();
+  });
 });
