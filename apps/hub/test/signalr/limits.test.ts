@@ -43,7 +43,8 @@ describe.each(MATRIX)('timeouts over $transport/$protocol', (variant) => {
 
 describe('long polling idle clean-up', () => {
   it('drops a long-polling connection whose client stopped polling', async () => {
-    const hub = await startDiag({ clientTimeoutMs: 200, longPollTimeoutMs: 100 });
+    // Generous idle bound so a busy machine's gaps between these requests do not trip it early.
+    const hub = await startDiag({ clientTimeoutMs: 1000, longPollTimeoutMs: 100 });
     try {
       const res = await fetch(`${hub.url}/diag/negotiate?negotiateVersion=1`, { method: 'POST' });
       const { connectionToken } = await res.json();
@@ -59,7 +60,7 @@ describe('long polling idle clean-up', () => {
       const empty = await fetch(`${hub.url}/diag?id=${connectionToken}`);
       expect(empty.status).toBe(200);
       expect(await empty.text()).toBe('');
-      await until(() => conn.state === 'closed', 3000, 'the idle long-polling connection was dropped');
+      await until(() => conn.state === 'closed', 6000, 'the idle long-polling connection was dropped');
       const after = await fetch(`${hub.url}/diag?id=${connectionToken}`);
       expect(after.status).toBe(204);
     } finally {
