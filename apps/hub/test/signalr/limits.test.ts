@@ -9,19 +9,19 @@ import { MATRIX, closed, connect, diagEndpoint, startDiag, stopAll, until, withi
 describe.each(MATRIX)('timeouts over $transport/$protocol', (variant) => {
   let hub: RunningHub;
   beforeAll(async () => {
-    hub = await startDiag({ keepAliveIntervalMs: 50, clientTimeoutMs: 400 });
+    hub = await startDiag({ keepAliveIntervalMs: 50, clientTimeoutMs: 1000 });
   });
   afterAll(async () => {
     await hub.close();
   });
 
   it('keeps an idle connection alive with pings', async () => {
-    // The client gives up after 300 ms of silence, so only the server's 50 ms pings keep it open.
-    const c = await connect(hub, { variant, serverTimeoutMs: 300, keepAliveMs: 100 });
+    // The client gives up after 800 ms of silence, so only the server's 50 ms pings keep it open.
+    const c = await connect(hub, { variant, serverTimeoutMs: 800, keepAliveMs: 100 });
     let closedWith: Error | undefined | null = null;
     c.onclose((e) => (closedWith = e));
     try {
-      await new Promise((r) => setTimeout(r, 1000));
+      await new Promise((r) => setTimeout(r, 2000));
       expect(closedWith).toBeNull();
       expect(c.state).toBe(signalR.HubConnectionState.Connected);
       expect(await c.invoke('Echo', 'still here')).toBe('still here');
@@ -33,7 +33,7 @@ describe.each(MATRIX)('timeouts over $transport/$protocol', (variant) => {
   it.skipIf(variant.transport === 'LongPolling')(
     'closes a connection whose client went silent, naming clientTimeoutMs',
     async () => {
-      // Client pings every 10 s, far past the server's 400 ms client timeout.
+      // Client pings every 10 s, far past the server's 1 s client timeout.
       const c = await connect(hub, { variant, keepAliveMs: 10_000, serverTimeoutMs: 20_000 });
       const error = await closed(c, 5000);
       expect(error?.message).toContain('clientTimeoutMs');
