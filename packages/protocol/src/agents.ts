@@ -73,7 +73,7 @@ export const AgentCommand = z.object({
   command: Command,
   issuedBy: Id.describe('owner id of the issuer (a tab, service, operator)'),
   commandId: Id.optional().describe('optional id for tracing'),
-});
+}).describe("a command for one agent, delivered to the agent's owner");
 export type AgentCommand = z.infer<typeof AgentCommand>;
 
 export const RemovalReason = z.enum(['removed', 'operator', 'owner-left']).meta({
@@ -86,7 +86,7 @@ export const AgentRemoved = z.object({
   id: Id.describe('agent id'),
   reason: RemovalReason,
   by: Id.optional().describe('who removed it'),
-});
+}).describe('an agent left the world');
 export type AgentRemoved = z.infer<typeof AgentRemoved>;
 
 /** What a new owner needs to go on flying an agent without a jump. */
@@ -107,5 +107,5 @@ export const OwnershipChanged = z.object({
   reason: z
     .enum(['owner-left', 'reclaimed', 'worker-left', 'assigned'])
     .describe('owner-left = adopted after its owner went away; reclaimed = its original owner came back; worker-left = moved off a worker that went away; assigned = given by the hub'),
-});
+}).describe('an agent has a new owner, under a higher ownership epoch');
 export type OwnershipChanged = z.infer<typeof OwnershipChanged>;
