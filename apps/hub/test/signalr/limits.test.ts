@@ -83,7 +83,7 @@ describe('long polling idle clean-up', () => {
 });
 
 describe.each(MATRIX)('parallel invocations over $transport/$protocol', (variant) => {
-  async function order(hub: RunningHub): Promise<string[]> {
+  async function order(hub: RunningHub, parallel: boolean): Promise<string[]> {
     const c = await connect(hub, { variant });
     try {
       let answer!: (v: string) => void;
@@ -97,9 +97,13 @@ describe.each(MATRIX)('parallel invocations over $transport/$protocol', (variant
       const ask = c.invoke('AskClient', 'q').then(() => done.push('AskClient'));
       await within(asked, 5000, 'the Ask call');
       const echo = c.invoke('Echo', 'e').then(() => done.push('Echo'));
-      // Give a queued Echo every chance to overtake if the limit were not enforced.
-      await c.send('Broadcast', 'tick');
-      await new Promise((r) => setTimeout(r, 100));
+      if (parallel) {
+        // With room for two, Echo completes while AskClient still waits for its answer.
+        await within(echo, 5000, 'Echo beside AskClient');
+      } else {
+        // Give a queued Echo every chance to overtake if the limit were not enforced.
+        await new Promise((r) => setTimeout(r, 200));
+      }
       answer('a');
       await within(Promise.all([ask, echo]), 5000, 'both invocations');
       return done;
@@ -111,7 +115,7 @@ describe.each(MATRIX)('parallel invocations over $transport/$protocol', (variant
   it('runs one invocation at a time by default; later ones queue, they do not fail', async () => {
     const hub = await startDiag();
     try {
-      expect(await order(hub)).toEqual(['AskClient', 'Echo']);
+      expect(await order(hub, false)).toEqual(['AskClient', 'Echo']);
     } finally {
       await hub.close();
     }
@@ -120,7 +124,7 @@ describe.each(MATRIX)('parallel invocations over $transport/$protocol', (variant
   it('runs invocations side by side when maximumParallelInvocationsPerClient allows', async () => {
     const hub = await startDiag({ maximumParallelInvocationsPerClient: 2 });
     try {
-      expect(await order(hub)).toEqual(['Echo', 'AskClient']);
+      expect(await order(hub, true)).toEqual(['Echo', 'AskClient']);
     } finally {
       await hub.close();
     }
