@@ -171,8 +171,9 @@ export class App {
 
   private async onCommand(agentId: string, command: Command, issuedBy: string): Promise<void> {
     const record = this.store.get(agentId);
-    if (!record?.owned) return;
-    record.command = command;
+    if (!record) return;
+    record.command = command; // for others' agents too: a SAR unit's search track is its waypoint command
+    if (!record.owned) return;
     try {
       await this.bridge.command(agentId, command);
       this.events.add('command', `${record.name}: ${command.kind} from ${issuedBy === this.ownerId ? 'this tab' : issuedBy}`);

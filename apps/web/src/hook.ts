@@ -2,6 +2,7 @@ import * as THREE from 'three';
 import type { Command, ConvoyPlan, FlightMode, NoFlyZone, SarOperation, VehicleType } from '@cam/protocol';
 import type { App } from './app';
 import type { Renderer } from './render';
+import { announceSar, endSar, searchTracks, type SarRequest, type SearchTrack } from './sar';
 import type { WorldEvent } from './worldEvents';
 
 // window.__cam: the test and scripting hook (a public contract; see README.md).
@@ -47,6 +48,21 @@ export interface CamHook {
   timeUpdates(batches: number): number[];
   /** Benchmarks: adds `count` synthetic remote agents that circle the ballpark, fed at 10 Hz without a hub. */
   injectRemote(count: number): void;
+  /**
+   * Announces a SAR operation over a circle (centre `{lat, lon}` or ENU `position` [east, north]),
+   * `radius` metres, a window of `minutes` from now; resolves to its id once the hub accepted it.
+   */
+  announceSar(req: SarRequest): Promise<string>;
+  /** Ends a SAR operation as its operator (published with status 'ended'). */
+  endSar(id: string): Promise<void>;
+  /** The search tracks drawn: each active operation's unit and its commanded waypoints (ENU). */
+  searchTracks(): SearchTrack[];
+  /** Where an ENU point is drawn, CSS pixels from the canvas's top left; undefined if off screen. */
+  project(position: [number, number, number]): [number, number] | undefined;
+  /** Geodetic point to ENU metres around the world origin (`alt` defaults to the origin's). */
+  toEnu(point: { lat: number; lon: number; alt?: number }): [number, number, number];
+  /** What the scene draws now: ids of zone, SAR area and convoy overlays, and the number of unit search tracks. */
+  drawn(): { zones: string[]; operations: string[]; convoys: { id: string; routePoints: number; nominalPoints: number }[]; searchTracks: number };
 }
 
 declare global {
@@ -142,6 +158,26 @@ export function installHook(app: App, renderer: Renderer): void {
       controls.update();
     },
     injectRemote: (count) => injectRemote(app, count),
+    announceSar: (req) => announceSar(app, req),
+    endSar: (id) => endSar(app, id),
+    searchTracks: () => searchTracks(app).map((t) => ({ ...t, waypoints: t.waypoints.map((p) => [p[0], p[1], p[2]]) })),
+    project: (position) => {
+      const canvas = renderer.stage.renderer.domElement;
+      v.set(position[0], position[1], position[2]).project(renderer.stage.camera);
+      if (Math.abs(v.x) > 1 || Math.abs(v.y) > 1 || v.z > 1) return undefined;
+      return [((v.x + 1) / 2) * canvas.clientWidth, ((1 - v.y) / 2) * canvas.clientHeight];
+    },
+    toEnu: (point) => app.toEnu(point),
+    drawn: () => {
+      const o = renderer.overlays;
+      const tracks = renderer.stage.scene.getObjectByName('sar-search-tracks');
+      return {
+        zones: o.zoneList().map((z) => z.id),
+        operations: o.operationList().map((op) => op.id),
+        convoys: o.convoyList().map((c) => ({ id: c.id, routePoints: c.route.length, nominalPoints: c.nominalRoute.length })),
+        searchTracks: tracks ? tracks.children.filter((c) => c.name.startsWith('track-')).length : 0,
+      };
+    },
     timeUpdates: (batches) => {
       const out: number[] = [];
       let now = performance.now();

@@ -9,7 +9,9 @@ import type { TopicName, WorldSnapshot } from '@cam/protocol';
 
 export type LinkStatus = CamStatus | 'connecting' | 'unreachable';
 
-export const SUBSCRIBED_TOPICS: TopicName[] = ['AgentAnnouncement', 'AgentState', 'AgentRemoved', 'OwnershipChanged', 'NoFlyZone', 'SarOperation', 'ConvoyPlan'];
+// AgentCommand: commands for others' agents too (the hub sends them to the owner either way), so
+// that the tab can draw what a SAR unit was told to fly.
+export const SUBSCRIBED_TOPICS: TopicName[] = ['AgentAnnouncement', 'AgentState', 'AgentCommand', 'AgentRemoved', 'OwnershipChanged', 'NoFlyZone', 'SarOperation', 'ConvoyPlan'];
 
 export interface LinkOptions {
   url: string;

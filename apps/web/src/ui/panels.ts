@@ -5,6 +5,7 @@ import type { Renderer } from '../render';
 import type { AgentRecord } from '../store';
 import { el, toast } from './dom';
 import type { Input } from './input';
+import { SarPanel } from './sarPanel';
 
 // The side panels: connection, spawn, selection and commands, the agent list, world events
 // and view options. Lists refresh a few times a second, not every frame.
@@ -134,6 +135,9 @@ export class Panels {
       ),
       this.commandMessage,
     );
+
+    // Search and rescue: the operator's panel (its own module).
+    this.root.append(new SarPanel(this.app, this.renderer).section);
 
     // Agents.
     this.agentCount = el('span', { class: 'small' });
