@@ -1,7 +1,7 @@
 // Checks docs/protocol.md against a running hub: the examples it shows are accepted, the refusal texts it
 // quotes are the hub's own, and its Python, JavaScript and Java snippets connect, say Hello, subscribe and
 // print the states of an agent. Run by scripts/test-protocol-docs.sh; exits non-zero on any failure.
-import { spawn, spawnSync } from 'node:child_process';
+import { spawn } from 'node:child_process';
 import { existsSync, readFileSync } from 'node:fs';
 import { join } from 'node:path';
 import * as signalR from '@microsoft/signalr';
@@ -304,16 +304,25 @@ function runSnippet(run: SnippetRun, agentId: string, timeoutMs = 60_000): Promi
   });
 }
 
-/** The Java snippet's classpath, built with Maven; undefined (and a failure) when that does not work. */
-function buildJava(): string | undefined {
+/** The Java snippet's classpath, built with Maven (without blocking the event loop, so open connections keep
+ * their keep-alives); undefined (and a failure) when that does not work. */
+async function buildJava(): Promise<string | undefined> {
   const project = join(REPO_ROOT, 'packages/protocol/test/live/java');
-  const result = spawnSync('mvn', ['-q', '-B', '-Dstyle.color=never', 'compile', 'dependency:build-classpath', '-Dmdep.outputFile=target/classpath.txt'], {
-    cwd: project,
-    encoding: 'utf8',
-    timeout: 300_000,
+  const args = ['-q', '-B', '-Dstyle.color=never', 'compile', 'dependency:build-classpath', '-Dmdep.outputFile=target/classpath.txt'];
+  const result = await new Promise<{ code: number | null; output: string }>((resolve) => {
+    const child = spawn('mvn', args, { cwd: project, stdio: ['ignore', 'pipe', 'pipe'] });
+    let output = '';
+    child.stdout.on('data', (c: Buffer) => (output += c.toString()));
+    child.stderr.on('data', (c: Buffer) => (output += c.toString()));
+    const timer = setTimeout(() => child.kill('SIGKILL'), 300_000);
+    child.once('error', (error) => resolve({ code: -1, output: String(error) }));
+    child.once('exit', (code) => {
+      clearTimeout(timer);
+      resolve({ code, output });
+    });
   });
-  if (result.status !== 0) {
-    check('the Java snippet compiles', false, `${result.stdout}${result.stderr}`);
+  if (result.code !== 0) {
+    check('the Java snippet compiles', false, result.output.slice(-2_000));
     return undefined;
   }
   check('the Java snippet compiles', true);
@@ -321,12 +330,15 @@ function buildJava(): string | undefined {
 }
 
 async function checkSnippets(url: string): Promise<void> {
+  const classpath = await buildJava();
   // An agent that keeps flying, so every snippet has states to print.
   const publisher = await connect(url);
   await hello(publisher, 'snippet-publisher', 'external');
   await publisher.invoke('Announce', announcement('snippet-agent-1', 'snippet-publisher', 'external'));
   let seq = 1;
-  const ticker = setInterval(() => void publisher.send('PublishStates', { states: [state('snippet-agent-1', seq++)] }), 100);
+  const ticker = setInterval(() => {
+    publisher.send('PublishStates', { states: [state('snippet-agent-1', seq++)] }).catch(() => undefined);
+  }, 100);
   try {
     const hubUrl = `${url}/hub`;
     const python = join(REPO_ROOT, '.venv/bin/python');
@@ -338,7 +350,6 @@ async function checkSnippets(url: string): Promise<void> {
       check('Python snippet (needs .venv with pysignalr: scripts/ensure-deps.sh)', false);
     }
     await runSnippet({ name: 'JavaScript', command: process.execPath, args: [join(SNIPPETS, 'demo.mjs'), hubUrl] }, 'snippet-agent-1');
-    const classpath = buildJava();
     if (classpath) await runSnippet({ name: 'Java', command: 'java', args: ['-cp', classpath, 'CamDemo', hubUrl] }, 'snippet-agent-1');
     console.log('skip C# snippet: no .NET SDK on this machine');
   } finally {
