@@ -1,5 +1,6 @@
-import type { Browser, BrowserContext, Page } from '@playwright/test';
+import { test, type Browser, type BrowserContext, type Page } from '@playwright/test';
 import type { CamAgentInfo } from '../apps/web/src/hook';
+import { clearWorld } from './worker-world';
 
 // Opening simulated users (one browser context each) and reading the world through window.__cam.
 
@@ -20,6 +21,7 @@ export const POLL = { polling: 50 } as const;
 
 /** Tabs in the specs draw at most 10 frames a second (query `maxFps`), so that several software-rendered tabs leave CPU to the hub. */
 export async function openTab(browser: Browser, query = '?maxFps=10'): Promise<Tab> {
+  await startFromEmptyWorld();
   const context = await browser.newContext();
   const page = await context.newPage();
   page.on('pageerror', (err) => console.error(`[page error] ${err.message}`));
@@ -28,6 +30,16 @@ export async function openTab(browser: Browser, query = '?maxFps=10'): Promise<T
   await page.waitForFunction(() => window.__cam?.connected() === true, undefined, { ...POLL, timeout: 45_000 });
   const ownerId = await page.evaluate(() => window.__cam.ownerId());
   return { context, page, ownerId };
+}
+
+let clearedFor = '';
+
+/** The first tab of each test clears what earlier tests left in the world (the worker keeps their agents alive). */
+async function startFromEmptyWorld(): Promise<void> {
+  const testId = test.info().testId;
+  if (clearedFor === testId) return;
+  clearedFor = testId;
+  await clearWorld(hubUrl());
 }
 
 export function agents(page: Page): Promise<CamAgentInfo[]> {

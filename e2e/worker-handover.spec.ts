@@ -21,6 +21,7 @@ test('a closed tab\'s agents are adopted by the worker, fly on, obey others, and
 
   const t0 = Date.now();
   await a.page.close();
+  const closed = Date.now();
   await b.page.waitForFunction(
     (want) => {
       const seen = new Map(window.__cam.agents().map((x) => [x.id, x]));
@@ -29,7 +30,10 @@ test('a closed tab\'s agents are adopted by the worker, fly on, obey others, and
     ids,
     { ...POLL, timeout: 5_000 },
   );
-  expect(Date.now() - t0, 'B sees the worker own them within a second').toBeLessThan(1_000);
+  // Timed from the moment the tab is gone (page.close() itself can take a while on a loaded machine).
+  const seenAfter = Date.now() - closed;
+  test.info().annotations.push({ type: 'hand-over', description: `page.close() took ${closed - t0} ms; B saw the worker own the agents ${seenAfter} ms after` });
+  expect(seenAfter, 'B sees the worker own them within a second').toBeLessThan(1_000);
   const owners = new Set((await agents(b.page)).filter((x) => ids.includes(x.id)).map((x) => x.ownerId));
   expect(owners.size).toBe(1);
   expect([...owners][0]).not.toBe(a.ownerId);
