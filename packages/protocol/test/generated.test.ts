@@ -109,10 +109,9 @@ describe('docs/protocol.md', () => {
     for (const link of doc.matchAll(/\]\(#([^)]+)\)/g)) expect(anchors.has(link[1]), `#${link[1]}`).toBe(true);
   });
 
-  it('links only to schema files that exist', () => {
-    for (const link of doc.matchAll(/\]\(\.\.\/packages\/protocol\/schema\/([^)]*)\)/g)) {
-      if (link[1] === '') continue;
-      expect(existsSync(join(REPO_ROOT, SCHEMA_DIR, link[1])), link[1]).toBe(true);
-    }
+  it('links only to files and folders that exist', () => {
+    const links = [...doc.matchAll(/\]\((\.\.\/[^)#]+)\)/g)].map((m) => m[1]);
+    expect(links.length).toBeGreaterThan(10);
+    for (const link of links) expect(existsSync(join(REPO_ROOT, 'docs', link)), link).toBe(true);
   });
 });
