@@ -71,13 +71,22 @@ export class Renderer {
     if (this.running) return;
     this.running = true;
     let last = 0;
+    let cost = 0;
+    let rendered = false;
     const loop = () => {
       if (!this.running) return;
       const now = performance.now();
-      // A frame cap leaves CPU to other tabs and programs when WebGL runs on the CPU.
-      if (this.maxFps <= 0 || now - last >= 1000 / this.maxFps - 2) {
+      // How long the last drawn frame held the thread: until this callback could run.
+      if (rendered) cost = now - last;
+      rendered = false;
+      // A frame cap (maxFps) leaves CPU to other tabs; and when frames are slow (WebGL on the
+      // CPU of a busy machine) at least as much time again is left free after each one, so that
+      // messages, the simulation's hand-offs and the panels are never starved by drawing.
+      const gap = Math.max(this.maxFps > 0 ? 1000 / this.maxFps - 2 : 0, cost > 50 ? 2 * cost : 0);
+      if (now - last >= gap) {
         last = now;
         this.frame(now);
+        rendered = true;
       }
       requestAnimationFrame(loop);
     };
