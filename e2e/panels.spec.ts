@@ -37,7 +37,7 @@ test('spawn, select, fly here and hold through the panels and the canvas', async
   const box = (await page.locator('#view').boundingBox())!;
   await page.mouse.click(box.x + 200, box.y + box.height - 80);
   await page.waitForFunction((id) => window.__cam.agents().find((a) => a.id === id)?.mode === 'waypoint', target.id, { ...POLL, timeout: 10_000 });
-  expect(await page.locator('.message').textContent()).toContain('Sent to 1 vehicle');
+  await expect(page.getByTestId('command-message')).toContainText('Sent to 1 vehicle');
 
   // Hold stops it.
   await page.getByTestId('hold').click();

@@ -115,7 +115,7 @@ export class Panels {
       b.addEventListener('click', fn);
       return b;
     };
-    this.commandMessage = el('div', { class: 'row small message', role: 'status' });
+    this.commandMessage = el('div', { class: 'row small message', role: 'status', 'data-testid': 'command-message' });
     this.section(
       'Command',
       this.selectionInfo,
