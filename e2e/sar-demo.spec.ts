@@ -216,6 +216,7 @@ test('an operator draws a SAR area in the panel; the convoy reroutes around it a
     expect(zoneCenter && Math.hypot(zoneCenter[0] - east, zoneCenter[1] - north), 'the zone is where it was drawn').toBeLessThan(0.5);
     await expect(sar.locator(`li[data-op="${opId}"]`)).toHaveAttribute('data-status', 'active');
     await expect(sar.locator(`li[data-op="${opId}"]`)).toContainText('4 units');
+    await expect(sar.getByTestId('sar-message')).toHaveText(`${opId} active: 4 units searching, airspace closed`);
 
     // A rerouted plan arrives, avoiding the zone; the tab draws it beside the nominal route.
     const plan = await page

@@ -39,6 +39,8 @@ export class SarPanel {
   readonly tracks = new SearchTracks();
   private readonly pick: SarPick;
   private listKey = '';
+  /** The operation this panel announced last, until the SAR service answers. */
+  private pending: string | undefined;
 
   constructor(
     private readonly app: App,
@@ -124,6 +126,7 @@ export class SarPanel {
         name: this.name.value,
       });
       this.draft.set(undefined, 0);
+      this.pending = id;
       this.say(`Announced ${id}; waiting for the SAR service`);
     } catch (err) {
       this.say((err as Error).message.replace(/^announceSar: /, ''), 'error');
@@ -145,6 +148,11 @@ export class SarPanel {
       const s = r?.track.latest();
       return s ? [s.p[0], s.p[1], s.p[2]] : r ? [...r.state.position] : undefined;
     });
+    const answered = this.pending ? this.app.world.operations.get(this.pending) : undefined;
+    if (answered && answered.status !== 'announced') {
+      this.pending = undefined;
+      this.say(answered.status === 'active' ? `${answered.id} active: ${answered.units?.length ?? 0} units searching, airspace closed` : `${answered.id} ended`);
+    }
     const now = this.app.link.client?.hubNow() ?? Date.now();
     const ops = [...this.app.world.operations.values()];
     const key = `${this.app.world.version}:${Math.floor(now / 1000)}`;
