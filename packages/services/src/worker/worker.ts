@@ -103,6 +103,7 @@ export class HeadlessWorker {
     client.on('OwnershipChanged', (o) => this.ownershipChanged(o.id, o.ownerId, o.epoch));
     client.on('AgentRemoved', (r) => {
       this.drop(r.id);
+      this.latest.delete(r.id);
       host.forget(r.id);
     });
     client.on('ConvoyPlan', (plan) => this.setConvoy(plan));

@@ -60,20 +60,33 @@ describe('worker hand-over', () => {
   it('the old owner is refused after the hand-over, and a stale epoch is refused with a clear error', async () => {
     const tab = await connect(hub, 'tab-stale');
     const { epoch } = await tab.announce(announcement('stale-1', 'tab-stale', [0, 50, 50]));
-    // Another connection of the same owner stays behind while the first one leaves.
-    const other = await connect(hub, 'tab-stale');
-    const moved = nextEvent(watcher, 'OwnershipChanged', (o) => o.id === 'stale-1');
-    await tab.close();
-    const change = await moved;
-    expect(change.ownerId).toBe('worker-a');
     const errors: string[] = [];
-    other.onError((e) => errors.push(e.message));
-    other.publishState({ ...state('stale-1', 99, [0, 50, 50]), epoch });
-    await until(() => errors.length > 0, 3_000, 'the refusal');
-    expect(errors[0]).toMatch(/AgentState.*stale-1.*owned by 'worker-a', not by 'tab-stale'/);
-    // A wrong epoch from a connection that would otherwise be allowed: re-announce gives a conflict, not a takeover.
-    await expect(other.announce(announcement('stale-1', 'tab-stale', [0, 50, 50]))).rejects.toThrow(/already owned by 'worker-a'/);
-    await other.close();
+    tab.onError((e) => errors.push(e.message));
+    // Handed over on purpose while the tab stays connected; the tab goes on publishing: refused.
+    const moved = nextEvent(watcher, 'OwnershipChanged', (o) => o.id === 'stale-1');
+    await tab.releaseAgents({ ids: ['stale-1'] });
+    const change = await moved;
+    expect(change).toMatchObject({ ownerId: 'worker-a', reason: 'assigned', epoch: epoch + 1 });
+    tab.publishState({ ...state('stale-1', 99, [0, 50, 50]), epoch });
+    await until(() => errors.length > 0, 3_000, 'the refusal of the former owner');
+    expect(errors[0]).toBe("AgentStateBatch: states.0.id: agent 'stale-1' is owned by 'worker-a', not by 'tab-stale'");
+    await expect(tab.releaseAgents({ ids: ['stale-1'] })).rejects.toThrow(/ReleaseAgents: ids.0: agent 'stale-1' is owned by 'worker-a'/);
+    await expect(tab.announce(announcement('stale-1', 'tab-stale', [0, 50, 50]))).rejects.toThrow(/already owned by 'worker-a'/);
+    await tab.close();
+
+    // Back on a new connection it reclaims the agent (epoch + 1); a state under the worker's epoch is stale.
+    const back = await connect(hub, 'tab-stale');
+    const snap = await back.subscribe({ topics: ['OwnershipChanged'] });
+    const mine = snap.agents.find((a) => a.announcement.id === 'stale-1')!;
+    expect(mine.announcement.ownerId).toBe('tab-stale');
+    expect(mine.epoch).toBe(change.epoch + 1);
+    const refused: string[] = [];
+    back.onError((e) => refused.push(e.message));
+    back.publishState({ ...state('stale-1', 100, [0, 50, 50]), epoch: change.epoch });
+    await until(() => refused.length > 0, 3_000, 'the refusal of the stale epoch');
+    expect(refused[0]).toBe(`AgentStateBatch: states.0.epoch: ${change.epoch} is not the current ownership epoch ${mine.epoch} of agent 'stale-1'`);
+    await back.removeAgent({ id: 'stale-1', reason: 'removed' });
+    await back.close();
   });
 
   it('a tab that comes back with its ownerId reclaims its agents; the worker lets go; epochs only grow', async () => {
@@ -124,6 +137,34 @@ describe('worker hand-over', () => {
     expect(elapsed).toBeGreaterThanOrEqual(1_400);
     expect(elapsed).toBeLessThan(3_500);
     await tab.close().catch(() => undefined);
+  });
+
+  it('a tab back on a new connection within the grace period keeps its agents; none goes to the worker', async () => {
+    const tab = await connect(hub, 'tab-quick', 'tab', { statefulReconnect: false });
+    const { epoch } = await tab.announce(announcement('quick-1', 'tab-quick', [0, 120, 50]));
+    const changes: OwnershipChanged[] = [];
+    const off = watcher.on('OwnershipChanged', (o) => o.id === 'quick-1' && changes.push(o));
+    cutSocket(tab);
+    const back = await connect(hub, 'tab-quick');
+    await until(async () => (await hub.cam.store.getAgent('quick-1'))?.connectionId === back.connectionId, 1_000, 'the agent on the new connection');
+    await new Promise((r) => setTimeout(r, 1_800)); // past the grace period: nothing else moves
+    off();
+    expect(changes.map((c) => [c.ownerId, c.reason, c.epoch])).toEqual([['tab-quick', 'reclaimed', epoch + 1]]);
+    await back.removeAgent({ id: 'quick-1', reason: 'removed' });
+    await back.close();
+    await tab.close().catch(() => undefined);
+  });
+
+  it('when one of two connections of a tab ends, its agents go to the other one', async () => {
+    const first = await connect(hub, 'tab-twice');
+    await first.announce(announcement('twice-1', 'tab-twice', [0, 130, 50]));
+    const second = await connect(hub, 'tab-twice');
+    const moved = nextEvent(watcher, 'OwnershipChanged', (o) => o.id === 'twice-1');
+    await first.close();
+    expect(await moved).toMatchObject({ ownerId: 'tab-twice', ownerKind: 'tab', reason: 'reclaimed' });
+    expect((await hub.cam.store.getAgent('twice-1'))?.connectionId).toBe(second.connectionId);
+    await second.removeAgent({ id: 'twice-1', reason: 'removed' });
+    await second.close();
   });
 
   it('agents removed on purpose leave the world and are not adopted', async () => {

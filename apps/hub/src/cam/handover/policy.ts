@@ -88,13 +88,13 @@ export class WorkerHandover implements HandoverPolicy {
     // gets the grace period, unless the SignalR layer already waited that long for it.
     const wait = session.ownerKind === 'worker' || event.clean || RECONNECT_EXPIRED.test(event.cause ?? '') ? 0 : this.graceMs;
     if (wait === 0) {
-      await this.serial(() => this.handOutConnection(session.connectionId, reason, ownership));
+      await this.serial(() => this.ownerLeft(session, reason, ownership));
       return;
     }
     this.log(`owner ${session.ownerId} lost (${event.cause ?? 'abruptly'}); its ${event.agents.length} agents move in ${wait} ms unless it comes back`);
     const timer = setTimeout(() => {
       this.timers.delete(session.connectionId);
-      void this.serial(() => this.handOutConnection(session.connectionId, reason, ownership));
+      void this.serial(() => this.ownerLeft(session, reason, ownership));
     }, wait);
     timer.unref();
     this.timers.set(session.connectionId, timer);
@@ -129,10 +129,22 @@ export class WorkerHandover implements HandoverPolicy {
     return run;
   }
 
-  private async handOutConnection(connectionId: string, reason: OwnershipChanged['reason'], ownership: OwnershipService): Promise<void> {
+  private async ownerLeft(session: Session, reason: OwnershipChanged['reason'], ownership: OwnershipService): Promise<void> {
     // Read afresh: agents given to this connection after it ended, or reclaimed meanwhile, are counted right.
-    const agents = await this.store.agentsOfConnection(connectionId);
-    if (agents.length > 0) await this.handOut(agents, reason, ownership);
+    const agents = await this.store.agentsOfConnection(session.connectionId);
+    if (agents.length === 0) return;
+    // A tab already back on a new connection (it said Hello while the old one was still winding down)
+    // takes them itself, rather than a worker.
+    if (session.ownerKind === 'tab') {
+      const back = (await this.store.listSessions()).find((s) => s.ownerId === session.ownerId && s.ownerKind === 'tab' && s.connectionId !== session.connectionId);
+      if (back) {
+        for (const record of agents) {
+          if (await ownership.transfer(record.announcement.id, ownerOf(back), 'reclaimed')) this.held.delete(record.announcement.id);
+        }
+        return;
+      }
+    }
+    await this.handOut(agents, reason, ownership);
   }
 
   /** Gives agents to workers by free capacity; the rest are held. */
