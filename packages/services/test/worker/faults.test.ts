@@ -111,7 +111,9 @@ describe('worker faults', () => {
     }
   });
 
-  for (const seed of [1, 2, 3]) {
+  // Pinned seeds; CAM_FUZZ_SEEDS=4,5,6 explores more (pin any that fails here as a named test).
+  const extra = (process.env.CAM_FUZZ_SEEDS ?? '').split(',').filter(Boolean).map(Number);
+  for (const seed of [1, 2, 3, ...extra]) {
     it(`seeded bursts of tab closes and reopens never leave an agent with two owners or none (seed ${seed})`, async () => {
       await fuzz(seed);
     });
