@@ -138,6 +138,7 @@ test('an operator draws a SAR area in the panel; the convoy reroutes around it a
     context = tab.context;
     const { page } = tab;
     run = startCam('cam run', ['run', scenarioFile, '--hub', url, '--external-services', '--quiet', '--out', reportFile]);
+    const runEndsBy = Date.now() + (DURATION_S + 25) * 1000; // start-up, the scenario, removing its agents
     const runner = run;
 
     // The convoy is in the world and flying (the services adopted its plan).
@@ -302,7 +303,7 @@ test('an operator draws a SAR area in the panel; the convoy reroutes around it a
     mark('back on the nominal route');
 
     // The live run ends by itself and removes its agents; its own report agrees: nobody intruded.
-    const code = await Promise.race([runner.exited, new Promise<string>((r) => setTimeout(() => r('still running'), (DURATION_S + 30) * 1000))]);
+    const code = await Promise.race([runner.exited, new Promise<string>((r) => setTimeout(() => r('still running'), Math.max(0, runEndsBy - Date.now())))]);
     expect(code, tail(runner)).toBe(0);
     mark('runner exited');
     const report = JSON.parse(readFileSync(reportFile, 'utf8')) as { intrusions: { count: number }; zones: { id: string; minClearance: number | null }[] };

@@ -156,6 +156,7 @@ export function installHook(app: App, renderer: Renderer): void {
       camera.position.set(...position);
       controls.target.set(...target);
       controls.update();
+      camera.updateMatrixWorld(); // so that project() and screenPosition() see the new view before the next frame
     },
     injectRemote: (count) => injectRemote(app, count),
     announceSar: (req) => announceSar(app, req),
@@ -163,6 +164,7 @@ export function installHook(app: App, renderer: Renderer): void {
     searchTracks: () => searchTracks(app).map((t) => ({ ...t, waypoints: t.waypoints.map((p) => [p[0], p[1], p[2]]) })),
     project: (position) => {
       const canvas = renderer.stage.renderer.domElement;
+      renderer.stage.camera.updateMatrixWorld();
       v.set(position[0], position[1], position[2]).project(renderer.stage.camera);
       if (Math.abs(v.x) > 1 || Math.abs(v.y) > 1 || v.z > 1) return undefined;
       return [((v.x + 1) / 2) * canvas.clientWidth, ((1 - v.y) / 2) * canvas.clientHeight];
