@@ -46,7 +46,9 @@ export class DiagHub extends Hub {
     if (delay < 0 || delay > 60_000) throw new HubError('delayMs must be between 0 and 60000.');
     for (let i = 0; i < n; i++) {
       if (this.signal.aborted) return;
-      if (i > 0 && delay > 0) await sleep(delay, this.signal);
+      // Wait before every item, the first too: clients that attach their stream handler just after
+      // sending the invocation (signalrcore does) would otherwise miss item 0.
+      if (delay > 0) await sleep(delay, this.signal);
       if (this.signal.aborted) return;
       yield i;
     }

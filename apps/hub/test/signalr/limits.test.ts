@@ -30,15 +30,15 @@ describe.each(MATRIX)('timeouts over $transport/$protocol', (variant) => {
     }
   });
 
-  it.skipIf(variant.transport === 'LongPolling')(
-    'closes a connection whose client went silent, naming clientTimeoutMs',
-    async () => {
+  // A long-polling client is never silent (its polls count as traffic); its idle clean-up is tested below.
+  if (variant.transport !== 'LongPolling') {
+    it('closes a connection whose client went silent, naming clientTimeoutMs', async () => {
       // Client pings every 10 s, far past the server's 1 s client timeout.
       const c = await connect(hub, { variant, keepAliveMs: 10_000, serverTimeoutMs: 20_000 });
       const error = await closed(c, 5000);
       expect(error?.message).toContain('clientTimeoutMs');
-    },
-  );
+    });
+  }
 });
 
 describe('long polling idle clean-up', () => {
