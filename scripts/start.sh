@@ -5,4 +5,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 [ -x node_modules/.bin/tsx ] || npm ci --no-audit --no-fund
 npm run --silent build
+# The whole system: one embedded worker (the hub's default) and the convoy and SAR services.
+export CAM_SERVICES="${CAM_SERVICES:-1}"
 exec node --import tsx apps/hub/src/main.ts

@@ -1,8 +1,14 @@
 // Entry point: `node --import tsx apps/hub/src/main.ts`. Reads PORT (default 8080), HOST, CAM_DIAG,
-// CAM_WORKERS (embedded headless workers, default 1; 0 for none), CAM_WORKER_CAPACITY and
-// CAM_HANDOVER_GRACE_MS (default 3000).
+// CAM_WORKERS (embedded headless workers, default 1; 0 for none), CAM_WORKER_CAPACITY,
+// CAM_HANDOVER_GRACE_MS (default 3000) and CAM_SERVICES (1: run the convoy and SAR services as a
+// child process; default 0 here, so tests that start a hub choose their services themselves;
+// `npm start` sets 1, and `npx cam services --hub URL` runs them anywhere else).
+import { fileURLToPath } from 'node:url';
 import { startEmbeddedWorkers, workerCountFromEnv } from './cam/handover/index';
 import { startHub } from './server';
+import { supervise } from './supervised';
+
+const SERVICES_ENTRY = fileURLToPath(new URL('../../../packages/services/bin/cam.mjs', import.meta.url));
 
 function parsePort(raw: string | undefined): number {
   if (raw === undefined || raw === '') return 8080;
@@ -31,6 +37,7 @@ try {
   console.error(`${(error as Error).message}.`);
   process.exit(2);
 }
+const servicesOn = parseCount('CAM_SERVICES', process.env.CAM_SERVICES, 0, 1) ?? 0;
 const graceMs = parseCount('CAM_HANDOVER_GRACE_MS', process.env.CAM_HANDOVER_GRACE_MS, 0, 600_000);
 const capacity = parseCount('CAM_WORKER_CAPACITY', process.env.CAM_WORKER_CAPACITY, 1, 100_000);
 
@@ -47,6 +54,10 @@ const workers =
   workerCount > 0
     ? startEmbeddedWorkers({ hubUrl: `http://127.0.0.1:${hub.port}`, count: workerCount, ...(capacity !== undefined ? { capacity } : {}) })
     : undefined;
+const services =
+  servicesOn === 1
+    ? supervise({ name: 'embedded services', args: [SERVICES_ENTRY, 'services', '--hub', `http://127.0.0.1:${hub.port}/hub`] })
+    : undefined;
 
 let stopping = false;
 async function shutdown(signal: string): Promise<void> {
@@ -55,7 +66,7 @@ async function shutdown(signal: string): Promise<void> {
   console.log(`CAM hub stopping (${signal})`);
   const force = setTimeout(() => process.exit(1), 5000);
   force.unref();
-  await workers?.stop();
+  await Promise.all([workers?.stop(), services?.stop()]);
   await hub.close();
   process.exit(0);
 }

@@ -1,9 +1,10 @@
-import { spawn, type ChildProcess } from 'node:child_process';
+import type { ChildProcess } from 'node:child_process';
 import { fileURLToPath } from 'node:url';
+import { supervise, type Supervised } from '../../supervised';
 
-// The embedded workers of `npm start`: headless workers run as child processes of the hub (a worker's
-// crash cannot take the hub down, and each gets its own event loop). One crashed worker is started
-// again after a pause; its agents have meanwhile gone to another worker or are held by the hub.
+// The embedded workers of `npm start`: headless workers run as supervised child processes of the hub.
+// A crashed worker is started again after a pause; its agents have meanwhile gone to another worker
+// or are held by the hub.
 
 const WORKER_ENTRY = fileURLToPath(new URL('../../../../../packages/services/src/worker/main.ts', import.meta.url));
 
@@ -33,44 +34,25 @@ export function workerCountFromEnv(raw: string | undefined, fallback = 1): numbe
 }
 
 export function startEmbeddedWorkers(options: EmbeddedWorkersOptions): EmbeddedWorkers {
-  const count = options.count ?? 1;
-  const log = options.log ?? ((m: string) => console.log(m));
-  const processes: ChildProcess[] = [];
-  let stopping = false;
-
-  const launch = (index: number): void => {
-    const args = ['--import', 'tsx', WORKER_ENTRY, '--hub', options.hubUrl, '--id', `worker-embedded-${index + 1}-${process.pid}`];
+  const children: Supervised[] = [];
+  for (let i = 0; i < (options.count ?? 1); i++) {
+    const args = ['--import', 'tsx', WORKER_ENTRY, '--hub', options.hubUrl, '--id', `worker-embedded-${i + 1}-${process.pid}`];
     if (options.capacity !== undefined) args.push('--capacity', String(options.capacity));
-    const child = spawn(process.execPath, args, { stdio: ['ignore', 'inherit', 'inherit'], env: process.env });
-    processes[index] = child;
-    child.once('exit', (code, signal) => {
-      if (stopping) return;
-      log(`embedded worker ${index + 1} exited (${signal ?? `code ${code}`}); starting it again`);
-      setTimeout(() => {
-        if (!stopping) launch(index);
-      }, options.restartMs ?? 1_000).unref();
-    });
-  };
-  for (let i = 0; i < count; i++) launch(i);
-
+    children.push(
+      supervise({
+        name: `embedded worker ${i + 1}`,
+        args,
+        ...(options.restartMs !== undefined ? { restartMs: options.restartMs } : {}),
+        ...(options.log ? { log: options.log } : {}),
+      }),
+    );
+  }
   return {
-    processes,
+    get processes() {
+      return children.map((c) => c.process);
+    },
     async stop() {
-      stopping = true;
-      await Promise.all(
-        processes.map(
-          (child) =>
-            new Promise<void>((resolve) => {
-              if (child.exitCode !== null || child.signalCode !== null) return resolve();
-              const force = setTimeout(() => child.kill('SIGKILL'), 3_000);
-              child.once('exit', () => {
-                clearTimeout(force);
-                resolve();
-              });
-              child.kill('SIGTERM');
-            }),
-        ),
-      );
+      await Promise.all(children.map((c) => c.stop()));
     },
   };
 }
