@@ -1,8 +1,11 @@
 import { spawn, type ChildProcess } from 'node:child_process';
+import { fileURLToPath } from 'node:url';
 
 // Child processes that `npm start` runs beside the hub (headless workers, the UAM services). Each is
 // its own process, so its crash cannot take the hub down; one that exits is started again after a
-// pause until stop() is called.
+// pause until stop() is called. A child also ends when the hub dies (exit-with-parent.mjs).
+
+const EXIT_WITH_PARENT = fileURLToPath(new URL('./exit-with-parent.mjs', import.meta.url));
 
 export interface SupervisedOptions {
   /** Shown in log lines, e.g. 'embedded worker 1'. */
@@ -26,7 +29,10 @@ export function supervise(options: SupervisedOptions): Supervised {
   let child: ChildProcess;
 
   const launch = (): void => {
-    child = spawn(process.execPath, options.args, { stdio: ['ignore', 'inherit', 'inherit'], env: process.env });
+    child = spawn(process.execPath, ['--import', EXIT_WITH_PARENT, ...options.args], {
+      stdio: ['ignore', 'inherit', 'inherit', 'ipc'],
+      env: process.env,
+    });
     child.once('exit', (code, signal) => {
       if (stopping) return;
       log(`${options.name} exited (${signal ?? `code ${code}`}); starting it again`);
