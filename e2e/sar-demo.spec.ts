@@ -195,21 +195,21 @@ test('an operator draws a SAR area in the panel; the convoy reroutes around it a
     await sar.getByTestId('sar-name').fill('Person overboard, e2e');
     const announcedAt = Date.now();
     await sar.getByTestId('sar-announce').click();
-    await expect(sar.getByTestId('sar-message')).toHaveText(/^Announced sar-/);
+    await expect(sar.getByTestId('sar-message')).toHaveText(/^Announced sar-[\w-]+;/);
+    const opId = (await sar.getByTestId('sar-message').textContent())!.match(/^Announced (sar-[\w-]+);/)![1];
     mark('announced');
 
     // The SAR service activates it: units tasked, the zone closed; the tab draws both.
-    const opId = await page
-      .waitForFunction(() => {
-        const op = window.__cam.operations().find((o) => o.name === 'Person overboard, e2e');
-        return op && op.status === 'active' && window.__cam.zones().some((z) => z.id === op.id && z.active) ? op.id : undefined;
-      }, undefined, { ...POLL, timeout: 10_000 })
-      .then((h) => h.jsonValue() as Promise<string>);
+    await page.waitForFunction((id) => {
+      const op = window.__cam.operations().find((o) => o.id === id);
+      return op?.status === 'active' && window.__cam.zones().some((z) => z.id === id && z.active);
+    }, opId, { ...POLL, timeout: 10_000 });
     const activation = Date.now() - announcedAt;
     mark('active');
     const op = (await page.evaluate((id) => window.__cam.operations().find((o) => o.id === id), opId))!;
-    expect(op.units?.sort()).toEqual(['sar-1', 'sar-2', 'sar-3', 'sar-4']);
+    expect(op.units?.sort(), "the SAR service tasks the scenario's quadrotors (spawned units mean it had not seen their states)").toEqual(['sar-1', 'sar-2', 'sar-3', 'sar-4']);
     expect(op.area).toMatchObject({ kind: 'circle', radius: RADIUS_M });
+    expect(op.name).toBe('Person overboard, e2e');
     const zoneCenter = await page.evaluate((id) => {
       const z = window.__cam.zones().find((x) => x.id === id)!;
       return z.area.kind === 'circle' ? window.__cam.toEnu(z.area.center) : undefined;
