@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
-# Installs, idempotently, what the test suite needs beyond npm packages: Debian's Chromium,
-# Redis, Maven for the Java client test, and a Python venv for the Python clients and the DDS bridge.
+# Installs, idempotently, what the test suite needs beyond npm packages: Debian's Chromium for the
+# browser tests, Maven for the Java client test, and a Python venv for the Python clients and the
+# DDS bridge.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 need_apt=()
 command -v chromium >/dev/null 2>&1 || need_apt+=(chromium)
-command -v redis-server >/dev/null 2>&1 || need_apt+=(redis-server)
 command -v mvn >/dev/null 2>&1 || need_apt+=(maven)
 if [ ${#need_apt[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi
