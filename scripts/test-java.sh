@@ -13,24 +13,9 @@ echo "== java: resolving Maven dependencies (first run downloads them)"
 plain() { sed -u 's/\x1b\[[0-9;]*m//g'; }
 (cd "$project" && mvn -q -B -Dstyle.color=never dependency:go-offline >/dev/null 2>&1) || (cd "$project" && mvn -B -Dstyle.color=never dependency:go-offline | plain)
 
-port=$(node -e "const s=require('net').createServer().listen(0,'127.0.0.1',()=>{console.log(s.address().port);s.close()})")
-log=$(mktemp)
-CAM_DIAG=1 HOST=127.0.0.1 PORT="$port" node --import tsx apps/hub/src/main.ts >"$log" 2>&1 &
-hub_pid=$!
-cleanup() {
-  kill "$hub_pid" 2>/dev/null || true
-  wait "$hub_pid" 2>/dev/null || true
-  rm -f "$log"
-}
-trap cleanup EXIT
-
-url="http://127.0.0.1:$port"
-for _ in $(seq 1 150); do # at most 30 s
-  if curl -fsS -o /dev/null --max-time 1 "$url/healthz" 2>/dev/null; then break; fi
-  if ! kill -0 "$hub_pid" 2>/dev/null; then echo "test-java: the hub exited:" >&2; cat "$log" >&2; exit 1; fi
-  sleep 0.2
-done
-curl -fsS -o /dev/null --max-time 1 "$url/healthz" || { echo "test-java: the hub did not answer /healthz within 30 s:" >&2; cat "$log" >&2; exit 1; }
+source scripts/lib/diag-hub.sh
+start_diag_hub test-java
+url=$hub_url
 
 echo "== java: mvn test against $url"
 status=0
@@ -42,5 +27,5 @@ if ls "$project"/target/surefire-reports/*.txt >/dev/null 2>&1; then
     { run += $2; fail += $4; err += $6; skip += $8 }
     END { printf "Tests run: %d, Failures: %d, Errors: %d, Skipped: %d\n", run, fail, err, skip }'
 fi
-if [ "$status" -ne 0 ]; then echo "== hub log"; tail -50 "$log"; fi
+if [ "$status" -ne 0 ]; then echo "== hub log"; tail -50 "$hub_log"; fi
 exit "$status"
