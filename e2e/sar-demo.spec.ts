@@ -146,7 +146,13 @@ test('an operator draws a SAR area in the panel; the convoy reroutes around it a
       .waitForFunction(() => {
         const plan = window.__cam.convoys().find((c) => c.id === 'convoy-1');
         const ids = new Set(window.__cam.agents().map((a) => a.id));
-        return plan !== undefined && plan.members.every((m) => ids.has(m)) && ['sar-1', 'sar-2', 'sar-3', 'sar-4'].every((u) => ids.has(u));
+        if (!plan || !plan.members.every((m) => ids.has(m)) || !['sar-1', 'sar-2', 'sar-3', 'sar-4'].every((u) => ids.has(u))) return false;
+        // Two seconds of states on the way (80 m at cruise speed): every subscriber, the SAR
+        // service too, knows where the quadrotors are before an operation can ask for them.
+        const leader = window.__cam.agents().find((a) => a.id === plan.leaderId)!;
+        const [a, b] = plan.nominalRoute;
+        const len = Math.hypot(b[0] - a[0], b[1] - a[1]);
+        return ((leader.position[0] - a[0]) * (b[0] - a[0]) + (leader.position[1] - a[1]) * (b[1] - a[1])) / len > 80;
       }, undefined, { ...POLL, timeout: 45_000 })
       .catch((err: Error) => {
         throw new Error(`${err.message}\n${tail(runner)}`);
