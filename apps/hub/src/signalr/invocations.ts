@@ -138,7 +138,7 @@ export class Invocations {
     streams?: ClientStream[],
   ): Promise<void> {
     try {
-      let r = method.fn.apply(this.env.hub.bind(this.context), args);
+      let r = method.fn.apply(this.env.hub.bind(this.context), args as never[]);
       if (isThenable(r)) r = await r;
       if (invocationId === undefined) return;
       if (isAsyncIterable(r)) {
@@ -221,7 +221,7 @@ export class Invocations {
     let iterator: AsyncIterator<unknown> | undefined;
     try {
       const ctx: HubInvocationContext = { ...this.context, signal: ac.signal };
-      let r = method.fn.apply(this.env.hub.bind(ctx), args);
+      let r = method.fn.apply(this.env.hub.bind(ctx), args as never[]);
       if (isThenable(r)) r = await r;
       if (!isAsyncIterable(r)) {
         this.sendError(

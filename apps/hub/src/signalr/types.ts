@@ -84,13 +84,28 @@ export interface HubContext {
  * A hub method. Client-to-server stream arguments arrive as AsyncIterable<unknown>.
  * Throwing an Error (or a HubError) answers the invocation with a Completion carrying its message.
  */
-export type HubMethod = (this: HubInvocationContext, ...args: any[]) => HubResult;
+// `never[]` accepts methods with any parameter types (parameters are contravariant) without `any`.
+export type HubMethod = (this: HubInvocationContext, ...args: never[]) => HubResult;
 
 /** A hub declared as an object of methods plus optional lifecycle hooks. */
 export interface HubDefinition {
   methods: Record<string, HubMethod>;
   onConnected?(this: HubInvocationContext): void | Promise<void>;
   onDisconnected?(this: HubInvocationContext, error?: Error): void | Promise<void>;
+}
+
+/**
+ * Something the outbound queue of one connection did to a message the app sent (HubOptions.onQueueEvent).
+ * The library's own messages (pings, acks) are not reported.
+ */
+export interface QueueEvent {
+  readonly connectionId: string;
+  /**
+   * `coalesced`: a queued message was replaced by a newer one with the same coalesce key, so the older
+   * one is never sent. `overflow`: the queue passed its bound (maxQueuedMessages); the connection is
+   * being closed, once per connection.
+   */
+  readonly kind: 'coalesced' | 'overflow';
 }
 
 /** Limits and timings, each with a default (options.ts has the values; README.md explains them). */
@@ -106,6 +121,12 @@ export interface HubOptions {
   statefulReconnectBufferSize?: number;
   /** How long a stateful-reconnect connection may stay without a transport before it is closed. */
   disconnectGraceMs?: number;
+  /**
+   * Called synchronously, inside the send, for every QueueEvent. It runs on the hot path of a slow
+   * receiver: keep it cheap (count, do not log). The event objects are frozen and reused per
+   * connection and kind, so reporting allocates nothing; an exception is logged and ignored.
+   */
+  onQueueEvent?(event: QueueEvent): void;
   /** Long polling: how long a poll is held open; idle connections are cleaned up after some polls go missing. */
   longPollTimeoutMs?: number;
   /**
