@@ -201,8 +201,10 @@ test('an operator draws a SAR area in the panel; the convoy reroutes around it a
     await sar.getByTestId('sar-name').fill('Person overboard, e2e');
     const announcedAt = Date.now();
     await sar.getByTestId('sar-announce').click();
-    await expect(sar.getByTestId('sar-message')).toHaveText(/^Announced sar-[\w-]+;/);
-    const opId = (await sar.getByTestId('sar-message').textContent())!.match(/^Announced (sar-[\w-]+);/)![1];
+    // "Announced <id>; waiting…", soon replaced by "<id> active: …" once the service answers.
+    const announced = /^(?:Announced )?(sar-[\w-]+)(?:; waiting| active:)/;
+    await expect(sar.getByTestId('sar-message')).toHaveText(announced);
+    const opId = (await sar.getByTestId('sar-message').textContent())!.match(announced)![1];
     mark('announced');
 
     // The SAR service activates it: units tasked, the zone closed; the tab draws both.
