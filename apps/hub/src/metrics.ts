@@ -1,7 +1,8 @@
 import type { Request, Response } from 'express';
 import { Counter, Gauge, Registry, collectDefaultMetrics } from 'prom-client';
-import { OwnerKind, TopicName } from '@cam/protocol';
+import { OwnerKind, OwnershipChanged, TopicName } from '@cam/protocol';
 import { REJECT_REASONS, type RejectReason } from './cam/errors';
+import type { QueueEvent } from './signalr/types';
 
 // Prometheus metrics of the hub, served at GET /metrics. One registry per hub instance, so tests
 // can run several hubs in one process.
@@ -10,6 +11,14 @@ export interface AgentCounter {
   countAgentsByOwnerKind(): Promise<Partial<Record<OwnerKind, number>>>;
 }
 
+/** Where the held-agents gauge reads its count (the worker hand-over). */
+export interface HeldCounter {
+  heldCount(): number;
+}
+
+export type HandoverReason = OwnershipChanged['reason'];
+const HANDOVER_REASONS: readonly HandoverReason[] = OwnershipChanged.shape.reason.options;
+
 export class CamMetrics {
   readonly registry = new Registry();
   private readonly connections: Gauge<'owner_kind'>;
@@ -17,7 +26,14 @@ export class CamMetrics {
   private readonly messagesOut: Counter<'topic'>;
   private readonly rejected: Counter<'reason'>;
   private readonly queueDrops: Counter<'kind'>;
+  private readonly handovers: Counter<'reason'>;
   private agentSource: AgentCounter | undefined;
+  private heldSource: HeldCounter | undefined;
+  /**
+   * Coalesced messages not yet added to the counter: a slow receiver coalesces on every state sent to
+   * it, so the hot path only increments a number and the counter takes it when scraped.
+   */
+  private coalescedPending = 0;
   /** Label children resolved once: the state path counts on every message. */
   private readonly inByTopic = new Map<string, Counter.Internal>();
   private readonly outByTopic = new Map<string, Counter.Internal>();
@@ -61,9 +77,28 @@ export class CamMetrics {
     });
     this.queueDrops = new Counter({
       name: 'cam_queue_drops_total',
-      help: 'Outbound messages a slow receiver never got: replaced by a newer state (coalesced) or dropped from a full queue',
+      help: 'Outbound messages a slow receiver never got, by kind: coalesced = replaced in its queue by a newer one with the same key; overflow = its queue passed the bound and the connection was closed (once per connection)',
       labelNames: ['kind'],
       registers,
+      collect: function (this: Counter<'kind'>) {
+        if (self.coalescedPending === 0) return;
+        this.inc({ kind: 'coalesced' }, self.coalescedPending);
+        self.coalescedPending = 0;
+      },
+    });
+    this.handovers = new Counter({
+      name: 'cam_handovers_total',
+      help: 'Agents that changed owner, by reason (owner-left, worker-left, reclaimed, assigned), one per OwnershipChanged',
+      labelNames: ['reason'],
+      registers,
+    });
+    new Gauge({
+      name: 'cam_handover_held_agents',
+      help: 'Agents whose owner is gone and that no worker had room for (held by the hub until one has)',
+      registers,
+      collect: function (this: Gauge) {
+        this.set(self.heldSource?.heldCount() ?? 0);
+      },
     });
     for (const kind of OwnerKind.options) this.connections.set({ owner_kind: kind }, 0);
     for (const topic of TopicName.options) {
@@ -73,6 +108,7 @@ export class CamMetrics {
     for (const reason of REJECT_REASONS) this.rejected.labels(reason).inc(0);
     this.queueDrops.labels('coalesced').inc(0);
     this.queueDrops.labels('overflow').inc(0);
+    for (const reason of HANDOVER_REASONS) this.handovers.labels(reason).inc(0);
     if (options.defaultMetrics !== false) collectDefaultMetrics({ register: this.registry, prefix: 'cam_hub_' });
   }
 
@@ -103,6 +139,22 @@ export class CamMetrics {
 
   drops(kind: 'coalesced' | 'overflow', count: number): void {
     if (count > 0) this.queueDrops.inc({ kind }, count);
+  }
+
+  /** The SignalR layer's HubOptions.onQueueEvent: cheap, it runs inside sends to a slow receiver. */
+  readonly queueEvent = (event: QueueEvent): void => {
+    if (event.kind === 'coalesced') this.coalescedPending++;
+    else this.queueDrops.inc({ kind: 'overflow' });
+  };
+
+  /** One agent changed owner. */
+  handover(reason: HandoverReason): void {
+    this.handovers.inc({ reason });
+  }
+
+  /** Where the cam_handover_held_agents gauge reads its count. */
+  countHeldFrom(source: HeldCounter): void {
+    this.heldSource = source;
   }
 
   /** Express handler for GET /metrics. */

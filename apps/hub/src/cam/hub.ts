@@ -264,7 +264,6 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
     async onDisconnected(this: HubInvocationContext, error?: Error) {
       const connectionId = this.context.connectionId;
       fanout.dropConnection(connectionId);
-      if (error?.message.includes('Outbound queue limit exceeded')) metrics.drops('overflow', 1);
       const session = peekSession(this.context);
       if (!session) return;
       metrics.disconnected(session.ownerKind);

@@ -5,7 +5,7 @@ import { CamMetrics } from '../metrics';
 import { createCamHub, type CamConnectionInfo } from './hub';
 import { LocalFanout } from './local-fanout';
 import { MemoryWorldStore } from './memory-store';
-import { OwnershipService } from './ownership';
+import { OwnershipService, removeOnOwnerLeft } from './ownership';
 import type { WorldStore } from './store';
 
 // Maps the CAM hub at /hub and the metrics at /metrics on a running SignalR server.
@@ -62,10 +62,11 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
     return context;
   };
   const fanout = new LocalFanout(hubContext, metrics);
-  const ownership = new OwnershipService(store, fanout);
+  const ownership = new OwnershipService(store, fanout, removeOnOwnerLeft, { changed: (event) => metrics.handover(event.reason) });
   metrics.countAgentsFrom(store);
   const definition = createCamHub({ store, fanout, ownership, metrics });
   const userAuthenticate = options.hubOptions?.authenticate;
+  const userQueueEvent = options.hubOptions?.onQueueEvent;
   context = signalr.mapHub(options.path ?? '/hub', definition, {
     // State batches are the point of PublishStates: allow 1 MiB messages (about 4,000 states in JSON).
     maximumReceiveMessageSize: CAM_MAX_MESSAGE_BYTES,
@@ -75,6 +76,12 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
       if (user === false) return false;
       return { ...connectionInfo(req), user } satisfies CamConnectionInfo & { user: unknown };
     },
+    onQueueEvent: userQueueEvent
+      ? (event) => {
+          metrics.queueEvent(event);
+          userQueueEvent(event);
+        }
+      : metrics.queueEvent,
   });
   app.get('/metrics', metrics.handler());
   return { context, store, fanout, ownership, metrics };

@@ -37,11 +37,17 @@ export function ownerOf(session: Session): OwnerRef {
   return { ownerId: session.ownerId, ownerKind: session.ownerKind, connectionId: session.connectionId };
 }
 
+/** Told of every ownership change (the metrics count hand-overs by reason). */
+export interface OwnershipObserver {
+  changed(event: OwnershipChanged): void;
+}
+
 export class OwnershipService {
   constructor(
     readonly store: WorldStore,
     readonly fanout: Fanout,
     private policy: HandoverPolicy = removeOnOwnerLeft,
+    private readonly observer?: OwnershipObserver,
   ) {}
 
   /** Replaces the policy (the worker hand-over installs its own). */
@@ -123,5 +129,6 @@ export class OwnershipService {
     };
     if (previous.ownerId !== record.ownerId) event.previousOwnerId = previous.ownerId;
     this.fanout.publishEvent('OwnershipChanged', event, { agentId: record.announcement.id });
+    this.observer?.changed(event);
   }
 }

@@ -9,7 +9,7 @@ import type { ResolvedHubOptions } from './options';
 import { Outbound, OutboundQueue, ReplayBuffer, framingKey } from './outbound';
 import type { HubProtocolCodec, MessageReader } from './protocols/protocol';
 import type { Transport, TransportName, TransportSink } from './transports/transport';
-import type { HubCallerContext } from './types';
+import type { HubCallerContext, QueueEvent } from './types';
 import type { Invocations } from './invocations';
 
 export type ConnectionState = 'negotiated' | 'handshake' | 'connected' | 'reconnecting' | 'closed';
@@ -60,6 +60,9 @@ export class ServerConnection implements TransportSink {
   private recvNext = 1;
   private recvLatest = 0;
   ackDueAt = 0;
+  /** Reused QueueEvents (frozen), built on first use: reporting allocates nothing per message. */
+  private coalescedEvent: QueueEvent | undefined;
+  private hookFailed = false;
 
   constructor(
     readonly connectionId: string,
@@ -250,7 +253,13 @@ export class ServerConnection implements TransportSink {
   /** Queues a message; never waits. Overflow closes the connection with an error naming the limit. */
   enqueue(out: Outbound): void {
     if (this.state === 'closed') return;
-    if (this.queue.push(out) === 'overflow') {
+    const result = this.queue.push(out);
+    if (result === 'coalesced') {
+      // Acks replace acks too; only the app's messages are reported.
+      if (this.host.options.onQueueEvent && out.coalesceKey !== KEY_ACK) {
+        this.report((this.coalescedEvent ??= Object.freeze({ connectionId: this.connectionId, kind: 'coalesced' })));
+      }
+    } else if (result === 'overflow') {
       const max = this.host.options.maxQueuedMessages;
       this.close(
         out.coalesceKey === undefined
@@ -258,6 +267,8 @@ export class ServerConnection implements TransportSink {
           : `Outbound queue limit exceeded: more than ${max * 8} distinct coalesce keys waiting (8 x maxQueuedMessages).`,
         true,
       );
+      // Reported after the close: a hook that sends to this connection finds it closed, so once only.
+      if (this.host.options.onQueueEvent) this.report(Object.freeze({ connectionId: this.connectionId, kind: 'overflow' }));
       return;
     }
     const t = this.transport;
@@ -267,6 +278,17 @@ export class ServerConnection implements TransportSink {
     } else if (!this.drainScheduled) {
       this.drainScheduled = true;
       queueMicrotask(this.scheduledDrain);
+    }
+  }
+
+  private report(event: QueueEvent): void {
+    try {
+      this.host.options.onQueueEvent!(event);
+    } catch (e) {
+      // Once per connection: a broken hook on a slow receiver would otherwise log every send.
+      if (this.hookFailed) return;
+      this.hookFailed = true;
+      this.host.log('warn', `onQueueEvent failed (further failures on connection ${this.connectionId} are not logged): ${e instanceof Error ? e.message : String(e)}`);
     }
   }
 

@@ -35,6 +35,8 @@ export interface ResolvedHubOptions {
   /** Timeout for client results (SingleClientProxy.invoke) when the call gives none (30 s). */
   clientResultTimeoutMs: number;
   authenticate: HubOptions['authenticate'];
+  /** Reports coalesced messages and overflows of outbound queues (none by default). */
+  onQueueEvent: HubOptions['onQueueEvent'];
 }
 
 export interface HubOptionsExtra {
@@ -46,6 +48,13 @@ function positive(name: string, value: number | undefined, fallback: number): nu
   if (value === undefined) return fallback;
   if (typeof value !== 'number' || !Number.isFinite(value) || value <= 0) {
     throw new RangeError(`Hub option '${name}' must be a positive number, got ${String(value)}.`);
+  }
+  return value;
+}
+
+function hook<T>(name: string, value: T | undefined): T | undefined {
+  if (value !== undefined && typeof value !== 'function') {
+    throw new TypeError(`Hub option '${name}' must be a function, got ${typeof value}.`);
   }
   return value;
 }
@@ -68,5 +77,6 @@ export function resolveOptions(o: HubOptions & HubOptionsExtra = {}): ResolvedHu
     connectTimeoutMs: positive('connectTimeoutMs', o.connectTimeoutMs, 30_000),
     clientResultTimeoutMs: positive('clientResultTimeoutMs', o.clientResultTimeoutMs, 30_000),
     authenticate: o.authenticate,
+    onQueueEvent: hook('onQueueEvent', o.onQueueEvent),
   };
 }

@@ -56,7 +56,8 @@ export class Outbound {
   }
 }
 
-export type EnqueueResult = 'ok' | 'overflow';
+/** `coalesced`: the message took the place of a queued one with the same key (which is never sent). */
+export type EnqueueResult = 'ok' | 'coalesced' | 'overflow';
 
 /**
  * FIFO of Outbounds for one connection. At most `maxPlain` non-coalescible messages and
@@ -87,7 +88,7 @@ export class OutboundQueue {
       const at = this.keyed.get(key);
       if (at !== undefined) {
         this.items[at - this.base] = out;
-        return 'ok';
+        return 'coalesced';
       }
       if (this.keyed.size >= this.maxKeys) return 'overflow';
       this.keyed.set(key, this.base + this.items.length);

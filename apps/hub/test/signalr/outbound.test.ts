@@ -19,11 +19,13 @@ describe('OutboundQueue', () => {
 
   it('replaces a queued coalescible message in place with the newer one', () => {
     const q = new OutboundQueue(10, 10);
-    q.push(msg(0));
-    q.push(msg(1, 'a'));
-    q.push(msg(2));
-    q.push(msg(3, 'a'));
-    q.push(msg(4, 'b'));
+    expect([q.push(msg(0)), q.push(msg(1, 'a')), q.push(msg(2)), q.push(msg(3, 'a')), q.push(msg(4, 'b'))]).toEqual([
+      'ok',
+      'ok',
+      'ok',
+      'coalesced',
+      'ok',
+    ]);
     expect(q.length).toBe(4);
     const got = [];
     while (q.length) got.push(value(q.shift()));
@@ -41,7 +43,7 @@ describe('OutboundQueue', () => {
       'ok',
       'ok',
       'overflow',
-      'ok',
+      'coalesced',
     ]);
   });
 

@@ -17,5 +17,6 @@ export function installHandover(cam: CamHub, options: HandoverOptions = {}): Wor
     options,
   );
   cam.ownership.setPolicy(handover);
+  cam.metrics.countHeldFrom(handover);
   return handover;
 }

@@ -64,6 +64,11 @@ export class WorkerHandover implements HandoverPolicy {
     return [...this.held];
   }
 
+  /** How many agents wait for a worker with room (the held-agents gauge). */
+  heldCount(): number {
+    return this.held.size;
+  }
+
   /** The owner an adopted agent goes back to, if any. */
   homeOf(agentId: string): string | undefined {
     return this.home.get(agentId);
