@@ -1,7 +1,8 @@
 import type { ConvoyParams, Vec3 } from '@cam/protocol';
-import { type ConvoyGains, ConvoyRole, DEFAULT_CONVOY_GAINS, SUM_STRIDE, addPair, cohesionRadius, finishAcceleration } from './convoy';
+import { CellList } from './cellList';
+import { type ConvoyGains, ConvoyRole, DEFAULT_CONVOY_GAINS, SUM_STRIDE, cohesionRadius, finishAcceleration } from './convoy';
+import { type PairFrame, pairConstants, sweepPairs } from './pairSweep';
 import { type RouteProgress, routeVelocity } from './route';
-import { SpatialHash } from './spatialHash';
 
 // A whole convoy in flat typed arrays, stepped in one pass: the large-N form of the model (the
 // benchmark, scale tests). Agent 0 leads along `route`. Vehicle limits are a plain acceleration and
@@ -27,12 +28,12 @@ export class ConvoySwarm {
   readonly pos: Float64Array;
   readonly vel: Float64Array;
   private readonly acc: Float64Array;
-  private readonly cand: Int32Array;
   private readonly sums: Float64Array;
   private readonly ref = new Float64Array(6);
   private readonly rv = new Float64Array(3);
   private readonly lead = new Float64Array(3);
-  private readonly hash: SpatialHash;
+  private readonly cells: CellList;
+  private readonly frame: PairFrame;
   private readonly progress: RouteProgress = { segment: 0 };
   private readonly gains: ConvoyGains;
   private readonly cohesion: number;
@@ -44,11 +45,38 @@ export class ConvoySwarm {
     this.pos = new Float64Array(3 * n);
     this.vel = new Float64Array(3 * n);
     this.acc = new Float64Array(3 * n);
-    this.cand = new Int32Array(n);
     this.sums = new Float64Array(SUM_STRIDE * n);
-    this.hash = new SpatialHash(options.params.sigma);
+    this.cells = new CellList(options.params.sigma);
+    this.frame = {
+      x: new Float64Array(n),
+      y: new Float64Array(n),
+      z: new Float64Array(n),
+      vx: new Float64Array(n),
+      vy: new Float64Array(n),
+      vz: new Float64Array(n),
+      id: new Int32Array(n),
+      sums: new Float64Array(SUM_STRIDE * n),
+    };
     this.gains = { ...DEFAULT_CONVOY_GAINS, ...options.gains };
     this.cohesion = cohesionRadius(options.params, n);
+  }
+
+  /** Copies positions and velocities into the struct-of-arrays frame, in `order` (null: as they are). */
+  private gather(order: Int32Array | null): void {
+    const { n, pos, vel, frame } = this;
+    const { x, y, z, vx, vy, vz, id } = frame;
+    for (let s = 0; s < n; s++) {
+      const i = order === null ? s : order[s];
+      const o = 3 * i;
+      x[s] = pos[o];
+      y[s] = pos[o + 1];
+      z[s] = pos[o + 2];
+      vx[s] = vel[o];
+      vy[s] = vel[o + 1];
+      vz[s] = vel[o + 2];
+      id[s] = i;
+    }
+    frame.sums.fill(0);
   }
 
   /** One step of dt seconds. `naive` scans all pairs instead of querying the spatial hash (same math). */
@@ -59,37 +87,34 @@ export class ConvoySwarm {
     this.lead[1] = pos[1];
     this.lead[2] = pos[2];
     routeVelocity(route, this.progress, this.lead, speed, Math.max(100, 4 * speed), 0.5 * maxAccel, this.rv);
-    const { sums, gains } = this;
-    sums.fill(0);
-    // Pairs beyond sigma contribute nothing: reject them here, before the call (most candidates).
-    const sigma2 = params.sigma * params.sigma;
+    const { sums, gains, frame } = this;
+    const k = pairConstants(params, gains);
     if (naive) {
-      for (let i = 0; i < n; i++) {
-        const xi = pos[3 * i];
-        const yi = pos[3 * i + 1];
-        const zi = pos[3 * i + 2];
-        for (let j = i + 1; j < n; j++) {
-          const dx = pos[3 * j] - xi;
-          const dy = pos[3 * j + 1] - yi;
-          const dz = pos[3 * j + 2] - zi;
-          if (dx * dx + dy * dy + dz * dz < sigma2) addPair(i, j, pos, vel, params, gains, sums, true);
+      this.gather(null);
+      for (let i = 0; i < n; i++) sweepPairs(frame, k, i, i + 1, n);
+      sums.set(frame.sums);
+    } else {
+      const cells = this.cells;
+      cells.build(pos, n);
+      const order = cells.order;
+      this.gather(order);
+      const { runStart, eastEnd, northStart, northEnd } = cells;
+      for (let r = 0, runs = cells.runs; r < runs; r++) {
+        const end = runStart[r + 1];
+        const east = eastEnd[r];
+        const n0 = northStart[r];
+        const n1 = northEnd[r];
+        for (let i = runStart[r]; i < end; i++) {
+          sweepPairs(frame, k, i, i + 1, east);
+          if (n0 < n1) sweepPairs(frame, k, i, n0, n1);
         }
       }
-    } else {
-      this.hash.build(pos, n);
-      const cand = this.cand;
-      for (let i = 0; i < n; i++) {
-        const xi = pos[3 * i];
-        const yi = pos[3 * i + 1];
-        const zi = pos[3 * i + 2];
-        const count = this.hash.forwardNeighbours(i, cand);
-        for (let c = 0; c < count; c++) {
-          const j = cand[c];
-          const dx = pos[3 * j] - xi;
-          const dy = pos[3 * j + 1] - yi;
-          const dz = pos[3 * j + 2] - zi;
-          if (dx * dx + dy * dy + dz * dz < sigma2) addPair(i, j, pos, vel, params, gains, sums, true);
-        }
+      // Back from sorted slots to agent order.
+      const src = frame.sums;
+      for (let s = 0; s < n; s++) {
+        const o = SUM_STRIDE * order[s];
+        const q = SUM_STRIDE * s;
+        for (let m = 0; m < SUM_STRIDE; m++) sums[o + m] = src[q + m];
       }
     }
     // Leader: route velocity. Followers: the leader's state.

@@ -14,3 +14,49 @@ export function phi(s: number, sigma: number): number {
   const u = s - half;
   return Math.exp(-(u * u) / (sigma * sigma - s * s));
 }
+
+// Tabulated phi for large swarms (ConvoySwarm), where exp dominates the step. AgentHost keeps the exact
+// phi above. Over the middle band phi is a function of q = s^2 / sigma^2 alone:
+//
+//   g(q) = exp(-((sqrt(q) - 1/2)^2 / (1 - q)))   for 1/4 < q < 1
+//
+// so one table serves every sigma, and the caller needs no sqrt to look it up. Linear interpolation
+// between nodes h apart errs by at most h^2 / 8 * max |g''| (the classic bound, g being smooth inside
+// the band). With e = -N / D, N = (sqrt q - 1/2)^2, D = 1 - q:  g'' = g (e'' + e'^2),
+// e' = -(N' D + N) / D^2, e'' = -(N'' D^2 + 2 (N' D + N)) / D^3; sampled densely, max |g''| is about
+// 66.5 near q = 0.947 (test/phi.test.ts recomputes it). With 4096 intervals over [1/4, 1]:
+// 0.75^2 / (8 * 4096^2) * 66.5 = 2.8e-7, so PHI_TABLE_ERROR = 3e-7 bounds |table - phi| everywhere.
+
+/** Intervals of the phi table over q in [1/4, 1]. */
+export const PHI_TABLE_INTERVALS = 4096;
+/** Bound on |phiOfSquared(q) - phi(sqrt(q) sigma, sigma)| for every q (see the derivation above). */
+export const PHI_TABLE_ERROR = 3e-7;
+
+/** Interleaved [value, slope per interval] at the nodes q_k = 1/4 + k * 0.75 / PHI_TABLE_INTERVALS. */
+export const PHI_TABLE: Float64Array = (() => {
+  const m = PHI_TABLE_INTERVALS;
+  const values = new Float64Array(m + 1);
+  for (let k = 0; k <= m; k++) {
+    const q = 0.25 + (0.75 * k) / m;
+    values[k] = phi(Math.sqrt(q), 1);
+  }
+  const table = new Float64Array(2 * (m + 1));
+  for (let k = 0; k <= m; k++) {
+    table[2 * k] = values[k];
+    table[2 * k + 1] = k < m ? values[k + 1] - values[k] : 0;
+  }
+  return table;
+})();
+
+/** Scale from q - 1/4 to table intervals. */
+export const PHI_TABLE_SCALE = PHI_TABLE_INTERVALS / 0.75;
+
+/** phi from q = s^2 / sigma^2 by the table: 1 for q <= 1/4, 0 for q >= 1, within PHI_TABLE_ERROR. */
+export function phiOfSquared(q: number): number {
+  if (q <= 0.25) return 1;
+  if (q >= 1) return 0;
+  const t = (q - 0.25) * PHI_TABLE_SCALE;
+  const k = t | 0;
+  const o = 2 * k;
+  return PHI_TABLE[o] + (t - k) * PHI_TABLE[o + 1];
+}

@@ -1,5 +1,6 @@
 import { describe, expect, it } from 'vitest';
-import { phi } from '../src/phi';
+import { PHI_TABLE_ERROR, PHI_TABLE_INTERVALS, phi, phiOfSquared } from '../src/phi';
+import { Rng } from '../src/rng';
 
 describe('phi (compact-support interaction function)', () => {
   const sigma = 250;
@@ -62,5 +63,54 @@ describe('phi (compact-support interaction function)', () => {
 
   it('scales with sigma', () => {
     expect(phi(0.7 * 100, 100)).toBeCloseTo(phi(0.7 * 400, 400), 12);
+  });
+});
+
+describe('tabulated phi (phiOfSquared)', () => {
+  // g(q) = phi(sqrt(q) sigma, sigma); g'' = g (e'' + e'^2) with e = -N / D (see phi.ts).
+  const g2 = (q: number): number => {
+    const a = Math.sqrt(q) - 0.5;
+    const a1 = 1 / (2 * Math.sqrt(q));
+    const a2 = -1 / (4 * q * Math.sqrt(q));
+    const n0 = a * a;
+    const n1 = 2 * a * a1;
+    const n2 = 2 * a1 * a1 + 2 * a * a2;
+    const d = 1 - q;
+    const p = n1 * d + n0;
+    const e1 = -p / (d * d);
+    const e2 = -(n2 * d * d + 2 * p) / (d * d * d);
+    return Math.exp(-n0 / d) * (e2 + e1 * e1);
+  };
+
+  it('the analytic second derivative matches finite differences, and its maximum gives the stated bound', () => {
+    const g = (q: number): number => phi(Math.sqrt(q), 1);
+    for (const q of [0.3, 0.5, 0.8, 0.95, 0.99]) {
+      const h = 1e-4;
+      expect(g2(q)).toBeCloseTo((g(q + h) - 2 * g(q) + g(q - h)) / (h * h), 2);
+    }
+    let worst = 0;
+    for (let q = 0.25 + 1e-9; q < 1; q += 1e-6) worst = Math.max(worst, Math.abs(g2(q)));
+    expect(worst).toBeGreaterThan(60);
+    expect(worst).toBeLessThan(67);
+    const h = 0.75 / PHI_TABLE_INTERVALS;
+    expect((h * h) / 8 * worst).toBeLessThan(PHI_TABLE_ERROR);
+  });
+
+  it('stays within PHI_TABLE_ERROR of phi over the whole range, and is exact outside the band', () => {
+    const sigma = 250;
+    let worst = 0;
+    const rng = new Rng(4);
+    for (let k = 0; k < 400_000; k++) {
+      const s = k < 200_000 ? (k / 200_000) * 1.2 * sigma : rng.range(0.5 * sigma, sigma);
+      const err = Math.abs(phiOfSquared((s * s) / (sigma * sigma)) - phi(s, sigma));
+      worst = Math.max(worst, err);
+    }
+    expect(worst).toBeLessThan(PHI_TABLE_ERROR);
+    expect(worst).toBeGreaterThan(PHI_TABLE_ERROR / 100); // the bound is not vacuous
+    expect(phiOfSquared(0)).toBe(1);
+    expect(phiOfSquared(0.25)).toBe(1);
+    expect(phiOfSquared(1)).toBe(0);
+    expect(phiOfSquared(4)).toBe(0);
+    expect(phiOfSquared(1 - 1e-12)).toBeLessThan(1e-12);
   });
 });
