@@ -64,7 +64,8 @@ describe('onQueueEvent', () => {
       while (count(slow.id, 'coalesced') < 200) {
         if (sent >= 20_000) throw new Error(`no coalescing after ${sent} states of 8 KiB`);
         for (let i = 0; i < 20; i++) endpoint.clients.all.send('State', [sent++, payload], { coalesceKey: 'agent-1' });
-        await new Promise((r) => setImmediate(r));
+        // The reading client keeps up (a burst is less than its socket takes), so it never queues.
+        await until(() => fastGot === sent - 1, 10_000, `the fast client got state ${sent - 1}`);
       }
       // States keep flowing to the receiver that reads.
       await until(() => fastGot === sent - 1, 20_000, 'the fast client got the newest state');
