@@ -56,6 +56,7 @@ export class ConvoySwarm {
       vz: new Float64Array(n),
       id: new Int32Array(n),
       sums: new Float64Array(SUM_STRIDE * n),
+      hits: new Int32Array(n),
     };
     this.gains = { ...DEFAULT_CONVOY_GAINS, ...options.gains };
     this.cohesion = cohesionRadius(options.params, n);
@@ -91,7 +92,7 @@ export class ConvoySwarm {
     const k = pairConstants(params, gains);
     if (naive) {
       this.gather(null);
-      for (let i = 0; i < n; i++) sweepPairs(frame, k, i, i + 1, n);
+      for (let i = 0; i < n; i++) sweepPairs(frame, k, i, i + 1, n, 0, 0);
       sums.set(frame.sums);
     } else {
       const cells = this.cells;
@@ -105,8 +106,7 @@ export class ConvoySwarm {
         const n0 = northStart[r];
         const n1 = northEnd[r];
         for (let i = runStart[r]; i < end; i++) {
-          sweepPairs(frame, k, i, i + 1, east);
-          if (n0 < n1) sweepPairs(frame, k, i, n0, n1);
+          sweepPairs(frame, k, i, i + 1, east, n0, n1);
         }
       }
       // Back from sorted slots to agent order.

@@ -23,6 +23,8 @@ export interface PairFrame {
   id: Int32Array;
   /** Sums per slot, stride SUM_STRIDE, as `addPair` lays them out. */
   sums: Float64Array;
+  /** Scratch: the slots within sigma of the agent being swept (as many entries as agents). */
+  hits: Int32Array;
 }
 
 /** Constants of the pair terms, derived once per step. */
@@ -49,10 +51,34 @@ export function pairConstants(params: Readonly<ConvoyParams>, gains: Readonly<Co
   };
 }
 
-/** Adds the pair terms of slot i with every slot j in [j0, j1) to both agents' sums. */
-export function sweepPairs(f: PairFrame, k: PairConstants, i: number, j0: number, j1: number): void {
-  const { x, y, z, vx, vy, vz, sums } = f;
+/** Slots of [j0, j1) within sigma of slot i, appended to f.hits from `m` on; returns the new count. */
+function within(f: PairFrame, sigma2: number, i: number, j0: number, j1: number, m: number): number {
+  const { x, y, z, hits } = f;
+  const xi = x[i];
+  const yi = y[i];
+  const zi = z[i];
+  for (let j = j0; j < j1; j++) {
+    const dx = x[j] - xi;
+    const dy = y[j] - yi;
+    const dz = z[j] - zi;
+    if (dx * dx + dy * dy + dz * dz < sigma2) hits[m++] = j;
+  }
+  return m;
+}
+
+/**
+ * Adds the pair terms of slot i with every slot j in [a0, a1) and [b0, b1) to both agents' sums.
+ * A tight first pass keeps the slots within sigma (most are not), so the heavy pass below runs only
+ * on real neighbours and the scan loop holds few live values.
+ */
+export function sweepPairs(f: PairFrame, k: PairConstants, i: number, a0: number, a1: number, b0: number, b1: number): void {
   const { sigma2, invSigma2, spacing, range, range2, kRepulsion, kClosing } = k;
+  let count = within(f, sigma2, i, a0, a1, 0);
+  if (b0 < b1) count = within(f, sigma2, i, b0, b1, count);
+  if (count === 0) return;
+  const { x, y, z, vx, vy, vz, sums, hits } = f;
+  const table = PHI_TABLE;
+  const scale = PHI_TABLE_SCALE;
   const xi = x[i];
   const yi = y[i];
   const zi = z[i];
@@ -67,21 +93,20 @@ export function sweepPairs(f: PairFrame, k: PairConstants, i: number, j0: number
   let r0 = 0;
   let r1 = 0;
   let r2s = 0;
-  let met = 0;
-  for (let j = j0; j < j1; j++) {
+  for (let h = 0; h < count; h++) {
+    const j = hits[h];
     const dx = x[j] - xi;
     const dy = y[j] - yi;
     const dz = z[j] - zi;
     const rh2 = dx * dx + dy * dy;
     const r2 = rh2 + dz * dz;
-    if (r2 >= sigma2) continue;
     // phi by the table in q = r^2 / sigma^2 (within PHI_TABLE_ERROR of the exact one; no sqrt, no exp)
     const q = r2 * invSigma2;
     let w = 1;
     if (q > 0.25) {
-      const t = (q - 0.25) * PHI_TABLE_SCALE;
+      const t = (q - 0.25) * scale;
       const kt = t | 0;
-      w = PHI_TABLE[2 * kt] + (t - kt) * PHI_TABLE[2 * kt + 1];
+      w = table[2 * kt] + (t - kt) * table[2 * kt + 1];
     }
     const dvx = vx[j] - vxi;
     const dvy = vy[j] - vyi;
@@ -120,7 +145,6 @@ export function sweepPairs(f: PairFrame, k: PairConstants, i: number, j0: number
     r0 += rx;
     r1 += ry;
     r2s += rz;
-    met++;
     const o = SUM_STRIDE * j;
     sums[o] -= cx;
     sums[o + 1] -= cy;
@@ -132,7 +156,6 @@ export function sweepPairs(f: PairFrame, k: PairConstants, i: number, j0: number
     sums[o + 7] -= rz;
     sums[o + 8] += 1;
   }
-  if (met === 0) return;
   const o = SUM_STRIDE * i;
   sums[o] += c0;
   sums[o + 1] += c1;
@@ -142,5 +165,5 @@ export function sweepPairs(f: PairFrame, k: PairConstants, i: number, j0: number
   sums[o + 5] += r0;
   sums[o + 6] += r1;
   sums[o + 7] += r2s;
-  sums[o + 8] += met;
+  sums[o + 8] += count;
 }
