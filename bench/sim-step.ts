@@ -1,6 +1,7 @@
-// Convoy step cost: the N-convoy model over N agents with the spatial hash (cell = sigma), next to
-// the same math with an all-pairs neighbour loop, in the same run. Also AgentHost.step with full
-// vehicle models. Prints medians (ms/step), the ratio naive/hash and the per-agent cost.
+// Convoy step cost: the N-convoy model over N agents with the cell list (cell = sigma, forward
+// half-stencil), next to the same pair maths over all pairs i < j, in the same run. Also
+// AgentHost.step with full vehicle models. Prints medians (ms/step, wall and CPU of this process),
+// the ratio naive/hash and the per-agent CPU cost against N = 100 (1.0 = linear in N).
 // Run: node --import tsx bench/sim-step.ts
 import { mkdirSync, writeFileSync } from 'node:fs';
 import { cpus, loadavg } from 'node:os';
@@ -47,6 +48,7 @@ interface Row {
   hashMs: number;
   hashCpuMs: number;
   naiveMs: number;
+  naiveCpuMs: number;
   ratio: number;
   perAgentUs: number;
   perAgentCpuUs: number;
@@ -77,15 +79,16 @@ for (const { n, hashIters, naiveIters } of plan) {
   const neighbours = meanNeighbours(hashed);
   const hash = timeSteps(() => hashed.step(DT, false), hashIters, Math.min(50, hashIters));
   const naive = swarm(n);
-  const naiveMs = timeSteps(() => naive.step(DT, true), naiveIters, 1).wall;
-  rows.push({ n, neighbours, hashMs: hash.wall, hashCpuMs: hash.cpu, naiveMs, ratio: naiveMs / hash.wall, perAgentUs: (hash.wall * 1000) / n, perAgentCpuUs: (hash.cpu * 1000) / n });
+  const naiveTimes = timeSteps(() => naive.step(DT, true), naiveIters, 1);
+  const naiveMs = naiveTimes.wall;
+  rows.push({ n, neighbours, hashMs: hash.wall, hashCpuMs: hash.cpu, naiveMs, naiveCpuMs: naiveTimes.cpu, ratio: naiveMs / hash.wall, perAgentUs: (hash.wall * 1000) / n, perAgentCpuUs: (hash.cpu * 1000) / n });
 }
 
 console.log(`convoy step (N-convoy model + point-mass integration), medians; load average ${loadavg()[0].toFixed(1)} on ${cpus().length} CPUs`);
-console.log('       N  k(<sigma)  hash ms/step  (cpu ms)  naive ms/step  naive/hash  hash us/agent  (cpu us)  cpu us/agent vs N=100');
+console.log('       N  k(<sigma)  hash ms/step  (cpu ms)  naive ms/step  (cpu ms)  naive/hash  hash us/agent  (cpu us)  cpu us/agent vs N=100');
 for (const r of rows) {
   console.log(
-    `${String(r.n).padStart(8)}  ${r.neighbours.toFixed(1).padStart(9)}  ${r.hashMs.toFixed(4).padStart(12)}  ${r.hashCpuMs.toFixed(3).padStart(8)}  ${r.naiveMs.toFixed(4).padStart(13)}  ${r.ratio.toFixed(1).padStart(10)}  ${r.perAgentUs.toFixed(3).padStart(13)}  ${r.perAgentCpuUs.toFixed(3).padStart(8)}  ${(r.perAgentCpuUs / rows[0].perAgentCpuUs).toFixed(2).padStart(21)}`,
+    `${String(r.n).padStart(8)}  ${r.neighbours.toFixed(1).padStart(9)}  ${r.hashMs.toFixed(4).padStart(12)}  ${r.hashCpuMs.toFixed(3).padStart(8)}  ${r.naiveMs.toFixed(4).padStart(13)}  ${r.naiveCpuMs.toFixed(3).padStart(8)}  ${r.ratio.toFixed(1).padStart(10)}  ${r.perAgentUs.toFixed(3).padStart(13)}  ${r.perAgentCpuUs.toFixed(3).padStart(8)}  ${(r.perAgentCpuUs / rows[0].perAgentCpuUs).toFixed(2).padStart(21)}`,
   );
 }
 
