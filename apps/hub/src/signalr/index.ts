@@ -5,3 +5,4 @@ export { HubError } from './errors';
 export { SignalRServer, type SignalRServerOptions, type MiddlewareHost } from './signalr-server';
 export type { HubOptionsExtra, ResolvedHubOptions } from './options';
 export type { Logger } from './endpoint';
+export { systemClock, ManualClock, type Clock, type Timer } from './clock';
