@@ -1,0 +1,3 @@
+import { Metrics } from '../metrics';
+
+export const camMetrics = new Metrics();

@@ -1,0 +1,5 @@
+import { REASONS } from './cam/errors';
+
+export class Metrics {
+  readonly reasons = REASONS;
+}

@@ -1,0 +1,3 @@
+import { camMetrics } from './cam/hub';
+
+export const startHub = () => camMetrics;

@@ -1,0 +1,3 @@
+import { clientVersion } from '../../client/src/index';
+
+export const protocolVersion = clientVersion;

@@ -1,0 +1,3 @@
+import { startHub } from '../../../apps/hub/src/server';
+
+export const hub = startHub();
