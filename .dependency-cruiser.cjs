@@ -3,7 +3,7 @@
 // included), which dependency-cruiser's own folder scope does not see.
 //
 //   protocol <- client, protocol <- sim, (client, sim) <- services, apps on top; e2e, bench and
-//   examples above everything. Inside the hub: signalr <- metrics <- cam <- cam/handover, and the
+//   examples above everything; @cam/testing stands alone and only tests import it. Inside the hub: signalr <- metrics <- cam <- cam/handover, and the
 //   files at the top of apps/hub/src (server, main, index) over all of them.
 
 /** Imports that resolve to another workspace through a relative path instead of its package name. */
@@ -55,6 +55,20 @@ module.exports = {
       comment: '@cam/sim is pure: it depends on @cam/protocol only (no network, so not on the client).',
       from: { path: '^packages/sim/' },
       to: { path: '^(packages/(client|services)|apps|e2e|bench|examples)/' },
+    },
+    {
+      name: 'testing-stands-alone',
+      severity: 'error',
+      comment: '@cam/testing (the shared test utilities) depends on no other workspace, so every test can use it.',
+      from: { path: '^packages/testing/' },
+      to: { path: '^(packages/(?!testing/)|apps/|e2e/|bench/|examples/)' },
+    },
+    {
+      name: 'testing-only-in-tests',
+      severity: 'error',
+      comment: 'Only tests (and e2e, bench) import @cam/testing; the code that ships does not.',
+      from: { path: '^(packages|apps)/[^/]+/(src|bin)/', pathNot: '^packages/testing/' },
+      to: { path: '^packages/testing/' },
     },
     {
       name: 'packages-below-apps',

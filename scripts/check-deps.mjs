@@ -35,7 +35,7 @@ function part(path) {
 }
 
 /** The order parts are printed in: bottom first. */
-const ORDER = ['packages/protocol', 'packages/client', 'packages/sim', 'packages/services', 'apps/hub/src/signalr', 'apps/hub/src/metrics', 'apps/hub/src/cam', 'apps/hub/src/cam/handover', 'apps/hub/src/diag', 'apps/hub/src/children', 'apps/hub/src', 'apps/hub/test', 'apps/web', 'e2e', 'bench', 'examples'];
+const ORDER = ['packages/testing', 'packages/protocol', 'packages/client', 'packages/sim', 'packages/services', 'apps/hub/src/signalr', 'apps/hub/src/metrics', 'apps/hub/src/cam', 'apps/hub/src/cam/handover', 'apps/hub/src/diag', 'apps/hub/src/children', 'apps/hub/src', 'apps/hub/test', 'apps/web', 'e2e', 'bench', 'examples'];
 const rank = (p) => (ORDER.includes(p) ? ORDER.indexOf(p) : ORDER.length);
 
 async function cruiseTree(baseDir, paths, knownViolations) {

@@ -3,12 +3,9 @@
 // CAM_HANDOVER_GRACE_MS (default 3000) and CAM_SERVICES (1: run the convoy and SAR services as a
 // child process; default 0 here, so tests that start a hub choose their services themselves;
 // `npm start` sets 1, and `npx cam services --hub URL` runs them anywhere else).
-import { fileURLToPath } from 'node:url';
-import { startEmbeddedWorkers, workerCountFromEnv } from './cam/handover/index';
+// The children come from @cam/services through its package exports (see children/).
+import { startEmbeddedServices, startEmbeddedWorkers, workerCountFromEnv } from './children/index';
 import { startHub } from './server';
-import { supervise } from './supervised';
-
-const SERVICES_ENTRY = fileURLToPath(new URL('../../../packages/services/bin/cam.mjs', import.meta.url));
 
 function parsePort(raw: string | undefined): number {
   if (raw === undefined || raw === '') return 8080;
@@ -56,7 +53,7 @@ const workers =
     : undefined;
 const services =
   servicesOn === 1
-    ? supervise({ name: 'embedded services', args: [SERVICES_ENTRY, 'services', '--hub', `http://127.0.0.1:${hub.port}/hub`] })
+    ? startEmbeddedServices({ hubUrl: `http://127.0.0.1:${hub.port}/hub` })
     : undefined;
 
 let stopping = false;

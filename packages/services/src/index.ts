@@ -17,3 +17,5 @@ export type { Report } from './runner/report';
 export { LiveHost, type LiveHostOptions } from './live/host';
 export { startServices, type RunningServices, type StartServicesOptions } from './live/services';
 export { runLive, type LiveRunOptions } from './live/runner';
+export { catchUp, snapshotAge, MAX_CATCH_UP_S, type CaughtUp } from './worker/catchup';
+export { workerProcessArgs, servicesProcessArgs, type WorkerProcessOptions } from './processes';

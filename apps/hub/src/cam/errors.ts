@@ -1,23 +1,9 @@
 // Refusals of the CAM hub. The message reaches the client; the reason labels the metric.
 
-export type RejectReason =
-  | 'invalid'
-  | 'no-hello'
-  | 'protocol-version'
-  | 'not-owner'
-  | 'stale-epoch'
-  | 'unknown-agent'
-  | 'conflict';
+import type { RejectReason } from '../metrics/reject-reasons';
 
-export const REJECT_REASONS: readonly RejectReason[] = [
-  'invalid',
-  'no-hello',
-  'protocol-version',
-  'not-owner',
-  'stale-epoch',
-  'unknown-agent',
-  'conflict',
-];
+// The reasons are defined beside the metrics they label, so the metrics need nothing of the CAM hub.
+export { REJECT_REASONS, type RejectReason } from '../metrics/reject-reasons';
 
 /** Thrown by a CAM hub method: the client sees `message` (`<Topic>: <field>: <problem>`). */
 export class CamError extends Error {

@@ -4,7 +4,11 @@ import net from 'node:net';
 import WebSocket from 'ws';
 import { CamClient, type CamClientOptions } from '@cam/client';
 import type { AgentAnnouncement, AgentState, OwnerKind, TopicName, TopicPayload } from '@cam/protocol';
+import { within } from '@cam/testing';
 import { startHub, type RunningHub, type StartHubOptions } from '../../src/server';
+
+// The bounded waits are the repository's shared ones.
+export { until, within } from '@cam/testing';
 
 export async function startCamHub(options: StartHubOptions = {}): Promise<RunningHub> {
   return startHub({ port: 0, host: '127.0.0.1', ...options });
@@ -21,15 +25,6 @@ export async function connect(
   extra: Partial<CamClientOptions> = {},
 ): Promise<CamClient> {
   return CamClient.connect({ url: hubUrl(hub), ownerId, ownerKind, logLevel: 'none', ...extra });
-}
-
-/** Rejects after `ms` with a message naming what was awaited. */
-export function within<T>(promise: Promise<T>, ms: number, what: string): Promise<T> {
-  let timer: NodeJS.Timeout;
-  const timeout = new Promise<never>((_, reject) => {
-    timer = setTimeout(() => reject(new Error(`timed out after ${ms} ms waiting for ${what}`)), ms);
-  });
-  return Promise.race([promise, timeout]).finally(() => clearTimeout(timer));
 }
 
 /** The next message of `topic` that matches, within `ms`. */
@@ -61,15 +56,6 @@ export function state(id: string, seq: number, position: [number, number, number
 
 export function announcement(id: string, ownerId: string, ownerKind: OwnerKind = 'tab'): AgentAnnouncement {
   return { id, type: 'quadrotor', ownerId, ownerKind, name: `Agent ${id}`, state: state(id, 0) };
-}
-
-/** Resolves when `check` is true, polling every 10 ms, within `ms`. */
-export async function until(check: () => boolean, ms: number, what: string): Promise<void> {
-  const deadline = Date.now() + ms;
-  while (!check()) {
-    if (Date.now() > deadline) throw new Error(`timed out after ${ms} ms waiting until ${what}`);
-    await new Promise((r) => setTimeout(r, 10));
-  }
 }
 
 /** A TCP proxy in front of the hub: `cut()` destroys every proxied socket, as a network loss would. */

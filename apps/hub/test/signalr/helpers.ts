@@ -2,8 +2,12 @@
 // over each transport and protocol, and bounded waits.
 import * as signalR from '@microsoft/signalr';
 import { MessagePackHubProtocol } from '@microsoft/signalr-protocol-msgpack';
+import { within } from '@cam/testing';
 import { startHub, type RunningHub, type StartHubOptions } from '../../src/server';
 import type { HubEndpoint } from '../../src/signalr/endpoint';
+
+// The bounded waits are the repository's shared ones.
+export { until, within } from '@cam/testing';
 
 export type ProtocolName = 'json' | 'messagepack';
 
@@ -57,17 +61,6 @@ export async function connect(hub: RunningHub, o: ClientOptions = {}): Promise<s
   return c;
 }
 
-/** Rejects when `p` does not settle within `ms`, naming what was awaited. */
-export function within<T>(p: Promise<T>, ms: number, what: string): Promise<T> {
-  let timer: NodeJS.Timeout;
-  return Promise.race([
-    p.finally(() => clearTimeout(timer)),
-    new Promise<never>((_, reject) => {
-      timer = setTimeout(() => reject(new Error(`timed out after ${ms} ms waiting for ${what}`)), ms);
-    }),
-  ]);
-}
-
 /** The next call of client method `name`, as its argument list. */
 export function nextCall(c: signalR.HubConnection, name: string, ms = 5000): Promise<unknown[]> {
   return within(
@@ -86,15 +79,6 @@ export function nextCall(c: signalR.HubConnection, name: string, ms = 5000): Pro
 /** Resolves with the error the connection closed with. */
 export function closed(c: signalR.HubConnection, ms = 5000): Promise<Error | undefined> {
   return within(new Promise<Error | undefined>((resolve) => c.onclose((e) => resolve(e))), ms, 'onclose');
-}
-
-/** Polls a condition until it holds, bounded. */
-export async function until(cond: () => boolean, ms: number, what: string): Promise<void> {
-  const end = Date.now() + ms;
-  while (!cond()) {
-    if (Date.now() > end) throw new Error(`timed out after ${ms} ms waiting until ${what}`);
-    await new Promise((r) => setTimeout(r, 5));
-  }
 }
 
 export async function stopAll(...cs: (signalR.HubConnection | undefined)[]): Promise<void> {

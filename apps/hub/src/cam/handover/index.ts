@@ -6,7 +6,6 @@ import { WorkerHandover, type HandoverOptions } from './policy';
 
 export * from './placement';
 export * from './policy';
-export * from './embedded';
 
 export function installHandover(cam: CamHub, options: HandoverOptions = {}): WorkerHandover {
   const handover = new WorkerHandover(

@@ -1,12 +1,10 @@
 import type { ChildProcess } from 'node:child_process';
-import { fileURLToPath } from 'node:url';
-import { supervise, type Supervised } from '../../supervised';
+import { workerProcessArgs } from '@cam/services/processes';
+import { supervise, type Supervised } from './supervised';
 
 // The embedded workers of `npm start`: headless workers run as supervised child processes of the hub.
 // A crashed worker is started again after a pause; its agents have meanwhile gone to another worker
-// or are held by the hub.
-
-const WORKER_ENTRY = fileURLToPath(new URL('../../../../../packages/services/src/worker/main.ts', import.meta.url));
+// or are held by the hub. How to run a worker is @cam/services's to say (its ./processes export).
 
 export interface EmbeddedWorkersOptions {
   /** The hub's base URL, e.g. http://127.0.0.1:8080. */
@@ -36,8 +34,11 @@ export function workerCountFromEnv(raw: string | undefined, fallback = 1): numbe
 export function startEmbeddedWorkers(options: EmbeddedWorkersOptions): EmbeddedWorkers {
   const children: Supervised[] = [];
   for (let i = 0; i < (options.count ?? 1); i++) {
-    const args = ['--import', 'tsx', WORKER_ENTRY, '--hub', options.hubUrl, '--id', `worker-embedded-${i + 1}-${process.pid}`];
-    if (options.capacity !== undefined) args.push('--capacity', String(options.capacity));
+    const args = workerProcessArgs({
+      hubUrl: options.hubUrl,
+      id: `worker-embedded-${i + 1}-${process.pid}`,
+      ...(options.capacity !== undefined ? { capacity: options.capacity } : {}),
+    });
     children.push(
       supervise({
         name: `embedded worker ${i + 1}`,

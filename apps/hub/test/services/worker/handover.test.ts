@@ -1,7 +1,7 @@
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { CamClient } from '@cam/client';
 import type { OwnershipChanged } from '@cam/protocol';
-import type { RunningHub } from '../../../../apps/hub/src/server';
+import type { RunningHub } from '../../../src/server';
 import { announcement, connect, cutSocket, nextEvent, startHandoverHub, startWorker, state, until, type WorkerProcess } from './helpers';
 
 // The hand-over end to end: a real hub, a worker process, simulated tabs over the official client.

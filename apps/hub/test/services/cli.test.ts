@@ -6,12 +6,13 @@ import { fileURLToPath } from 'node:url';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { NoFlyZone, SarOperation } from '@cam/protocol';
 import { CamClient } from '@cam/client';
-import { startHub, type RunningHub } from '../../../apps/hub/src/server';
+import { startHub, type RunningHub } from '../../src/server';
+import { CLI_MAIN } from '@cam/services/processes';
 
 // The `cam` bin as a separate process, the way the e2e tests and users start it.
 
-const root = fileURLToPath(new URL('../../../', import.meta.url));
-const bin = fileURLToPath(new URL('../bin/cam.mjs', import.meta.url));
+const root = fileURLToPath(new URL('../../../../', import.meta.url));
+const bin = CLI_MAIN;
 
 function cam(args: string[]): { child: ChildProcess; stderr: () => string; exited: Promise<number | null> } {
   const child = spawn(process.execPath, [bin, ...args], { cwd: root, stdio: ['ignore', 'pipe', 'pipe'] });

@@ -1,13 +1,14 @@
 import { spawn } from 'node:child_process';
 import { fileURLToPath } from 'node:url';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
-import type { RunningHub } from '../../../../apps/hub/src/server';
+import { CLI_MAIN } from '@cam/services/processes';
+import type { RunningHub } from '../../../src/server';
 import { announcement, connect, startHandoverHub, until, within } from './helpers';
 
 // `cam worker` as its own process: it says Hello with its capacity, adopts, and refuses bad arguments by name.
 
-const ROOT = fileURLToPath(new URL('../../../../', import.meta.url));
-const BIN = fileURLToPath(new URL('../../bin/cam.mjs', import.meta.url));
+const ROOT = fileURLToPath(new URL('../../../../../', import.meta.url));
+const BIN = CLI_MAIN;
 
 function run(args: string[]) {
   const child = spawn(process.execPath, [BIN, 'worker', ...args], { cwd: ROOT, stdio: ['ignore', 'pipe', 'pipe'] });

@@ -1,11 +1,13 @@
 import type { Request, Response } from 'express';
 import { Counter, Gauge, Registry, collectDefaultMetrics } from 'prom-client';
 import { OwnerKind, OwnershipChanged, TopicName } from '@cam/protocol';
-import { REJECT_REASONS, type RejectReason } from './cam/errors';
-import type { QueueEvent } from './signalr/types';
+import type { QueueEvent } from '../signalr/types';
+import { REJECT_REASONS, type RejectReason } from './reject-reasons';
 
 // Prometheus metrics of the hub, served at GET /metrics. One registry per hub instance, so tests
-// can run several hubs in one process.
+// can run several hubs in one process. Below the CAM hub (which counts through it), above signalr.
+
+export { REJECT_REASONS, type RejectReason } from './reject-reasons';
 
 export interface AgentCounter {
   countAgentsByOwnerKind(): Promise<Partial<Record<OwnerKind, number>>>;

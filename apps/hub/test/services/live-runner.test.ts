@@ -1,8 +1,7 @@
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import { CamClient } from '@cam/client';
-import { startHub, type RunningHub } from '../../../apps/hub/src/server';
-import { runLive } from '../src/live/runner';
-import { parseScenario } from '../src/scenario/load';
+import { parseScenario, runLive } from '@cam/services';
+import { startHub, type RunningHub } from '../../src/server';
 
 // `cam run --hub`: a short scenario live against a real hub, in real time, services as their own client.
 

@@ -4,37 +4,21 @@ import { spawn, type ChildProcess } from 'node:child_process';
 import { fileURLToPath } from 'node:url';
 import { CamClient, type CamClientOptions } from '@cam/client';
 import type { AgentAnnouncement, AgentState, OwnerKind, TopicName, TopicPayload } from '@cam/protocol';
-import { startHub, type RunningHub } from '../../../../apps/hub/src/server';
-import type { HandoverOptions } from '../../../../apps/hub/src/cam/handover/index';
+import { WORKER_MAIN } from '@cam/services/processes';
+import { within } from '@cam/testing';
+import type { HandoverOptions } from '../../../src/cam/handover/index';
+import { startHub, type RunningHub } from '../../../src/server';
 
-const ROOT = fileURLToPath(new URL('../../../../', import.meta.url));
-const WORKER_MAIN = fileURLToPath(new URL('../../src/worker/main.ts', import.meta.url));
+const ROOT = fileURLToPath(new URL('../../../../../', import.meta.url));
+
+// The bounded waits are the repository's shared ones.
+export { until, within } from '@cam/testing';
 
 export async function startHandoverHub(handover: HandoverOptions = {}): Promise<RunningHub> {
   return startHub({ port: 0, host: '127.0.0.1', handover });
 }
 
 export const hubUrl = (hub: { url: string }) => `${hub.url}/hub`;
-
-/** Rejects after `ms` with a message naming what was awaited. */
-export function within<T>(promise: Promise<T>, ms: number, what: string): Promise<T> {
-  let timer: NodeJS.Timeout;
-  const timeout = new Promise<never>((_, reject) => {
-    timer = setTimeout(() => reject(new Error(`timed out after ${ms} ms waiting for ${what}`)), ms);
-  });
-  return Promise.race([promise, timeout]).finally(() => clearTimeout(timer));
-}
-
-/** Polls `check` every 20 ms until it returns a value other than undefined/false, within `ms`. */
-export async function until<T>(check: () => T | undefined | false | Promise<T | undefined | false>, ms: number, what: string): Promise<T> {
-  const deadline = Date.now() + ms;
-  for (;;) {
-    const value = await check();
-    if (value !== undefined && value !== false) return value;
-    if (Date.now() > deadline) throw new Error(`timed out after ${ms} ms waiting for ${what}`);
-    await new Promise((r) => setTimeout(r, 20));
-  }
-}
 
 export function connect(hub: { url: string }, ownerId: string, ownerKind: OwnerKind = 'tab', extra: Partial<CamClientOptions> = {}): Promise<CamClient> {
   return CamClient.connect({ url: hubUrl(hub), ownerId, ownerKind, logLevel: 'none', reconnect: false, ...extra });

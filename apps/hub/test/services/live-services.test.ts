@@ -1,12 +1,8 @@
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { ConvoyPlan, NoFlyZone, SarOperation, TopicName, TopicPayload, Vec3 } from '@cam/protocol';
 import { CamClient } from '@cam/client';
-import { startHub, type RunningHub } from '../../../apps/hub/src/server';
-import { signedDistance } from '../src/geometry/obstacles';
-import { sample } from '../src/geometry/route';
-import { LiveHost } from '../src/live/host';
-import { startServices, type RunningServices } from '../src/live/services';
-import { areaToShape } from '../src/services/zones';
+import { LiveHost, areaToShape, sample, signedDistance, startServices, type RunningServices } from '@cam/services';
+import { startHub, type RunningHub } from '../../src/server';
 
 // The convoy and SAR services against a real hub over real sockets, with the official-client-based CamClient.
 

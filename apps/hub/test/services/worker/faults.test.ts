@@ -1,8 +1,8 @@
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { CamClient } from '@cam/client';
 import type { AgentState, OwnershipChanged } from '@cam/protocol';
-import type { RunningHub } from '../../../../apps/hub/src/server';
-import { rng } from '../rng';
+import { rng } from '@cam/testing';
+import type { RunningHub } from '../../../src/server';
 import { announcement, connect, cutSocket, startHandoverHub, startWorker, state, until, type WorkerProcess } from './helpers';
 
 // Process faults against a real hub with worker processes: a worker killed outright, agents held

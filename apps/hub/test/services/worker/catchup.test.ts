@@ -1,8 +1,8 @@
 import { describe, expect, it } from 'vitest';
 import type { AgentSnapshot } from '@cam/protocol';
 import { AgentHost } from '@cam/sim';
-import { catchUp, snapshotAge } from '../../src/worker/catchup';
-import { placeAgents } from '../../../../apps/hub/src/cam/handover/placement';
+import { catchUp, snapshotAge } from '@cam/services';
+import { placeAgents } from '../../../src/cam/handover/placement';
 
 // Unit tests of the two pure rules of the hand-over: how far an adopter flies an old snapshot, and
 // which worker gets which agent.

@@ -1,0 +1,22 @@
+import { servicesProcessArgs } from '@cam/services/processes';
+import { supervise, type Supervised } from './supervised';
+
+// The embedded convoy and SAR services of `npm start` (CAM_SERVICES=1): one supervised child process,
+// an ordinary client of the hub, started again after a pause if it exits.
+
+export interface EmbeddedServicesOptions {
+  /** The hub's /hub URL, e.g. http://127.0.0.1:8080/hub. */
+  hubUrl: string;
+  /** Pause before an exited child is started again, ms (default 1000). */
+  restartMs?: number;
+  log?: (message: string) => void;
+}
+
+export function startEmbeddedServices(options: EmbeddedServicesOptions): Supervised {
+  return supervise({
+    name: 'embedded services',
+    args: servicesProcessArgs({ hubUrl: options.hubUrl }),
+    ...(options.restartMs !== undefined ? { restartMs: options.restartMs } : {}),
+    ...(options.log ? { log: options.log } : {}),
+  });
+}
