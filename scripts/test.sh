@@ -6,6 +6,7 @@ cd "$(dirname "$0")/.."
 bash scripts/ensure-deps.sh
 
 echo "== typecheck"; npm run --silent typecheck
+echo "== dependencies"; node scripts/check-deps.mjs --self-test
 echo "== vitest"; npx vitest run
 echo "== java client"; bash scripts/test-java.sh
 echo "== python clients"; bash scripts/test-python-clients.sh
