@@ -226,7 +226,7 @@ export class AgentHost {
   clearConvoy(convoyId: string): void {
     this.plans.delete(convoyId);
     for (const agent of this.agents.values()) {
-      if (agent.mode === 'convoy' && agent.command?.kind === 'convoy' && agent.command.convoyId === convoyId) {
+      if (fliesConvoy(agent, convoyId)) {
         this.apply(agent, { kind: 'hold' });
       }
     }
@@ -540,15 +540,7 @@ export class AgentHost {
 
   private computeConvoys(): void {
     for (const plan of this.plans.values()) {
-      let ownsMember = false;
-      for (const id of plan.members) {
-        const a = this.agents.get(id);
-        if (a && a.mode === 'convoy' && a.command?.kind === 'convoy' && a.command.convoyId === plan.id) {
-          ownsMember = true;
-          break;
-        }
-      }
-      if (ownsMember) this.computeConvoy(plan);
+      if (plan.members.some((id) => fliesConvoy(this.agents.get(id), plan.id))) this.computeConvoy(plan);
     }
   }
 
@@ -580,7 +572,7 @@ export class AgentHost {
     }
     for (let i = 0; i < n; i++) {
       const agent = this.agents.get(ids[i]);
-      if (!agent || agent.mode !== 'convoy' || agent.command?.kind !== 'convoy' || agent.command.convoyId !== plan.id) continue;
+      if (!fliesConvoy(agent, plan.id)) continue;
       let role: ConvoyRole = ConvoyRole.FollowerBlind;
       if (i === leaderIdx) {
         role = ConvoyRole.Leader;
@@ -609,6 +601,11 @@ export class AgentHost {
       agent.convoyTick = this.tickCount;
     }
   }
+}
+
+/** Whether the agent is flying convoy `convoyId` (convoy mode under that convoy's command). */
+function fliesConvoy(agent: Agent | undefined, convoyId: string): agent is Agent {
+  return agent !== undefined && agent.mode === 'convoy' && agent.command?.kind === 'convoy' && agent.command.convoyId === convoyId;
 }
 
 function isVec(v: unknown): v is Vec3 {
