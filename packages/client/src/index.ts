@@ -2,3 +2,4 @@ export { CamClient } from './client';
 export type { CamClientOptions, CamLogLevel, CamProtocol, CamStatus, CamTransport } from './options';
 export { estimateClock, measureClock, type ClockEstimate, type ClockSample } from './clock';
 export { StateBatcher, MAX_BATCH } from './batcher';
+export { AgentLink, LINK_TOPICS, snapshotAge, type AgentLinkOptions, type LinkedHost, type SteppedHost } from './agentLink';

@@ -58,11 +58,9 @@ export class HubBus implements ServiceBus {
     ids.forEach((id, i) => {
       // Synchronous spawn so the service can command them at once; the announcement follows.
       const position: Vec3 = [base[0] + 25 * i, base[1], base[2]];
-      units.host.spawn({ id, type: 'quadrotor', position });
-      const state = units.host.state(id)!;
-      const done = units.client
-        .announce({ id, type: 'quadrotor', ownerId: units.ownerId, ownerKind: 'service', name: `SAR drone ${id}`, state })
-        .then(({ epoch }) => units.host.setEpoch(id, epoch))
+      const done = units
+        .spawn({ id, type: 'quadrotor', position }, `SAR drone ${id}`)
+        .then(() => undefined)
         .catch((e: Error) => this.warn(`announcing ${id} refused: ${e.message}`))
         .finally(() => this.announcing.delete(id));
       this.announcing.set(id, done);

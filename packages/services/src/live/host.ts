@@ -1,10 +1,11 @@
-import type { AgentState, Command, ConvoyPlan, OwnerKind, VehicleType } from '@cam/protocol';
-import { CamClient } from '@cam/client';
+import type { AgentState, Command, OwnerKind, VehicleType } from '@cam/protocol';
+import { AgentLink, type CamClient } from '@cam/client';
 import { AgentHost, type SpawnSpec } from '@cam/sim';
 
-// An AgentHost bound to the hub: the agents it spawns are announced under this client's identity, stepped in
-// real time, published at the host's rate; commands for them and convoy plans arrive from the hub, and other
-// owners' states feed the convoy model as neighbours. The same job a browser tab does for its agents.
+// An AgentHost bound to the hub through an AgentLink: the agents it spawns are announced under this
+// client's identity, stepped in real time and published at the host's rate; commands for them and
+// convoy plans arrive from the hub, and other owners' states feed the convoy model as neighbours.
+// This adds what a live runner asks of it: every agent's latest state, own and received.
 
 export interface LiveHostOptions {
   client: CamClient;
@@ -24,97 +25,49 @@ export interface LiveHostOptions {
 export class LiveHost {
   readonly host: AgentHost;
   readonly client: CamClient;
-  private readonly names = new Map<string, string>();
+  readonly link: AgentLink<AgentHost>;
   private readonly remote = new Map<string, AgentState>();
-  private timer: NodeJS.Timeout | null = null;
-  private last = 0;
   private readonly offs: (() => void)[] = [];
+  private readonly ownerKind: OwnerKind;
   private readonly warn: (message: string) => void;
 
-  private constructor(private readonly options: LiveHostOptions) {
+  private constructor(options: LiveHostOptions) {
     this.client = options.client;
+    this.ownerKind = options.ownerKind ?? 'service';
     this.host = new AgentHost({ dt: options.dt, publishHz: options.publishHz, seed: options.seed });
-    this.warn = options.warn ?? ((m) => process.stderr.write(`${m}\n`));
+    const warn = (this.warn = options.warn ?? ((m) => process.stderr.write(`${m}\n`)));
+    this.link = new AgentLink(this.host, { ownerId: options.ownerId, ownerKind: this.ownerKind, warn });
+    this.offs.push(
+      this.client.on('AgentState', (s) => this.seen(s)),
+      this.client.on('AgentStateBatch', (b) => {
+        for (const s of b.states) this.seen(s);
+      }),
+      this.client.on('AgentRemoved', (r) => this.remote.delete(r.id)),
+      this.client.onError((e) => warn(`hub: ${e.message}`)),
+    );
   }
 
   /** Subscribes to what an owner needs and starts the real-time loop. */
   static async start(options: LiveHostOptions): Promise<LiveHost> {
     const live = new LiveHost(options);
-    await live.bind();
+    await live.link.connect(live.client);
+    for (const a of live.client.lastSnapshot?.agents ?? []) live.seen(a.state);
+    live.link.run(options.periodMs ?? 20);
     return live;
   }
 
-  private async bind(): Promise<void> {
-    const { client, host } = this;
-    this.offs.push(
-      client.on('AgentCommand', (c) => {
-        if (!host.has(c.agentId)) return;
-        try {
-          host.command(c.agentId, c.command);
-        } catch (err) {
-          this.warn(`command for ${c.agentId} refused: ${(err as Error).message}`);
-        }
-      }),
-      client.on('ConvoyPlan', (plan) => this.setConvoy(plan)),
-      client.on('AgentState', (s) => this.observe(s)),
-      client.on('AgentStateBatch', (b) => {
-        for (const s of b.states) this.observe(s);
-      }),
-      client.on('AgentRemoved', (r) => {
-        this.remote.delete(r.id);
-        host.forget(r.id);
-      }),
-      client.on('OwnershipChanged', (o) => {
-        // Someone else owns it now (a reclaim or an operator): stop flying our copy.
-        if (host.has(o.id) && o.ownerId !== this.ownerId) host.remove(o.id);
-      }),
-      client.onError((e) => this.warn(`hub: ${e.message}`)),
-    );
-    const snapshot = await client.subscribe({ topics: ['AgentState', 'ConvoyPlan', 'AgentRemoved', 'OwnershipChanged'], batched: true });
-    for (const plan of snapshot.convoys) this.setConvoy(plan);
-    for (const a of snapshot.agents) if (!host.has(a.announcement.id)) this.observe(a.state);
-    this.last = performance.now();
-    this.timer = setInterval(() => this.loop(), this.options.periodMs ?? 20);
-  }
-
   get ownerId(): string {
-    return this.options.ownerId;
+    return this.link.ownerId;
   }
 
-  private observe(s: AgentState): void {
-    if (this.host.has(s.id)) return;
-    this.remote.set(s.id, s);
-    this.host.observe([s]);
+  private seen(s: AgentState): void {
+    if (!this.host.has(s.id)) this.remote.set(s.id, s);
   }
 
-  private setConvoy(plan: ConvoyPlan): void {
-    try {
-      this.host.setConvoy(plan);
-    } catch (err) {
-      this.warn(`convoy plan ${plan.id} refused: ${(err as Error).message}`);
-    }
-  }
-
-  private loop(): void {
-    const now = performance.now();
-    const elapsed = (now - this.last) / 1000;
-    this.last = now;
-    this.host.advance(elapsed);
-    const due = this.host.takeDue();
-    if (due.length === 0) return;
-    try {
-      this.client.publishStates(due);
-    } catch (err) {
-      this.warn(`publish refused: ${(err as Error).message}`);
-    }
-  }
-
-  /** Spawns an agent here and announces it to the hub. */
+  /** Spawns an agent here at once (commands may follow synchronously) and announces it to the hub. */
   async spawn(spec: SpawnSpec, name: string): Promise<AgentState> {
     const state = this.host.spawn(spec);
-    this.names.set(spec.id, name);
-    const { epoch } = await this.client.announce({ id: spec.id, type: spec.type as VehicleType, ownerId: this.ownerId, ownerKind: this.options.ownerKind ?? 'service', name, state });
-    this.host.setEpoch(spec.id, epoch);
+    await this.link.announce({ id: spec.id, type: spec.type as VehicleType, ownerId: this.ownerId, ownerKind: this.ownerKind, name, state });
     return state;
   }
 
@@ -136,11 +89,11 @@ export class LiveHost {
 
   /** Stops the loop; with `remove`, takes the agents out of the world first (else a worker adopts them). */
   async stop(remove: boolean): Promise<void> {
-    if (this.timer) clearInterval(this.timer);
-    this.timer = null;
+    this.link.stop();
     for (const off of this.offs) off();
     if (remove) {
-      await Promise.all(this.host.ids().map((id) => this.client.removeAgent({ id, reason: 'removed' }).catch((e: Error) => this.warn(e.message))));
+      await Promise.all(this.link.owned().map((id) => this.link.remove(id).catch((e: Error) => this.warn(e.message))));
     }
+    this.link.disconnect();
   }
 }

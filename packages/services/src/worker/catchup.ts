@@ -1,4 +1,5 @@
 import type { AgentSnapshot } from '@cam/protocol';
+export { snapshotAge } from '@cam/client';
 import { AgentHost } from '@cam/sim';
 
 // A hand-over takes time (the owner's last state is some way in the past when a worker gets it), and
@@ -13,12 +14,6 @@ export interface CaughtUp {
   snapshot: AgentSnapshot;
   /** How far it was flown, s (whole time steps, at most the cap). */
   flownSeconds: number;
-}
-
-/** Age of the snapshot's state at `hubNowMs`, s (0 without a receive time, never negative). */
-export function snapshotAge(snapshot: AgentSnapshot, hubNowMs: number, fallbackHubMs: number): number {
-  const at = snapshot.receivedAt ?? fallbackHubMs;
-  return Math.max(0, (hubNowMs - at) / 1000);
 }
 
 /** Flies the agent of `snapshot` for `ageSeconds` (capped at `maxSeconds`) on a step of `dt`. */
