@@ -1,9 +1,10 @@
-import type { CamClient } from '@cam/client';
+import { AgentLink, type CamClient } from '@cam/client';
 import {
   AgentCommand as AgentCommandSchema,
   DEFAULT_WORLD,
   validate,
   type AgentAnnouncement,
+  type AgentCommand as AgentCommandMessage,
   type AgentRemoved,
   type AgentSnapshot,
   type AgentState,
@@ -21,13 +22,14 @@ import type { Identity } from './identity';
 import { HubLink, type LinkStatus } from './net/hubLink';
 import { FRAME_STRIDE, MODES } from './sim/messages';
 import { SimBridge } from './sim/simBridge';
-import { AgentStore, type AgentRecord } from './store';
+import { AgentStore } from './store';
 import { EventLog, WorldState } from './worldEvents';
 
 // The tab's controller: owns the agent store, the simulation worker and the hub link, and keeps
-// them consistent. Own agents: spawned in the worker, announced to the hub, their due states
-// published, commands for them (from anyone) handed to the worker. Everyone else's agents: kept
-// from announcements, states and snapshots for drawing.
+// them consistent. Own agents: spawned in the worker and announced through the AgentLink, which
+// binds the worker (SimBridge) to the hub: due states published, commands and convoy plans handed
+// to the worker, agents adopted back after a reload or a reconnect, announced again if the hub let
+// go of them. Everyone else's agents: kept from announcements, states and snapshots for drawing.
 
 export interface SpawnRequest {
   type: VehicleType;
@@ -42,11 +44,12 @@ export class App {
   readonly store: AgentStore;
   readonly bridge = new SimBridge();
   readonly link: HubLink;
+  /** Binds the simulation worker's agents to the hub (the client of `link`). */
+  readonly simLink: AgentLink<SimBridge>;
   readonly events = new EventLog();
   readonly world = new WorldState();
   worldDescription: WorldDescription = DEFAULT_WORLD;
   statusDetail = '';
-  private observed: AgentState[] = [];
   private lastObserve = 0;
   private readonly statusListeners = new Set<(s: LinkStatus, detail: string) => void>();
   private readonly worldListeners = new Set<() => void>();
@@ -57,6 +60,14 @@ export class App {
     hubUrl: string,
   ) {
     this.store = new AgentStore(identity.ownerId);
+    this.simLink = new AgentLink(this.bridge, {
+      ownerId: identity.ownerId,
+      ownerKind: 'tab',
+      subscribe: false, // the hub link's subscription has the topics it needs
+      lastKnown: (id) => this.lastKnown(id),
+      onCommand: (c, err) => this.commanded(c, err),
+      warn: (message) => this.events.add('error', message),
+    });
     this.link = new HubLink({
       url: hubUrl,
       ownerId: identity.ownerId,
@@ -110,14 +121,15 @@ export class App {
 
   private attach(client: CamClient): void {
     this.worldDescription = client.world.origin.lat === 0 && client.world.origin.lon === 0 ? DEFAULT_WORLD : client.world;
+    void this.simLink.connect(client); // its handlers first: own agents are settled before the store sees an event
     client.on('AgentAnnouncement', (a) => this.onAnnouncement(a));
     client.on('AgentState', (s) => this.onRemoteState(s));
     client.on('AgentStateBatch', (b) => {
       for (const s of b.states) this.onRemoteState(s);
     });
     client.on('AgentRemoved', (r) => this.onRemoved(r));
-    client.on('OwnershipChanged', (o) => void this.onOwnership(o));
-    client.on('AgentCommand', (c) => void this.onCommand(c.agentId, c.command, c.issuedBy));
+    client.on('OwnershipChanged', (o) => this.onOwnership(o));
+    client.on('AgentCommand', (c) => this.onCommand(c.agentId, c.command));
     client.on('NoFlyZone', (z) => this.onZone(z));
     client.on('SarOperation', (o) => this.onOperation(o));
     client.on('ConvoyPlan', (p) => this.onConvoy(p));
@@ -135,51 +147,34 @@ export class App {
     const record = this.store.get(s.id);
     if (!record || record.owned) return;
     this.store.applyState(s, performance.now());
-    this.observed.push(s);
   }
 
   private onRemoved(r: AgentRemoved): void {
-    const record = this.store.get(r.id);
-    if (record?.owned) this.bridge.remove(r.id);
-    else this.bridge.forget(r.id);
     this.store.remove(r.id, r.reason);
   }
 
-  private async onOwnership(o: OwnershipChanged): Promise<void> {
-    const record = this.store.get(o.id);
-    if (!record) return;
-    const wasOwned = record.owned;
-    const nowOwned = o.ownerId === this.ownerId;
-    if (wasOwned && !nowOwned) this.bridge.remove(o.id);
+  private onOwnership(o: OwnershipChanged): void {
     this.store.setOwner(o.id, o.ownerId, o.ownerKind, o.epoch, o.reason);
-    if (!wasOwned && nowOwned) await this.host(record);
   }
 
-  /** Takes over an agent handed to this tab: the worker adopts it from its last known state. */
-  private async host(record: AgentRecord): Promise<void> {
-    const snapshot: AgentSnapshot = {
-      announcement: { ...record.announcement, ownerId: this.ownerId, ownerKind: 'tab', epoch: record.epoch },
-      state: { ...record.state, epoch: record.epoch },
-      ...(record.command ? { command: record.command } : {}),
-    };
-    try {
-      await this.bridge.adopt(snapshot);
-    } catch (err) {
-      this.events.add('error', `cannot adopt ${record.id}: ${(err as Error).message}`);
-    }
+  /** What the link adopts an agent handed (back) to this tab from: the last the store saw of it. */
+  private lastKnown(id: string): AgentSnapshot | undefined {
+    const record = this.store.get(id);
+    if (!record) return undefined;
+    return { announcement: record.announcement, state: record.state, ...(record.command ? { command: record.command } : {}) };
   }
 
-  private async onCommand(agentId: string, command: Command, issuedBy: string): Promise<void> {
+  private onCommand(agentId: string, command: Command): void {
     const record = this.store.get(agentId);
-    if (!record) return;
-    record.command = command; // for others' agents too: a SAR unit's search track is its waypoint command
-    if (!record.owned) return;
-    try {
-      await this.bridge.command(agentId, command);
-      this.events.add('command', `${record.name}: ${command.kind} from ${issuedBy === this.ownerId ? 'this tab' : issuedBy}`);
-    } catch (err) {
-      this.events.add('error', `${record.name} refused ${command.kind}: ${(err as Error).message}`);
-    }
+    // For others' agents too: a SAR unit's search track is its waypoint command. Own agents: the link applies it.
+    if (record) record.command = command;
+  }
+
+  /** A command the link applied to (or that was refused by) one of this tab's agents. */
+  private commanded(c: AgentCommandMessage, err?: Error): void {
+    const name = this.store.get(c.agentId)?.name ?? c.agentId;
+    if (err) this.events.add('error', `${name} refused ${c.command.kind}: ${err.message}`);
+    else this.events.add('command', `${name}: ${c.command.kind} from ${c.issuedBy === this.ownerId ? 'this tab' : c.issuedBy}`);
   }
 
   private onZone(z: NoFlyZone): void {
@@ -197,7 +192,6 @@ export class App {
   private onConvoy(p: ConvoyPlan): void {
     const previous = this.world.convoys.get(p.id);
     this.world.convoys.set(p.id, p);
-    this.bridge.setConvoy(p);
     if (!previous || previous.status !== p.status || previous.revision !== p.revision) this.events.add('convoy', `convoy ${p.id}: ${p.status}, revision ${p.revision}`);
     this.worldChanged();
   }
@@ -206,53 +200,33 @@ export class App {
   private applySnapshot(snap: WorldSnapshot): void {
     const now = performance.now();
     const inSnapshot = new Set(snap.agents.map((a) => a.announcement.id));
-    // Remote agents the hub no longer has are gone; own agents stay and are announced again below.
+    // Remote agents the hub no longer has are gone; own agents stay (the link announces them again).
     for (const r of this.store.clearRemote((r) => r.owned || r.local === true || inSnapshot.has(r.id))) this.events.add('agent', `${r.name} no longer in the world`);
     for (const entry of snap.agents) {
       const a = entry.announcement;
       const existing = this.store.get(a.id);
       const mine = a.ownerId === this.ownerId;
       if (existing?.owned && !mine) {
-        this.bridge.remove(a.id); // someone else flies it now
         this.store.setOwner(a.id, a.ownerId, a.ownerKind, entry.epoch, 'snapshot');
         this.store.applyState(entry.state, now);
       } else if (existing?.owned && mine) {
         existing.epoch = entry.epoch;
-        this.bridge.setEpoch(a.id, entry.epoch);
       } else {
-        const record = this.store.announce(a, entry.epoch, now, entry.state, entry.command);
-        if (mine) void this.host(record); // ours from before a reload or a reconnect
+        this.store.announce(a, entry.epoch, now, entry.state, entry.command);
       }
-    }
-    for (const r of [...this.store.all()]) {
-      if (r.owned && !inSnapshot.has(r.id)) void this.reannounce(r);
     }
     this.world.clear();
     for (const z of snap.zones) this.world.zones.set(z.id, z);
     for (const o of snap.operations) this.world.operations.set(o.id, o);
-    for (const p of snap.convoys) {
-      this.world.convoys.set(p.id, p);
-      this.bridge.setConvoy(p);
-    }
+    for (const p of snap.convoys) this.world.convoys.set(p.id, p);
     this.events.add('connection', `world snapshot: ${snap.agents.length} agents, ${snap.zones.length} zones, ${snap.convoys.length} convoys, ${snap.operations.length} SAR operations`);
     this.worldChanged();
   }
 
-  private async reannounce(r: AgentRecord): Promise<void> {
-    try {
-      const { epoch: _stale, ...state } = r.state;
-      const { epoch } = await this.link.require().announce({ ...r.announcement, epoch: undefined, state });
-      r.epoch = epoch;
-      this.bridge.setEpoch(r.id, epoch);
-    } catch (err) {
-      this.events.add('error', `cannot announce ${r.id} again: ${(err as Error).message}`);
-    }
-  }
-
   // ---- worker -> tab
 
+  /** Due states from the worker: kept for the panels, published by the link (epochs already on them). */
   private publish(states: AgentState[]): void {
-    const out: AgentState[] = [];
     for (const s of states) {
       const record = this.store.get(s.id);
       if (!record?.owned) continue;
@@ -261,10 +235,8 @@ export class App {
         record.mode = s.mode;
         record.version++;
       }
-      out.push(record.epoch > 0 ? { ...s, epoch: record.epoch } : s);
     }
-    const client = this.link.client;
-    if (out.length > 0 && client && this.link.status === 'connected') client.publishStates(out);
+    if (this.link.status === 'connected') this.simLink.publish(states);
   }
 
   private applyFrame(ids: readonly string[], modes: Uint8Array, data: Float64Array): void {
@@ -285,14 +257,11 @@ export class App {
     }
   }
 
-  /** Called every frame: forwards remote states to the worker (neighbours for convoy flight). */
+  /** Called every frame: forwards remote states to the worker (neighbours for convoy flight), every 100 ms. */
   tick(nowMs: number): void {
-    if (nowMs - this.lastObserve < OBSERVE_EVERY_MS || this.observed.length === 0) return;
+    if (nowMs - this.lastObserve < OBSERVE_EVERY_MS) return;
     this.lastObserve = nowMs;
-    const latest = new Map<string, AgentState>();
-    for (const s of this.observed) latest.set(s.id, s);
-    this.observed = [];
-    this.bridge.observe([...latest.values()]);
+    this.bridge.flushObserved();
   }
 
   // ---- tab actions (panels and __cam)
@@ -311,7 +280,7 @@ export class App {
   }
 
   async spawn(req: SpawnRequest): Promise<string> {
-    const client = this.link.require();
+    this.link.require();
     if (req.type !== 'vtol' && req.type !== 'quadrotor') throw new Error(`spawn: type: must be 'vtol' or 'quadrotor', got ${JSON.stringify(req.type)}`);
     const position = req.position ?? this.defaultPosition(req.type);
     if (!Array.isArray(position) || position.length !== 3 || !position.every(Number.isFinite)) throw new Error('spawn: position: must be [east, north, up] finite numbers (metres)');
@@ -328,12 +297,10 @@ export class App {
     };
     const record = this.store.announce(announcement, 0, performance.now());
     try {
-      const { epoch } = await client.announce(announcement);
+      const epoch = await this.simLink.announce(announcement);
       record.epoch = epoch;
-      this.bridge.setEpoch(id, epoch);
       record.announcement = { ...announcement, epoch };
     } catch (err) {
-      this.bridge.remove(id);
       this.store.remove(id, 'refused');
       throw err;
     }
@@ -353,8 +320,7 @@ export class App {
     const record = this.store.get(agentId);
     if (!record) throw new Error(`remove: no agent ${agentId}`);
     if (!record.owned) throw new Error(`remove: ${agentId} belongs to ${record.ownerId}; only its owner may remove it`);
-    await this.link.require().removeAgent({ id: agentId, reason: 'removed', by: this.ownerId });
-    this.bridge.remove(agentId);
+    await this.simLink.remove(agentId, this.ownerId);
     this.store.remove(agentId, 'removed');
   }
 }

@@ -1,17 +1,24 @@
-import type { AgentSnapshot, AgentState, Command, ConvoyPlan, FlightMode } from '@cam/protocol';
+import type { LinkedHost } from '@cam/client';
+import type { AgentSnapshot, AgentState, Command, ConvoyPlan } from '@cam/protocol';
 import { FRAME_STRIDE, MODES, type FromWorker, type SpawnSpec, type ToWorker } from './messages';
 
 // The main thread's handle on the simulation worker: request/response for spawn, adopt and
-// command, and callbacks for due states (to publish) and pose frames (to draw).
-
+// command, and callbacks for due states (to publish) and pose frames (to draw). It is the host an
+// AgentLink binds to the hub (LinkedHost): it knows which agents the worker flies (those it asked
+// the worker to spawn or adopt and did not remove), and it collects neighbours' states so they
+// cross to the worker in one message per flush, not one per state received.
 
 const REPLY_TIMEOUT_MS = 5_000;
 
-export class SimBridge {
+export class SimBridge implements LinkedHost {
   private readonly worker: Worker;
   private nextReq = 1;
   private readonly pending = new Map<number, { resolve: (s: AgentState | undefined) => void; reject: (e: Error) => void; timer: ReturnType<typeof setTimeout> }>();
-  private ids: string[] = [];
+  private frameIds: string[] = [];
+  /** Agents the worker flies (or was asked to). */
+  private readonly flown = new Set<string>();
+  /** Neighbours' states not yet sent to the worker, newest per agent. */
+  private observed = new Map<string, AgentState>();
   private readonly publishListeners = new Set<(states: AgentState[]) => void>();
   private readonly frameListeners = new Set<(ids: readonly string[], modes: Uint8Array, data: Float64Array) => void>();
   private readonly warningListeners = new Set<(message: string) => void>();
@@ -43,8 +50,8 @@ export class SimBridge {
           for (const l of this.publishListeners) l(m.states);
           break;
         case 'frame':
-          if (m.ids) this.ids = m.ids;
-          for (const l of this.frameListeners) l(this.ids, m.modes, m.data);
+          if (m.ids) this.frameIds = m.ids;
+          for (const l of this.frameListeners) l(this.frameIds, m.modes, m.data);
           break;
       }
     };
@@ -70,14 +77,36 @@ export class SimBridge {
     });
   }
 
+  has(id: string): boolean {
+    return this.flown.has(id);
+  }
+
+  ids(): string[] {
+    return [...this.flown];
+  }
+
   async spawn(spec: SpawnSpec): Promise<AgentState> {
-    const state = await this.request((req) => ({ kind: 'spawn', req, spec }));
-    if (!state) throw new Error(`spawn of ${spec.id} returned no state`);
-    return state;
+    this.flown.add(spec.id);
+    try {
+      const state = await this.request((req) => ({ kind: 'spawn', req, spec }));
+      if (!state) throw new Error(`spawn of ${spec.id} returned no state`);
+      return state;
+    } catch (err) {
+      this.flown.delete(spec.id);
+      throw err;
+    }
   }
 
   async adopt(snapshot: AgentSnapshot): Promise<AgentState | undefined> {
-    return this.request((req) => ({ kind: 'adopt', req, snapshot }));
+    const id = snapshot.announcement.id;
+    this.flown.add(id);
+    this.observed.delete(id);
+    try {
+      return await this.request((req) => ({ kind: 'adopt', req, snapshot }));
+    } catch (err) {
+      this.flown.delete(id);
+      throw err;
+    }
   }
 
   async command(id: string, command: Command): Promise<AgentState | undefined> {
@@ -85,7 +114,7 @@ export class SimBridge {
   }
 
   remove(id: string): void {
-    this.send({ kind: 'remove', id });
+    if (this.flown.delete(id)) this.send({ kind: 'remove', id });
   }
 
   setEpoch(id: string, epoch: number): void {
@@ -94,6 +123,7 @@ export class SimBridge {
 
   /** A remote agent left the world: stop treating it as a neighbour. */
   forget(id: string): void {
+    this.observed.delete(id);
     this.send({ kind: 'forget', id });
   }
 
@@ -101,8 +131,17 @@ export class SimBridge {
     this.send({ kind: 'convoy', plan });
   }
 
-  observe(states: AgentState[]): void {
-    if (states.length > 0) this.send({ kind: 'observe', states });
+  /** Neighbours' states: kept (newest per agent) until the next flushObserved(). */
+  observe(states: readonly AgentState[]): void {
+    for (const s of states) if (!this.flown.has(s.id)) this.observed.set(s.id, s);
+  }
+
+  /** Sends the neighbours' states collected since the last flush to the worker. */
+  flushObserved(): void {
+    if (this.observed.size === 0) return;
+    const states = [...this.observed.values()];
+    this.observed = new Map();
+    this.send({ kind: 'observe', states });
   }
 
   private send(m: ToWorker): void {
