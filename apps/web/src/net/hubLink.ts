@@ -3,14 +3,17 @@ import type { TopicName, WorldSnapshot } from '@cam/protocol';
 
 // Keeps this tab connected to the CAM hub. The SignalR client lives on the main thread: remote
 // states go straight to the renderer without a second postMessage hop, and __cam.command() can
-// hand the hub's own error back to its caller. The worker only ever exchanges own agents.
+// hand the hub's own error back to its caller. The simulation worker is bound to this client by
+// an AgentLink on the main thread (SimBridge is its host), so the tab holds one connection.
 // CamClient reconnects by itself after a lost connection; this adds the first connection (and a
 // new one after the client gave up), retried with backoff while the hub is unreachable.
 
 export type LinkStatus = CamStatus | 'connecting' | 'unreachable';
 
 // AgentCommand: commands for others' agents too (the hub sends them to the owner either way), so
-// that the tab can draw what a SAR unit was told to fly.
+// that the tab can draw what a SAR unit was told to fly. The tab's AgentLink does not subscribe on
+// its own: this list holds every topic of LINK_TOPICS (AgentState, OwnershipChanged, AgentRemoved,
+// ConvoyPlan).
 export const SUBSCRIBED_TOPICS: TopicName[] = ['AgentAnnouncement', 'AgentState', 'AgentCommand', 'AgentRemoved', 'OwnershipChanged', 'NoFlyZone', 'SarOperation', 'ConvoyPlan'];
 
 export interface LinkOptions {

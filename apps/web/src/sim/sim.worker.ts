@@ -63,8 +63,7 @@ scope.onmessage = (ev: MessageEvent<ToWorker>) => {
       break;
     case 'convoy':
       try {
-        if (m.plan.status === 'disbanded') host.clearConvoy(m.plan.id);
-        else host.setConvoy(m.plan);
+        host.setConvoy(m.plan); // a disbanded plan clears the convoy
       } catch (err) {
         post({ kind: 'warning', message: `convoy ${m.plan.id}: ${err instanceof Error ? err.message : String(err)}` });
       }
