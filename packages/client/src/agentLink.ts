@@ -288,7 +288,12 @@ export class AgentLink<H extends LinkedHost = LinkedHost> {
       if (o.epoch > own.epoch) this.setEpoch(o.id, own, o.epoch);
       return;
     }
-    const known = this.options.lastKnown?.(o.id);
+    let known: AgentSnapshot | undefined;
+    try {
+      known = this.options.lastKnown?.(o.id);
+    } catch (error) {
+      this.warn(`cannot adopt ${o.id}: ${message(error)}`);
+    }
     if (known) await this.take(known, o.epoch, 0);
   }
 
