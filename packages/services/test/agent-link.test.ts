@@ -186,6 +186,61 @@ describe('AgentLink on a hub with worker hand-over', () => {
     }
   });
 
+  it('a returning owner with lastKnown (a reloaded tab) adopts its agents back from the snapshot, through a host that answers with promises', async () => {
+    const first = await connect(hub, 'link-reload');
+    const { epoch } = await first.announce(announcement('reload-1', 'link-reload', [0, 400, 50]));
+    const toWorker = nextEvent(watcher, 'OwnershipChanged', (o) => o.id === 'reload-1' && o.ownerId === 'link-worker');
+    await first.close();
+    await toWorker;
+    await until(() => worker.host.has('reload-1'), 2_000, 'the worker link to fly it');
+
+    // The reloaded tab: a fresh host, in the manner of the tab's worker proxy (adopt and command answer later).
+    const sim = new AgentHost({ dt: 0.02, publishHz: 10 });
+    const later = <T>(f: () => T) =>
+      new Promise<T>((resolve, reject) =>
+        setTimeout(() => {
+          try {
+            resolve(f());
+          } catch (e) {
+            reject(e as Error);
+          }
+        }, 5),
+      );
+    const proxy = {
+      has: (id: string) => sim.has(id),
+      ids: () => sim.ids(),
+      adopt: (snapshot: Parameters<AgentHost['adopt']>[0]) => later(() => sim.adopt(snapshot)),
+      remove: (id: string) => sim.remove(id),
+      setEpoch: (id: string, e: number) => (sim.has(id) ? sim.setEpoch(id, e) : undefined),
+      command: (id: string, c: Parameters<AgentHost['command']>[1]) => later(() => sim.command(id, c)),
+      setConvoy: (plan: ConvoyPlan) => sim.setConvoy(plan),
+      observe: (states: readonly AgentState[]) => sim.observe(states),
+      forget: (id: string) => sim.forget(id),
+    };
+    const warnings: string[] = [];
+    const client = await connect(hub, 'link-reload');
+    const tabLink = new AgentLink(proxy, { ownerId: 'link-reload', ownerKind: 'tab', lastKnown: () => undefined, warn: (m) => warnings.push(m) });
+    try {
+      await tabLink.connect(client);
+      await until(() => sim.has('reload-1'), 2_000, 'the returning owner to adopt from the snapshot');
+      const mine = tabLink.epochOf('reload-1')!;
+      expect(mine).toBeGreaterThan(epoch);
+      await until(() => !worker.host.has('reload-1'), 2_000, 'the worker link to let go');
+      // It flies and publishes under its epoch (the tab's loop runs in its worker; here, by hand).
+      sim.advance(0.2);
+      tabLink.publish(sim.takeDue());
+      await until(async () => (await hub.cam.store.getAgent('reload-1'))?.state.epoch === mine, 2_000, 'its state at the hub');
+      // A command through the hub reaches the host that answers later.
+      await watcher.sendCommand({ agentId: 'reload-1', command: { kind: 'land' }, issuedBy: 'link-watcher' });
+      await until(() => sim.state('reload-1')?.mode === 'land', 2_000, 'the command applied');
+      expect(warnings.filter((w) => !w.startsWith('convoy plan cv-bad refused'))).toEqual([]);
+      await tabLink.remove('reload-1');
+    } finally {
+      tabLink.disconnect();
+      await client.close();
+    }
+  });
+
   it('removes its agents from the world on purpose', async () => {
     const removed = nextEvent(watcher, 'AgentRemoved', (r) => r.id === 'own-1');
     await owner.link.remove('own-1', 'link-owner');
