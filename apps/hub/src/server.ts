@@ -9,6 +9,7 @@ import express from 'express';
 import { mountCamHub, type CamHub, type CamHubOptions } from './cam/index';
 import { DEFAULT_GRACE_MS, installHandover, type HandoverOptions, type WorkerHandover } from './cam/handover/index';
 import { DiagHub } from './diag/diag-hub';
+import type { Clock } from './signalr/clock';
 import { SignalRServer } from './signalr/signalr-server';
 import type { HubOptionsExtra } from './signalr/options';
 import type { HubOptions } from './signalr/types';
@@ -31,6 +32,11 @@ export interface StartHubOptions {
    * Off by default: then an owner's agents leave with it (reason owner-left). `npm start` turns it on.
    */
   handover?: boolean | HandoverOptions;
+  /**
+   * Time for the CAM hub: hub times, state times, hand-over grace periods and retries. The system
+   * clock by default; `cam.clock` and `handover.clock`, when given, win for their part.
+   */
+  clock?: Clock;
 }
 
 export interface RunningHub {
@@ -52,7 +58,7 @@ function mapHubs(signalr: SignalRServer, app: express.Express, options: StartHub
   const handover = handoverOptions(options);
   // With hand-over, a stateful reconnect must come back within the grace period to keep its agents.
   const hubOptions = handover ? { disconnectGraceMs: Math.max(1, handover.graceMs ?? DEFAULT_GRACE_MS), ...options.signalr } : options.signalr;
-  const cam = mountCamHub(signalr, app, { hubOptions, ...options.cam });
+  const cam = mountCamHub(signalr, app, { hubOptions, ...(options.clock ? { clock: options.clock } : {}), ...options.cam });
   if (options.diag ?? process.env.CAM_DIAG === '1') {
     signalr.mapHub('/diag', new DiagHub(), options.signalr);
   }
@@ -61,7 +67,8 @@ function mapHubs(signalr: SignalRServer, app: express.Express, options: StartHub
 
 function handoverOptions(options: StartHubOptions): HandoverOptions | undefined {
   if (!options.handover) return undefined;
-  return options.handover === true ? {} : options.handover;
+  const clock = options.clock ? { clock: options.clock } : {};
+  return options.handover === true ? clock : { ...clock, ...options.handover };
 }
 
 function serveWebApp(app: express.Express, root: string): void {

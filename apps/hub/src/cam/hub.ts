@@ -14,6 +14,7 @@ import {
   type WorldSnapshot,
 } from '@cam/protocol';
 import type { HubDefinition, HubInvocationContext } from '../signalr/types';
+import { systemClock, type Clock } from '../signalr/clock';
 import type { CamMetrics } from '../metrics';
 import { CamError } from './errors';
 import type { Fanout } from './fanout';
@@ -30,8 +31,8 @@ export interface CamHubDeps {
   fanout: Fanout;
   ownership: OwnershipService;
   metrics: CamMetrics;
-  /** Hub clock, ms since the Unix epoch. */
-  now?: () => number;
+  /** Hub time (ms since the Unix epoch); the system clock by default. */
+  clock?: Clock;
 }
 
 /** What the connection's authenticate step found in the URL (`?v=<protocol version>`). */
@@ -45,7 +46,8 @@ export function versionMismatch(got: unknown): string {
 
 export function createCamHub(deps: CamHubDeps): HubDefinition {
   const { store, fanout, ownership, metrics } = deps;
-  const now = deps.now ?? Date.now;
+  const clock = deps.clock ?? systemClock;
+  const now = () => clock.now();
 
   /** Runs a method body, counting refusals by reason. */
   async function guarded<T>(body: () => Promise<T> | T): Promise<T> {

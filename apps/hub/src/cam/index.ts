@@ -1,5 +1,6 @@
 import type { Express } from 'express';
 import { DEFAULT_WORLD, type WorldDescription } from '@cam/protocol';
+import type { Clock } from '../signalr/clock';
 import type { HubContext, HubDefinition, HubOptions } from '../signalr/types';
 import { CamMetrics } from '../metrics';
 import { createCamHub, type CamConnectionInfo } from './hub';
@@ -36,6 +37,8 @@ export interface CamHubOptions {
   metrics?: CamMetrics;
   /** SignalR limits for the CAM hub (message size, queue bound, ...). */
   hubOptions?: HubOptions;
+  /** Hub time for the hub and its default store (a test clock in unit tests); the system clock by default. */
+  clock?: Clock;
 }
 
 export interface CamHub {
@@ -55,7 +58,7 @@ function connectionInfo(req: import('node:http').IncomingMessage): CamConnection
 
 export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptions = {}): CamHub {
   const metrics = options.metrics ?? new CamMetrics();
-  const store = options.store ?? new MemoryWorldStore(options.world ?? DEFAULT_WORLD);
+  const store = options.store ?? new MemoryWorldStore(options.world ?? DEFAULT_WORLD, options.clock);
   let context: HubContext | undefined;
   const hubContext = () => {
     if (!context) throw new Error('CAM hub used before it was mapped');
@@ -64,7 +67,7 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
   const fanout = new LocalFanout(hubContext, metrics);
   const ownership = new OwnershipService(store, fanout, removeOnOwnerLeft, { changed: (event) => metrics.handover(event.reason) });
   metrics.countAgentsFrom(store);
-  const definition = createCamHub({ store, fanout, ownership, metrics });
+  const definition = createCamHub({ store, fanout, ownership, metrics, ...(options.clock ? { clock: options.clock } : {}) });
   const userAuthenticate = options.hubOptions?.authenticate;
   const userQueueEvent = options.hubOptions?.onQueueEvent;
   context = signalr.mapHub(options.path ?? '/hub', definition, {

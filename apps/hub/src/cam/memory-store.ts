@@ -8,6 +8,7 @@ import type {
   SarOperation,
   WorldDescription,
 } from '@cam/protocol';
+import { systemClock, type Clock } from '../signalr/clock';
 import { ownerViolation, stateViolation } from './rules';
 import type {
   AgentRecord,
@@ -33,7 +34,11 @@ export class MemoryWorldStore implements WorldStore {
   private readonly convoys = new Map<string, ConvoyPlan>();
   private readonly sessions = new Map<string, Session>();
 
-  constructor(readonly world: WorldDescription) {}
+  /** `clock` stamps each stored state (`stateAt`); the system clock by default. */
+  constructor(
+    readonly world: WorldDescription,
+    private readonly clock: Clock = systemClock,
+  ) {}
 
   async claimAgent(announcement: AgentAnnouncement, owner: OwnerRef): Promise<ClaimResult> {
     const previous = this.agents.get(announcement.id);
@@ -43,7 +48,7 @@ export class MemoryWorldStore implements WorldStore {
     const record: AgentRecord = {
       announcement: { ...announcement, ownerId: owner.ownerId, ownerKind: owner.ownerKind, epoch },
       state: announcement.state,
-      stateAt: Date.now(),
+      stateAt: this.clock.now(),
       command: previous?.command,
       ownerId: owner.ownerId,
       ownerKind: owner.ownerKind,
@@ -57,7 +62,7 @@ export class MemoryWorldStore implements WorldStore {
   async applyStates(states: readonly AgentState[], owner: OwnerRef): Promise<ApplyStatesResult> {
     const accepted: AgentState[] = [];
     let refused: StateRefusal[] | undefined;
-    const stateAt = Date.now();
+    const stateAt = this.clock.now();
     for (let index = 0; index < states.length; index++) {
       const state = states[index];
       const record = this.agents.get(state.id);

@@ -1,4 +1,5 @@
 import type { AdoptAgents, AgentSnapshot, OwnershipChanged } from '@cam/protocol';
+import { systemClock, type Clock, type Timer } from '../../signalr/clock';
 import type { HandoverPolicy, OwnerGone, OwnershipService } from '../ownership';
 import { ownerOf } from '../ownership';
 import type { Session } from '../session';
@@ -16,8 +17,8 @@ export interface HandoverOptions {
   graceMs?: number;
   /** How often held agents are offered to workers again, ms (default 1000). */
   retryMs?: number;
-  /** Hub clock, ms. */
-  now?: () => number;
+  /** Hub time and timers (grace periods, retries); the system clock by default. */
+  clock?: Clock;
   log?: (message: string) => void;
 }
 
@@ -36,10 +37,10 @@ export class WorkerHandover implements HandoverPolicy {
   /** Agents whose owner is gone and that no worker had room for. */
   private readonly held = new Set<string>();
   /** connectionId -> grace timer of an owner lost abruptly. */
-  private readonly timers = new Map<string, NodeJS.Timeout>();
-  private readonly retry: NodeJS.Timeout;
+  private readonly timers = new Map<string, Timer>();
+  private readonly retry: Timer;
   private chain: Promise<void> = Promise.resolve();
-  private readonly now: () => number;
+  private readonly clock: Clock;
   private readonly log: (message: string) => void;
   private ownership: OwnershipService | undefined;
 
@@ -51,12 +52,13 @@ export class WorkerHandover implements HandoverPolicy {
     const grace = options.graceMs ?? DEFAULT_GRACE_MS;
     if (!Number.isFinite(grace) || grace < 0) throw new RangeError(`handover graceMs must be a number >= 0, got ${grace}`);
     this.graceMs = grace;
-    this.now = options.now ?? Date.now;
+    const retryMs = options.retryMs ?? 1_000;
+    if (!Number.isFinite(retryMs) || retryMs <= 0) throw new RangeError(`handover retryMs must be a number > 0, got ${retryMs}`);
+    this.clock = options.clock ?? systemClock;
     this.log = options.log ?? (() => {});
-    this.retry = setInterval(() => {
+    this.retry = this.clock.setInterval(() => {
       if (this.held.size > 0 && this.ownership) void this.serial(() => this.placeHeld(this.ownership!));
-    }, options.retryMs ?? 1_000);
-    this.retry.unref();
+    }, retryMs);
   }
 
   /** Agents waiting for a worker with room. */
@@ -80,8 +82,8 @@ export class WorkerHandover implements HandoverPolicy {
   }
 
   dispose(): void {
-    clearInterval(this.retry);
-    for (const timer of this.timers.values()) clearTimeout(timer);
+    this.retry.cancel();
+    for (const timer of this.timers.values()) timer.cancel();
     this.timers.clear();
   }
 
@@ -97,11 +99,10 @@ export class WorkerHandover implements HandoverPolicy {
       return;
     }
     this.log(`owner ${session.ownerId} lost (${event.cause ?? 'abruptly'}); its ${event.agents.length} agents move in ${wait} ms unless it comes back`);
-    const timer = setTimeout(() => {
+    const timer = this.clock.setTimeout(() => {
       this.timers.delete(session.connectionId);
       void this.serial(() => this.ownerLeft(session, reason, ownership));
     }, wait);
-    timer.unref();
     this.timers.set(session.connectionId, timer);
   }
 
@@ -171,7 +172,7 @@ export class WorkerHandover implements HandoverPolicy {
         if (previous.ownerKind !== 'worker') this.home.set(id, previous.ownerId);
         snapshots.push(snapshotOf(record));
       }
-      if (snapshots.length > 0) this.deliver(connectionId, { agents: snapshots, reason, hubTime: this.now() });
+      if (snapshots.length > 0) this.deliver(connectionId, { agents: snapshots, reason, hubTime: this.clock.now() });
     }
   }
 
