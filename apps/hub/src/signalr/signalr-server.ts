@@ -91,6 +91,11 @@ export class SignalRServer {
     return this.mapped.get(normalise(path))?.hub;
   }
 
+  /** The endpoint of a mapped hub, for in-process connections (transports/memory.ts). */
+  endpoint(path: string): HubEndpoint | undefined {
+    return this.mapped.get(normalise(path))?.hub;
+  }
+
   private upgrade(req: IncomingMessage, socket: Duplex, head: Buffer): void {
     const url = new URL(req.url ?? '/', 'http://localhost');
     const p = url.pathname.length > 1 && url.pathname.endsWith('/') ? url.pathname.slice(0, -1) : url.pathname;

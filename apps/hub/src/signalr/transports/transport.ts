@@ -3,7 +3,8 @@
 import type { Framer } from '../outbound';
 import type { TransferFormat } from '../protocols/protocol';
 
-export type TransportName = 'WebSockets' | 'ServerSentEvents' | 'LongPolling';
+/** 'Memory' is the in-process transport (transports/memory.ts): tests and same-process clients. */
+export type TransportName = 'WebSockets' | 'ServerSentEvents' | 'LongPolling' | 'Memory';
 
 export interface Transport {
   readonly name: TransportName;
