@@ -109,9 +109,12 @@ export class CamTestClient {
 
   /** Invokes and settles the network: the result, or the hub's refusal as a rejection. */
   async call<M extends keyof HubCalls>(method: M, ...arg: Arg<M> extends undefined ? [] : [Arg<M>]): Promise<Result<M>> {
-    const answer = this.invoke(method, ...arg);
+    let answered = false;
+    const answer = this.invoke(method, ...arg).finally(() => (answered = true));
     answer.catch(() => {}); // observed below; keeps an early rejection from counting as unhandled
     await this.net.settle();
+    // Never wait past a settled network: an answer held back (a blocked link) is a test error.
+    if (!answered) throw new Error(`${method}: no answer once the network settled (is the link blocked?); use invoke()`);
     return answer;
   }
 
