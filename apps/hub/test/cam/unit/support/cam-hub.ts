@@ -65,15 +65,28 @@ export type Incoming<N extends TopicName | ClientMethodName> = N extends TopicNa
 /** Delivers queued bytes on every link and lets pending promise work run, until nothing moves. */
 export class MemoryNet {
   private readonly links = new Set<MemoryLink>();
+  /** When set (a seeded random source), each round visits the links in a shuffled order. */
+  shuffle: (() => number) | undefined;
 
   add(link: MemoryLink): void {
     this.links.add(link);
   }
 
+  private order(): MemoryLink[] {
+    const list = [...this.links];
+    const rnd = this.shuffle;
+    if (!rnd) return list;
+    for (let i = list.length - 1; i > 0; i--) {
+      const j = Math.floor(rnd() * (i + 1));
+      [list[i], list[j]] = [list[j], list[i]];
+    }
+    return list;
+  }
+
   async settle(maxRounds = 10_000): Promise<void> {
     for (let round = 0; round < maxRounds; round++) {
       let moved = 0;
-      for (const link of this.links) moved += link.deliverToServer() + link.deliverToClient();
+      for (const link of this.order()) moved += link.deliverToServer() + link.deliverToClient();
       // One macrotask turn: every promise continuation queued so far (hub methods, hooks, the
       // hand-over's decision chain) runs before it.
       await new Promise<void>((resolve) => setImmediate(resolve));
