@@ -59,9 +59,10 @@ describe('state coalescing under a slow receiver', () => {
     const p50 = percentile(latencies, 50);
     const p99 = percentile(latencies, 99);
     expect(latencies.length).toBe(AGENTS * ROUNDS);
-    // Generous bounds for a loaded CI machine; a stalled fan-out would show seconds.
-    expect(p50).toBeLessThan(100);
-    expect(p99).toBeLessThan(500);
+    // Sanity bounds only: a stalled fan-out shows tens of seconds. The latency figure itself is
+    // bench/hub-states (p50/p99 against its baseline); it is printed below for the record.
+    expect(p50).toBeLessThan(5_000);
+    expect(p99).toBeLessThan(10_000);
 
     slow.resume();
     const resumed = Date.now();

@@ -26,7 +26,8 @@ describe.each(['json', 'messagepack'] as const)('CAM hub flow over %s', (protoco
     const tab = await open('tab-hello');
     expect(tab.connectionId).toMatch(/.+/);
     expect(tab.world.origin.lat).toBeCloseTo(37.7786, 4);
-    expect(Math.abs(tab.hubNow() - Date.now())).toBeLessThan(100);
+    // Same process, same clock: a sanity bound (a unit or offset error shows hours), not a latency figure.
+    expect(Math.abs(tab.hubNow() - Date.now())).toBeLessThan(1_000);
     const t = await tab.hubTime();
     expect(Math.abs(t - Date.now())).toBeLessThan(1_000);
   });

@@ -56,7 +56,7 @@ describe('worker faults', () => {
     return snap.agents.filter((a) => a.announcement.id.startsWith(prefix)).map((a) => ({ id: a.announcement.id, ownerId: a.announcement.ownerId, epoch: a.epoch }));
   };
 
-  it('spreads adopted agents by free capacity, and a worker killed with SIGKILL passes them on within 2 s', async () => {
+  it('spreads adopted agents by free capacity, and a worker killed with SIGKILL passes them on at once (no grace period)', async () => {
     const tab = await connect(hub, 'tab-kill');
     const ids = Array.from({ length: 10 }, (_, i) => `kill-${i}`);
     for (const [i, id] of ids.entries()) await tab.announce(announcement(id, 'tab-kill', [i * 20, 0, 60]));
@@ -73,8 +73,10 @@ describe('worker faults', () => {
     const after = await until(async () => {
       const owners = await ownersOf('kill-');
       return owners.length === 10 && owners.every((o) => o.ownerId === 'worker-k2') ? owners : undefined;
-    }, 2_000, 'worker-k2 to own every agent');
-    expect(Date.now() - t0).toBeLessThan(2_000);
+    }, 10_000, 'worker-k2 to own every agent');
+    // A sanity bound: that a worker's agents move at once (no grace) is pinned on a test clock in
+    // apps/hub/test/cam/unit/handover.test.ts; bench/handover measures how fast.
+    expect(Date.now() - t0).toBeLessThan(10_000);
     expect(new Set(after.map((o) => o.id)).size).toBe(10);
     // The survivor flies them: a state of every agent arrives under its new epoch.
     const fresh = new Set<string>();
@@ -179,8 +181,9 @@ describe('worker faults', () => {
       for (const a of ours) {
         const record = await hub.cam.store.getAgent(a.announcement.id);
         const left = record ? gone.get(record.connectionId) : undefined;
-        // Owned by a connection that went away longer ago than the grace period (plus scheduling slack): nobody flies it.
-        if (left !== undefined && now - left > GRACE_MS + 700) throw new Error(`${when}: agent ${a.announcement.id} still belongs to '${a.announcement.ownerId}', gone ${now - left} ms ago`);
+        // Owned by a connection that went away longer ago than the grace period (plus generous slack for
+        // a loaded machine; the grace timing itself is pinned on a test clock in apps/hub/test/cam/unit): nobody flies it.
+        if (left !== undefined && now - left > GRACE_MS + 5_000) throw new Error(`${when}: agent ${a.announcement.id} still belongs to '${a.announcement.ownerId}', gone ${now - left} ms ago`);
       }
       if (watch.problems.length > 0) throw new Error(`${when}: ${watch.problems.join('; ')}`);
     };

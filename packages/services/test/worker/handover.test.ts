@@ -29,6 +29,7 @@ describe('worker hand-over', () => {
     const { epoch } = await tab.announce(announcement('clean-1', 'tab-clean', [0, 0, 50]));
     await tab.sendCommand({ agentId: 'clean-1', command: { kind: 'waypoints', waypoints: [[400, 0, 50]], speed: 10 }, issuedBy: 'tab-clean' });
     // The tab "flew" it to x = 20 at 10 m/s before it closed.
+    const sent = Date.now();
     tab.publishStates([{ ...state('clean-1', 1, [20, 0, 50], [10, 0, 0]), mode: 'waypoint', epoch }]);
     await until(async () => (await hub.cam.store.getAgent('clean-1'))?.state.seq === 1, 2_000, 'the last state at the hub');
 
@@ -36,7 +37,9 @@ describe('worker hand-over', () => {
     const t0 = Date.now();
     await tab.close();
     const change = await adopted;
-    expect(Date.now() - t0).toBeLessThan(1_000);
+    // A sanity bound: "at once, not after the grace period" is pinned on a test clock in
+    // apps/hub/test/cam/unit/handover.test.ts; bench/handover measures the hand-over latency.
+    expect(Date.now() - t0).toBeLessThan(10_000);
     expect(change).toMatchObject({ id: 'clean-1', ownerId: 'worker-a', ownerKind: 'worker', previousOwnerId: 'tab-clean', reason: 'owner-left' });
     expect(change.epoch).toBeGreaterThan(epoch);
 
@@ -45,7 +48,8 @@ describe('worker hand-over', () => {
     expect(first.epoch).toBe(change.epoch);
     expect(first.seq).toBeGreaterThan(1);
     expect(first.position[0]).toBeGreaterThanOrEqual(20);
-    expect(first.position[0]).toBeLessThan(30);
+    // No jump forward either: at most the 10 m/s it flies for the time since that state (load-proof).
+    expect(first.position[0]).toBeLessThan(20 + 10 * ((Date.now() - sent) / 1000) + 5);
     expect(first.velocity[0]).toBeGreaterThan(5);
     expect(first.t).toBeGreaterThanOrEqual(0.1);
     const later = await nextEvent(watcher, 'AgentState', (s) => s.id === 'clean-1' && s.position[0] > first.position[0] + 3, 3_000);
@@ -129,13 +133,15 @@ describe('worker hand-over', () => {
     await tab.announce(announcement('cut-1', 'tab-cut', [0, 100, 50]));
     const t0 = Date.now();
     // Cut the socket under the client: the hub sees a transport loss, not a Close.
-    const moved = nextEvent(watcher, 'OwnershipChanged', (o) => o.id === 'cut-1', 6_000);
+    const moved = nextEvent(watcher, 'OwnershipChanged', (o) => o.id === 'cut-1', 15_000);
     cutSocket(tab);
     const change = await moved;
     const elapsed = Date.now() - t0;
     expect(change.ownerId).toBe('worker-a');
     expect(elapsed).toBeGreaterThanOrEqual(1_400);
-    expect(elapsed).toBeLessThan(3_500);
+    // Not before the grace period (above); after it, only a sanity bound: the exact timing is pinned
+    // on a test clock in apps/hub/test/cam/unit/handover.test.ts.
+    expect(elapsed).toBeLessThan(15_000);
     await tab.close().catch(() => undefined);
   });
 
