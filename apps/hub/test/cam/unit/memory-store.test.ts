@@ -5,7 +5,7 @@ import { MemoryWorldStore } from '../../../src/cam/memory-store';
 import type { Session } from '../../../src/cam/session';
 import type { OwnerRef } from '../../../src/cam/store';
 import { ManualClock } from '../../../src/signalr/clock';
-import { announcement, state } from './support/cam-hub';
+import { announcement, state } from './support/samples';
 
 const tabA: OwnerRef = { ownerId: 'tab-a', ownerKind: 'tab', connectionId: 'c1' };
 const tabAAgain: OwnerRef = { ownerId: 'tab-a', ownerKind: 'tab', connectionId: 'c2' };
