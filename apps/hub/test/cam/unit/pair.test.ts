@@ -86,6 +86,7 @@ describe('in-memory pair', () => {
     hub.cam.context.abort(c.connectionId, 'go away');
     await hub.settle();
     expect(hub.cam.context.connectionIds()).toEqual([]);
+    expect(a.raw.ended).toEqual({ clean: true });
     expect(b.raw.ended).toEqual({ clean: false });
     expect(c.raw.ended).toEqual({ clean: true, error: 'go away' });
     expect(await hub.cam.store.listSessions()).toEqual([]);

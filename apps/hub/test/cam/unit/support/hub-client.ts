@@ -82,6 +82,7 @@ export class HubTestClient {
     if (this.link.ended) return;
     this.write({ type: 7 });
     this.link.clientClose();
+    this.finish(true);
   }
 
   /** The socket is cut without a Close (a killed tab, a network loss). */
