@@ -2,8 +2,7 @@
 // queue, keep-alive bookkeeping, stateful reconnect (sequence ids, Ack, replay) and shutdown.
 // Hub method dispatch lives in invocations.ts; sockets and HTTP in transports/.
 import { HANDSHAKE_OK, handshakeError, parseHandshake } from './handshake';
-import type { HubMessage } from './messages';
-import { isSequenced } from './messages';
+import { MessageType, isSequenced, type HubMessage } from './messages';
 import { ProtocolError } from './errors';
 import type { ResolvedHubOptions } from './options';
 import { Outbound, OutboundQueue, ReplayBuffer, framingKey } from './outbound';
@@ -27,7 +26,7 @@ export interface ConnectionHost {
   log(level: 'debug' | 'warn' | 'error', message: string): void;
 }
 
-const PING = new Outbound({ type: 6 }, '\u0000ping');
+const PING = new Outbound({ type: MessageType.Ping }, '\u0000ping');
 const KEY_ACK = '\u0000ack';
 
 export class ServerConnection implements TransportSink {
@@ -130,7 +129,7 @@ export class ServerConnection implements TransportSink {
       // The client drops everything until a Sequence arrives; announce one it accepts (it has at
       // least everything it acknowledged) so that it reads the Close that follows.
       this.state = 'connected';
-      this.writeRaw(this.protocol!.write({ type: 9, sequenceId: replay.acknowledged + 1 }), binary);
+      this.writeRaw(this.protocol!.write({ type: MessageType.Sequence, sequenceId: replay.acknowledged + 1 }), binary);
       this.close(
         `Stateful reconnect failed: unacknowledged messages exceeded the replay buffer of ${this.host.options.statefulReconnectBufferSize} bytes (statefulReconnectBufferSize).`,
         true,
@@ -140,7 +139,7 @@ export class ServerConnection implements TransportSink {
     this.state = 'connected';
     this.lastReceived = Date.now();
     // Replayed bytes were framed for the same kind of transport (stateful reconnect is WebSockets only).
-    this.writeRaw(this.protocol!.write({ type: 9, sequenceId: replay.firstSequenceId() }), binary);
+    this.writeRaw(this.protocol!.write({ type: MessageType.Sequence, sequenceId: replay.firstSequenceId() }), binary);
     for (const e of replay.pending()) transport.write(e.bytes, binary);
     this.lastSent = Date.now();
     transport.flush();
@@ -210,7 +209,7 @@ export class ServerConnection implements TransportSink {
     }
     if (this.held) {
       // Control messages are handled at once; invocations wait for onConnected.
-      if (m.type === 1 || m.type === 2 || m.type === 3 || m.type === 4 || m.type === 5) {
+      if (isSequenced(m)) {
         if (this.held.length >= this.host.options.maxQueuedMessages) {
           throw new ProtocolError(
             `More than ${this.host.options.maxQueuedMessages} messages arrived before the hub finished onConnected (maxQueuedMessages).`,
@@ -225,15 +224,15 @@ export class ServerConnection implements TransportSink {
 
   private dispatch(m: HubMessage): void {
     switch (m.type) {
-      case 6:
+      case MessageType.Ping:
         return;
-      case 7:
+      case MessageType.Close:
         this.close(m.error, false);
         return;
-      case 8:
+      case MessageType.Ack:
         this.replay?.ack(m.sequenceId);
         return;
-      case 9:
+      case MessageType.Sequence:
         if (!this.stateful) return;
         if (m.sequenceId > this.recvNext) {
           throw new ProtocolError(
@@ -398,7 +397,7 @@ export class ServerConnection implements TransportSink {
         }
         if (this.ackDueAt !== 0 && now >= this.ackDueAt) {
           this.ackDueAt = 0;
-          this.enqueue(new Outbound({ type: 8, sequenceId: this.recvLatest }, KEY_ACK));
+          this.enqueue(new Outbound({ type: MessageType.Ack, sequenceId: this.recvLatest }, KEY_ACK));
         }
         if (now - this.lastSent >= o.keepAliveIntervalMs && this.queue.length === 0) this.enqueue(PING);
         return;
@@ -434,7 +433,7 @@ export class ServerConnection implements TransportSink {
       if (sendClose && this.protocol) {
         try {
           this.writeRaw(
-            this.protocol.write({ type: 7, error, allowReconnect }),
+            this.protocol.write({ type: MessageType.Close, error, allowReconnect }),
             this.protocol.transferFormat === 'Binary',
           );
         } catch {

@@ -3,11 +3,12 @@
 import { ClientStream } from './client-stream';
 import type { ServerConnection } from './connection';
 import type { ResolvedHub, ResolvedMethod } from './hub';
-import type {
-  CompletionMessage,
-  HubMessage,
-  InvocationMessage,
-  StreamInvocationMessage,
+import {
+  MessageType,
+  type CompletionMessage,
+  type HubMessage,
+  type InvocationMessage,
+  type StreamInvocationMessage,
 } from './messages';
 import type { ResolvedHubOptions } from './options';
 import { Outbound } from './outbound';
@@ -76,20 +77,20 @@ export class Invocations {
 
   handle(m: HubMessage): void {
     switch (m.type) {
-      case 1:
+      case MessageType.Invocation:
         this.invocation(m);
         return;
-      case 4:
+      case MessageType.StreamInvocation:
         this.streamInvocation(m);
         return;
-      case 2: {
+      case MessageType.StreamItem: {
         this.clientStreams.get(m.invocationId)?.push(m.item);
         return;
       }
-      case 3:
+      case MessageType.Completion:
         this.completion(m);
         return;
-      case 5:
+      case MessageType.CancelInvocation:
         this.serverStreams.get(m.invocationId)?.abort();
         return;
       default:
@@ -239,10 +240,10 @@ export class Invocations {
         if (ac.signal.aborted) break;
         if (next.done) {
           iterator = undefined;
-          this.conn.enqueue(new Outbound({ type: 3, invocationId: id, hasResult: false }));
+          this.conn.enqueue(new Outbound({ type: MessageType.Completion, invocationId: id, hasResult: false }));
           break;
         }
-        this.conn.enqueue(new Outbound({ type: 2, invocationId: id, item: next.value }));
+        this.conn.enqueue(new Outbound({ type: MessageType.StreamItem, invocationId: id, item: next.value }));
       }
     } catch (e) {
       iterator = undefined;
@@ -286,7 +287,7 @@ export class Invocations {
         reject(new Error(`The client did not answer '${method}' within ${ms} ms.`));
       }, ms);
       this.pending.set(id, { resolve, reject, timer });
-      this.conn.enqueue(new Outbound({ type: 1, invocationId: id, target: method, arguments: args }));
+      this.conn.enqueue(new Outbound({ type: MessageType.Invocation, invocationId: id, target: method, arguments: args }));
     });
   }
 
@@ -295,8 +296,8 @@ export class Invocations {
   private sendResult(invocationId: string, result: unknown): void {
     const out =
       result === undefined
-        ? new Outbound({ type: 3, invocationId, hasResult: false })
-        : new Outbound({ type: 3, invocationId, hasResult: true, result });
+        ? new Outbound({ type: MessageType.Completion, invocationId, hasResult: false })
+        : new Outbound({ type: MessageType.Completion, invocationId, hasResult: true, result });
     const protocol = this.conn.protocol;
     if (protocol) {
       // Serialize now so a value the protocol cannot encode becomes an error the caller sees.
@@ -311,7 +312,7 @@ export class Invocations {
   }
 
   private sendError(invocationId: string, error: string): void {
-    this.conn.enqueue(new Outbound({ type: 3, invocationId, error, hasResult: false }));
+    this.conn.enqueue(new Outbound({ type: MessageType.Completion, invocationId, error, hasResult: false }));
   }
 
   dispose(error: Error): void {

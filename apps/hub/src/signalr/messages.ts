@@ -13,19 +13,19 @@ export const MessageType = {
 } as const;
 
 export interface InvocationMessage {
-  type: 1;
+  type: typeof MessageType.Invocation;
   invocationId?: string;
   target: string;
   arguments: unknown[];
   streamIds?: string[];
 }
 export interface StreamItemMessage {
-  type: 2;
+  type: typeof MessageType.StreamItem;
   invocationId: string;
   item: unknown;
 }
 export interface CompletionMessage {
-  type: 3;
+  type: typeof MessageType.Completion;
   invocationId: string;
   /** Set when the completion carries an error; `result` is then ignored. */
   error?: string;
@@ -34,30 +34,30 @@ export interface CompletionMessage {
   result?: unknown;
 }
 export interface StreamInvocationMessage {
-  type: 4;
+  type: typeof MessageType.StreamInvocation;
   invocationId: string;
   target: string;
   arguments: unknown[];
   streamIds?: string[];
 }
 export interface CancelInvocationMessage {
-  type: 5;
+  type: typeof MessageType.CancelInvocation;
   invocationId: string;
 }
 export interface PingMessage {
-  type: 6;
+  type: typeof MessageType.Ping;
 }
 export interface CloseMessage {
-  type: 7;
+  type: typeof MessageType.Close;
   error?: string;
   allowReconnect?: boolean;
 }
 export interface AckMessage {
-  type: 8;
+  type: typeof MessageType.Ack;
   sequenceId: number;
 }
 export interface SequenceMessage {
-  type: 9;
+  type: typeof MessageType.Sequence;
   sequenceId: number;
 }
 
@@ -74,5 +74,5 @@ export type HubMessage =
 
 /** Messages that take a sequence number under stateful reconnect (the official clients' definition). */
 export function isSequenced(message: HubMessage): boolean {
-  return message.type >= 1 && message.type <= 5;
+  return message.type >= MessageType.Invocation && message.type <= MessageType.CancelInvocation;
 }

@@ -2,6 +2,7 @@
 // message is serialized once per hub protocol whatever the number of receivers.
 import type { ServerConnection } from './connection';
 import type { Invocations } from './invocations';
+import { MessageType } from './messages';
 import { Outbound } from './outbound';
 import type {
   ClientProxy,
@@ -24,7 +25,7 @@ function message(method: string, args: unknown[], options: SendOptions | undefin
     throw new TypeError('send: method must be a non-empty string.');
   }
   if (!Array.isArray(args)) throw new TypeError(`send('${method}'): args must be an array.`);
-  return new Outbound({ type: 1, target: method, arguments: args }, options?.coalesceKey);
+  return new Outbound({ type: MessageType.Invocation, target: method, arguments: args }, options?.coalesceKey);
 }
 
 class SelectProxy implements ClientProxy {

@@ -1,6 +1,6 @@
 // The JSON hub protocol: one JSON object per record, each record terminated by 0x1E.
 // Outgoing messages never carry a `headers` field (some clients reject it).
-import type { HubMessage } from '../messages';
+import { MessageType, type HubMessage } from '../messages';
 import { ProtocolError } from '../errors';
 import { RecordReader } from '../framing';
 import {
@@ -14,7 +14,8 @@ import {
   expectString,
 } from './protocol';
 
-const NAMES = ['', 'Invocation', 'StreamItem', 'Completion', 'StreamInvocation', 'CancelInvocation', 'Ping', 'Close', 'Ack', 'Sequence'];
+/** Message names by type, for error texts. */
+const NAMES: Readonly<Record<number, string>> = Object.fromEntries(Object.entries(MessageType).map(([name, type]) => [type, name]));
 
 export function parseJsonMessage(record: Buffer | string): HubMessage | undefined {
   let value: unknown;
@@ -36,46 +37,46 @@ function fromObject(o: Record<string, unknown>): HubMessage | undefined {
   }
   const name = NAMES[type];
   switch (type) {
-    case 1:
+    case MessageType.Invocation:
       return {
-        type: 1,
+        type: MessageType.Invocation,
         invocationId: expectOptionalString(o.invocationId, 'invocationId', name),
         target: expectString(o.target, 'target', name),
         arguments: expectArray(o.arguments, 'arguments', name),
         streamIds: expectStreamIds(o.streamIds, name),
       };
-    case 2:
-      return { type: 2, invocationId: expectString(o.invocationId, 'invocationId', name), item: o.item };
-    case 3: {
+    case MessageType.StreamItem:
+      return { type: MessageType.StreamItem, invocationId: expectString(o.invocationId, 'invocationId', name), item: o.item };
+    case MessageType.Completion: {
       const invocationId = expectString(o.invocationId, 'invocationId', name);
       if (o.error !== undefined && o.error !== null) {
-        return { type: 3, invocationId, error: expectString(o.error, 'error', name), hasResult: false };
+        return { type: MessageType.Completion, invocationId, error: expectString(o.error, 'error', name), hasResult: false };
       }
       const hasResult = Object.prototype.hasOwnProperty.call(o, 'result');
-      return { type: 3, invocationId, hasResult, result: o.result };
+      return { type: MessageType.Completion, invocationId, hasResult, result: o.result };
     }
-    case 4:
+    case MessageType.StreamInvocation:
       return {
-        type: 4,
+        type: MessageType.StreamInvocation,
         invocationId: expectString(o.invocationId, 'invocationId', name),
         target: expectString(o.target, 'target', name),
         arguments: expectArray(o.arguments, 'arguments', name),
         streamIds: expectStreamIds(o.streamIds, name),
       };
-    case 5:
-      return { type: 5, invocationId: expectString(o.invocationId, 'invocationId', name) };
-    case 6:
-      return { type: 6 };
-    case 7:
+    case MessageType.CancelInvocation:
+      return { type: MessageType.CancelInvocation, invocationId: expectString(o.invocationId, 'invocationId', name) };
+    case MessageType.Ping:
+      return { type: MessageType.Ping };
+    case MessageType.Close:
       return {
-        type: 7,
+        type: MessageType.Close,
         error: expectOptionalString(o.error, 'error', name),
         allowReconnect: o.allowReconnect === true,
       };
-    case 8:
-      return { type: 8, sequenceId: expectInteger(o.sequenceId, 'sequenceId', name) };
-    case 9:
-      return { type: 9, sequenceId: expectInteger(o.sequenceId, 'sequenceId', name) };
+    case MessageType.Ack:
+      return { type: MessageType.Ack, sequenceId: expectInteger(o.sequenceId, 'sequenceId', name) };
+    case MessageType.Sequence:
+      return { type: MessageType.Sequence, sequenceId: expectInteger(o.sequenceId, 'sequenceId', name) };
     default:
       return undefined; // newer message types are ignored, as the spec asks
   }
@@ -84,41 +85,41 @@ function fromObject(o: Record<string, unknown>): HubMessage | undefined {
 /** The JSON text of a message, without the record separator. */
 export function jsonText(m: HubMessage): string {
   switch (m.type) {
-    case 1: {
-      const o: Record<string, unknown> = { type: 1 };
+    case MessageType.Invocation: {
+      const o: Record<string, unknown> = { type: MessageType.Invocation };
       if (m.invocationId !== undefined) o.invocationId = m.invocationId;
       o.target = m.target;
       o.arguments = m.arguments;
       if (m.streamIds && m.streamIds.length > 0) o.streamIds = m.streamIds;
       return JSON.stringify(o);
     }
-    case 2:
-      return JSON.stringify({ type: 2, invocationId: m.invocationId, item: m.item ?? null });
-    case 3:
-      if (m.error !== undefined) return JSON.stringify({ type: 3, invocationId: m.invocationId, error: m.error });
-      if (m.hasResult) return JSON.stringify({ type: 3, invocationId: m.invocationId, result: m.result ?? null });
-      return JSON.stringify({ type: 3, invocationId: m.invocationId });
-    case 4:
+    case MessageType.StreamItem:
+      return JSON.stringify({ type: MessageType.StreamItem, invocationId: m.invocationId, item: m.item ?? null });
+    case MessageType.Completion:
+      if (m.error !== undefined) return JSON.stringify({ type: MessageType.Completion, invocationId: m.invocationId, error: m.error });
+      if (m.hasResult) return JSON.stringify({ type: MessageType.Completion, invocationId: m.invocationId, result: m.result ?? null });
+      return JSON.stringify({ type: MessageType.Completion, invocationId: m.invocationId });
+    case MessageType.StreamInvocation:
       return JSON.stringify({
-        type: 4,
+        type: MessageType.StreamInvocation,
         invocationId: m.invocationId,
         target: m.target,
         arguments: m.arguments,
         ...(m.streamIds && m.streamIds.length > 0 ? { streamIds: m.streamIds } : {}),
       });
-    case 5:
-      return JSON.stringify({ type: 5, invocationId: m.invocationId });
-    case 6:
+    case MessageType.CancelInvocation:
+      return JSON.stringify({ type: MessageType.CancelInvocation, invocationId: m.invocationId });
+    case MessageType.Ping:
       return '{"type":6}';
-    case 7: {
-      const o: Record<string, unknown> = { type: 7 };
+    case MessageType.Close: {
+      const o: Record<string, unknown> = { type: MessageType.Close };
       if (m.error !== undefined) o.error = m.error;
       if (m.allowReconnect) o.allowReconnect = true;
       return JSON.stringify(o);
     }
-    case 8:
+    case MessageType.Ack:
       return `{"type":8,"sequenceId":${m.sequenceId}}`;
-    case 9:
+    case MessageType.Sequence:
       return `{"type":9,"sequenceId":${m.sequenceId}}`;
   }
 }
@@ -144,7 +145,7 @@ export const jsonProtocol: HubProtocolCodec = {
   maxVersion: 2,
   createReader: (max) => new JsonReader(max),
   write(message: HubMessage): Buffer {
-    if (message.type === 6) return PING;
+    if (message.type === MessageType.Ping) return PING;
     return Buffer.from(jsonText(message) + '\x1e', 'utf8');
   },
 };

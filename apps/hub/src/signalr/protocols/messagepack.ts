@@ -3,7 +3,7 @@
 // [3, headers, id, resultKind(1 error, 2 void, 3 result), value?], [4, headers, id, target, args, streamIds?],
 // [5, headers, id], [6], [7, error|nil, allowReconnect?], [8, sequenceId], [9, sequenceId].
 import { Decoder, Encoder } from '@msgpack/msgpack';
-import type { HubMessage } from '../messages';
+import { MessageType, type HubMessage } from '../messages';
 import { ProtocolError } from '../errors';
 import { LengthPrefixedReader, lengthPrefixed } from '../framing';
 import {
@@ -21,6 +21,8 @@ const encoder = new Encoder({ ignoreUndefined: false });
 const decoder = new Decoder();
 const NO_HEADERS = {};
 const NO_STREAMS: string[] = [];
+/** The Completion's result kind, the element after its invocation id. */
+const ResultKind = { Error: 1, Void: 2, NonVoid: 3 } as const;
 
 function expectLength(a: unknown[], min: number, name: string): void {
   if (a.length < min) {
@@ -41,55 +43,55 @@ export function parseMessagePackMessage(bytes: Uint8Array): HubMessage | undefin
   const a = value as unknown[];
   const type = a[0];
   switch (type) {
-    case 1:
+    case MessageType.Invocation:
       expectLength(a, 5, 'Invocation');
       return {
-        type: 1,
+        type: MessageType.Invocation,
         invocationId: expectOptionalString(a[2], 'invocationId', 'Invocation'),
         target: expectString(a[3], 'target', 'Invocation'),
         arguments: expectArray(a[4], 'arguments', 'Invocation'),
         streamIds: expectStreamIds(a[5], 'Invocation'),
       };
-    case 2:
+    case MessageType.StreamItem:
       expectLength(a, 4, 'StreamItem');
-      return { type: 2, invocationId: expectString(a[2], 'invocationId', 'StreamItem'), item: a[3] };
-    case 3: {
+      return { type: MessageType.StreamItem, invocationId: expectString(a[2], 'invocationId', 'StreamItem'), item: a[3] };
+    case MessageType.Completion: {
       expectLength(a, 4, 'Completion');
       const invocationId = expectString(a[2], 'invocationId', 'Completion');
       const kind = a[3];
-      if (kind === 1) {
+      if (kind === ResultKind.Error) {
         expectLength(a, 5, 'Completion');
-        return { type: 3, invocationId, error: expectString(a[4], 'error', 'Completion'), hasResult: false };
+        return { type: MessageType.Completion, invocationId, error: expectString(a[4], 'error', 'Completion'), hasResult: false };
       }
-      if (kind === 2) return { type: 3, invocationId, hasResult: false };
-      if (kind === 3) {
+      if (kind === ResultKind.Void) return { type: MessageType.Completion, invocationId, hasResult: false };
+      if (kind === ResultKind.NonVoid) {
         expectLength(a, 5, 'Completion');
-        return { type: 3, invocationId, hasResult: true, result: a[4] };
+        return { type: MessageType.Completion, invocationId, hasResult: true, result: a[4] };
       }
       throw new ProtocolError(`Invalid Completion message: 'resultKind' must be 1, 2 or 3, got ${String(kind)}.`);
     }
-    case 4:
+    case MessageType.StreamInvocation:
       expectLength(a, 5, 'StreamInvocation');
       return {
-        type: 4,
+        type: MessageType.StreamInvocation,
         invocationId: expectString(a[2], 'invocationId', 'StreamInvocation'),
         target: expectString(a[3], 'target', 'StreamInvocation'),
         arguments: expectArray(a[4], 'arguments', 'StreamInvocation'),
         streamIds: expectStreamIds(a[5], 'StreamInvocation'),
       };
-    case 5:
+    case MessageType.CancelInvocation:
       expectLength(a, 3, 'CancelInvocation');
-      return { type: 5, invocationId: expectString(a[2], 'invocationId', 'CancelInvocation') };
-    case 6:
-      return { type: 6 };
-    case 7:
-      return { type: 7, error: expectOptionalString(a[1], 'error', 'Close'), allowReconnect: a[2] === true };
-    case 8:
+      return { type: MessageType.CancelInvocation, invocationId: expectString(a[2], 'invocationId', 'CancelInvocation') };
+    case MessageType.Ping:
+      return { type: MessageType.Ping };
+    case MessageType.Close:
+      return { type: MessageType.Close, error: expectOptionalString(a[1], 'error', 'Close'), allowReconnect: a[2] === true };
+    case MessageType.Ack:
       expectLength(a, 2, 'Ack');
-      return { type: 8, sequenceId: expectInteger(a[1], 'sequenceId', 'Ack') };
-    case 9:
+      return { type: MessageType.Ack, sequenceId: expectInteger(a[1], 'sequenceId', 'Ack') };
+    case MessageType.Sequence:
       expectLength(a, 2, 'Sequence');
-      return { type: 9, sequenceId: expectInteger(a[1], 'sequenceId', 'Sequence') };
+      return { type: MessageType.Sequence, sequenceId: expectInteger(a[1], 'sequenceId', 'Sequence') };
     default:
       if (typeof type !== 'number') {
         throw new ProtocolError(`Invalid MessagePack message: the message type must be a number, got ${describe(type)}.`);
@@ -100,27 +102,27 @@ export function parseMessagePackMessage(bytes: Uint8Array): HubMessage | undefin
 
 function toArray(m: HubMessage): unknown[] {
   switch (m.type) {
-    case 1:
+    case MessageType.Invocation:
       // Six elements, streamIds always present (as ASP.NET Core writes; some clients read index 5).
-      return [1, NO_HEADERS, m.invocationId ?? null, m.target, m.arguments, m.streamIds ?? NO_STREAMS];
-    case 2:
-      return [2, NO_HEADERS, m.invocationId, m.item ?? null];
-    case 3:
-      if (m.error !== undefined) return [3, NO_HEADERS, m.invocationId, 1, m.error];
-      if (m.hasResult) return [3, NO_HEADERS, m.invocationId, 3, m.result ?? null];
-      return [3, NO_HEADERS, m.invocationId, 2];
-    case 4:
-      return [4, NO_HEADERS, m.invocationId, m.target, m.arguments, m.streamIds ?? []];
-    case 5:
-      return [5, NO_HEADERS, m.invocationId];
-    case 6:
-      return [6];
-    case 7:
-      return [7, m.error ?? null, m.allowReconnect === true];
-    case 8:
-      return [8, m.sequenceId];
-    case 9:
-      return [9, m.sequenceId];
+      return [MessageType.Invocation, NO_HEADERS, m.invocationId ?? null, m.target, m.arguments, m.streamIds ?? NO_STREAMS];
+    case MessageType.StreamItem:
+      return [MessageType.StreamItem, NO_HEADERS, m.invocationId, m.item ?? null];
+    case MessageType.Completion:
+      if (m.error !== undefined) return [MessageType.Completion, NO_HEADERS, m.invocationId, ResultKind.Error, m.error];
+      if (m.hasResult) return [MessageType.Completion, NO_HEADERS, m.invocationId, ResultKind.NonVoid, m.result ?? null];
+      return [MessageType.Completion, NO_HEADERS, m.invocationId, ResultKind.Void];
+    case MessageType.StreamInvocation:
+      return [MessageType.StreamInvocation, NO_HEADERS, m.invocationId, m.target, m.arguments, m.streamIds ?? []];
+    case MessageType.CancelInvocation:
+      return [MessageType.CancelInvocation, NO_HEADERS, m.invocationId];
+    case MessageType.Ping:
+      return [MessageType.Ping];
+    case MessageType.Close:
+      return [MessageType.Close, m.error ?? null, m.allowReconnect === true];
+    case MessageType.Ack:
+      return [MessageType.Ack, m.sequenceId];
+    case MessageType.Sequence:
+      return [MessageType.Sequence, m.sequenceId];
   }
 }
 
@@ -137,7 +139,7 @@ class MessagePackReader implements MessageReader {
   }
 }
 
-const PING = lengthPrefixed(encoder.encode([6]));
+const PING = lengthPrefixed(encoder.encode([MessageType.Ping]));
 
 export const messagePackProtocol: HubProtocolCodec = {
   name: 'messagepack',
@@ -145,7 +147,7 @@ export const messagePackProtocol: HubProtocolCodec = {
   maxVersion: 2,
   createReader: (max) => new MessagePackReader(max),
   write(message: HubMessage): Buffer {
-    if (message.type === 6) return PING;
+    if (message.type === MessageType.Ping) return PING;
     // encodeSharedRef avoids one copy; lengthPrefixed copies the bytes out before the next encode.
     return lengthPrefixed(encoder.encodeSharedRef(toArray(message)));
   },
