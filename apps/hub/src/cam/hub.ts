@@ -13,6 +13,7 @@ import {
   type Welcome,
   type WorldSnapshot,
 } from '@cam/protocol';
+import type { CloseReason } from '../signalr/close';
 import type { HubDefinition, HubInvocationContext } from '../signalr/types';
 import type { CamMetrics } from '../metrics';
 import { CamError } from './errors';
@@ -261,14 +262,14 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
       }
     },
 
-    async onDisconnected(this: HubInvocationContext, error?: Error) {
+    async onDisconnected(this: HubInvocationContext, error: Error | undefined, reason: CloseReason) {
       const connectionId = this.context.connectionId;
       fanout.dropConnection(connectionId);
       const session = peekSession(this.context);
       if (!session) return;
       metrics.disconnected(session.ownerKind);
       await store.deleteSession(connectionId);
-      await ownership.connectionClosed(session, error === undefined, error?.message);
+      await ownership.connectionClosed(session, error === undefined, error?.message, reason.kind);
     },
   };
 }

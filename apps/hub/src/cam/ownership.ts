@@ -1,4 +1,5 @@
 import type { AgentAnnouncement, OwnershipChanged, RemovalReason } from '@cam/protocol';
+import type { CloseKind } from '../signalr/close';
 import { CamError } from './errors';
 import type { Fanout } from './fanout';
 import type { Session } from './session';
@@ -16,6 +17,8 @@ export interface OwnerGone {
   readonly clean: boolean;
   /** Why the connection ended, when it did not end cleanly (the SignalR layer's message). */
   readonly cause?: string;
+  /** Why the connection ended, as the SignalR layer's typed kind (branch on this, not on `cause`). */
+  readonly closeKind?: CloseKind;
 }
 
 export interface HandoverPolicy {
@@ -113,10 +116,10 @@ export class OwnershipService {
   }
 
   /** The one disconnect path: every owner connection that ends comes through here. */
-  async connectionClosed(session: Session, clean: boolean, cause?: string): Promise<void> {
+  async connectionClosed(session: Session, clean: boolean, cause?: string, closeKind?: CloseKind): Promise<void> {
     const agents = await this.store.agentsOfConnection(session.connectionId);
     if (agents.length === 0) return;
-    await this.policy.ownerGone(cause === undefined ? { session, agents, clean } : { session, agents, clean, cause }, this);
+    await this.policy.ownerGone({ session, agents, clean, ...(cause === undefined ? {} : { cause }), ...(closeKind === undefined ? {} : { closeKind }) }, this);
   }
 
   private changed(record: AgentRecord, previous: AgentRecord, reason: OwnershipChanged['reason']): void {

@@ -10,6 +10,8 @@ import type { HubProtocolCodec, MessageReader } from './protocols/protocol';
 import type { Transport, TransportName, TransportSink } from './transports/transport';
 import type { HubCallerContext, QueueEvent } from './types';
 import type { Invocations } from './invocations';
+import type { Clock } from './clock';
+import { CloseEvents, closeReason, type CloseReason } from './close';
 
 export type ConnectionState = 'negotiated' | 'handshake' | 'connected' | 'reconnecting' | 'closed';
 
@@ -19,8 +21,11 @@ export interface ConnectionHost {
   readonly protocols: ReadonlyMap<string, HubProtocolCodec>;
   /** Called once the handshake succeeded; returns the dispatcher for the connection's messages. */
   connected(conn: ServerConnection): Invocations;
-  /** Called once when a connected connection ends. */
-  disconnected(conn: ServerConnection, error: Error | undefined): void;
+  /**
+   * Called once when a connected connection ends. `error` is set when the reason carries a message
+   * (undefined for a clean end without one).
+   */
+  disconnected(conn: ServerConnection, error: Error | undefined, reason: CloseReason): void;
   /** Called when any connection ends (also one that never completed its handshake). */
   forget(conn: ServerConnection): void;
   log(level: 'debug' | 'warn' | 'error', message: string): void;
@@ -28,6 +33,8 @@ export interface ConnectionHost {
 
 const PING = new Outbound({ type: MessageType.Ping }, '\u0000ping');
 const KEY_ACK = '\u0000ack';
+/** Under stateful reconnect, received messages are acknowledged this long after the first unacknowledged one. */
+export const ACK_INTERVAL_MS = 1000;
 
 export class ServerConnection implements TransportSink {
   state: ConnectionState = 'negotiated';
@@ -36,13 +43,16 @@ export class ServerConnection implements TransportSink {
   readonly items = new Map<string, unknown>();
   /** True once stateful reconnect is in force (asked in negotiate, handshake version 2, WebSockets). */
   stateful = false;
-  readonly createdAt = Date.now();
-  lastReceived = Date.now();
-  lastSent = Date.now();
+  readonly createdAt: number;
+  lastReceived: number;
+  lastSent: number;
   transportOpenedAt = 0;
   /** When the transport went away (stateful reconnect grace). */
   lostAt = 0;
+  /** Why the connection ended; set once it is closed. */
+  closeReason: CloseReason | undefined;
 
+  private readonly clock: Clock;
   private readonly queue: OutboundQueue;
   private replay: ReplayBuffer | undefined;
   private reader: MessageReader | undefined;
@@ -71,6 +81,8 @@ export class ServerConnection implements TransportSink {
     readonly user: unknown,
     readonly statefulRequested: boolean,
   ) {
+    this.clock = host.options.clock;
+    this.createdAt = this.lastReceived = this.lastSent = this.clock.now();
     const max = host.options.maxQueuedMessages;
     this.queue = new OutboundQueue(max, max * 8);
     const self = this;
@@ -84,7 +96,7 @@ export class ServerConnection implements TransportSink {
       get transport() {
         return self.transport?.name ?? '';
       },
-      abort: (error?: string) => this.close(error, true),
+      abort: (error?: string) => this.close(closeReason(CloseEvents.Aborted, error)),
     };
   }
 
@@ -111,8 +123,8 @@ export class ServerConnection implements TransportSink {
   attach(transport: Transport): void {
     this.transport = transport;
     this.state = 'handshake';
-    this.transportOpenedAt = Date.now();
-    this.lastReceived = Date.now();
+    this.transportOpenedAt = this.clock.now();
+    this.lastReceived = this.clock.now();
     const early = this.early;
     this.early = undefined;
     if (early) for (const chunk of early) this.receive(chunk);
@@ -131,17 +143,19 @@ export class ServerConnection implements TransportSink {
       this.state = 'connected';
       this.writeRaw(this.protocol!.write({ type: MessageType.Sequence, sequenceId: replay.acknowledged + 1 }), binary);
       this.close(
-        `Stateful reconnect failed: unacknowledged messages exceeded the replay buffer of ${this.host.options.statefulReconnectBufferSize} bytes (statefulReconnectBufferSize).`,
-        true,
+        closeReason(
+          CloseEvents.ReconnectBufferExceeded,
+          `Stateful reconnect failed: unacknowledged messages exceeded the replay buffer of ${this.host.options.statefulReconnectBufferSize} bytes (statefulReconnectBufferSize).`,
+        ),
       );
       return;
     }
     this.state = 'connected';
-    this.lastReceived = Date.now();
+    this.lastReceived = this.clock.now();
     // Replayed bytes were framed for the same kind of transport (stateful reconnect is WebSockets only).
     this.writeRaw(this.protocol!.write({ type: MessageType.Sequence, sequenceId: replay.firstSequenceId() }), binary);
     for (const e of replay.pending()) transport.write(e.bytes, binary);
-    this.lastSent = Date.now();
+    this.lastSent = this.clock.now();
     transport.flush();
     this.drain();
   }
@@ -150,7 +164,7 @@ export class ServerConnection implements TransportSink {
 
   receive(chunk: Buffer): void {
     if (this.state === 'closed') return;
-    this.lastReceived = Date.now();
+    this.lastReceived = this.clock.now();
     if (this.state === 'handshake') {
       this.receiveHandshake(chunk);
       return;
@@ -160,10 +174,10 @@ export class ServerConnection implements TransportSink {
       this.reader.feed(chunk, this.onMessage);
     } catch (e) {
       if (e instanceof ProtocolError) {
-        this.close(e.message, true);
+        this.close(closeReason(e.event, e.message));
       } else {
         this.host.log('error', `Connection ${this.connectionId}: ${(e as Error).stack ?? String(e)}`);
-        this.close('Internal server error while processing a message.', true);
+        this.close(closeReason(CloseEvents.ServerError, 'Internal server error while processing a message.'));
       }
     }
   }
@@ -179,7 +193,7 @@ export class ServerConnection implements TransportSink {
     this.handshakeBuf = undefined;
     if (result.kind === 'error') {
       this.writeRaw(handshakeError(result.error), false);
-      this.close(result.error, false);
+      this.close(closeReason(CloseEvents.HandshakeFailed, result.error), { sendClose: false });
       return;
     }
     this.protocol = result.protocol;
@@ -205,7 +219,7 @@ export class ServerConnection implements TransportSink {
       const id = this.recvNext++;
       if (id <= this.recvLatest) return; // a duplicate the client resent after reconnecting
       this.recvLatest = id;
-      if (this.ackDueAt === 0) this.ackDueAt = Date.now() + 1000;
+      if (this.ackDueAt === 0) this.ackDueAt = this.clock.now() + ACK_INTERVAL_MS;
     }
     if (this.held) {
       // Control messages are handled at once; invocations wait for onConnected.
@@ -213,6 +227,7 @@ export class ServerConnection implements TransportSink {
         if (this.held.length >= this.host.options.maxQueuedMessages) {
           throw new ProtocolError(
             `More than ${this.host.options.maxQueuedMessages} messages arrived before the hub finished onConnected (maxQueuedMessages).`,
+            CloseEvents.InboundOverflow,
           );
         }
         this.held.push(m);
@@ -227,7 +242,7 @@ export class ServerConnection implements TransportSink {
       case MessageType.Ping:
         return;
       case MessageType.Close:
-        this.close(m.error, false);
+        this.close(closeReason(CloseEvents.ClientClosed, m.error), { sendClose: false });
         return;
       case MessageType.Ack:
         this.replay?.ack(m.sequenceId);
@@ -261,10 +276,12 @@ export class ServerConnection implements TransportSink {
     } else if (result === 'overflow') {
       const max = this.host.options.maxQueuedMessages;
       this.close(
-        out.coalesceKey === undefined
-          ? `Outbound queue limit exceeded: more than ${max} messages waiting for a slow connection (maxQueuedMessages).`
-          : `Outbound queue limit exceeded: more than ${max * 8} distinct coalesce keys waiting (8 x maxQueuedMessages).`,
-        true,
+        closeReason(
+          CloseEvents.QueueOverflow,
+          out.coalesceKey === undefined
+            ? `Outbound queue limit exceeded: more than ${max} messages waiting for a slow connection (maxQueuedMessages).`
+            : `Outbound queue limit exceeded: more than ${max * 8} distinct coalesce keys waiting (8 x maxQueuedMessages).`,
+        ),
       );
       // Reported after the close: a hook that sends to this connection finds it closed, so once only.
       if (this.host.options.onQueueEvent) this.report(Object.freeze({ connectionId: this.connectionId, kind: 'overflow' }));
@@ -334,7 +351,7 @@ export class ServerConnection implements TransportSink {
         wrote = true;
       }
       if (wrote) {
-        this.lastSent = Date.now();
+        this.lastSent = this.clock.now();
         t.flush();
       }
     } finally {
@@ -357,7 +374,7 @@ export class ServerConnection implements TransportSink {
     if (!t) return;
     t.write(t.framer ? t.framer.frame(protocolBytes, binary) : protocolBytes, binary);
     t.flush();
-    this.lastSent = Date.now();
+    this.lastSent = this.clock.now();
   }
 
   /** Periodic duties, driven by the endpoint's timer. */
@@ -365,18 +382,20 @@ export class ServerConnection implements TransportSink {
     const o = this.host.options;
     switch (this.state) {
       case 'negotiated':
-        if (now - this.createdAt > o.connectTimeoutMs) this.close(undefined, false);
+        if (now - this.createdAt > o.connectTimeoutMs) {
+          this.close(closeReason(CloseEvents.ConnectTimeout, `No transport was opened within ${o.connectTimeoutMs} ms of negotiate (connectTimeoutMs).`), { sendClose: false });
+        }
         return;
       case 'handshake':
         if (now - this.transportOpenedAt > o.handshakeTimeoutMs) {
           const error = `Handshake was not completed within ${o.handshakeTimeoutMs} ms (handshakeTimeoutMs).`;
           this.writeRaw(handshakeError(error), false);
-          this.close(error, false);
+          this.close(closeReason(CloseEvents.HandshakeTimeout, error), { sendClose: false });
         }
         return;
       case 'reconnecting':
         if (now - this.lostAt > o.disconnectGraceMs) {
-          this.close(`The client did not reconnect within ${o.disconnectGraceMs} ms (disconnectGraceMs).`, false);
+          this.close(closeReason(CloseEvents.ReconnectExpired, `The client did not reconnect within ${o.disconnectGraceMs} ms (disconnectGraceMs).`), { sendClose: false });
         }
         return;
       case 'connected': {
@@ -384,15 +403,12 @@ export class ServerConnection implements TransportSink {
         if (t.inherentKeepAlive) {
           const idle = t.idleSince?.();
           if (idle !== undefined && now - idle > o.clientTimeoutMs) {
-            this.close(`Long polling client stopped polling for ${o.clientTimeoutMs} ms (clientTimeoutMs).`, false);
+            this.close(closeReason(CloseEvents.ClientTimeout, `Long polling client stopped polling for ${o.clientTimeoutMs} ms (clientTimeoutMs).`), { sendClose: false });
           }
           return;
         }
         if (now - this.lastReceived > o.clientTimeoutMs) {
-          this.close(
-            `Client timeout: nothing received for ${o.clientTimeoutMs} ms (clientTimeoutMs).`,
-            true,
-          );
+          this.close(closeReason(CloseEvents.ClientTimeout, `Client timeout: nothing received for ${o.clientTimeoutMs} ms (clientTimeoutMs).`));
           return;
         }
         if (this.ackDueAt !== 0 && now >= this.ackDueAt) {
@@ -412,28 +428,32 @@ export class ServerConnection implements TransportSink {
     if (this.stateful && !clean && this.state === 'connected') {
       // Keep the connection (groups, streams, queued messages) while the client reconnects.
       this.state = 'reconnecting';
-      this.lostAt = Date.now();
+      this.lostAt = this.clock.now();
       return;
     }
-    this.close(undefined, false, clean ? undefined : new Error('The transport closed unexpectedly.'));
+    this.close(clean ? closeReason(CloseEvents.TransportClosed) : closeReason(CloseEvents.TransportLost, 'The transport closed unexpectedly.'), {
+      sendClose: false,
+    });
   }
 
   /**
-   * Ends the connection. With `sendClose` the client gets a Close message carrying `error` first;
-   * `allowReconnect` tells clients with automatic reconnect to come back (server shutdown). Idempotent.
+   * Ends the connection for `reason`. Unless `sendClose` is false the client first gets a Close
+   * message carrying the reason's message; `allowReconnect` tells clients with automatic reconnect
+   * to come back (server shutdown). Idempotent: the first reason is the one kept.
    */
-  close(error?: string, sendClose = true, cause?: Error, allowReconnect = false): void {
+  close(reason: CloseReason, how: { sendClose?: boolean; allowReconnect?: boolean } = {}): void {
     if (this.state === 'closed') return;
     const wasConnected = this.state === 'connected' || this.state === 'reconnecting';
     const hadTransport = this.state !== 'negotiated' && this.state !== 'reconnecting';
     this.state = 'closed';
+    this.closeReason = reason;
     this.queue.clear();
     const t = this.transport;
     if (t && hadTransport) {
-      if (sendClose && this.protocol) {
+      if (how.sendClose !== false && this.protocol) {
         try {
           this.writeRaw(
-            this.protocol.write({ type: MessageType.Close, error, allowReconnect }),
+            this.protocol.write({ type: MessageType.Close, error: reason.message, allowReconnect: how.allowReconnect === true }),
             this.protocol.transferFormat === 'Binary',
           );
         } catch {
@@ -445,9 +465,9 @@ export class ServerConnection implements TransportSink {
       t.terminate();
     }
     this.releaseWaiters();
-    const err = error !== undefined ? new Error(error) : cause;
+    const err = reason.message !== undefined ? new Error(reason.message) : undefined;
     this.invocations?.dispose(err ?? new Error('The connection was closed.'));
-    if (wasConnected) this.host.disconnected(this, err);
+    if (wasConnected) this.host.disconnected(this, err, reason);
     this.host.forget(this);
   }
 }

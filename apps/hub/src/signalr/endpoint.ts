@@ -1,5 +1,7 @@
 // One mapped hub: its connections, groups, periodic duties and the HubContext apps use.
 import { randomBytes } from 'node:crypto';
+import type { Timer } from './clock';
+import { CloseEvents, closeReason, type CloseReason } from './close';
 import { ServerConnection, type ConnectionHost } from './connection';
 import { resolveHub, type Hub, type ResolvedHub } from './hub';
 import { Invocations } from './invocations';
@@ -7,6 +9,9 @@ import type { ResolvedHubOptions } from './options';
 import type { HubProtocolCodec } from './protocols/protocol';
 import { CallerClients, Clients, type Registry } from './proxies';
 import type { GroupManager, HubContext, HubDefinition, HubInvocationContext } from './types';
+
+/** How long a closed connection's id keeps answering (a late long poll gets 204, not 404). */
+export const TOMBSTONE_MS = 5000;
 
 export type Logger = (level: 'debug' | 'warn' | 'error', message: string) => void;
 
@@ -26,7 +31,9 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext {
   private readonly invocations = new Map<ServerConnection, Invocations>();
   readonly clients: Clients;
   readonly groups: GroupManager;
-  private readonly timer: NodeJS.Timeout;
+  private readonly timer: Timer;
+  /** Period of the timer that checks every connection's timeouts and sends keep-alives. */
+  readonly tickMs: number;
   /** Closed connections stay findable briefly so a late long poll gets 204, not 404. */
   private readonly tombstones = new Map<string, number>();
 
@@ -44,9 +51,9 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext {
       remove: (connectionId, group) => this.removeFromGroup(connectionId, group),
     };
     const o = options;
-    const period = Math.max(5, Math.min(1000, o.keepAliveIntervalMs / 2, o.clientTimeoutMs / 4, o.handshakeTimeoutMs / 2));
-    this.timer = setInterval(() => this.tick(), period);
-    this.timer.unref();
+    // Fine enough that every timeout fires within a fraction of itself after it is due.
+    this.tickMs = Math.max(5, Math.min(1000, o.keepAliveIntervalMs / 2, o.clientTimeoutMs / 4, o.handshakeTimeoutMs / 2));
+    this.timer = o.clock.setInterval(() => this.tick(), this.tickMs);
   }
 
   log(level: 'debug' | 'warn' | 'error', message: string): void {
@@ -82,13 +89,13 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext {
         .then(() => hook.call(this.hub.bind(inv.context)))
         .then(
           () => conn.ready(),
-          (e: unknown) => conn.close(`onConnected failed: ${e instanceof Error ? e.message : String(e)}`),
+          (e: unknown) => conn.close(closeReason(CloseEvents.ServerError, `onConnected failed: ${e instanceof Error ? e.message : String(e)}`)),
         );
     }
     return inv;
   }
 
-  disconnected(conn: ServerConnection, error: Error | undefined): void {
+  disconnected(conn: ServerConnection, error: Error | undefined, reason: CloseReason): void {
     const inv = this.invocations.get(conn);
     this.connections.delete(conn.connectionId);
     const groups = this.memberships.get(conn);
@@ -104,13 +111,13 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext {
     const hook = this.hub.onDisconnected;
     if (hook && inv) {
       Promise.resolve()
-        .then(() => hook.call(this.hub.bind(inv.context as HubInvocationContext), error))
+        .then(() => hook.call(this.hub.bind(inv.context as HubInvocationContext), error, reason))
         .catch((e: unknown) => this.logger('warn', `onDisconnected failed: ${e instanceof Error ? e.message : String(e)}`));
     }
   }
 
   forget(conn: ServerConnection): void {
-    this.tombstones.set(conn.token, Date.now());
+    this.tombstones.set(conn.token, this.options.clock.now());
   }
 
   invocationsOf(conn: ServerConnection): Invocations | undefined {
@@ -149,16 +156,16 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext {
   }
 
   abort(connectionId: string, error?: string): void {
-    this.connections.get(connectionId)?.close(error, true);
+    this.connections.get(connectionId)?.close(closeReason(CloseEvents.Aborted, error));
   }
 
   // ---- timers ----
 
   private tick(): void {
-    const now = Date.now();
+    const now = this.options.clock.now();
     for (const conn of this.byToken.values()) conn.tick(now);
     for (const [token, at] of this.tombstones) {
-      if (now - at > 5000) {
+      if (now - at > TOMBSTONE_MS) {
         this.tombstones.delete(token);
         const c = this.byToken.get(token);
         if (c && c.state === 'closed') this.byToken.delete(token);
@@ -168,9 +175,10 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext {
 
   /** Closes every connection (server shutdown). */
   shutdown(): void {
-    clearInterval(this.timer);
+    this.timer.cancel();
     // allowReconnect: clients with automatic reconnect try again (another instance may be up by then).
-    for (const conn of [...this.byToken.values()]) conn.close('Server is shutting down.', true, undefined, true);
+    const reason = closeReason(CloseEvents.ServerShutdown, 'Server is shutting down.');
+    for (const conn of [...this.byToken.values()]) conn.close(reason, { allowReconnect: true });
     this.byToken.clear();
     this.tombstones.clear();
   }

@@ -1,6 +1,7 @@
 // Message framing for the two hub protocols: JSON records end with 0x1E, MessagePack messages
 // carry a VarInt length prefix. Readers accept arbitrary chunking (a message split over several
 // chunks, or several messages in one chunk) and enforce the maximum message size.
+import { CloseEvents } from './close';
 import { ProtocolError } from './errors';
 
 export const RECORD_SEPARATOR = 0x1e;
@@ -9,6 +10,7 @@ const EMPTY = Buffer.alloc(0);
 export function tooLarge(size: number, max: number): ProtocolError {
   return new ProtocolError(
     `Message of ${size} bytes exceeds the maximum message size of ${max} bytes (maximumReceiveMessageSize).`,
+    CloseEvents.MessageTooLarge,
   );
 }
 

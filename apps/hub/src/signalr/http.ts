@@ -4,6 +4,7 @@
 import type { IncomingMessage, ServerResponse } from 'node:http';
 import type { Duplex } from 'node:stream';
 import type { WebSocketServer } from 'ws';
+import { CloseEvents, closeReason } from './close';
 import type { ServerConnection } from './connection';
 import type { HubEndpoint } from './endpoint';
 import { LongPollingTransport } from './transports/longpolling';
@@ -202,13 +203,12 @@ export class HttpEndpoint {
       throw new HttpFailure(409, `This connection uses ${t?.name ?? 'another transport'}; a long poll cannot attach to it.`);
     }
     // The first poll only establishes the transport and returns at once, empty.
-    const lp = new LongPollingTransport(conn, this.endpoint.options.longPollTimeoutMs);
+    const lp = new LongPollingTransport(conn, this.endpoint.options.longPollTimeoutMs, this.endpoint.options.clock);
     conn.attach(lp);
     res.statusCode = 200;
     res.setHeader('Cache-Control', 'no-cache');
     res.setHeader('Content-Length', '0');
     res.end();
-    lp.lastPollEnded = Date.now();
   }
 
   private async post(req: IncomingMessage, res: ServerResponse, query: URLSearchParams): Promise<void> {
@@ -238,7 +238,7 @@ export class HttpEndpoint {
     if (conn.transport?.name === 'WebSockets') {
       throw new HttpFailure(409, 'This connection uses WebSockets; close the socket instead.');
     }
-    conn.close(undefined, false);
+    conn.close(closeReason(CloseEvents.ClientClosed), { sendClose: false });
     text(res, 202, '');
   }
 
@@ -277,7 +277,7 @@ export class HttpEndpoint {
             ws.close(1000);
             return;
           }
-          const transport = new WebSocketTransport(ws);
+          const transport = new WebSocketTransport(ws, this.endpoint.options.clock);
           transport.bind(conn);
           if (reconnect) conn.reattach(transport);
           else conn.attach(transport);

@@ -1,4 +1,5 @@
 // Hubs declared as classes or as plain objects, normalised into one shape the dispatcher uses.
+import type { CloseReason } from './close';
 import type {
   GroupManager,
   HubCallerClients,
@@ -20,7 +21,11 @@ export abstract class Hub implements HubInvocationContext {
   declare readonly groups: GroupManager;
   declare readonly signal: AbortSignal;
   onConnected?(): void | Promise<void>;
-  onDisconnected?(error?: Error): void | Promise<void>;
+  /**
+   * After the connection ended. `error` is set when the end carries a message (undefined for a clean
+   * close); `reason` always says why, as a kind to branch on (see CloseEvents).
+   */
+  onDisconnected?(error: Error | undefined, reason: CloseReason): void | Promise<void>;
 }
 
 export interface ResolvedMethod {
@@ -35,7 +40,7 @@ export interface ResolvedHub {
   /** Builds the `this` of one invocation. */
   bind(ctx: HubInvocationContext): HubInvocationContext;
   onConnected?: (this: HubInvocationContext) => void | Promise<void>;
-  onDisconnected?: (this: HubInvocationContext, error?: Error) => void | Promise<void>;
+  onDisconnected?: (this: HubInvocationContext, error: Error | undefined, reason: CloseReason) => void | Promise<void>;
 }
 
 const LIFECYCLE = new Set(['constructor', 'onConnected', 'onDisconnected']);

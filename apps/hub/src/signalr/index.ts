@@ -6,3 +6,12 @@ export { SignalRServer, type SignalRServerOptions, type MiddlewareHost } from '.
 export type { HubOptionsExtra, ResolvedHubOptions } from './options';
 export type { Logger } from './endpoint';
 export { systemClock, ManualClock, type Clock, type Timer } from './clock';
+export {
+  CloseEvents,
+  closeReason,
+  closeEventOf,
+  type CloseEvent,
+  type CloseEventName,
+  type CloseKind,
+  type CloseReason,
+} from './close';

@@ -1,6 +1,8 @@
 // Hub method dispatch for one connection: invocations (with the parallel-invocation limit),
 // server-to-client streams with cancellation, client-to-server stream arguments, and client results.
 import { ClientStream } from './client-stream';
+import type { Timer } from './clock';
+import { CloseEvents, closeReason } from './close';
 import type { ServerConnection } from './connection';
 import type { ResolvedHub, ResolvedMethod } from './hub';
 import {
@@ -25,7 +27,7 @@ export interface InvocationEnv {
 interface PendingResult {
   resolve(value: unknown): void;
   reject(error: Error): void;
-  timer: NodeJS.Timeout;
+  timer: Timer;
 }
 
 function isThenable(v: unknown): v is PromiseLike<unknown> {
@@ -119,7 +121,10 @@ export class Invocations {
       start();
     } else if (this.waiting.length >= this.env.options.maxQueuedMessages) {
       this.conn.close(
-        `Too many invocations waiting: more than ${this.env.options.maxQueuedMessages} queued behind the limit of ${this.env.options.maximumParallelInvocationsPerClient} parallel invocations (maxQueuedMessages, maximumParallelInvocationsPerClient).`,
+        closeReason(
+          CloseEvents.InboundOverflow,
+          `Too many invocations waiting: more than ${this.env.options.maxQueuedMessages} queued behind the limit of ${this.env.options.maximumParallelInvocationsPerClient} parallel invocations (maxQueuedMessages, maximumParallelInvocationsPerClient).`,
+        ),
       );
     } else {
       this.waiting.push(start);
@@ -189,7 +194,7 @@ export class Invocations {
         id,
         () =>
           this.conn.close(
-            `Client stream '${id}' has more than ${max} unread items (maxQueuedMessages).`,
+            closeReason(CloseEvents.InboundOverflow, `Client stream '${id}' has more than ${max} unread items (maxQueuedMessages).`),
           ),
         max,
       );
@@ -263,7 +268,7 @@ export class Invocations {
     const p = this.pending.get(m.invocationId);
     if (p) {
       this.pending.delete(m.invocationId);
-      clearTimeout(p.timer);
+      p.timer.cancel();
       if (m.error !== undefined) p.reject(new Error(m.error));
       else p.resolve(m.result);
       return;
@@ -282,7 +287,7 @@ export class Invocations {
     // 's' keeps server-chosen ids apart from the ids clients choose for their streams.
     const id = 's' + ++this.nextResultId;
     return new Promise((resolve, reject) => {
-      const timer = setTimeout(() => {
+      const timer = this.env.options.clock.setTimeout(() => {
         this.pending.delete(id);
         reject(new Error(`The client did not answer '${method}' within ${ms} ms.`));
       }, ms);
@@ -321,7 +326,7 @@ export class Invocations {
     this.waiting = [];
     this.connectionSignal.abort(error);
     for (const p of this.pending.values()) {
-      clearTimeout(p.timer);
+      p.timer.cancel();
       p.reject(new Error(`The connection closed before the client answered: ${error.message}`));
     }
     this.pending.clear();

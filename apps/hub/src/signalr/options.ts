@@ -1,4 +1,5 @@
 // Defaults for HubOptions. Each is documented here because clients and tests depend on them.
+import { systemClock, type Clock } from './clock';
 import type { HubOptions } from './types';
 
 export interface ResolvedHubOptions {
@@ -37,6 +38,8 @@ export interface ResolvedHubOptions {
   authenticate: HubOptions['authenticate'];
   /** Reports coalesced messages and overflows of outbound queues (none by default). */
   onQueueEvent: HubOptions['onQueueEvent'];
+  /** Every time reading and every timer of the hub goes through this (systemClock by default). */
+  clock: Clock;
 }
 
 export interface HubOptionsExtra {
@@ -59,7 +62,18 @@ function hook<T>(name: string, value: T | undefined): T | undefined {
   return value;
 }
 
-export function resolveOptions(o: HubOptions & HubOptionsExtra = {}): ResolvedHubOptions {
+function clockOption(value: Clock | undefined, fallback: Clock): Clock {
+  if (value === undefined) return fallback;
+  for (const member of ['now', 'setTimeout', 'setInterval'] as const) {
+    if (typeof (value as Partial<Clock> | null)?.[member] !== 'function') {
+      throw new TypeError(`Hub option 'clock' must be a Clock (now, setTimeout and setInterval functions); '${member}' is missing.`);
+    }
+  }
+  return value;
+}
+
+/** `defaultClock` applies when the options name none (the server's clock). */
+export function resolveOptions(o: HubOptions & HubOptionsExtra = {}, defaultClock: Clock = systemClock): ResolvedHubOptions {
   return {
     maximumReceiveMessageSize: positive('maximumReceiveMessageSize', o.maximumReceiveMessageSize, 32 * 1024),
     maximumParallelInvocationsPerClient: positive(
@@ -78,5 +92,6 @@ export function resolveOptions(o: HubOptions & HubOptionsExtra = {}): ResolvedHu
     clientResultTimeoutMs: positive('clientResultTimeoutMs', o.clientResultTimeoutMs, 30_000),
     authenticate: o.authenticate,
     onQueueEvent: hook('onQueueEvent', o.onQueueEvent),
+    clock: clockOption(o.clock, defaultClock),
   };
 }

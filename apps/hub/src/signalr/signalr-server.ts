@@ -8,6 +8,7 @@
 import type { IncomingMessage, Server as HttpServer, ServerResponse } from 'node:http';
 import type { Duplex } from 'node:stream';
 import { WebSocketServer } from 'ws';
+import { systemClock, type Clock } from './clock';
 import { HubEndpoint, type Logger } from './endpoint';
 import type { Hub } from './hub';
 import { HttpEndpoint, rejectUpgrade } from './http';
@@ -24,6 +25,8 @@ export interface MiddlewareHost {
 
 export interface SignalRServerOptions {
   logger?: Logger;
+  /** The clock of every hub mapped here that names none in its own options (default systemClock). */
+  clock?: Clock;
 }
 
 const defaultLogger: Logger = (level, message) => {
@@ -45,6 +48,7 @@ function normalise(path: string): string {
 export class SignalRServer {
   private readonly mapped = new Map<string, Mapped>();
   private readonly logger: Logger;
+  private readonly clock: Clock;
   private readonly protocols: ReadonlyMap<string, HubProtocolCodec> = new Map([
     [jsonProtocol.name, jsonProtocol],
     [messagePackProtocol.name, messagePackProtocol],
@@ -57,13 +61,14 @@ export class SignalRServer {
     options: SignalRServerOptions = {},
   ) {
     this.logger = options.logger ?? defaultLogger;
+    this.clock = options.clock ?? systemClock;
     httpServer.on('upgrade', this.onUpgrade);
   }
 
   mapHub(path: string, hub: Hub | HubDefinition, options?: HubOptions & HubOptionsExtra): HubContext {
     const p = normalise(path);
     if (this.mapped.has(p)) throw new Error(`A hub is already mapped at '${p}'.`);
-    const resolved = resolveOptions(options);
+    const resolved = resolveOptions(options, this.clock);
     const endpoint = new HubEndpoint(p, hub, resolved, this.protocols, this.logger);
     const wss = new WebSocketServer({
       noServer: true,

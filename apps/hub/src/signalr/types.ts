@@ -1,5 +1,7 @@
 // Public API of the generic SignalR server library. It knows nothing of agents or topics.
 // Apps declare hubs with these types and map them on a SignalRServer (see signalr-server.ts).
+import type { Clock } from './clock';
+import type { CloseReason } from './close';
 
 /** What a hub method may return: a value, a promise of one, or (for a server-to-client stream) an async iterable. */
 export type HubResult = unknown;
@@ -91,7 +93,8 @@ export type HubMethod = (this: HubInvocationContext, ...args: never[]) => HubRes
 export interface HubDefinition {
   methods: Record<string, HubMethod>;
   onConnected?(this: HubInvocationContext): void | Promise<void>;
-  onDisconnected?(this: HubInvocationContext, error?: Error): void | Promise<void>;
+  /** `error` carries the reason's message, if any; `reason` says why the connection ended (CloseEvents). */
+  onDisconnected?(this: HubInvocationContext, error: Error | undefined, reason: CloseReason): void | Promise<void>;
 }
 
 /**
@@ -134,4 +137,9 @@ export interface HubOptions {
    * and the request; returns the user (any value) or throws/returns false to refuse with 401.
    */
   authenticate?(token: string | undefined, req: import('node:http').IncomingMessage): unknown | Promise<unknown>;
+  /**
+   * Where the hub reads the time and arms its timers (keep-alive, timeouts, grace periods, long-poll
+   * holds). Default: the SignalRServer's clock, itself `systemClock` unless given. Tests pass a ManualClock.
+   */
+  clock?: Clock;
 }

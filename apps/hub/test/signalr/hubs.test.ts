@@ -5,7 +5,7 @@ import type { AddressInfo } from 'node:net';
 import * as signalR from '@microsoft/signalr';
 import express from 'express';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
-import { Hub, HubError, SignalRServer, type HubContext, type HubDefinition, type HubInvocationContext } from '../../src/signalr/index';
+import { Hub, HubError, SignalRServer, type CloseReason, type HubContext, type HubDefinition, type HubInvocationContext } from '../../src/signalr/index';
 import { closed, nextCall, stopAll, until, within } from './helpers';
 
 const events: string[] = [];
@@ -36,8 +36,9 @@ const objectHub: HubDefinition = {
     events.push(`a:connected:${this.context.transport}`);
     this.context.items.set('name', 'anon');
   },
-  onDisconnected(this: HubInvocationContext, error?: Error) {
+  onDisconnected(this: HubInvocationContext, error: Error | undefined, reason: CloseReason) {
     events.push(`a:disconnected:${error ? 'error' : 'clean'}`);
+    events.push(`a:reason:${reason.kind}:${reason.code}`);
   },
 };
 
@@ -114,6 +115,8 @@ describe('SignalRServer with several hubs', () => {
       await c.stop();
     }
     await until(() => events.includes('a:disconnected:clean'), 5000, 'onDisconnected');
+    // The official client's stop() sends a Close message before closing the socket.
+    expect(events).toContain('a:reason:clientClosed:1000');
   });
 
   it('runs class hub methods, hides _ methods, keeps instance state and waits for an async onConnected', async () => {

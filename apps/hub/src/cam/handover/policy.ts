@@ -26,9 +26,6 @@ export type DeliverAdoption = (connectionId: string, adoption: AdoptAgents) => v
 
 export const DEFAULT_GRACE_MS = 3_000;
 
-/** The SignalR layer's message when a stateful connection was given up: its grace is already spent. */
-const RECONNECT_EXPIRED = /did not reconnect within/;
-
 export class WorkerHandover implements HandoverPolicy {
   readonly graceMs: number;
   /** agentId -> ownerId of the owner it returns to when that owner comes back. */
@@ -91,7 +88,7 @@ export class WorkerHandover implements HandoverPolicy {
     const reason: OwnershipChanged['reason'] = session.ownerKind === 'worker' ? 'worker-left' : 'owner-left';
     // A worker's successor is another worker, not itself come back: no grace. A tab lost abruptly
     // gets the grace period, unless the SignalR layer already waited that long for it.
-    const wait = session.ownerKind === 'worker' || event.clean || RECONNECT_EXPIRED.test(event.cause ?? '') ? 0 : this.graceMs;
+    const wait = session.ownerKind === 'worker' || event.clean || event.closeKind === 'reconnectExpired' ? 0 : this.graceMs;
     if (wait === 0) {
       await this.serial(() => this.ownerLeft(session, reason, ownership));
       return;

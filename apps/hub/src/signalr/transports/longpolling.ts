@@ -3,6 +3,7 @@
 // them) or until longPollTimeoutMs passes (200, empty). Once the connection ended, a poll gets 204.
 // A second poll while one is held gets 409.
 import type { IncomingMessage, ServerResponse } from 'node:http';
+import type { Clock, Timer } from '../clock';
 import type { Transport, TransportSink } from './transport';
 
 /** A poll answer stops collecting messages past this size; the rest goes in the next poll. */
@@ -15,18 +16,22 @@ export class LongPollingTransport implements Transport {
   readonly batches = true;
   readonly framer = undefined;
   private poll: ServerResponse | undefined;
-  private pollTimer: NodeJS.Timeout | undefined;
+  private pollTimer: Timer | undefined;
   private batch: Buffer[] = [];
   private batchBytes = 0;
   private ended = false;
   /** When the last poll was answered (or dropped); the idle check measures from here. */
-  lastPollEnded = Date.now();
+  private lastPollEnded: number;
   binary = false;
 
+  /** The transport is created by the first poll, which the caller answers at once. */
   constructor(
     private readonly sink: TransportSink,
     private readonly pollTimeoutMs: number,
-  ) {}
+    private readonly clock: Clock,
+  ) {
+    this.lastPollEnded = clock.now();
+  }
 
   idleSince(): number | undefined {
     return this.poll ? undefined : this.lastPollEnded;
@@ -55,15 +60,15 @@ export class LongPollingTransport implements Transport {
     }
     this.sink.writable();
     if (this.poll === res) {
-      this.pollTimer = setTimeout(() => this.answer(), this.pollTimeoutMs);
+      this.pollTimer = this.clock.setTimeout(() => this.answer(), this.pollTimeoutMs);
     }
   }
 
   private dropPoll(): void {
-    if (this.pollTimer) clearTimeout(this.pollTimer);
+    this.pollTimer?.cancel();
     this.pollTimer = undefined;
     this.poll = undefined;
-    this.lastPollEnded = Date.now();
+    this.lastPollEnded = this.clock.now();
   }
 
   private answer(): void {

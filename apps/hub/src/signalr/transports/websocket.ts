@@ -7,6 +7,7 @@
 // socket write of shared bytes. ws keeps the handshake, reading, control frames and close.
 import type { Socket } from 'node:net';
 import WebSocket from 'ws';
+import type { Clock } from '../clock';
 import type { Framer } from '../outbound';
 import type { Transport, TransportSink } from './transport';
 
@@ -52,7 +53,10 @@ export class WebSocketTransport implements Transport {
   /** The TCP socket under ws (not part of ws's typed API, hence optional). */
   private readonly socket_: Socket | undefined;
 
-  constructor(private readonly ws: WebSocket) {
+  constructor(
+    private readonly ws: WebSocket,
+    private readonly clock: Clock,
+  ) {
     this.socket_ = (ws as unknown as { _socket?: Socket })._socket;
     // Without access to the socket, fall back to ws.send (it frames per call).
     this.framer = this.socket_ ? webSocketFramer : undefined;
@@ -112,7 +116,7 @@ export class WebSocketTransport implements Transport {
     if (this.ws.readyState !== WebSocket.OPEN && this.ws.readyState !== WebSocket.CONNECTING) return;
     this.ws.close(1000);
     // A peer that never answers the close frame must not hold the socket (or a shutdown) for long.
-    setTimeout(() => this.ws.terminate(), CLOSE_TIMEOUT_MS).unref();
+    this.clock.setTimeout(() => this.ws.terminate(), CLOSE_TIMEOUT_MS);
   }
 
   terminate(): void {
