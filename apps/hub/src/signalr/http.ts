@@ -277,7 +277,7 @@ export class HttpEndpoint {
             ws.close(1000);
             return;
           }
-          const transport = new WebSocketTransport(ws, this.endpoint.options.clock);
+          const transport = new WebSocketTransport(ws, this.endpoint.options.clock, { socket });
           transport.bind(conn);
           if (reconnect) conn.reattach(transport);
           else conn.attach(transport);

@@ -182,6 +182,10 @@ describe('Server-Sent Events framing', () => {
 });
 
 describe('WebSocket framing', () => {
+  it('is built by ws itself (WebSocket.Sender.frame exists in the ws installed here)', () => {
+    expect(webSocketFramer).toBeDefined();
+  });
+
   it.each([
     [0, [0x81, 0]],
     [125, [0x81, 125]],
@@ -190,13 +194,13 @@ describe('WebSocket framing', () => {
     [65536, [0x81, 127, 0, 0, 0, 0, 0, 1, 0, 0]],
   ])('frames a %i-byte text payload with the RFC 6455 header', (n, header) => {
     const payload = Buffer.alloc(n, 0x61);
-    const frame = webSocketFramer.frame(payload, false);
+    const frame = webSocketFramer!.frame(payload, false);
     expect([...frame.subarray(0, header.length)]).toEqual(header);
     expect(frame.length).toBe(header.length + n);
     expect(frame.subarray(header.length).equals(payload)).toBe(true);
   });
 
   it('uses the binary opcode for binary payloads', () => {
-    expect(webSocketFramer.frame(Buffer.from([1, 2]), true)[0]).toBe(0x82);
+    expect(webSocketFramer!.frame(Buffer.from([1, 2]), true)[0]).toBe(0x82);
   });
 });

@@ -2,11 +2,19 @@
 // of either type are accepted (some clients send JSON in binary frames). A write callback tells us
 // when buffered bytes drain, so a slow socket stops taking data and its connection queues instead.
 //
-// Server frames are never masked and, with permessage-deflate off, a frame is a fixed header plus
-// the payload: the framer builds the whole frame once per message, and each receiver's write is one
-// socket write of shared bytes. ws keeps the handshake, reading, control frames and close.
-import type { Socket } from 'node:net';
-import WebSocket from 'ws';
+// Framed once: server frames are never masked and, with permessage-deflate off, a frame is a fixed
+// header plus the payload. The framer builds the whole frame once per message with ws's own
+// `WebSocket.Sender.frame()`, and each receiver's write hands those shared bytes to its socket's
+// sender (`sendFrame`), so a broadcast frames nothing per receiver. Both are feature-detected on ws;
+// where either is missing (or the socket negotiated an extension) the transport falls back to
+// `ws.send`, which frames per call. ws keeps the handshake, reading, control frames and close.
+//
+// Corked per tick: the first write of an event-loop turn corks the TCP socket the HTTP server handed
+// to the upgrade, until the next tick, so a burst of messages (several broadcasts in one turn) leaves
+// in one writev rather than one system call each. Writes still go through ws; only the socket's
+// public cork/uncork is used, and only when the caller passes that socket.
+import type { Duplex } from 'node:stream';
+import WebSocket, * as wsModule from 'ws';
 import type { Clock } from '../clock';
 import type { Framer } from '../outbound';
 import type { Transport, TransportSink } from './transport';
@@ -14,52 +22,79 @@ import type { Transport, TransportSink } from './transport';
 /** Past this many bytes buffered in the socket, the connection keeps messages in its own queue. */
 const HIGH_WATER_MARK = 256 * 1024;
 /** How long a closing socket waits for the peer's close frame. */
-const CLOSE_TIMEOUT_MS = 2000;
+export const CLOSE_TIMEOUT_MS = 2000;
 const TEXT = { binary: false };
 const BINARY = { binary: true };
 
-/** A complete, unmasked, final WebSocket frame (RFC 6455 section 5.2) around a payload. */
-export const webSocketFramer: Framer = {
+type WriteCallback = (error?: Error) => void;
+
+/** What ws offers for pre-encoded frames (not in its typings, hence detected at run time). */
+interface FrameBuilder {
+  frame(data: Buffer, options: { fin: boolean; rsv1: boolean; opcode: number; mask: boolean; readOnly: boolean }): Buffer[];
+}
+interface FrameSender {
+  sendFrame(list: Buffer[], cb?: WriteCallback): void;
+}
+
+function asBuilder(candidate: unknown): FrameBuilder | undefined {
+  return typeof (candidate as Partial<FrameBuilder> | undefined)?.frame === 'function' ? (candidate as FrameBuilder) : undefined;
+}
+// ws's ES module exports Sender by name; its CommonJS entry hangs it on the WebSocket class.
+const builder =
+  asBuilder((wsModule as unknown as { Sender?: unknown }).Sender) ?? asBuilder((WebSocket as unknown as { Sender?: unknown }).Sender);
+
+const TEXT_FRAME = { fin: true, rsv1: false, opcode: 0x1, mask: false, readOnly: false };
+const BINARY_FRAME = { fin: true, rsv1: false, opcode: 0x2, mask: false, readOnly: false };
+
+/**
+ * A complete, unmasked, final, uncompressed WebSocket frame around a payload, built by ws. One
+ * buffer (header and payload together), so that every receiver's write is one socket write.
+ */
+export const webSocketFramer: Framer | undefined = builder && {
   key: ':ws',
   frame(payload: Buffer, binary: boolean): Buffer {
-    const n = payload.length;
-    const header = n < 126 ? 2 : n < 65536 ? 4 : 10;
-    const out = Buffer.allocUnsafe(header + n);
-    out[0] = binary ? 0x82 : 0x81;
-    if (n < 126) {
-      out[1] = n;
-    } else if (n < 65536) {
-      out[1] = 126;
-      out.writeUInt16BE(n, 2);
-    } else {
-      out[1] = 127;
-      out.writeUInt32BE(Math.floor(n / 2 ** 32), 2);
-      out.writeUInt32BE(n >>> 0, 6);
-    }
-    payload.copy(out, header);
-    return out;
+    const list = builder.frame(payload, binary ? BINARY_FRAME : TEXT_FRAME);
+    return list.length === 1 ? list[0] : Buffer.concat(list);
   },
 };
+
+/** The socket's sender, when pre-encoded frames can go through it; undefined means use ws.send. */
+function frameSender(ws: WebSocket): FrameSender | undefined {
+  if (!webSocketFramer) return undefined;
+  // A negotiated extension (permessage-deflate) would need every frame compressed by ws itself.
+  if (ws.extensions !== '') return undefined;
+  const sender = (ws as unknown as { _sender?: Partial<FrameSender> | null })._sender;
+  return typeof sender?.sendFrame === 'function' ? (sender as FrameSender) : undefined;
+}
+
+export interface WebSocketTransportOptions {
+  /** false forces `ws.send` (the fallback), even where pre-encoded frames would work. Default true. */
+  preEncoded?: boolean;
+  /** The upgraded socket under `ws` (from the 'upgrade' event), corked per tick while writing. */
+  socket?: Duplex;
+}
 
 export class WebSocketTransport implements Transport {
   readonly name = 'WebSockets' as const;
   readonly formats = ['Text', 'Binary'] as const;
   readonly inherentKeepAlive = false;
   readonly batches = false;
+  /** Set when writes take pre-encoded frames; undefined when they take protocol bytes for ws.send. */
   readonly framer: Framer | undefined;
+  private readonly sender: FrameSender | undefined;
+  private readonly tcp: Duplex | undefined;
+  private corked = false;
   private blocked = false;
   private sink: TransportSink | undefined;
-
-  /** The TCP socket under ws (not part of ws's typed API, hence optional). */
-  private readonly socket_: Socket | undefined;
 
   constructor(
     private readonly ws: WebSocket,
     private readonly clock: Clock,
+    options: WebSocketTransportOptions = {},
   ) {
-    this.socket_ = (ws as unknown as { _socket?: Socket })._socket;
-    // Without access to the socket, fall back to ws.send (it frames per call).
-    this.framer = this.socket_ ? webSocketFramer : undefined;
+    this.sender = options.preEncoded === false ? undefined : frameSender(ws);
+    this.framer = this.sender ? webSocketFramer : undefined;
+    this.tcp = options.socket;
   }
 
   /** Starts delivering socket events to the connection. */
@@ -84,23 +119,21 @@ export class WebSocketTransport implements Transport {
     return false;
   }
 
+  /** `bytes` is a whole frame when `framer` is set, else the protocol bytes. */
   write(bytes: Buffer, binary: boolean): void {
     if (this.ws.readyState !== WebSocket.OPEN) return;
-    // Cork the socket for the rest of this tick: every frame written meanwhile (a burst of
-    // broadcasts) leaves in one writev instead of one system call per frame.
-    if (!this.corked && this.socket_) {
+    if (this.tcp && !this.corked) {
       this.corked = true;
-      this.socket_.cork();
+      this.tcp.cork();
       process.nextTick(this.uncork);
     }
-    if (this.socket_) this.socket_.write(bytes, this.sent);
+    if (this.sender) this.sender.sendFrame([bytes], this.sent);
     else this.ws.send(bytes, binary ? BINARY : TEXT, this.sent);
   }
 
-  private corked = false;
   private readonly uncork = (): void => {
     this.corked = false;
-    this.socket_?.uncork();
+    this.tcp!.uncork();
   };
 
   private readonly sent = (): void => {
