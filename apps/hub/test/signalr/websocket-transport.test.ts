@@ -5,6 +5,7 @@ import type { AddressInfo } from 'node:net';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import WebSocket, { WebSocketServer } from 'ws';
 import { systemClock } from '../../src/signalr/clock';
+import { MessageType } from '../../src/signalr/messages';
 import { Outbound } from '../../src/signalr/outbound';
 import { jsonProtocol } from '../../src/signalr/protocols/json';
 import { messagePackProtocol } from '../../src/signalr/protocols/messagepack';
@@ -53,8 +54,8 @@ describe('WebSocketTransport write paths', () => {
       expect(framed.framer).toBeDefined();
       expect(plain.framer).toBeUndefined();
       const messages = [
-        new Outbound({ type: 1, target: 'Hello', arguments: ['a'.repeat(200)] }),
-        new Outbound({ type: 1, target: 'Big', arguments: ['b'.repeat(70_000)] }),
+        new Outbound({ type: MessageType.Invocation, target: 'Hello', arguments: ['a'.repeat(200)] }),
+        new Outbound({ type: MessageType.Invocation, target: 'Big', arguments: ['b'.repeat(70_000)] }),
       ];
       const got = receive(client, 8);
       for (const out of messages) {
