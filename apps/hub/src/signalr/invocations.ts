@@ -1,13 +1,16 @@
 // Hub method dispatch for one connection: invocations (with the parallel-invocation limit),
 // server-to-client streams with cancellation, client-to-server stream arguments, and client results.
 import { ClientStream } from './client-stream';
+import type { Timer } from './clock';
+import { CloseEvents, closeReason } from './close';
 import type { ServerConnection } from './connection';
 import type { ResolvedHub, ResolvedMethod } from './hub';
-import type {
-  CompletionMessage,
-  HubMessage,
-  InvocationMessage,
-  StreamInvocationMessage,
+import {
+  MessageType,
+  type CompletionMessage,
+  type HubMessage,
+  type InvocationMessage,
+  type StreamInvocationMessage,
 } from './messages';
 import type { ResolvedHubOptions } from './options';
 import { Outbound } from './outbound';
@@ -24,7 +27,7 @@ export interface InvocationEnv {
 interface PendingResult {
   resolve(value: unknown): void;
   reject(error: Error): void;
-  timer: NodeJS.Timeout;
+  timer: Timer;
 }
 
 function isThenable(v: unknown): v is PromiseLike<unknown> {
@@ -76,20 +79,20 @@ export class Invocations {
 
   handle(m: HubMessage): void {
     switch (m.type) {
-      case 1:
+      case MessageType.Invocation:
         this.invocation(m);
         return;
-      case 4:
+      case MessageType.StreamInvocation:
         this.streamInvocation(m);
         return;
-      case 2: {
+      case MessageType.StreamItem: {
         this.clientStreams.get(m.invocationId)?.push(m.item);
         return;
       }
-      case 3:
+      case MessageType.Completion:
         this.completion(m);
         return;
-      case 5:
+      case MessageType.CancelInvocation:
         this.serverStreams.get(m.invocationId)?.abort();
         return;
       default:
@@ -118,7 +121,10 @@ export class Invocations {
       start();
     } else if (this.waiting.length >= this.env.options.maxQueuedMessages) {
       this.conn.close(
-        `Too many invocations waiting: more than ${this.env.options.maxQueuedMessages} queued behind the limit of ${this.env.options.maximumParallelInvocationsPerClient} parallel invocations (maxQueuedMessages, maximumParallelInvocationsPerClient).`,
+        closeReason(
+          CloseEvents.InboundOverflow,
+          `Too many invocations waiting: more than ${this.env.options.maxQueuedMessages} queued behind the limit of ${this.env.options.maximumParallelInvocationsPerClient} parallel invocations (maxQueuedMessages, maximumParallelInvocationsPerClient).`,
+        ),
       );
     } else {
       this.waiting.push(start);
@@ -188,7 +194,7 @@ export class Invocations {
         id,
         () =>
           this.conn.close(
-            `Client stream '${id}' has more than ${max} unread items (maxQueuedMessages).`,
+            closeReason(CloseEvents.InboundOverflow, `Client stream '${id}' has more than ${max} unread items (maxQueuedMessages).`),
           ),
         max,
       );
@@ -239,10 +245,10 @@ export class Invocations {
         if (ac.signal.aborted) break;
         if (next.done) {
           iterator = undefined;
-          this.conn.enqueue(new Outbound({ type: 3, invocationId: id, hasResult: false }));
+          this.conn.enqueue(new Outbound({ type: MessageType.Completion, invocationId: id, hasResult: false }));
           break;
         }
-        this.conn.enqueue(new Outbound({ type: 2, invocationId: id, item: next.value }));
+        this.conn.enqueue(new Outbound({ type: MessageType.StreamItem, invocationId: id, item: next.value }));
       }
     } catch (e) {
       iterator = undefined;
@@ -262,7 +268,7 @@ export class Invocations {
     const p = this.pending.get(m.invocationId);
     if (p) {
       this.pending.delete(m.invocationId);
-      clearTimeout(p.timer);
+      p.timer.cancel();
       if (m.error !== undefined) p.reject(new Error(m.error));
       else p.resolve(m.result);
       return;
@@ -281,12 +287,12 @@ export class Invocations {
     // 's' keeps server-chosen ids apart from the ids clients choose for their streams.
     const id = 's' + ++this.nextResultId;
     return new Promise((resolve, reject) => {
-      const timer = setTimeout(() => {
+      const timer = this.env.options.clock.setTimeout(() => {
         this.pending.delete(id);
         reject(new Error(`The client did not answer '${method}' within ${ms} ms.`));
       }, ms);
       this.pending.set(id, { resolve, reject, timer });
-      this.conn.enqueue(new Outbound({ type: 1, invocationId: id, target: method, arguments: args }));
+      this.conn.enqueue(new Outbound({ type: MessageType.Invocation, invocationId: id, target: method, arguments: args }));
     });
   }
 
@@ -295,8 +301,8 @@ export class Invocations {
   private sendResult(invocationId: string, result: unknown): void {
     const out =
       result === undefined
-        ? new Outbound({ type: 3, invocationId, hasResult: false })
-        : new Outbound({ type: 3, invocationId, hasResult: true, result });
+        ? new Outbound({ type: MessageType.Completion, invocationId, hasResult: false })
+        : new Outbound({ type: MessageType.Completion, invocationId, hasResult: true, result });
     const protocol = this.conn.protocol;
     if (protocol) {
       // Serialize now so a value the protocol cannot encode becomes an error the caller sees.
@@ -311,7 +317,7 @@ export class Invocations {
   }
 
   private sendError(invocationId: string, error: string): void {
-    this.conn.enqueue(new Outbound({ type: 3, invocationId, error, hasResult: false }));
+    this.conn.enqueue(new Outbound({ type: MessageType.Completion, invocationId, error, hasResult: false }));
   }
 
   dispose(error: Error): void {
@@ -320,7 +326,7 @@ export class Invocations {
     this.waiting = [];
     this.connectionSignal.abort(error);
     for (const p of this.pending.values()) {
-      clearTimeout(p.timer);
+      p.timer.cancel();
       p.reject(new Error(`The connection closed before the client answered: ${error.message}`));
     }
     this.pending.clear();
