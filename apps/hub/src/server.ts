@@ -58,7 +58,9 @@ function mapHubs(signalr: SignalRServer, app: express.Express, options: StartHub
   const handover = handoverOptions(options);
   // With hand-over, a stateful reconnect must come back within the grace period to keep its agents.
   const hubOptions = handover ? { disconnectGraceMs: Math.max(1, handover.graceMs ?? DEFAULT_GRACE_MS), ...options.signalr } : options.signalr;
-  const cam = mountCamHub(signalr, app, { hubOptions, ...(options.clock ? { clock: options.clock } : {}), ...options.cam });
+  // One clock for the SignalR layer's timeouts and the CAM hub's (an explicit signalr.clock wins).
+  const timed = options.clock ? { clock: options.clock, ...hubOptions } : hubOptions;
+  const cam = mountCamHub(signalr, app, { hubOptions: timed, ...(options.clock ? { clock: options.clock } : {}), ...options.cam });
   if (options.diag ?? process.env.CAM_DIAG === '1') {
     signalr.mapHub('/diag', new DiagHub(), options.signalr);
   }

@@ -189,7 +189,7 @@ export class CamTestHub {
   ) {
     const app = express();
     // The HTTP server is never listened on: no port; connections come in through connectInMemory.
-    this.signalr = new SignalRServer(app, createServer(app), { logger: () => {} });
+    this.signalr = new SignalRServer(app, createServer(app), { logger: () => {}, clock });
     const handover = options.handover ? (options.handover === true ? {} : options.handover) : undefined;
     // As startHub: with hand-over, a stateful reconnect must come back within the grace period.
     const hubOptions = handover ? { disconnectGraceMs: Math.max(1, handover.graceMs ?? DEFAULT_GRACE_MS), ...options.hubOptions } : options.hubOptions;
