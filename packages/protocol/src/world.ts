@@ -53,6 +53,10 @@ export const ConvoyParams = z.object({
   sigma: z.number().positive().describe('support radius of phi, metres'),
   spacing: z.number().positive().describe('desired distance between neighbours, metres'),
   minSeparation: z.number().positive().describe('metres; members repel each other closer than this'),
+  coupling: z
+    .enum(['sum', 'mean'])
+    .optional()
+    .describe("consensus term: 'sum' = eq. (1) as written, beta * sum_j zeta_ij phi (v_j - v_i) with zeta_ij in {0, 1}; 'mean' (default) = the same sum divided by n_i, the connected members within sigma"),
 }).meta({ id: 'ConvoyParams', description: 'parameters of the N-convoy model, named as in the paper' });
 export type ConvoyParams = z.infer<typeof ConvoyParams>;
 

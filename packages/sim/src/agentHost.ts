@@ -289,6 +289,16 @@ export class AgentHost {
     return agent ? this.stateOf(agent) : undefined;
   }
 
+  /**
+   * The convoy acceleration the agent was commanded in the last step (before vehicle limits), from
+   * the states at the start of that step; undefined when it flew no convoy then.
+   */
+  convoyCommand(id: string): Vec3 | undefined {
+    const agent = this.agents.get(id);
+    if (!agent || agent.convoyTick !== this.tickCount - 1) return undefined;
+    return copy3(agent.convoyAccel);
+  }
+
   /** The agent's type (what an announcement needs). */
   typeOf(id: string): VehicleType | undefined {
     return this.agents.get(id)?.type;

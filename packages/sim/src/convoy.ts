@@ -6,9 +6,12 @@ import { phi } from './phi';
 //   x_i' = v_i
 //   v_i' = beta * sum_j zeta_ij * phi(|x_i - x_j|) * (v_j - v_i) + l_i
 //
-// zeta_ij is the connection graph: members of the same convoy are connected with weight 1 / n_i
-// (n_i = members within sigma of i, so the consensus gain does not grow with the crowd); the leader
-// is connected to nobody (zeta_Lj = 0): it follows the route and the others follow it.
+// zeta_ij is the connection graph: 1 when j connects to i, else 0; the leader is connected to
+// nobody (zeta_Lj = 0): it follows the route and the others follow it. `params.coupling` chooses
+// how the consensus sum is weighed: 'sum' is eq. (1) as written; 'mean' (the default) divides it by
+// n_i, the connected members within sigma of i (the Motsch-Tadmor normalisation), so the consensus
+// gain does not grow with the crowd. Three agents within sigma/2 with velocities 0, 1 and 2 m/s give
+// the first one beta * 3 m/s^2 under 'sum' and beta * 1.5 m/s^2 under 'mean'.
 // l_i = attraction + repulsion + leadership:
 //   spacing:    phi-weighted horizontal spring to each neighbour towards the desired `spacing`
 //   repulsion:  kRepulsion * (R / r - 1) + kClosing * closing speed, inside R = repulsionRange *
@@ -178,10 +181,12 @@ export function finishAcceleration(
   } else {
     const n = sums[s + 8];
     if (n > 0) {
-      const zeta = 1 / n;
-      ax += params.beta * zeta * sums[s] + gains.kSpacing * zeta * sums[s + 3];
-      ay += params.beta * zeta * sums[s + 1] + gains.kSpacing * zeta * sums[s + 4];
-      az += params.beta * zeta * sums[s + 2];
+      // The spacing spring (an l_i term) is always averaged; the consensus term follows `coupling`.
+      const mean = 1 / n;
+      const b = params.coupling === 'sum' ? params.beta : params.beta * mean;
+      ax += b * sums[s] + gains.kSpacing * mean * sums[s + 3];
+      ay += b * sums[s + 1] + gains.kSpacing * mean * sums[s + 4];
+      az += b * sums[s + 2];
     }
     if (role === ConvoyRole.Follower) {
       ax += gains.kFollow * (ref[3] - vxi);

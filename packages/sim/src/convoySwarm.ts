@@ -21,6 +21,8 @@ export interface ConvoySwarmOptions {
   /** Acceleration and speed bounds, m/s^2 and m/s. */
   maxAccel: number;
   maxSpeed: number;
+  /** Exact phi instead of the table (error below PHI_TABLE_ERROR): slower, for checks against convoyRhs. */
+  exactPhi?: boolean;
 }
 
 export class ConvoySwarm {
@@ -80,6 +82,11 @@ export class ConvoySwarm {
     frame.sums.fill(0);
   }
 
+  /** Accelerations of the last step, before the acceleration bound, flat [ax0, ay0, az0, ...]. */
+  get acceleration(): Float64Array {
+    return this.acc;
+  }
+
   /** One step of dt seconds. `naive` scans all pairs instead of querying the spatial hash (same math). */
   step(dt: number, naive = false): void {
     const { n, pos, vel, acc, ref } = this;
@@ -89,7 +96,7 @@ export class ConvoySwarm {
     this.lead[2] = pos[2];
     routeVelocity(route, this.progress, this.lead, speed, Math.max(100, 4 * speed), 0.5 * maxAccel, this.rv);
     const { sums, gains, frame } = this;
-    const k = pairConstants(params, gains);
+    const k = pairConstants(params, gains, this.options.exactPhi === true);
     if (naive) {
       this.gather(null);
       for (let i = 0; i < n; i++) sweepPairs(frame, k, i, i + 1, n, 0, 0);

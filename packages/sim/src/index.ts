@@ -9,6 +9,7 @@ export * from './route';
 export * from './spatialHash';
 export * from './convoy';
 export * from './convoySwarm';
+export * from './convoyRhs';
 export * from './waypointResume';
 export * from './agentHost';
 export { SpawnSpecSchema } from './validation';

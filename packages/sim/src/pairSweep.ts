@@ -1,7 +1,7 @@
 import type { ConvoyParams } from '@cam/protocol';
 import type { ConvoyGains } from './convoy';
 import { SUM_STRIDE } from './convoy';
-import { PHI_TABLE, PHI_TABLE_SCALE } from './phi';
+import { PHI_TABLE, PHI_TABLE_SCALE, phi } from './phi';
 
 // The pair terms of the N-convoy model (the terms of `addPair` in convoy.ts: consensus phi * dv, the
 // phi-weighted horizontal spacing spring, repulsion with closing speed) for one agent against a
@@ -36,11 +36,16 @@ export interface PairConstants {
   range2: number;
   kRepulsion: number;
   kClosing: number;
+  /** Exact phi (exp and sqrt per pair in the middle band) instead of the table: for checks against convoyRhs. */
+  exact: boolean;
+  sigma: number;
 }
 
-export function pairConstants(params: Readonly<ConvoyParams>, gains: Readonly<ConvoyGains>): PairConstants {
+export function pairConstants(params: Readonly<ConvoyParams>, gains: Readonly<ConvoyGains>, exact = false): PairConstants {
   const range = gains.repulsionRange * params.minSeparation;
   return {
+    exact,
+    sigma: params.sigma,
     sigma2: params.sigma * params.sigma,
     invSigma2: 1 / (params.sigma * params.sigma),
     spacing: params.spacing,
@@ -72,7 +77,7 @@ function within(f: PairFrame, sigma2: number, i: number, j0: number, j1: number,
  * on real neighbours and the scan loop holds few live values.
  */
 export function sweepPairs(f: PairFrame, k: PairConstants, i: number, a0: number, a1: number, b0: number, b1: number): void {
-  const { sigma2, invSigma2, spacing, range, range2, kRepulsion, kClosing } = k;
+  const { sigma2, invSigma2, spacing, range, range2, kRepulsion, kClosing, exact, sigma } = k;
   let count = within(f, sigma2, i, a0, a1, 0);
   if (b0 < b1) count = within(f, sigma2, i, b0, b1, count);
   if (count === 0) return;
@@ -104,9 +109,12 @@ export function sweepPairs(f: PairFrame, k: PairConstants, i: number, a0: number
     const q = r2 * invSigma2;
     let w = 1;
     if (q > 0.25) {
-      const t = (q - 0.25) * scale;
-      const kt = t | 0;
-      w = table[2 * kt] + (t - kt) * table[2 * kt + 1];
+      if (exact) w = phi(Math.sqrt(r2), sigma);
+      else {
+        const t = (q - 0.25) * scale;
+        const kt = t | 0;
+        w = table[2 * kt] + (t - kt) * table[2 * kt + 1];
+      }
     }
     const dvx = vx[j] - vxi;
     const dvy = vy[j] - vyi;
