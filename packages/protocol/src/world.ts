@@ -47,6 +47,19 @@ export const SarOperation = z.object({
 }).meta({ id: 'SarOperation', description: 'a search-and-rescue operation over an area' });
 export type SarOperation = z.infer<typeof SarOperation>;
 
+/** The connection graph zeta_ij of the N-convoy model (the paper's pre-configuration term). */
+export const ConvoyGraph = z.discriminatedUnion('kind', [
+  z.object({ kind: z.literal('all') }).describe('every member hears every other member (the default)'),
+  z.object({ kind: z.literal('leader') }).describe('leader-follower: every member hears the leader only'),
+  z.object({ kind: z.literal('chain') }).describe('each member hears the one ahead of it: the leader first, then the others in the order of members'),
+  z.object({ kind: z.literal('nearest'), k: z.number().int().min(1).max(199).describe('how many') }).describe('each member hears its k nearest members (3-D distance, recomputed every step)'),
+  z.object({
+    kind: z.literal('edges'),
+    edges: z.array(z.tuple([Id, Id])).max(40_000).describe('[from, to]: `to` hears `from` (zeta_to,from = 1); both must be members, `to` not the leader'),
+  }).describe('an explicit list of directed edges'),
+]).meta({ id: 'ConvoyGraph', description: 'who hears whom in a convoy (zeta_ij = 1 when j connects to i); the leader hears nobody' });
+export type ConvoyGraph = z.infer<typeof ConvoyGraph>;
+
 /** Parameters of the N-convoy model, named as in the paper. */
 export const ConvoyParams = z.object({
   beta: z.number().nonnegative().describe('alignment (consensus) gain, 1/s'),
@@ -57,6 +70,7 @@ export const ConvoyParams = z.object({
     .enum(['sum', 'mean'])
     .optional()
     .describe("consensus term: 'sum' = eq. (1) as written, beta * sum_j zeta_ij phi (v_j - v_i) with zeta_ij in {0, 1}; 'mean' (default) = the same sum divided by n_i, the connected members within sigma"),
+  graph: ConvoyGraph.optional().describe("who hears whom (zeta_ij); default { kind: 'all' }"),
 }).meta({ id: 'ConvoyParams', description: 'parameters of the N-convoy model, named as in the paper' });
 export type ConvoyParams = z.infer<typeof ConvoyParams>;
 

@@ -31,6 +31,16 @@ describe('scenario schema', () => {
     expect(s.convoys[0].arrivalRadius).toBe(100);
   });
 
+  it('takes a convoy coupling and connection graph, and names a bad edge or kind', () => {
+    const withGraph = (params: unknown) => JSON.stringify({ ...base, convoys: [{ ...base.convoys[0], params }] }, null, 2);
+    const s = parseScenario(withGraph({ coupling: 'sum', graph: { kind: 'edges', edges: [['a', 'b']] } }), 'g.json');
+    expect(s.convoys[0].params).toEqual({ coupling: 'sum', graph: { kind: 'edges', edges: [['a', 'b']] } });
+    expect(errorOf(withGraph({ graph: { kind: 'edges', edges: [['a', 'z']] } }), 'g.json').issues[0]).toMatch(/convoys\.0\.params\.graph: graph\.edges\.0\.1: 'z' is not a member/);
+    expect(errorOf(withGraph({ graph: { kind: 'edges', edges: [['b', 'a']] } }), 'g.json').issues[0]).toMatch(/the leader 'a' hears nobody/);
+    expect(errorOf(withGraph({ graph: { kind: 'ring' } }), 'g.json').issues[0]).toMatch(/convoys\.0\.params\.graph\.kind/);
+    expect(errorOf(withGraph({ coupling: 'median' }), 'g.json').issues[0]).toMatch(/convoys\.0\.params\.coupling/);
+  });
+
   it('names the YAML line, column and field path of a bad value', () => {
     const yaml = [
       'name: bad',

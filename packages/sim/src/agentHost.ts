@@ -19,6 +19,7 @@ import {
 } from './controllers';
 import { type ControlOutput, type Kinematics, newControlOutput, stepVehicle } from './dynamics';
 import { type RouteProgress, nearestSegment, routeVelocity } from './route';
+import { convoyGraphProblem, fillZeta } from './convoyGraph';
 import { SpatialHash } from './spatialHash';
 import { SpawnSpecSchema, check, checkCommand, checkPlan } from './validation';
 import { type VehicleParams, vehicleParams } from './vehicles';
@@ -114,6 +115,7 @@ export class AgentHost {
   private readonly ref = new Float64Array(6);
   private readonly routeVel = new Float64Array(3);
   private hash: SpatialHash | null = null;
+  private cZeta = new Uint8Array(0);
 
   constructor(options: AgentHostOptions = {}) {
     const dt = options.dt ?? 0.02;
@@ -215,6 +217,8 @@ export class AgentHost {
   setConvoy(plan: ConvoyPlan): void {
     const p = checkPlan(plan);
     if (!p.members.includes(p.leaderId)) throw new Error(`setConvoy: leaderId '${p.leaderId}' is not in members`);
+    const graphProblem = convoyGraphProblem(p.params.graph, p.members, p.leaderId);
+    if (graphProblem) throw new Error(`setConvoy: ${graphProblem}`);
     if (p.status === 'disbanded') {
       this.clearConvoy(p.id);
       return;
@@ -580,6 +584,8 @@ export class AgentHost {
     const ref = this.ref;
     const params = plan.params;
     const cohesion = cohesionRadius(params, m);
+    if (this.cZeta.length < n * n) this.cZeta = new Uint8Array(m * m);
+    const zeta = fillZeta(params.graph, ids, n, leaderIdx, plan.members, plan.leaderId, pos, this.cZeta) ? this.cZeta : null;
     let hash: SpatialHash | null = null;
     if (n > 32) {
       if (!this.hash || this.hash.cellSize !== params.sigma) this.hash = new SpatialHash(params.sigma);
@@ -612,7 +618,7 @@ export class AgentHost {
         }
       }
       const count = hash ? hash.query(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], this.cCand) : n;
-      convoyAcceleration(i, pos, vel, this.cCand, count, params, this.gains, role, ref, cohesion, this.cSums, this.cAcc, 3 * i);
+      convoyAcceleration(i, pos, vel, this.cCand, count, params, this.gains, role, ref, cohesion, this.cSums, this.cAcc, 3 * i, zeta, n);
       agent.convoyAccel[0] = this.cAcc[3 * i];
       agent.convoyAccel[1] = this.cAcc[3 * i + 1];
       agent.convoyAccel[2] = this.cAcc[3 * i + 2];

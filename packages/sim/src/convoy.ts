@@ -79,6 +79,7 @@ export const SUM_STRIDE = 9;
 /**
  * Adds the pair terms of agents i and j to i's sums (and, when `both`, the mirrored terms to j's:
  * every pair term is antisymmetric, so one evaluation serves both). Nothing is added beyond sigma.
+ * `linked` false (zeta_ij = 0): repulsion only; consensus, spacing and the count n_i are left out.
  */
 export function addPair(
   i: number,
@@ -89,6 +90,7 @@ export function addPair(
   gains: Readonly<ConvoyGains>,
   sums: Float64Array,
   both: boolean,
+  linked = true,
 ): void {
   const dx = pos[3 * j] - pos[3 * i];
   const dy = pos[3 * j + 1] - pos[3 * i + 1];
@@ -131,6 +133,12 @@ export function addPair(
     }
   }
   let o = SUM_STRIDE * i;
+  if (!linked) {
+    sums[o + 5] += rx;
+    sums[o + 6] += ry;
+    sums[o + 7] += rz;
+    return;
+  }
   sums[o] += cx;
   sums[o + 1] += cy;
   sums[o + 2] += cz;
@@ -211,6 +219,7 @@ export function finishAcceleration(
  * Acceleration of agent i from the N-convoy model, written to out[o..o+2].
  * `candidates[0..count)` are indices that may lie within sigma (a spatial-hash query, or everyone);
  * i itself may be among them. `sums` is scratch space of at least SUM_STRIDE * (i + 1) numbers.
+ * `zeta` (n x n, row i = whom i hears; see convoyGraph.ts) restricts the links; null: everyone.
  */
 export function convoyAcceleration(
   i: number,
@@ -226,11 +235,13 @@ export function convoyAcceleration(
   sums: Float64Array,
   out: Float64Array,
   o: number,
+  zeta: Uint8Array | null = null,
+  n = 0,
 ): void {
   sums.fill(0, SUM_STRIDE * i, SUM_STRIDE * (i + 1));
   for (let c = 0; c < count; c++) {
     const j = candidates[c];
-    if (j !== i) addPair(i, j, pos, vel, params, gains, sums, false);
+    if (j !== i) addPair(i, j, pos, vel, params, gains, sums, false, zeta === null || zeta[i * n + j] === 1);
   }
   finishAcceleration(i, pos, vel, sums, params, gains, role, ref, cohesion, out, o);
 }

@@ -1,7 +1,8 @@
 import type { ConvoyParams, Vec3 } from '@cam/protocol';
+import { convoyGraphProblem, fillZeta } from './convoyGraph';
 import { CellList } from './cellList';
 import { type ConvoyGains, ConvoyRole, DEFAULT_CONVOY_GAINS, SUM_STRIDE, cohesionRadius, finishAcceleration } from './convoy';
-import { type PairFrame, pairConstants, sweepPairs } from './pairSweep';
+import { type PairFrame, addLink, pairConstants, sweepPairs } from './pairSweep';
 import { type RouteProgress, routeVelocity } from './route';
 
 // A whole convoy in flat typed arrays, stepped in one pass: the large-N form of the model (the
@@ -39,6 +40,8 @@ export class ConvoySwarm {
   private readonly progress: RouteProgress = { segment: 0 };
   private readonly gains: ConvoyGains;
   private readonly cohesion: number;
+  private readonly names: string[] | null = null;
+  private readonly zeta: Uint8Array | null = null;
 
   constructor(readonly options: ConvoySwarmOptions) {
     const n = options.n;
@@ -62,6 +65,17 @@ export class ConvoySwarm {
     };
     this.gains = { ...DEFAULT_CONVOY_GAINS, ...options.gains };
     this.cohesion = cohesionRadius(options.params, n);
+    // params.graph: agents are named by index ('0', '1', ...) in edges, agent 0 leads, the chain runs
+    // in index order. Graphs other than 'all' keep an n x n matrix and add each link on its own: for
+    // studies and checks, not for scale.
+    const graph = options.params.graph;
+    if (graph && graph.kind !== 'all') {
+      if (n > 4096) throw new Error(`ConvoySwarm: graph '${graph.kind}' needs n <= 4096, got ${n}`);
+      this.names = Array.from({ length: n }, (_, i) => String(i));
+      const problem = convoyGraphProblem(graph, this.names, '0', 'graph');
+      if (problem) throw new Error(`ConvoySwarm: ${problem}`);
+      this.zeta = new Uint8Array(n * n);
+    }
   }
 
   /** Copies positions and velocities into the struct-of-arrays frame, in `order` (null: as they are). */
@@ -122,6 +136,17 @@ export class ConvoySwarm {
         const o = SUM_STRIDE * order[s];
         const q = SUM_STRIDE * s;
         for (let m = 0; m < SUM_STRIDE; m++) sums[o + m] = src[q + m];
+      }
+    }
+    if (this.zeta && this.names) {
+      // Links of the graph: consensus, spacing and n_i from each link alone (repulsion stays from the sweep).
+      const zeta = this.zeta;
+      fillZeta(params.graph, this.names, n, 0, this.names, '0', pos, zeta);
+      for (let i = 0; i < n; i++) {
+        const o = SUM_STRIDE * i;
+        sums.fill(0, o, o + 5);
+        sums[o + 8] = 0;
+        for (let j = 0; j < n; j++) if (zeta[i * n + j] === 1) addLink(pos, vel, k, i, j, sums, o);
       }
     }
     // Leader: route velocity. Followers: the leader's state.

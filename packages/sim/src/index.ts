@@ -10,6 +10,7 @@ export * from './spatialHash';
 export * from './convoy';
 export * from './convoySwarm';
 export * from './convoyRhs';
+export * from './convoyGraph';
 export * from './waypointResume';
 export * from './agentHost';
 export { SpawnSpecSchema } from './validation';

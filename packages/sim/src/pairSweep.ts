@@ -1,7 +1,7 @@
 import type { ConvoyParams } from '@cam/protocol';
 import type { ConvoyGains } from './convoy';
 import { SUM_STRIDE } from './convoy';
-import { PHI_TABLE, PHI_TABLE_SCALE, phi } from './phi';
+import { PHI_TABLE, PHI_TABLE_SCALE, phi, phiOfSquared } from './phi';
 
 // The pair terms of the N-convoy model (the terms of `addPair` in convoy.ts: consensus phi * dv, the
 // phi-weighted horizontal spacing spring, repulsion with closing speed) for one agent against a
@@ -174,4 +174,29 @@ export function sweepPairs(f: PairFrame, k: PairConstants, i: number, a0: number
   sums[o + 6] += r1;
   sums[o + 7] += r2s;
   sums[o + 8] += count;
+}
+
+/**
+ * Consensus, spacing and count of the link i <- j alone (zeta_ij = 1), added to i's sums, with the
+ * same phi as sweepPairs: for graphs other than 'all', whose links are not symmetric.
+ */
+export function addLink(pos: Float64Array, vel: Float64Array, k: PairConstants, i: number, j: number, sums: Float64Array, o: number): void {
+  const dx = pos[3 * j] - pos[3 * i];
+  const dy = pos[3 * j + 1] - pos[3 * i + 1];
+  const dz = pos[3 * j + 2] - pos[3 * i + 2];
+  const rh2 = dx * dx + dy * dy;
+  const r2 = rh2 + dz * dz;
+  if (r2 >= k.sigma2) return;
+  const q = r2 * k.invSigma2;
+  const w = q <= 0.25 ? 1 : k.exact ? phi(Math.sqrt(r2), k.sigma) : phiOfSquared(q);
+  sums[o] += w * (vel[3 * j] - vel[3 * i]);
+  sums[o + 1] += w * (vel[3 * j + 1] - vel[3 * i + 1]);
+  sums[o + 2] += w * (vel[3 * j + 2] - vel[3 * i + 2]);
+  const rh = Math.sqrt(rh2);
+  if (rh > 1e-9) {
+    const ks = (w * (rh - k.spacing)) / rh;
+    sums[o + 3] += ks * dx;
+    sums[o + 4] += ks * dy;
+  }
+  sums[o + 8] += 1;
 }

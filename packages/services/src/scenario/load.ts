@@ -1,6 +1,7 @@
 import { readFile } from 'node:fs/promises';
 import { basename } from 'node:path';
 import { isNode, LineCounter, parseDocument } from 'yaml';
+import { convoyGraphProblem } from '@cam/sim';
 import { Scenario } from './schema';
 
 // Reads a scenario (JSON is YAML too, so one parser serves both and gives line numbers for either) and checks it
@@ -66,6 +67,8 @@ function crossCheck(s: Scenario): { path: PathKey[]; message: string }[] {
   const inConvoy = new Map<string, string>();
   s.convoys.forEach((c, i) => {
     if (!c.members.includes(c.leader)) out.push({ path: ['convoys', i, 'leader'], message: `leader '${c.leader}' is not among the members` });
+    const graphProblem = convoyGraphProblem(c.params?.graph, c.members, c.leader, 'graph');
+    if (graphProblem) out.push({ path: ['convoys', i, 'params', 'graph'], message: graphProblem });
     c.members.forEach((m, j) => {
       if (!ids.has(m)) out.push({ path: ['convoys', i, 'members', j], message: `unknown agent '${m}'` });
       const other = inConvoy.get(m);
