@@ -74,6 +74,44 @@ export const ConvoyParams = z.object({
 }).meta({ id: 'ConvoyParams', description: 'parameters of the N-convoy model, named as in the paper' });
 export type ConvoyParams = z.infer<typeof ConvoyParams>;
 
+/** Loss on a link: independent per state, or Gilbert-Elliott bursts (a two-state Markov chain per link). */
+export const CommsLoss = z.discriminatedUnion('kind', [
+  z.object({ kind: z.literal('independent'), p: z.number().min(0).max(1).describe('probability that a state is lost') }).strict(),
+  z.object({
+    kind: z.literal('gilbert-elliott'),
+    p: z.number().min(0).max(1).describe('probability of going from the good state to the bad one, per state sent'),
+    r: z.number().gt(0).max(1).describe('probability of going from the bad state back to the good one, per state sent'),
+    lossGood: z.number().min(0).max(1).optional().describe('loss probability in the good state (default 0)'),
+    lossBad: z.number().min(0).max(1).optional().describe('loss probability in the bad state (default 1): loss p/(p+r), mean burst 1/r'),
+  }).strict(),
+]).meta({ id: 'CommsLoss', description: 'how states are lost on a link' });
+export type CommsLoss = z.infer<typeof CommsLoss>;
+
+/**
+ * What a link j -> i does to the neighbour states that reach agent i. Every field is optional; an
+ * empty model is a perfect link (today's behaviour).
+ */
+export const CommsModel = z.object({
+  delay: z.number().min(0).max(60).optional().describe('base delay, seconds'),
+  jitter: z.number().min(0).max(60).optional().describe('extra delay, uniform in [0, jitter] seconds, drawn per state'),
+  loss: CommsLoss.optional(),
+  range: z.number().positive().optional().describe('metres: states from farther than this are not received (may differ from sigma)'),
+  rate: z.number().positive().max(1_000).optional().describe('bandwidth: at most this many states per second per link (default: every step)'),
+  noise: z.object({
+    position: z.number().min(0).max(10_000).default(0).describe('standard deviation of Gaussian noise on received positions, metres'),
+    velocity: z.number().min(0).max(1_000).default(0).describe('standard deviation of Gaussian noise on received velocities, m/s'),
+  }).strict().optional(),
+}).strict().meta({ id: 'CommsModel', description: 'delay, loss, range, rate limit and noise of a link j -> i' });
+export type CommsModel = z.infer<typeof CommsModel>;
+
+/** A convoy's communication model: one for every link, refined by the receiving agent's type. */
+export const ConvoyComms = CommsModel.extend({
+  seed: z.number().int().min(0).max(2 ** 32 - 1).optional().describe('seed of every link random source (default 1): the same seed gives the same trace on every host'),
+  byType: z.object({ vtol: CommsModel.optional(), quadrotor: CommsModel.optional() }).strict().optional()
+    .describe('per receiving vehicle type: fields given here replace the convoy-wide ones'),
+}).strict().meta({ id: 'ConvoyComms', description: "a convoy's communication model: the links between its members" });
+export type ConvoyComms = z.infer<typeof ConvoyComms>;
+
 export const ConvoyPlan = z.object({
   id: Id.describe('convoy id; publishing the same id again replaces the plan'),
   leaderId: Id.describe('agent id of the leader'),
@@ -87,5 +125,6 @@ export const ConvoyPlan = z.object({
     .enum(['forming', 'enroute', 'rerouted', 'arrived', 'disbanded'])
     .describe('forming = gathering at the start; enroute = flying the route; rerouted = flying a replanned route; arrived; disbanded'),
   avoiding: z.array(Id).optional().describe('ids of the zones the current route avoids'),
+  comms: ConvoyComms.optional().describe('what the links between members do (default: perfect links)'),
 }).meta({ id: 'ConvoyPlan', description: 'a convoy: members, leader, routes and N-convoy parameters' });
 export type ConvoyPlan = z.infer<typeof ConvoyPlan>;

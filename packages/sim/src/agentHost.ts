@@ -19,6 +19,7 @@ import {
 } from './controllers';
 import { type ControlOutput, type Kinematics, newControlOutput, stepVehicle } from './dynamics';
 import { type RouteProgress, nearestSegment, routeVelocity } from './route';
+import { ConvoyLinks, type LinkStats, isZeroModelEverywhere } from './comms';
 import { convoyGraphProblem, fillZeta } from './convoyGraph';
 import { SpatialHash } from './spatialHash';
 import { SpawnSpecSchema, check, checkCommand, checkPlan } from './validation';
@@ -116,6 +117,11 @@ export class AgentHost {
   private readonly routeVel = new Float64Array(3);
   private hash: SpatialHash | null = null;
   private cZeta = new Uint8Array(0);
+  // Communication model: the links of each convoy with a non-zero model, and a receiver's view.
+  private readonly links = new Map<string, ConvoyLinks>();
+  private vPos = new Float64Array(0);
+  private vVel = new Float64Array(0);
+  private vSeen = new Int32Array(0);
 
   constructor(options: AgentHostOptions = {}) {
     const dt = options.dt ?? 0.02;
@@ -224,11 +230,21 @@ export class AgentHost {
       return;
     }
     this.plans.set(p.id, p);
+    // Links keep their state (queues, burst state, counters) across replans with the same model.
+    const known = this.links.get(p.id);
+    if (!p.comms || isZeroModelEverywhere(p.comms)) this.links.delete(p.id);
+    else if (!known || JSON.stringify(known.comms) !== JSON.stringify(p.comms)) this.links.set(p.id, new ConvoyLinks(p.comms, p.id, this.dt, this.staleTicks));
+  }
+
+  /** What the links of a convoy did here (undefined: perfect links, nothing simulated). */
+  linkStats(convoyId: string): LinkStats | undefined {
+    return this.links.get(convoyId)?.stats();
   }
 
   /** Removes a convoy plan; the members owned here that flew it hold where they are. */
   clearConvoy(convoyId: string): void {
     this.plans.delete(convoyId);
+    this.links.delete(convoyId);
     for (const agent of this.agents.values()) {
       if (agent.mode === 'convoy' && agent.command?.kind === 'convoy' && agent.command.convoyId === convoyId) {
         this.apply(agent, { kind: 'hold' });
@@ -585,6 +601,12 @@ export class AgentHost {
     const params = plan.params;
     const cohesion = cohesionRadius(params, m);
     if (this.cZeta.length < n * n) this.cZeta = new Uint8Array(m * m);
+    const links = this.links.get(plan.id) ?? null;
+    if (links && this.vPos.length < 3 * m) {
+      this.vPos = new Float64Array(3 * m);
+      this.vVel = new Float64Array(3 * m);
+      this.vSeen = new Int32Array(m);
+    }
     const zeta = fillZeta(params.graph, ids, n, leaderIdx, plan.members, plan.leaderId, pos, this.cZeta) ? this.cZeta : null;
     let hash: SpatialHash | null = null;
     if (n > 32) {
@@ -617,8 +639,28 @@ export class AgentHost {
           ref[3 + d] = vel[3 * leaderIdx + d];
         }
       }
-      const count = hash ? hash.query(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], this.cCand) : n;
-      convoyAcceleration(i, pos, vel, this.cCand, count, params, this.gains, role, ref, cohesion, this.cSums, this.cAcc, 3 * i, zeta, n);
+      const model = links?.modelFor(agent.type) ?? null;
+      if (links && model) {
+        // Through the links: i's own state, and what it has received from each of the others.
+        const vPos = this.vPos;
+        const vVel = this.vVel;
+        const count = links.view(this.tickCount, i, ids, n, pos, vel, model, vPos, vVel, this.vSeen);
+        if (role === ConvoyRole.Follower) {
+          role = ConvoyRole.FollowerBlind;
+          for (let c = 0; c < count; c++) {
+            if (this.vSeen[c] !== leaderIdx) continue;
+            role = ConvoyRole.Follower;
+            for (let d = 0; d < 3; d++) {
+              ref[d] = vPos[3 * leaderIdx + d];
+              ref[3 + d] = vVel[3 * leaderIdx + d];
+            }
+          }
+        }
+        convoyAcceleration(i, vPos, vVel, this.vSeen, count, params, this.gains, role, ref, cohesion, this.cSums, this.cAcc, 3 * i, zeta, n);
+      } else {
+        const count = hash ? hash.query(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], this.cCand) : n;
+        convoyAcceleration(i, pos, vel, this.cCand, count, params, this.gains, role, ref, cohesion, this.cSums, this.cAcc, 3 * i, zeta, n);
+      }
       agent.convoyAccel[0] = this.cAcc[3 * i];
       agent.convoyAccel[1] = this.cAcc[3 * i + 1];
       agent.convoyAccel[2] = this.cAcc[3 * i + 2];

@@ -11,6 +11,7 @@ export * from './convoy';
 export * from './convoySwarm';
 export * from './convoyRhs';
 export * from './convoyGraph';
+export * from './comms';
 export * from './waypointResume';
 export * from './agentHost';
 export { SpawnSpecSchema } from './validation';

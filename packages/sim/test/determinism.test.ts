@@ -1,7 +1,7 @@
 import { createHash } from 'node:crypto';
 import { existsSync, readFileSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
-import type { AgentState, Vec3 } from '@cam/protocol';
+import type { AgentState, ConvoyComms, Vec3 } from '@cam/protocol';
 import { describe, expect, it } from 'vitest';
 import { AgentHost } from '../src/agentHost';
 import { DEFAULT_CONVOY_PARAMS } from '../src/convoy';
@@ -13,7 +13,7 @@ import { Rng } from '../src/rng';
 
 const GOLDEN = join(import.meta.dirname, 'golden', 'trajectory.json');
 
-function scenario(seed: number): { samples: number; hash: string; last: AgentState[] } {
+function scenario(seed: number, comms?: ConvoyComms): { samples: number; hash: string; last: AgentState[] } {
   const rng = new Rng(seed);
   const host = new AgentHost({ seed });
   host.spawn({ id: 'quad', type: 'quadrotor', position: [0, 0, 0] });
@@ -27,7 +27,7 @@ function scenario(seed: number): { samples: number; hash: string; last: AgentSta
     host.spawn({ id, type: 'vtol', position: [i * 90 + rng.range(-15, 15), rng.range(-40, 40), 150], velocity: [rng.range(0, 8), rng.range(-3, 3), 0] });
   }
   const route: Vec3[] = [[0, 0, 150], [3000, 0, 150], [3000, 2000, 180]];
-  host.setConvoy({ id: 'c', leaderId: ids[0], members: [...ids, 'remote'], nominalRoute: route, route, revision: 0, params: { ...DEFAULT_CONVOY_PARAMS }, speed: 35, status: 'enroute' });
+  host.setConvoy({ id: 'c', leaderId: ids[0], members: [...ids, 'remote'], nominalRoute: route, route, revision: 0, params: { ...DEFAULT_CONVOY_PARAMS }, speed: 35, status: 'enroute', ...(comms ? { comms } : {}) });
   for (const id of ids) host.command(id, { kind: 'convoy', convoyId: 'c' });
 
   const values: number[] = [];
@@ -69,5 +69,12 @@ describe('determinism', () => {
     // On mismatch, compare the last states first: they show which agent drifted.
     expect(run.last).toEqual(golden.last);
     expect(run.hash).toBe(golden.sha256);
+  });
+
+  it('a zero communication model gives the golden trajectory', () => {
+    const golden = JSON.parse(readFileSync(GOLDEN, 'utf8')) as { sha256: string };
+    expect(scenario(2024, {}).hash).toBe(golden.sha256);
+    expect(scenario(2024, { delay: 0, jitter: 0, loss: { kind: 'gilbert-elliott', p: 0, r: 0.5 }, noise: { position: 0, velocity: 0 }, seed: 3 }).hash).toBe(golden.sha256);
+    expect(scenario(2024, { delay: 0.2 }).hash).not.toBe(golden.sha256);
   });
 });
