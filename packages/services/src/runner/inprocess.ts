@@ -1,6 +1,6 @@
 import type { ConvoyPlan, NoFlyZone, SarOperation } from '@cam/protocol';
 import { AgentHost } from '@cam/sim';
-import type { Scenario } from '../scenario/schema';
+import { convoyComms, type Scenario } from '../scenario/schema';
 import { ConvoyService } from '../services/convoy';
 import { SarService } from '../services/sar';
 import { zoneToObstacle } from '../services/zones';
@@ -102,6 +102,7 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
       route: c.route.map((p) => toEnu(p, origin)),
       speed: c.speed,
       params: c.params,
+      comms: convoyComms(scenario, c),
     });
   }
   drain();
@@ -157,6 +158,7 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
     warnings: bus.warnings,
     agents: host.ids().length,
     endTime: host.time,
+    links: new Map(scenario.convoys.map((c) => [c.id, host.linkStats(c.id)] as const)),
   });
   const wallSeconds = (performance.now() - started) / 1000;
   return { report, wallSeconds, speedup: scenario.duration / Math.max(wallSeconds, 1e-9) };

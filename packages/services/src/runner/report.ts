@@ -1,4 +1,5 @@
 import type { ConvoyPlan } from '@cam/protocol';
+import type { LinkStats } from '@cam/sim';
 import { routeLength } from '../geometry/route';
 import type { Scenario } from '../scenario/schema';
 import type { ReplanRecord } from '../services/convoy';
@@ -18,6 +19,21 @@ export interface ReportInput {
   warnings: string[];
   agents: number;
   endTime: number;
+  /** What the links of each convoy did (absent or undefined: perfect links, nothing simulated). */
+  links?: ReadonlyMap<string, LinkStats | undefined>;
+}
+
+/** The report's figures of a convoy's links: fraction delivered, and the age of the neighbour states used, seconds. */
+function linkFigures(stats: LinkStats | undefined) {
+  if (!stats) return null;
+  return {
+    sent: stats.sent,
+    delivered: stats.delivered,
+    deliveredFraction: stats.sent > 0 ? r(stats.delivered / stats.sent, 4) : null,
+    statesUsed: stats.used,
+    meanAge: r(stats.meanAge, 3),
+    p95Age: r(stats.p95Age, 3),
+  };
 }
 
 export function buildReport(input: ReportInput) {
@@ -36,6 +52,8 @@ export function buildReport(input: ReportInput) {
       members: plan.members,
       speed: plan.speed,
       params: plan.params,
+      comms: plan.comms ?? null,
+      links: linkFigures(input.links?.get(plan.id)),
       status: plan.status,
       cohesion: figures?.cohesion ?? null,
       polarisation: figures?.polarisation ?? null,

@@ -1,5 +1,5 @@
 import { z } from 'zod';
-import { Command, ConvoyParams, FlightMode, GeoArea, GeoPoint, Id, NoFlyZone, Vec3, VehicleType } from '@cam/protocol';
+import { Command, ConvoyComms, ConvoyParams, FlightMode, GeoArea, GeoPoint, Id, NoFlyZone, Vec3, VehicleType } from '@cam/protocol';
 
 // The scenario file (JSON or YAML): world, agents, convoys, services, timed events, duration and seed.
 // Units: metres (local ENU around world.origin), seconds of simulation time, degrees for lat/lon.
@@ -41,6 +41,8 @@ export const ConvoySpec = z.object({
   route: z.array(Place).min(2).max(1_000),
   speed: z.number().positive().max(150).describe('cruise speed, metres per second'),
   params: ConvoyParams.partial().optional(),
+  /** The links between this convoy's members; fields given here replace the scenario's `comms`. */
+  comms: ConvoyComms.optional(),
   /** Report the convoy as arrived once the leader is this close to the route's end, metres. */
   arrivalRadius: z.number().positive().default(100),
 }).strict();
@@ -114,6 +116,8 @@ export const Scenario = z.object({
   agents: z.array(AgentSpec).max(100_000).default([]),
   traffic: TrafficSpec.optional(),
   convoys: z.array(ConvoySpec).max(100).default([]),
+  /** The links between convoy members, for every convoy (absent: perfect links). Seed default: the scenario's. */
+  comms: ConvoyComms.optional(),
   services: ServicesSpec.default(ServicesSpec.parse({})),
   events: z.array(ScenarioEvent).max(10_000).default([]),
   report: z.object({
@@ -127,3 +131,23 @@ export const Scenario = z.object({
 }).strict();
 export type Scenario = z.infer<typeof Scenario>;
 export type ScenarioInput = z.input<typeof Scenario>;
+
+/**
+ * The communication model of one convoy: the scenario's, with the convoy's fields (and each vehicle
+ * type's) replacing it, seeded by the scenario's seed unless a seed is given. Undefined: perfect links.
+ */
+export function convoyComms(scenario: Pick<Scenario, 'comms' | 'seed'>, convoy: Pick<ConvoySpec, 'comms'>): ConvoyComms | undefined {
+  const a = scenario.comms;
+  const b = convoy.comms;
+  if (!a && !b) return undefined;
+  const byType: NonNullable<ConvoyComms['byType']> = {};
+  for (const type of ['vtol', 'quadrotor'] as const) {
+    const t = a?.byType?.[type] || b?.byType?.[type] ? { ...a?.byType?.[type], ...b?.byType?.[type] } : undefined;
+    if (t) byType[type] = t;
+  }
+  const { byType: _a, ...baseA } = a ?? {};
+  const { byType: _b, ...baseB } = b ?? {};
+  const merged: ConvoyComms = { ...baseA, ...baseB, seed: b?.seed ?? a?.seed ?? scenario.seed };
+  if (Object.keys(byType).length > 0) merged.byType = byType;
+  return merged;
+}

@@ -1,4 +1,4 @@
-import type { ConvoyParams, ConvoyPlan, NoFlyZone, Vec3 } from '@cam/protocol';
+import type { ConvoyComms, ConvoyParams, ConvoyPlan, NoFlyZone, Vec3 } from '@cam/protocol';
 import { DEFAULT_CONVOY_PARAMS } from '@cam/sim';
 import { reroute } from '../geometry/reroute';
 import { arcLengths, pointAt, project, slice } from '../geometry/route';
@@ -27,6 +27,8 @@ export interface FormConvoy {
   route: Vec3[];
   speed: number;
   params?: Partial<ConvoyParams>;
+  /** The links between members (absent: perfect links); carried by the plan to every member's owner. */
+  comms?: ConvoyComms;
 }
 
 /** One replan, for the report: when, why and the route's new length. */
@@ -71,6 +73,7 @@ export class ConvoyService {
       params: { ...DEFAULT_CONVOY_PARAMS, ...spec.params },
       speed: spec.speed,
       status: 'enroute',
+      ...(spec.comms ? { comms: spec.comms } : {}),
     };
     this.convoys.set(spec.id, { plan, progress: 0, arrivalRadius: this.options.arrivalRadius ?? 100 });
     this.bus.publishConvoyPlan(plan);
