@@ -101,6 +101,7 @@ export const CommsModel = z.object({
     position: z.number().min(0).max(10_000).default(0).describe('standard deviation of Gaussian noise on received positions, metres'),
     velocity: z.number().min(0).max(1_000).default(0).describe('standard deviation of Gaussian noise on received velocities, m/s'),
   }).strict().optional(),
+  predict: z.boolean().optional().describe('receiver extrapolates each state by its age (position + velocity x age); default false: used as sent'),
 }).strict().meta({ id: 'CommsModel', description: 'delay, loss, range, rate limit and noise of a link j -> i' });
 export type CommsModel = z.infer<typeof CommsModel>;
 

@@ -5,7 +5,8 @@ import { Rng } from './rng';
 // carries j's state to i, and may delay it (base + uniform jitter), lose it (independently, or in
 // Gilbert-Elliott bursts), not carry it at all beyond `range`, carry at most `rate` states per second,
 // and add Gaussian noise to what it carries. Agent i then uses the newest state it has received from
-// j, as it was when sent, with no prediction: the age of that information is what the model studies.
+// j, as it was when sent (or, with `predict`, extrapolated by its age): the age of that information
+// is what the model studies.
 //
 // Deterministic: each link has its own random source, seeded from the convoy's seed and the two ids,
 // and draws the same numbers per state sent whatever happens to the state; so a link's trace depends
@@ -22,6 +23,8 @@ export interface ResolvedComms {
   every: number;
   noisePosition: number;
   noiseVelocity: number;
+  /** Extrapolate a received state by its age (position + velocity x age). */
+  predict: boolean;
 }
 
 /** Whether a model changes nothing (then no link is simulated). */
@@ -51,6 +54,7 @@ export function resolveComms(comms: ConvoyComms | undefined, type: VehicleType, 
     every: m.rate === undefined ? 1 : Math.max(1, Math.round(1 / (m.rate * dt))),
     noisePosition: m.noise?.position ?? 0,
     noiseVelocity: m.noise?.velocity ?? 0,
+    predict: m.predict ?? false,
   };
 }
 
@@ -197,12 +201,13 @@ export class ConvoyLinks {
       link.step(tick, this.dt, src, 0, distance);
       const p = link.latest;
       if (!p || tick - p.sent > this.staleTicks) continue;
+      const age = tick - p.sent;
+      const ahead = model.predict ? age * this.dt : 0;
       for (let d = 0; d < 3; d++) {
-        vPos[3 * j + d] = p.state[d];
+        vPos[3 * j + d] = p.state[d] + p.state[3 + d] * ahead;
         vVel[3 * j + d] = p.state[3 + d];
       }
       seen[count++] = j;
-      const age = tick - p.sent;
       this.ages[age]++;
       this.used++;
       this.ageSum += age;

@@ -153,6 +153,25 @@ describe('AgentHost through the links', () => {
     expect(stats.p95Age).toBeCloseTo(0.2, 9);
   });
 
+  it('with predict, a delayed state is extrapolated by its age', () => {
+    const { host, ids } = convoyHost({ delay: 0.2, predict: true });
+    const history: AgentState[][] = [];
+    for (let t = 0; t < 40; t++) {
+      const now = ids.map((id) => host.state(id)!);
+      history.push(now);
+      host.step();
+      if (t < 10) continue;
+      const old = history[t - 10];
+      const i = 2;
+      const positions = ids.map((_, j) => (j === i ? now[j].position : (old[j].position.map((x, d) => x + old[j].velocity[d] * 0.2) as Vec3)));
+      const velocities = ids.map((_, j) => (j === i ? now[j] : old[j]).velocity);
+      const zeta = ids.map((_, r) => ids.map((_, c) => (r === i && c !== i ? 1 : 0)));
+      const ref = convoyRhs({ positions, velocities, beta: 1, sigma: 250, zeta })[i];
+      const a = host.convoyCommand(ids[i])!;
+      expect(Math.hypot(a[0] - ref[0], a[1] - ref[1], a[2] - ref[2])).toBeLessThanOrEqual(1e-9 * Math.max(Math.hypot(...ref), 1e-3));
+    }
+  });
+
   it('the same seed gives the same flight; another comms seed another', () => {
     const comms: ConvoyComms = { delay: 0.1, jitter: 0.2, loss: { kind: 'gilbert-elliott', p: 0.1, r: 0.4 }, noise: { position: 1, velocity: 0.2 }, seed: 5 };
     const fly = (c: ConvoyComms) => {
