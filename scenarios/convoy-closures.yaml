@@ -18,6 +18,7 @@ convoys:
     members: [cx-1, cx-2, cx-3, cx-4]
     route: [[-3000, 0, 300], [3500, 0, 300]]
     speed: 40
+    params: { coupling: mean }   # the default, named: eq. (1) divided by n_i (packages/sim/README.md)
 services:
   convoy: { buffer: 180 }
 events:
