@@ -47,14 +47,71 @@ export const SarOperation = z.object({
 }).meta({ id: 'SarOperation', description: 'a search-and-rescue operation over an area' });
 export type SarOperation = z.infer<typeof SarOperation>;
 
+/** The connection graph zeta_ij of the N-convoy model (the paper's pre-configuration term). */
+export const ConvoyGraph = z.discriminatedUnion('kind', [
+  z.object({ kind: z.literal('all') }).describe('every member hears every other member (the default)'),
+  z.object({ kind: z.literal('leader') }).describe('leader-follower: every member hears the leader only'),
+  z.object({ kind: z.literal('chain') }).describe('each member hears the one ahead of it: the leader first, then the others in the order of members'),
+  z.object({ kind: z.literal('nearest'), k: z.number().int().min(1).max(199).describe('how many') }).describe('each member hears its k nearest members (3-D distance, recomputed every step)'),
+  z.object({
+    kind: z.literal('edges'),
+    edges: z.array(z.tuple([Id, Id])).max(40_000).describe('[from, to]: `to` hears `from` (zeta_to,from = 1); both must be members, `to` not the leader'),
+  }).describe('an explicit list of directed edges'),
+]).meta({ id: 'ConvoyGraph', description: 'who hears whom in a convoy (zeta_ij = 1 when j connects to i); the leader hears nobody' });
+export type ConvoyGraph = z.infer<typeof ConvoyGraph>;
+
 /** Parameters of the N-convoy model, named as in the paper. */
 export const ConvoyParams = z.object({
   beta: z.number().nonnegative().describe('alignment (consensus) gain, 1/s'),
   sigma: z.number().positive().describe('support radius of phi, metres'),
   spacing: z.number().positive().describe('desired distance between neighbours, metres'),
   minSeparation: z.number().positive().describe('metres; members repel each other closer than this'),
+  coupling: z
+    .enum(['sum', 'mean'])
+    .optional()
+    .describe("consensus term: 'sum' = eq. (1) as written, beta * sum_j zeta_ij phi (v_j - v_i) with zeta_ij in {0, 1}; 'mean' (default) = the same sum divided by n_i, the connected members within sigma"),
+  graph: ConvoyGraph.optional().describe("who hears whom (zeta_ij); default { kind: 'all' }"),
 }).meta({ id: 'ConvoyParams', description: 'parameters of the N-convoy model, named as in the paper' });
 export type ConvoyParams = z.infer<typeof ConvoyParams>;
+
+/** Loss on a link: independent per state, or Gilbert-Elliott bursts (a two-state Markov chain per link). */
+export const CommsLoss = z.discriminatedUnion('kind', [
+  z.object({ kind: z.literal('independent'), p: z.number().min(0).max(1).describe('probability that a state is lost') }).strict(),
+  z.object({
+    kind: z.literal('gilbert-elliott'),
+    p: z.number().min(0).max(1).describe('probability of going from the good state to the bad one, per state sent'),
+    r: z.number().gt(0).max(1).describe('probability of going from the bad state back to the good one, per state sent'),
+    lossGood: z.number().min(0).max(1).optional().describe('loss probability in the good state (default 0)'),
+    lossBad: z.number().min(0).max(1).optional().describe('loss probability in the bad state (default 1): loss p/(p+r), mean burst 1/r'),
+  }).strict(),
+]).meta({ id: 'CommsLoss', description: 'how states are lost on a link' });
+export type CommsLoss = z.infer<typeof CommsLoss>;
+
+/**
+ * What a link j -> i does to the neighbour states that reach agent i. Every field is optional; an
+ * empty model is a perfect link (today's behaviour).
+ */
+export const CommsModel = z.object({
+  delay: z.number().min(0).max(60).optional().describe('base delay, seconds'),
+  jitter: z.number().min(0).max(60).optional().describe('extra delay, uniform in [0, jitter] seconds, drawn per state'),
+  loss: CommsLoss.optional(),
+  range: z.number().positive().optional().describe('metres: states from farther than this are not received (may differ from sigma)'),
+  rate: z.number().positive().max(1_000).optional().describe('bandwidth: at most this many states per second per link (default: every step)'),
+  noise: z.object({
+    position: z.number().min(0).max(10_000).default(0).describe('standard deviation of Gaussian noise on received positions, metres'),
+    velocity: z.number().min(0).max(1_000).default(0).describe('standard deviation of Gaussian noise on received velocities, m/s'),
+  }).strict().optional(),
+  predict: z.boolean().optional().describe('receiver extrapolates each state by its age (position + velocity x age); default false: used as sent'),
+}).strict().meta({ id: 'CommsModel', description: 'delay, loss, range, rate limit and noise of a link j -> i' });
+export type CommsModel = z.infer<typeof CommsModel>;
+
+/** A convoy's communication model: one for every link, refined by the receiving agent's type. */
+export const ConvoyComms = CommsModel.extend({
+  seed: z.number().int().min(0).max(2 ** 32 - 1).optional().describe('seed of every link random source (default 1): the same seed gives the same trace on every host'),
+  byType: z.object({ vtol: CommsModel.optional(), quadrotor: CommsModel.optional() }).strict().optional()
+    .describe('per receiving vehicle type: fields given here replace the convoy-wide ones'),
+}).strict().meta({ id: 'ConvoyComms', description: "a convoy's communication model: the links between its members" });
+export type ConvoyComms = z.infer<typeof ConvoyComms>;
 
 export const ConvoyPlan = z.object({
   id: Id.describe('convoy id; publishing the same id again replaces the plan'),
@@ -69,5 +126,6 @@ export const ConvoyPlan = z.object({
     .enum(['forming', 'enroute', 'rerouted', 'arrived', 'disbanded'])
     .describe('forming = gathering at the start; enroute = flying the route; rerouted = flying a replanned route; arrived; disbanded'),
   avoiding: z.array(Id).optional().describe('ids of the zones the current route avoids'),
+  comms: ConvoyComms.optional().describe('what the links between members do (default: perfect links)'),
 }).meta({ id: 'ConvoyPlan', description: 'a convoy: members, leader, routes and N-convoy parameters' });
 export type ConvoyPlan = z.infer<typeof ConvoyPlan>;

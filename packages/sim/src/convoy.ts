@@ -6,9 +6,12 @@ import { phi } from './phi';
 //   x_i' = v_i
 //   v_i' = beta * sum_j zeta_ij * phi(|x_i - x_j|) * (v_j - v_i) + l_i
 //
-// zeta_ij is the connection graph: members of the same convoy are connected with weight 1 / n_i
-// (n_i = members within sigma of i, so the consensus gain does not grow with the crowd); the leader
-// is connected to nobody (zeta_Lj = 0): it follows the route and the others follow it.
+// zeta_ij is the connection graph: 1 when j connects to i, else 0; the leader is connected to
+// nobody (zeta_Lj = 0): it follows the route and the others follow it. `params.coupling` chooses
+// how the consensus sum is weighed: 'sum' is eq. (1) as written; 'mean' (the default) divides it by
+// n_i, the connected members within sigma of i (the Motsch-Tadmor normalisation), so the consensus
+// gain does not grow with the crowd. Three agents within sigma/2 with velocities 0, 1 and 2 m/s give
+// the first one beta * 3 m/s^2 under 'sum' and beta * 1.5 m/s^2 under 'mean'.
 // l_i = attraction + repulsion + leadership:
 //   spacing:    phi-weighted horizontal spring to each neighbour towards the desired `spacing`
 //   repulsion:  kRepulsion * (R / r - 1) + kClosing * closing speed, inside R = repulsionRange *
@@ -76,6 +79,7 @@ export const SUM_STRIDE = 9;
 /**
  * Adds the pair terms of agents i and j to i's sums (and, when `both`, the mirrored terms to j's:
  * every pair term is antisymmetric, so one evaluation serves both). Nothing is added beyond sigma.
+ * `linked` false (zeta_ij = 0): repulsion only; consensus, spacing and the count n_i are left out.
  */
 export function addPair(
   i: number,
@@ -86,6 +90,7 @@ export function addPair(
   gains: Readonly<ConvoyGains>,
   sums: Float64Array,
   both: boolean,
+  linked = true,
 ): void {
   const dx = pos[3 * j] - pos[3 * i];
   const dy = pos[3 * j + 1] - pos[3 * i + 1];
@@ -128,6 +133,12 @@ export function addPair(
     }
   }
   let o = SUM_STRIDE * i;
+  if (!linked) {
+    sums[o + 5] += rx;
+    sums[o + 6] += ry;
+    sums[o + 7] += rz;
+    return;
+  }
   sums[o] += cx;
   sums[o + 1] += cy;
   sums[o + 2] += cz;
@@ -178,10 +189,12 @@ export function finishAcceleration(
   } else {
     const n = sums[s + 8];
     if (n > 0) {
-      const zeta = 1 / n;
-      ax += params.beta * zeta * sums[s] + gains.kSpacing * zeta * sums[s + 3];
-      ay += params.beta * zeta * sums[s + 1] + gains.kSpacing * zeta * sums[s + 4];
-      az += params.beta * zeta * sums[s + 2];
+      // The spacing spring (an l_i term) is always averaged; the consensus term follows `coupling`.
+      const mean = 1 / n;
+      const b = params.coupling === 'sum' ? params.beta : params.beta * mean;
+      ax += b * sums[s] + gains.kSpacing * mean * sums[s + 3];
+      ay += b * sums[s + 1] + gains.kSpacing * mean * sums[s + 4];
+      az += b * sums[s + 2];
     }
     if (role === ConvoyRole.Follower) {
       ax += gains.kFollow * (ref[3] - vxi);
@@ -206,6 +219,7 @@ export function finishAcceleration(
  * Acceleration of agent i from the N-convoy model, written to out[o..o+2].
  * `candidates[0..count)` are indices that may lie within sigma (a spatial-hash query, or everyone);
  * i itself may be among them. `sums` is scratch space of at least SUM_STRIDE * (i + 1) numbers.
+ * `zeta` (n x n, row i = whom i hears; see convoyGraph.ts) restricts the links; null: everyone.
  */
 export function convoyAcceleration(
   i: number,
@@ -221,11 +235,13 @@ export function convoyAcceleration(
   sums: Float64Array,
   out: Float64Array,
   o: number,
+  zeta: Uint8Array | null = null,
+  n = 0,
 ): void {
   sums.fill(0, SUM_STRIDE * i, SUM_STRIDE * (i + 1));
   for (let c = 0; c < count; c++) {
     const j = candidates[c];
-    if (j !== i) addPair(i, j, pos, vel, params, gains, sums, false);
+    if (j !== i) addPair(i, j, pos, vel, params, gains, sums, false, zeta === null || zeta[i * n + j] === 1);
   }
   finishAcceleration(i, pos, vel, sums, params, gains, role, ref, cohesion, out, o);
 }
