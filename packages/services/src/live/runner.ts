@@ -1,7 +1,7 @@
 import type { ConvoyPlan, GeoPoint, NoFlyZone, SarOperation, Vec3 } from '@cam/protocol';
 import { CamClient } from '@cam/client';
 import { enuToGeodetic, geodeticToEnu } from '@cam/sim';
-import type { Scenario } from '../scenario/schema';
+import { convoyComms, type Scenario } from '../scenario/schema';
 import type { ReplanRecord } from '../services/convoy';
 import type { OperationRecord } from '../services/sar';
 import { zoneToObstacle } from '../services/zones';
@@ -109,12 +109,14 @@ export async function runLive(scenario: Scenario, options: LiveRunOptions): Prom
   }
   for (const c of scenario.convoys) {
     const route = c.route.map((p) => place(toEnu(p, scenario.world.origin)));
-    if (services) services.convoy.form({ id: c.id, leaderId: c.leader, members: c.members, route, speed: c.speed, params: c.params });
+    const comms = convoyComms(scenario, c);
+    if (services) services.convoy.form({ id: c.id, leaderId: c.leader, members: c.members, route, speed: c.speed, params: c.params, comms });
     else {
       // No services here: publish the plan ourselves; a `cam services` process adopts and replans it.
       const plan: ConvoyPlan = {
         id: c.id, leaderId: c.leader, members: c.members, nominalRoute: route, route, revision: 0,
         params: { beta: 1, sigma: 250, spacing: 80, minSeparation: 30, ...c.params }, speed: c.speed, status: 'enroute',
+        ...(comms ? { comms } : {}),
       };
       await client.publishConvoyPlan(plan);
       for (const agentId of c.members) await client.sendCommand({ agentId, command: { kind: 'convoy', convoyId: c.id }, issuedBy: ownerId });
