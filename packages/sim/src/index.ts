@@ -7,6 +7,7 @@ export * from './dynamics';
 export * from './controllers';
 export * from './route';
 export * from './spatialHash';
+export * from './conflicts';
 export * from './convoy';
 export * from './convoySwarm';
 export * from './waypointResume';
