@@ -3,6 +3,7 @@ import { writeFile } from 'node:fs/promises';
 import { fileURLToPath } from 'node:url';
 import { parseArgs } from './cli/args';
 import { hubUrl, operatorSar, runServices } from './cli/commands';
+import { runDetect } from './cli/commands';
 import { runLive } from './live/runner';
 import { runScenario } from './runner/inprocess';
 import { progressBar } from './runner/progress';
@@ -24,6 +25,8 @@ const USAGE = `usage: cam <command> [options]
         (--units, default 4) unless the scenario's services.sar.units names existing agents.
   cam sar --hub URL --lat deg --lon deg --radius m [--minutes 15] [--id id] [--name text] [--wait]
         announce a SAR operation as an operator; --wait follows it until it ends.
+  cam detect <STATES.json> --rpz m --hpz m --lookahead s
+        state-based conflict detection over a file of states; prints JSON (cam detect --help).
   cam worker --hub URL [...]
         run a headless worker that adopts agents whose owner left.
 `;
@@ -38,6 +41,7 @@ export async function main(argv: string[]): Promise<number> {
         return await runServices(rest);
       case 'sar':
         return await operatorSar(rest);
+      case 'detect': return await runDetect(rest);
       case 'worker':
         return await worker(rest);
       case undefined:

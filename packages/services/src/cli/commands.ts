@@ -85,3 +85,4 @@ export async function operatorSar(argv: string[]): Promise<number> {
     await client.close();
   }
 }
+export { runDetect } from './detect'; // cam detect: conflict detection over a states file
