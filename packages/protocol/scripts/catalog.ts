@@ -118,6 +118,15 @@ export const TOPIC_INFO: TopicInfo[] = [
     receivedBy: 'subscribers of the topic; member agents are also sent an `AgentCommand` of kind `convoy`',
     notes: [],
   },
+  {
+    name: 'ConflictAdvisory',
+    publishedBy: 'the conflict service, once per detection cycle while any pair is in conflict (and once more when the last one clears)',
+    receivedBy: 'subscribers of the topic (the browser draws a line per pair, coloured by time to conflict)',
+    notes: [
+      'Detection is state-based: straight-line projection over `lookahead`, a conflict when the horizontal closest approach is inside `rpz` while the vertical gap is inside +-`hpz`, entered before `lookahead` and not yet left. Times are seconds after `t`.',
+      'Resolutions are also sent to the agents as ordinary `AgentCommand`s of kind `velocity` (and later `waypoints`, to resume the route), issued by the conflict service: subscribers of `AgentCommand` see them.',
+    ],
+  },
 ];
 
 export const METHOD_INFO: MethodInfo[] = [

@@ -5,6 +5,7 @@ import type {
   AgentRemoved,
   AgentState,
   AgentStateBatch,
+  ConflictAdvisory,
   ConvoyPlan,
   Hello,
   NoFlyZone,
@@ -151,6 +152,23 @@ const convoy: ConvoyPlan = {
   avoiding: ['sar-zone-1'],
 };
 
+const advisory: ConflictAdvisory = {
+  issuedBy: 'cam-conflicts',
+  t: 1_797_163_230_000,
+  rpz: 30,
+  hpz: 10,
+  lookahead: 30,
+  conflicts: [
+    { a: 'east-3', b: 'north-3', tcpa: 12.4, dcpa: 14.1, tin: 10.2, tout: 14.6, loss: false },
+    { a: 'quad-7', b: 'quad-8', tcpa: 0, dcpa: 22.5, tin: null, tout: null, loss: true },
+  ],
+  resolutions: [
+    { agentId: 'east-3', velocity: [9.6, -1.8, 0], delta: [-0.4, -1.8, 0], against: ['north-3'] },
+    { agentId: 'north-3', velocity: [1.8, 9.6, 0], delta: [1.8, -0.4, 0], against: ['east-3'] },
+  ],
+  resuming: ['east-1'],
+};
+
 const batch: AgentStateBatch = { states: [state, quadState] };
 
 const hello: Hello = { protocolVersion: 1, ownerId: 'python-demo', ownerKind: 'external', name: 'Python demo' };
@@ -198,6 +216,7 @@ export const EXAMPLES: Record<string, readonly unknown[]> = {
   NoFlyZone: [zone, polygonZone],
   SarOperation: [operation],
   ConvoyPlan: [convoy],
+  ConflictAdvisory: [advisory],
   Hello: [hello, workerHello],
   Subscription: [subscription, batchedSubscription],
   Welcome: [welcome],

@@ -10,6 +10,7 @@ import {
 } from './agents';
 import { HubTime, Id, OwnerKind } from './primitives';
 import { ConvoyPlan, NoFlyZone, SarOperation, WorldDescription } from './world';
+import { ConflictAdvisory } from './conflicts';
 
 // The CAM hub at /hub: the methods a client calls, and the client methods the hub calls.
 
@@ -27,6 +28,7 @@ export const TOPICS = {
   NoFlyZone,
   SarOperation,
   ConvoyPlan,
+  ConflictAdvisory,
 } as const;
 export type TopicName = keyof typeof TOPICS;
 export const TopicName = z.enum(Object.keys(TOPICS) as [TopicName, ...TopicName[]]);

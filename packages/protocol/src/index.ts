@@ -1,6 +1,7 @@
 export * from './primitives';
 export * from './agents';
 export * from './world';
+export * from './conflicts';
 export * from './hub';
 export * from './validate';
 export * from './fast-state';

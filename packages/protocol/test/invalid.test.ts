@@ -136,6 +136,14 @@ const CASES: Record<string, Case[]> = {
     { what: 'a negative revision', value: withField('ConvoyPlan', 'revision', -1), path: 'revision' },
     { what: 'a bad member id', value: withField('ConvoyPlan', 'members', ['vtol-2', 'vtol 3']), path: 'members.1' },
   ],
+  ConflictAdvisory: [
+    { what: 'rpz 0', value: withField('ConflictAdvisory', 'rpz', 0), path: 'rpz' },
+    { what: 'a negative dcpa', value: withField('ConflictAdvisory', 'conflicts.0.dcpa', -1), path: 'conflicts.0.dcpa' },
+    // the schema says type [number, null]; the checker here reads only single types
+    { what: 'a string tin', value: withField('ConflictAdvisory', 'conflicts.1.tin', 'never'), path: 'conflicts.1.tin', jsonSchema: false },
+    { what: 'a 2-vector resolution velocity', value: withField('ConflictAdvisory', 'resolutions.0.velocity', [1, 2]), path: 'resolutions.0.velocity' },
+    { what: 'no resuming list', value: withField('ConflictAdvisory', 'resuming', undefined), path: 'resuming' },
+  ],
   Hello: [
     { what: 'protocol version 0', value: withField('Hello', 'protocolVersion', 0), path: 'protocolVersion' },
     { what: 'no owner id', value: withField('Hello', 'ownerId', undefined), path: 'ownerId' },
