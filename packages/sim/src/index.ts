@@ -8,6 +8,7 @@ export * from './controllers';
 export * from './route';
 export * from './spatialHash';
 export * from './conflicts';
+export * from './resolution';
 export * from './convoy';
 export * from './convoySwarm';
 export * from './waypointResume';
