@@ -12,6 +12,8 @@ export * from './services/bus';
 export * from './services/zones';
 export * from './services/convoy';
 export * from './services/sar';
+export * from './services/conflicts';
+export * from './services/conflictRun';
 export { runScenario, type RunOptions, type RunResult } from './runner/inprocess';
 export type { Report } from './runner/report';
 export { LiveHost, type LiveHostOptions } from './live/host';

@@ -2,6 +2,7 @@ import type { ConvoyPlan, NoFlyZone, SarOperation } from '@cam/protocol';
 import { AgentHost } from '@cam/sim';
 import type { Scenario } from '../scenario/schema';
 import { ConvoyService } from '../services/convoy';
+import { ConflictRun, type ConflictFigures } from '../services/conflictRun';
 import { SarService } from '../services/sar';
 import { zoneToObstacle } from '../services/zones';
 import { Metrics, type ActiveZone } from './metrics';
@@ -19,7 +20,7 @@ export interface RunOptions {
 }
 
 export interface RunResult {
-  report: Report;
+  report: Report & { conflicts?: ConflictFigures };
   /** Wall-clock seconds the run took (not part of the report, which must not depend on the machine). */
   wallSeconds: number;
   speedup: number;
@@ -32,16 +33,19 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
   const origin = scenario.world.origin;
   const host = new AgentHost({ dt: scenario.dt, publishHz: scenario.report.sampleHz, seed: scenario.seed });
   const bus = new InProcessBus(SERVICE_ID, origin, host);
+  const conflictRun = scenario.services.conflicts ? new ConflictRun(bus, scenario.services.conflicts, host) : null;
 
   for (const a of scenario.agents) {
     const position = toEnu(a.position, origin);
     host.spawn({ id: a.id, type: a.type, position, velocity: a.velocity, yaw: a.yaw, mode: a.mode });
     if (a.command) host.command(a.id, a.command);
+    if (a.command) conflictRun?.commanded(a.id, a.command, 'scenario', position);
   }
   if (scenario.traffic) {
     for (const t of makeTraffic(scenario.traffic, toEnu(scenario.traffic.center, origin), scenario.seed)) {
       host.spawn({ id: t.id, type: t.type, position: t.position, mode: 'hold' });
       host.command(t.id, { kind: 'waypoints', waypoints: t.waypoints, loop: true });
+      conflictRun?.commanded(t.id, { kind: 'waypoints', waypoints: t.waypoints, loop: true }, 'scenario', t.position);
     }
   }
 
@@ -68,10 +72,12 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
         case 'ConvoyPlan':
           plans.set(p.value.id, p.value);
           host.setConvoy(p.value);
+          conflictRun?.onConvoyPlan(p.value);
           if (p.value.status === 'arrived') metrics.arrived(p.value.id, host.time);
           break;
         case 'AgentCommand':
           if (host.has(p.value.agentId)) host.command(p.value.agentId, p.value.command);
+          if (host.has(p.value.agentId)) conflictRun?.onCommand(p.value);
           else bus.warn(`command for unknown agent ${p.value.agentId}`);
           break;
         case 'NoFlyZone': {
@@ -132,6 +138,7 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
         else bus.warn(`liftZone: no zone ${e.liftZone}`);
       } else if (e.command) {
         if (host.has(e.command.agent)) host.command(e.command.agent, e.command.command);
+        if (host.has(e.command.agent)) conflictRun?.commanded(e.command.agent, e.command.command, 'scenario');
         else bus.warn(`command event: unknown agent ${e.command.agent}`);
       }
     }
@@ -140,6 +147,7 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
     if ((tick + 1) % sampleEvery === 0) {
       convoyService.tick();
       sarService.tick();
+      conflictRun?.sample(sampleEvery * scenario.dt);
       drain();
       host.takeDue();
       metrics.sample(host.time, host.states(), [...plans.values()], [...activeZones.values()]);
@@ -159,6 +167,6 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
     endTime: host.time,
   });
   const wallSeconds = (performance.now() - started) / 1000;
-  return { report, wallSeconds, speedup: scenario.duration / Math.max(wallSeconds, 1e-9) };
+  return { report: conflictRun ? { ...report, conflicts: conflictRun.figures() } : report, wallSeconds, speedup: scenario.duration / Math.max(wallSeconds, 1e-9) };
 }
 

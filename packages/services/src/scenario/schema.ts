@@ -75,9 +75,24 @@ export const SarServiceSpec = z.object({
   reportEvery: z.number().positive().default(5),
 }).strict();
 
+/** Conflict detection (state-based) and resolution (MVP); see services/conflicts.ts. */
+export const ConflictServiceSpec = z.object({
+  rpz: z.number().positive().max(10_000).default(30).describe('protected zone radius, metres'),
+  hpz: z.number().positive().max(1_000).default(10).describe('protected zone half-height, metres'),
+  lookahead: z.number().positive().max(600).default(30).describe('projection horizon, seconds'),
+  resolve: z.enum(['off', 'horizontal', 'vertical', 'both']).default('horizontal').describe('off = detect and advise only'),
+  types: z.array(VehicleType).default(['quadrotor', 'vtol']).describe('vehicle types that resolve (opt in by type)'),
+  agents: z.array(Id).max(100_000).default([]).describe('agents that resolve whatever their type (opt in by id)'),
+  resofach: z.number().min(1).max(3).default(1.1).describe('horizontal zone enlargement the resolution aims at'),
+  resofacv: z.number().min(1).max(3).default(1.1).describe('vertical zone enlargement the resolution aims at'),
+  period: z.number().positive().max(60).default(1).describe('detection cycle, seconds'),
+}).strict();
+export type ConflictServiceSpec = z.infer<typeof ConflictServiceSpec>;
+
 export const ServicesSpec = z.object({
   convoy: ConvoyServiceSpec.default(ConvoyServiceSpec.parse({})),
   sar: SarServiceSpec.default(SarServiceSpec.parse({})),
+  conflicts: ConflictServiceSpec.optional(),
 }).strict();
 
 /** A SAR operation announced by an operator: a circle (centre, radius) or any GeoArea, and a time window. */
