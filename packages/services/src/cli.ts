@@ -4,6 +4,7 @@ import { fileURLToPath } from 'node:url';
 import { parseArgs } from './cli/args';
 import { hubUrl, operatorSar, runServices } from './cli/commands';
 import { runDetect } from './cli/commands';
+import { runConflicts } from './cli/commands';
 import { runLive } from './live/runner';
 import { runScenario } from './runner/inprocess';
 import { progressBar } from './runner/progress';
@@ -27,6 +28,8 @@ const USAGE = `usage: cam <command> [options]
         announce a SAR operation as an operator; --wait follows it until it ends.
   cam detect <STATES.json> --rpz m --hpz m --lookahead s
         state-based conflict detection over a file of states; prints JSON (cam detect --help).
+  cam conflicts --hub URL [--scenario file] [--rpz m] [--hpz m] [--lookahead s] [--resolve mode] [...]
+        run the conflict detection and resolution service against a hub (cam conflicts --help).
   cam worker --hub URL [...]
         run a headless worker that adopts agents whose owner left.
 `;
@@ -42,6 +45,7 @@ export async function main(argv: string[]): Promise<number> {
       case 'sar':
         return await operatorSar(rest);
       case 'detect': return await runDetect(rest);
+      case 'conflicts': return await runConflicts(rest);
       case 'worker':
         return await worker(rest);
       case undefined:

@@ -103,3 +103,23 @@ describe('cam detect', () => {
     }
   });
 });
+
+describe('cam conflicts (flags only; the live test runs it against a hub)', () => {
+  it('--help prints the usage; bad flags are errors naming them', async () => {
+    const help = await cam(['conflicts', '--help']);
+    expect(help.code).toBe(0);
+    expect(help.stdout).toMatch(/usage: cam conflicts --hub URL/);
+    const cases: [string[], RegExp][] = [
+      [['--rpz', '30'], /missing --hub/],
+      [['--hub', 'http://127.0.0.1:1', '--resolve', 'sideways'], /--resolve: /],
+      [['--hub', 'http://127.0.0.1:1', '--rpz=-3'], /--rpz: /],
+      [['--hub', 'http://127.0.0.1:1', '--types', 'quadrotor,blimp'], /--types: entry 1 'blimp'/],
+      [['--hub', 'http://127.0.0.1:1', '--colour', 'red'], /--colour/],
+    ];
+    for (const [args, pattern] of cases) {
+      const r = await cam(['conflicts', ...args]);
+      expect(r.code, args.join(' ')).toBe(1);
+      expect(r.stderr, args.join(' ')).toMatch(pattern);
+    }
+  });
+});

@@ -86,3 +86,4 @@ export async function operatorSar(argv: string[]): Promise<number> {
   }
 }
 export { runDetect } from './detect'; // cam detect: conflict detection over a states file
+export { runConflicts } from './conflicts'; // cam conflicts: the conflict service against a hub
