@@ -23,6 +23,7 @@ import { SpatialHash } from './spatialHash';
 import { SpawnSpecSchema, check, checkCommand, checkPlan } from './validation';
 import { type VehicleParams, vehicleParams } from './vehicles';
 import { resumeIndex } from './waypointResume';
+import { WindField, type WindSpec, stepVehicleInWind } from './wind';
 
 // AgentHost owns a set of agents and steps them on a fixed time step. It has no clock and no
 // network: the caller feeds elapsed time (advance), commands, convoy plans and neighbours' states
@@ -49,6 +50,8 @@ export interface AgentHostOptions {
   /** Remote states: longest extrapolation (s, default 1) and age after which they are dropped (s, default 5). */
   maxExtrapolation?: number;
   staleAfter?: number;
+  /** Wind: vehicles fly relative to the air (see wind.ts). Default none, still air. */
+  wind?: WindSpec;
 }
 
 export interface SpawnSpec {
@@ -114,6 +117,8 @@ export class AgentHost {
   private readonly ref = new Float64Array(6);
   private readonly routeVel = new Float64Array(3);
   private hash: SpatialHash | null = null;
+  private readonly wind: WindField | null;
+  private readonly windNow = new Float64Array(3);
 
   constructor(options: AgentHostOptions = {}) {
     const dt = options.dt ?? 0.02;
@@ -131,6 +136,7 @@ export class AgentHost {
     this.gains = { ...DEFAULT_CONVOY_GAINS, ...options.convoyGains };
     this.maxExtrapolationTicks = Math.round((options.maxExtrapolation ?? 1) / dt);
     this.staleTicks = Math.round((options.staleAfter ?? 5) / dt);
+    this.wind = options.wind ? new WindField(options.wind) : null;
   }
 
   get tick(): number {
@@ -269,7 +275,8 @@ export class AgentHost {
     for (const agent of this.agents.values()) this.control(agent);
     for (const agent of this.agents.values()) {
       if (agent.mode === 'landed') continue;
-      stepVehicle(agent.params, agent.k, agent.out, this.dt);
+      if (this.wind) stepVehicleInWind(agent.params, agent.k, agent.out, this.dt, this.wind.at(agent.k.position, this.time, this.windNow));
+      else stepVehicle(agent.params, agent.k, agent.out, this.dt);
       this.afterStep(agent);
     }
     this.tickCount++;

@@ -9,6 +9,7 @@ export * from './route';
 export * from './spatialHash';
 export * from './conflicts';
 export * from './resolution';
+export * from './wind';
 export * from './convoy';
 export * from './convoySwarm';
 export * from './waypointResume';
