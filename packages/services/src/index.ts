@@ -14,6 +14,8 @@ export * from './services/convoy';
 export * from './services/sar';
 export * from './services/conflicts';
 export * from './services/conflictRun';
+export * from './services/weather';
+export * from './services/weatherRun';
 export { runScenario, type RunOptions, type RunResult } from './runner/inprocess';
 export type { Report } from './runner/report';
 export { LiveHost, type LiveHostOptions } from './live/host';

@@ -3,6 +3,7 @@ import { AgentHost } from '@cam/sim';
 import type { Scenario } from '../scenario/schema';
 import { ConvoyService } from '../services/convoy';
 import { ConflictRun, type ConflictFigures } from '../services/conflictRun';
+import { WeatherRun, type WeatherFigures } from '../services/weatherRun';
 import { SarService } from '../services/sar';
 import { zoneToObstacle } from '../services/zones';
 import { Metrics, type ActiveZone } from './metrics';
@@ -20,7 +21,7 @@ export interface RunOptions {
 }
 
 export interface RunResult {
-  report: Report & { conflicts?: ConflictFigures };
+  report: Report & { conflicts?: ConflictFigures; weather?: WeatherFigures };
   /** Wall-clock seconds the run took (not part of the report, which must not depend on the machine). */
   wallSeconds: number;
   speedup: number;
@@ -31,9 +32,10 @@ const SERVICE_ID = 'cam-runner';
 export function runScenario(scenario: Scenario, options: RunOptions = {}): RunResult {
   const started = performance.now();
   const origin = scenario.world.origin;
-  const host = new AgentHost({ dt: scenario.dt, publishHz: scenario.report.sampleHz, seed: scenario.seed });
+  const host = new AgentHost({ dt: scenario.dt, publishHz: scenario.report.sampleHz, seed: scenario.seed, wind: scenario.weather?.wind });
   const bus = new InProcessBus(SERVICE_ID, origin, host);
   const conflictRun = scenario.services.conflicts ? new ConflictRun(bus, scenario.services.conflicts, host) : null;
+  const weatherRun = scenario.weather ? new WeatherRun(bus, scenario.weather.cells.map((c) => ({ ...c, center: toEnu(c.center, origin) })), { margin: scenario.weather.margin, predict: scenario.weather.predict }, host) : null;
 
   for (const a of scenario.agents) {
     const position = toEnu(a.position, origin);
@@ -73,6 +75,7 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
           plans.set(p.value.id, p.value);
           host.setConvoy(p.value);
           conflictRun?.onConvoyPlan(p.value);
+          weatherRun?.onConvoyPlan(p.value);
           if (p.value.status === 'arrived') metrics.arrived(p.value.id, host.time);
           break;
         case 'AgentCommand':
@@ -148,6 +151,7 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
       convoyService.tick();
       sarService.tick();
       conflictRun?.sample(sampleEvery * scenario.dt);
+      weatherRun?.sample(sampleEvery * scenario.dt);
       drain();
       host.takeDue();
       metrics.sample(host.time, host.states(), [...plans.values()], [...activeZones.values()]);
@@ -167,6 +171,7 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
     endTime: host.time,
   });
   const wallSeconds = (performance.now() - started) / 1000;
-  return { report: conflictRun ? { ...report, conflicts: conflictRun.figures() } : report, wallSeconds, speedup: scenario.duration / Math.max(wallSeconds, 1e-9) };
+  const extra = { ...(conflictRun ? { conflicts: conflictRun.figures() } : {}), ...(weatherRun ? { weather: weatherRun.figures(convoyService.replans) } : {}) };
+  return { report: { ...report, ...extra }, wallSeconds, speedup: scenario.duration / Math.max(wallSeconds, 1e-9) };
 }
 

@@ -119,6 +119,41 @@ export const ScenarioEvent = z.object({
 });
 export type ScenarioEvent = z.infer<typeof ScenarioEvent>;
 
+/** Wind (see @cam/sim wind.ts): every owner flies in the same field. */
+export const WindSpecSchema = z.object({
+  steady: Vec3.describe('steady wind at refAltitude, m/s ENU'),
+  refAltitude: z.number().positive().max(10_000).optional().describe('height of the steady value, metres (default 10)'),
+  shear: z.number().min(0).max(1).optional().describe('power-law exponent of speed with height (default 0)'),
+  gusts: z.object({
+    amplitude: z.number().min(0).max(50).describe('rms gust speed, m/s'),
+    period: z.number().positive().max(3_600).optional(),
+    wavelength: z.number().positive().max(100_000).optional(),
+    modes: z.number().int().min(1).max(64).optional(),
+    seed: z.number().int().nonnegative().max(2 ** 32 - 1),
+  }).strict().optional(),
+}).strict();
+
+export const HazardCellSpec = z.object({
+  id: Id,
+  center: Place.describe('centre when the cell appears'),
+  velocity: z.tuple([z.number(), z.number()]).describe('drift, m/s east and north'),
+  radius: z.number().positive().max(50_000).describe('metres'),
+  floor: z.number().default(0),
+  ceiling: z.number().default(1_000),
+  start: Seconds.describe('when the cell appears'),
+  lifetime: z.number().positive().max(24 * 3600).describe('seconds'),
+}).strict();
+
+export const WeatherSpec = z.object({
+  wind: WindSpecSchema.optional(),
+  cells: z.array(HazardCellSpec).max(100).default([]),
+  /** Half-width of the time window closed around a cell's predicted encounter with a convoy, seconds. */
+  margin: z.number().positive().max(3_600).default(90),
+  /** false: the naive baseline that closes only where a cell is now, moved every 5 s. */
+  predict: z.boolean().default(true),
+}).strict();
+export type WeatherSpec = z.infer<typeof WeatherSpec>;
+
 export const Scenario = z.object({
   name: z.string().min(1).max(120),
   description: z.string().max(2_000).optional(),
@@ -130,6 +165,7 @@ export const Scenario = z.object({
   traffic: TrafficSpec.optional(),
   convoys: z.array(ConvoySpec).max(100).default([]),
   services: ServicesSpec.default(ServicesSpec.parse({})),
+  weather: WeatherSpec.optional(),
   events: z.array(ScenarioEvent).max(10_000).default([]),
   report: z.object({
     /** Sampling rate of the report's metrics, Hz. */
