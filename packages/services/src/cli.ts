@@ -5,6 +5,7 @@ import { parseArgs } from './cli/args';
 import { hubUrl, operatorSar, runServices } from './cli/commands';
 import { runDetect } from './cli/commands';
 import { runConflicts } from './cli/commands';
+import { runWeather } from './cli/commands';
 import { runLive } from './live/runner';
 import { runScenario } from './runner/inprocess';
 import { progressBar } from './runner/progress';
@@ -30,6 +31,8 @@ const USAGE = `usage: cam <command> [options]
         state-based conflict detection over a file of states; prints JSON (cam detect --help).
   cam conflicts --hub URL [--scenario file] [--rpz m] [--hpz m] [--lookahead s] [--resolve mode] [...]
         run the conflict detection and resolution service against a hub (cam conflicts --help).
+  cam weather --hub URL --scenario file [--margin s]
+        run the scenario's moving hazard cells against a hub: zones ahead of convoys (cam weather --help).
   cam worker --hub URL [...]
         run a headless worker that adopts agents whose owner left.
 `;
@@ -46,6 +49,7 @@ export async function main(argv: string[]): Promise<number> {
         return await operatorSar(rest);
       case 'detect': return await runDetect(rest);
       case 'conflicts': return await runConflicts(rest);
+      case 'weather': return await runWeather(rest);
       case 'worker':
         return await worker(rest);
       case undefined:

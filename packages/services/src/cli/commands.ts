@@ -87,3 +87,4 @@ export async function operatorSar(argv: string[]): Promise<number> {
 }
 export { runDetect } from './detect'; // cam detect: conflict detection over a states file
 export { runConflicts } from './conflicts'; // cam conflicts: the conflict service against a hub
+export { runWeather } from './weather'; // cam weather: moving hazard cells against a hub
