@@ -135,7 +135,8 @@ def test_idl_struct_matches_schema(topic: str) -> None:
 def test_every_dds_topic_has_a_schema_and_every_schema_topic_a_dds_topic() -> None:
     index = json.loads((SCHEMA_DIR / "index.json").read_text())
     # AgentStateBatch is a SignalR packaging of AgentState; on DDS each state is its own sample.
-    assert set(index["topics"]) - {"AgentStateBatch"} == set(TOPIC_TYPES)
+    # ConflictAdvisory (one message per detection cycle, no key) is not bridged to DDS yet.
+    assert set(index["topics"]) - {"AgentStateBatch", "ConflictAdvisory"} == set(TOPIC_TYPES)
 
 
 def _examples() -> list[tuple[str, int]]:
