@@ -3,7 +3,8 @@ import { mkdtempSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { describe, expect, it } from 'vitest';
+import { describe, expect, it, vi } from 'vitest';
+import { main } from '../src/cli';
 
 // `cam detect` as a separate process, the way scripts call it.
 
@@ -28,6 +29,21 @@ function cam(args: string[], stdin?: string): Promise<{ code: number | null; std
     });
     child.stdin.end(stdin ?? '');
   });
+}
+
+/** The same entry point in this process (the error paths), with stdout and stderr captured. */
+async function camHere(args: string[]): Promise<{ code: number; stdout: string; stderr: string }> {
+  let stdout = '';
+  let stderr = '';
+  const out = vi.spyOn(process.stdout, 'write').mockImplementation((c: string | Uint8Array) => ((stdout += String(c)), true));
+  const err = vi.spyOn(process.stderr, 'write').mockImplementation((c: string | Uint8Array) => ((stderr += String(c)), true));
+  try {
+    const code = await main(args);
+    return { code, stdout, stderr };
+  } finally {
+    out.mockRestore();
+    err.mockRestore();
+  }
 }
 
 function file(name: string, doc: unknown): string {
@@ -96,11 +112,15 @@ describe('cam detect', () => {
       [[...params], /give one states file/],
     ];
     for (const [args, pattern] of cases) {
-      const r = await cam(['detect', ...args]);
+      const r = await camHere(['detect', ...args]);
       expect(r.code, args.join(' ')).toBe(1);
       expect(r.stderr, args.join(' ')).toMatch(pattern);
       expect(r.stdout).toBe('');
     }
+    // and through the real process: exit code 1, the message on stderr
+    const proc = await cam(['detect', path, ...params, '--radius', '3']);
+    expect(proc.code).toBe(1);
+    expect(proc.stderr).toMatch(/cam detect: .*'--radius'/);
   });
 });
 
@@ -117,7 +137,7 @@ describe('cam conflicts (flags only; the live test runs it against a hub)', () =
       [['--hub', 'http://127.0.0.1:1', '--colour', 'red'], /--colour/],
     ];
     for (const [args, pattern] of cases) {
-      const r = await cam(['conflicts', ...args]);
+      const r = await camHere(['conflicts', ...args]);
       expect(r.code, args.join(' ')).toBe(1);
       expect(r.stderr, args.join(' ')).toMatch(pattern);
     }
