@@ -85,3 +85,6 @@ export async function operatorSar(argv: string[]): Promise<number> {
     await client.close();
   }
 }
+export { runDetect } from './detect'; // cam detect: conflict detection over a states file
+export { runConflicts } from './conflicts'; // cam conflicts: the conflict service against a hub
+export { runWeather } from './weather'; // cam weather: moving hazard cells against a hub

@@ -2,6 +2,8 @@ import type { ConvoyPlan, NoFlyZone, SarOperation } from '@cam/protocol';
 import { AgentHost } from '@cam/sim';
 import { convoyComms, type Scenario } from '../scenario/schema';
 import { ConvoyService } from '../services/convoy';
+import { ConflictRun, type ConflictFigures } from '../services/conflictRun';
+import { WeatherRun, type WeatherFigures } from '../services/weatherRun';
 import { SarService } from '../services/sar';
 import { zoneToObstacle } from '../services/zones';
 import { Metrics, type ActiveZone } from './metrics';
@@ -19,7 +21,7 @@ export interface RunOptions {
 }
 
 export interface RunResult {
-  report: Report;
+  report: Report & { conflicts?: ConflictFigures; weather?: WeatherFigures };
   /** Wall-clock seconds the run took (not part of the report, which must not depend on the machine). */
   wallSeconds: number;
   speedup: number;
@@ -30,18 +32,22 @@ const SERVICE_ID = 'cam-runner';
 export function runScenario(scenario: Scenario, options: RunOptions = {}): RunResult {
   const started = performance.now();
   const origin = scenario.world.origin;
-  const host = new AgentHost({ dt: scenario.dt, publishHz: scenario.report.sampleHz, seed: scenario.seed });
+  const host = new AgentHost({ dt: scenario.dt, publishHz: scenario.report.sampleHz, seed: scenario.seed, wind: scenario.weather?.wind });
   const bus = new InProcessBus(SERVICE_ID, origin, host);
+  const conflictRun = scenario.services.conflicts ? new ConflictRun(bus, scenario.services.conflicts, host) : null;
+  const weatherRun = scenario.weather ? new WeatherRun(bus, scenario.weather.cells.map((c) => ({ ...c, center: toEnu(c.center, origin) })), { margin: scenario.weather.margin, predict: scenario.weather.predict }, host) : null;
 
   for (const a of scenario.agents) {
     const position = toEnu(a.position, origin);
     host.spawn({ id: a.id, type: a.type, position, velocity: a.velocity, yaw: a.yaw, mode: a.mode });
     if (a.command) host.command(a.id, a.command);
+    if (a.command) conflictRun?.commanded(a.id, a.command, 'scenario', position);
   }
   if (scenario.traffic) {
     for (const t of makeTraffic(scenario.traffic, toEnu(scenario.traffic.center, origin), scenario.seed)) {
       host.spawn({ id: t.id, type: t.type, position: t.position, mode: 'hold' });
       host.command(t.id, { kind: 'waypoints', waypoints: t.waypoints, loop: true });
+      conflictRun?.commanded(t.id, { kind: 'waypoints', waypoints: t.waypoints, loop: true }, 'scenario', t.position);
     }
   }
 
@@ -68,10 +74,13 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
         case 'ConvoyPlan':
           plans.set(p.value.id, p.value);
           host.setConvoy(p.value);
+          conflictRun?.onConvoyPlan(p.value);
+          weatherRun?.onConvoyPlan(p.value);
           if (p.value.status === 'arrived') metrics.arrived(p.value.id, host.time);
           break;
         case 'AgentCommand':
           if (host.has(p.value.agentId)) host.command(p.value.agentId, p.value.command);
+          if (host.has(p.value.agentId)) conflictRun?.onCommand(p.value);
           else bus.warn(`command for unknown agent ${p.value.agentId}`);
           break;
         case 'NoFlyZone': {
@@ -133,6 +142,7 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
         else bus.warn(`liftZone: no zone ${e.liftZone}`);
       } else if (e.command) {
         if (host.has(e.command.agent)) host.command(e.command.agent, e.command.command);
+        if (host.has(e.command.agent)) conflictRun?.commanded(e.command.agent, e.command.command, 'scenario');
         else bus.warn(`command event: unknown agent ${e.command.agent}`);
       }
     }
@@ -141,6 +151,8 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
     if ((tick + 1) % sampleEvery === 0) {
       convoyService.tick();
       sarService.tick();
+      conflictRun?.sample(sampleEvery * scenario.dt);
+      weatherRun?.sample(sampleEvery * scenario.dt);
       drain();
       host.takeDue();
       metrics.sample(host.time, host.states(), [...plans.values()], [...activeZones.values()]);
@@ -161,6 +173,7 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
     links: new Map(scenario.convoys.map((c) => [c.id, host.linkStats(c.id)] as const)),
   });
   const wallSeconds = (performance.now() - started) / 1000;
-  return { report, wallSeconds, speedup: scenario.duration / Math.max(wallSeconds, 1e-9) };
+  const extra = { ...(conflictRun ? { conflicts: conflictRun.figures() } : {}), ...(weatherRun ? { weather: weatherRun.figures(convoyService.replans) } : {}) };
+  return { report: { ...report, ...extra }, wallSeconds, speedup: scenario.duration / Math.max(wallSeconds, 1e-9) };
 }
 

@@ -77,9 +77,24 @@ export const SarServiceSpec = z.object({
   reportEvery: z.number().positive().default(5),
 }).strict();
 
+/** Conflict detection (state-based) and resolution (MVP); see services/conflicts.ts. */
+export const ConflictServiceSpec = z.object({
+  rpz: z.number().positive().max(10_000).default(30).describe('protected zone radius, metres'),
+  hpz: z.number().positive().max(1_000).default(10).describe('protected zone half-height, metres'),
+  lookahead: z.number().positive().max(600).default(30).describe('projection horizon, seconds'),
+  resolve: z.enum(['off', 'horizontal', 'vertical', 'both']).default('horizontal').describe('off = detect and advise only'),
+  types: z.array(VehicleType).default(['quadrotor', 'vtol']).describe('vehicle types that resolve (opt in by type)'),
+  agents: z.array(Id).max(100_000).default([]).describe('agents that resolve whatever their type (opt in by id)'),
+  resofach: z.number().min(1).max(3).default(1.1).describe('horizontal zone enlargement the resolution aims at'),
+  resofacv: z.number().min(1).max(3).default(1.1).describe('vertical zone enlargement the resolution aims at'),
+  period: z.number().positive().max(60).default(1).describe('detection cycle, seconds'),
+}).strict();
+export type ConflictServiceSpec = z.infer<typeof ConflictServiceSpec>;
+
 export const ServicesSpec = z.object({
   convoy: ConvoyServiceSpec.default(ConvoyServiceSpec.parse({})),
   sar: SarServiceSpec.default(SarServiceSpec.parse({})),
+  conflicts: ConflictServiceSpec.optional(),
 }).strict();
 
 /** A SAR operation announced by an operator: a circle (centre, radius) or any GeoArea, and a time window. */
@@ -106,6 +121,41 @@ export const ScenarioEvent = z.object({
 });
 export type ScenarioEvent = z.infer<typeof ScenarioEvent>;
 
+/** Wind (see @cam/sim wind.ts): every owner flies in the same field. */
+export const WindSpecSchema = z.object({
+  steady: Vec3.describe('steady wind at refAltitude, m/s ENU'),
+  refAltitude: z.number().positive().max(10_000).optional().describe('height of the steady value, metres (default 10)'),
+  shear: z.number().min(0).max(1).optional().describe('power-law exponent of speed with height (default 0)'),
+  gusts: z.object({
+    amplitude: z.number().min(0).max(50).describe('rms gust speed, m/s'),
+    period: z.number().positive().max(3_600).optional(),
+    wavelength: z.number().positive().max(100_000).optional(),
+    modes: z.number().int().min(1).max(64).optional(),
+    seed: z.number().int().nonnegative().max(2 ** 32 - 1),
+  }).strict().optional(),
+}).strict();
+
+export const HazardCellSpec = z.object({
+  id: Id,
+  center: Place.describe('centre when the cell appears'),
+  velocity: z.tuple([z.number(), z.number()]).describe('drift, m/s east and north'),
+  radius: z.number().positive().max(50_000).describe('metres'),
+  floor: z.number().default(0),
+  ceiling: z.number().default(1_000),
+  start: Seconds.describe('when the cell appears'),
+  lifetime: z.number().positive().max(24 * 3600).describe('seconds'),
+}).strict();
+
+export const WeatherSpec = z.object({
+  wind: WindSpecSchema.optional(),
+  cells: z.array(HazardCellSpec).max(100).default([]),
+  /** Half-width of the time window closed around a cell's predicted encounter with a convoy, seconds. */
+  margin: z.number().positive().max(3_600).default(90),
+  /** false: the naive baseline that closes only where a cell is now, moved every 5 s. */
+  predict: z.boolean().default(true),
+}).strict();
+export type WeatherSpec = z.infer<typeof WeatherSpec>;
+
 export const Scenario = z.object({
   name: z.string().min(1).max(120),
   description: z.string().max(2_000).optional(),
@@ -119,6 +169,7 @@ export const Scenario = z.object({
   /** The links between convoy members, for every convoy (absent: perfect links). Seed default: the scenario's. */
   comms: ConvoyComms.optional(),
   services: ServicesSpec.default(ServicesSpec.parse({})),
+  weather: WeatherSpec.optional(),
   events: z.array(ScenarioEvent).max(10_000).default([]),
   report: z.object({
     /** Sampling rate of the report's metrics, Hz. */
