@@ -1,14 +1,9 @@
-import { z } from 'zod';
-import { CLIENT_METHODS, HUB_METHODS, HubTime, TOPICS, Welcome, WorldSnapshot } from '../src/index';
+import type { z } from 'zod';
+import { AnnounceResult, CLIENT_METHODS, HUB_METHODS, HUB_METHOD_NAMES, HubTime, TOPICS, Welcome, WorldSnapshot } from '../src/index';
 import type { HubMethodName, TopicName } from '../src/index';
 
 // What the generator exports and documents: every topic, every hub method with its argument and result,
 // and, for the docs, who publishes and who receives each topic.
-
-/** The answer to Announce. Defined here because the protocol package types it inline. */
-export const AnnounceResult = z.object({
-  epoch: z.number().int().nonnegative().describe('ownership epoch the hub assigned; send it in your states'),
-});
 
 /**
  * io 'input' describes what a sender may send: fields with a default (NoFlyZone floor/ceiling) are optional
@@ -60,7 +55,7 @@ export const TOPIC_INFO: TopicInfo[] = [
     notes: [
       'State is state-like: when a receiver falls behind, a newer state of the same agent replaces the one still queued for it, so a slow receiver gets the newest state and never a backlog, and others are not delayed.',
       'A subscription with `batched: true` receives states as `AgentStateBatch` messages instead.',
-      'The publisher receives its own states too when it subscribed to the topic.',
+      'The publisher does not get its own states back, even when it subscribed to the topic: the hub sends them to every subscriber but their sender.',
     ],
   },
   {
@@ -68,7 +63,7 @@ export const TOPIC_INFO: TopicInfo[] = [
     publishedBy: 'an owner publishing many agents at once, by calling `PublishStates` (every state must be its own)',
     receivedBy: 'subscribers of `AgentState` whose subscription says `batched: true`, and subscribers of the topic `AgentStateBatch` itself',
     notes: [
-      'Each state in a batch obeys the same ownership and epoch rules as a single `AgentState`. A batch that fails validation is refused as a whole; when only some states break an ownership rule, the others are applied and delivered, and the error names the first refused one (`AgentStateBatch: states.3.id: ...`) and how many were refused.',
+      'Each state in a batch obeys the same ownership and epoch rules as a single `AgentState`. A batch that fails validation is refused as a whole; when only some states break an ownership rule, the others are applied and delivered, and the error names the first refused one (`AgentStateBatch: states.3.id: ...`) and how many were refused. The sender gets the error as the client method `StatesRefused` (and, when it invoked `PublishStates` rather than sent it, as the completion\'s error too).',
       'Receivers get one batch per publisher batch (restricted to their `agentIds`); a newer batch of the same publisher and shape replaces one still queued for a slow receiver.',
     ],
   },
@@ -120,37 +115,31 @@ export const TOPIC_INFO: TopicInfo[] = [
   },
 ];
 
-export const METHOD_INFO: MethodInfo[] = [
-  { name: 'Hello', argument: 'Hello', result: 'Welcome', summary: 'Identify yourself and check the protocol version. Must be the first call.' },
-  {
-    name: 'Subscribe',
-    argument: 'Subscription',
-    result: 'WorldSnapshot',
-    summary: 'Start receiving the named topics (added to what the connection already gets); answers with the world as it is now, its agents narrowed to `agentIds` when given.',
-  },
-  {
-    name: 'Unsubscribe',
-    argument: 'Subscription',
-    result: null,
-    summary: 'Stop receiving the named topics; with `agentIds`, only those agents of a subscription that named agents.',
-  },
-  { name: 'Announce', argument: 'AgentAnnouncement', result: 'AnnounceResult', summary: 'Add an agent to the world, owned by the caller.' },
-  { name: 'PublishState', argument: 'AgentState', result: null, summary: "Publish one of your agents' state." },
-  { name: 'PublishStates', argument: 'AgentStateBatch', result: null, summary: 'Publish many of your agents\' states in one message (preferred).' },
-  { name: 'SendCommand', argument: 'AgentCommand', result: null, summary: "Send a command to an agent; the hub delivers it to the agent's owner." },
-  { name: 'RemoveAgent', argument: 'AgentRemoved', result: null, summary: 'Remove one of your agents from the world.' },
-  {
-    name: 'ReleaseAgents',
-    argument: 'ReleaseAgents',
-    result: null,
-    summary: 'Hand some of your own agents to a headless worker now, as if you had left (hubs with worker hand-over only).',
-  },
-  { name: 'PublishNoFlyZone', argument: 'NoFlyZone', result: null, summary: 'Create, replace or lift a no-fly zone.' },
-  { name: 'PublishSarOperation', argument: 'SarOperation', result: null, summary: 'Create or update a search-and-rescue operation.' },
-  { name: 'PublishConvoyPlan', argument: 'ConvoyPlan', result: null, summary: 'Create or replace a convoy plan.' },
-  { name: 'GetSnapshot', argument: null, result: 'WorldSnapshot', summary: 'The world as it is now, without subscribing.' },
-  { name: 'Time', argument: null, result: 'HubTime', summary: "The hub's clock, for estimating your offset to it." },
-];
+/** One line per hub method for the docs; a method of HUB_METHODS without one does not compile. */
+const METHOD_SUMMARY: Record<HubMethodName, string> = {
+  Hello: 'Identify yourself and check the protocol version. Must be the first call.',
+  Subscribe:
+    'Start receiving the named topics (added to what the connection already gets); answers with the world as it is now, its agents narrowed to `agentIds` when given.',
+  Unsubscribe: 'Stop receiving the named topics; with `agentIds`, only those agents of a subscription that named agents.',
+  Announce: 'Add an agent to the world, owned by the caller.',
+  PublishState: "Publish one of your agents' state. Send it without waiting (no completion); refusals come back as `StatesRefused`.",
+  PublishStates:
+    "Publish many of your agents' states in one message (preferred). Send it without waiting (no completion); refusals come back as `StatesRefused`.",
+  SendCommand: "Send a command to an agent; the hub delivers it to the agent's owner.",
+  RemoveAgent: 'Remove one of your agents from the world.',
+  ReleaseAgents: 'Hand some of your own agents to a headless worker now, as if you had left (hubs with worker hand-over only).',
+  PublishNoFlyZone: 'Create, replace or lift a no-fly zone.',
+  PublishSarOperation: 'Create or update a search-and-rescue operation.',
+  PublishConvoyPlan: 'Create or replace a convoy plan.',
+  GetSnapshot: 'The world as it is now, without subscribing.',
+  Time: "The hub's clock, for estimating your offset to it.",
+};
+
+/** Every hub method in the order of HUB_METHODS, its argument and result named as in the map. */
+export const METHOD_INFO: MethodInfo[] = HUB_METHOD_NAMES.map((name) => {
+  const { argument, result } = HUB_METHODS[name];
+  return { name, argument: argument?.name ?? null, result: result?.name ?? null, summary: METHOD_SUMMARY[name] };
+});
 
 /** Every schema file the generator writes: topics, then method arguments, then results. */
 export function schemaEntries(): SchemaEntry[] {
@@ -159,10 +148,11 @@ export function schemaEntries(): SchemaEntry[] {
   for (const name of Object.keys(TOPICS) as TopicName[]) {
     entries.push({ name, schema: TOPICS[name], io: 'input', role: `topic ${name}` });
   }
-  entries.push({ name: 'Hello', schema: HUB_METHODS.Hello, io: 'input', role: 'argument of Hello' });
-  entries.push({ name: 'Subscription', schema: HUB_METHODS.Subscribe, io: 'input', role: 'argument of Subscribe and Unsubscribe' });
-  entries.push({ name: 'ReleaseAgents', schema: HUB_METHODS.ReleaseAgents, io: 'input', role: 'argument of ReleaseAgents' });
+  entries.push({ name: 'Hello', schema: HUB_METHODS.Hello.argument.schema, io: 'input', role: 'argument of Hello' });
+  entries.push({ name: 'Subscription', schema: HUB_METHODS.Subscribe.argument.schema, io: 'input', role: 'argument of Subscribe and Unsubscribe' });
+  entries.push({ name: 'ReleaseAgents', schema: HUB_METHODS.ReleaseAgents.argument.schema, io: 'input', role: 'argument of ReleaseAgents' });
   entries.push({ name: 'AdoptAgents', schema: CLIENT_METHODS.AdoptAgents, io: 'output', role: 'client method AdoptAgents, sent by the hub to a worker' });
+  entries.push({ name: 'StatesRefused', schema: CLIENT_METHODS.StatesRefused, io: 'output', role: 'client method StatesRefused, sent by the hub to a publisher whose states it refused' });
   entries.push({ name: 'Welcome', schema: Welcome, io: 'output', role: 'result of Hello' });
   entries.push({ name: 'WorldSnapshot', schema: WorldSnapshot, io: 'output', role: 'result of Subscribe and GetSnapshot' });
   entries.push({ name: 'AnnounceResult', schema: AnnounceResult, io: 'output', role: 'result of Announce' });

@@ -40,7 +40,7 @@ export const ERROR_EXAMPLES: ErrorExample[] = [
   refused('`PublishNoFlyZone` with the ceiling below the floor', 'NoFlyZone', TOPICS.NoFlyZone, {
     id: 'z-1', area: circle, floor: 200, ceiling: 100, active: true,
   }),
-  refused('`Subscribe` to an unknown topic', 'Subscription', HUB_METHODS.Subscribe, { topics: ['Weather'] }),
-  refused('`Hello` without `ownerKind`', 'Hello', HUB_METHODS.Hello, { protocolVersion: 1, ownerId: 'py-1' }),
+  refused('`Subscribe` to an unknown topic', 'Subscription', HUB_METHODS.Subscribe.argument.schema, { topics: ['Weather'] }),
+  refused('`Hello` without `ownerKind`', 'Hello', HUB_METHODS.Hello.argument.schema, { protocolVersion: 1, ownerId: 'py-1' }),
   refused('`RemoveAgent` with an id containing a space', 'AgentRemoved', TOPICS.AgentRemoved, { id: 'vtol 1', reason: 'removed' }),
 ];

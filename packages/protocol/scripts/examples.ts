@@ -187,6 +187,13 @@ const adoption: AdoptAgents = {
   hubTime,
 };
 
+const statesRefused = {
+  method: 'PublishStates',
+  reason: 'not-owner',
+  message: "AgentStateBatch: states.3.id: agent 'vtol-1' is owned by 'tab-7f3a', not by 'python-demo' (2 of 10 states refused)",
+  agentIds: ['vtol-1', 'vtol-2'],
+};
+
 /** Examples by schema name; the first of each list is the one the docs show in full. */
 export const EXAMPLES: Record<string, readonly unknown[]> = {
   AgentAnnouncement: [announcement],
@@ -205,5 +212,6 @@ export const EXAMPLES: Record<string, readonly unknown[]> = {
   AnnounceResult: [{ epoch: 1 }],
   ReleaseAgents: [release],
   AdoptAgents: [adoption],
+  StatesRefused: [statesRefused, { method: 'PublishState', reason: 'invalid', message: 'AgentState: position.2: must be a finite number' }],
   HubTime: [hubTime],
 };

@@ -11,7 +11,9 @@ import {
 import { HubTime, Id, OwnerKind } from './primitives';
 import { ConvoyPlan, NoFlyZone, SarOperation, WorldDescription } from './world';
 
-// The CAM hub at /hub: the methods a client calls, and the client methods the hub calls.
+// The CAM hub at /hub: the methods a client calls, and the client methods the hub calls. Both maps
+// below carry every name with its schemas; the hub registers its handlers from HUB_METHODS and the
+// client types its calls from it, so a misspelt name or a wrong argument does not compile.
 
 /** Bumped on any incompatible change of a schema below. */
 export const PROTOCOL_VERSION = 1;
@@ -87,28 +89,96 @@ export const AdoptAgents = z.object({
 }).meta({ id: 'AdoptAgents', description: 'sent by the hub to a worker: agents it owns from now on, to fly on from their last state without a jump' });
 export type AdoptAgents = z.infer<typeof AdoptAgents>;
 
-/** Client methods that are not topics: name -> argument schema (the hub calls them on one connection). */
-export const CLIENT_METHODS = {
-  AdoptAgents,
-} as const;
-export type ClientMethodName = keyof typeof CLIENT_METHODS;
+/** Hub method Announce answers with the ownership epoch the hub assigned. */
+export const AnnounceResult = z.object({
+  epoch: z.number().int().nonnegative().describe('ownership epoch the hub assigned; send it in your states'),
+});
+export type AnnounceResult = z.infer<typeof AnnounceResult>;
 
-/** Hub methods (client to server): name -> argument schema. */
+/** Why the hub refused a message: the label of the `cam_rejected_messages_total` metric. */
+export const RefusalReason = z
+  .enum(['invalid', 'no-hello', 'protocol-version', 'not-owner', 'stale-epoch', 'unknown-agent', 'conflict'])
+  .describe('invalid = failed the schema; no-hello = sent before Hello; protocol-version = another protocol version; not-owner = not the caller\'s agent; stale-epoch = an older ownership epoch; unknown-agent = no such agent; conflict = clashes with the connection\'s Hello');
+export type RefusalReason = z.infer<typeof RefusalReason>;
+
+/** Client method StatesRefused (hub to a state publisher): some states it sent were refused. */
+export const StatesRefused = z.object({
+  method: z.enum(['PublishState', 'PublishStates']).describe('the hub method that carried the states'),
+  reason: RefusalReason.describe('why the (first) refused state was refused'),
+  message: z.string().describe('the refusal as an invocation would have failed with it: `<Topic>: <field path>: <problem>`'),
+  agentIds: z.array(Id).max(5_000).optional().describe('agents whose states were refused, when the hub could tell (ownership and epoch refusals)'),
+}).meta({ id: 'StatesRefused', description: 'sent by the hub to a publisher whose states it refused, so a non-blocking send still learns of it' });
+export type StatesRefused = z.infer<typeof StatesRefused>;
+
+/** A schema with the name that documents it and that begins every refusal of it (`<name>: <field>: <problem>`). */
+export interface Named<N extends string = string, S extends z.ZodType = z.ZodType> {
+  readonly name: N;
+  readonly schema: S;
+}
+const named = <N extends string, S extends z.ZodType>(name: N, schema: S): Named<N, S> => ({ name, schema });
+
+/** One hub method: its single argument (or none) and its result (or none: a void completion). */
+export interface HubMethodSpec {
+  readonly argument: Named | null;
+  readonly result: Named | null;
+  /**
+   * True for the methods meant to be sent without waiting (a SignalR send: no invocation id, no
+   * completion). Their refusals also reach the sender as the client method StatesRefused.
+   */
+  readonly nonBlocking?: true;
+}
+
+/** Hub methods (client to hub): name -> argument and result. Both ends are typed from this map. */
 export const HUB_METHODS = {
-  Hello,
-  Subscribe: Subscription,
-  Unsubscribe: Subscription,
-  Announce: AgentAnnouncement,
-  PublishState: AgentState,
-  PublishStates: AgentStateBatch,
-  SendCommand: AgentCommand,
-  RemoveAgent: AgentRemoved,
-  ReleaseAgents,
-  PublishNoFlyZone: NoFlyZone,
-  PublishSarOperation: SarOperation,
-  PublishConvoyPlan: ConvoyPlan,
+  Hello: { argument: named('Hello', Hello), result: named('Welcome', Welcome) },
+  Subscribe: { argument: named('Subscription', Subscription), result: named('WorldSnapshot', WorldSnapshot) },
+  Unsubscribe: { argument: named('Subscription', Subscription), result: null },
+  Announce: { argument: named('AgentAnnouncement', AgentAnnouncement), result: named('AnnounceResult', AnnounceResult) },
+  PublishState: { argument: named('AgentState', AgentState), result: null, nonBlocking: true },
+  PublishStates: { argument: named('AgentStateBatch', AgentStateBatch), result: null, nonBlocking: true },
+  SendCommand: { argument: named('AgentCommand', AgentCommand), result: null },
+  RemoveAgent: { argument: named('AgentRemoved', AgentRemoved), result: null },
+  ReleaseAgents: { argument: named('ReleaseAgents', ReleaseAgents), result: null },
+  PublishNoFlyZone: { argument: named('NoFlyZone', NoFlyZone), result: null },
+  PublishSarOperation: { argument: named('SarOperation', SarOperation), result: null },
+  PublishConvoyPlan: { argument: named('ConvoyPlan', ConvoyPlan), result: null },
+  GetSnapshot: { argument: null, result: named('WorldSnapshot', WorldSnapshot) },
+  Time: { argument: null, result: named('HubTime', HubTime) },
+} as const satisfies Record<string, HubMethodSpec>;
+
+export type HubMethods = typeof HUB_METHODS;
+export type HubMethodName = keyof HubMethods;
+/** Every hub method name, in the order of the map. */
+export const HUB_METHOD_NAMES = Object.keys(HUB_METHODS) as HubMethodName[];
+
+type ArgumentSchema<M extends HubMethodName> = HubMethods[M]['argument'] extends Named<string, infer S> ? S : never;
+type ResultSchema<M extends HubMethodName> = HubMethods[M]['result'] extends Named<string, infer S> ? S : never;
+
+/** The argument as the hub's handler gets it: parsed, defaults filled in; undefined for a method without one. */
+export type HubMethodArg<M extends HubMethodName> = HubMethods[M]['argument'] extends null ? undefined : z.output<ArgumentSchema<M>>;
+/** What a caller passes: `[]` for a method without argument, else `[value]` as a sender may write it (defaults optional). */
+export type HubMethodArgs<M extends HubMethodName> = HubMethods[M]['argument'] extends null ? [] : [argument: z.input<ArgumentSchema<M>>];
+/** What the method answers with; void for a bare completion. */
+export type HubMethodResult<M extends HubMethodName> = HubMethods[M]['result'] extends null ? void : z.output<ResultSchema<M>>;
+/** The methods a client sends without waiting (PublishState, PublishStates). */
+export type HubSendMethodName = { [M in HubMethodName]: HubMethods[M] extends { nonBlocking: true } ? M : never }[HubMethodName];
+export const HUB_SEND_METHODS = HUB_METHOD_NAMES.filter((m) => 'nonBlocking' in HUB_METHODS[m]) as HubSendMethodName[];
+
+/**
+ * Client methods (hub to client): name -> the schema of their one argument. Every topic is one (a
+ * subscriber gets it as the client method of the same name); AdoptAgents and StatesRefused go to one
+ * connection.
+ */
+export const CLIENT_METHODS = {
+  ...TOPICS,
+  AdoptAgents,
+  StatesRefused,
 } as const;
-export type HubMethodName = keyof typeof HUB_METHODS | 'GetSnapshot' | 'Time';
+export type ClientMethods = typeof CLIENT_METHODS;
+export type ClientMethodName = keyof ClientMethods;
+export const CLIENT_METHOD_NAMES = Object.keys(CLIENT_METHODS) as ClientMethodName[];
+/** The one argument of a client method, as the hub sends it (parsed: defaults filled in). */
+export type ClientMethodArg<M extends ClientMethodName> = z.output<ClientMethods[M]>;
 
 /** Error sent as the `error` of a refused invocation: `<Topic>: <field path>: <problem>`. */
 export const ProtocolError = z.object({ message: z.string() });

@@ -15,7 +15,7 @@ describe('generated files', () => {
   it('writes one schema file per topic and per method argument and result, plus index.json and the doc', () => {
     const paths = [...outputs.keys()];
     for (const topic of Object.keys(TOPICS)) expect(paths).toContain(`${SCHEMA_DIR}/${topic}.schema.json`);
-    for (const name of ['Hello', 'Subscription', 'Welcome', 'WorldSnapshot', 'AnnounceResult', 'HubTime']) {
+    for (const name of ['Hello', 'Subscription', 'Welcome', 'WorldSnapshot', 'AnnounceResult', 'HubTime', 'AdoptAgents', 'StatesRefused']) {
       expect(paths).toContain(`${SCHEMA_DIR}/${name}.schema.json`);
     }
     expect(paths).toContain(`${SCHEMA_DIR}/index.json`);
@@ -47,7 +47,10 @@ describe('generated files', () => {
     const index = JSON.parse(outputs.get(`${SCHEMA_DIR}/index.json`) ?? '{}');
     expect(index.protocolVersion).toBe(PROTOCOL_VERSION);
     expect(Object.keys(index.topics).sort()).toEqual(Object.keys(TOPICS).sort());
-    for (const name of Object.keys(HUB_METHODS)) expect(index.methods[name]?.argument, name).toMatch(/\.schema\.json$/);
+    for (const [name, spec] of Object.entries(HUB_METHODS)) {
+      if (spec.argument) expect(index.methods[name]?.argument, name).toMatch(/\.schema\.json$/);
+      else expect(index.methods[name]?.argument, name).toBeNull();
+    }
     for (const file of [...Object.values(index.topics), ...Object.values(index.methods).flatMap((m) => Object.values(m as object))]) {
       if (file !== null) expect(outputs.has(`${SCHEMA_DIR}/${file}`), String(file)).toBe(true);
     }
@@ -70,10 +73,11 @@ describe('generated files', () => {
   it('the catalog covers every topic and hub method of the protocol, and nothing else', () => {
     const hint = 'packages/protocol/scripts/catalog.ts (TOPIC_INFO, METHOD_INFO) must list every topic and hub method';
     expect(TOPIC_INFO.map((t) => t.name).sort(), hint).toEqual(Object.keys(TOPICS).sort());
-    const documented = METHOD_INFO.map((m) => m.name);
-    expect(documented.filter((n) => n !== 'GetSnapshot' && n !== 'Time').sort(), hint).toEqual(Object.keys(HUB_METHODS).sort());
-    expect(documented).toContain('GetSnapshot');
-    expect(documented).toContain('Time');
+    expect(METHOD_INFO.map((m) => m.name), hint).toEqual(Object.keys(HUB_METHODS));
+    for (const m of METHOD_INFO) {
+      const spec = HUB_METHODS[m.name];
+      expect([m.argument, m.result], m.name).toEqual([spec.argument?.name ?? null, spec.result?.name ?? null]);
+    }
   });
 });
 

@@ -22,10 +22,11 @@ interface Case {
 
 const SCHEMAS: Record<string, import('zod').ZodType> = {
   ...TOPICS,
-  Hello: HUB_METHODS.Hello,
-  Subscription: HUB_METHODS.Subscribe,
-  ReleaseAgents: HUB_METHODS.ReleaseAgents,
+  Hello: HUB_METHODS.Hello.argument.schema,
+  Subscription: HUB_METHODS.Subscribe.argument.schema,
+  ReleaseAgents: HUB_METHODS.ReleaseAgents.argument.schema,
   AdoptAgents: CLIENT_METHODS.AdoptAgents,
+  StatesRefused: CLIENT_METHODS.StatesRefused,
 };
 
 function base(name: string, index = 0): Json {
@@ -153,6 +154,12 @@ const CASES: Record<string, Case[]> = {
     { what: 'a bad state inside', value: withField('AdoptAgents', 'agents.0.state.position', [0, 0]), path: 'agents.0.state.position' },
     { what: 'a negative receivedAt', value: withField('AdoptAgents', 'agents.0.receivedAt', -1), path: 'agents.0.receivedAt' },
     { what: 'no hubTime', value: withField('AdoptAgents', 'hubTime', undefined), path: 'hubTime' },
+  ],
+  StatesRefused: [
+    { what: 'a method that carries no states', value: withField('StatesRefused', 'method', 'Announce'), path: 'method' },
+    { what: 'an unknown reason', value: withField('StatesRefused', 'reason', 'rude'), path: 'reason' },
+    { what: 'no message', value: withField('StatesRefused', 'message', undefined), path: 'message' },
+    { what: 'a bad agent id', value: withField('StatesRefused', 'agentIds.0', 'vtol 1'), path: 'agentIds.0' },
   ],
   Subscription: [
     { what: 'no topics', value: { topics: [] }, path: 'topics' },
