@@ -9,23 +9,30 @@ import {
 import { MessagePackHubProtocol } from '@microsoft/signalr-protocol-msgpack';
 import {
   AdoptAgents,
-  AgentAnnouncement,
-  AgentCommand,
-  AgentRemoved,
   AgentState,
-  ConvoyPlan,
-  NoFlyZone,
+  CLIENT_METHOD_NAMES,
+  HUB_METHODS,
   PROTOCOL_VERSION,
-  ReleaseAgents,
-  SarOperation,
-  Subscription,
+  StatesRefused,
   TOPICS,
   isPlainAgentState,
   validate,
+  type AgentAnnouncement,
+  type AgentCommand,
+  type AgentRemoved,
+  type ClientMethodName,
+  type ConvoyPlan,
   type Hello,
+  type HubMethodArgs,
+  type HubMethodName,
+  type HubMethodResult,
+  type HubSendMethodName,
+  type Named,
+  type ReleaseAgents,
+  type SarOperation,
+  type Subscription,
   type TopicName,
-  type TopicPayload,
-  type Welcome,
+  type ClientMethodArg,
   type WorldDescription,
   type WorldSnapshot,
 } from '@cam/protocol';
@@ -34,10 +41,18 @@ import { StateBatcher } from './batcher';
 import { measureClock, type ClockEstimate } from './clock';
 import type { CamClientOptions, CamLogLevel, CamStatus } from './options';
 
-// Typed client of the CAM hub over the official SignalR client, for browsers and Node.
+// Typed client of the CAM hub over the official SignalR client, for browsers and Node. Method names,
+// arguments and results come from the protocol's maps (HUB_METHODS, CLIENT_METHODS).
 
-type Handler<T extends TopicName> = (payload: TopicPayload<T>) => void;
+type Handler<T extends TopicName> = (payload: ClientMethodArg<T>) => void;
 type AnyHandler = (payload: unknown) => void;
+
+/** A receiver per topic, each handing its payload on under its own name. */
+function topicReceivers(deliver: (topic: TopicName, payload: unknown) => void): Record<TopicName, (payload: unknown) => void> {
+  const out = {} as Record<TopicName, (payload: unknown) => void>;
+  for (const topic of Object.keys(TOPICS) as TopicName[]) out[topic] = (payload) => deliver(topic, payload);
+  return out;
+}
 
 const LOG_LEVELS: Record<CamLogLevel, LogLevel> = {
   none: LogLevel.None,
@@ -47,9 +62,9 @@ const LOG_LEVELS: Record<CamLogLevel, LogLevel> = {
   debug: LogLevel.Debug,
 };
 
-/** Checks an outgoing message; throws before anything is sent. */
-function check<S extends Parameters<typeof validate>[1]>(topic: string, schema: S, value: unknown) {
-  const result = validate(topic, schema, value);
+/** Checks an outgoing message against the argument schema of its hub method; throws before anything is sent. */
+function check<S extends z.ZodType>(argument: Named<string, S>, value: unknown): z.output<S> {
+  const result = validate(argument.name, argument.schema, value);
   if (!result.ok) throw new Error(result.error);
   return result.value;
 }
@@ -94,9 +109,8 @@ export class CamClient {
   private constructor(private readonly options: CamClientOptions) {
     this.connection = this.build();
     this.batcher = new StateBatcher(
-      (states) => {
-        this.connection.invoke('PublishStates', { states }).catch((error) => this.reportError(hubError(error)));
-      },
+      // A send, not an invocation: the hub answers nothing, and refusals come back as StatesRefused.
+      (states) => this.sendNow('PublishStates', { states }),
       () => this.connection.state === HubConnectionState.Connected && this.currentStatus === 'connected',
     );
   }
@@ -152,23 +166,26 @@ export class CamClient {
 
   /** Subscribes and returns the world as it is now; live messages follow the snapshot. */
   async subscribe(subscription: Subscription): Promise<WorldSnapshot> {
-    const value = check('Subscription', Subscription, subscription);
+    const value = check(HUB_METHODS.Subscribe.argument, subscription);
     const snapshot = await this.runSubscribe(value);
     this.subscriptionLog.push({ op: 'Subscribe', value });
     return snapshot;
   }
 
   async unsubscribe(subscription: Subscription): Promise<void> {
-    const value = check('Subscription', Subscription, subscription);
+    const value = check(HUB_METHODS.Unsubscribe.argument, subscription);
     await this.call('Unsubscribe', value);
     this.subscriptionLog.push({ op: 'Unsubscribe', value });
   }
 
-  async announce(announcement: AgentAnnouncement): Promise<{ epoch: number }> {
-    return this.call('Announce', check('AgentAnnouncement', AgentAnnouncement, announcement));
+  async announce(announcement: AgentAnnouncement): Promise<HubMethodResult<'Announce'>> {
+    return this.call('Announce', check(HUB_METHODS.Announce.argument, announcement));
   }
 
-  /** Fire-and-forget: states are checked now, then sent in batches (newest per agent); refusals go to onError. */
+  /**
+   * Fire-and-forget: states are checked now, then sent in batches (newest per agent) as non-blocking
+   * PublishStates sends; the hub's refusals (StatesRefused) go to onError.
+   */
   publishStates(states: readonly AgentState[]): void {
     for (let i = 0; i < states.length; i++) {
       if (isPlainAgentState(states[i])) continue;
@@ -183,29 +200,29 @@ export class CamClient {
   }
 
   async sendCommand(command: AgentCommand): Promise<void> {
-    await this.call('SendCommand', check('AgentCommand', AgentCommand, command));
+    await this.call('SendCommand', check(HUB_METHODS.SendCommand.argument, command));
   }
 
   async removeAgent(removal: AgentRemoved): Promise<void> {
-    await this.call('RemoveAgent', check('AgentRemoved', AgentRemoved, removal));
+    await this.call('RemoveAgent', check(HUB_METHODS.RemoveAgent.argument, removal));
   }
 
   /** Hands some of this client's agents to the hub, which gives them to a worker now. */
   async releaseAgents(release: ReleaseAgents): Promise<void> {
-    await this.call('ReleaseAgents', check('ReleaseAgents', ReleaseAgents, release));
+    await this.call('ReleaseAgents', check(HUB_METHODS.ReleaseAgents.argument, release));
   }
 
   /** Floor and ceiling may be left out (defaults 0 and 1000 m). */
-  async publishNoFlyZone(zone: z.input<typeof NoFlyZone>): Promise<void> {
-    await this.call('PublishNoFlyZone', check('NoFlyZone', NoFlyZone, zone));
+  async publishNoFlyZone(zone: HubMethodArgs<'PublishNoFlyZone'>[0]): Promise<void> {
+    await this.call('PublishNoFlyZone', check(HUB_METHODS.PublishNoFlyZone.argument, zone));
   }
 
   async publishSarOperation(operation: SarOperation): Promise<void> {
-    await this.call('PublishSarOperation', check('SarOperation', SarOperation, operation));
+    await this.call('PublishSarOperation', check(HUB_METHODS.PublishSarOperation.argument, operation));
   }
 
   async publishConvoyPlan(plan: ConvoyPlan): Promise<void> {
-    await this.call('PublishConvoyPlan', check('ConvoyPlan', ConvoyPlan, plan));
+    await this.call('PublishConvoyPlan', check(HUB_METHODS.PublishConvoyPlan.argument, plan));
   }
 
   async getSnapshot(): Promise<WorldSnapshot> {
@@ -217,6 +234,30 @@ export class CamClient {
     return this.call('Time');
   }
 
+  /**
+   * Invokes a hub method and waits for its result; name, argument and result are typed from
+   * HUB_METHODS. The argument is not checked here (the named methods above do that); the hub checks
+   * it and a refusal rejects with the hub's message. States published before go first.
+   */
+  async call<M extends HubMethodName>(method: M, ...args: HubMethodArgs<M>): Promise<HubMethodResult<M>> {
+    // States published before this call go first: the hub sees one sender's messages in order.
+    this.batcher.flush();
+    try {
+      return (await this.connection.invoke(method, ...args)) as HubMethodResult<M>;
+    } catch (error) {
+      throw hubError(error);
+    }
+  }
+
+  /**
+   * Sends a non-blocking hub method (PublishState, PublishStates): no invocation id, no completion.
+   * Pending states go first. A refusal arrives later as StatesRefused, reported to onError.
+   */
+  send<M extends HubSendMethodName>(method: M, ...args: HubMethodArgs<M>): void {
+    this.batcher.flush();
+    this.sendNow(method, ...args);
+  }
+
   /** Estimated hub clock, ms since the Unix epoch. */
   hubNow(): number {
     return Date.now() + this.clock.offset;
@@ -224,7 +265,7 @@ export class CamClient {
 
   /** Measures the hub clock offset again. */
   async syncClock(): Promise<ClockEstimate> {
-    this.clock = await measureClock(() => this.call<number>('Time'), this.options.clockSamples ?? 5);
+    this.clock = await measureClock(() => this.call('Time'), this.options.clockSamples ?? 5);
     return this.clock;
   }
 
@@ -259,10 +300,13 @@ export class CamClient {
     }
     if (o.statefulReconnect !== false) builder.withStatefulReconnect();
     const connection = builder.build();
-    for (const topic of Object.keys(TOPICS) as TopicName[]) {
-      connection.on(topic, (payload: unknown) => this.deliver(topic, payload));
-    }
-    connection.on('AdoptAgents', (payload: unknown) => this.adopted(payload));
+    // A receiver for every client method of the protocol: a new one without a receiver does not compile.
+    const receivers: Record<ClientMethodName, (payload: unknown) => void> = {
+      ...topicReceivers((topic, payload) => this.deliver(topic, payload)),
+      AdoptAgents: (payload) => this.adopted(payload),
+      StatesRefused: (payload) => this.statesRefused(payload),
+    };
+    for (const method of CLIENT_METHOD_NAMES) connection.on(method, receivers[method]);
     connection.onreconnecting(() => this.setStatus('reconnecting'));
     connection.onreconnected(() => {
       this.resume().catch((error) => {
@@ -301,7 +345,7 @@ export class CamClient {
       ...(this.options.name !== undefined ? { name: this.options.name } : {}),
       ...(this.options.capacity !== undefined ? { capacity: this.options.capacity } : {}),
     };
-    const welcome = await this.call<Welcome>('Hello', hello);
+    const welcome = await this.call('Hello', hello);
     if (welcome.protocolVersion !== PROTOCOL_VERSION) {
       throw new Error(`CamClient: the hub speaks CAM protocol version ${welcome.protocolVersion}, this client ${PROTOCOL_VERSION}`);
     }
@@ -324,7 +368,7 @@ export class CamClient {
   private async runSubscribe(value: Subscription): Promise<WorldSnapshot> {
     this.holding++;
     try {
-      const snapshot = await this.call<WorldSnapshot>('Subscribe', value);
+      const snapshot = await this.call('Subscribe', value);
       this.lastSnapshot = snapshot;
       for (const handler of this.snapshotHandlers) this.safely(() => handler(snapshot));
       return snapshot;
@@ -366,14 +410,15 @@ export class CamClient {
     for (const [topic, payload] of held) this.deliver(topic, payload);
   }
 
-  private async call<T = void>(method: string, ...args: unknown[]): Promise<T> {
-    // States published before this call go first: the hub sees one sender's messages in order.
-    this.batcher.flush();
-    try {
-      return (await this.connection.invoke(method, ...args)) as T;
-    } catch (error) {
-      throw hubError(error);
-    }
+  /** A refusal of states this client sent: the hub's message, as an invocation would have failed with it. */
+  private statesRefused(payload: unknown): void {
+    const result = validate('StatesRefused', StatesRefused, payload);
+    this.reportError(new Error(result.ok ? result.value.message : `the hub refused states; its notice was malformed: ${result.error}`));
+  }
+
+  private sendNow<M extends HubSendMethodName>(method: M, ...args: HubMethodArgs<M>): void {
+    // Fails only when the message cannot be written (the connection dropped): the states are lost.
+    this.connection.send(method, ...args).catch((error) => this.reportError(hubError(error)));
   }
 
   private setStatus(status: CamStatus): void {

@@ -1,4 +1,4 @@
-import type { AgentState, Subscription, TopicName, TopicPayload } from '@cam/protocol';
+import type { AgentState, ClientMethodArg, ClientMethodName, Subscription, TopicName, TopicPayload } from '@cam/protocol';
 
 // Delivery to subscribers behind an interface. The local implementation serves the connections of
 // this process; a shared one (Redis pub/sub) publishes to every hub process, each of which delivers
@@ -22,10 +22,11 @@ export interface Fanout {
   /** Delivers an event to its subscribers, reliably and in order per sender. */
   publishEvent<T extends EventTopic>(topic: T, payload: TopicPayload<T>, options?: EventOptions): void;
   /**
-   * Delivers states: the newest per agent replaces a queued older one for a receiver that fell behind.
-   * `sourceKey` names the publisher, so its batches replace each other the same way.
+   * Delivers states to their subscribers except the publisher's own connection `sender` (it has them:
+   * no echo). The newest state per agent replaces a queued older one for a receiver that fell behind;
+   * `sender` also keys the publisher's batches, so they replace each other the same way.
    */
-  publishStates(states: readonly AgentState[], sourceKey: string): void;
-  /** Delivers to one connection, wherever it lives (commands to an agent's owner). */
-  sendTo<T extends TopicName>(connectionId: string, topic: T, payload: TopicPayload<T>): void;
+  publishStates(states: readonly AgentState[], sender: string): void;
+  /** Calls a client method (a topic, AdoptAgents, ...) on one connection, wherever it lives. */
+  sendTo<M extends ClientMethodName>(connectionId: string, method: M, payload: ClientMethodArg<M>): void;
 }

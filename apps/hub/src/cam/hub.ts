@@ -1,29 +1,25 @@
 import {
-  AgentAnnouncement,
-  AgentCommand,
-  AgentRemoved,
-  ConvoyPlan,
-  Hello,
-  NoFlyZone,
   PROTOCOL_VERSION,
-  ReleaseAgents,
-  SarOperation,
-  Subscription,
   type AgentStateBatch as AgentStateBatchType,
-  type Welcome,
+  type HubMethodName,
   type WorldSnapshot,
 } from '@cam/protocol';
 import type { HubDefinition, HubInvocationContext } from '../signalr/types';
 import type { CamMetrics } from '../metrics';
+import { sendClientMethod } from './client-methods';
 import { CamError } from './errors';
 import type { Fanout } from './fanout';
-import { parse, parseState, parseStateBatch } from './inbound';
+import { bindHubMethods, type CamHandlers } from './inbound';
 import { OwnershipService, ownerOf } from './ownership';
-import { peekSession, requireSession, setSession, type Session } from './session';
+import { peekSession, setSession, type Session } from './session';
+import { snapshotOf } from './agent-snapshot';
 import type { WorldStore } from './store';
 
-// The CAM hub: the methods of HUB_METHODS over a WorldStore and a Fanout. Every argument is
-// validated first; every refusal is a CamError whose message names topic, field and problem.
+export { versionMismatch } from './inbound';
+
+// The CAM hub: a handler for every method of HUB_METHODS over a WorldStore and a Fanout. Every argument
+// is validated first (inbound.ts, with the schema of the map); every refusal is a CamError whose message
+// names topic, field and problem.
 
 export interface CamHubDeps {
   store: WorldStore;
@@ -39,39 +35,19 @@ export interface CamConnectionInfo {
   queryVersion?: string;
 }
 
-export function versionMismatch(got: unknown): string {
-  return `Hello: protocolVersion: this hub speaks CAM protocol version ${PROTOCOL_VERSION}, the client sent ${String(got)}; use a client of the same protocol version`;
-}
+/** The methods that carry states: their refusals also go to the sender as StatesRefused (it may not wait for a completion). */
+const STATE_METHODS: ReadonlySet<HubMethodName> = new Set<HubMethodName>(['PublishState', 'PublishStates']);
 
 export function createCamHub(deps: CamHubDeps): HubDefinition {
   const { store, fanout, ownership, metrics } = deps;
   const now = deps.now ?? Date.now;
-
-  /** Runs a method body, counting refusals by reason. */
-  async function guarded<T>(body: () => Promise<T> | T): Promise<T> {
-    try {
-      return await body();
-    } catch (error) {
-      if (error instanceof CamError) metrics.reject(error.reason);
-      throw error;
-    }
-  }
 
   async function snapshot(agentIds?: readonly string[]): Promise<WorldSnapshot> {
     const contents = await store.contents(agentIds ? new Set(agentIds) : undefined);
     return {
       world: store.world,
       hubTime: now(),
-      agents: contents.agents.map((record) => {
-        const agent: WorldSnapshot['agents'][number] = {
-          announcement: record.announcement,
-          state: record.state,
-          epoch: record.epoch,
-        };
-        if (record.command) agent.command = record.command;
-        if (record.stateAt !== undefined) agent.receivedAt = record.stateAt;
-        return agent;
-      }),
+      agents: contents.agents.map((record) => ({ ...snapshotOf(record), epoch: record.epoch })),
       zones: contents.zones,
       convoys: contents.convoys,
       operations: contents.operations,
@@ -87,171 +63,139 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
     const first = result.refused[0];
     const where = topic === 'AgentStateBatch' ? `states.${first.index}.` : '';
     const more = result.refused.length > 1 ? ` (${result.refused.length} of ${states.length} states refused)` : '';
-    throw new CamError(first.reason, `${topic}: ${where}${first.message}${more}`);
+    const ids = [...new Set(result.refused.map((r) => states[r.index].id))];
+    // Counted above, per state: the CamError must not be counted again.
+    throw new CountedCamError(first.reason, `${topic}: ${where}${first.message}${more}`, ids);
   }
 
-  return {
-    methods: {
-      Hello(this: HubInvocationContext, hello: unknown): Promise<Welcome> {
-        return guarded(async () => {
-          const version = (hello as { protocolVersion?: unknown } | null)?.protocolVersion;
-          if (typeof version === 'number' && version !== PROTOCOL_VERSION) {
-            throw new CamError('protocol-version', versionMismatch(version));
-          }
-          const value = parse('Hello', Hello, hello);
-          const existing = peekSession(this.context);
-          if (existing && (existing.ownerId !== value.ownerId || existing.ownerKind !== value.ownerKind)) {
-            throw new CamError('conflict', `Hello: ownerId: this connection already said Hello as '${existing.ownerId}' (${existing.ownerKind})`);
-          }
-          if (!existing) {
-            const session: Session = {
-              connectionId: this.context.connectionId,
-              ownerId: value.ownerId,
-              ownerKind: value.ownerKind,
-              protocol: this.context.protocol,
-              since: now(),
-              ...(value.name !== undefined ? { name: value.name } : {}),
-              ...(value.capacity !== undefined ? { capacity: value.capacity } : {}),
-            };
-            setSession(this.context, session);
-            await store.putSession(session);
-            metrics.connected(session.ownerKind);
-            await ownership.ownerArrived(session);
-          }
-          return { protocolVersion: PROTOCOL_VERSION, connectionId: this.context.connectionId, world: store.world, hubTime: now() };
-        });
+  /** Counts a refusal by reason; a refused state also reaches its sender as StatesRefused. */
+  function refused(method: HubMethodName, error: unknown, invocation: HubInvocationContext): void {
+    if (!(error instanceof CamError)) return;
+    if (!(error instanceof CountedCamError)) metrics.reject(error.reason);
+    if (!STATE_METHODS.has(method)) return;
+    // A sender that fell behind gets the newest notice, never a backlog of them.
+    sendClientMethod(
+      invocation.clients.caller,
+      'StatesRefused',
+      {
+        method: method as 'PublishState' | 'PublishStates',
+        reason: error.reason,
+        message: error.message,
+        ...(error.agentIds && error.agentIds.length > 0 ? { agentIds: error.agentIds.slice(0, 5_000) } : {}),
       },
+      { coalesceKey: 'StatesRefused' },
+    );
+  }
 
-      Subscribe(this: HubInvocationContext, subscription: unknown): Promise<WorldSnapshot> {
-        return guarded(async () => {
-          const session = requireSession(this.context, 'Subscribe');
-          const value = parse('Subscription', Subscription, subscription);
-          // Subscribe first, then read: whatever happens in between is in the snapshot, and the client
-          // holds live messages back until the snapshot is applied.
-          fanout.subscribe(session.connectionId, value);
-          return snapshot(value.agentIds);
-        });
-      },
-
-      Unsubscribe(this: HubInvocationContext, subscription: unknown): Promise<void> {
-        return guarded(async () => {
-          const session = requireSession(this.context, 'Unsubscribe');
-          fanout.unsubscribe(session.connectionId, parse('Subscription', Subscription, subscription));
-        });
-      },
-
-      Announce(this: HubInvocationContext, announcement: unknown): Promise<{ epoch: number }> {
-        return guarded(async () => {
-          const session = requireSession(this.context, 'Announce');
-          const value = parse('AgentAnnouncement', AgentAnnouncement, announcement);
-          metrics.in('AgentAnnouncement');
-          if (value.ownerId !== session.ownerId) {
-            throw new CamError('not-owner', `AgentAnnouncement: ownerId: '${value.ownerId}' is not the caller's ownerId '${session.ownerId}' (from Hello)`);
-          }
-          if (value.ownerKind !== session.ownerKind) {
-            throw new CamError('not-owner', `AgentAnnouncement: ownerKind: '${value.ownerKind}' is not the caller's ownerKind '${session.ownerKind}' (from Hello)`);
-          }
-          if (value.state.id !== value.id) {
-            throw new CamError('invalid', `AgentAnnouncement: state.id: '${value.state.id}' must equal id '${value.id}'`);
-          }
-          return { epoch: await ownership.announce(session, value) };
-        });
-      },
-
-      PublishState(this: HubInvocationContext, state: unknown): Promise<void> {
-        return guarded(async () => {
-          const session = requireSession(this.context, 'PublishState');
-          await publishStates(session, [parseState(state)], 'AgentState');
-        });
-      },
-
-      PublishStates(this: HubInvocationContext, batch: unknown): Promise<void> {
-        return guarded(async () => {
-          const session = requireSession(this.context, 'PublishStates');
-          const value = parseStateBatch(batch);
-          metrics.in('AgentStateBatch');
-          await publishStates(session, value.states, 'AgentStateBatch');
-        });
-      },
-
-      SendCommand(this: HubInvocationContext, command: unknown): Promise<void> {
-        return guarded(async () => {
-          requireSession(this.context, 'SendCommand');
-          const value = parse('AgentCommand', AgentCommand, command);
-          metrics.in('AgentCommand');
-          const record = await store.setCommand(value.agentId, value.command);
-          if (!record) throw new CamError('unknown-agent', `AgentCommand: agentId: no agent '${value.agentId}'`);
-          // The owner gets it whether or not it subscribed; subscribers (monitors) get a copy.
-          fanout.sendTo(record.connectionId, 'AgentCommand', value);
-          fanout.publishEvent('AgentCommand', value, { agentId: value.agentId, except: record.connectionId });
-        });
-      },
-
-      RemoveAgent(this: HubInvocationContext, removal: unknown): Promise<void> {
-        return guarded(async () => {
-          const session = requireSession(this.context, 'RemoveAgent');
-          const value = parse('AgentRemoved', AgentRemoved, removal);
-          metrics.in('AgentRemoved');
-          // An operator (an external program or a service) may end any agent with reason 'operator'.
-          const operator = value.reason === 'operator' && (session.ownerKind === 'external' || session.ownerKind === 'service');
-          const result = await store.removeAgent(value.id, operator ? null : ownerOf(session));
-          if (!result.ok) throw new CamError(result.reason, `AgentRemoved: ${result.message}`);
-          fanout.publishEvent('AgentRemoved', { id: value.id, reason: value.reason, by: session.ownerId }, { agentId: value.id });
-        });
-      },
-
-      ReleaseAgents(this: HubInvocationContext, release: unknown): Promise<void> {
-        return guarded(async () => {
-          const session = requireSession(this.context, 'ReleaseAgents');
-          const value = parse('ReleaseAgents', ReleaseAgents, release);
-          await ownership.release(session, value.ids);
-        });
-      },
-
-      PublishNoFlyZone(this: HubInvocationContext, zone: unknown): Promise<void> {
-        return guarded(async () => {
-          requireSession(this.context, 'PublishNoFlyZone');
-          const value = parse('NoFlyZone', NoFlyZone, zone);
-          metrics.in('NoFlyZone');
-          await store.putZone(value);
-          fanout.publishEvent('NoFlyZone', value);
-        });
-      },
-
-      PublishSarOperation(this: HubInvocationContext, operation: unknown): Promise<void> {
-        return guarded(async () => {
-          requireSession(this.context, 'PublishSarOperation');
-          const value = parse('SarOperation', SarOperation, operation);
-          metrics.in('SarOperation');
-          await store.putOperation(value);
-          fanout.publishEvent('SarOperation', value);
-        });
-      },
-
-      PublishConvoyPlan(this: HubInvocationContext, plan: unknown): Promise<void> {
-        return guarded(async () => {
-          requireSession(this.context, 'PublishConvoyPlan');
-          const value = parse('ConvoyPlan', ConvoyPlan, plan);
-          metrics.in('ConvoyPlan');
-          await store.putConvoy(value);
-          fanout.publishEvent('ConvoyPlan', value);
-        });
-      },
-
-      GetSnapshot(this: HubInvocationContext): Promise<WorldSnapshot> {
-        return guarded(async () => {
-          requireSession(this.context, 'GetSnapshot');
-          return snapshot();
-        });
-      },
-
-      Time(this: HubInvocationContext): Promise<number> {
-        return guarded(async () => {
-          requireSession(this.context, 'Time');
-          return now();
-        });
-      },
+  const handlers: CamHandlers = {
+    async Hello({ invocation, session: existing }, hello) {
+      const { context } = invocation;
+      if (existing && (existing.ownerId !== hello.ownerId || existing.ownerKind !== hello.ownerKind)) {
+        throw new CamError('conflict', `Hello: ownerId: this connection already said Hello as '${existing.ownerId}' (${existing.ownerKind})`);
+      }
+      if (!existing) {
+        const session: Session = {
+          connectionId: context.connectionId,
+          ownerId: hello.ownerId,
+          ownerKind: hello.ownerKind,
+          protocol: context.protocol,
+          since: now(),
+          ...(hello.name !== undefined ? { name: hello.name } : {}),
+          ...(hello.capacity !== undefined ? { capacity: hello.capacity } : {}),
+        };
+        setSession(context, session);
+        await store.putSession(session);
+        metrics.connected(session.ownerKind);
+        await ownership.ownerArrived(session);
+      }
+      return { protocolVersion: PROTOCOL_VERSION, connectionId: context.connectionId, world: store.world, hubTime: now() };
     },
+
+    async Subscribe({ session }, subscription) {
+      // Subscribe first, then read: whatever happens in between is in the snapshot, and the client
+      // holds live messages back until the snapshot is applied.
+      fanout.subscribe(session.connectionId, subscription);
+      return snapshot(subscription.agentIds);
+    },
+
+    async Unsubscribe({ session }, subscription) {
+      fanout.unsubscribe(session.connectionId, subscription);
+    },
+
+    async Announce({ session }, announcement) {
+      metrics.in('AgentAnnouncement');
+      if (announcement.ownerId !== session.ownerId) {
+        throw new CamError('not-owner', `AgentAnnouncement: ownerId: '${announcement.ownerId}' is not the caller's ownerId '${session.ownerId}' (from Hello)`);
+      }
+      if (announcement.ownerKind !== session.ownerKind) {
+        throw new CamError('not-owner', `AgentAnnouncement: ownerKind: '${announcement.ownerKind}' is not the caller's ownerKind '${session.ownerKind}' (from Hello)`);
+      }
+      if (announcement.state.id !== announcement.id) {
+        throw new CamError('invalid', `AgentAnnouncement: state.id: '${announcement.state.id}' must equal id '${announcement.id}'`);
+      }
+      return { epoch: await ownership.announce(session, announcement) };
+    },
+
+    async PublishState({ session }, state) {
+      await publishStates(session, [state], 'AgentState');
+    },
+
+    async PublishStates({ session }, batch) {
+      metrics.in('AgentStateBatch');
+      await publishStates(session, batch.states, 'AgentStateBatch');
+    },
+
+    async SendCommand(_call, command) {
+      metrics.in('AgentCommand');
+      const record = await store.setCommand(command.agentId, command.command);
+      if (!record) throw new CamError('unknown-agent', `AgentCommand: agentId: no agent '${command.agentId}'`);
+      // The owner gets it whether or not it subscribed; subscribers (monitors) get a copy.
+      fanout.sendTo(record.connectionId, 'AgentCommand', command);
+      fanout.publishEvent('AgentCommand', command, { agentId: command.agentId, except: record.connectionId });
+    },
+
+    async RemoveAgent({ session }, removal) {
+      metrics.in('AgentRemoved');
+      // An operator (an external program or a service) may end any agent with reason 'operator'.
+      const operator = removal.reason === 'operator' && (session.ownerKind === 'external' || session.ownerKind === 'service');
+      const result = await store.removeAgent(removal.id, operator ? null : ownerOf(session));
+      if (!result.ok) throw new CamError(result.reason, `AgentRemoved: ${result.message}`);
+      fanout.publishEvent('AgentRemoved', { id: removal.id, reason: removal.reason, by: session.ownerId }, { agentId: removal.id });
+    },
+
+    async ReleaseAgents({ session }, release) {
+      await ownership.release(session, release.ids);
+    },
+
+    async PublishNoFlyZone(_call, zone) {
+      metrics.in('NoFlyZone');
+      await store.putZone(zone);
+      fanout.publishEvent('NoFlyZone', zone);
+    },
+
+    async PublishSarOperation(_call, operation) {
+      metrics.in('SarOperation');
+      await store.putOperation(operation);
+      fanout.publishEvent('SarOperation', operation);
+    },
+
+    async PublishConvoyPlan(_call, plan) {
+      metrics.in('ConvoyPlan');
+      await store.putConvoy(plan);
+      fanout.publishEvent('ConvoyPlan', plan);
+    },
+
+    async GetSnapshot() {
+      return snapshot();
+    },
+
+    async Time() {
+      return now();
+    },
+  };
+
+  return {
+    methods: bindHubMethods(handlers, { refused }),
 
     onConnected(this: HubInvocationContext) {
       const info = this.context.user as CamConnectionInfo | undefined;
@@ -272,3 +216,6 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
     },
   };
 }
+
+/** A refusal of states already counted per state (a batch may refuse several). */
+class CountedCamError extends CamError {}

@@ -1,6 +1,7 @@
-import type { AgentState, Subscription, TopicName, TopicPayload } from '@cam/protocol';
+import { TOPICS, type AgentState, type ClientMethodArg, type ClientMethodName, type Subscription, type TopicName, type TopicPayload } from '@cam/protocol';
 import type { ClientProxy, HubContext } from '../signalr/types';
 import type { CamMetrics } from '../metrics';
+import { sendClientMethod } from './client-methods';
 import type { EventOptions, EventTopic, Fanout } from './fanout';
 import { SubscriptionTable } from './subscriptions';
 
@@ -8,12 +9,12 @@ import { SubscriptionTable } from './subscriptions';
 // serializes a message once per hub protocol and queues it per receiver; coalesce keys let a newer
 // state replace a queued older one. Subscribers of a topic for every agent are also kept in a
 // SignalR group per topic, the cheapest target for a send; narrowed ones are addressed by id.
+// States never go back to the connection that published them (a group send with an exclusion).
 
 const groupOf = (topic: TopicName) => `cam:${topic}`;
 
 export class LocalFanout implements Fanout {
   readonly table = new SubscriptionTable();
-  private readonly proxies = new Map<TopicName, ClientProxy>();
   /** connectionId -> topics whose group it is in. */
   private readonly joined = new Map<string, Set<TopicName>>();
 
@@ -52,51 +53,56 @@ export class LocalFanout implements Fanout {
     this.metrics.out(topic, ids.length);
   }
 
-  publishStates(states: readonly AgentState[], sourceKey: string): void {
+  publishStates(states: readonly AgentState[], sender: string): void {
     if (states.length === 0) return;
-    this.single(states);
-    this.batched(states, sourceKey);
+    this.single(states, sender);
+    this.batched(states, sender);
   }
 
-  sendTo<T extends TopicName>(connectionId: string, topic: T, payload: TopicPayload<T>): void {
-    this.hub().clients.client(connectionId).send(topic, [payload]);
-    this.metrics.out(topic, 1);
+  sendTo<M extends ClientMethodName>(connectionId: string, method: M, payload: ClientMethodArg<M>): void {
+    sendClientMethod(this.hub().clients.client(connectionId), method, payload);
+    if (isTopic(method)) this.metrics.out(method, 1);
   }
 
-  /** One AgentState per agent, coalesced per agent. */
-  private single(states: readonly AgentState[]): void {
-    const everyone = this.table.everyone('AgentState').length;
+  /** One AgentState per agent, coalesced per agent, to everyone subscribed but the sender. */
+  private single(states: readonly AgentState[], sender: string): void {
+    const everyone = this.table.everyone('AgentState');
     const perAgent = this.table.hasPerAgent('AgentState');
-    if (everyone === 0 && !perAgent) return;
-    const group = this.groupProxy('AgentState');
+    if (everyone.length === 0 && !perAgent) return;
+    // The sender's own subscription, if any, is left out of the count and the group send.
+    const receivers = everyone.length - (this.table.getsAll('AgentState', sender) ? 1 : 0);
+    const group = receivers > 0 ? this.groupProxyExcept('AgentState', sender) : undefined;
     const clients = this.hub().clients;
     let delivered = 0;
     for (const state of states) {
       const options = { coalesceKey: `AgentState:${state.id}` };
       const args = [state];
-      if (everyone > 0) {
+      if (group) {
         group.send('AgentState', args, options);
-        delivered += everyone;
+        delivered += receivers;
       }
       if (perAgent) {
         const some = this.table.onlyAgent('AgentState', state.id);
         if (some && some.size > 0) {
-          clients.clients([...some]).send('AgentState', args, options);
-          delivered += some.size;
+          const ids = without(some, sender);
+          if (ids.length > 0) {
+            clients.clients(ids).send('AgentState', args, options);
+            delivered += ids.length;
+          }
         }
       }
     }
     this.metrics.out('AgentState', delivered);
   }
 
-  /** One AgentStateBatch per publisher batch; a newer batch of the same shape replaces a queued one. */
-  private batched(states: readonly AgentState[], sourceKey: string): void {
-    const everyone = this.table.everyone('AgentStateBatch').length;
-    const key = `AgentStateBatch:${sourceKey}:${states[0].id}:${states.length}`;
+  /** One AgentStateBatch per publisher batch, not to the publisher; a newer batch of the same shape replaces a queued one. */
+  private batched(states: readonly AgentState[], sender: string): void {
+    const receivers = this.table.everyone('AgentStateBatch').length - (this.table.getsAll('AgentStateBatch', sender) ? 1 : 0);
+    const key = `AgentStateBatch:${sender}:${states[0].id}:${states.length}`;
     let messages = 0;
-    if (everyone > 0) {
-      this.groupProxy('AgentStateBatch').send('AgentStateBatch', [{ states }], { coalesceKey: key });
-      messages += everyone;
+    if (receivers > 0) {
+      this.groupProxyExcept('AgentStateBatch', sender).send('AgentStateBatch', [{ states }], { coalesceKey: key });
+      messages += receivers;
     }
     if (this.table.hasPerAgent('AgentStateBatch')) {
       const perConnection = new Map<string, AgentState[]>();
@@ -104,6 +110,7 @@ export class LocalFanout implements Fanout {
         const some = this.table.onlyAgent('AgentStateBatch', state.id);
         if (!some) continue;
         for (const id of some) {
+          if (id === sender) continue;
           let list = perConnection.get(id);
           if (!list) perConnection.set(id, (list = []));
           list.push(state);
@@ -118,10 +125,9 @@ export class LocalFanout implements Fanout {
     this.metrics.out('AgentStateBatch', messages);
   }
 
-  private groupProxy(topic: TopicName): ClientProxy {
-    let proxy = this.proxies.get(topic);
-    if (!proxy) this.proxies.set(topic, (proxy = this.hub().clients.group(groupOf(topic))));
-    return proxy;
+  /** The group of a topic without one connection: the SignalR layer skips it while it walks the group. */
+  private groupProxyExcept(topic: TopicName, connectionId: string): ClientProxy {
+    return this.hub().clients.groupExcept(groupOf(topic), [connectionId]);
   }
 
   /** Puts the connection in the group of each topic it gets for every agent, and out of the others. */
@@ -135,4 +141,16 @@ export class LocalFanout implements Fanout {
     if (want.size > 0) this.joined.set(connectionId, want);
     else this.joined.delete(connectionId);
   }
+}
+
+/** Topics are counted in cam_messages_out_total; the other client methods (AdoptAgents, ...) are not. */
+function isTopic(method: ClientMethodName): method is TopicName {
+  return Object.hasOwn(TOPICS, method);
+}
+
+/** The connections of `ids` but one. */
+function without(ids: ReadonlySet<string>, excluded: string): string[] {
+  const out: string[] = [];
+  for (const id of ids) if (id !== excluded) out.push(id);
+  return out;
 }

@@ -95,6 +95,11 @@ export class SubscriptionTable {
     return this.someAgents.get(topic)?.get(agentId);
   }
 
+  /** True when `connectionId` gets `topic` for every agent. */
+  getsAll(topic: TopicName, connectionId: string): boolean {
+    return this.everyAgent.get(topic)?.has(connectionId) ?? false;
+  }
+
   /** True when some connection narrowed `topic` to some agents. */
   hasPerAgent(topic: TopicName): boolean {
     const map = this.someAgents.get(topic);

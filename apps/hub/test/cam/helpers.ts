@@ -3,7 +3,7 @@
 import net from 'node:net';
 import WebSocket from 'ws';
 import { CamClient, type CamClientOptions } from '@cam/client';
-import type { AgentAnnouncement, AgentState, OwnerKind, TopicName, TopicPayload } from '@cam/protocol';
+import type { AgentAnnouncement, AgentState, ClientMethodName, HubMethodName, OwnerKind, TopicName, TopicPayload } from '@cam/protocol';
 import { startHub, type RunningHub, type StartHubOptions } from '../../src/server';
 
 export async function startCamHub(options: StartHubOptions = {}): Promise<RunningHub> {
@@ -154,11 +154,35 @@ export class RawCamSocket {
     return new RawCamSocket(ws);
   }
 
-  async invoke(target: string, ...args: unknown[]): Promise<RawMessage> {
+  /** Invokes a hub method and waits for its completion. Arguments are left unchecked: tests send bad ones on purpose. */
+  async invoke(target: HubMethodName, ...args: unknown[]): Promise<RawMessage> {
     const invocationId = String(this.nextId++);
     const done = new Promise<RawMessage>((resolve) => this.waiters.set(invocationId, resolve));
     this.ws.send(JSON.stringify({ type: 1, invocationId, target, arguments: args }) + RS);
     return within(done, 5_000, `completion of ${target}`);
+  }
+
+  /** A non-blocking invocation: no invocation id, so the hub sends no completion. */
+  send(target: HubMethodName, ...args: unknown[]): void {
+    this.ws.send(JSON.stringify({ type: 1, target, arguments: args }) + RS);
+  }
+
+  /** Sends any invocation, for a name outside the protocol on purpose. */
+  sendRaw(message: { type: 1; target: string; arguments: unknown[]; invocationId?: string }): void {
+    this.ws.send(JSON.stringify(message) + RS);
+  }
+
+  /** The completion of an invocation sent with sendRaw. */
+  completion(invocationId: string): Promise<RawMessage> {
+    const done = new Promise<RawMessage>((resolve) => this.waiters.set(invocationId, resolve));
+    return within(done, 5_000, `completion ${invocationId}`);
+  }
+
+  /** Resolves with the client-method calls of `method` received so far once there are `count`, within 5 s. */
+  async calls(method: ClientMethodName, count = 1): Promise<RawMessage[]> {
+    const matching = () => this.received.filter((m) => m.target === method);
+    await until(() => matching().length >= count, 5_000, `${count} ${method} call(s) on the raw socket`);
+    return matching();
   }
 
   /** Stops reading: the kernel buffers fill and the hub's queue for this socket backs up. */

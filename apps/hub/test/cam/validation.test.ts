@@ -1,6 +1,6 @@
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { CamClient } from '@cam/client';
-import { TOPICS, type TopicName } from '@cam/protocol';
+import { HUB_METHOD_NAMES, HUB_METHODS, TOPICS, type HubMethodName, type TopicName } from '@cam/protocol';
 import type { RunningHub } from '../../src/server';
 import { announcement, connect, RawCamSocket, startCamHub, state } from './helpers';
 
@@ -21,7 +21,7 @@ const plan = {
 };
 
 /** [method, argument, expected message (exact string or pattern)] */
-const CASES: [string, unknown, string | RegExp][] = [
+const CASES: [HubMethodName, unknown, string | RegExp][] = [
   ['Hello', { protocolVersion: 1, ownerId: 'has space', ownerKind: 'tab' }, 'Hello: ownerId: must contain only letters, digits and . _ : @ -'],
   ['Hello', { protocolVersion: 1, ownerId: 'raw', ownerKind: 'robot' }, /^Hello: ownerKind: /],
   ['Subscribe', { topics: ['Weather'] }, /^Subscription: topics\.0: /],
@@ -67,10 +67,21 @@ describe('validation', () => {
   });
 
   it('refuses every method before Hello, naming Hello', async () => {
-    for (const method of ['Subscribe', 'Announce', 'PublishStates', 'SendCommand', 'GetSnapshot', 'Time']) {
-      const args = method === 'GetSnapshot' || method === 'Time' ? [] : [{ topics: ['AgentState'] }];
+    for (const method of HUB_METHOD_NAMES.filter((m) => m !== 'Hello')) {
+      const args = HUB_METHODS[method].argument === null ? [] : [{ topics: ['AgentState'] }];
       const reply = await raw.invoke(method, ...args);
-      expect(reply.error).toBe(`${method}: call Hello({ protocolVersion, ownerId, ownerKind }) first`);
+      expect(reply.error, method).toBe(`${method}: call Hello({ protocolVersion, ownerId, ownerKind }) first`);
+    }
+  });
+
+  it('registers exactly the methods of HUB_METHODS, each with the argument count of the map', async () => {
+    raw.sendRaw({ type: 1, invocationId: 'unknown-1', target: 'PublishWeather', arguments: [{}] });
+    // The SignalR layer words these two; only what they must say is checked.
+    expect((await raw.completion('unknown-1')).error).toMatch(/PublishWeather/);
+    for (const method of HUB_METHOD_NAMES) {
+      const expects = HUB_METHODS[method].argument === null ? 0 : 1;
+      const reply = await raw.invoke(method, 'one', 'two');
+      expect(reply.error, method).toMatch(new RegExp(`${method}.*\\b2\\b.*\\b${expects}\\b`));
     }
   });
 

@@ -2,6 +2,7 @@ import type { AdoptAgents, AgentSnapshot, OwnershipChanged } from '@cam/protocol
 import type { HandoverPolicy, OwnerGone, OwnershipService } from '../ownership';
 import { ownerOf } from '../ownership';
 import type { Session } from '../session';
+import { snapshotOf } from '../agent-snapshot';
 import type { AgentRecord, OwnerRef, WorldStore } from '../store';
 import { placeAgents, type WorkerLoad } from './placement';
 
@@ -227,12 +228,4 @@ export class WorkerHandover implements HandoverPolicy {
     }
     return out;
   }
-}
-
-/** What the adopter needs: the announcement under the new epoch, last state, active command, state time. */
-export function snapshotOf(record: AgentRecord): AgentSnapshot {
-  const snapshot: AgentSnapshot = { announcement: record.announcement, state: record.state };
-  if (record.command) snapshot.command = record.command;
-  if (record.stateAt !== undefined) snapshot.receivedAt = record.stateAt;
-  return snapshot;
 }
