@@ -105,6 +105,28 @@ async function checkRefusals(url: string): Promise<void> {
   await Promise.all([tab.stop(), py.stop(), reloaded.stop()]);
 }
 
+/** A state sent without waiting (the wire example) gets no completion, and its refusal comes back as StatesRefused. */
+async function checkSentStates(url: string): Promise<void> {
+  const py = await connect(url);
+  await hello(py, 'raw-demo', 'external');
+  const notices: unknown[] = [];
+  py.on('StatesRefused', (n: unknown) => notices.push(n));
+  await py.send('PublishState', { ...state('vtol 1', 1) });
+  const notice = (await waitFor(notices, () => true, 5_000, 'StatesRefused')) as { method?: string; reason?: string; message?: string };
+  const valid = validate('StatesRefused', CLIENT_METHODS.StatesRefused, notice);
+  check('a refused sent state comes back as a valid StatesRefused', valid.ok, valid.ok ? '' : valid.error);
+  check('StatesRefused names the method and reason of the wire example', notice.method === 'PublishState' && notice.reason === 'invalid', JSON.stringify(notice));
+  const wire = `"message":"${notice.message ?? ''}"`;
+  check('the StatesRefused of the wire example is the hub\'s own', DOC.includes(wire), wire);
+  // Sent states of an agent of your own go through with no answer at all.
+  await py.invoke('Announce', announcement('vtol-1', 'raw-demo', 'external'));
+  await py.send('PublishStates', { states: [state('vtol-1', 1)] });
+  const snapshot = (await py.invoke('GetSnapshot')) as { agents: Array<{ state: { id: string; seq: number } }> };
+  check('a sent state is applied before the next invocation', snapshot.agents.some((a) => a.state.id === 'vtol-1' && a.state.seq === 1));
+  check('an accepted sent state gets no StatesRefused', notices.length === 1, JSON.stringify(notices));
+  await py.stop();
+}
+
 /** Every example message of the page is accepted by the hub, and a subscriber gets it back as documented. */
 async function checkExamples(url: string): Promise<void> {
   const monitor = await connect(url);
@@ -360,6 +382,7 @@ async function checkSnippets(url: string): Promise<void> {
 
 const sections: Array<[string, (url: string) => Promise<void>, Record<string, string>?]> = [
   ['refusal texts', checkRefusals],
+  ['states sent without waiting', checkSentStates],
   ['hand-over', checkHandover, { CAM_WORKERS: '0' }],
   ['examples', checkExamples],
   ['size limit', checkSizeLimit],
