@@ -49,7 +49,7 @@ export class LocalFanout implements Fanout {
     }
     if (except !== undefined) ids = ids.filter((id) => id !== except);
     if (ids.length === 0) return;
-    this.hub().clients.clients(ids).send(topic, [payload]);
+    sendClientMethod(this.hub().clients.clients(ids), topic, payload as ClientMethodArg<T>);
     this.metrics.out(topic, ids.length);
   }
 
@@ -76,9 +76,8 @@ export class LocalFanout implements Fanout {
     let delivered = 0;
     for (const state of states) {
       const options = { coalesceKey: `AgentState:${state.id}` };
-      const args = [state];
       if (group) {
-        group.send('AgentState', args, options);
+        sendClientMethod(group, 'AgentState', state, options);
         delivered += receivers;
       }
       if (perAgent) {
@@ -86,7 +85,7 @@ export class LocalFanout implements Fanout {
         if (some && some.size > 0) {
           const ids = without(some, sender);
           if (ids.length > 0) {
-            clients.clients(ids).send('AgentState', args, options);
+            sendClientMethod(clients.clients(ids), 'AgentState', state, options);
             delivered += ids.length;
           }
         }
@@ -101,7 +100,7 @@ export class LocalFanout implements Fanout {
     const key = `AgentStateBatch:${sender}:${states[0].id}:${states.length}`;
     let messages = 0;
     if (receivers > 0) {
-      this.groupProxyExcept('AgentStateBatch', sender).send('AgentStateBatch', [{ states }], { coalesceKey: key });
+      sendClientMethod(this.groupProxyExcept('AgentStateBatch', sender), 'AgentStateBatch', { states: states as AgentState[] }, { coalesceKey: key });
       messages += receivers;
     }
     if (this.table.hasPerAgent('AgentStateBatch')) {
@@ -118,7 +117,7 @@ export class LocalFanout implements Fanout {
       }
       const clients = this.hub().clients;
       for (const [connectionId, list] of perConnection) {
-        clients.client(connectionId).send('AgentStateBatch', [{ states: list }], { coalesceKey: key });
+        sendClientMethod(clients.client(connectionId), 'AgentStateBatch', { states: list }, { coalesceKey: key });
         messages++;
       }
     }
