@@ -191,7 +191,7 @@ const statesRefused = {
   method: 'PublishStates',
   reason: 'not-owner',
   message: "AgentStateBatch: states.3.id: agent 'vtol-1' is owned by 'tab-7f3a', not by 'python-demo' (2 of 10 states refused)",
-  agentIds: ['vtol-1', 'vtol-2'],
+  agentIds: ['vtol-1'],
 };
 
 /** Examples by schema name; the first of each list is the one the docs show in full. */
