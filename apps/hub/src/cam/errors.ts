@@ -10,6 +10,8 @@ export class CamError extends Error {
   constructor(
     readonly reason: RejectReason,
     message: string,
+    /** The agents concerned, when the refusal is about some (refused states). */
+    readonly agentIds?: readonly string[],
   ) {
     super(message);
     this.name = 'CamError';

@@ -11,7 +11,7 @@ export function installHandover(cam: CamHub, options: HandoverOptions = {}): Wor
   const handover = new WorkerHandover(
     cam.store,
     (connectionId: string, adoption: AdoptAgents) => {
-      cam.context.clients.client(connectionId).send('AdoptAgents', [adoption]);
+      cam.fanout.sendTo(connectionId, 'AdoptAgents', adoption);
     },
     options,
   );

@@ -1,11 +1,11 @@
 // A Fanout that records what it was asked to deliver, for tests of one module with no hub.
-import type { AgentState, Subscription, TopicName, TopicPayload } from '@cam/protocol';
+import type { AgentState, ClientMethodArg, ClientMethodName, Subscription, TopicPayload } from '@cam/protocol';
 import type { EventOptions, EventTopic, Fanout } from '../../../../src/cam/fanout';
 
 export type Delivery =
   | { kind: 'event'; topic: EventTopic; payload: unknown; options: EventOptions }
   | { kind: 'states'; states: readonly AgentState[]; sourceKey: string }
-  | { kind: 'to'; connectionId: string; topic: TopicName; payload: unknown };
+  | { kind: 'to'; connectionId: string; method: ClientMethodName; payload: unknown };
 
 export class RecordingFanout implements Fanout {
   readonly deliveries: Delivery[] = [];
@@ -22,8 +22,8 @@ export class RecordingFanout implements Fanout {
     this.deliveries.push({ kind: 'states', states, sourceKey });
   }
 
-  sendTo<T extends TopicName>(connectionId: string, topic: T, payload: TopicPayload<T>): void {
-    this.deliveries.push({ kind: 'to', connectionId, topic, payload });
+  sendTo<M extends ClientMethodName>(connectionId: string, method: M, payload: ClientMethodArg<M>): void {
+    this.deliveries.push({ kind: 'to', connectionId, method, payload });
   }
 
   /** Payloads of one event topic, in order. */
