@@ -1,4 +1,8 @@
-// A small argument parser: `--name value`, `--name=value`, `--flag`, and positional arguments.
+import { parseArgs as nodeParseArgs } from 'node:util';
+
+// The loose reading of `--name value` used by the worker's own entry point (src/worker/main.ts), on top of
+// node:util's tokenizer. The `cam` commands do not use it: they declare their options (./command.ts) and are
+// parsed strictly, so an unknown flag is an error there.
 
 export interface Parsed {
   positional: string[];
@@ -6,19 +10,22 @@ export interface Parsed {
 }
 
 export function parseArgs(argv: readonly string[], flags: readonly string[] = []): Parsed {
+  const { tokens } = nodeParseArgs({ args: [...argv], strict: false, allowPositionals: true, tokens: true });
   const positional: string[] = [];
   const options = new Map<string, string | true>();
-  for (let i = 0; i < argv.length; i++) {
-    const a = argv[i];
-    if (!a.startsWith('--')) {
-      positional.push(a);
-      continue;
+  for (let i = 0; i < tokens.length; i++) {
+    const t = tokens[i];
+    if (t.kind === 'positional') positional.push(t.value);
+    if (t.kind !== 'option') continue;
+    if (t.value !== undefined) options.set(t.name, t.value);
+    else {
+      // Without a declared type node:util cannot know that the next word is this option's value.
+      const next = tokens[i + 1];
+      if (!flags.includes(t.name) && next?.kind === 'positional') {
+        options.set(t.name, next.value);
+        i++;
+      } else options.set(t.name, true);
     }
-    const eq = a.indexOf('=');
-    const name = eq > 0 ? a.slice(2, eq) : a.slice(2);
-    if (eq > 0) options.set(name, a.slice(eq + 1));
-    else if (flags.includes(name) || i + 1 >= argv.length || argv[i + 1].startsWith('--')) options.set(name, true);
-    else options.set(name, argv[++i]);
   }
   return { positional, options };
 }

@@ -1,0 +1,45 @@
+import { writeFile } from 'node:fs/promises';
+import { runLive } from '../live/runner';
+import { runScenario } from '../runner/inprocess';
+import { progressBar } from '../runner/progress';
+import { loadScenario } from '../scenario/load';
+import { CliError, defineCommand } from './command';
+import { hubOption } from './hub';
+
+// `cam run`: a scenario headless (in this process, on simulation time) or live against a hub.
+
+export const run = defineCommand({
+  name: 'run',
+  summary: 'run a scenario headless, faster than real time, or live against a hub (--hub); prints the JSON report',
+  args: ['<scenario.json|yaml>'],
+  details: `Headless runs are deterministic: the same scenario and seed give the same report, byte for byte.
+Live runs (--hub) fly the agents in real time from this process; the services run as their own hub client
+(or, with --external-services, in a separate \`cam services\`), and browsers watch.`,
+  options: {
+    out: { type: 'string', value: 'FILE', help: 'write the JSON report here instead of stdout' },
+    quiet: { type: 'boolean', help: 'no progress bar and no timing line on stderr' },
+    hub: { type: 'string', value: 'URL', help: 'run live against this hub (base URL or /hub endpoint)' },
+    'external-services': { type: 'boolean', help: 'live: the services run elsewhere (cam services)' },
+    keep: { type: 'boolean', help: 'live: leave the agents in the world at the end' },
+  },
+  async run(o, [file]) {
+    const live = o.hub !== undefined;
+    if (!live && (o['external-services'] || o.keep)) throw new CliError(`--${o.keep ? 'keep' : 'external-services'} needs --hub (a live run)`);
+    const url = live ? hubOption(o.hub) : undefined;
+    const scenario = await loadScenario(file);
+    const bar = o.quiet ? null : progressBar(process.stderr, scenario.name);
+    const onProgress = bar ? (t: number, d: number) => bar.update(t, d) : undefined;
+    const result = url
+      ? await runLive(scenario, { url, services: !o['external-services'], keep: o.keep, onProgress })
+      : runScenario(scenario, { onProgress });
+    bar?.done();
+    const text = `${JSON.stringify(result.report, null, 2)}\n`;
+    if (o.out !== undefined) await writeFile(o.out, text);
+    else process.stdout.write(text);
+    if (!o.quiet) {
+      const speedup = scenario.duration / Math.max(result.wallSeconds, 1e-9);
+      process.stderr.write(`${scenario.duration} s simulated in ${result.wallSeconds.toFixed(2)} s wall (${speedup.toFixed(1)}x real time)\n`);
+    }
+    return 0;
+  },
+});
