@@ -17,9 +17,10 @@ fi
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
-# Python packages: the Python SignalR client tests and the DDS bridge (editable, with its test extras).
+# Python packages: the Python SignalR client tests, the DDS bridge (editable, with its test extras) and the
+# MCAP recording check (mcap, jsonschema).
 # A stamp of the requirement files' hashes keeps reruns instant.
-py_inputs=$(ls apps/hub/test/clients/python/requirements.txt bridges/dds/pyproject.toml 2>/dev/null || true)
+py_inputs=$(ls apps/hub/test/clients/python/requirements.txt bridges/dds/pyproject.toml packages/services/test/python/requirements.txt 2>/dev/null || true)
 if [ -n "$py_inputs" ]; then
   stamp=.venv/.deps.sha
   sum=$(cat $py_inputs | sha256sum | cut -d' ' -f1)
@@ -27,6 +28,9 @@ if [ -n "$py_inputs" ]; then
     pip=(.venv/bin/pip install -q --disable-pip-version-check)
     if [ -f apps/hub/test/clients/python/requirements.txt ]; then
       "${pip[@]}" -r apps/hub/test/clients/python/requirements.txt
+    fi
+    if [ -f packages/services/test/python/requirements.txt ]; then
+      "${pip[@]}" -r packages/services/test/python/requirements.txt
     fi
     if [ -f bridges/dds/pyproject.toml ]; then
       "${pip[@]}" -e "bridges/dds[test]"

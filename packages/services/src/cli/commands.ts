@@ -1,6 +1,7 @@
 // Every `cam` command, one line each; `cam help` lists them by name. A new command is a file in this
 // folder that exports a `defineCommand(...)` and one more line here.
 export { run } from './run';
+export { record } from './record';
 export { services } from './services';
 export { sar } from './sar';
 export { worker } from './worker';

@@ -1,5 +1,6 @@
 import { writeFile } from 'node:fs/promises';
 import { runLive } from '../live/runner';
+import { recordRun } from '../record/headless';
 import { runScenario } from '../runner/inprocess';
 import { progressBar } from '../runner/progress';
 import { loadScenario } from '../scenario/load';
@@ -21,17 +22,22 @@ Live runs (--hub) fly the agents in real time from this process; the services ru
     hub: { type: 'string', value: 'URL', help: 'run live against this hub (base URL or /hub endpoint)' },
     'external-services': { type: 'boolean', help: 'live: the services run elsewhere (cam services)' },
     keep: { type: 'boolean', help: 'live: leave the agents in the world at the end' },
+    record: { type: 'string', value: 'FILE.mcap', help: 'headless: record every published message (log time = simulation time)' },
   },
   async run(o, [file]) {
     const live = o.hub !== undefined;
     if (!live && (o['external-services'] || o.keep)) throw new CliError(`--${o.keep ? 'keep' : 'external-services'} needs --hub (a live run)`);
+    if (live && o.record !== undefined) throw new CliError('--record is for headless runs; record a live hub with cam record --hub URL --out FILE.mcap');
+    if (o.record === '') throw new CliError('--record needs a file name (FILE.mcap)');
     const url = live ? hubOption(o.hub) : undefined;
     const scenario = await loadScenario(file);
     const bar = o.quiet ? null : progressBar(process.stderr, scenario.name);
     const onProgress = bar ? (t: number, d: number) => bar.update(t, d) : undefined;
     const result = url
       ? await runLive(scenario, { url, services: !o['external-services'], keep: o.keep, onProgress })
-      : runScenario(scenario, { onProgress });
+      : o.record !== undefined
+        ? await recordRun(scenario, o.record, { onProgress })
+        : runScenario(scenario, { onProgress });
     bar?.done();
     const text = `${JSON.stringify(result.report, null, 2)}\n`;
     if (o.out !== undefined) await writeFile(o.out, text);

@@ -1,4 +1,4 @@
-import type { ConvoyPlan, NoFlyZone, SarOperation } from '@cam/protocol';
+import type { AgentState, ConvoyPlan, NoFlyZone, SarOperation, TopicName, TopicPayload } from '@cam/protocol';
 import { AgentHost } from '@cam/sim';
 import type { Scenario } from '../scenario/schema';
 import { ConvoyService } from '../services/convoy';
@@ -16,7 +16,11 @@ import { InProcessBus } from './world';
 export interface RunOptions {
   /** Called now and then with simulation time and duration, seconds. */
   onProgress?: (t: number, duration: number) => void;
+  /** Every message the run publishes, in order, at simulation time t (seconds): what a recorder records. */
+  onPublish?: (message: PublishedMessage, t: number) => void;
 }
+
+export type PublishedMessage = { [K in TopicName]: { topic: K; value: TopicPayload<K> } }[TopicName];
 
 export interface RunResult {
   report: Report;
@@ -59,11 +63,25 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
   const activeZones = new Map<string, ActiveZone>();
   const operations = new Map<string, SarOperation>();
 
+  // States as a live owner publishes them, each agent announced before its first state.
+  const announced = new Set<string>();
+  const publishStates = (states: AgentState[], publish: NonNullable<RunOptions['onPublish']>) => {
+    for (const state of states) {
+      if (!announced.has(state.id)) {
+        announced.add(state.id);
+        const value = { id: state.id, type: host.typeOf(state.id)!, ownerId: SERVICE_ID, ownerKind: 'service' as const, name: state.id, state };
+        publish({ topic: 'AgentAnnouncement', value }, host.time);
+      }
+      publish({ topic: 'AgentState', value: state }, host.time);
+    }
+  };
+
   const drain = () => {
     // Handlers may publish more; keep going until the queue is empty.
     for (let guard = 0; bus.queue.length > 0; guard++) {
       if (guard > 100_000) throw new Error('runner: services keep publishing without end');
       const p = bus.queue.shift()!;
+      if (options.onPublish && p.topic !== 'Spawn') options.onPublish(p, host.time);
       switch (p.topic) {
         case 'ConvoyPlan':
           plans.set(p.value.id, p.value);
@@ -141,7 +159,8 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
       convoyService.tick();
       sarService.tick();
       drain();
-      host.takeDue();
+      const due = host.takeDue();
+      if (options.onPublish) publishStates(due, options.onPublish);
       metrics.sample(host.time, host.states(), [...plans.values()], [...activeZones.values()]);
     }
     if (options.onProgress && (tick + 1) % progressEvery === 0) options.onProgress(host.time, scenario.duration);
