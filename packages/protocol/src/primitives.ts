@@ -54,10 +54,10 @@ export type GeoArea = z.infer<typeof GeoArea>;
 export const VehicleType = z.enum(['vtol', 'quadrotor']).meta({ id: 'VehicleType', description: 'vtol = VTOL air taxi; quadrotor = small multirotor' });
 export type VehicleType = z.infer<typeof VehicleType>;
 
-/** Who owns an agent: a browser tab, the headless worker, a service, a bridge, or another external program. */
-export const OwnerKind = z.enum(['tab', 'worker', 'service', 'bridge', 'external']).meta({
+/** Who owns an agent: a browser tab, the headless worker, a service, a bridge, a replay, or another external program. */
+export const OwnerKind = z.enum(['tab', 'worker', 'service', 'bridge', 'external', 'replay']).meta({
   id: 'OwnerKind',
-  description: 'tab = browser tab; worker = headless worker; service = convoy/SAR service; bridge = DDS bridge; external = any other program',
+  description: 'tab = browser tab; worker = headless worker; service = convoy/SAR service; bridge = DDS bridge; external = any other program; replay = `cam replay` publishing a recording',
 });
 export type OwnerKind = z.infer<typeof OwnerKind>;
 

@@ -20,6 +20,7 @@ export const OWNER_COLORS = {
   service: new THREE.Color(0x3ddc84),
   bridge: new THREE.Color(0x35d0d0),
   external: new THREE.Color(0x35d0d0),
+  replay: new THREE.Color(0xc8c8c8),
   selected: new THREE.Color(0xffe14d),
   hovered: new THREE.Color(0xffffff),
 } as const;

@@ -2,6 +2,7 @@
 // folder that exports a `defineCommand(...)` and one more line here.
 export { run } from './run';
 export { record } from './record';
+export { replayCommand as replay } from './replay';
 export { services } from './services';
 export { sar } from './sar';
 export { worker } from './worker';
