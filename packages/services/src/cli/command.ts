@@ -10,12 +10,14 @@ export interface OptionSpec {
   /** The value's placeholder in --help, e.g. 'URL' or 'm/s'. */
   value?: string;
   short?: string;
+  /** May be given more than once (string options): run() gets every value, in order. */
+  multiple?: boolean;
 }
 export type OptionSpecs = Record<string, OptionSpec>;
 
 /** What run() gets: each string option as string | undefined, each flag as boolean. */
 export type Values<O extends OptionSpecs> = {
-  [K in keyof O]: O[K]['type'] extends 'boolean' ? boolean : string | undefined;
+  [K in keyof O]: O[K]['type'] extends 'boolean' ? boolean : O[K]['multiple'] extends true ? string[] : string | undefined;
 };
 
 export interface CommandSpec<O extends OptionSpecs> {
@@ -53,7 +55,7 @@ export function defineCommand<const O extends OptionSpecs>(spec: CommandSpec<O>)
   const help = () => {
     const rows = Object.entries(options).map(([name, o]) => {
       const flag = `${o.short ? `-${o.short}, ` : '    '}--${name}${o.type === 'string' ? ` ${o.value ?? 'value'}` : ''}`;
-      return `  ${flag.padEnd(30)} ${o.help}`;
+      return `  ${flag.padEnd(30)} ${o.help}${o.multiple ? ' (repeatable)' : ''}`;
     });
     const usage = ['cam', spec.name, ...positionals, '[options]'].join(' ');
     return `usage: ${usage}\n\n${spec.summary}\n\noptions:\n${rows.join('\n')}\n${spec.details ? `\n${spec.details.trimEnd()}\n` : ''}`;
@@ -82,7 +84,9 @@ export function defineCommand<const O extends OptionSpecs>(spec: CommandSpec<O>)
         throw new CliError(`unexpected argument '${parsed.positionals[positionals.length]}' (usage: cam ${spec.name} ${positionals.join(' ')})`);
       }
       const values: Record<string, unknown> = {};
-      for (const [name, o] of Object.entries(spec.options)) values[name] = o.type === 'boolean' ? parsed.values[name] === true : parsed.values[name];
+      for (const [name, o] of Object.entries(spec.options)) {
+        values[name] = o.type === 'boolean' ? parsed.values[name] === true : o.multiple ? (parsed.values[name] ?? []) : parsed.values[name];
+      }
       return spec.run(values as Values<O>, parsed.positionals);
     },
   };
@@ -90,7 +94,7 @@ export function defineCommand<const O extends OptionSpecs>(spec: CommandSpec<O>)
 
 function toNodeOptions(options: OptionSpecs): NonNullable<ParseArgsConfig['options']> {
   const out: NonNullable<ParseArgsConfig['options']> = {};
-  for (const [name, o] of Object.entries(options)) out[name] = o.short ? { type: o.type, short: o.short } : { type: o.type };
+  for (const [name, o] of Object.entries(options)) out[name] = { type: o.type, ...(o.short ? { short: o.short } : {}), ...(o.multiple ? { multiple: true } : {}) };
   return out;
 }
 

@@ -5,6 +5,7 @@ export { record } from './record';
 export { replayCommand as replay } from './replay';
 export { services } from './services';
 export { sar } from './sar';
+export { sweep } from './sweep';
 export { worker } from './worker';
 
 // Kept for src/worker/main.ts, which imports it from here.

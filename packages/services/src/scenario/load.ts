@@ -2,6 +2,7 @@ import { readFile } from 'node:fs/promises';
 import { basename } from 'node:path';
 import { isNode, LineCounter, parseDocument } from 'yaml';
 import { Scenario } from './schema';
+import { applyVariation } from './variation';
 
 // Reads a scenario (JSON is YAML too, so one parser serves both and gives line numbers for either) and checks it
 // against the schema, plus the cross references the schema cannot see (agent ids used by convoys and events).
@@ -48,7 +49,7 @@ export function parseScenario(text: string, file = 'scenario'): Scenario {
   const scenario = result.data;
   const issues = crossCheck(scenario).map(({ path, message }) => `${locate(path)}: ${path.join('.')}: ${message}`);
   if (issues.length > 0) throw new ScenarioError(`scenario ${file} is invalid:\n  ${issues.join('\n  ')}`, issues);
-  return scenario;
+  return applyVariation(scenario);
 }
 
 /** References between parts of the scenario: every id used must be declared once. */

@@ -104,6 +104,13 @@ export const ScenarioEvent = z.object({
 });
 export type ScenarioEvent = z.infer<typeof ScenarioEvent>;
 
+/** What the seed changes besides traffic: seeded scatter of the agents' start points and of the events' times. */
+export const VariationSpec = z.object({
+  position: z.number().nonnegative().max(10_000).default(0).describe('each agent starts up to this many metres from its given position (horizontal, uniform in a disc)'),
+  eventTime: z.number().nonnegative().max(3_600).default(0).describe('each event happens up to this many seconds earlier or later (uniform, kept within the run)'),
+}).strict();
+export type VariationSpec = z.infer<typeof VariationSpec>;
+
 export const Scenario = z.object({
   name: z.string().min(1).max(120),
   description: z.string().max(2_000).optional(),
@@ -113,6 +120,7 @@ export const Scenario = z.object({
   world: z.object({ name: z.string().min(1).max(120).default('scenario'), origin: GeoPoint }).strict(),
   agents: z.array(AgentSpec).max(100_000).default([]),
   traffic: TrafficSpec.optional(),
+  variation: VariationSpec.optional(),
   convoys: z.array(ConvoySpec).max(100).default([]),
   services: ServicesSpec.default(ServicesSpec.parse({})),
   events: z.array(ScenarioEvent).max(10_000).default([]),
