@@ -1,7 +1,10 @@
 import { writeFile } from 'node:fs/promises';
 import { runLive } from '../live/runner';
 import { recordRun } from '../record/headless';
+import { reportPlots, renderHtml } from '../report-html/html';
+import { SeriesCollector } from '../report-html/collect';
 import { runScenario } from '../runner/inprocess';
+import type { Report } from '../runner/report';
 import { progressBar } from '../runner/progress';
 import { loadScenario } from '../scenario/load';
 import { CliError, defineCommand } from './command';
@@ -23,21 +26,30 @@ Live runs (--hub) fly the agents in real time from this process; the services ru
     'external-services': { type: 'boolean', help: 'live: the services run elsewhere (cam services)' },
     keep: { type: 'boolean', help: 'live: leave the agents in the world at the end' },
     record: { type: 'string', value: 'FILE.mcap', help: 'headless: record every published message (log time = simulation time)' },
+    html: { type: 'string', value: 'FILE.html', help: 'headless: write a self-contained report page with plots and tables' },
   },
   async run(o, [file]) {
     const live = o.hub !== undefined;
     if (!live && (o['external-services'] || o.keep)) throw new CliError(`--${o.keep ? 'keep' : 'external-services'} needs --hub (a live run)`);
     if (live && o.record !== undefined) throw new CliError('--record is for headless runs; record a live hub with cam record --hub URL --out FILE.mcap');
+    if (live && o.html !== undefined) throw new CliError('--html is for headless runs (drop --hub)');
     if (o.record === '') throw new CliError('--record needs a file name (FILE.mcap)');
+    if (o.html === '') throw new CliError('--html needs a file name (FILE.html)');
     const url = live ? hubOption(o.hub) : undefined;
     const scenario = await loadScenario(file);
     const bar = o.quiet ? null : progressBar(process.stderr, scenario.name);
     const onProgress = bar ? (t: number, d: number) => bar.update(t, d) : undefined;
+    const collector = o.html !== undefined ? new SeriesCollector() : undefined;
+    const headless = { onProgress, onPublish: collector?.observe };
     const result = url
       ? await runLive(scenario, { url, services: !o['external-services'], keep: o.keep, onProgress })
       : o.record !== undefined
-        ? await recordRun(scenario, o.record, { onProgress })
-        : runScenario(scenario, { onProgress });
+        ? await recordRun(scenario, o.record, headless)
+        : runScenario(scenario, headless);
+    if (collector && o.html !== undefined) {
+      const report = result.report as Report;
+      await writeFile(o.html, renderHtml(report, reportPlots(report, collector.series())));
+    }
     bar?.done();
     const text = `${JSON.stringify(result.report, null, 2)}\n`;
     if (o.out !== undefined) await writeFile(o.out, text);
