@@ -84,19 +84,32 @@ export async function replay(options: ReplayOptions): Promise<ReplayStats> {
       if (!epochs.has(a.id)) stats.agents++;
       epochs.set(a.id, epoch);
     };
+    /** False when the agent already has a state waiting in this turn (the caller settles first). */
+    const publishState = (state: AgentState): boolean => {
+      const epoch = epochs.get(state.id);
+      if (epoch === undefined) return true; // an agent the recording never announced
+      if (pendingStates.has(state.id)) return false;
+      pendingStates.add(state.id);
+      c.publishState({ ...state, epoch });
+      stats.states++;
+      return true;
+    };
+    /**
+     * States go out synchronously (no await between them, or the client's batcher would send each alone, since
+     * it flushes on the next microtask); anything else, or a second state of an agent, first lets them go.
+     */
+    const publishNow = (m: RecordedMessage): Promise<void> | undefined => {
+      if (m.topic === 'AgentState' && publishState(m.value)) return undefined;
+      return publish(m);
+    };
     const publish = async (m: RecordedMessage) => {
       switch (m.topic) {
         case 'AgentAnnouncement':
           return announce(m.value, m.value.state);
-        case 'AgentState': {
-          const epoch = epochs.get(m.value.id);
-          if (epoch === undefined) return; // an agent the recording never announced
-          if (pendingStates.has(m.value.id)) await settle();
-          pendingStates.add(m.value.id);
-          c.publishState({ ...m.value, epoch });
-          stats.states++;
+        case 'AgentState':
+          await settle();
+          publishState(m.value);
           return;
-        }
         case 'AgentRemoved':
           if (!epochs.has(m.value.id)) return;
           await settle();
@@ -138,9 +151,24 @@ export async function replay(options: ReplayOptions): Promise<ReplayStats> {
     const wallStart = performance.now();
     const progressEvery = Math.max(1, Math.round(((duration - from) / 200) * NS));
     let nextProgress = fromNs;
-    const play = async (m: RecordedMessage) => {
-      const due = wallStart + Number(m.logTime - fromNs) / 1e6 / speed;
-      const wait = due - performance.now();
+    // Messages go out in groups of one log time (a headless tick: every agent's state), read ahead while nothing
+    // waits in the batcher, paced as a group, then published without a pause.
+    const GROUP = 5_000;
+    let lookahead = first;
+    while (lookahead && !stopped) {
+      const group = [lookahead];
+      lookahead = undefined;
+      for (let n = await messages.next(); !n.done; n = await messages.next()) {
+        if (n.value.logTime !== group[0].logTime || group.length >= GROUP) {
+          lookahead = n.value;
+          break;
+        }
+        group.push(n.value);
+      }
+      // Reading awaited, so the batcher has sent the previous group's states (it flushes on a microtask).
+      pendingStates = new Set();
+      const at = group[0].logTime;
+      const wait = wallStart + Number(at - fromNs) / 1e6 / speed - performance.now();
       if (wait > 1) {
         await settle();
         await new Promise<void>((resolve) => {
@@ -151,17 +179,18 @@ export async function replay(options: ReplayOptions): Promise<ReplayStats> {
           });
         });
       }
-      if (stopped) return;
-      await publish(m);
-      stats.messages++;
-      stats.replayed = Number(m.logTime - fromNs) / NS;
-      if (options.onProgress && m.logTime >= nextProgress) {
-        nextProgress = m.logTime + BigInt(progressEvery);
+      if (stopped) break;
+      for (const m of group) {
+        const pending = publishNow(m);
+        if (pending) await pending;
+      }
+      stats.messages += group.length;
+      stats.replayed = Number(at - fromNs) / NS;
+      if (options.onProgress && at >= nextProgress) {
+        nextProgress = at + BigInt(progressEvery);
         options.onProgress(from + stats.replayed, duration);
       }
-    };
-    if (first) await play(first);
-    for (let n = await messages.next(); !n.done && !stopped; n = await messages.next()) await play(n.value);
+    }
     await settle();
     stats.stopped = stopped;
     stats.wallSeconds = (performance.now() - wallStart) / 1000;
