@@ -23,3 +23,8 @@ export { startServices, type RunningServices, type StartServicesOptions } from '
 export { runLive, type LiveRunOptions } from './live/runner';
 export { catchUp, snapshotAge, MAX_CATCH_UP_S, type CaughtUp } from './worker/catchup';
 export { workerProcessArgs, servicesProcessArgs, type WorkerProcessOptions } from './processes';
+export { recordRun, type RecordedRun } from './record/headless';
+export { openRecording, type Recording, type RecordedMessage } from './record/reader';
+export { McapRecorder, type RecorderStats } from './record/recorder';
+export { topicSchemaText } from './record/schemas';
+export { replay, type ReplayOptions, type ReplayStats } from './replay/replay';

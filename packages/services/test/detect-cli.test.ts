@@ -99,8 +99,8 @@ describe('cam detect', () => {
     const cases: [string[], RegExp][] = [
       [[path, ...params, '--radius', '3'], /--radius/],
       [[path, '--hpz', '15', '--lookahead', '60'], /missing --rpz/],
-      [[path, '--rpz=-5', '--hpz', '15', '--lookahead', '60'], /--rpz: '-5' is not a positive number/],
-      [[path, '--rpz', '-5', '--hpz', '15', '--lookahead', '60'], /'--rpz' argument is ambiguous/],
+      [[path, '--rpz=-5', '--hpz', '15', '--lookahead', '60'], /--rpz: -5 is out of range/],
+      [[path, '--rpz', '-5', '--hpz', '15', '--lookahead', '60'], /--rpz needs a value/],
       [[path, '--rpz', '50', '--hpz', 'x', '--lookahead', '60'], /--hpz: 'x'/],
       [[file('bad-vel.json', { states: [{ id: 'a', position: [0, 0, 0], velocity: [0, 0, 'up'] }] }), ...params], /states\.0\.velocity\.2: expected a finite number/],
       [[file('bad-pos.json', { states: [traffic.states[0], { id: 'b', position: [0, 0], velocity: [0, 0, 0] }] }), ...params], /states\.1\.position: expected an array of 3 numbers/],
@@ -109,7 +109,7 @@ describe('cam detect', () => {
       [[file('no-states.json', { agents: [] }), ...params], /states: expected an object/],
       [[file('broken.json', '{"states": ['), ...params], /broken\.json: .*JSON/],
       [[join(dir, 'missing.json'), ...params], /missing\.json/],
-      [[...params], /give one states file/],
+      [[...params], /missing <STATES\.json\|->/],
     ];
     for (const [args, pattern] of cases) {
       const r = await camHere(['detect', ...args]);
@@ -120,7 +120,7 @@ describe('cam detect', () => {
     // and through the real process: exit code 1, the message on stderr
     const proc = await cam(['detect', path, ...params, '--radius', '3']);
     expect(proc.code).toBe(1);
-    expect(proc.stderr).toMatch(/cam detect: .*'--radius'/);
+    expect(proc.stderr).toMatch(/cam detect: unknown option --radius/);
   });
 });
 
@@ -128,7 +128,8 @@ describe('cam conflicts (flags only; the live test runs it against a hub)', () =
   it('--help prints the usage; bad flags are errors naming them', async () => {
     const help = await cam(['conflicts', '--help']);
     expect(help.code).toBe(0);
-    expect(help.stdout).toMatch(/usage: cam conflicts --hub URL/);
+    expect(help.stdout).toMatch(/usage: cam conflicts \[options\]/);
+    expect(help.stdout).toMatch(/--hub URL/);
     const cases: [string[], RegExp][] = [
       [['--rpz', '30'], /missing --hub/],
       [['--hub', 'http://127.0.0.1:1', '--resolve', 'sideways'], /--resolve: /],

@@ -1,35 +1,9 @@
 import { readFile } from 'node:fs/promises';
-import { parseArgs } from 'node:util';
 import { type ConflictState, detectStates } from '@cam/sim';
+import { CliError, defineCommand, number } from './command';
 
 // `cam detect STATES.json --rpz M --hpz M --lookahead S`: state-based conflict detection over a file
 // of states, for checks and research scripts. JSON in, JSON out.
-
-export const DETECT_USAGE = `usage: cam detect <STATES.json | -> --rpz m --hpz m --lookahead s
-
-  State-based conflict detection (straight-line projection, closest point of approach) over the
-  states in STATES.json ('-' reads standard input):
-    { "states": [{ "id": "a", "position": [e, n, u], "velocity": [e, n, u] }, ...] }
-  positions in local ENU metres, velocities in m/s. Prints
-    { "conflicts": [{ "a", "b", "tcpa", "dcpa", "tin", "tout" }], "losses": [{ "a", "b", "distance" }] }
-  each unordered pair once with a < b (string order), sorted by a then b. Times in s from now,
-  distances horizontal in m. A conflict: closest approach closer than rpz horizontally while within
-  +-hpz vertically, entered before the lookahead and not yet exited. A loss: closer than rpz and
-  hpz now. tin / tout are null when unbounded (no relative motion and inside the zone).
-
-  --rpz m          protected zone radius (horizontal), > 0
-  --hpz m          protected zone half-height, > 0
-  --lookahead s    projection horizon, > 0
-  --help           this text
-`;
-
-function positive(values: Record<string, string | boolean | undefined>, name: 'rpz' | 'hpz' | 'lookahead'): number {
-  const v = values[name];
-  if (typeof v !== 'string') throw new Error(`missing --${name} (a positive number)`);
-  const x = v.trim() === '' ? Number.NaN : Number(v);
-  if (!Number.isFinite(x) || !(x > 0)) throw new Error(`--${name}: '${v}' is not a positive number`);
-  return x;
-}
 
 function vec3(value: unknown, field: string): [number, number, number] {
   if (!Array.isArray(value) || value.length !== 3) throw new Error(`${field}: expected an array of 3 numbers [e, n, u]`);
@@ -65,25 +39,39 @@ async function readInput(file: string): Promise<string> {
   return Buffer.concat(chunks).toString('utf8');
 }
 
-export async function runDetect(argv: string[]): Promise<number> {
-  const { values, positionals } = parseArgs({
-    args: argv,
-    strict: true,
-    allowPositionals: true,
-    options: { rpz: { type: 'string' }, hpz: { type: 'string' }, lookahead: { type: 'string' }, help: { type: 'boolean' } },
-  });
-  if (values.help) {
-    process.stdout.write(DETECT_USAGE);
-    return 0;
-  }
-  if (positionals.length !== 1) throw new Error(`give one states file (or '-'), got ${positionals.length}: cam detect STATES.json --rpz m --hpz m --lookahead s`);
-  const params = { rpz: positive(values, 'rpz'), hpz: positive(values, 'hpz'), lookahead: positive(values, 'lookahead') };
-  const file = positionals[0];
+const positive = { min: Number.MIN_VALUE, max: Number.MAX_VALUE };
+
+export const detect = defineCommand({
+  name: 'detect',
+  summary: 'state-based conflict detection over a file of states; prints JSON',
+  args: ['<STATES.json|->'],
+  options: {
+    rpz: { type: 'string', value: 'm', help: 'protected zone radius (horizontal), > 0' },
+    hpz: { type: 'string', value: 'm', help: 'protected zone half-height, > 0' },
+    lookahead: { type: 'string', value: 's', help: 'projection horizon, > 0' },
+  },
+  details: `State-based conflict detection (straight-line projection, closest point of approach) over the
+states in STATES.json ('-' reads standard input):
+  { "states": [{ "id": "a", "position": [e, n, u], "velocity": [e, n, u] }, ...] }
+positions in local ENU metres, velocities in m/s. Prints
+  { "conflicts": [{ "a", "b", "tcpa", "dcpa", "tin", "tout" }], "losses": [{ "a", "b", "distance" }] }
+each unordered pair once with a < b (string order), sorted by a then b. Times in s from now,
+distances horizontal in m. A conflict: closest approach closer than rpz horizontally while within
++-hpz vertically, entered before the lookahead and not yet exited. A loss: closer than rpz and
+hpz now. tin / tout are null when unbounded (no relative motion and inside the zone).
+`,
+  async run(o, positionals) {
+    const params = { rpz: number('rpz', o.rpz, positive), hpz: number('hpz', o.hpz, positive), lookahead: number('lookahead', o.lookahead, positive) };
+    return detectFile(positionals[0], params);
+  },
+});
+
+async function detectFile(file: string, params: { rpz: number; hpz: number; lookahead: number }): Promise<number> {
   let doc: unknown;
   try {
     doc = JSON.parse(await readInput(file));
   } catch (err) {
-    throw new Error(`${file}: ${(err as Error).message}`);
+    throw new CliError(`${file}: ${(err as Error).message}`);
   }
   const result = detectStates(parseStates(doc), params);
   const out = {

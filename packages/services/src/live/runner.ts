@@ -6,7 +6,7 @@ import type { ReplanRecord } from '../services/convoy';
 import type { OperationRecord } from '../services/sar';
 import { zoneToObstacle } from '../services/zones';
 import { Metrics, type ActiveZone } from '../runner/metrics';
-import { toEnu } from '../runner/places';
+import { toEnu } from '../scenario/places';
 import { buildReport, type Report } from '../runner/report';
 import { makeTraffic } from '../runner/traffic';
 import { LiveHost } from './host';

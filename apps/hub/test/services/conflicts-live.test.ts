@@ -4,15 +4,16 @@ import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { AgentCommand, ConflictAdvisory } from '@cam/protocol';
 import { CamClient } from '@cam/client';
 import { AgentHost } from '@cam/sim';
-import { startHub, type RunningHub } from '../../../apps/hub/src/server';
+import { startHub, type RunningHub } from '../../src/server';
+import { CLI_MAIN } from '@cam/services/processes';
 
 // The conflict service as a separate process (`cam conflicts`) against a real hub: a pilot program
 // flies two quadrotors head-on, a monitor subscribes to AgentCommand. The monitor sees the service's
 // velocity commands (the resolution) and then its waypoint commands (back to the route); the service's
 // advisories come out on its stdout; the two pass apart instead of through each other.
 
-const root = fileURLToPath(new URL('../../../', import.meta.url));
-const bin = fileURLToPath(new URL('../bin/cam.mjs', import.meta.url));
+const root = fileURLToPath(new URL('../../../../', import.meta.url));
+const bin = CLI_MAIN;
 
 let hub: RunningHub;
 beforeAll(async () => {

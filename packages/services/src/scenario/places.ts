@@ -1,6 +1,6 @@
 import type { GeoPoint, Vec3 } from '@cam/protocol';
 import { geodeticToEnu } from '@cam/sim';
-import type { Place } from '../scenario/schema';
+import type { Place } from './schema';
 
 /** A scenario place (ENU triple or geographic point) in local ENU metres. Geographic altitude is height above the origin. */
 export function toEnu(place: Place, origin: GeoPoint): Vec3 {
