@@ -1,9 +1,13 @@
-// Entry point: `node --import tsx apps/hub/src/main.ts`. Reads PORT (default 8080), HOST, CAM_DIAG,
+// Entry point: `node --import tsx apps/hub/src/main.ts`. Reads PORT (default 8080), HOST (default
+// 127.0.0.1: loopback only), the identity settings (CAM_AUTH_SECRET or the key file, CAM_AUTH_KEY_FILE,
+// CAM_AUTH_JWKS, CAM_ANON_ROLES, CAM_ALLOWED_ORIGINS, CAM_METRICS_TOKEN: docs/security.md), CAM_DIAG,
 // CAM_WORKERS (embedded headless workers, default 1; 0 for none), CAM_WORKER_CAPACITY,
 // CAM_HANDOVER_GRACE_MS (default 3000) and CAM_SERVICES (1: run the convoy and SAR services as a
 // child process; default 0 here, so tests that start a hub choose their services themselves;
 // `npm start` sets 1, and `npx cam services --hub URL` runs them anywhere else).
-// The children come from @cam/services through its package exports (see children/).
+// The children come from @cam/services through its package exports (see children/); each gets a
+// token minted with the hub key (CAM_TOKEN), so they connect when anonymous connections are refused.
+import { authFromEnv, type AuthFromEnv } from './auth/index';
 import { startEmbeddedServices, startEmbeddedWorkers, workerCountFromEnv } from './children/index';
 import { startHub } from './server';
 
@@ -38,22 +42,44 @@ const servicesOn = parseCount('CAM_SERVICES', process.env.CAM_SERVICES, 0, 1) ??
 const graceMs = parseCount('CAM_HANDOVER_GRACE_MS', process.env.CAM_HANDOVER_GRACE_MS, 0, 600_000);
 const capacity = parseCount('CAM_WORKER_CAPACITY', process.env.CAM_WORKER_CAPACITY, 1, 100_000);
 
+/** Children's tokens live as long as a month and are minted again at every (re)start of a child. */
+const CHILD_TOKEN_TTL_S = 30 * 24 * 3600;
+
+const host = process.env.HOST || '127.0.0.1';
+let auth: AuthFromEnv;
+try {
+  auth = authFromEnv(process.env, host);
+} catch (error) {
+  console.error(`${(error as Error).message}.`);
+  process.exit(2);
+}
+
 const hub = await startHub({
   port: parsePort(process.env.PORT),
-  host: process.env.HOST || undefined,
+  host,
+  auth: auth.options,
   diag: process.env.CAM_DIAG === '1',
   // Workers (embedded or started elsewhere) adopt the agents of owners that leave.
   handover: graceMs === undefined ? true : { graceMs },
 });
 console.log(`CAM hub listening on ${hub.url}`);
+const anon = auth.options.anonymousRoles;
+console.log(
+  `CAM hub key: ${auth.keySource}${auth.keyCreated ? ' (generated)' : ''}; anonymous connections: ${anon ? anon.join(',') || 'no roles' : 'refused'}`,
+);
 // The embedded workers reach the hub over loopback, whatever interface it listens on.
 const workers =
   workerCount > 0
-    ? startEmbeddedWorkers({ hubUrl: `http://127.0.0.1:${hub.port}`, count: workerCount, ...(capacity !== undefined ? { capacity } : {}) })
+    ? startEmbeddedWorkers({
+        hubUrl: `http://127.0.0.1:${hub.port}`,
+        count: workerCount,
+        token: (id) => hub.mintToken(id, ['worker'], CHILD_TOKEN_TTL_S),
+        ...(capacity !== undefined ? { capacity } : {}),
+      })
     : undefined;
 const services =
   servicesOn === 1
-    ? startEmbeddedServices({ hubUrl: `http://127.0.0.1:${hub.port}/hub` })
+    ? startEmbeddedServices({ hubUrl: `http://127.0.0.1:${hub.port}/hub`, token: () => hub.mintToken('cam-services', ['service'], CHILD_TOKEN_TTL_S) })
     : undefined;
 
 let stopping = false;

@@ -1,11 +1,14 @@
 // The hub process: an express 5 app on one HTTP server, with SignalR hubs mapped on it, health,
 // and the built web app. `mapHubs` is the one place where hubs are mapped.
+import { randomBytes } from 'node:crypto';
 import { existsSync } from 'node:fs';
 import { createServer, type Server } from 'node:http';
 import type { AddressInfo } from 'node:net';
 import { fileURLToPath } from 'node:url';
 import path from 'node:path';
+import type { Role } from '@cam/protocol';
 import express from 'express';
+import { defaultAnonymousRoles, hubIdentity, metricsGuard, whoami, type HubAuthOptions } from './auth/index';
 import { mountCamHub, type CamHub, type CamHubOptions } from './cam/index';
 import { DEFAULT_GRACE_MS, installHandover, type HandoverOptions, type WorkerHandover } from './cam/handover/index';
 import { DiagHub } from './diag/diag-hub';
@@ -16,8 +19,14 @@ import type { HubOptions } from './signalr/types';
 export interface StartHubOptions {
   /** 0 picks a free port. Default 8080. */
   port?: number;
-  /** Interface to listen on; default all interfaces. */
+  /** Interface to listen on; default all interfaces (main.ts defaults to 127.0.0.1). */
   host?: string;
+  /**
+   * Identity: the hub key, JWKS, anonymous roles, allowed origins, metrics token (main.ts reads them
+   * from the environment with authFromEnv). Default: a key of this process only (so no outside token
+   * verifies), anonymous roles by host (pilot,operator on loopback, pilot otherwise), origins by port.
+   */
+  auth?: HubAuthOptions;
   /** Map the diagnostics hub at /diag. Default: env CAM_DIAG=1. */
   diag?: boolean;
   /** SignalR limits and timings for the mapped hubs (tests shorten timeouts here). */
@@ -42,19 +51,22 @@ export interface RunningHub {
   cam: CamHub;
   /** The worker hand-over, when enabled. */
   handover?: WorkerHandover;
+  /** Mints a token with this hub's key (for its embedded worker and services). */
+  mintToken(sub: string, roles: readonly Role[], ttlSeconds: number): Promise<string>;
   close(): Promise<void>;
 }
 
 const DEFAULT_WEB_ROOT = fileURLToPath(new URL('../../web/dist', import.meta.url));
 
 /** Every hub of the process is mapped here. */
-function mapHubs(signalr: SignalRServer, app: express.Express, options: StartHubOptions): CamHub {
+function mapHubs(signalr: SignalRServer, app: express.Express, options: StartHubOptions, identity: HubOptions): CamHub {
   const handover = handoverOptions(options);
+  const common = { ...identity, ...options.signalr };
   // With hand-over, a stateful reconnect must come back within the grace period to keep its agents.
-  const hubOptions = handover ? { disconnectGraceMs: Math.max(1, handover.graceMs ?? DEFAULT_GRACE_MS), ...options.signalr } : options.signalr;
+  const hubOptions = handover ? { disconnectGraceMs: Math.max(1, handover.graceMs ?? DEFAULT_GRACE_MS), ...common } : common;
   const cam = mountCamHub(signalr, app, { hubOptions, ...options.cam });
   if (options.diag ?? process.env.CAM_DIAG === '1') {
-    signalr.mapHub('/diag', new DiagHub(), options.signalr);
+    signalr.mapHub('/diag', new DiagHub(), common);
   }
   return cam;
 }
@@ -91,7 +103,13 @@ export async function startHub(options: StartHubOptions = {}): Promise<RunningHu
     }
     res.json({ status: 'ok' });
   });
-  const cam = mapHubs(signalr, app, options);
+  let actualPort = options.port ?? 8080;
+  const auth: HubAuthOptions = options.auth ?? { secret: randomBytes(32), anonymousRoles: defaultAnonymousRoles(options.host) };
+  const identity = hubIdentity(auth, { host: options.host, port: () => actualPort });
+  app.get('/whoami', whoami(identity.authenticate, identity.isOriginAllowed));
+  // Before the CAM hub maps /metrics, so the guard runs first.
+  if (auth.metricsToken) app.use('/metrics', metricsGuard(auth.metricsToken));
+  const cam = mapHubs(signalr, app, options, identity.hubOptions);
   const handoverConfig = handoverOptions(options);
   const handover = handoverConfig ? installHandover(cam, handoverConfig) : undefined;
   serveWebApp(app, options.webRoot ?? DEFAULT_WEB_ROOT);
@@ -106,6 +124,7 @@ export async function startHub(options: StartHubOptions = {}): Promise<RunningHu
   });
   ready = true;
   const actual = (httpServer.address() as AddressInfo).port;
+  actualPort = actual;
   const shownHost =
     !options.host || options.host === '0.0.0.0' || options.host === '::' ? 'localhost' : options.host;
   const url = `http://${shownHost.includes(':') ? `[${shownHost}]` : shownHost}:${actual}`;
@@ -118,6 +137,7 @@ export async function startHub(options: StartHubOptions = {}): Promise<RunningHu
     app,
     cam,
     ...(handover ? { handover } : {}),
+    mintToken: identity.mint,
     close() {
       closing ??= (async () => {
         ready = false;

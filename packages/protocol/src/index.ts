@@ -4,3 +4,4 @@ export * from './world';
 export * from './hub';
 export * from './validate';
 export * from './fast-state';
+export * from './roles';

@@ -2,7 +2,7 @@ import { existsSync } from 'node:fs';
 import { writeFile } from 'node:fs/promises';
 import { fileURLToPath } from 'node:url';
 import { parseArgs } from './cli/args';
-import { hubUrl, operatorSar, runServices } from './cli/commands';
+import { hubUrl, operatorSar, runServices, tokenCommand } from './cli/commands';
 import { runLive } from './live/runner';
 import { runScenario } from './runner/inprocess';
 import { progressBar } from './runner/progress';
@@ -24,6 +24,8 @@ const USAGE = `usage: cam <command> [options]
         (--units, default 4) unless the scenario's services.sar.units names existing agents.
   cam sar --hub URL --lat deg --lon deg --radius m [--minutes 15] [--id id] [--name text] [--wait]
         announce a SAR operation as an operator; --wait follows it until it ends.
+  cam token --role ROLE [--role ROLE ...] [--sub NAME] [--ttl 1h]
+        print a bearer token signed with this machine's hub key (give it to clients as CAM_TOKEN).
   cam worker --hub URL [...]
         run a headless worker that adopts agents whose owner left.
 `;
@@ -40,6 +42,8 @@ export async function main(argv: string[]): Promise<number> {
         return await operatorSar(rest);
       case 'worker':
         return await worker(rest);
+      case 'token':
+        return await tokenCommand(rest);
       case undefined:
       case 'help':
       case '--help':

@@ -1,3 +1,4 @@
+import { TOKEN_ENV } from '@cam/services/auth';
 import { servicesProcessArgs } from '@cam/services/processes';
 import { supervise, type Supervised } from './supervised';
 
@@ -9,13 +10,17 @@ export interface EmbeddedServicesOptions {
   hubUrl: string;
   /** Pause before an exited child is started again, ms (default 1000). */
   restartMs?: number;
+  /** A token for each launch, given to the services as CAM_TOKEN. */
+  token?: () => Promise<string>;
   log?: (message: string) => void;
 }
 
 export function startEmbeddedServices(options: EmbeddedServicesOptions): Supervised {
+  const token = options.token;
   return supervise({
     name: 'embedded services',
     args: servicesProcessArgs({ hubUrl: options.hubUrl }),
+    ...(token ? { env: async () => ({ [TOKEN_ENV]: await token() }) } : {}),
     ...(options.restartMs !== undefined ? { restartMs: options.restartMs } : {}),
     ...(options.log ? { log: options.log } : {}),
   });

@@ -12,34 +12,57 @@ export interface SupervisedOptions {
   name: string;
   /** Arguments to node (this process's executable). */
   args: string[];
+  /**
+   * Extra environment for each launch (on top of this process's), asked again before every restart:
+   * the hub gives its children a freshly minted token (CAM_TOKEN) this way.
+   */
+  env?: () => Promise<Record<string, string>>;
   /** Pause before an exited child is started again, ms (default 1000). */
   restartMs?: number;
   log?: (message: string) => void;
 }
 
 export interface Supervised {
-  /** The current process (a new one after each restart). */
-  readonly process: ChildProcess;
+  /** The current process (a new one after each restart); undefined while its first launch is being prepared. */
+  readonly process: ChildProcess | undefined;
   stop(): Promise<void>;
 }
 
 export function supervise(options: SupervisedOptions): Supervised {
   const log = options.log ?? ((m: string) => console.log(m));
   let stopping = false;
-  let child: ChildProcess;
+  let child: ChildProcess | undefined;
 
-  const launch = (): void => {
-    child = spawn(process.execPath, ['--import', EXIT_WITH_PARENT, ...options.args], {
+  const spawnChild = (extra: Record<string, string>): void => {
+    const launched = spawn(process.execPath, ['--import', EXIT_WITH_PARENT, ...options.args], {
       stdio: ['ignore', 'inherit', 'inherit', 'ipc'],
-      env: process.env,
+      env: { ...process.env, ...extra },
     });
-    child.once('exit', (code, signal) => {
+    child = launched;
+    launched.once('exit', (code, signal) => {
       if (stopping) return;
       log(`${options.name} exited (${signal ?? `code ${code}`}); starting it again`);
       setTimeout(() => {
         if (!stopping) launch();
       }, options.restartMs ?? 1_000).unref();
     });
+  };
+  const launch = (): void => {
+    if (!options.env) {
+      spawnChild({});
+      return;
+    }
+    options.env().then(
+      (extra) => {
+        if (!stopping) spawnChild(extra);
+      },
+      (error: unknown) => {
+        log(`${options.name}: cannot prepare its environment (${(error as Error).message}); trying again`);
+        setTimeout(() => {
+          if (!stopping) launch();
+        }, options.restartMs ?? 1_000).unref();
+      },
+    );
   };
   launch();
 
@@ -49,14 +72,15 @@ export function supervise(options: SupervisedOptions): Supervised {
     },
     stop() {
       stopping = true;
+      const current = child;
       return new Promise<void>((resolve) => {
-        if (child.exitCode !== null || child.signalCode !== null) return resolve();
-        const force = setTimeout(() => child.kill('SIGKILL'), 3_000);
-        child.once('exit', () => {
+        if (!current || current.exitCode !== null || current.signalCode !== null) return resolve();
+        const force = setTimeout(() => current.kill('SIGKILL'), 3_000);
+        current.once('exit', () => {
           clearTimeout(force);
           resolve();
         });
-        child.kill('SIGTERM');
+        current.kill('SIGTERM');
       });
     },
   };

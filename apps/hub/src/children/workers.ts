@@ -1,4 +1,5 @@
 import type { ChildProcess } from 'node:child_process';
+import { TOKEN_ENV } from '@cam/services/auth';
 import { workerProcessArgs } from '@cam/services/processes';
 import { supervise, type Supervised } from './supervised';
 
@@ -15,6 +16,8 @@ export interface EmbeddedWorkersOptions {
   capacity?: number;
   /** Pause before a crashed worker is started again, ms (default 1000). */
   restartMs?: number;
+  /** A token for each launch of the worker with this ownerId, given to it as CAM_TOKEN. */
+  token?: (ownerId: string) => Promise<string>;
   log?: (message: string) => void;
 }
 
@@ -34,15 +37,18 @@ export function workerCountFromEnv(raw: string | undefined, fallback = 1): numbe
 export function startEmbeddedWorkers(options: EmbeddedWorkersOptions): EmbeddedWorkers {
   const children: Supervised[] = [];
   for (let i = 0; i < (options.count ?? 1); i++) {
+    const id = `worker-embedded-${i + 1}-${process.pid}`;
+    const token = options.token;
     const args = workerProcessArgs({
       hubUrl: options.hubUrl,
-      id: `worker-embedded-${i + 1}-${process.pid}`,
+      id,
       ...(options.capacity !== undefined ? { capacity: options.capacity } : {}),
     });
     children.push(
       supervise({
         name: `embedded worker ${i + 1}`,
         args,
+        ...(token ? { env: async () => ({ [TOKEN_ENV]: await token(id) }) } : {}),
         ...(options.restartMs !== undefined ? { restartMs: options.restartMs } : {}),
         ...(options.log ? { log: options.log } : {}),
       }),
@@ -50,7 +56,7 @@ export function startEmbeddedWorkers(options: EmbeddedWorkersOptions): EmbeddedW
   }
   return {
     get processes() {
-      return children.map((c) => c.process);
+      return children.flatMap((c) => (c.process ? [c.process] : []));
     },
     async stop() {
       await Promise.all(children.map((c) => c.stop()));

@@ -1,6 +1,7 @@
 // HTTP side of a hub endpoint: CORS, negotiate, Server-Sent Events and long polling GETs, the POST
 // send half, DELETE, and WebSocket upgrades. Status codes: 401 refused by authenticate, 404 unknown
-// connection id, 409 transport mismatch / id already in use / second concurrent poll, 413 body too large.
+// connection id, 409 transport mismatch / id already in use / second concurrent poll, 413 body too large,
+// 403 an Origin that isOriginAllowed refuses, or another user at transport connect than at negotiate.
 import type { IncomingMessage, ServerResponse } from 'node:http';
 import type { Duplex } from 'node:stream';
 import type { WebSocketServer } from 'ws';
@@ -34,10 +35,11 @@ function text(res: ServerResponse, status: number, body: string): void {
   res.end(body);
 }
 
-/** CORS with credentials: the Origin is echoed, never '*'. */
-export function applyCors(req: IncomingMessage, res: ServerResponse): void {
+/** CORS with credentials: an allowed Origin is echoed, never '*'; a refused one gets no grant. */
+export function applyCors(req: IncomingMessage, res: ServerResponse, isOriginAllowed?: (origin: string, req: IncomingMessage) => boolean): void {
   const origin = req.headers.origin;
   if (!origin) return;
+  if (isOriginAllowed && !isOriginAllowed(origin, req)) return;
   res.setHeader('Access-Control-Allow-Origin', origin);
   res.setHeader('Access-Control-Allow-Credentials', 'true');
   res.setHeader('Vary', 'Origin');
@@ -69,6 +71,21 @@ async function authenticate(endpoint: HubEndpoint, req: IncomingMessage, query: 
   }
   if (user === false) throw new HttpFailure(401, 'Unauthorized: the access token was refused.');
   return user;
+}
+
+/** A request from a browser page on a refused origin (403). */
+function checkOrigin(endpoint: HubEndpoint, req: IncomingMessage): void {
+  const origin = req.headers.origin;
+  const allowed = endpoint.options.isOriginAllowed;
+  if (origin && allowed && !allowed(origin, req)) throw new HttpFailure(403, `Forbidden: origin '${origin}' is not allowed.`);
+}
+
+/** Every transport connect authenticates again, and must be the user that negotiated. */
+async function authenticateTransport(endpoint: HubEndpoint, conn: ServerConnection, req: IncomingMessage, query: URLSearchParams): Promise<void> {
+  if (!endpoint.options.authenticate) return;
+  const now = await authenticate(endpoint, req, query);
+  const same = endpoint.options.sameUser;
+  if (same && !same(conn.user, now)) throw new HttpFailure(403, 'Forbidden: the transport presents another user than the one that negotiated this connection.');
 }
 
 function readBody(req: IncomingMessage, limit: number): Promise<Buffer> {
@@ -103,13 +120,14 @@ export class HttpEndpoint {
 
   /** Handles a request under the hub path; `sub` is the rest of the path ('' or '/negotiate'). */
   async handle(req: IncomingMessage, res: ServerResponse, sub: string, query: URLSearchParams): Promise<void> {
-    applyCors(req, res);
+    applyCors(req, res, this.endpoint.options.isOriginAllowed);
     try {
       if (req.method === 'OPTIONS') {
         res.statusCode = 204;
         res.end();
         return;
       }
+      checkOrigin(this.endpoint, req);
       if (sub === '/negotiate') {
         if (req.method !== 'POST') throw new HttpFailure(405, 'negotiate expects POST.', { Allow: 'POST, OPTIONS' });
         await this.negotiate(req, res, query);
@@ -118,7 +136,7 @@ export class HttpEndpoint {
       if (sub !== '' && sub !== '/') throw new HttpFailure(404, 'Not found.');
       switch (req.method) {
         case 'GET':
-          this.get(req, res, query);
+          await this.get(req, res, query);
           return;
         case 'POST':
           await this.post(req, res, query);
@@ -178,13 +196,15 @@ export class HttpEndpoint {
     return conn;
   }
 
-  private get(req: IncomingMessage, res: ServerResponse, query: URLSearchParams): void {
+  private async get(req: IncomingMessage, res: ServerResponse, query: URLSearchParams): Promise<void> {
     const conn = this.find(query);
     const wantsSse = (req.headers.accept ?? '').includes('text/event-stream');
     if (wantsSse) {
       if (conn.state !== 'negotiated') {
         throw new HttpFailure(409, 'This connection already has a transport; Server-Sent Events cannot attach to it.');
       }
+      await authenticateTransport(this.endpoint, conn, req, query);
+      if (conn.state !== 'negotiated') throw new HttpFailure(409, 'This connection already has a transport; Server-Sent Events cannot attach to it.');
       conn.attach(new ServerSentEventsTransport(res, conn));
       return;
     }
@@ -201,6 +221,8 @@ export class HttpEndpoint {
       }
       throw new HttpFailure(409, `This connection uses ${t?.name ?? 'another transport'}; a long poll cannot attach to it.`);
     }
+    await authenticateTransport(this.endpoint, conn, req, query);
+    if (conn.transport || conn.state !== 'negotiated') throw new HttpFailure(409, 'This connection already has a transport; a long poll cannot attach to it.');
     // The first poll only establishes the transport and returns at once, empty.
     const lp = new LongPollingTransport(conn, this.endpoint.options.longPollTimeoutMs);
     conn.attach(lp);
@@ -246,6 +268,7 @@ export class HttpEndpoint {
 
   async upgrade(req: IncomingMessage, socket: Duplex, head: Buffer, query: URLSearchParams): Promise<void> {
     try {
+      checkOrigin(this.endpoint, req);
       const id = query.get('id');
       let conn: ServerConnection;
       let reconnect = false;
@@ -269,6 +292,7 @@ export class HttpEndpoint {
               : 'This connection id is already in use by a WebSocket.',
           );
         }
+        await authenticateTransport(this.endpoint, conn, req, query);
       }
       this.wss.handleUpgrade(req, socket, head, (ws) => {
         // The socket speaks WebSocket from here on: failures end it, never with an HTTP answer.
@@ -294,7 +318,7 @@ export class HttpEndpoint {
   }
 }
 
-const REASONS: Record<number, string> = { 400: 'Bad Request', 401: 'Unauthorized', 404: 'Not Found', 409: 'Conflict', 500: 'Internal Server Error' };
+const REASONS: Record<number, string> = { 400: 'Bad Request', 401: 'Unauthorized', 403: 'Forbidden', 404: 'Not Found', 409: 'Conflict', 500: 'Internal Server Error' };
 
 export function rejectUpgrade(socket: Duplex, status: number, message: string): void {
   const body = Buffer.from(message, 'utf8');

@@ -35,6 +35,10 @@ export interface ResolvedHubOptions {
   /** Timeout for client results (SingleClientProxy.invoke) when the call gives none (30 s). */
   clientResultTimeoutMs: number;
   authenticate: HubOptions['authenticate'];
+  /** Compares the user at negotiate and at transport connect (any accepted user passes by default). */
+  sameUser: HubOptions['sameUser'];
+  /** The browser origins allowed (every origin by default). */
+  isOriginAllowed: HubOptions['isOriginAllowed'];
   /** Reports coalesced messages and overflows of outbound queues (none by default). */
   onQueueEvent: HubOptions['onQueueEvent'];
 }
@@ -77,6 +81,8 @@ export function resolveOptions(o: HubOptions & HubOptionsExtra = {}): ResolvedHu
     connectTimeoutMs: positive('connectTimeoutMs', o.connectTimeoutMs, 30_000),
     clientResultTimeoutMs: positive('clientResultTimeoutMs', o.clientResultTimeoutMs, 30_000),
     authenticate: o.authenticate,
+    sameUser: hook('sameUser', o.sameUser),
+    isOriginAllowed: hook('isOriginAllowed', o.isOriginAllowed),
     onQueueEvent: hook('onQueueEvent', o.onQueueEvent),
   };
 }

@@ -134,4 +134,16 @@ export interface HubOptions {
    * and the request; returns the user (any value) or throws/returns false to refuse with 401.
    */
   authenticate?(token: string | undefined, req: import('node:http').IncomingMessage): unknown | Promise<unknown>;
+  /**
+   * Called at every transport connect (WebSocket, Server-Sent Events, first long poll) of a negotiated
+   * connection with what authenticate returned at negotiate and what it returns now (the hook runs
+   * again on that request); false refuses the transport with 403. Without it, any accepted user passes.
+   */
+  sameUser?(atNegotiate: unknown, atConnect: unknown): boolean;
+  /**
+   * Browser origins allowed to use the hub: a request whose Origin header it refuses gets no CORS
+   * grant, and 403 (a WebSocket upgrade included). Requests without an Origin always pass. Without
+   * it, every origin is allowed.
+   */
+  isOriginAllowed?(origin: string, req: import('node:http').IncomingMessage): boolean;
 }

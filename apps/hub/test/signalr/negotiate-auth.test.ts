@@ -78,16 +78,18 @@ describe('negotiate', () => {
   });
 
   it('answers CORS preflight and requests with the origin echoed and credentials allowed', async () => {
+    // An origin of the hub's default allow-list (apps/hub/test/auth/origins.test.ts covers refusals).
+    const origin = `http://localhost:${hub.port}`;
     const pre = await fetch(`${hub.url}/diag/negotiate?negotiateVersion=1`, {
       method: 'OPTIONS',
       headers: {
-        Origin: 'http://app.example',
+        Origin: origin,
         'Access-Control-Request-Method': 'POST',
         'Access-Control-Request-Headers': 'x-signalr-user-agent, authorization',
       },
     });
     expect(pre.status).toBe(204);
-    expect(pre.headers.get('access-control-allow-origin')).toBe('http://app.example');
+    expect(pre.headers.get('access-control-allow-origin')).toBe(origin);
     expect(pre.headers.get('access-control-allow-credentials')).toBe('true');
     const allowed = pre.headers.get('access-control-allow-headers')!.toLowerCase();
     for (const h of ['authorization', 'x-requested-with', 'x-signalr-user-agent', 'content-type']) {
@@ -96,9 +98,9 @@ describe('negotiate', () => {
     expect(pre.headers.get('access-control-allow-methods')).toContain('POST');
     const res = await fetch(`${hub.url}/diag/negotiate?negotiateVersion=1`, {
       method: 'POST',
-      headers: { Origin: 'http://app.example' },
+      headers: { Origin: origin },
     });
-    expect(res.headers.get('access-control-allow-origin')).toBe('http://app.example');
+    expect(res.headers.get('access-control-allow-origin')).toBe(origin);
     expect(res.headers.get('access-control-allow-credentials')).toBe('true');
   });
 });

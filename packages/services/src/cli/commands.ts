@@ -5,6 +5,8 @@ import { toEnu } from '../runner/places';
 import { loadScenario } from '../scenario/load';
 import { ServicesSpec } from '../scenario/schema';
 import { num, parseArgs, str } from './args';
+import { envAccessToken, envToken } from './env-token';
+export { tokenCommand } from './token';
 
 // `cam services` and `cam sar`: the services as a standalone hub client, and an operator's SAR announcement.
 
@@ -32,7 +34,7 @@ export async function runServices(argv: string[]): Promise<number> {
   };
   const convoy = { ...spec.convoy, buffer: num(args, 'buffer', 0, 10_000, spec.convoy.buffer) };
   const ownerId = str(args, 'id', 'cam-services');
-  const running = await startServices({ url, ownerId, convoy, sar, adoptPlans: true });
+  const running = await startServices({ url, ownerId, convoy, sar, adoptPlans: true, ...envToken() });
   process.stderr.write(`cam services: ready on ${url} as ${ownerId} (SAR swath ${sar.swath} m, convoy buffer ${convoy.buffer} m)\n`);
   await new Promise<void>((resolve) => {
     process.once('SIGINT', resolve);
@@ -51,7 +53,7 @@ export async function operatorSar(argv: string[]): Promise<number> {
   const minutes = num(args, 'minutes', 0.1, 24 * 60, 15);
   const id = str(args, 'id', `sar-${Date.now().toString(36)}`);
   const ownerId = `cam-operator-${process.pid}`;
-  const client = await CamClient.connect({ url, ownerId, ownerKind: 'external', name: 'SAR operator', reconnect: false });
+  const client = await CamClient.connect({ url, ownerId, ownerKind: 'external', name: 'SAR operator', reconnect: false, ...envAccessToken() });
   try {
     const now = client.hubNow();
     const op: SarOperation = {

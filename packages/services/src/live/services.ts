@@ -17,6 +17,8 @@ export interface StartServicesOptions {
   sar: SarServiceOptions;
   /** Replan convoys formed by others (plans seen on the ConvoyPlan topic); default true. */
   adoptPlans?: boolean;
+  /** Bearer token for a hub that authenticates (the CLI passes CAM_TOKEN). */
+  accessToken?: string;
   /** Service loop period, ms (default 200). */
   periodMs?: number;
   log?: (message: string) => void;
@@ -35,7 +37,15 @@ export interface RunningServices {
 export async function startServices(options: StartServicesOptions): Promise<RunningServices> {
   const ownerId = options.ownerId ?? 'cam-services';
   const log = options.log ?? ((m: string) => process.stderr.write(`cam services: ${m}\n`));
-  const client = await CamClient.connect({ url: options.url, ownerId, ownerKind: 'service', name: options.name ?? 'CAM services', protocol: options.protocol });
+  const token = options.accessToken;
+  const client = await CamClient.connect({
+    url: options.url,
+    ownerId,
+    ownerKind: 'service',
+    name: options.name ?? 'CAM services',
+    protocol: options.protocol,
+    ...(token ? { accessToken: () => token } : {}),
+  });
   const origin: GeoPoint = client.world.origin;
   const units = await LiveHost.start({ client, ownerId, warn: log });
   const bus = new HubBus(client, ownerId, origin, units, log);

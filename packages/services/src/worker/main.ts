@@ -1,9 +1,10 @@
 // `cam worker --hub URL` or `node --import tsx packages/services/src/worker/main.ts --hub URL`:
 // one headless worker until SIGINT/SIGTERM, when it closes cleanly and the hub hands its agents on.
 // Options: --capacity N (default 1000), --id ownerId, --name text, --protocol json|messagepack.
-// CAM_HUB_URL stands in for --hub.
+// CAM_HUB_URL stands in for --hub; CAM_TOKEN is the bearer token for a hub that authenticates.
 import { hubUrl } from '../cli/commands';
 import { num, parseArgs, str } from '../cli/args';
+import { TOKEN_ENV } from '../auth/mint';
 import { HeadlessWorker } from './worker';
 
 async function main(argv: string[]): Promise<void> {
@@ -21,6 +22,7 @@ async function main(argv: string[]): Promise<void> {
     protocol,
     ...(typeof id === 'string' ? { ownerId: id } : {}),
     ...(typeof name === 'string' ? { name } : {}),
+    ...(process.env[TOKEN_ENV] ? { accessToken: process.env[TOKEN_ENV] } : {}),
   });
   process.stderr.write(`cam worker: ${worker.ownerId} ready on ${hubUrl(hub)} (capacity ${worker.capacity})\n`);
   const stop = async () => {

@@ -26,6 +26,8 @@ export interface WorkerOptions {
   periodMs?: number;
   /** Longest catch-up flight of an old snapshot, s (default 30). */
   maxCatchUpSeconds?: number;
+  /** Bearer token for a hub that authenticates (the CLI passes CAM_TOKEN). */
+  accessToken?: string;
   log?: (message: string) => void;
 }
 
@@ -90,6 +92,7 @@ export class HeadlessWorker {
       statefulReconnect: false,
       logLevel: 'error',
       ...(o.protocol ? { protocol: o.protocol } : {}),
+      ...(o.accessToken ? { accessToken: () => o.accessToken ?? '' } : {}),
     });
     const { client, host } = this;
     client.on('AgentCommand', (c) => {
