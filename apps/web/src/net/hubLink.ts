@@ -1,5 +1,7 @@
 import { CamClient, type CamStatus } from '@cam/client';
 import type { TopicName, WorldSnapshot } from '@cam/protocol';
+import { currentToken, storeToken, takeTokenFromUrl } from './token';
+import { fetchWhoAmI, type WhoAmI } from './whoami';
 
 // Keeps this tab connected to the CAM hub. The SignalR client lives on the main thread: remote
 // states go straight to the renderer without a second postMessage hop, and __cam.command() can
@@ -32,7 +34,9 @@ export class HubLink {
   private stopped = false;
   private timer: ReturnType<typeof setTimeout> | undefined;
 
-  constructor(private readonly options: LinkOptions) {}
+  constructor(private readonly options: LinkOptions) {
+    takeTokenFromUrl();
+  }
 
   start(): void {
     void this.connect();
@@ -48,7 +52,9 @@ export class HubLink {
     this.set(this.attempt === 0 ? 'connecting' : 'unreachable', this.attempt === 0 ? undefined : 'retrying');
     let client: CamClient;
     try {
-      client = await CamClient.connect({ url: this.options.url, ownerId: this.options.ownerId, ownerKind: 'tab', name: this.options.name });
+      // A factory: the official client asks it at every negotiate and transport connect.
+      const accessToken = currentToken() ? () => currentToken() ?? '' : undefined;
+      client = await CamClient.connect({ url: this.options.url, ownerId: this.options.ownerId, ownerKind: 'tab', name: this.options.name, ...(accessToken ? { accessToken } : {}) });
     } catch (err) {
       const delay = BACKOFF_MS[Math.min(this.attempt, BACKOFF_MS.length - 1)];
       this.attempt++;
@@ -101,6 +107,19 @@ export class HubLink {
     this.client = undefined;
     this.set('disconnected', 'closed by this tab');
     await client?.close();
+  }
+
+  /** Who the hub says this tab is, with its current token. */
+  whoami(): Promise<WhoAmI> {
+    return fetchWhoAmI(this.options.url, currentToken());
+  }
+
+  /** Keeps a new token (or forgets it for '') and connects again with it. */
+  async useToken(token: string): Promise<void> {
+    storeToken(token);
+    if (this.stopped) return;
+    await this.stop();
+    this.restart();
   }
 
   /** Connects again after stop() (a page restored from the back-forward cache). */

@@ -45,6 +45,7 @@ export class Panels {
   private readonly root: HTMLElement;
   private readonly banner: HTMLElement;
   private statusPill!: HTMLElement;
+  private principalLine!: HTMLElement;
   private agentRows!: HTMLTableSectionElement;
   private agentCount!: HTMLElement;
   private selectionInfo!: HTMLElement;
@@ -82,7 +83,22 @@ export class Panels {
     this.statusPill = el('span', { class: 'pill', 'data-testid': 'status' });
     const name = el('input', { type: 'text', value: this.app.identity.name, maxlength: '80', 'aria-label': 'display name' });
     name.addEventListener('change', () => this.app.identity.setName(name.value));
-    this.section('CAM Sim', el('div', { class: 'row' }, this.statusPill), el('div', { class: 'row small' }, 'Owner ', el('code', { text: this.app.ownerId })), el('label', { class: 'row' }, 'Name ', name));
+    // The access token (kept in this browser) and who the hub says this tab is.
+    const token = el('input', { type: 'password', name: 'token', placeholder: 'none: anonymous', autocomplete: 'off', 'aria-label': 'access token', 'data-testid': 'token' });
+    const useToken = el('button', { type: 'button', 'data-testid': 'use-token', text: 'Use' });
+    useToken.addEventListener('click', () => {
+      void this.app.link.useToken(token.value);
+      token.value = '';
+    });
+    this.principalLine = el('div', { class: 'row small', 'data-testid': 'principal' });
+    this.section(
+      'CAM Sim',
+      el('div', { class: 'row' }, this.statusPill),
+      el('div', { class: 'row small' }, 'Owner ', el('code', { text: this.app.ownerId })),
+      el('label', { class: 'row' }, 'Name ', name),
+      this.principalLine,
+      el('label', { class: 'row' }, 'Token ', token, ' ', useToken),
+    );
 
     // Spawn.
     const type = el('select', { name: 'type' }, el('option', { value: 'vtol', text: 'VTOL air taxi' }), el('option', { value: 'quadrotor', text: 'Quadrotor' }));
@@ -179,7 +195,22 @@ export class Panels {
     if (kind === 'error') toast(message, 'error');
   }
 
+  /** Asks the hub who this tab is (after each connect, so a new token shows at once). */
+  private async showPrincipal(): Promise<void> {
+    try {
+      const p = await this.app.link.whoami();
+      this.principalLine.textContent = `${p.anonymous ? 'Anonymous' : `Signed in as ${p.sub}`} · roles: ${p.roles.join(', ') || 'none'}`;
+      this.principalLine.dataset.sub = p.sub;
+      this.principalLine.dataset.roles = p.roles.join(',');
+    } catch (error) {
+      this.principalLine.textContent = `Identity unknown: ${(error as Error).message}`;
+      delete this.principalLine.dataset.sub;
+      delete this.principalLine.dataset.roles;
+    }
+  }
+
   private showStatus(s: LinkStatus, detail: string): void {
+    if (s === 'connected' || s === 'unreachable') void this.showPrincipal();
     this.statusPill.textContent = STATUS_TEXT[s];
     this.statusPill.dataset.status = s;
     this.statusPill.title = detail;
