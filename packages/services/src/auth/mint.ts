@@ -25,8 +25,7 @@ export interface MintOptions {
 export function checkSub(sub: unknown): string {
   if (typeof sub !== 'string' || sub.length === 0) throw new RangeError('sub: must be a non-empty string');
   if (sub.length > MAX_SUB_LENGTH) throw new RangeError(`sub: ${sub.length} characters, at most ${MAX_SUB_LENGTH}`);
-  // eslint-disable-next-line no-control-regex
-  if (/[\u0000-\u001f\u007f]/.test(sub)) throw new RangeError('sub: must not contain control characters');
+  if ([...sub].some((c) => c.charCodeAt(0) < 0x20 || c.charCodeAt(0) === 0x7f)) throw new RangeError('sub: must not contain control characters');
   return sub;
 }
 
