@@ -46,6 +46,26 @@ describe('cam token', () => {
     }
   });
 
+  it('processes that create the key file at the same moment all end up with one key', async () => {
+    const shared = { CAM_AUTH_KEY_FILE: path.join(dir, 'race', 'hub.key'), CAM_AUTH_SECRET: '' };
+    const run = () =>
+      new Promise<string>((resolve, reject) => {
+        const p = spawn(process.execPath, [CLI_MAIN, 'token', '--role', 'viewer', '--sub', 'racer'], { cwd: ROOT, env: { ...process.env, ...shared }, stdio: ['ignore', 'pipe', 'pipe'] });
+        let out = '';
+        let err = '';
+        p.stdout.on('data', (d: Buffer) => (out += d.toString()));
+        p.stderr.on('data', (d: Buffer) => (err += d.toString()));
+        p.once('exit', (code) => (code === 0 ? resolve(out.trim()) : reject(new Error(`cam token exited ${code}: ${err}`))));
+      });
+    const tokens = await within(Promise.all([run(), run(), run(), run()]), 60_000, 'four cam token processes');
+    const hub = await startHub({ port: 0, host: '127.0.0.1', diag: true, webRoot: '/nonexistent', auth: authFromEnv(shared, '127.0.0.1').options });
+    try {
+      for (const token of tokens) expect((await negotiate(hub, { token })).status).toBe(200);
+    } finally {
+      await hub.close();
+    }
+  });
+
   it('refuses unknown flags, unknown roles, a missing role and a bad ttl, exit code 1', () => {
     const flag = cam(['token', '--role', 'pilot', '--admin'], env);
     expect(flag.status).toBe(1);

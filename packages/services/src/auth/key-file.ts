@@ -1,5 +1,5 @@
 import { randomBytes } from 'node:crypto';
-import { chmodSync, mkdirSync, readFileSync, statSync, writeFileSync } from 'node:fs';
+import { chmodSync, linkSync, mkdirSync, readFileSync, statSync, unlinkSync, writeFileSync } from 'node:fs';
 import { homedir } from 'node:os';
 import path from 'node:path';
 
@@ -36,15 +36,21 @@ export function loadOrCreateKeyFile(file: string): HubKey {
     if ((error as NodeJS.ErrnoException).code !== 'ENOENT') throw error;
   }
   mkdirSync(path.dirname(file), { recursive: true, mode: 0o700 });
+  // Written whole into a temporary file, then linked into place: when two processes start at once,
+  // one link wins and the other reads the winner's key; nobody ever reads a half-written file.
+  const tmp = `${file}.${process.pid}.${randomBytes(4).toString('hex')}.tmp`;
+  writeFileSync(tmp, `${Buffer.from(randomBytes(32)).toString('base64url')}\n`, { flag: 'wx', mode: 0o600 });
+  chmodSync(tmp, 0o600); // the umask may have narrowed the mode; never wider than 0600
+  let created = true;
   try {
-    // 'wx': when two processes start at once, one writes and the other reads what it wrote.
-    writeFileSync(file, `${Buffer.from(randomBytes(32)).toString('base64url')}\n`, { flag: 'wx', mode: 0o600 });
-    chmodSync(file, 0o600); // the umask may have narrowed the mode, never widen it past 0600
+    linkSync(tmp, file);
   } catch (error) {
     if ((error as NodeJS.ErrnoException).code !== 'EEXIST') throw error;
-    return { key: readKeyFile(file), source: file, created: false };
+    created = false;
+  } finally {
+    unlinkSync(tmp);
   }
-  return { key: readKeyFile(file), source: file, created: true };
+  return { key: readKeyFile(file), source: file, created };
 }
 
 function readKeyFile(file: string): Uint8Array {
