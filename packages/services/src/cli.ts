@@ -28,6 +28,8 @@ const USAGE = `usage: cam <command> [options]
         print a bearer token signed with this machine's hub key (give it to clients as CAM_TOKEN).
   cam worker --hub URL [...]
         run a headless worker that adopts agents whose owner left.
+
+  worker, services and sar connect with the bearer token in CAM_TOKEN when it is set.
 `;
 
 export async function main(argv: string[]): Promise<number> {
