@@ -5,3 +5,4 @@ export * from './conflicts';
 export * from './hub';
 export * from './validate';
 export * from './fast-state';
+export * from './roles';

@@ -36,6 +36,10 @@ export interface ResolvedHubOptions {
   /** Timeout for client results (SingleClientProxy.invoke) when the call gives none (30 s). */
   clientResultTimeoutMs: number;
   authenticate: HubOptions['authenticate'];
+  /** Compares the user at negotiate and at transport connect (any accepted user passes by default). */
+  sameUser: HubOptions['sameUser'];
+  /** The browser origins allowed (every origin by default). */
+  isOriginAllowed: HubOptions['isOriginAllowed'];
   /** Reports coalesced messages and overflows of outbound queues (none by default). */
   onQueueEvent: HubOptions['onQueueEvent'];
   /** Every time reading and every timer of the hub goes through this (systemClock by default). */
@@ -91,6 +95,8 @@ export function resolveOptions(o: HubOptions & HubOptionsExtra = {}, defaultCloc
     connectTimeoutMs: positive('connectTimeoutMs', o.connectTimeoutMs, 30_000),
     clientResultTimeoutMs: positive('clientResultTimeoutMs', o.clientResultTimeoutMs, 30_000),
     authenticate: o.authenticate,
+    sameUser: hook('sameUser', o.sameUser),
+    isOriginAllowed: hook('isOriginAllowed', o.isOriginAllowed),
     onQueueEvent: hook('onQueueEvent', o.onQueueEvent),
     clock: clockOption(o.clock, defaultClock),
   };

@@ -2,6 +2,7 @@ import type { SarOperation } from '@cam/protocol';
 import { CamClient } from '@cam/client';
 import { defineCommand, number } from './command';
 import { hubOption } from './hub';
+import { envAccessToken } from '../auth/env-token';
 
 // `cam sar`: an operator's SAR announcement.
 
@@ -26,7 +27,7 @@ export const sar = defineCommand({
     const minutes = number('minutes', o.minutes, { min: 0.1, max: 24 * 60 }, 15);
     const id = o.id ?? `sar-${Date.now().toString(36)}`;
     const ownerId = `cam-operator-${process.pid}`;
-    const client = await CamClient.connect({ url, ownerId, ownerKind: 'external', name: 'SAR operator', reconnect: false });
+    const client = await CamClient.connect({ url, ownerId, ownerKind: 'external', name: 'SAR operator', reconnect: false, ...envAccessToken() });
     try {
       const now = client.hubNow();
       const op: SarOperation = {

@@ -4,6 +4,7 @@ import { loadScenario } from '../scenario/load';
 import { ServicesSpec } from '../scenario/schema';
 import { defineCommand, number, untilSignal } from './command';
 import { hubOption } from './hub';
+import { envToken } from '../auth/env-token';
 
 // `cam services`: the convoy and SAR services as a standalone hub client.
 
@@ -38,7 +39,7 @@ agents. Prints "cam services: ready on <url> as <ownerId> ..." on stderr once su
     };
     const convoy = { ...spec.convoy, buffer: number('buffer', o.buffer, { min: 0, max: 10_000 }, spec.convoy.buffer) };
     const ownerId = o.id ?? 'cam-services';
-    const running = await startServices({ url, ownerId, convoy, sar, adoptPlans: true });
+    const running = await startServices({ url, ownerId, convoy, sar, adoptPlans: true, ...envToken() });
     process.stderr.write(`cam services: ready on ${url} as ${ownerId} (SAR swath ${sar.swath} m, convoy buffer ${convoy.buffer} m)\n`);
     await untilSignal();
     await running.close();

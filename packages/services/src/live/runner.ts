@@ -11,6 +11,7 @@ import { buildReport, type Report } from '../runner/report';
 import { makeTraffic } from '../runner/traffic';
 import { LiveHost } from './host';
 import { startServices, type RunningServices } from './services';
+import { envAccessToken, envToken } from '../auth/env-token';
 
 // A scenario live against a hub, in real time: this runner owns the agents (ownerKind 'service'), the
 // services run as their own hub client (here, or in another process with `cam services`), and browsers
@@ -29,7 +30,7 @@ export interface LiveRunOptions {
 export async function runLive(scenario: Scenario, options: LiveRunOptions): Promise<{ report: Report; wallSeconds: number }> {
   const log = options.log ?? ((m: string) => process.stderr.write(`cam run: ${m}\n`));
   const ownerId = `cam-run-${scenario.name.toLowerCase().replace(/[^a-z0-9]+/g, '-').replace(/^-|-$/g, '').slice(0, 60) || 'scenario'}`;
-  const client = await CamClient.connect({ url: options.url, ownerId, ownerKind: 'service', name: `Scenario: ${scenario.name}`.slice(0, 80) });
+  const client = await CamClient.connect({ url: options.url, ownerId, ownerKind: 'service', name: `Scenario: ${scenario.name}`.slice(0, 80), ...envAccessToken() });
   const hubOrigin = client.world.origin;
   const place = rebaser(scenario.world.origin, hubOrigin, log);
   const live = await LiveHost.start({ client, ownerId, dt: scenario.dt, publishHz: scenario.report.sampleHz, seed: scenario.seed, warn: log });
@@ -105,6 +106,7 @@ export async function runLive(scenario: Scenario, options: LiveRunOptions): Prom
       convoy: { buffer: svc.convoy.buffer, approach: svc.convoy.approach, returnToNominal: svc.convoy.returnToNominal },
       sar: { ...svc.sar, spawn: svc.sar.spawn ? { count: svc.sar.spawn.count, base: place(toEnu(svc.sar.spawn.base, scenario.world.origin)) } : undefined },
       log,
+      ...envToken(),
     });
   }
   for (const c of scenario.convoys) {

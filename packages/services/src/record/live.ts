@@ -2,6 +2,7 @@ import { CamClient } from '@cam/client';
 import { PROTOCOL_VERSION, type TopicName, type WorldSnapshot } from '@cam/protocol';
 import { McapRecorder, msToNs, type RecorderStats } from './recorder';
 import { TOPIC_NAMES } from './schemas';
+import { envAccessToken } from '../auth/env-token';
 
 // `cam record --hub URL --out F.mcap`: a viewer of a live hub that records every topic it receives, log time =
 // hub time (ms since the Unix epoch, the client's estimate of the hub clock) at receipt. The world as it was when
@@ -25,7 +26,7 @@ export async function recordHub(options: LiveRecordOptions): Promise<RecorderSta
   const started = new Date();
   let client: CamClient | undefined;
   try {
-    client = await CamClient.connect({ url: options.url, ownerId: `cam-recorder-${process.pid}`, ownerKind: 'external', name: 'recorder' });
+    client = await CamClient.connect({ url: options.url, ownerId: `cam-recorder-${process.pid}`, ownerKind: 'external', name: 'recorder', ...envAccessToken() });
     const c = client;
     const now = () => msToNs(c.hubNow());
     for (const topic of RECORDED) c.on(topic, (value) => recorder.add(topic, value, now()));

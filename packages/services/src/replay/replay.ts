@@ -3,6 +3,7 @@ import { CamClient } from '@cam/client';
 import type { AgentAnnouncement, AgentState } from '@cam/protocol';
 import { openRecording, type RecordedMessage } from '../record/reader';
 import { RecordedWorld } from './world';
+import { envAccessToken } from '../auth/env-token';
 
 // `cam replay F.mcap --hub URL`: publishes a recording into a hub as one owner of kind `replay`, paced by the
 // recording's log times (times `speed`), so that browsers watch it as if it were live.
@@ -65,7 +66,7 @@ export async function replay(options: ReplayOptions): Promise<ReplayStats> {
     if (from < 0 || from > duration) throw new Error(`replay: --from ${from} is outside the recording (0 to ${duration.toFixed(1)} s)`);
     const fromNs = start + BigInt(Math.round(from * NS));
 
-    client = await CamClient.connect({ url: options.url, ownerId, ownerKind: 'replay', name: 'replay', reconnect: false });
+    client = await CamClient.connect({ url: options.url, ownerId, ownerKind: 'replay', name: 'replay', reconnect: false, ...envAccessToken() });
     const c = client;
     c.onError((err) => {
       if (++stats.refused <= 5) options.onWarning?.(err.message);

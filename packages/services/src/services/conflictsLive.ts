@@ -2,6 +2,7 @@ import type { AgentCommand, AgentState, ConflictAdvisory, GeoPoint, VehicleType 
 import { CamClient } from '@cam/client';
 import type { ServiceBus } from './bus';
 import { ConflictService, type ConflictServiceOptions, type TrafficAgentView } from './conflicts';
+import { envAccessToken } from '../auth/env-token';
 
 // The conflict service as its own client of the hub (`cam conflicts --hub URL`): it hears states,
 // announcements, commands and convoy plans through the hub, and answers with ordinary AgentCommands.
@@ -63,7 +64,7 @@ class ConflictBus implements ServiceBus {
 export async function startConflictService(options: StartConflictServiceOptions): Promise<RunningConflictService> {
   const ownerId = options.ownerId ?? 'cam-conflicts';
   const log = options.log ?? ((m: string) => process.stderr.write(`cam conflicts: ${m}\n`));
-  const client = await CamClient.connect({ url: options.url, ownerId, ownerKind: 'service', name: 'CAM conflict service' });
+  const client = await CamClient.connect({ url: options.url, ownerId, ownerKind: 'service', name: 'CAM conflict service', ...envAccessToken() });
   const bus = new ConflictBus(client, ownerId, client.world.origin, log);
   const service = new ConflictService(bus, options.conflicts, (a) => options.onAdvisory?.(a));
   const maxAge = (options.maxExtrapolation ?? 1) * 1000;

@@ -2,6 +2,7 @@ import type { AgentCommand, AgentState, GeoPoint, NoFlyZone } from '@cam/protoco
 import { CamClient } from '@cam/client';
 import type { ServiceBus } from './bus';
 import { type HazardCell, WeatherService, type WeatherServiceOptions } from './weather';
+import { envAccessToken } from '../auth/env-token';
 
 // The weather service as its own client of the hub (`cam weather --hub URL --scenario file`): it hears
 // convoy plans and states, and closes airspace ahead of moving hazard cells with ordinary NoFlyZones, which
@@ -52,7 +53,7 @@ class WeatherBus implements ServiceBus {
 export async function startWeatherService(options: StartWeatherServiceOptions): Promise<RunningWeatherService> {
   const ownerId = options.ownerId ?? 'cam-weather';
   const log = options.log ?? ((m: string) => process.stderr.write(`cam weather: ${m}\n`));
-  const client = await CamClient.connect({ url: options.url, ownerId, ownerKind: 'service', name: 'CAM weather service' });
+  const client = await CamClient.connect({ url: options.url, ownerId, ownerKind: 'service', name: 'CAM weather service', ...envAccessToken() });
   const bus = new WeatherBus(client, ownerId, client.world.origin, log);
   const t0 = bus.now();
   const service = new WeatherService(bus, options.cells.map((c) => ({ ...c, start: t0 + c.start })), options.weather);

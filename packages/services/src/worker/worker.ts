@@ -25,6 +25,8 @@ export interface WorkerOptions {
   periodMs?: number;
   /** Longest catch-up flight of an old snapshot, s (default 30). */
   maxCatchUpSeconds?: number;
+  /** Bearer token for a hub that authenticates (the CLI passes CAM_TOKEN). */
+  accessToken?: string;
   log?: (message: string) => void;
 }
 
@@ -77,6 +79,7 @@ export class HeadlessWorker {
       statefulReconnect: false,
       logLevel: 'error',
       ...(o.protocol ? { protocol: o.protocol } : {}),
+      ...(o.accessToken ? { accessToken: () => o.accessToken ?? '' } : {}),
     });
     const maxCatchUp = o.maxCatchUpSeconds ?? MAX_CATCH_UP_S;
     this.link = new AgentLink(this.host, {
