@@ -1,7 +1,7 @@
 // Hand-over latency: a tab that owns N flying agents closes cleanly; how long until a subscriber has seen
 // every agent change owner (OwnershipChanged), and until it has a state of every agent from the worker.
 // Baseline, same run, same hub: how long one batch of N states from the tab takes to reach the subscriber.
-// The hub runs in this process with hand-over on; the worker is its own process (packages/services/src/worker).
+// The hub runs in this process with hand-over on; the worker is its own process (started as the hub starts its own).
 // Prints medians over the rounds and the ratio to the baseline; writes bench/results/handover.json.
 import { spawn } from 'node:child_process';
 import { mkdirSync, writeFileSync } from 'node:fs';
@@ -9,6 +9,7 @@ import { fileURLToPath } from 'node:url';
 import { CamClient } from '@cam/client';
 import type { AgentState } from '@cam/protocol';
 import { startHub } from '../apps/hub/src/server';
+import { workerProcessArgs } from '@cam/services/processes';
 
 const ROOT = fileURLToPath(new URL('..', import.meta.url));
 const SIZES = [100, 1_000];
@@ -37,7 +38,7 @@ function waitFor(check: () => boolean, ms: number, what: string): Promise<void> 
 
 const hub = await startHub({ port: 0, host: '127.0.0.1', handover: true });
 const url = `${hub.url}/hub`;
-const worker = spawn(process.execPath, ['--import', 'tsx', 'packages/services/src/worker/main.ts', '--hub', hub.url, '--id', 'bench-worker', '--capacity', '100000'], { cwd: ROOT, stdio: ['ignore', 'ignore', 'pipe'] });
+const worker = spawn(process.execPath, workerProcessArgs({ hubUrl: hub.url, id: 'bench-worker', capacity: 100_000 }), { cwd: ROOT, stdio: ['ignore', 'ignore', 'pipe'] });
 await new Promise<void>((resolve) => worker.stderr!.on('data', (c: Buffer) => c.toString().includes('ready') && resolve()));
 
 const watcher = await CamClient.connect({ url, ownerId: 'bench-watcher', ownerKind: 'external', logLevel: 'none' });
