@@ -21,6 +21,7 @@ import {
   type AgentCommand,
   type AgentRemoved,
   type ClientMethodName,
+  type ConflictAdvisory,
   type ConvoyPlan,
   type Hello,
   type HubMethodArgs,
@@ -223,6 +224,11 @@ export class CamClient {
 
   async publishConvoyPlan(plan: ConvoyPlan): Promise<void> {
     await this.call('PublishConvoyPlan', check(HUB_METHODS.PublishConvoyPlan.argument, plan));
+  }
+
+  /** Relayed to ConflictAdvisory subscribers; the hub keeps no advisory. */
+  async publishConflictAdvisory(advisory: ConflictAdvisory): Promise<void> {
+    await this.call('PublishConflictAdvisory', check(HUB_METHODS.PublishConflictAdvisory.argument, advisory));
   }
 
   async getSnapshot(): Promise<WorldSnapshot> {

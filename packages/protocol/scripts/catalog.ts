@@ -115,11 +115,13 @@ export const TOPIC_INFO: TopicInfo[] = [
   },
   {
     name: 'ConflictAdvisory',
-    publishedBy: 'the conflict service, once per detection cycle while any pair is in conflict (and once more when the last one clears)',
+    publishedBy: 'the conflict service, by calling `PublishConflictAdvisory`, once per detection cycle while any pair is in conflict (and once more when the last one clears)',
     receivedBy: 'subscribers of the topic (the browser draws a line per pair, coloured by time to conflict)',
     notes: [
       'Detection is state-based: straight-line projection over `lookahead`, a conflict when the horizontal closest approach is inside `rpz` while the vertical gap is inside +-`hpz`, entered before `lookahead` and not yet left. Times are seconds after `t`.',
       'Resolutions are also sent to the agents as ordinary `AgentCommand`s of kind `velocity` (and later `waypoints`, to resume the route), issued by the conflict service: subscribers of `AgentCommand` see them.',
+      'Advisories are transient: the hub relays each to the subscribers connected at the time and keeps none, so a `WorldSnapshot` holds no advisory; a client that subscribes late waits for the next cycle (one per `period`, 1 s by default). An empty `conflicts` list means every earlier conflict has cleared.',
+      'An unbounded `tin` or `tout` (no relative motion inside the zone) is sent as null; the hub reads null as absent, so subscribers get the field left out.',
     ],
   },
 ];
@@ -140,6 +142,7 @@ const METHOD_SUMMARY: Record<HubMethodName, string> = {
   PublishNoFlyZone: 'Create, replace or lift a no-fly zone.',
   PublishSarOperation: 'Create or update a search-and-rescue operation.',
   PublishConvoyPlan: 'Create or replace a convoy plan.',
+  PublishConflictAdvisory: 'Relay a conflict advisory to the subscribers of `ConflictAdvisory`. Not stored: snapshots hold no advisories.',
   GetSnapshot: 'The world as it is now, without subscribing.',
   Time: "The hub's clock, for estimating your offset to it.",
 };

@@ -4,16 +4,19 @@ import { HubTime, Id, Vec3 } from './primitives';
 // Conflict detection and resolution: what the conflict service announces each detection cycle.
 
 const finite = () => z.number().refine(Number.isFinite, 'must be a finite number');
-/** A time that may be unbounded: null when the pair has no relative motion and stays inside the zone. */
-const OpenTime = finite().nullable();
+/**
+ * A time that may be unbounded (the pair has no relative motion and stays inside the zone): null or
+ * absent then. The hub reads null as absent (as for every optional field), so relayed advisories omit it.
+ */
+const OpenTime = finite().nullable().optional();
 
 export const ConflictPairInfo = z.object({
   a: Id.describe('one agent of the pair (a < b in string order)'),
   b: Id.describe('the other agent'),
   tcpa: finite().describe('time to the horizontal closest point of approach, seconds from `t` (negative: already past)'),
   dcpa: z.number().nonnegative().describe('horizontal distance at the closest point of approach, metres'),
-  tin: OpenTime.describe('time the pair enters the protected zone, seconds from `t`; null when unbounded'),
-  tout: OpenTime.describe('time the pair leaves the protected zone, seconds from `t`; null when unbounded'),
+  tin: OpenTime.describe('time the pair enters the protected zone, seconds from `t`; null or absent when unbounded'),
+  tout: OpenTime.describe('time the pair leaves the protected zone, seconds from `t`; null or absent when unbounded'),
   loss: z.boolean().describe('true when the pair is inside the protected zone now (a loss of separation)'),
 }).describe('one predicted conflict between two agents');
 export type ConflictPairInfo = z.infer<typeof ConflictPairInfo>;

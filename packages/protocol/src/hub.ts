@@ -144,6 +144,7 @@ export const HUB_METHODS = {
   PublishNoFlyZone: { argument: named('NoFlyZone', NoFlyZone), result: null },
   PublishSarOperation: { argument: named('SarOperation', SarOperation), result: null },
   PublishConvoyPlan: { argument: named('ConvoyPlan', ConvoyPlan), result: null },
+  PublishConflictAdvisory: { argument: named('ConflictAdvisory', ConflictAdvisory), result: null },
   GetSnapshot: { argument: null, result: named('WorldSnapshot', WorldSnapshot) },
   Time: { argument: null, result: named('HubTime', HubTime) },
 } as const satisfies Record<string, HubMethodSpec>;

@@ -26,7 +26,8 @@ describe('HUB_METHODS and CLIENT_METHODS', () => {
   it('name every hub method once, each with a named argument schema or none and a named result or none', () => {
     expect(HUB_METHOD_NAMES).toEqual([
       'Hello', 'Subscribe', 'Unsubscribe', 'Announce', 'PublishState', 'PublishStates', 'SendCommand', 'RemoveAgent',
-      'ReleaseAgents', 'PublishNoFlyZone', 'PublishSarOperation', 'PublishConvoyPlan', 'GetSnapshot', 'Time',
+      'ReleaseAgents', 'PublishNoFlyZone', 'PublishSarOperation', 'PublishConvoyPlan', 'PublishConflictAdvisory',
+      'GetSnapshot', 'Time',
     ]);
     for (const name of HUB_METHOD_NAMES) {
       const { argument, result } = HUB_METHODS[name];

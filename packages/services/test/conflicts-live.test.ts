@@ -7,9 +7,10 @@ import { AgentHost } from '@cam/sim';
 import { startHub, type RunningHub } from '../../../apps/hub/src/server';
 
 // The conflict service as a separate process (`cam conflicts`) against a real hub: a pilot program
-// flies two quadrotors head-on, a monitor subscribes to AgentCommand. The monitor sees the service's
-// velocity commands (the resolution) and then its waypoint commands (back to the route); the service's
-// advisories come out on its stdout; the two pass apart instead of through each other.
+// flies two quadrotors head-on, a monitor subscribes to AgentCommand and ConflictAdvisory. The monitor
+// sees the service's advisories relayed by the hub, its velocity commands (the resolution) and then its
+// waypoint commands (back to the route); the same advisories come out on the service's stdout; the two
+// pass apart instead of through each other.
 
 const root = fileURLToPath(new URL('../../../', import.meta.url));
 const bin = fileURLToPath(new URL('../bin/cam.mjs', import.meta.url));
@@ -59,8 +60,11 @@ describe('conflict service live', () => {
       });
       monitor = await CamClient.connect({ url, ownerId: 'monitor', ownerKind: 'external' });
       const seen: AgentCommand[] = [];
+      const relayed: ConflictAdvisory[] = [];
       monitor.on('AgentCommand', (c) => seen.push(c));
-      await monitor.subscribe({ topics: ['AgentCommand'] });
+      monitor.on('ConflictAdvisory', (a) => relayed.push(a));
+      const snapshot = await monitor.subscribe({ topics: ['AgentCommand', 'ConflictAdvisory'] });
+      expect(Object.keys(snapshot)).not.toContain('advisories');
 
       pilot = await CamClient.connect({ url, ownerId: 'pilot', ownerKind: 'external' });
       const host = new AgentHost({ dt: 0.02, publishHz: 10 });
@@ -99,11 +103,21 @@ describe('conflict service live', () => {
       expect(first.conflicts[0]).toMatchObject({ a: 'east', b: 'west', loss: false });
       expect(first.issuedBy).toBe('cam-conflicts');
       expect(first.resolutions.map((r) => r.agentId).sort()).toEqual(['east', 'west']);
+      // The hub relayed the same advisory to the subscriber, as published (the first with conflicts).
+      const firstRelayed = await until('advisory through the hub', 10_000, () => relayed.find((a) => a.conflicts.length > 0));
+      expect(firstRelayed).toEqual(first);
+      const pair = firstRelayed.conflicts[0];
+      expect(pair.tcpa).toBeGreaterThan(0);
+      expect(pair.tin).not.toBeNull();
+      expect(pair.tin!).toBeLessThan(pair.tcpa);
 
       const resumed = await until('resume command', 40_000, () => byService('waypoints', 'west'));
       expect(resumed.command).toMatchObject({ kind: 'waypoints', waypoints: [[900, 0, 80]], speed: 15 });
       await until('resume command for east', 10_000, () => byService('waypoints', 'east'));
       expect(advisories().some((a) => a.resuming.includes('west'))).toBe(true);
+      await until('relayed resumption', 10_000, () => (relayed.some((a) => a.resuming.includes('west')) ? true : undefined));
+      // Relayed in the order published: hub times never go back.
+      for (let i = 1; i < relayed.length; i++) expect(relayed[i].t).toBeGreaterThanOrEqual(relayed[i - 1].t);
       // they passed apart, not through each other (a straight line would give 0)
       expect(closest).toBeGreaterThan(20);
     } finally {

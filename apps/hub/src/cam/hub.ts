@@ -188,6 +188,12 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
       fanout.publishEvent('ConvoyPlan', plan);
     },
 
+    // Transient: relayed, never stored (a snapshot holds no advisory; the next cycle brings a fresh one).
+    async PublishConflictAdvisory(_call, advisory) {
+      metrics.in('ConflictAdvisory');
+      fanout.publishEvent('ConflictAdvisory', advisory);
+    },
+
     async GetSnapshot() {
       return snapshot();
     },

@@ -131,11 +131,11 @@ async function checkSentStates(url: string): Promise<void> {
 async function checkExamples(url: string): Promise<void> {
   const monitor = await connect(url);
   const received: Record<string, unknown[]> = {};
-  for (const topic of ['NoFlyZone', 'SarOperation', 'ConvoyPlan', 'AgentCommand', 'AgentAnnouncement']) {
+  for (const topic of ['NoFlyZone', 'SarOperation', 'ConvoyPlan', 'ConflictAdvisory', 'AgentCommand', 'AgentAnnouncement']) {
     monitor.on(topic, (value: unknown) => (received[topic] ??= []).push(value));
   }
   await hello(monitor, 'docs-monitor', 'external');
-  await monitor.invoke('Subscribe', { topics: ['NoFlyZone', 'SarOperation', 'ConvoyPlan', 'AgentCommand', 'AgentAnnouncement'] });
+  await monitor.invoke('Subscribe', { topics: ['NoFlyZone', 'SarOperation', 'ConvoyPlan', 'ConflictAdvisory', 'AgentCommand', 'AgentAnnouncement'] });
 
   const owner = await connect(url);
   await hello(owner, 'tab-7f3a', 'tab');
@@ -148,10 +148,10 @@ async function checkExamples(url: string): Promise<void> {
     const text = await refusal(owner, 'SendCommand', command);
     check(`the ${command.command.kind} command example is accepted`, text === '(accepted)', text);
   }
-  for (const [method, topic] of [['PublishNoFlyZone', 'NoFlyZone'], ['PublishSarOperation', 'SarOperation'], ['PublishConvoyPlan', 'ConvoyPlan']]) {
+  for (const [method, topic] of [['PublishNoFlyZone', 'NoFlyZone'], ['PublishSarOperation', 'SarOperation'], ['PublishConvoyPlan', 'ConvoyPlan'], ['PublishConflictAdvisory', 'ConflictAdvisory']]) {
     for (const example of EXAMPLES[topic]) {
       const text = await refusal(owner, method, example);
-      check(`the ${topic} example ${(example as { id: string }).id} is accepted`, text === '(accepted)', text);
+      check(`the ${topic} example ${(example as { id?: string }).id ?? ''} is accepted`, text === '(accepted)', text);
     }
   }
   const sparse = { id: 'sparse-zone', area: { kind: 'circle', center: { lat: 37.77, lon: -122.39 }, radius: 50 }, active: true, note: 'dropped' };
@@ -163,6 +163,10 @@ async function checkExamples(url: string): Promise<void> {
   const deadline = Date.now() + 5_000;
   while ((received.NoFlyZone?.length ?? 0) < 3 && Date.now() < deadline) await new Promise((r) => setTimeout(r, 20));
   check('a subscriber received the zone examples as published', JSON.stringify(received.NoFlyZone?.[0]) === JSON.stringify(EXAMPLES.NoFlyZone[0]));
+  while ((received.ConflictAdvisory?.length ?? 0) < 1 && Date.now() < deadline) await new Promise((r) => setTimeout(r, 20));
+  check('a subscriber received the ConflictAdvisory example as published', JSON.stringify(received.ConflictAdvisory?.[0]) === JSON.stringify(EXAMPLES.ConflictAdvisory[0], (_k, v: unknown) => (v === null ? undefined : v)), JSON.stringify(received.ConflictAdvisory?.[0]));
+  const kept = (await owner.invoke('GetSnapshot')) as Record<string, unknown>;
+  check('the hub keeps no advisory in the snapshot', !JSON.stringify(kept).includes('"conflicts"'));
   await Promise.all([monitor.stop(), owner.stop()]);
 }
 

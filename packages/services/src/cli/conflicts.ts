@@ -4,8 +4,8 @@ import { loadScenario } from '../scenario/load';
 import { ConflictServiceSpec } from '../scenario/schema';
 import { startConflictService } from '../services/conflictsLive';
 
-// `cam conflicts --hub URL`: the conflict service as its own process. Advisories go to stdout as JSON
-// lines; resolutions go to the agents through the hub as ordinary commands.
+// `cam conflicts --hub URL`: the conflict service as its own process. Advisories go to the hub and to
+// stdout as JSON lines; resolutions go to the agents through the hub as ordinary commands.
 
 export const CONFLICTS_USAGE = `usage: cam conflicts --hub URL [--scenario file] [--rpz m] [--hpz m] [--lookahead s]
                      [--resolve off|horizontal|vertical|both] [--types quadrotor,vtol] [--agents id,id]
@@ -14,8 +14,8 @@ export const CONFLICTS_USAGE = `usage: cam conflicts --hub URL [--scenario file]
   Runs state-based conflict detection and MVP resolution against a hub until SIGINT or SIGTERM.
   Settings come from the scenario's services.conflicts (when given), then the flags; defaults:
   rpz 30 m, hpz 10 m, lookahead 30 s, resolve horizontal, types quadrotor,vtol, period 1 s.
-  Prints 'cam conflicts: ready on <url> as <id>' on stderr once subscribed, and one ConflictAdvisory
-  per line of JSON on stdout.
+  Prints 'cam conflicts: ready on <url> as <id>' on stderr once subscribed. Each ConflictAdvisory is
+  published to the hub (relayed to its ConflictAdvisory subscribers) and printed as a line of JSON on stdout.
 `;
 
 const num = (v: string | undefined, name: string): number | undefined => {

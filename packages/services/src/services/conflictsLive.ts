@@ -7,14 +7,17 @@ import { ConflictService, type ConflictServiceOptions, type TrafficAgentView } f
 // announcements, commands and convoy plans through the hub, and answers with ordinary AgentCommands.
 // States arrive at different times from different owners; each is extrapolated along its velocity
 // from when it was received (at most `maxExtrapolation` s), so a cycle compares them at one instant.
+// Each advisory goes to the hub (PublishConflictAdvisory), which relays it to ConflictAdvisory subscribers.
 
 export interface StartConflictServiceOptions {
   url: string;
   ownerId?: string;
   conflicts: ConflictServiceOptions;
   maxExtrapolation?: number;
-  /** Each advisory (the caller prints or forwards it). */
+  /** Each advisory, besides its publication on the hub (the CLI prints it). */
   onAdvisory?: (advisory: ConflictAdvisory) => void;
+  /** Publish advisories to the hub (default true). */
+  publish?: boolean;
   log?: (message: string) => void;
 }
 
@@ -65,7 +68,12 @@ export async function startConflictService(options: StartConflictServiceOptions)
   const log = options.log ?? ((m: string) => process.stderr.write(`cam conflicts: ${m}\n`));
   const client = await CamClient.connect({ url: options.url, ownerId, ownerKind: 'service', name: 'CAM conflict service' });
   const bus = new ConflictBus(client, ownerId, client.world.origin, log);
-  const service = new ConflictService(bus, options.conflicts, (a) => options.onAdvisory?.(a));
+  const publish = options.publish ?? true;
+  const service = new ConflictService(bus, options.conflicts, (a) => {
+    // One connection keeps the calls in order, so subscribers see the cycles in order.
+    if (publish) client.publishConflictAdvisory(a).catch((e: Error) => log(`advisory at t=${a.t} refused: ${e.message}`));
+    options.onAdvisory?.(a);
+  });
   const maxAge = (options.maxExtrapolation ?? 1) * 1000;
   const states = new Map<string, Seen>();
   const types = new Map<string, VehicleType>();

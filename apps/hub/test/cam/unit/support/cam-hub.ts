@@ -13,6 +13,7 @@ import {
   type AgentState,
   type AgentStateBatch,
   type ClientMethodName,
+  type ConflictAdvisory,
   type ConvoyPlan,
   type Hello,
   type HubMethodName,
@@ -49,6 +50,7 @@ export interface HubCalls {
   PublishNoFlyZone: [NoFlyZone, void];
   PublishSarOperation: [SarOperation, void];
   PublishConvoyPlan: [ConvoyPlan, void];
+  PublishConflictAdvisory: [ConflictAdvisory, void];
   GetSnapshot: [undefined, WorldSnapshot];
   Time: [undefined, number];
 }
