@@ -2,10 +2,12 @@
 // CAM_WORKERS (embedded headless workers, default 1; 0 for none), CAM_WORKER_CAPACITY,
 // CAM_HANDOVER_GRACE_MS (default 3000) and CAM_SERVICES (1: run the convoy and SAR services as a
 // child process; default 0 here, so tests that start a hub choose their services themselves;
-// `npm start` sets 1, and `npx cam services --hub URL` runs them anywhere else).
+// `npm start` sets 1, and `npx cam services --hub URL` runs them anywhere else), and CAM_WIND (the
+// world's wind as JSON, a WindSpec of @cam/protocol; its epoch defaults to the hub's start).
 // The children come from @cam/services through its package exports (see children/).
 import { startEmbeddedServices, startEmbeddedWorkers, workerCountFromEnv } from './children/index';
 import { startHub } from './server';
+import { windFromEnv } from './wind-env';
 
 function parsePort(raw: string | undefined): number {
   if (raw === undefined || raw === '') return 8080;
@@ -37,11 +39,19 @@ try {
 const servicesOn = parseCount('CAM_SERVICES', process.env.CAM_SERVICES, 0, 1) ?? 0;
 const graceMs = parseCount('CAM_HANDOVER_GRACE_MS', process.env.CAM_HANDOVER_GRACE_MS, 0, 600_000);
 const capacity = parseCount('CAM_WORKER_CAPACITY', process.env.CAM_WORKER_CAPACITY, 1, 100_000);
+let world: ReturnType<typeof windFromEnv>;
+try {
+  world = windFromEnv(process.env.CAM_WIND, Date.now());
+} catch (error) {
+  console.error(`${(error as Error).message}.`);
+  process.exit(2);
+}
 
 const hub = await startHub({
   port: parsePort(process.env.PORT),
   host: process.env.HOST || undefined,
   diag: process.env.CAM_DIAG === '1',
+  ...(world ? { cam: { world } } : {}),
   // Workers (embedded or started elsewhere) adopt the agents of owners that leave.
   handover: graceMs === undefined ? true : { graceMs },
 });

@@ -1,4 +1,4 @@
-import { AgentLink, type CamClient } from '@cam/client';
+import { AgentLink, hostWind, type CamClient } from '@cam/client';
 import {
   AgentCommand as AgentCommandSchema,
   DEFAULT_WORLD,
@@ -121,6 +121,7 @@ export class App {
 
   private attach(client: CamClient): void {
     this.worldDescription = client.world.origin.lat === 0 && client.world.origin.lon === 0 ? DEFAULT_WORLD : client.world;
+    this.bridge.setWind(hostWind(client.world, client.hubNow(), 0.02)); // before any agent reaches the worker
     void this.simLink.connect(client); // its handlers first: own agents are settled before the store sees an event
     client.on('AgentAnnouncement', (a) => this.onAnnouncement(a));
     client.on('AgentState', (s) => this.onRemoteState(s));

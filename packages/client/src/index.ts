@@ -3,3 +3,4 @@ export type { CamClientOptions, CamLogLevel, CamProtocol, CamStatus, CamTranspor
 export { estimateClock, measureClock, type ClockEstimate, type ClockSample } from './clock';
 export { StateBatcher, MAX_BATCH } from './batcher';
 export { AgentLink, LINK_TOPICS, snapshotAge, type AgentLinkOptions, type LinkedHost, type SteppedHost } from './agentLink';
+export { hostWind, type HostWind } from './worldWind';

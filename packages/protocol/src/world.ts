@@ -1,12 +1,32 @@
 import { z } from 'zod';
-import { GeoArea, GeoPoint, Id, Vec3 } from './primitives';
+import { GeoArea, GeoPoint, HubTime, Id, Vec3 } from './primitives';
 
 // The world and its events: the scenario's origin, no-fly zones, SAR operations, convoy plans.
+
+/**
+ * The wind every owner flies its agents in (the field of @cam/sim's wind.ts): a pure function of
+ * position and time, so owners with the same spec and the same time compute the same wind.
+ */
+export const WindSpec = z.object({
+  steady: Vec3.describe('steady wind at refAltitude, m/s ENU'),
+  refAltitude: z.number().positive().max(10_000).optional().describe('height of the steady value, metres (default 10)'),
+  shear: z.number().min(0).max(1).optional().describe('power-law exponent of speed with height (default 0: the same at all heights)'),
+  gusts: z.object({
+    amplitude: z.number().min(0).max(50).describe('rms gust speed, m/s'),
+    period: z.number().positive().max(3_600).optional().describe('typical gust period, seconds (default 8)'),
+    wavelength: z.number().positive().max(100_000).optional().describe('typical gust wavelength, metres (default 400)'),
+    modes: z.number().int().min(1).max(64).optional().describe('number of gust modes (default 6)'),
+    seed: z.number().int().nonnegative().max(2 ** 32 - 1).describe('seed of the gust modes: the same seed gives the same gusts on every owner'),
+  }).strict().optional().describe('seeded gusts (horizontal, moving waves); none by default'),
+  epoch: HubTime.optional().describe('hub time at which the field\'s time is 0; owners start their simulation clock at (hub time - epoch), so gusts agree between owners. Absent: each owner counts from its own start (a steady or sheared wind does not depend on time)'),
+}).strict().meta({ id: 'WindSpec', description: 'a wind field: steady, optionally sheared with height, plus seeded gusts' });
+export type WindSpec = z.infer<typeof WindSpec>;
 
 /** The world every client shares. Positions in states and commands are ENU metres around `origin`. */
 export const WorldDescription = z.object({
   name: z.string().min(1).max(120).describe('display name of the world'),
   origin: GeoPoint.describe('geodetic origin of the local ENU frame'),
+  wind: WindSpec.optional().describe('the wind every owner (tab, worker, runner) flies its agents in; absent: still air. Set when the hub starts'),
 }).meta({ id: 'WorldDescription', description: 'the world every client shares; positions are ENU metres around its origin' });
 export type WorldDescription = z.infer<typeof WorldDescription>;
 

@@ -1,4 +1,4 @@
-import type { AgentSnapshot, AgentState, Command, ConvoyPlan, FlightMode, VehicleType } from '@cam/protocol';
+import type { AgentSnapshot, AgentState, Command, ConvoyPlan, FlightMode, VehicleType, WindSpec } from '@cam/protocol';
 
 // Messages between the main thread and the simulation worker.
 
@@ -18,7 +18,9 @@ export type ToWorker =
   | { kind: 'epoch'; id: string; epoch: number }
   | { kind: 'convoy'; plan: ConvoyPlan }
   | { kind: 'forget'; id: string }
-  | { kind: 'observe'; states: AgentState[] };
+  | { kind: 'observe'; states: AgentState[] }
+  /** The world's wind (and the tick its gusts are at now): the host flies in it from then on. */
+  | { kind: 'wind'; wind?: WindSpec; startTick?: number };
 
 /** Floats per agent in a frame: position (3), velocity (3), attitude (3), sim time (1). */
 export const FRAME_STRIDE = 10;

@@ -7,7 +7,10 @@ import { FRAME_STRIDE, MODES, type FromWorker, type ToWorker } from './messages'
 // second in one transferable buffer for drawing.
 
 const scope = self as unknown as DedicatedWorkerGlobalScope;
-const host = new AgentHost({ dt: 0.02, publishHz: 10, seed: (Math.random() * 2 ** 31) >>> 0 });
+const seed = (Math.random() * 2 ** 31) >>> 0;
+let host = new AgentHost({ dt: 0.02, publishHz: 10, seed });
+/** The wind the host flies in (JSON), so a reconnect to the same world keeps the host. */
+let windKey = 'none';
 const STEP_MS = 16;
 const FRAME_MS = 33;
 const modeIndex = new Map(MODES.map((m, i) => [m, i]));
@@ -71,6 +74,22 @@ scope.onmessage = (ev: MessageEvent<ToWorker>) => {
     case 'observe':
       host.observe(m.states);
       break;
+    case 'wind': {
+      // The world's wind is fixed for a hub's life; it comes with the world, before any agent.
+      const key = m.wind ? JSON.stringify(m.wind) : 'none';
+      if (key === windKey) break;
+      if (host.ids().length > 0) {
+        post({ kind: 'warning', message: `the hub's wind changed while this tab flies agents; they keep the previous wind until reload` });
+        break;
+      }
+      try {
+        host = new AgentHost({ dt: 0.02, publishHz: 10, seed, ...(m.wind ? { wind: m.wind } : {}), ...(m.startTick !== undefined ? { startTick: m.startTick } : {}) });
+        windKey = key;
+      } catch (err) {
+        post({ kind: 'warning', message: `wind: ${err instanceof Error ? err.message : String(err)}` });
+      }
+      break;
+    }
   }
 };
 

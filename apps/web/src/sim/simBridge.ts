@@ -1,4 +1,4 @@
-import type { LinkedHost } from '@cam/client';
+import type { HostWind, LinkedHost } from '@cam/client';
 import type { AgentSnapshot, AgentState, Command, ConvoyPlan } from '@cam/protocol';
 import { FRAME_STRIDE, MODES, type FromWorker, type SpawnSpec, type ToWorker } from './messages';
 
@@ -129,6 +129,11 @@ export class SimBridge implements LinkedHost {
 
   setConvoy(plan: ConvoyPlan): void {
     this.send({ kind: 'convoy', plan });
+  }
+
+  /** The world's wind: sent before any agent, the worker's host flies in it (see sim.worker.ts). */
+  setWind(air: HostWind): void {
+    this.send({ kind: 'wind', ...air });
   }
 
   /** Neighbours' states: kept (newest per agent) until the next flushObserved(). */

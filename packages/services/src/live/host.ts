@@ -1,5 +1,5 @@
 import type { AgentState, Command, OwnerKind, VehicleType } from '@cam/protocol';
-import { AgentLink, type CamClient } from '@cam/client';
+import { AgentLink, hostWind, type CamClient } from '@cam/client';
 import { AgentHost, type SpawnSpec } from '@cam/sim';
 
 // An AgentHost bound to the hub through an AgentLink: the agents it spawns are announced under this
@@ -34,7 +34,9 @@ export class LiveHost {
   private constructor(options: LiveHostOptions) {
     this.client = options.client;
     this.ownerKind = options.ownerKind ?? 'service';
-    this.host = new AgentHost({ dt: options.dt, publishHz: options.publishHz, seed: options.seed });
+    // The world's wind (every owner flies in the same field).
+    const dt = options.dt ?? 0.02;
+    this.host = new AgentHost({ dt, publishHz: options.publishHz, seed: options.seed, ...hostWind(this.client.world, this.client.hubNow(), dt) });
     const warn = (this.warn = options.warn ?? ((m) => process.stderr.write(`${m}\n`)));
     this.link = new AgentLink(this.host, { ownerId: options.ownerId, ownerKind: this.ownerKind, warn });
     this.offs.push(

@@ -33,6 +33,11 @@ export async function runLive(scenario: Scenario, options: LiveRunOptions): Prom
   const hubOrigin = client.world.origin;
   const place = rebaser(scenario.world.origin, hubOrigin, log);
   const live = await LiveHost.start({ client, ownerId, dt: scenario.dt, publishHz: scenario.report.sampleHz, seed: scenario.seed, warn: log });
+  // Every owner flies in the hub's wind (the world it describes); a scenario's own wind cannot change it live.
+  const scenarioWind = scenario.weather?.wind;
+  if (scenarioWind && JSON.stringify(scenarioWind) !== JSON.stringify({ ...client.world.wind, epoch: undefined })) {
+    log(`the scenario's wind is not the hub's (${client.world.wind ? JSON.stringify(client.world.wind) : 'still air'}): live, every owner flies in the hub's; start the hub with CAM_WIND to match`);
+  }
 
   const plans = new Map<string, ConvoyPlan>();
   const zones = new Map<string, NoFlyZone>();

@@ -1,5 +1,5 @@
 import { hostname } from 'node:os';
-import { AgentLink, CamClient, type CamProtocol } from '@cam/client';
+import { AgentLink, CamClient, hostWind, type CamProtocol } from '@cam/client';
 import { AgentHost } from '@cam/sim';
 import { catchUp, MAX_CATCH_UP_S } from './catchup';
 
@@ -29,7 +29,8 @@ export interface WorkerOptions {
 }
 
 export class HeadlessWorker {
-  readonly host: AgentHost;
+  /** Built once connected: it flies in the wind of the world the hub describes. */
+  private flying!: AgentHost;
   readonly ownerId: string;
   readonly capacity: number;
   private client!: CamClient;
@@ -40,7 +41,6 @@ export class HeadlessWorker {
   private constructor(private readonly options: WorkerOptions) {
     this.ownerId = options.ownerId ?? `worker-${hostname().replace(/[^A-Za-z0-9._:@-]/g, '-')}-${process.pid}`;
     this.capacity = options.capacity ?? 1_000;
-    this.host = new AgentHost({ dt: options.dt, publishHz: options.publishHz });
     this.log = options.log ?? ((m) => process.stderr.write(`${m}\n`));
   }
 
@@ -48,6 +48,10 @@ export class HeadlessWorker {
     const worker = new HeadlessWorker(options);
     await worker.connect();
     return worker;
+  }
+
+  get host(): AgentHost {
+    return this.flying;
   }
 
   /** Ids of the agents flown here now. */
@@ -78,12 +82,15 @@ export class HeadlessWorker {
       logLevel: 'error',
       ...(o.protocol ? { protocol: o.protocol } : {}),
     });
+    const dt = o.dt ?? 0.02;
+    const wind = hostWind(this.client.world, this.client.hubNow(), dt);
+    this.flying = new AgentHost({ dt, publishHz: o.publishHz, ...wind });
     const maxCatchUp = o.maxCatchUpSeconds ?? MAX_CATCH_UP_S;
     this.link = new AgentLink(this.host, {
       ownerId: this.ownerId,
       ownerKind: 'worker',
       dropWhenOffline: true,
-      catchUp: (snapshot, age) => catchUp(snapshot, age, this.host.dt, maxCatchUp).snapshot,
+      catchUp: (snapshot, age) => catchUp(snapshot, age, this.host.dt, maxCatchUp, { wind: wind.wind, nowTick: this.host.tick }).snapshot,
       warn: (m) => this.warn(m),
       log: this.log,
     });

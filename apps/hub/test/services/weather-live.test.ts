@@ -7,15 +7,15 @@ import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { NoFlyZone } from '@cam/protocol';
 import { CamClient } from '@cam/client';
 import { DEFAULT_CONVOY_PARAMS, geodeticToEnu } from '@cam/sim';
-import { startHub, type RunningHub } from '../../../apps/hub/src/server';
-import { pointInPolygon } from '../src/geometry/plane';
+import { startHub, type RunningHub } from '../../src/server';
+import { pointInPolygon } from '@cam/services';
 
 // The weather service as a separate process (`cam weather`) against a real hub: a convoy plan is known,
 // a storm cell appears north of its route drifting south, and a subscriber sees the zone closed where the
 // cell will be when the convoy gets there (across the route), not where the cell is.
 
-const root = fileURLToPath(new URL('../../../', import.meta.url));
-const bin = fileURLToPath(new URL('../bin/cam.mjs', import.meta.url));
+const root = fileURLToPath(new URL('../../../../', import.meta.url));
+const bin = fileURLToPath(new URL('../../../../packages/services/bin/cam.mjs', import.meta.url));
 const origin = { lat: 37.7786, lon: -122.3893, alt: 0 };
 
 let hub: RunningHub;

@@ -4,7 +4,7 @@ import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { AgentCommand, ConflictAdvisory } from '@cam/protocol';
 import { CamClient } from '@cam/client';
 import { AgentHost } from '@cam/sim';
-import { startHub, type RunningHub } from '../../../apps/hub/src/server';
+import { startHub, type RunningHub } from '../../src/server';
 
 // The conflict service as a separate process (`cam conflicts`) against a real hub: a pilot program
 // flies two quadrotors head-on, a monitor subscribes to AgentCommand and ConflictAdvisory. The monitor
@@ -12,8 +12,8 @@ import { startHub, type RunningHub } from '../../../apps/hub/src/server';
 // waypoint commands (back to the route); the same advisories come out on the service's stdout; the two
 // pass apart instead of through each other.
 
-const root = fileURLToPath(new URL('../../../', import.meta.url));
-const bin = fileURLToPath(new URL('../bin/cam.mjs', import.meta.url));
+const root = fileURLToPath(new URL('../../../../', import.meta.url));
+const bin = fileURLToPath(new URL('../../../../packages/services/bin/cam.mjs', import.meta.url));
 
 let hub: RunningHub;
 beforeAll(async () => {
