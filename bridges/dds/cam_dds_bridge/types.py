@@ -123,6 +123,16 @@ class OwnershipChanged(IdlStruct, typename="cam::OwnershipChanged"):
 
 @appendable
 @dataclass(kw_only=True)
+class HazardCellMotion(IdlStruct, typename="cam::HazardCellMotion"):
+    center: GeoPoint
+    velocity: Vec3
+    radius: idl.float64
+    at: idl.uint64
+    until: idl.uint64
+
+
+@appendable
+@dataclass(kw_only=True)
 class NoFlyZone(IdlStruct, typename="cam::NoFlyZone"):
     id: Id
     key("id")
@@ -132,6 +142,7 @@ class NoFlyZone(IdlStruct, typename="cam::NoFlyZone"):
     active: bool
     reason: Optional[idl.bounded_str[800]] = None
     issuedBy: Optional[Id] = None
+    cell: Optional[HazardCellMotion] = None
 
 
 @appendable

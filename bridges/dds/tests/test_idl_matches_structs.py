@@ -6,10 +6,10 @@ import re
 from pathlib import Path
 
 from cam_dds_bridge.shapes import members
-from cam_dds_bridge.types import GeoArea, GeoPoint, Command, ConvoyParams, TOPIC_TYPES
+from cam_dds_bridge.types import GeoArea, GeoPoint, HazardCellMotion, Command, ConvoyParams, TOPIC_TYPES
 
 IDL = Path(__file__).resolve().parents[1] / "idl" / "cam.idl"
-PRIMITIVES = {"double": "float64", "uint32": "uint32", "boolean": "boolean", "string": "string"}
+PRIMITIVES = {"double": "float64", "uint32": "uint32", "uint64": "uint64", "boolean": "boolean", "string": "string"}
 
 
 def parse_idl(text: str) -> tuple[dict[str, list[tuple[str, str, bool, bool]]], dict[str, str]]:
@@ -49,7 +49,7 @@ def normalise(type_text: str, typedefs: dict[str, str]) -> str:
 
 def test_idl_and_idl_structs_agree() -> None:
     structs, extensibility = parse_idl(IDL.read_text())
-    classes = {cls.__name__: cls for cls in [*TOPIC_TYPES.values(), GeoPoint, GeoArea, Command, ConvoyParams]}
+    classes = {cls.__name__: cls for cls in [*TOPIC_TYPES.values(), GeoPoint, GeoArea, HazardCellMotion, Command, ConvoyParams]}
     assert set(structs) == set(classes), f"IDL only {set(structs) - set(classes)}, Python only {set(classes) - set(structs)}"
     for name, fields in structs.items():
         cls = classes[name]

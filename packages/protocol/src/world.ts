@@ -36,6 +36,16 @@ export const DEFAULT_WORLD: WorldDescription = {
   origin: { lat: 37.7786, lon: -122.3893, alt: 0 },
 };
 
+/** A moving hazard cell (storm cell): a disc drifting at a constant velocity until its lifetime ends. */
+export const HazardCellMotion = z.object({
+  center: GeoPoint.describe('centre of the cell at `at` (`alt` ignored: the cell spans the zone\'s floor to ceiling)'),
+  velocity: Vec3.describe('drift, m/s ENU (the up component is ignored)'),
+  radius: z.number().positive().max(50_000).describe('metres'),
+  at: HubTime.describe('hub time at which the cell is at `center`'),
+  until: HubTime.describe('hub time at which the cell ends'),
+}).meta({ id: 'HazardCellMotion', description: 'a moving hazard cell: where it is at a time, its drift, radius and end' });
+export type HazardCellMotion = z.infer<typeof HazardCellMotion>;
+
 export const NoFlyZone = z.object({
   id: Id.describe('zone id; publishing the same id again replaces the zone'),
   area: GeoArea,
@@ -44,6 +54,7 @@ export const NoFlyZone = z.object({
   active: z.boolean().describe('false lifts the zone'),
   reason: z.string().max(200).optional().describe('free text shown to users'),
   issuedBy: Id.optional().describe('owner id of the issuer'),
+  cell: HazardCellMotion.optional().describe('weather service: the moving hazard cell this zone closes airspace for (the zone is the area it sweeps around the predicted encounter); viewers draw the cell where it is now'),
 })
   .refine((zone) => zone.ceiling > zone.floor, { message: 'ceiling must be above floor', path: ['ceiling'] })
   .meta({ id: 'NoFlyZone', description: 'closed airspace: an area between floor and ceiling (ceiling must be above floor)' });

@@ -1,4 +1,4 @@
-import type { ConvoyPlan, NoFlyZone, Vec3 } from '@cam/protocol';
+import type { ConvoyPlan, HazardCellMotion, NoFlyZone, Vec3 } from '@cam/protocol';
 import { enuToGeodetic } from '@cam/sim';
 import { convexHull } from '../geometry/plane';
 import { arcLengths, pointAt, project } from '../geometry/route';
@@ -143,8 +143,22 @@ export class WeatherService {
       active: true,
       reason: `hazard cell ${cell.id}${encounter === null ? '' : `, closed around its predicted encounter at t=${encounter.toFixed(0)} s`}`,
       issuedBy: this.bus.ownerId,
+      cell: this.motion(cell, now),
     };
     return { zone, encounter };
+  }
+
+  /** The cell as viewers draw it: where it is now (bus clock, ms as hub time live), its drift and end. */
+  private motion(cell: HazardCell, now: number): HazardCellMotion {
+    const [x, y] = cellCenter(cell, now);
+    const g = enuToGeodetic([x, y, this.bus.origin.alt ?? 0], this.bus.origin);
+    return {
+      center: { lat: g.lat, lon: g.lon },
+      velocity: [cell.velocity[0], cell.velocity[1], 0],
+      radius: cell.radius,
+      at: Math.round(now * 1000),
+      until: Math.round((cell.start + cell.lifetime) * 1000),
+    };
   }
 
   /** When the convoy's leader, flying its route at the plan's speed, is closest to the cell (s), or null. */
