@@ -22,6 +22,7 @@ import type { Identity } from './identity';
 import { HubLink, type LinkStatus } from './net/hubLink';
 import { FRAME_STRIDE, MODES } from './sim/messages';
 import { SimBridge } from './sim/simBridge';
+import { Advisories } from './conflicts/advisories';
 import { AgentStore } from './store';
 import { EventLog, WorldState } from './worldEvents';
 
@@ -48,6 +49,8 @@ export class App {
   readonly simLink: AgentLink<SimBridge>;
   readonly events = new EventLog();
   readonly world = new WorldState();
+  /** The conflict service's latest advisory (transient: the hub keeps none). */
+  readonly advisories = new Advisories();
   worldDescription: WorldDescription = DEFAULT_WORLD;
   statusDetail = '';
   private lastObserve = 0;
@@ -134,6 +137,7 @@ export class App {
     client.on('NoFlyZone', (z) => this.onZone(z));
     client.on('SarOperation', (o) => this.onOperation(o));
     client.on('ConvoyPlan', (p) => this.onConvoy(p));
+    client.on('ConflictAdvisory', (a) => this.advisories.set(a, performance.now()));
     client.onError((err) => this.events.add('error', err.message));
   }
 
@@ -259,6 +263,11 @@ export class App {
   }
 
   /** Called every frame: forwards remote states to the worker (neighbours for convoy flight), every 100 ms. */
+  /** Hub time now, ms (the system clock before the first connection). */
+  hubNow(): number {
+    return this.link.client?.hubNow() ?? Date.now();
+  }
+
   tick(nowMs: number): void {
     if (nowMs - this.lastObserve < OBSERVE_EVERY_MS) return;
     this.lastObserve = nowMs;

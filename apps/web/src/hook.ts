@@ -1,5 +1,7 @@
 import * as THREE from 'three';
-import type { Command, ConvoyPlan, FlightMode, NoFlyZone, SarOperation, VehicleType } from '@cam/protocol';
+import type { Command, ConflictAdvisory, ConvoyPlan, FlightMode, NoFlyZone, SarOperation, VehicleType } from '@cam/protocol';
+import type { DrawnConflict } from './conflicts/conflictLines';
+import type { DrawnCell } from './weather/weatherOverlay';
 import type { App } from './app';
 import type { Renderer } from './render';
 import { announceSar, endSar, searchTracks, type SarRequest, type SearchTrack } from './sar';
@@ -62,7 +64,20 @@ export interface CamHook {
   /** Geodetic point to ENU metres around the world origin (`alt` defaults to the origin's). */
   toEnu(point: { lat: number; lon: number; alt?: number }): [number, number, number];
   /** What the scene draws now: ids of zone, SAR area and convoy overlays, and the number of unit search tracks. */
-  drawn(): { zones: string[]; operations: string[]; convoys: { id: string; routePoints: number; nominalPoints: number }[]; searchTracks: number };
+  drawn(): {
+    zones: string[];
+    operations: string[];
+    convoys: { id: string; routePoints: number; nominalPoints: number }[];
+    searchTracks: number;
+    /** A line per conflicting pair of the latest advisory whose vehicles are drawn. */
+    conflictLines: DrawnConflict[];
+    /** Moving hazard cells drawn now (zones that carry a `cell`), ENU centre. */
+    cells: DrawnCell[];
+    /** Wind arrows drawn (0 in still air). */
+    windArrows: number;
+  };
+  /** The conflict service's latest advisory, if one arrived in the last 5 s. */
+  conflicts(): ConflictAdvisory | undefined;
 }
 
 declare global {
@@ -178,8 +193,12 @@ export function installHook(app: App, renderer: Renderer): void {
         operations: o.operationList().map((op) => op.id),
         convoys: o.convoyList().map((c) => ({ id: c.id, routePoints: c.route.length, nominalPoints: c.nominalRoute.length })),
         searchTracks: tracks ? tracks.children.filter((c) => c.name.startsWith('track-')).length : 0,
+        conflictLines: renderer.conflictLines.drawnList.map((c) => ({ ...c })),
+        cells: renderer.weather.drawnCells.map((c) => ({ ...c, center: [c.center[0], c.center[1]] as [number, number] })),
+        windArrows: renderer.weather.arrowCount(),
       };
     },
+    conflicts: () => app.advisories.current(performance.now()),
     timeUpdates: (batches) => {
       const out: number[] = [];
       let now = performance.now();

@@ -4,6 +4,8 @@ import { Fleet, type FleetLike } from './scene/fleet';
 import { NaiveFleet } from './scene/naiveFleet';
 import { Labels, type LabelSpec } from './scene/labels';
 import { Overlays } from './scene/overlays';
+import { ConflictLines } from './conflicts/conflictLines';
+import { WeatherOverlay } from './weather/weatherOverlay';
 import { Trails } from './scene/trails';
 import { createStage, pixelsPer100m, type Stage, type StageOptions } from './scene/view';
 
@@ -35,6 +37,8 @@ export class Renderer {
   readonly fleet: FleetLike;
   readonly trails = new Trails();
   readonly overlays: Overlays;
+  readonly conflictLines = new ConflictLines();
+  readonly weather: WeatherOverlay;
   private readonly labels: Labels;
   readonly selected = new Set<string>();
   hovered: string | undefined;
@@ -57,7 +61,8 @@ export class Renderer {
     this.fleet = options.naiveFleet ? new NaiveFleet() : new Fleet();
     this.overlays = new Overlays(app.toEnu);
     this.labels = new Labels(labelRoot);
-    this.stage.scene.add(this.fleet.group, this.trails.lines, this.overlays.group);
+    this.weather = new WeatherOverlay(app.toEnu);
+    this.stage.scene.add(this.fleet.group, this.trails.lines, this.overlays.group, this.conflictLines.lines, this.weather.group);
     this.scaleBar = document.querySelector('#scalebar .bar');
     this.scaleText = document.querySelector('#scalebar span');
   }
@@ -105,6 +110,7 @@ export class Renderer {
     for (const z of w.zones.values()) this.overlays.setZone(z);
     for (const o of w.operations.values()) this.overlays.setOperation(o);
     for (const p of w.convoys.values()) this.overlays.setConvoy(p);
+    this.weather.setZones(w.zones.values());
   }
 
   /** Samples every agent and writes the GPU buffers; returns the milliseconds it took. */
@@ -117,6 +123,7 @@ export class Renderer {
     this.fleet.sync(store.all(), store.membership);
     this.fleet.update(now, camera, height, this.selected, this.hovered);
     this.trails.update(now, (fn) => this.fleet.forEachDrawn(fn), this.fleet.drawnCount());
+    this.updateConflictsAndWeather(now);
     if (this.labelsEnabled) {
       const specs: LabelSpec[] = [];
       const wanted = new Set(this.selected);
@@ -137,6 +144,18 @@ export class Renderer {
     // World matrices are part of the update (a Mesh per agent pays here); render() then skips them.
     this.stage.scene.updateMatrixWorld();
     return performance.now() - t0;
+  }
+
+  /** Conflict lines between the vehicles where they are drawn; wind arrows and moving cells. */
+  private updateConflictsAndWeather(now: number): void {
+    const advisory = this.app.advisories.current(now);
+    const wanted = new Set<string>();
+    for (const c of advisory?.conflicts ?? []) wanted.add(c.a).add(c.b);
+    const at = new Map<string, [number, number, number]>();
+    if (wanted.size > 0) this.fleet.forEachDrawn((r, x, y, z) => wanted.has(r.id) && at.set(r.id, [x, y, z]));
+    this.conflictLines.update(advisory, (id) => at.get(id));
+    this.weather.setWind(this.app.worldDescription.wind);
+    this.weather.update(this.app.hubNow(), now);
   }
 
   private frame(now: number): void {

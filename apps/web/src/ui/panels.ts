@@ -6,6 +6,7 @@ import type { AgentRecord } from '../store';
 import { el, toast } from './dom';
 import type { Input } from './input';
 import { SarPanel } from './sarPanel';
+import { ConflictPanel } from './conflictPanel';
 
 // The side panels: connection, spawn, selection and commands, the agent list, world events
 // and view options. Lists refresh a few times a second, not every frame.
@@ -138,6 +139,7 @@ export class Panels {
 
     // Search and rescue: the operator's panel (its own module).
     this.root.append(new SarPanel(this.app, this.renderer).section);
+    this.root.append(new ConflictPanel(this.app).section);
 
     // Agents.
     this.agentCount = el('span', { class: 'small' });
