@@ -99,7 +99,10 @@ export const TOPIC_INFO: TopicInfo[] = [
     name: 'NoFlyZone',
     publishedBy: 'the SAR service, operators, any client, by calling `PublishNoFlyZone` (same `id` again replaces it; `active: false` lifts it)',
     receivedBy: 'subscribers of the topic (the convoy service reroutes around active zones)',
-    notes: ['Senders may omit `floor` (default 0) and `ceiling` (default 1000); receivers always get both, as the hub parsed them.'],
+    notes: [
+      'Senders may omit `floor` (default 0) and `ceiling` (default 1000); receivers always get both, as the hub parsed them.',
+      'The weather service (`cam weather`) closes the area a moving hazard cell sweeps around its predicted encounter with a convoy (id `hazard-<cell>`), and puts the cell itself in `cell`: where it is at hub time `at`, its drift and radius, and its end `until`, so viewers draw it moving (centre + velocity x (now - at)).',
+    ],
   },
   {
     name: 'SarOperation',

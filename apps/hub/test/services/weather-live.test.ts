@@ -68,6 +68,17 @@ describe('weather service live', () => {
       // where the route crosses the cell's track: closed; where the cell is now: open
       expect(pointInPolygon([0, 0], poly)).toBe(true);
       expect(pointInPolygon([0, 800], poly)).toBe(false);
+      // the moving cell itself, for viewers: where it is at a hub time, its drift, radius and end
+      const cell = z.cell!;
+      expect(cell).toMatchObject({ velocity: [0, -10, 0], radius: 300 });
+      expect(Math.abs(cell.at - observer.hubNow())).toBeLessThan(30_000);
+      expect(cell.until - cell.at).toBeGreaterThan(250_000);
+      expect(cell.until - cell.at).toBeLessThanOrEqual(300_000);
+      const c = geodeticToEnu({ ...cell.center, alt: 0 }, origin);
+      // it appeared at (0, 800) 1 s after the service started and drifts south at 10 m/s
+      expect(Math.abs(c[0])).toBeLessThan(1);
+      expect(c[1]).toBeLessThanOrEqual(800.5);
+      expect(c[1]).toBeGreaterThan(800 - 10 * 30);
     } finally {
       child.kill('SIGTERM');
       await observer.close();
