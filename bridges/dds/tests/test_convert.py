@@ -63,3 +63,17 @@ def test_unknown_topic_and_too_long_strings() -> None:
         to_struct("Nope", {})
     with pytest.raises(ConversionError, match=r"AgentState: id: longer than 128 bytes"):
         to_struct("AgentState", dict(STATE, id="a" * 129))
+
+
+HAZARD_ZONE = {"id": "hazard-storm-1", "area": {"kind": "circle", "center": {"lat": 37.78, "lon": -122.39}, "radius": 300.0},
+               "floor": 0.0, "ceiling": 1000.0, "active": True,
+               "cell": {"center": {"lat": 37.785, "lon": -122.389}, "velocity": [0.0, -10.0, 0.0], "radius": 300.0,
+                        "at": 1797400000000, "until": 1797400300000}}
+
+
+def test_hazard_zone_keeps_its_moving_cell() -> None:
+    sample = to_struct("NoFlyZone", HAZARD_ZONE)
+    assert isinstance(sample, NoFlyZone) and sample.cell is not None and sample.cell.until == 1797400300000
+    assert to_message("NoFlyZone", NoFlyZone.deserialize(sample.serialize())) == HAZARD_ZONE
+    without = {k: v for k, v in HAZARD_ZONE.items() if k != "cell"}
+    assert "cell" not in to_message("NoFlyZone", to_struct("NoFlyZone", without))
