@@ -1,12 +1,32 @@
 import { z } from 'zod';
-import { GeoArea, GeoPoint, Id, Vec3 } from './primitives';
+import { GeoArea, GeoPoint, HubTime, Id, Vec3 } from './primitives';
 
 // The world and its events: the scenario's origin, no-fly zones, SAR operations, convoy plans.
+
+/**
+ * The wind every owner flies its agents in (the field of @cam/sim's wind.ts): a pure function of
+ * position and time, so owners with the same spec and the same time compute the same wind.
+ */
+export const WindSpec = z.object({
+  steady: Vec3.describe('steady wind at refAltitude, m/s ENU'),
+  refAltitude: z.number().positive().max(10_000).optional().describe('height of the steady value, metres (default 10)'),
+  shear: z.number().min(0).max(1).optional().describe('power-law exponent of speed with height (default 0: the same at all heights)'),
+  gusts: z.object({
+    amplitude: z.number().min(0).max(50).describe('rms gust speed, m/s'),
+    period: z.number().positive().max(3_600).optional().describe('typical gust period, seconds (default 8)'),
+    wavelength: z.number().positive().max(100_000).optional().describe('typical gust wavelength, metres (default 400)'),
+    modes: z.number().int().min(1).max(64).optional().describe('number of gust modes (default 6)'),
+    seed: z.number().int().nonnegative().max(2 ** 32 - 1).describe('seed of the gust modes: the same seed gives the same gusts on every owner'),
+  }).strict().optional().describe('seeded gusts (horizontal, moving waves); none by default'),
+  epoch: HubTime.optional().describe('hub time at which the field\'s time is 0; owners start their simulation clock at (hub time - epoch), so gusts agree between owners. Absent: each owner counts from its own start (a steady or sheared wind does not depend on time)'),
+}).strict().meta({ id: 'WindSpec', description: 'a wind field: steady, optionally sheared with height, plus seeded gusts' });
+export type WindSpec = z.infer<typeof WindSpec>;
 
 /** The world every client shares. Positions in states and commands are ENU metres around `origin`. */
 export const WorldDescription = z.object({
   name: z.string().min(1).max(120).describe('display name of the world'),
   origin: GeoPoint.describe('geodetic origin of the local ENU frame'),
+  wind: WindSpec.optional().describe('the wind every owner (tab, worker, runner) flies its agents in; absent: still air. Set when the hub starts'),
 }).meta({ id: 'WorldDescription', description: 'the world every client shares; positions are ENU metres around its origin' });
 export type WorldDescription = z.infer<typeof WorldDescription>;
 
@@ -16,6 +36,16 @@ export const DEFAULT_WORLD: WorldDescription = {
   origin: { lat: 37.7786, lon: -122.3893, alt: 0 },
 };
 
+/** A moving hazard cell (storm cell): a disc drifting at a constant velocity until its lifetime ends. */
+export const HazardCellMotion = z.object({
+  center: GeoPoint.describe('centre of the cell at `at` (`alt` ignored: the cell spans the zone\'s floor to ceiling)'),
+  velocity: Vec3.describe('drift, m/s ENU (the up component is ignored)'),
+  radius: z.number().positive().max(50_000).describe('metres'),
+  at: HubTime.describe('hub time at which the cell is at `center`'),
+  until: HubTime.describe('hub time at which the cell ends'),
+}).meta({ id: 'HazardCellMotion', description: 'a moving hazard cell: where it is at a time, its drift, radius and end' });
+export type HazardCellMotion = z.infer<typeof HazardCellMotion>;
+
 export const NoFlyZone = z.object({
   id: Id.describe('zone id; publishing the same id again replaces the zone'),
   area: GeoArea,
@@ -24,6 +54,7 @@ export const NoFlyZone = z.object({
   active: z.boolean().describe('false lifts the zone'),
   reason: z.string().max(200).optional().describe('free text shown to users'),
   issuedBy: Id.optional().describe('owner id of the issuer'),
+  cell: HazardCellMotion.optional().describe('weather service: the moving hazard cell this zone closes airspace for (the zone is the area it sweeps around the predicted encounter); viewers draw the cell where it is now'),
 })
   .refine((zone) => zone.ceiling > zone.floor, { message: 'ceiling must be above floor', path: ['ceiling'] })
   .meta({ id: 'NoFlyZone', description: 'closed airspace: an area between floor and ceiling (ceiling must be above floor)' });

@@ -5,8 +5,8 @@ import { startConflictService } from '../services/conflictsLive';
 import { CliError, defineCommand, untilSignal } from './command';
 import { hubOption } from './hub';
 
-// `cam conflicts --hub URL`: the conflict service as its own process. Advisories go to stdout as JSON
-// lines; resolutions go to the agents through the hub as ordinary commands.
+// `cam conflicts --hub URL`: the conflict service as its own process. Advisories go to the hub and to
+// stdout as JSON lines; resolutions go to the agents through the hub as ordinary commands.
 
 const num = (v: string | undefined, name: string): number | undefined => {
   if (v === undefined) return undefined;
@@ -33,8 +33,8 @@ export const conflicts = defineCommand({
   },
   details: `Runs state-based conflict detection and MVP resolution against a hub until SIGINT or SIGTERM.
 Settings come from the scenario's services.conflicts (when given), then the flags. Prints
-'cam conflicts: ready on <url> as <id>' on stderr once subscribed, and one ConflictAdvisory per
-line of JSON on stdout.
+'cam conflicts: ready on <url> as <id>' on stderr once subscribed. Each ConflictAdvisory is published
+to the hub (relayed to its ConflictAdvisory subscribers) and printed as a line of JSON on stdout.
 `,
   run: (values) => runConflicts(values),
 });
