@@ -5,15 +5,16 @@
 // Run: node --import tsx bench/sim-step.ts
 import { mkdirSync, writeFileSync } from 'node:fs';
 import { cpus, loadavg } from 'node:os';
+import type { ConvoyComms } from '@cam/protocol';
 import { AgentHost, ConvoySwarm, DEFAULT_CONVOY_PARAMS, Rng } from '@cam/sim';
 import { median } from './lib/stats';
 
 const DT = 0.02;
 
 /** A convoy laid out on a jittered grid at the desired spacing: ~30 neighbours within sigma each. */
-function swarm(n: number): ConvoySwarm {
+function swarm(n: number, comms?: ConvoyComms): ConvoySwarm {
   const params = { ...DEFAULT_CONVOY_PARAMS };
-  const s = new ConvoySwarm({ n, params, route: [[0, 0, 150], [1e6, 0, 150]], speed: 40, maxAccel: 3, maxSpeed: 60 });
+  const s = new ConvoySwarm({ n, params, route: [[0, 0, 150], [1e6, 0, 150]], speed: 40, maxAccel: 3, maxSpeed: 60, comms });
   const rng = new Rng(n);
   const side = Math.ceil(Math.sqrt(n));
   for (let i = 0; i < n; i++) {
@@ -92,6 +93,15 @@ for (const r of rows) {
   );
 }
 
+// ConvoySwarm through a communication model (per-receiver views, n (n - 1) links stepped) next to
+// the shared-pair path, N = 100.
+const LINKS: ConvoyComms = { delay: 0.5, jitter: 0.2, rate: 10, loss: { kind: 'gilbert-elliott', p: 0.02, r: 0.2 }, seed: 1 };
+const linked = swarm(100, LINKS);
+const linkedMs = timeSteps(() => linked.step(DT, false), 200, 50);
+const shared = swarm(100);
+const sharedMs = timeSteps(() => shared.step(DT, false), 200, 50);
+console.log(`ConvoySwarm N = 100 through links (delay 0.5 s, jitter, bursts, 10 Hz): ${linkedMs.wall.toFixed(3)} ms/step median (cpu ${linkedMs.cpu.toFixed(3)}); shared-pair path ${sharedMs.wall.toFixed(4)} ms (${(linkedMs.wall / sharedMs.wall).toFixed(0)} x)`);
+
 // AgentHost with full vehicle models: 1,000 agents (hold, waypoints, velocity) and a 200-taxi convoy.
 const host = new AgentHost();
 const rng = new Rng(3);
@@ -117,4 +127,4 @@ console.log(`AgentHost.step, 1,000 agents (hold / waypoints / velocity): ${hostM
 console.log(`AgentHost.step, one 200-taxi convoy:                         ${convoyHostMs.toFixed(3)} ms/step median (${((convoyHostMs * 1000) / 200).toFixed(2)} us/agent)`);
 
 mkdirSync('bench/results', { recursive: true });
-writeFileSync('bench/results/sim-step.json', `${JSON.stringify({ dt: DT, convoy: rows, agentHost1000Ms: hostMs, agentHostConvoy200Ms: convoyHostMs }, null, 2)}\n`);
+writeFileSync('bench/results/sim-step.json', `${JSON.stringify({ dt: DT, convoy: rows, swarm100LinksMs: linkedMs.wall, swarm100SharedMs: sharedMs.wall, agentHost1000Ms: hostMs, agentHostConvoy200Ms: convoyHostMs }, null, 2)}\n`);

@@ -1,9 +1,12 @@
-import type { ConvoyParams, Vec3 } from '@cam/protocol';
+import { z } from 'zod';
+import { type ConvoyParams, ConvoyComms, type Vec3, VehicleType } from '@cam/protocol';
 import { convoyGraphProblem, fillZeta } from './convoyGraph';
 import { CellList } from './cellList';
+import { ConvoyLinks, type LinkStats, type ResolvedComms, resolveComms } from './comms';
 import { type ConvoyGains, ConvoyRole, DEFAULT_CONVOY_GAINS, SUM_STRIDE, cohesionRadius, finishAcceleration } from './convoy';
-import { type PairFrame, addLink, pairConstants, sweepPairs } from './pairSweep';
+import { type PairConstants, type PairFrame, addLink, addOneSided, pairConstants, sweepPairs } from './pairSweep';
 import { type RouteProgress, routeVelocity } from './route';
+import { check } from './validation';
 
 // A whole convoy in flat typed arrays, stepped in one pass: the large-N form of the model (the
 // benchmark, scale tests). Agent 0 leads along `route`. Vehicle limits are a plain acceleration and
@@ -12,6 +15,16 @@ import { type RouteProgress, routeVelocity } from './route';
 // Each pair within sigma is evaluated once and credited to both agents (the pair terms are
 // antisymmetric): with the spatial hash, pairs come from each cell and its forward half of
 // neighbour cells; naive, from all i < j.
+//
+// With a communication model (`comms`, non-zero) no pair term is shared: each receiver sees each
+// neighbour through its own link (comms.ts), delayed, lost, rate-limited, noisy or out of range, so
+// every receiver evaluates its own terms on its own view. The links are the ones an AgentHost
+// builds for a plan with the same id, members and model (agents named '0', '1', ...): the same seeds,
+// the same traces. That path costs O(n^2) per step (every link is stepped); the zero model keeps
+// the shared-pair path above, bit for bit.
+
+/** Most agents a ConvoySwarm with a communication model may have (it keeps n^2 links). */
+export const MAX_COMMS_AGENTS = 512;
 
 export interface ConvoySwarmOptions {
   n: number;
@@ -24,7 +37,17 @@ export interface ConvoySwarmOptions {
   maxSpeed: number;
   /** Exact phi instead of the table (error below PHI_TABLE_ERROR): slower, for checks against convoyRhs. */
   exactPhi?: boolean;
+  /** The links between members (see comms.ts); absent or zero: perfect links. */
+  comms?: ConvoyComms;
+  /** The convoy id the link seeds derive from, as an AgentHost plan's id (default 'swarm'). */
+  convoyId?: string;
+  /** Vehicle type of every receiver, for `comms.byType` (default 'vtol'). */
+  type?: VehicleType;
+  /** Received states older than this are not used, seconds (default 5, as AgentHost's `staleAfter`). */
+  staleAfter?: number;
 }
+
+const CommsOptions = z.object({ comms: ConvoyComms, staleAfter: z.number().positive().max(3600), type: VehicleType });
 
 export class ConvoySwarm {
   readonly n: number;
@@ -42,6 +65,15 @@ export class ConvoySwarm {
   private readonly cohesion: number;
   private readonly names: string[] | null = null;
   private readonly zeta: Uint8Array | null = null;
+  /** The communication model (null: perfect links, the shared-pair path). */
+  private readonly comms: ConvoyComms | null = null;
+  private links: ConvoyLinks | null = null;
+  private linksDt = 0;
+  private tick = 0;
+  private readonly ids: string[] = [];
+  private vPos = new Float64Array(0);
+  private vVel = new Float64Array(0);
+  private vSeen = new Int32Array(0);
 
   constructor(readonly options: ConvoySwarmOptions) {
     const n = options.n;
@@ -76,6 +108,23 @@ export class ConvoySwarm {
       if (problem) throw new Error(`ConvoySwarm: ${problem}`);
       this.zeta = new Uint8Array(n * n);
     }
+    if (options.comms !== undefined) {
+      const checked = check('ConvoySwarm', CommsOptions, { comms: options.comms, staleAfter: options.staleAfter ?? 5, type: options.type ?? 'vtol' });
+      // zero for this swarm's type (every receiver's): nothing to simulate
+      if (resolveComms(checked.comms, checked.type, 1) !== null) {
+        if (n > MAX_COMMS_AGENTS) throw new Error(`ConvoySwarm: comms needs n <= ${MAX_COMMS_AGENTS}, got ${n}`);
+        this.comms = checked.comms;
+        this.ids = Array.from({ length: n }, (_, i) => String(i));
+        this.vPos = new Float64Array(3 * n);
+        this.vVel = new Float64Array(3 * n);
+        this.vSeen = new Int32Array(n);
+      }
+    }
+  }
+
+  /** What the links did so far (undefined: perfect links, nothing simulated). */
+  linkStats(): LinkStats | undefined {
+    return this.links?.stats();
   }
 
   /** Copies positions and velocities into the struct-of-arrays frame, in `order` (null: as they are). */
@@ -104,13 +153,18 @@ export class ConvoySwarm {
   /** One step of dt seconds. `naive` scans all pairs instead of querying the spatial hash (same math). */
   step(dt: number, naive = false): void {
     const { n, pos, vel, acc, ref } = this;
-    const { params, route, speed, maxAccel, maxSpeed } = this.options;
+    const { params, route, speed, maxAccel } = this.options;
     this.lead[0] = pos[0];
     this.lead[1] = pos[1];
     this.lead[2] = pos[2];
     routeVelocity(route, this.progress, this.lead, speed, Math.max(100, 4 * speed), 0.5 * maxAccel, this.rv);
     const { sums, gains, frame } = this;
     const k = pairConstants(params, gains, this.options.exactPhi === true);
+    if (this.comms) {
+      this.throughLinks(dt, k);
+      this.integrate(dt);
+      return;
+    }
     if (naive) {
       this.gather(null);
       for (let i = 0; i < n; i++) sweepPairs(frame, k, i, i + 1, n, 0, 0);
@@ -161,6 +215,56 @@ export class ConvoySwarm {
     ref[4] = this.rv[1];
     ref[5] = this.rv[2];
     finishAcceleration(0, pos, vel, sums, params, gains, ConvoyRole.Leader, ref, this.cohesion, acc, 0);
+    this.integrate(dt);
+  }
+
+  /**
+   * Accelerations through the links: each receiver's view of the others (comms.ts), then its own
+   * pair terms on that view. As AgentHost: a follower that has nothing from the leader flies blind.
+   */
+  private throughLinks(dt: number, k: PairConstants): void {
+    const { n, pos, vel, acc, ref, sums, gains, ids, vPos, vVel, vSeen } = this;
+    const params = this.options.params;
+    if (!this.links) {
+      this.links = new ConvoyLinks(this.comms!, this.options.convoyId ?? 'swarm', dt, Math.round((this.options.staleAfter ?? 5) / dt));
+      this.linksDt = dt;
+    } else if (dt !== this.linksDt) {
+      throw new Error(`ConvoySwarm.step: dt must stay ${this.linksDt} s with a communication model (its delays are in steps), got ${dt}`);
+    }
+    const links = this.links;
+    const model: ResolvedComms = links.modelFor(this.options.type ?? 'vtol')!;
+    const zeta = this.zeta && this.names && fillZeta(params.graph, this.names, n, 0, this.names, '0', pos, this.zeta) ? this.zeta : null;
+    for (let i = 0; i < n; i++) {
+      const o = SUM_STRIDE * i;
+      sums.fill(0, o, o + SUM_STRIDE);
+      let role: ConvoyRole = ConvoyRole.Leader;
+      const count = links.view(this.tick, i, ids, n, pos, vel, model, vPos, vVel, vSeen);
+      if (i === 0) {
+        for (let d = 0; d < 3; d++) ref[3 + d] = this.rv[d];
+      } else {
+        role = ConvoyRole.FollowerBlind;
+        for (let c = 0; c < count; c++) {
+          if (vSeen[c] !== 0) continue;
+          role = ConvoyRole.Follower;
+          for (let d = 0; d < 3; d++) {
+            ref[d] = vPos[d];
+            ref[3 + d] = vVel[d];
+          }
+        }
+      }
+      for (let c = 0; c < count; c++) {
+        const j = vSeen[c];
+        addOneSided(vPos, vVel, k, i, j, sums, o, zeta === null || zeta[i * n + j] === 1);
+      }
+      finishAcceleration(i, vPos, vVel, sums, params, gains, role, ref, this.cohesion, acc, 3 * i);
+    }
+    this.tick++;
+  }
+
+  /** Bounds the accelerations and moves every agent dt on. */
+  private integrate(dt: number): void {
+    const { n, pos, vel, acc } = this;
+    const { maxAccel, maxSpeed } = this.options;
     for (let i = 0; i < n; i++) {
       const o = 3 * i;
       let ax = acc[o];

@@ -200,3 +200,46 @@ export function addLink(pos: Float64Array, vel: Float64Array, k: PairConstants, 
   }
   sums[o + 8] += 1;
 }
+
+/**
+ * Every pair term of j on i alone, added to i's sums (nothing to j): repulsion always, consensus,
+ * spacing and the count when `linked` (zeta_ij = 1). For per-receiver views (the communication
+ * model), where i and j see each other in different states and no term is shared. Same maths and
+ * phi as sweepPairs.
+ */
+export function addOneSided(pos: Float64Array, vel: Float64Array, k: PairConstants, i: number, j: number, sums: Float64Array, o: number, linked: boolean): void {
+  const dx = pos[3 * j] - pos[3 * i];
+  const dy = pos[3 * j + 1] - pos[3 * i + 1];
+  const dz = pos[3 * j + 2] - pos[3 * i + 2];
+  const rh2 = dx * dx + dy * dy;
+  const r2 = rh2 + dz * dz;
+  if (r2 >= k.sigma2) return;
+  const dvx = vel[3 * j] - vel[3 * i];
+  const dvy = vel[3 * j + 1] - vel[3 * i + 1];
+  const dvz = vel[3 * j + 2] - vel[3 * i + 2];
+  if (r2 < k.range2) {
+    const r = Math.sqrt(r2);
+    if (r > 1e-6) {
+      const closing = -(dvx * dx + dvy * dy + dvz * dz) / r;
+      const kr = (k.kRepulsion * (k.range / r - 1) + (closing > 0 ? k.kClosing * closing : 0)) / r;
+      sums[o + 5] -= kr * dx;
+      sums[o + 6] -= kr * dy;
+      sums[o + 7] -= kr * dz;
+    } else {
+      sums[o + 5] += i < j ? -k.kRepulsion : k.kRepulsion;
+    }
+  }
+  if (!linked) return;
+  const q = r2 * k.invSigma2;
+  const w = q <= 0.25 ? 1 : k.exact ? phi(Math.sqrt(r2), k.sigma) : phiOfSquared(q);
+  sums[o] += w * dvx;
+  sums[o + 1] += w * dvy;
+  sums[o + 2] += w * dvz;
+  const rh = Math.sqrt(rh2);
+  if (rh > 1e-9) {
+    const ks = (w * (rh - k.spacing)) / rh;
+    sums[o + 3] += ks * dx;
+    sums[o + 4] += ks * dy;
+  }
+  sums[o + 8] += 1;
+}
