@@ -4,6 +4,29 @@ import type { App } from './app';
 import type { Renderer } from './render';
 import { announceSar, endSar, searchTracks, type SarRequest, type SearchTrack } from './sar';
 import type { WorldEvent } from './worldEvents';
+import type { ReplayController } from './replay/controller';
+import type { MetricsPanel } from './ui/metricsPanel';
+
+/** Driving a recording opened in the tab (see README.md). */
+export interface CamReplayHook {
+  /** Opens a recording (MCAP bytes or a URL); the tab stops publishing until close(). */
+  open(source: Uint8Array | ArrayBuffer | string): Promise<void>;
+  close(): void;
+  isOpen(): boolean;
+  seek(t: number): void;
+  play(): void;
+  pause(): void;
+  speed(x?: number): number;
+  /** Seconds since the recording's first message. */
+  time(): number;
+  duration(): number;
+  /** Absolute log time of the recording's first message, seconds (sim time for headless runs). */
+  start(): number;
+  /** Agents at the current time, as drawn: positions interpolated between the recorded states. */
+  agents(): { id: string; type: string; name: string; position: [number, number, number]; velocity: [number, number, number]; mode: string }[];
+  /** The recording's report attachment, if any. */
+  report(): unknown;
+}
 
 // window.__cam: the test and scripting hook (a public contract; see README.md).
 
@@ -63,6 +86,9 @@ export interface CamHook {
   toEnu(point: { lat: number; lon: number; alt?: number }): [number, number, number];
   /** What the scene draws now: ids of zone, SAR area and convoy overlays, and the number of unit search tracks. */
   drawn(): { zones: string[]; operations: string[]; convoys: { id: string; routePoints: number; nominalPoints: number }[]; searchTracks: number };
+  replay: CamReplayHook;
+  /** What the metrics panel plots now: per series key (`cohesion:<convoy>`...) [seconds, values]; `hub` says why rates are missing ('' when read). */
+  metrics(): { source: 'live' | 'replay'; hub: string; series: Record<string, [number[], number[]]> };
 }
 
 declare global {
@@ -105,8 +131,34 @@ function injectRemote(app: App, count: number): void {
   setInterval(feed, 100);
 }
 
-export function installHook(app: App, renderer: Renderer): void {
+function replayHook(replay: ReplayController): CamReplayHook {
+  return {
+    open: (source) => replay.open(source),
+    close: () => replay.close(),
+    isOpen: () => replay.player !== null,
+    seek: (t) => replay.require().seek(t),
+    play: () => replay.require().play(),
+    pause: () => replay.require().pause(),
+    speed: (x) => {
+      const p = replay.require();
+      if (x !== undefined) p.setSpeed(x);
+      return p.speed;
+    },
+    time: () => replay.require().time,
+    duration: () => replay.require().duration,
+    start: () => Number(replay.require().recording.startNs) / 1e9,
+    agents: () => replay.require().agents(),
+    report: () => replay.require().recording.report,
+  };
+}
+
+export function installHook(app: App, renderer: Renderer, replay: ReplayController, metrics: MetricsPanel): void {
   const hook: CamHook = {
+    replay: replayHook(replay),
+    metrics: () => {
+      metrics.refresh();
+      return metrics.plotted();
+    },
     connected: () => app.link.connected(),
     agents: () =>
       [...app.store.all()].map((r) => {

@@ -5,6 +5,9 @@ import { claimIdentity } from './identity';
 import { Renderer } from './render';
 import { Input } from './ui/input';
 import { Panels } from './ui/panels';
+import { MetricsPanel } from './ui/metricsPanel';
+import { ReplayController } from './replay/controller';
+import { installTimelineBar } from './replay/timelineBar';
 
 // Boot: identity, controller, renderer, input, panels, the test hook; then connect.
 
@@ -31,7 +34,10 @@ async function boot(): Promise<void> {
     },
     selectionChanged: () => undefined,
   };
-  installHook(app, renderer);
+  const metrics = new MetricsPanel(app, new URL('/metrics', hubUrl).toString());
+  const replay = new ReplayController(app, renderer, metrics);
+  installTimelineBar(replay);
+  installHook(app, renderer, replay, metrics);
   const maxFps = Number(params.get('maxFps'));
   if (maxFps > 0) renderer.maxFps = maxFps;
   app.start();
@@ -39,7 +45,7 @@ async function boot(): Promise<void> {
   // Leaving (close, reload, navigation): a clean goodbye, so the others see it at once.
   window.addEventListener('pagehide', () => void app.link.stop().catch(() => undefined));
   window.addEventListener('pageshow', (e) => {
-    if (e.persisted) app.link.restart();
+    if (e.persisted && !replay.player) app.link.restart();
   });
 }
 

@@ -6,6 +6,15 @@ import { Labels, type LabelSpec } from './scene/labels';
 import { Overlays } from './scene/overlays';
 import { Trails } from './scene/trails';
 import { createStage, pixelsPer100m, type Stage, type StageOptions } from './scene/view';
+import type { AgentStore } from './store';
+import type { WorldState } from './worldEvents';
+
+/** What a frame draws: the live App, or a recording's player. */
+export interface FrameSource {
+  readonly store: AgentStore;
+  readonly world: WorldState;
+  tick(nowMs: number): void;
+}
 
 // The render loop: samples every agent's pose, writes the instance buffers, trails and labels,
 // then draws. The scene update is timed on its own (performance.now()) so that its cost can be
@@ -46,6 +55,9 @@ export class Renderer {
   private running = false;
   private readonly scaleBar: HTMLElement | null;
   private readonly scaleText: HTMLElement | null;
+  private source: FrameSource;
+  /** Keeps membership numbers of different sources apart, so the fleet re-sorts on a switch. */
+  private sourceBase = 0;
 
   constructor(
     canvas: HTMLCanvasElement,
@@ -60,6 +72,20 @@ export class Renderer {
     this.stage.scene.add(this.fleet.group, this.trails.lines, this.overlays.group);
     this.scaleBar = document.querySelector('#scalebar .bar');
     this.scaleText = document.querySelector('#scalebar span');
+    this.source = app;
+  }
+
+  /** Draws another source (a recording) instead of the live world; null: the live world again. */
+  setSource(source: FrameSource | null): void {
+    this.source = source ?? this.app;
+    this.sourceBase += 1e9;
+    this.worldVersion = -1;
+    this.selected.clear();
+    this.hovered = undefined;
+  }
+
+  get drawing(): FrameSource {
+    return this.source;
   }
 
   /** Called after every frame with its scene-update time (ms): profiling. */
@@ -98,7 +124,7 @@ export class Renderer {
   }
 
   private syncWorld(): void {
-    const w = this.app.world;
+    const w = this.source.world;
     if (w.version === this.worldVersion) return;
     this.worldVersion = w.version;
     this.overlays.clear();
@@ -113,8 +139,8 @@ export class Renderer {
     const { camera, renderer } = this.stage;
     const height = renderer.domElement.clientHeight || window.innerHeight;
     const width = renderer.domElement.clientWidth || window.innerWidth;
-    const store = this.app.store;
-    this.fleet.sync(store.all(), store.membership);
+    const store = this.source.store;
+    this.fleet.sync(store.all(), store.membership + this.sourceBase);
     this.fleet.update(now, camera, height, this.selected, this.hovered);
     this.trails.update(now, (fn) => this.fleet.forEachDrawn(fn), this.fleet.drawnCount());
     if (this.labelsEnabled) {
@@ -142,6 +168,7 @@ export class Renderer {
   private frame(now: number): void {
     const { renderer, scene, camera, controls } = this.stage;
     this.app.tick(now);
+    if (this.source !== this.app) this.source.tick(now);
     this.syncWorld();
     controls.update();
     const ms = this.updateScene(now);
