@@ -140,12 +140,12 @@ export class MetricsPanel {
     return {
       width,
       height,
-      legend: { show: true },
+      legend: { show: true, live: false },
       cursor: { drag: { x: false, y: false } },
-      scales: { x: { time: false }, ...(group === 'coverage' || group === 'polarisation' ? { y: { range: [0, 1] as uPlot.Range.MinMax } } : {}) },
+      scales: { x: { time: false }, ...(group === 'coverage' ? { y: { range: [0, 1] as uPlot.Range.MinMax } } : {}) },
       axes: [
-        { stroke: '#cbd5e1', grid: { stroke: '#334155' }, label: 's' },
-        { stroke: '#cbd5e1', grid: { stroke: '#334155' } },
+        { stroke: '#cbd5e1', grid: { stroke: '#334155' }, size: 28, font: '10px sans-serif' },
+        { stroke: '#cbd5e1', grid: { stroke: '#334155' }, size: 40, font: '10px sans-serif' },
       ],
       series: [{ label: 't (s)' }, ...names.map((n, i) => ({ label: n, stroke: COLOURS[i % COLOURS.length], width: 1.5, spanGaps: true }))],
     };
@@ -153,7 +153,7 @@ export class MetricsPanel {
 
   private chartSize(): { width: number; height: number } {
     const w = this.root.querySelector('.metrics-body')?.clientWidth ?? 320;
-    return { width: Math.max(160, w - 8), height: 110 };
+    return { width: Math.max(160, w - 8), height: 90 };
   }
 
   private resize(): void {
