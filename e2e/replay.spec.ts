@@ -2,7 +2,7 @@ import { mkdtemp, readFile, rm } from 'node:fs/promises';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { expect, test } from '@playwright/test';
-import { distance, openTab, POLL } from './helpers';
+import { distance, openTab, POLL, waitForAgents } from './helpers';
 import { positionAt, readPositions, recordHeadless, type RecordedPositions } from './recording';
 
 // The Oracle Park demo recorded headless (`cam run --record`), opened in the web app through its
@@ -123,5 +123,37 @@ test('a recording opened in the tab: seek, play, the scene and the metrics follo
   await page.click('#replay-close');
   await page.waitForFunction(() => !window.__cam.replay.isOpen() && window.__cam.connected(), undefined, { ...POLL, timeout: 30_000 });
   expect((await page.evaluate(() => window.__cam.metrics())).source).toBe('live');
+  await context.close();
+});
+
+test('a recording dropped on the page opens too; live, the panel plots the hub\'s message rates from /metrics', async ({ browser }) => {
+  const { page, context } = await openTab(browser);
+  // Live: one spawned agent publishes 10 states a second, so the hub's counters move.
+  const id = await page.evaluate(() => window.__cam.spawn({ type: 'quadrotor' }));
+  await waitForAgents(page, [id], 15_000);
+  await page.waitForFunction(() => {
+    const m = window.__cam.metrics();
+    const [, ins] = m.series['hub:in'] ?? [[], []];
+    return m.source === 'live' && m.hub === '' && ins.length >= 2 && ins[ins.length - 1] > 0;
+  }, undefined, { ...POLL, timeout: 30_000 });
+
+  // Drag and drop: a File in a DataTransfer, dropped on the page.
+  const bytes = (await readFile(mcap)).toString('base64');
+  const transfer = await page.evaluateHandle((b64) => {
+    const raw = atob(b64);
+    const data = new Uint8Array(raw.length);
+    for (let i = 0; i < raw.length; i++) data[i] = raw.charCodeAt(i);
+    const dt = new DataTransfer();
+    dt.items.add(new File([data], 'oracle-park.mcap'));
+    return dt;
+  }, bytes);
+  await page.dispatchEvent('body', 'drop', { dataTransfer: transfer });
+  await page.waitForFunction(() => window.__cam.replay.isOpen(), undefined, { ...POLL, timeout: 30_000 });
+  expect(await page.evaluate(() => window.__cam.status())).toBe('disconnected');
+  await page.evaluate(() => window.__cam.replay.seek(30));
+  const shown = await page.evaluate(() => window.__cam.replay.agents());
+  expect(shown.length).toBe([...recorded.agents.values()].filter((a) => a.t[0] <= 30).length);
+  await page.evaluate(() => window.__cam.replay.close());
+  await page.waitForFunction(() => window.__cam.connected(), undefined, { ...POLL, timeout: 30_000 });
   await context.close();
 });
