@@ -13,7 +13,7 @@ import { positionAt, readPositions, recordHeadless, type RecordedPositions } fro
 interface Summary { series: [number, number][]; min: number; max: number }
 interface Report {
   convoys: { id: string; cohesion: Summary; polarisation: Summary; minSeparation: { value: number; t: number } }[];
-  sar: { id: string; coverage: number }[];
+  sar: { id: string; coverage: number; units: string[] }[];
 }
 
 let dir = '';
@@ -61,6 +61,8 @@ test('a recording opened in the tab: seek, play, the scene and the metrics follo
   const drawn = await page.evaluate(() => window.__cam.drawn());
   expect(drawn.operations).toContain(report.sar[0].id);
   expect(drawn.convoys.map((c) => c.id)).toContain(report.convoys[0].id);
+  // The SAR operation is active at that time (activated at 30 s): each unit's search track is drawn.
+  await page.waitForFunction((n) => window.__cam.replay.searchTracks() === n, report.sar[0].units.length, { ...POLL, timeout: 15_000 });
 
   // Play at 8x: the clock moves on and agents with it.
   await page.evaluate(() => {

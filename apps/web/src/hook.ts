@@ -26,6 +26,8 @@ export interface CamReplayHook {
   agents(): { id: string; type: string; name: string; position: [number, number, number]; velocity: [number, number, number]; mode: string }[];
   /** The recording's report attachment, if any. */
   report(): unknown;
+  /** How many SAR unit search tracks the replay draws now. */
+  searchTracks(): number;
 }
 
 // window.__cam: the test and scripting hook (a public contract; see README.md).
@@ -149,6 +151,7 @@ function replayHook(replay: ReplayController): CamReplayHook {
     start: () => Number(replay.require().recording.startNs) / 1e9,
     agents: () => replay.require().agents(),
     report: () => replay.require().recording.report,
+    searchTracks: () => replay.tracks?.count ?? 0,
   };
 }
 

@@ -2,6 +2,7 @@ import type { App } from '../app';
 import type { Renderer } from '../render';
 import { ReplayPlayer } from './player';
 import { loadRecording } from './recording';
+import { ReplaySearchTracks } from './searchTracks';
 
 // Opening and closing a recording: while one is open the tab is a viewer of the file. Its hub link
 // is closed (nothing is published; the hub hands this tab's agents over as for a closed tab), the
@@ -14,6 +15,7 @@ export interface ReplayPlot {
 
 export class ReplayController {
   player: ReplayPlayer | null = null;
+  tracks: ReplaySearchTracks | null = null;
   private readonly listeners = new Set<() => void>();
 
   constructor(
@@ -34,8 +36,19 @@ export class ReplayController {
     const recording = await loadRecording(bytes);
     if (recording.agents.size === 0 && recording.world.length === 0) throw new Error(`replay: ${name} holds no agents or world messages`);
     if (!this.player) await this.app.link.stop();
-    this.player = new ReplayPlayer(recording);
-    this.renderer.setSource(this.player);
+    const player = new ReplayPlayer(recording);
+    this.player = player;
+    this.tracks?.dispose();
+    const tracks = new ReplaySearchTracks(this.renderer.stage.scene);
+    this.tracks = tracks;
+    this.renderer.setSource({
+      store: player.store,
+      world: player.world,
+      tick: (now) => {
+        player.tick(now);
+        tracks.update(player, now);
+      },
+    });
     this.metrics.setReplay(this.player);
     this.app.events.add('connection', `replaying ${name}: ${recording.agents.size} agents, ${recording.duration.toFixed(1)} s, ${recording.messages} messages (hub link closed)`);
     for (const l of this.listeners) l();
@@ -46,6 +59,8 @@ export class ReplayController {
     if (!this.player) return;
     this.player.pause();
     this.player = null;
+    this.tracks?.dispose();
+    this.tracks = null;
     this.renderer.setSource(null);
     this.metrics.setReplay(null);
     this.app.link.restart();

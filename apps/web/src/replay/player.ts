@@ -19,6 +19,8 @@ export class ReplayPlayer {
   readonly world = new WorldState();
   /** The convoy and SAR figures over the whole recording, sampled on its own state grid. */
   readonly metrics: MetricsSeries;
+  /** Bumped by every seek: drawings that accumulate over time (flown paths) start again. */
+  seeks = 0;
   private clock = 0;
   private rate = 1;
   private running = false;
@@ -76,6 +78,7 @@ export class ReplayPlayer {
   seek(t: number): void {
     if (!Number.isFinite(t)) throw new Error(`replay.seek: time: must be seconds from 0 to ${this.duration.toFixed(2)}, got ${t}`);
     this.clock = Math.min(Math.max(t, 0), this.duration);
+    this.seeks++;
     this.apply(performance.now());
     this.changed();
   }
