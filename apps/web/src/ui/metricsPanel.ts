@@ -1,6 +1,7 @@
 import uPlot from 'uplot';
 import 'uplot/dist/uPlot.min.css';
-import { messageTotals, rates, type MessageTotals } from '../metrics/prometheus';
+import { readHub, ratesSince } from '../metrics/hubRates';
+import type { MessageTotals } from '../metrics/prometheus';
 import { aligned, GROUPS, MetricsSeries, type SeriesGroup } from '../metrics/series';
 import type { App } from '../app';
 import { el } from './dom';
@@ -88,30 +89,19 @@ export class MetricsPanel {
 
   private async pollHub(): Promise<void> {
     if (this.replay) return;
-    try {
-      const res = await fetch(this.metricsUrl, { cache: 'no-store' });
-      if (res.status === 401 || res.status === 403) {
-        this.hubStatus = 'cannot read the hub\'s /metrics: it needs a token (CAM_METRICS_TOKEN is set on the hub)';
-      } else if (!res.ok) {
-        this.hubStatus = `cannot read the hub's /metrics: HTTP ${res.status}`;
-      } else {
-        const totals = messageTotals(await res.text());
-        const at = performance.now();
-        if (!totals) this.hubStatus = 'the hub\'s /metrics has no cam_messages_in/out counters';
-        else {
-          if (this.lastTotals) {
-            const r = rates(this.lastTotals.totals, totals, (at - this.lastTotals.at) / 1000);
-            const t = (at - this.t0) / 1000;
-            this.live.push('hub', 'in', t, r.in);
-            this.live.push('hub', 'out', t, r.out);
-          }
-          this.lastTotals = { at, totals };
-          this.hubStatus = '';
-        }
-      }
-    } catch (err) {
-      this.hubStatus = `cannot read the hub's /metrics: ${(err as Error).message}`;
+    const reading = await readHub(this.metricsUrl);
+    if (!reading.ok) {
+      this.hubStatus = reading.reason;
+      return;
     }
+    const r = ratesSince(this.lastTotals, reading);
+    if (r) {
+      const t = (reading.at - this.t0) / 1000;
+      this.live.push('hub', 'in', t, r.in);
+      this.live.push('hub', 'out', t, r.out);
+    }
+    this.lastTotals = reading;
+    this.hubStatus = '';
   }
 
   private redraw(): void {
