@@ -13,6 +13,7 @@ from typing import Any
 
 from cyclonedds.idl import IdlStruct
 
+from .protocol import load_tables
 from .shapes import Member, Shape, members
 from . import fast_state
 from .types import TOPIC_TYPES, AgentState
@@ -24,44 +25,15 @@ class ConversionError(ValueError):
     """A message or sample that does not fit its topic; the text names topic, field and problem."""
 
 
-# The protocol's literal values for the members that DDS carries as strings.
-LITERALS: dict[tuple[str, str], frozenset[str]] = {
-    ("cam::AgentState", "mode"): frozenset(
-        ["landed", "takeoff", "hold", "waypoint", "velocity", "attitude", "land", "convoy"]
-    ),
-    ("cam::AgentAnnouncement", "type"): frozenset(["vtol", "quadrotor"]),
-    ("cam::AgentAnnouncement", "ownerKind"): frozenset(["tab", "worker", "service", "bridge", "external"]),
-    ("cam::OwnershipChanged", "ownerKind"): frozenset(["tab", "worker", "service", "bridge", "external"]),
-    ("cam::OwnershipChanged", "reason"): frozenset(["owner-left", "reclaimed", "worker-left", "assigned"]),
-    ("cam::AgentRemoved", "reason"): frozenset(["removed", "operator", "owner-left"]),
-    ("cam::SarOperation", "status"): frozenset(["announced", "active", "ended"]),
-    ("cam::ConvoyPlan", "status"): frozenset(["forming", "enroute", "rerouted", "arrived", "disbanded"]),
-    ("cam::Command", "kind"): frozenset(["hold", "takeoff", "land", "waypoints", "velocity", "attitude", "convoy"]),
-    ("cam::GeoArea", "kind"): frozenset(["circle", "polygon"]),
-}
-
-# Variant structs: for each kind, the members it may set (beyond `kind`) and those it must set.
-VARIANTS: dict[str, dict[str, tuple[frozenset[str], frozenset[str]]]] = {
-    "cam::Command": {
-        "hold": (frozenset(["position"]), frozenset()),
-        "takeoff": (frozenset(["altitude"]), frozenset(["altitude"])),
-        "land": (frozenset(), frozenset()),
-        "waypoints": (frozenset(["waypoints", "tolerance", "speed", "loop"]), frozenset(["waypoints"])),
-        "velocity": (frozenset(["velocity"]), frozenset(["velocity"])),
-        "attitude": (frozenset(["attitude", "climbRate"]), frozenset(["attitude"])),
-        "convoy": (frozenset(["convoyId"]), frozenset(["convoyId"])),
-    },
-    "cam::GeoArea": {
-        "circle": (frozenset(["center", "radius"]), frozenset(["center", "radius"])),
-        "polygon": (frozenset(["points"]), frozenset(["points"])),
-    },
-}
-
-# Defaults the protocol applies when a member is absent (zod .default()).
-DEFAULTS: dict[tuple[str, str], Any] = {
-    ("cam::NoFlyZone", "floor"): 0.0,
-    ("cam::NoFlyZone", "ceiling"): 1000.0,
-}
+# The protocol's literal values, variant kind tables and defaults, read from its JSON Schema (see
+# protocol.py), so new literals and kinds need no change here.
+_TABLES = load_tables()
+#: (IDL type name, member) -> the literal values of a member DDS carries as a string.
+LITERALS: dict[tuple[str, str], frozenset[str]] = _TABLES.literals
+#: Variant structs: for each kind, the members it may set (beyond `kind`) and those it must set.
+VARIANTS: dict[str, dict[str, tuple[frozenset[str], frozenset[str]]]] = _TABLES.variants
+#: Defaults the protocol applies when a member is absent (zod .default()); DDS holds them.
+DEFAULTS: dict[tuple[str, str], Any] = _TABLES.defaults
 
 
 def _fail(topic: str, path: list[str], problem: str) -> ConversionError:

@@ -160,6 +160,18 @@ class SarOperation(IdlStruct, typename="cam::SarOperation"):
     issuedBy: Optional[Id] = None
 
 
+#: A directed edge [from, to] of a convoy graph.
+IdPair = idl.array[Id, 2]
+
+
+@appendable
+@dataclass(kw_only=True)
+class ConvoyGraph(IdlStruct, typename="cam::ConvoyGraph"):
+    kind: Kind
+    k: Optional[idl.uint32] = None
+    edges: Optional[idl.sequence[IdPair, 40000]] = None
+
+
 @appendable
 @dataclass(kw_only=True)
 class ConvoyParams(IdlStruct, typename="cam::ConvoyParams"):
@@ -167,6 +179,59 @@ class ConvoyParams(IdlStruct, typename="cam::ConvoyParams"):
     sigma: idl.float64
     spacing: idl.float64
     minSeparation: idl.float64
+    coupling: Optional[Kind] = None
+    graph: Optional[ConvoyGraph] = None
+
+
+@appendable
+@dataclass(kw_only=True)
+class CommsLoss(IdlStruct, typename="cam::CommsLoss"):
+    kind: Kind
+    p: Optional[idl.float64] = None
+    r: Optional[idl.float64] = None
+    lossGood: Optional[idl.float64] = None
+    lossBad: Optional[idl.float64] = None
+
+
+@appendable
+@dataclass(kw_only=True)
+class CommsNoise(IdlStruct, typename="cam::CommsNoise"):
+    position: idl.float64
+    velocity: idl.float64
+
+
+@appendable
+@dataclass(kw_only=True)
+class CommsModel(IdlStruct, typename="cam::CommsModel"):
+    delay: Optional[idl.float64] = None
+    jitter: Optional[idl.float64] = None
+    loss: Optional[CommsLoss] = None
+    range: Optional[idl.float64] = None
+    rate: Optional[idl.float64] = None
+    noise: Optional[CommsNoise] = None
+    predict: Optional[bool] = None
+
+
+@appendable
+@dataclass(kw_only=True)
+class CommsByType(IdlStruct, typename="cam::CommsByType"):
+    vtol: Optional[CommsModel] = None
+    quadrotor: Optional[CommsModel] = None
+
+
+@appendable
+@dataclass(kw_only=True)
+class ConvoyComms(IdlStruct, typename="cam::ConvoyComms"):
+    # CommsModel's members, then the convoy-wide ones.
+    delay: Optional[idl.float64] = None
+    jitter: Optional[idl.float64] = None
+    loss: Optional[CommsLoss] = None
+    range: Optional[idl.float64] = None
+    rate: Optional[idl.float64] = None
+    noise: Optional[CommsNoise] = None
+    predict: Optional[bool] = None
+    seed: Optional[idl.uint32] = None
+    byType: Optional[CommsByType] = None
 
 
 @appendable
@@ -183,6 +248,7 @@ class ConvoyPlan(IdlStruct, typename="cam::ConvoyPlan"):
     speed: idl.float64
     status: Kind
     avoiding: Optional[idl.sequence[Id]] = None
+    comms: Optional[ConvoyComms] = None
 
 
 #: Top-level structs, one per DDS topic, by protocol topic name.

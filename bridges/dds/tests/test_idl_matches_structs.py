@@ -6,7 +6,7 @@ import re
 from pathlib import Path
 
 from cam_dds_bridge.shapes import members
-from cam_dds_bridge.types import GeoArea, GeoPoint, HazardCellMotion, Command, ConvoyParams, TOPIC_TYPES
+from cam_dds_bridge.types import TOPIC_TYPES
 
 IDL = Path(__file__).resolve().parents[1] / "idl" / "cam.idl"
 PRIMITIVES = {"double": "float64", "uint32": "uint32", "uint64": "uint64", "boolean": "boolean", "string": "string"}
@@ -47,9 +47,27 @@ def normalise(type_text: str, typedefs: dict[str, str]) -> str:
     return PRIMITIVES.get(type_text, f"cam::{type_text}")
 
 
+def reachable_structs() -> dict[str, type]:
+    """Every IdlStruct the topics use, nested ones (and those inside sequences) included."""
+    found: dict[str, type] = {}
+    todo = list(TOPIC_TYPES.values())
+    while todo:
+        cls = todo.pop()
+        if cls.__name__ in found:
+            continue
+        found[cls.__name__] = cls
+        for member in members(cls):
+            shape = member.shape
+            while shape.element is not None:
+                shape = shape.element
+            if shape.struct is not None:
+                todo.append(shape.struct)
+    return found
+
+
 def test_idl_and_idl_structs_agree() -> None:
     structs, extensibility = parse_idl(IDL.read_text())
-    classes = {cls.__name__: cls for cls in [*TOPIC_TYPES.values(), GeoPoint, GeoArea, HazardCellMotion, Command, ConvoyParams]}
+    classes = reachable_structs()
     assert set(structs) == set(classes), f"IDL only {set(structs) - set(classes)}, Python only {set(classes) - set(structs)}"
     for name, fields in structs.items():
         cls = classes[name]
@@ -63,3 +81,5 @@ def test_parser_sees_every_member() -> None:
     structs, _ = parse_idl(IDL.read_text())
     assert [f[0] for f in structs["AgentState"]] == ["id", "seq", "t", "position", "velocity", "attitude", "mode", "epoch"]
     assert ("waypoints", "sequence<float64[3], 1000>", True, False) in structs["Command"]
+    assert ("edges", "sequence<string<128>[2], 40000>", True, False) in structs["ConvoyGraph"]
+    assert {"GeoPoint", "HazardCellMotion", "ConvoyGraph", "CommsLoss", "CommsNoise", "CommsByType"} <= set(reachable_structs())

@@ -4,15 +4,24 @@
    IdlStruct (and no member is extra); required-ness matches (optional <-> @optional), enumerations
    match the bridge's literal sets, and variant shapes (oneOf by kind) match the kind table.
 2. Every example in a schema goes through the IdlStruct, CDR bytes and back, into a message that the
-   schema accepts and that equals the example.
+   schema accepts and that equals the example (with the protocol's defaults filled in).
+
+The literal, kind and default tables are read from the same schema by cam_dds_bridge/protocol.py;
+what this file guards is the part kept by hand: the IDL and the IdlStructs.
 """
 
+import copy
 import json
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional
 
 import jsonschema
 import pytest
+from cyclonedds.idl import IdlStruct
+from cyclonedds.idl import types as idl
+
+from cam_dds_bridge import types
 
 from cam_dds_bridge.convert import DEFAULTS, LITERALS, VARIANTS, to_message, to_struct
 from cam_dds_bridge.shapes import Shape, members
@@ -47,6 +56,10 @@ def check_value(root: dict[str, Any], node: dict[str, Any], shape: Shape, where:
     kind = node.get("type")
     if "enum" in node or "const" in node:
         assert shape.kind == "str", f"{where}: schema enumeration, IDL {shape.idl_name}"
+        values = node.get("enum", [node.get("const")])
+        longest = max(len(str(v).encode()) for v in values)
+        assert shape.length is None or longest <= shape.length, \
+            f"{where}: a literal of {longest} bytes does not fit IDL {shape.idl_name}"
         return
     if kind == "number":
         assert shape.kind == "float", f"{where}: schema number, IDL {shape.idl_name}"
@@ -116,12 +129,14 @@ def check_struct(root: dict[str, Any], node: dict[str, Any], cls: type, where: s
         if name in required:
             assert not member.optional, f"{where}.{name}: required in the schema, @optional in IDL"
         elif "default" in prop_resolved:
+            # A protocol default is a plain DDS member that holds it when the message leaves it out.
+            assert not member.optional, f"{where}.{name}: has a default in the schema, @optional in IDL"
             assert DEFAULTS.get((typename, name)) == prop_resolved["default"], f"{where}.{name}: default differs"
         else:
             assert member.optional, f"{where}.{name}: optional in the schema, required in IDL"
+        check_value(root, prop, member.shape, f"{where}.{name}")
         if "enum" in prop_resolved:
             assert LITERALS.get((typename, name)) == set(prop_resolved["enum"]), f"{where}.{name}: values differ"
-        check_value(root, prop, member.shape, f"{where}.{name}")
 
 
 @pytest.mark.parametrize("topic", sorted(TOPIC_TYPES))
@@ -156,13 +171,58 @@ def test_schema_example_round_trips_through_cdr(topic: str, index: int) -> None:
     wire = sample.serialize()
     back = to_message(topic, type(sample).deserialize(wire))
     jsonschema.Draft202012Validator(schema).validate(back)
-    expected = dict(example)
-    for (typename, name), default in DEFAULTS.items():
-        if typename == type(sample).__idl_typename__ and name not in expected:  # type: ignore[attr-defined]
-            expected[name] = default
-    assert back == expected
+    assert back == with_defaults(type(sample), example)
+
+
+def with_defaults(cls: type, message: Any) -> Any:
+    """`message` with the protocol's defaults filled in wherever a member is absent, at any depth."""
+    if not isinstance(message, dict):
+        return message
+    out = dict(message)
+    for member in members(cls):
+        default = DEFAULTS.get((cls.__idl_typename__, member.name))  # type: ignore[attr-defined]
+        if member.name not in out and default is not None:
+            out[member.name] = default
+        shape = member.shape.element if member.shape.kind in ("array", "sequence") else member.shape
+        if member.name in out and shape is not None and shape.kind == "struct":
+            value = out[member.name]
+            out[member.name] = ([with_defaults(shape.struct, v) for v in value] if isinstance(value, list)
+                                else with_defaults(shape.struct, value))  # type: ignore[arg-type]
+    return out
 
 
 def test_every_topic_has_an_example() -> None:
     missing = [topic for topic in TOPIC_TYPES if not load(topic).get("examples")]
     assert not missing, f"schemas without examples: {missing}"
+
+
+# ---- the check itself fails where it must -----------------------------------------------------
+
+
+@dataclass(kw_only=True)
+class ConvoyPlanWithoutComms(IdlStruct, typename="cam::ConvoyPlan"):
+    id: idl.bounded_str[128]
+    leaderId: idl.bounded_str[128]
+    members: idl.sequence[idl.bounded_str[128], 200]
+    nominalRoute: idl.sequence[idl.array[idl.float64, 3], 1000]
+    route: idl.sequence[idl.array[idl.float64, 3], 1000]
+    revision: idl.uint32
+    params: types.ConvoyParams
+    speed: idl.float64
+    status: idl.bounded_str[16]
+    avoiding: Optional[idl.sequence[idl.bounded_str[128]]] = None
+
+
+def test_a_schema_property_missing_from_the_idl_fails_the_check() -> None:
+    schema = load("ConvoyPlan")
+    with pytest.raises(AssertionError, match=r"ConvoyPlan: schema only \['comms'\], IDL only \[\]"):
+        check_struct(schema, schema, ConvoyPlanWithoutComms, "ConvoyPlan")
+
+
+def test_a_literal_too_long_for_its_bound_fails_the_check() -> None:
+    schema = copy.deepcopy(load("AgentRemoved"))
+    reason = schema["properties"]["reason"]  # a $ref or inline, whichever the export chose
+    target = schema["$defs"][reason["$ref"].split("/")[-1]] if "$ref" in reason else reason
+    target["enum"].append("x" * 17)
+    with pytest.raises(AssertionError, match=r"AgentRemoved\.reason: a literal of 17 bytes does not fit IDL string<16>"):
+        check_struct(schema, schema, types.AgentRemoved, "AgentRemoved")
