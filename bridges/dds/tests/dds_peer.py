@@ -18,6 +18,7 @@ import math
 import sys
 import threading
 import time
+import typing
 from dataclasses import dataclass
 from typing import Any, Optional
 
@@ -145,11 +146,71 @@ class SarOperation(IdlStruct, typename="cam::SarOperation"):
 
 @appendable
 @dataclass(kw_only=True)
+class ConvoyGraph(IdlStruct, typename="cam::ConvoyGraph"):
+    kind: S16
+    k: Optional[T.uint32] = None
+    edges: Optional[T.sequence[T.array[S128, 2], 40000]] = None
+
+
+@appendable
+@dataclass(kw_only=True)
 class ConvoyParams(IdlStruct, typename="cam::ConvoyParams"):
     beta: T.float64
     sigma: T.float64
     spacing: T.float64
     minSeparation: T.float64
+    coupling: Optional[S16] = None
+    graph: Optional[ConvoyGraph] = None
+
+
+@appendable
+@dataclass(kw_only=True)
+class CommsLoss(IdlStruct, typename="cam::CommsLoss"):
+    kind: S16
+    p: Optional[T.float64] = None
+    r: Optional[T.float64] = None
+    lossGood: Optional[T.float64] = None
+    lossBad: Optional[T.float64] = None
+
+
+@appendable
+@dataclass(kw_only=True)
+class CommsNoise(IdlStruct, typename="cam::CommsNoise"):
+    position: T.float64
+    velocity: T.float64
+
+
+@appendable
+@dataclass(kw_only=True)
+class CommsModel(IdlStruct, typename="cam::CommsModel"):
+    delay: Optional[T.float64] = None
+    jitter: Optional[T.float64] = None
+    loss: Optional[CommsLoss] = None
+    range: Optional[T.float64] = None
+    rate: Optional[T.float64] = None
+    noise: Optional[CommsNoise] = None
+    predict: Optional[bool] = None
+
+
+@appendable
+@dataclass(kw_only=True)
+class CommsByType(IdlStruct, typename="cam::CommsByType"):
+    vtol: Optional[CommsModel] = None
+    quadrotor: Optional[CommsModel] = None
+
+
+@appendable
+@dataclass(kw_only=True)
+class ConvoyComms(IdlStruct, typename="cam::ConvoyComms"):
+    delay: Optional[T.float64] = None
+    jitter: Optional[T.float64] = None
+    loss: Optional[CommsLoss] = None
+    range: Optional[T.float64] = None
+    rate: Optional[T.float64] = None
+    noise: Optional[CommsNoise] = None
+    predict: Optional[bool] = None
+    seed: Optional[T.uint32] = None
+    byType: Optional[CommsByType] = None
 
 
 @appendable
@@ -166,27 +227,41 @@ class ConvoyPlan(IdlStruct, typename="cam::ConvoyPlan"):
     speed: T.float64
     status: S16
     avoiding: Optional[T.sequence[S128]] = None
+    comms: Optional[ConvoyComms] = None
 
 
 TYPES = {"AgentState": AgentState, "AgentAnnouncement": AgentAnnouncement, "AgentCommand": AgentCommand,
          "AgentRemoved": AgentRemoved, "NoFlyZone": NoFlyZone, "SarOperation": SarOperation, "ConvoyPlan": ConvoyPlan}
-NESTED = {("AgentAnnouncement", "state"): AgentState, ("AgentCommand", "command"): Command,
-          ("NoFlyZone", "area"): GeoArea, ("SarOperation", "area"): GeoArea, ("ConvoyPlan", "params"): ConvoyParams}
 
 
 def build(topic: str, fields: dict[str, Any]) -> IdlStruct:
     # JSON cannot carry NaN; the tests spell it "NaN" to send a bad sample on purpose.
-    fields = _nan(dict(fields))
-    for (owner, name), cls in NESTED.items():
-        if owner == topic and isinstance(fields.get(name), dict):
-            inner = dict(fields[name])
-            if cls is GeoArea:
-                if isinstance(inner.get("center"), dict):
-                    inner["center"] = GeoPoint(**inner["center"])
-                if inner.get("points") is not None:
-                    inner["points"] = [GeoPoint(**p) for p in inner["points"]]
-            fields[name] = cls(**inner)
-    return TYPES[topic](**fields)
+    return make(TYPES[topic], _nan(dict(fields)))
+
+
+def make(cls: type, fields: dict[str, Any]) -> IdlStruct:
+    """The struct from a plain dict, nested structs (also inside sequences) built from their dicts."""
+    hints = typing.get_type_hints(cls, include_extras=True)
+    out = {}
+    for name, value in fields.items():
+        struct = _struct_in(hints[name])
+        if struct is not None and isinstance(value, dict):
+            value = make(struct, value)
+        elif struct is not None and isinstance(value, list):
+            value = [make(struct, v) if isinstance(v, dict) else v for v in value]
+        out[name] = value
+    return cls(**out)
+
+
+def _struct_in(hint: Any) -> type | None:
+    """The IdlStruct a member holds, directly, as an optional or as a sequence's element."""
+    for candidate in (hint, *typing.get_args(hint)):
+        meta = getattr(candidate, "__metadata__", None)
+        if meta and isinstance(meta[0], T.sequence) and isinstance(meta[0].subtype, type):
+            candidate = meta[0].subtype
+        if isinstance(candidate, type) and issubclass(candidate, IdlStruct):
+            return candidate
+    return None
 
 
 def _nan(value: Any) -> Any:

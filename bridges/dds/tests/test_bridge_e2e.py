@@ -277,6 +277,21 @@ def test_convoy_plans_cross_both_ways(hub: str, peer: Any) -> None:
             await planner.publish_convoy_plan(from_hub)
             same(await thread(peer.wait, "ConvoyPlan", {"id": "convoy-from-hub"}), from_hub)
             assert await thread(peer.count, "ConvoyPlan", {"id": "convoy-from-dds"}) == 0  # not echoed
+
+            # The links between members and who hears whom, both ways, through the hub's validation.
+            graph = {"kind": "edges", "edges": [["v-1", "v-2"], ["v-2", "v-3"]]}
+            comms = {"delay": 0.2, "jitter": 0.05, "range": 900.0, "rate": 5.0, "predict": True, "seed": 7,
+                     "loss": {"kind": "gilbert-elliott", "p": 0.05, "r": 0.5, "lossBad": 0.9},
+                     "noise": {"position": 1.5, "velocity": 0.0},
+                     "byType": {"quadrotor": {"loss": {"kind": "independent", "p": 0.2}}}}
+            linked = dict(plan, id="convoy-linked-dds", params=dict(plan["params"], coupling="sum", graph=graph),
+                          comms=comms)
+            await thread(peer.write, "ConvoyPlan", linked)
+            assert await inbox.wait("ConvoyPlan", {"id": "convoy-linked-dds"}) == linked
+            linked_hub = dict(linked, id="convoy-linked-hub", params=dict(linked["params"], graph={"kind": "nearest", "k": 2}))
+            await planner.publish_convoy_plan(linked_hub)
+            same(await thread(peer.wait, "ConvoyPlan", {"id": "convoy-linked-hub"}), linked_hub)
+            assert await thread(peer.count, "ConvoyPlan", {"id": "convoy-linked-dds"}) == 0  # not echoed
         finally:
             await planner.close()
 

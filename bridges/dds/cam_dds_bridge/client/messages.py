@@ -11,7 +11,7 @@ PROTOCOL_VERSION = 1
 
 Vec3 = list[float]  # [east, north, up] or [roll, pitch, yaw]
 VehicleType = Literal["vtol", "quadrotor"]
-OwnerKind = Literal["tab", "worker", "service", "bridge", "external"]
+OwnerKind = Literal["tab", "worker", "service", "bridge", "external", "replay"]
 FlightMode = Literal["landed", "takeoff", "hold", "waypoint", "velocity", "attitude", "land", "convoy"]
 
 TopicName = Literal[
@@ -148,6 +148,14 @@ class OwnershipChanged(TypedDict):
     reason: Literal["owner-left", "reclaimed", "worker-left", "assigned"]
 
 
+class HazardCellMotion(TypedDict):
+    center: GeoPoint
+    velocity: Vec3
+    radius: float
+    at: int
+    until: int
+
+
 class NoFlyZone(TypedDict):
     id: str
     area: GeoArea
@@ -156,6 +164,7 @@ class NoFlyZone(TypedDict):
     active: bool
     reason: NotRequired[str]
     issuedBy: NotRequired[str]
+    cell: NotRequired[HazardCellMotion]
 
 
 class SarOperation(TypedDict):
@@ -170,11 +179,79 @@ class SarOperation(TypedDict):
     issuedBy: NotRequired[str]
 
 
+class GraphAll(TypedDict):
+    kind: Literal["all"]
+
+
+class GraphLeader(TypedDict):
+    kind: Literal["leader"]
+
+
+class GraphChain(TypedDict):
+    kind: Literal["chain"]
+
+
+class GraphNearest(TypedDict):
+    kind: Literal["nearest"]
+    k: int
+
+
+class GraphEdges(TypedDict):
+    kind: Literal["edges"]
+    edges: list[list[str]]  # [from, to]: `to` hears `from`
+
+
+ConvoyGraph = Union[GraphAll, GraphLeader, GraphChain, GraphNearest, GraphEdges]
+
+
 class ConvoyParams(TypedDict):
     beta: float
     sigma: float
     spacing: float
     minSeparation: float
+    coupling: NotRequired[Literal["sum", "mean"]]
+    graph: NotRequired[ConvoyGraph]
+
+
+class IndependentLoss(TypedDict):
+    kind: Literal["independent"]
+    p: float
+
+
+class GilbertElliottLoss(TypedDict):
+    kind: Literal["gilbert-elliott"]
+    p: float
+    r: float
+    lossGood: NotRequired[float]
+    lossBad: NotRequired[float]
+
+
+CommsLoss = Union[IndependentLoss, GilbertElliottLoss]
+
+
+class CommsNoise(TypedDict):
+    position: NotRequired[float]
+    velocity: NotRequired[float]
+
+
+class CommsModel(TypedDict):
+    delay: NotRequired[float]
+    jitter: NotRequired[float]
+    loss: NotRequired[CommsLoss]
+    range: NotRequired[float]
+    rate: NotRequired[float]
+    noise: NotRequired[CommsNoise]
+    predict: NotRequired[bool]
+
+
+class CommsByType(TypedDict):
+    vtol: NotRequired[CommsModel]
+    quadrotor: NotRequired[CommsModel]
+
+
+class ConvoyComms(CommsModel):
+    seed: NotRequired[int]
+    byType: NotRequired[CommsByType]
 
 
 class ConvoyPlan(TypedDict):
@@ -188,6 +265,7 @@ class ConvoyPlan(TypedDict):
     speed: float
     status: Literal["forming", "enroute", "rerouted", "arrived", "disbanded"]
     avoiding: NotRequired[list[str]]
+    comms: NotRequired[ConvoyComms]
 
 
 class WorldDescription(TypedDict):
