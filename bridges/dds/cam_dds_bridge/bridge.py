@@ -95,6 +95,7 @@ class Bridge:
         # Agents owned on DDS and announced to the hub by this bridge: id -> (announcement, epoch).
         self.dds_owned: dict[str, dict[str, Any]] = {}
         self._announcing: dict[str, dict[str, Any] | None] = {}  # id -> newest state held until announced
+        self._gone_while_announcing: dict[str, bool] = {}  # id -> disposed (else: lost its writer)
         # Hub agents written to DDS, for disposing them: id -> announcement sample.
         self._hub_agents: dict[str, IdlStruct] = {}
         self._from_dds_events: dict[tuple[str, str], str] = {}
@@ -280,8 +281,15 @@ class Bridge:
     def _on_dds_gone(self, topic: str, key_sample: Any, disposed: bool) -> None:
         """A DDS vehicle's announcement was disposed, or its writer went away: it leaves the hub too."""
         agent_id = getattr(key_sample, "id", None)
-        if topic != "AgentAnnouncement" or agent_id not in self.dds_owned:
+        if topic != "AgentAnnouncement":
             return
+        if agent_id in self._announcing:
+            self._gone_while_announcing[agent_id] = disposed  # removed once the hub has it
+            return
+        if agent_id in self.dds_owned:
+            self._remove_dds_owned(agent_id, disposed)
+
+    def _remove_dds_owned(self, agent_id: str, disposed: bool) -> None:
         self.dds_owned[agent_id]["removing"] = True
         reason = "removed" if disposed else "owner-left"
         log.info("agent %s %s on DDS: removing it from the hub", agent_id, "disposed" if disposed else "lost its writer")
@@ -317,6 +325,7 @@ class Bridge:
             reply = await self.client.announce(announcement)  # type: ignore[arg-type]
         except (HubError, HubUnavailable) as exc:
             self._announcing.pop(agent_id, None)
+            self._gone_while_announcing.pop(agent_id, None)
             self.counters["refused_by_hub"] += 1
             log.warning("AgentAnnouncement of %s not accepted: %s", agent_id, exc)
             return
@@ -326,6 +335,10 @@ class Bridge:
         self._hub_agents.pop(agent_id, None)
         self.counters["to_hub"] += 1
         log.info("agent %s announced for DDS (epoch %s)", agent_id, epoch)
+        gone = self._gone_while_announcing.pop(agent_id, None)
+        if gone is not None:  # disposed, or its writer left, before the hub answered
+            self._remove_dds_owned(agent_id, gone)
+            return
         if held is not None:
             self._dds_state(held)
 

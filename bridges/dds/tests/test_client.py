@@ -64,3 +64,23 @@ def test_connect_to_a_hub_that_is_down_fails_clearly() -> None:
             await CamClient.connect("http://127.0.0.1:9/hub", "py-none", connect_timeout=1.0)
 
     run(body())
+
+
+def test_an_owner_token_the_hub_issues_is_offered_in_every_later_hello(hub: str) -> None:
+    client = CamClient("http://127.0.0.1:9/hub", "py-token-1", "external", "Token")
+    assert "ownerToken" not in client.hello()
+    client.welcomed({"protocolVersion": 1, "connectionId": "c1", "world": {"name": "w", "origin": {"lat": 0.0, "lon": 0.0}},
+                     "hubTime": 0, "ownerToken": "s3cret"})
+    assert client.hello()["ownerToken"] == "s3cret" and client.connection_id == "c1"
+    client.welcomed({"protocolVersion": 1, "connectionId": "c2", "world": {"name": "w", "origin": {"lat": 0.0, "lon": 0.0}},
+                     "hubTime": 0})
+    assert client.hello()["ownerToken"] == "s3cret"  # a Welcome without one keeps the one we hold
+
+    async def body() -> None:
+        real = await CamClient.connect(hub, "py-token-2", "external", "Token")
+        try:
+            assert real.welcome is not None and real.owner_token == real.welcome.get("ownerToken")
+        finally:
+            await real.close()
+
+    run(body())

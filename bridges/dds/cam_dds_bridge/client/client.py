@@ -81,6 +81,7 @@ class CamClient:
         backoff_max: float = 5.0,
         seed: int | None = None,
         max_batch_bytes: int = 24_000,
+        owner_token: str | None = None,
     ) -> None:
         self.url = url
         self.owner_id = owner_id
@@ -94,6 +95,9 @@ class CamClient:
         self.backoff_max = backoff_max
         self._random = random.Random(seed)
         self.max_batch_bytes = max_batch_bytes
+        # The secret a hub may issue in Welcome for this owner id; offered again in every later Hello,
+        # so a reconnect keeps the id (and its agents). Pass one to resume an owner across processes.
+        self.owner_token = owner_token
 
         self.connection_id: str | None = None
         self.world: WorldDescription | None = None
@@ -338,6 +342,25 @@ class CamClient:
             await asyncio.sleep(delay)
         self._set_status("disconnected")
 
+    def hello(self) -> dict[str, Any]:
+        """The Hello this client sends on every (re)connect."""
+        hello: dict[str, Any] = {"protocolVersion": PROTOCOL_VERSION, "ownerId": self.owner_id,
+                                 "ownerKind": self.owner_kind}
+        if self.name is not None:
+            hello["name"] = self.name
+        if self.capacity is not None:
+            hello["capacity"] = self.capacity
+        if self.owner_token is not None:
+            hello["ownerToken"] = self.owner_token
+        return hello
+
+    def welcomed(self, welcome: Welcome) -> None:
+        """Takes in the hub's Welcome: connection id, world, and the owner token if it issued one."""
+        self.welcome, self.connection_id, self.world = welcome, welcome["connectionId"], welcome["world"]
+        token = welcome.get("ownerToken")
+        if isinstance(token, str) and token:
+            self.owner_token = token
+
     async def _connect_once(self) -> bool:
         """One connection from negotiate to loss; returns True if it got as far as Hello."""
         sr = SignalRClient(self.url, protocol=_JsonProtocol(), retry_count=1,
@@ -363,19 +386,13 @@ class CamClient:
         hello_done = False
         try:
             await _first(run, opened.wait(), timeout=self.connect_timeout, what=f"connect to {self.url}")
-            hello: dict[str, Any] = {"protocolVersion": PROTOCOL_VERSION, "ownerId": self.owner_id,
-                                     "ownerKind": self.owner_kind}
-            if self.name is not None:
-                hello["name"] = self.name
-            if self.capacity is not None:
-                hello["capacity"] = self.capacity
-            welcome: Welcome = await self._invoke_on(sr, "Hello", (hello,))
+            welcome: Welcome = await self._invoke_on(sr, "Hello", (self.hello(),))
             if welcome.get("protocolVersion") != PROTOCOL_VERSION:
                 raise ProtocolMismatch(
                     f"hub {self.url} speaks protocol version {welcome.get('protocolVersion')}, "
                     f"this client speaks {PROTOCOL_VERSION}")
             hello_done = True
-            self.welcome, self.connection_id, self.world = welcome, welcome["connectionId"], welcome["world"]
+            self.welcomed(welcome)
             sent = time.time() * 1000.0
             hub_time = await self._invoke_on(sr, "Time", ())
             self.clock_offset_ms = float(hub_time) - (sent + time.time() * 1000.0) / 2

@@ -278,6 +278,7 @@ class Welcome(TypedDict):
     connectionId: str
     world: WorldDescription
     hubTime: int
+    ownerToken: NotRequired[str]  # hubs that bind owner ids to a secret: offer it in every later Hello
 
 
 class AgentSnapshot(TypedDict):
