@@ -13,7 +13,6 @@ what this file guards is the part kept by hand: the IDL and the IdlStructs.
 import copy
 import json
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Optional
 
 import jsonschema
@@ -24,10 +23,11 @@ from cyclonedds.idl import types as idl
 from cam_dds_bridge import types
 
 from cam_dds_bridge.convert import DEFAULTS, LITERALS, VARIANTS, to_message, to_struct
+from cam_dds_bridge.protocol import schema_dir
 from cam_dds_bridge.shapes import Shape, members
 from cam_dds_bridge.types import TOPIC_TYPES
 
-SCHEMA_DIR = Path(__file__).resolve().parents[3] / "packages" / "protocol" / "schema"
+SCHEMA_DIR = schema_dir()  # the directory the bridge reads its tables from (CAM_PROTOCOL_SCHEMA_DIR)
 
 
 def load(topic: str) -> dict[str, Any]:
