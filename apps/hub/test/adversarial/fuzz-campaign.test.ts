@@ -83,4 +83,33 @@ describe('pinned hostile frames', () => {
     expect(answer.error).not.toMatch(/call stack|unexpected error/i);
     await c.close();
   });
+
+  // Seeds that failed while the campaign was written, pinned with the contract they showed. Both
+  // were the fuzz's own mistaken idea of validity, not the hub's: its oracle now follows these.
+  it('seed 1 (frame ~900): a null optional field is read as absent (Hello name: null is accepted)', async () => {
+    const c = await RawClient.connect(hub.url, 'json', { path: '/hub' });
+    const hello = await c.invoke('Hello', [{ protocolVersion: PROTOCOL_VERSION, ownerId: 'null-name', ownerKind: 'tab', name: null }]);
+    expect(hello.error).toBeUndefined();
+    await c.close();
+  });
+
+  it('seed 1 (frame ~300): hub method names match case-insensitively (GETSNAPSHOT is GetSnapshot)', async () => {
+    const c = await RawClient.connect(hub.url, 'messagepack', { path: '/hub' });
+    await c.invoke('Hello', [{ protocolVersion: PROTOCOL_VERSION, ownerId: 'upper-case', ownerKind: 'tab' }]);
+    const snap = await c.invoke('GETSNAPSHOT', []);
+    expect(snap.error).toBeUndefined();
+    expect(Array.isArray((snap.result as { agents?: unknown }).agents)).toBe(true);
+    await c.close();
+  });
+
+  it('an invocation the hub drops with its connection mid-flight costs nobody else an answer', async () => {
+    const doomed = await RawClient.connect(hub.url, 'json', { path: '/hub' });
+    const other = await RawClient.connect(hub.url, 'json', { path: '/hub' });
+    await other.invoke('Hello', [{ protocolVersion: PROTOCOL_VERSION, ownerId: 'other', ownerKind: 'tab' }]);
+    for (let i = 0; i < 20; i++) doomed.send(`{"type":1,"invocationId":"g${i}","target":"GetSnapshot","arguments":[]}\x1e`);
+    doomed.ws.terminate();
+    const answers = await Promise.all(Array.from({ length: 5 }, () => other.invoke('Time', [])));
+    for (const a of answers) expect(typeof a.result).toBe('number');
+    await other.close();
+  });
 });
