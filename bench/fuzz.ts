@@ -7,7 +7,7 @@
 // Prints frames/s, answers, errors by kind, connections the hub closed, the canary's Time() round
 // trip, the hub's RSS before and after, and every broken invariant with its seed (a seed that
 // fails here is worth pinning in the CI test). Exits non-zero when an invariant broke.
-import { runCampaign, type CampaignReport } from '../apps/hub/test/adversarial/support/campaign';
+import { counts, runCampaign, type CampaignReport } from '../apps/hub/test/adversarial/support/campaign';
 import { startHubProcess } from './lib/hub-process';
 import { median, quantile } from './lib/stats';
 
@@ -41,9 +41,9 @@ async function main(): Promise<void> {
     const seconds = (performance.now() - started) / 1000;
     const sum = (f: (r: CampaignReport) => number) => reports.reduce((n, r) => n + f(r), 0);
     const frames = sum((r) => r.frames);
-    const errors: Record<string, number> = {};
-    const closes: Record<string, number> = {};
-    const targets: Record<string, number> = {};
+    const errors = counts();
+    const closes = counts();
+    const targets = counts();
     for (const r of reports) {
       add(errors, r.errorsByKind);
       add(closes, r.closesByReason);

@@ -62,6 +62,11 @@ const INTERNAL = /unexpected error|maximum call stack|is not a function|cannot r
 const REASONED_CODES = new Set([1007, 1008, 1009]);
 const MAX_VIOLATIONS = 20;
 
+/** A tally keyed by text the fuzz chose ('constructor', 'toString' included): no prototype behind it. */
+export function counts(): Record<string, number> {
+  return Object.create(null) as Record<string, number>;
+}
+
 export function errorKind(error: string): string {
   const colon = error.indexOf(':');
   const head = colon > 0 && colon < 40 ? error.slice(0, colon) : error.split(/\s+/).slice(0, 3).join(' ');
@@ -112,7 +117,7 @@ export async function runCampaign(options: CampaignOptions): Promise<CampaignRep
   const hubUrl = options.url;
   const report: CampaignReport = {
     seed: options.seed, frames: 0, invocations: 0, sends: 0, answers: 0, results: 0,
-    errorsByKind: {}, callsByTarget: {}, callsByProtocol: { json: 0, messagepack: 0 }, closesByReason: {}, connects: 0, drops: 0, canaryRoundTripsMs: [], violations: [], durationMs: 0,
+    errorsByKind: counts(), callsByTarget: counts(), callsByProtocol: { json: 0, messagepack: 0 }, closesByReason: counts(), connects: 0, drops: 0, canaryRoundTripsMs: [], violations: [], durationMs: 0,
   };
   const violate = (what: string): void => {
     if (report.violations.length < MAX_VIOLATIONS) report.violations.push(`seed ${options.seed}: ${what}`);
