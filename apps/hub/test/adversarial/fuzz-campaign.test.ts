@@ -86,14 +86,14 @@ describe('pinned hostile frames', () => {
 
   // Seeds that failed while the campaign was written, pinned with the contract they showed. Both
   // were the fuzz's own mistaken idea of validity, not the hub's: its oracle now follows these.
-  it('seed 1 (frame ~900): a null optional field is read as absent (Hello name: null is accepted)', async () => {
+  it('seed 1 (2,000 frames): a null optional field is read as absent (Hello name: null is accepted)', async () => {
     const c = await RawClient.connect(hub.url, 'json', { path: '/hub' });
     const hello = await c.invoke('Hello', [{ protocolVersion: PROTOCOL_VERSION, ownerId: 'null-name', ownerKind: 'tab', name: null }]);
     expect(hello.error).toBeUndefined();
     await c.close();
   });
 
-  it('seed 1 (frame ~300): hub method names match case-insensitively (GETSNAPSHOT is GetSnapshot)', async () => {
+  it('seed 1 (500 frames): hub method names match case-insensitively (GETSNAPSHOT is GetSnapshot)', async () => {
     const c = await RawClient.connect(hub.url, 'messagepack', { path: '/hub' });
     await c.invoke('Hello', [{ protocolVersion: PROTOCOL_VERSION, ownerId: 'upper-case', ownerKind: 'tab' }]);
     const snap = await c.invoke('GETSNAPSHOT', []);
