@@ -1,5 +1,5 @@
 import { z } from 'zod';
-import { Attitude, FlightMode, HubTime, Id, OwnerKind, Vec3, VehicleType } from './primitives';
+import { Attitude, FlightMode, HubTime, Id, OwnerKind, Position, Velocity, VehicleType } from './primitives';
 
 // Topics about agents: announcement, state, command, removal, ownership.
 
@@ -8,8 +8,8 @@ export const AgentState = z.object({
   id: Id.describe('agent id'),
   seq: z.number().int().nonnegative().describe('per-agent sequence number, grows by one per published state'),
   t: z.number().nonnegative().describe('owner simulation time, seconds (tick * dt)'),
-  position: Vec3.describe('metres, local ENU'),
-  velocity: Vec3.describe('metres per second, local ENU'),
+  position: Position.describe('metres, local ENU'),
+  velocity: Velocity.describe('metres per second, local ENU'),
   attitude: Attitude,
   mode: FlightMode,
   epoch: z.number().int().nonnegative().optional().describe('ownership epoch the owner believes it holds; a stale epoch is refused'),
@@ -37,7 +37,7 @@ export type AgentAnnouncement = z.infer<typeof AgentAnnouncement>;
 export const Command = z.discriminatedUnion('kind', [
   z.object({
     kind: z.literal('hold'),
-    position: Vec3.optional().describe('metres, local ENU; default: where the agent is now'),
+    position: Position.optional().describe('metres, local ENU; default: where the agent is now'),
   }).describe('hover at a point'),
   z.object({
     kind: z.literal('takeoff'),
@@ -46,14 +46,14 @@ export const Command = z.discriminatedUnion('kind', [
   z.object({ kind: z.literal('land') }).describe('descend and land where the agent is'),
   z.object({
     kind: z.literal('waypoints'),
-    waypoints: z.array(Vec3).min(1).max(1_000).describe('metres, local ENU, flown in order'),
+    waypoints: z.array(Position).min(1).max(1_000).describe('metres, local ENU, flown in order'),
     tolerance: z.number().positive().max(1_000).optional().describe('arrival radius, metres; default per vehicle'),
     speed: z.number().positive().max(150).optional().describe('cruise speed, metres per second; default per vehicle'),
     loop: z.boolean().optional().describe('start again at the first waypoint after the last'),
   }).describe('fly through waypoints in order'),
   z.object({
     kind: z.literal('velocity'),
-    velocity: Vec3.describe('metres per second, local ENU'),
+    velocity: Velocity.describe('metres per second, local ENU'),
   }).describe('hold a velocity'),
   z.object({
     kind: z.literal('attitude'),
@@ -76,9 +76,9 @@ export const AgentCommand = z.object({
 }).describe("a command for one agent, delivered to the agent's owner");
 export type AgentCommand = z.infer<typeof AgentCommand>;
 
-export const RemovalReason = z.enum(['removed', 'operator', 'owner-left']).meta({
+export const RemovalReason = z.enum(['removed', 'operator', 'owner-left', 'expired']).meta({
   id: 'RemovalReason',
-  description: 'removed = by its owner; operator = by an operator; owner-left = its owner went away and nobody adopted it',
+  description: 'removed = by its owner; operator = by an operator; owner-left = its owner went away and nobody adopted it; expired = held by the hub (owner gone, no worker had room) for longer than CAM_HELD_TTL',
 });
 export type RemovalReason = z.infer<typeof RemovalReason>;
 

@@ -1,5 +1,5 @@
 import { AgentState } from './agents';
-import { FlightMode } from './primitives';
+import { FlightMode, MAX_ALTITUDE_M, MAX_HORIZONTAL_M, MAX_SPEED_MPS, MIN_ALTITUDE_M } from './primitives';
 
 // States are the bulk of the traffic (thousands per second through the hub), and a full schema
 // parse costs several microseconds each. This check accepts only plainly valid states, without
@@ -24,6 +24,31 @@ function isVec3(v: unknown): boolean {
   );
 }
 
+/** A finite number within lo..hi (NaN and infinities fail every comparison). */
+function within(v: unknown, lo: number, hi: number): boolean {
+  return typeof v === 'number' && v >= lo && v <= hi;
+}
+
+function isPosition(v: unknown): boolean {
+  return (
+    Array.isArray(v) &&
+    v.length === 3 &&
+    within(v[0], -MAX_HORIZONTAL_M, MAX_HORIZONTAL_M) &&
+    within(v[1], -MAX_HORIZONTAL_M, MAX_HORIZONTAL_M) &&
+    within(v[2], MIN_ALTITUDE_M, MAX_ALTITUDE_M)
+  );
+}
+
+function isVelocity(v: unknown): boolean {
+  return (
+    Array.isArray(v) &&
+    v.length === 3 &&
+    within(v[0], -MAX_SPEED_MPS, MAX_SPEED_MPS) &&
+    within(v[1], -MAX_SPEED_MPS, MAX_SPEED_MPS) &&
+    within(v[2], -MAX_SPEED_MPS, MAX_SPEED_MPS)
+  );
+}
+
 function isCount(v: unknown): boolean {
   return typeof v === 'number' && Number.isSafeInteger(v) && v >= 0;
 }
@@ -37,7 +62,7 @@ export function isPlainAgentState(value: unknown): value is AgentState {
   if (!isCount(s.seq)) return false;
   const t = s.t;
   if (typeof t !== 'number' || !Number.isFinite(t) || t < 0) return false;
-  if (!isVec3(s.position) || !isVec3(s.velocity) || !isVec3(s.attitude)) return false;
+  if (!isPosition(s.position) || !isVelocity(s.velocity) || !isVec3(s.attitude)) return false;
   if (!MODES.has(s.mode)) return false;
   if (s.epoch !== undefined && !isCount(s.epoch)) return false;
   let keys = 0;

@@ -19,6 +19,33 @@ export const Vec3 = z
   .meta({ id: 'Vec3', description: '[east, north, up] in the local ENU frame around the world origin' });
 export type Vec3 = z.infer<typeof Vec3>;
 
+// Physical ranges: anything outside them is a bug or an attack, never a vehicle. They bound what the
+// hub stores and re-broadcasts (a position of 1e300 would poison every receiver's maths).
+/** |east|, |north| of an ENU position, metres. */
+export const MAX_HORIZONTAL_M = 1_000_000;
+/** Lowest and highest ENU up of a position (and GeoPoint altitude), metres. */
+export const MIN_ALTITUDE_M = -500;
+export const MAX_ALTITUDE_M = 100_000;
+/** |component| of a velocity, metres per second. */
+export const MAX_SPEED_MPS = 1_000;
+
+const horizontal = () => finite().min(-MAX_HORIZONTAL_M).max(MAX_HORIZONTAL_M);
+
+/** A position in the local ENU frame: |east|, |north| <= 1e6 m, up in -500..100,000 m. */
+export const Position = z
+  .tuple([horizontal(), horizontal(), finite().min(MIN_ALTITUDE_M).max(MAX_ALTITUDE_M)])
+  .meta({
+    id: 'Position',
+    description: `[east, north, up] metres in the local ENU frame; |east|, |north| <= ${MAX_HORIZONTAL_M}, up in ${MIN_ALTITUDE_M}..${MAX_ALTITUDE_M}`,
+  });
+export type Position = z.infer<typeof Position>;
+
+/** A velocity in the local ENU frame: every component within +-1,000 m/s. */
+export const Velocity = z
+  .tuple([finite().min(-MAX_SPEED_MPS).max(MAX_SPEED_MPS), finite().min(-MAX_SPEED_MPS).max(MAX_SPEED_MPS), finite().min(-MAX_SPEED_MPS).max(MAX_SPEED_MPS)])
+  .meta({ id: 'Velocity', description: `[east, north, up] metres per second in the local ENU frame; each component within +-${MAX_SPEED_MPS}` });
+export type Velocity = z.infer<typeof Velocity>;
+
 /** Euler angles [roll, pitch, yaw] in radians; yaw is the heading measured from east, counter-clockwise. */
 export const Attitude = z
   .tuple([finite(), finite(), finite()])
@@ -32,7 +59,7 @@ export const Longitude = z.number().min(-180).max(180).describe('WGS84 longitude
 export const GeoPoint = z.object({
   lat: Latitude,
   lon: Longitude,
-  alt: finite().optional().describe('metres above the WGS84 ellipsoid; default 0'),
+  alt: finite().min(MIN_ALTITUDE_M).max(MAX_ALTITUDE_M).optional().describe(`metres above the WGS84 ellipsoid, ${MIN_ALTITUDE_M}..${MAX_ALTITUDE_M}; default 0`),
 }).meta({ id: 'GeoPoint', description: 'a point on Earth (WGS84)' });
 export type GeoPoint = z.infer<typeof GeoPoint>;
 
