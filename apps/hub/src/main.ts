@@ -10,6 +10,7 @@
 import { authFromEnv, type AuthFromEnv } from './auth/index';
 import { startEmbeddedServices, startEmbeddedWorkers, workerCountFromEnv } from './children/index';
 import { startHub } from './server';
+import { quotaLimitsFromEnv, type QuotaLimits } from './cam/quotas';
 
 function parsePort(raw: string | undefined): number {
   if (raw === undefined || raw === '') return 8080;
@@ -54,7 +55,16 @@ try {
   process.exit(2);
 }
 
+let quotas: QuotaLimits;
+try {
+  quotas = quotaLimitsFromEnv(process.env);
+} catch (error) {
+  console.error(`${(error as Error).message}.`);
+  process.exit(2);
+}
+
 const hub = await startHub({
+  cam: { quotas },
   port: parsePort(process.env.PORT),
   host,
   auth: auth.options,

@@ -16,6 +16,7 @@ import { OwnershipService, ownerOf } from './ownership';
 import { peekSession, setSession, type Session } from './session';
 import { snapshotOf } from './agent-snapshot';
 import type { WorldStore } from './store';
+import { DEFAULT_QUOTAS, Quotas, principalKeyOf, quotaConnected, quotaForAnnounce } from './quotas';
 
 export { versionMismatch } from './inbound';
 
@@ -30,11 +31,15 @@ export interface CamHubDeps {
   metrics: CamMetrics;
   /** Hub time (ms since the Unix epoch); the system clock by default. */
   clock?: Clock;
+  /** Per owner, principal and connection limits (quotas.ts); the defaults when absent. */
+  quotas?: Quotas;
 }
 
 /** What the connection's authenticate step found in the URL (`?v=<protocol version>`). */
 export interface CamConnectionInfo {
   queryVersion?: string;
+  /** The client's address: anonymous principals are told apart by it (connection quotas). */
+  remoteAddress?: string;
 }
 
 /** The methods that carry states: their refusals also go to the sender as StatesRefused (it may not wait for a completion). */
@@ -44,6 +49,7 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
   const { store, fanout, ownership, metrics } = deps;
   const clock = deps.clock ?? systemClock;
   const now = () => clock.now();
+  const quotas = deps.quotas ?? new Quotas(DEFAULT_QUOTAS, clock, metrics);
 
   async function snapshot(agentIds?: readonly string[]): Promise<WorldSnapshot> {
     const contents = await store.contents(agentIds ? new Set(agentIds) : undefined);
@@ -59,9 +65,15 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
 
   async function publishStates(session: Session, states: AgentStateBatchType['states'], topic: 'AgentState' | 'AgentStateBatch') {
     metrics.in('AgentState', states.length);
-    const result = await store.applyStates(states, ownerOf(session));
+    const { admitted, over } = quotas.admitStates(session.connectionId, states);
+    if (over.length > 0) for (let i = 0; i < over.length; i++) metrics.reject('quota');
+    const result = await store.applyStates(admitted, ownerOf(session));
     fanout.publishStates(result.accepted, session.connectionId);
-    if (result.refused.length === 0) return;
+    if (result.refused.length === 0) {
+      if (over.length === 0) return;
+      const refusal = quotas.statesRefusal(over, topic);
+      throw new CountedCamError('quota', refusal.message, refusal.agentIds);
+    }
     for (const refusal of result.refused) metrics.reject(refusal.reason);
     const first = result.refused[0];
     const where = topic === 'AgentStateBatch' ? `states.${first.index}.` : '';
@@ -117,12 +129,14 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
     async Subscribe({ session }, subscription) {
       // Subscribe first, then read: whatever happens in between is in the snapshot, and the client
       // holds live messages back until the snapshot is applied.
+      quotas.subscribe(session.connectionId, subscription);
       fanout.subscribe(session.connectionId, subscription);
       return snapshot(subscription.agentIds);
     },
 
     async Unsubscribe({ session }, subscription) {
       fanout.unsubscribe(session.connectionId, subscription);
+      quotas.unsubscribe(session.connectionId, subscription);
     },
 
     async Announce({ session }, announcement) {
@@ -136,6 +150,7 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
       if (announcement.state.id !== announcement.id) {
         throw new CamError('invalid', `AgentAnnouncement: state.id: '${announcement.state.id}' must equal id '${announcement.id}'`);
       }
+      await quotaForAnnounce(quotas, store, session, announcement.id);
       return { epoch: await ownership.announce(session, announcement) };
     },
 
@@ -148,8 +163,9 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
       await publishStates(session, batch.states, 'AgentStateBatch');
     },
 
-    async SendCommand(_call, command) {
+    async SendCommand({ session }, command) {
       metrics.in('AgentCommand');
+      quotas.command(session.connectionId);
       const record = await store.setCommand(command.agentId, command.command);
       if (!record) throw new CamError('unknown-agent', `AgentCommand: agentId: no agent '${command.agentId}'`);
       // The owner gets it whether or not it subscribed; subscribers (monitors) get a copy.
@@ -170,14 +186,16 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
       await ownership.release(session, release.ids);
     },
 
-    async PublishNoFlyZone(_call, zone) {
+    async PublishNoFlyZone({ invocation }, zone) {
       metrics.in('NoFlyZone');
+      quotas.zone(principalKeyOf(invocation.context), zone);
       await store.putZone(zone);
       fanout.publishEvent('NoFlyZone', zone);
     },
 
-    async PublishSarOperation(_call, operation) {
+    async PublishSarOperation({ invocation }, operation) {
       metrics.in('SarOperation');
+      quotas.operation(principalKeyOf(invocation.context), operation);
       await store.putOperation(operation);
       fanout.publishEvent('SarOperation', operation);
     },
@@ -205,12 +223,15 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
       if (info?.queryVersion !== undefined && info.queryVersion !== String(PROTOCOL_VERSION)) {
         metrics.reject('protocol-version');
         this.context.abort(`CAM protocol version mismatch: this hub speaks version ${PROTOCOL_VERSION}, the URL asked for v=${info.queryVersion}`);
+        return;
       }
+      quotaConnected(quotas, this.context);
     },
 
     async onDisconnected(this: HubInvocationContext, error: Error | undefined, reason: CloseReason) {
       const connectionId = this.context.connectionId;
       fanout.dropConnection(connectionId);
+      quotas.connectionClosed(connectionId);
       const session = peekSession(this.context);
       if (!session) return;
       metrics.disconnected(session.ownerKind);

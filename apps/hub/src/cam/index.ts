@@ -8,6 +8,8 @@ import { LocalFanout } from './local-fanout';
 import { MemoryWorldStore } from './memory-store';
 import { OwnershipService, removeOnOwnerLeft } from './ownership';
 import type { WorldStore } from './store';
+import { DEFAULT_QUOTAS, QUOTA_ENV, Quotas, type QuotaLimits } from './quotas';
+import { systemClock } from '../signalr/clock';
 
 // Maps the CAM hub at /hub and the metrics at /metrics on a running SignalR server.
 
@@ -16,6 +18,7 @@ export * from './fanout';
 export * from './hub';
 export * from './local-fanout';
 export * from './memory-store';
+export * from './quotas';
 export * from './ownership';
 export * from './rules';
 export * from './session';
@@ -39,6 +42,8 @@ export interface CamHubOptions {
   hubOptions?: HubOptions;
   /** Hub time for the hub and its default store (a test clock in unit tests); the system clock by default. */
   clock?: Clock;
+  /** Per owner, principal and connection limits (quotas.ts: defaults and environment variables). */
+  quotas?: Partial<QuotaLimits>;
 }
 
 export interface CamHub {
@@ -47,13 +52,15 @@ export interface CamHub {
   readonly fanout: LocalFanout;
   readonly ownership: OwnershipService;
   readonly metrics: CamMetrics;
+  readonly quotas: Quotas;
 }
 
 /** Reads `?v=` from the request URL, so a client of another protocol version is turned away at once. */
 function connectionInfo(req: import('node:http').IncomingMessage): CamConnectionInfo {
   const query = new URL(req.url ?? '/', 'http://hub').searchParams;
   const v = query.get('v');
-  return v === null ? {} : { queryVersion: v };
+  const remoteAddress = req.socket?.remoteAddress;
+  return { ...(v === null ? {} : { queryVersion: v }), ...(remoteAddress ? { remoteAddress } : {}) };
 }
 
 export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptions = {}): CamHub {
@@ -67,7 +74,9 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
   const fanout = new LocalFanout(hubContext, metrics);
   const ownership = new OwnershipService(store, fanout, removeOnOwnerLeft, { changed: (event) => metrics.handover(event.reason) });
   metrics.countAgentsFrom(store);
-  const definition = createCamHub({ store, fanout, ownership, metrics, ...(options.clock ? { clock: options.clock } : {}) });
+  const quotas = new Quotas({ ...DEFAULT_QUOTAS, ...options.quotas }, options.clock ?? systemClock, metrics);
+  metrics.knowQuotas(Object.values(QUOTA_ENV));
+  const definition = createCamHub({ store, fanout, ownership, metrics, quotas, ...(options.clock ? { clock: options.clock } : {}) });
   const userAuthenticate = options.hubOptions?.authenticate;
   const userQueueEvent = options.hubOptions?.onQueueEvent;
   context = signalr.mapHub(options.path ?? '/hub', definition, {
@@ -87,5 +96,5 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
       : metrics.queueEvent,
   });
   app.get('/metrics', metrics.handler());
-  return { context, store, fanout, ownership, metrics };
+  return { context, store, fanout, ownership, metrics, quotas };
 }

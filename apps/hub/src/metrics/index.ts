@@ -29,6 +29,7 @@ export class CamMetrics {
   private readonly rejected: Counter<'reason'>;
   private readonly queueDrops: Counter<'kind'>;
   private readonly handovers: Counter<'reason'>;
+  private readonly quotaRefusals: Counter<'limit'>;
   private agentSource: AgentCounter | undefined;
   private heldSource: HeldCounter | undefined;
   /**
@@ -102,6 +103,12 @@ export class CamMetrics {
         this.set(self.heldSource?.heldCount() ?? 0);
       },
     });
+    this.quotaRefusals = new Counter({
+      name: 'cam_quota_refusals_total',
+      help: 'Refusals because a limit was reached, by limit (the environment variable that sets it)',
+      labelNames: ['limit'],
+      registers,
+    });
     for (const kind of OwnerKind.options) this.connections.set({ owner_kind: kind }, 0);
     for (const topic of TopicName.options) {
       this.inByTopic.set(topic, this.messagesIn.labels(topic));
@@ -137,6 +144,16 @@ export class CamMetrics {
 
   reject(reason: RejectReason): void {
     this.rejected.inc({ reason });
+  }
+
+  /** A quota refused something; `limit` names it (CAM_MAX_…, or a SignalR option). */
+  quotaRefused(limit: string): void {
+    this.quotaRefusals.inc({ limit });
+  }
+
+  /** Starts each limit's series at 0, so a scrape shows every limit before the first refusal. */
+  knowQuotas(limits: readonly string[]): void {
+    for (const limit of limits) this.quotaRefusals.labels(limit).inc(0);
   }
 
   drops(kind: 'coalesced' | 'overflow', count: number): void {

@@ -2,6 +2,7 @@
 // always JSON-framed, in a text or a binary frame. The server answers `{}` or `{"error":"..."}`.
 import { RECORD_SEPARATOR, tooLarge } from './framing';
 import type { HubProtocolCodec, TransferFormat } from './protocols/protocol';
+import { MAX_JSON_DEPTH, nestsDeeperThan } from './protocols/json';
 
 export type HandshakeResult =
   | { kind: 'incomplete' }
@@ -28,6 +29,9 @@ export function parseHandshake(
   if (end < 0) {
     if (data.length > maxSize) return { kind: 'error', error: tooLarge(data.length, maxSize).message };
     return { kind: 'incomplete' };
+  }
+  if (nestsDeeperThan(data.subarray(0, end), MAX_JSON_DEPTH)) {
+    return { kind: 'error', error: `Invalid handshake request: nested deeper than ${MAX_JSON_DEPTH} levels (MAX_JSON_DEPTH).` };
   }
   let request: unknown;
   try {

@@ -17,7 +17,46 @@ import {
 /** Message names by type, for error texts. */
 const NAMES: Readonly<Record<number, string>> = Object.fromEntries(Object.entries(MessageType).map(([name, type]) => [type, name]));
 
+/** Deepest nesting of arrays and objects a JSON message may have (JSON.parse recurses per level). */
+export const MAX_JSON_DEPTH = 64;
+
+const QUOTE = 0x22;
+const BACKSLASH = 0x5c;
+const OPEN_BRACKET = 0x5b;
+const OPEN_BRACE = 0x7b;
+const CLOSE_BRACKET = 0x5d;
+const CLOSE_BRACE = 0x7d;
+
+/**
+ * True when the JSON text nests arrays/objects deeper than `limit`. One pass over the bytes, before
+ * JSON.parse, whose recursion a deep enough text would otherwise exhaust. Works on UTF-8 bytes as on
+ * strings: every byte it looks at is ASCII, and no byte of a multi-byte character is.
+ */
+export function nestsDeeperThan(record: Buffer | string, limit: number): boolean {
+  const text = typeof record === 'string';
+  const n = record.length;
+  let depth = 0;
+  let inString = false;
+  for (let i = 0; i < n; i++) {
+    const c = text ? (record as string).charCodeAt(i) : (record as Buffer)[i];
+    if (inString) {
+      if (c === BACKSLASH) i++;
+      else if (c === QUOTE) inString = false;
+    } else if (c === QUOTE) {
+      inString = true;
+    } else if (c === OPEN_BRACKET || c === OPEN_BRACE) {
+      if (++depth > limit) return true;
+    } else if (c === CLOSE_BRACKET || c === CLOSE_BRACE) {
+      depth--;
+    }
+  }
+  return false;
+}
+
 export function parseJsonMessage(record: Buffer | string): HubMessage | undefined {
+  if (nestsDeeperThan(record, MAX_JSON_DEPTH)) {
+    throw new ProtocolError(`Invalid JSON message: nested deeper than ${MAX_JSON_DEPTH} levels of arrays and objects (MAX_JSON_DEPTH).`);
+  }
   let value: unknown;
   try {
     value = JSON.parse(typeof record === 'string' ? record : record.toString('utf8'));

@@ -16,6 +16,7 @@ import {
   expectStreamIds,
   expectString,
 } from './protocol';
+import { MAX_JSON_DEPTH } from './json';
 
 const encoder = new Encoder({ ignoreUndefined: false });
 const decoder = new Decoder();
@@ -30,12 +31,25 @@ function expectLength(a: unknown[], min: number, name: string): void {
   }
 }
 
+/** True when arrays/maps nest deeper than `limit` (recurses at most limit + 1 levels). */
+function deeperThan(value: unknown, limit: number): boolean {
+  if (typeof value !== 'object' || value === null || ArrayBuffer.isView(value)) return false;
+  if (limit === 0) return true;
+  const children = Array.isArray(value) ? value : value instanceof Map ? [...value.values()] : Object.values(value);
+  for (const child of children) if (deeperThan(child, limit - 1)) return true;
+  return false;
+}
+
 export function parseMessagePackMessage(bytes: Uint8Array): HubMessage | undefined {
   let value: unknown;
   try {
     value = decoder.decode(bytes);
   } catch (e) {
     throw new ProtocolError(`Invalid MessagePack message: ${(e as Error).message}`);
+  }
+  // The decoder itself does not recurse, but everything after it (argument checks, schemas, echoes) does.
+  if (deeperThan(value, MAX_JSON_DEPTH)) {
+    throw new ProtocolError(`Invalid MessagePack message: nested deeper than ${MAX_JSON_DEPTH} levels of arrays and maps (MAX_JSON_DEPTH).`);
   }
   if (!Array.isArray(value) || value.length === 0) {
     throw new ProtocolError(`Invalid MessagePack message: expected a non-empty array, got ${describe(value)}.`);
