@@ -10,7 +10,7 @@
 import { authFromEnv, type AuthFromEnv } from './auth/index';
 import { startEmbeddedServices, startEmbeddedWorkers, workerCountFromEnv } from './children/index';
 import { startHub } from './server';
-import { quotaLimitsFromEnv, type QuotaLimits } from './cam/quotas';
+import { heldTtlFromEnv, quotaLimitsFromEnv, signalrLimitsFromEnv, type QuotaLimits } from './cam/quotas';
 
 function parsePort(raw: string | undefined): number {
   if (raw === undefined || raw === '') return 8080;
@@ -56,8 +56,12 @@ try {
 }
 
 let quotas: QuotaLimits;
+let heldTtlMs: number | undefined;
+let signalrLimits: ReturnType<typeof signalrLimitsFromEnv>;
 try {
   quotas = quotaLimitsFromEnv(process.env);
+  heldTtlMs = heldTtlFromEnv(process.env.CAM_HELD_TTL);
+  signalrLimits = signalrLimitsFromEnv(process.env);
 } catch (error) {
   console.error(`${(error as Error).message}.`);
   process.exit(2);
@@ -65,12 +69,13 @@ try {
 
 const hub = await startHub({
   cam: { quotas },
+  signalr: signalrLimits,
   port: parsePort(process.env.PORT),
   host,
   auth: auth.options,
   diag: process.env.CAM_DIAG === '1',
   // Workers (embedded or started elsewhere) adopt the agents of owners that leave.
-  handover: graceMs === undefined ? true : { graceMs },
+  handover: { ...(graceMs !== undefined ? { graceMs } : {}), ...(heldTtlMs !== undefined ? { heldTtlMs } : {}) },
 });
 console.log(`CAM hub listening on ${hub.url}`);
 const anon = auth.options.anonymousRoles;

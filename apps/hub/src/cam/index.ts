@@ -75,7 +75,7 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
   const ownership = new OwnershipService(store, fanout, removeOnOwnerLeft, { changed: (event) => metrics.handover(event.reason) });
   metrics.countAgentsFrom(store);
   const quotas = new Quotas({ ...DEFAULT_QUOTAS, ...options.quotas }, options.clock ?? systemClock, metrics);
-  metrics.knowQuotas(Object.values(QUOTA_ENV));
+  metrics.knowQuotas([...Object.values(QUOTA_ENV), 'maxQueuedBytes', 'maxConnections', 'maxPendingNegotiates', 'maxPendingNegotiatesPerAddress']);
   const definition = createCamHub({ store, fanout, ownership, metrics, quotas, ...(options.clock ? { clock: options.clock } : {}) });
   const userAuthenticate = options.hubOptions?.authenticate;
   const userQueueEvent = options.hubOptions?.onQueueEvent;
@@ -87,6 +87,10 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
       const user = userAuthenticate ? await userAuthenticate(token, req) : undefined;
       if (user === false) return false;
       return { ...connectionInfo(req), user } satisfies CamConnectionInfo & { user: unknown };
+    },
+    onLimitRefused: (limit) => {
+      metrics.quotaRefused(limit);
+      options.hubOptions?.onLimitRefused?.(limit);
     },
     onQueueEvent: userQueueEvent
       ? (event) => {

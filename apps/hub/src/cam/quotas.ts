@@ -25,7 +25,10 @@ export interface QuotaLimits {
   subscribedAgentsPerConnection: number;
   /** Commands per second per connection (a token bucket holding one second's worth). */
   commandsPerSecond: number;
-  /** States per agent per second; the excess is refused (StatesRefused reason `quota`). */
+  /**
+   * States per agent per second (bursts of twice that); the excess is refused (StatesRefused reason
+   * `quota`), never coalesced: the publisher learns it, and no sim needs more than 1 kHz per agent.
+   */
   statesPerAgentPerSecond: number;
 }
 
@@ -53,7 +56,7 @@ export const DEFAULT_QUOTAS: Readonly<QuotaLimits> = Object.freeze({
   connectionsPerPrincipal: 500,
   subscribedAgentsPerConnection: 50_000,
   commandsPerSecond: 200,
-  statesPerAgentPerSecond: 100,
+  statesPerAgentPerSecond: 1_000,
 });
 
 /** The limits from the environment (each a positive integer), the defaults for those unset. */
@@ -71,12 +74,42 @@ export function quotaLimitsFromEnv(env: NodeJS.ProcessEnv = process.env): QuotaL
   return limits;
 }
 
+/** CAM_HELD_TTL: a duration, `600` (seconds) or with a unit (`500ms`, `90s`, `10m`, `1h`). */
+export function heldTtlFromEnv(raw: string | undefined): number | undefined {
+  if (raw === undefined || raw === '') return undefined;
+  const m = /^(\d+(?:\.\d+)?)(ms|s|m|h)?$/.exec(raw.trim());
+  const unit = { ms: 1, s: 1_000, m: 60_000, h: 3_600_000 } as const;
+  const ms = m ? Number(m[1]) * unit[(m[2] ?? 's') as keyof typeof unit] : NaN;
+  if (!(ms >= 1)) throw new RangeError(`CAM_HELD_TTL must be a duration such as 600 (seconds), 90s, 10m or 1h, got '${raw}'`);
+  return ms;
+}
+
+/** The SignalR layer's limits that a deployment sets from the environment (each a positive integer). */
+export const SIGNALR_LIMIT_ENV = {
+  maxQueuedBytes: 'CAM_MAX_QUEUED_BYTES',
+  maxConnections: 'CAM_MAX_CONNECTIONS',
+  maxPendingNegotiates: 'CAM_MAX_PENDING_NEGOTIATES',
+  maxPendingNegotiatesPerAddress: 'CAM_MAX_PENDING_NEGOTIATES_PER_ADDRESS',
+} as const;
+
+export function signalrLimitsFromEnv(env: NodeJS.ProcessEnv = process.env): Partial<Record<keyof typeof SIGNALR_LIMIT_ENV, number>> {
+  const out: Partial<Record<keyof typeof SIGNALR_LIMIT_ENV, number>> = {};
+  for (const [option, name] of Object.entries(SIGNALR_LIMIT_ENV) as [keyof typeof SIGNALR_LIMIT_ENV, string][]) {
+    const raw = env[name];
+    if (raw === undefined || raw === '') continue;
+    const value = Number(raw);
+    if (!Number.isSafeInteger(value) || value <= 0) throw new RangeError(`${name} must be a positive integer, got '${raw}'`);
+    out[option] = value;
+  }
+  return out;
+}
+
 /** Counts refusals by limit (CamMetrics.quotaRefused). */
 export interface QuotaCounter {
   quotaRefused(limit: string): void;
 }
 
-/** A token bucket on the hub's Clock: `rate` tokens per second, holding at most `rate`. */
+/** A token bucket on the hub's Clock: `rate` tokens per second, holding at most `burst` (full at first). */
 export class TokenBucket {
   private tokens: number;
   private at: number;
@@ -84,14 +117,15 @@ export class TokenBucket {
   constructor(
     private readonly rate: number,
     now: number,
+    private readonly burst = rate,
   ) {
-    this.tokens = rate;
+    this.tokens = burst;
     this.at = now;
   }
 
   take(now: number): boolean {
     if (now > this.at) {
-      this.tokens = Math.min(this.rate, this.tokens + ((now - this.at) * this.rate) / 1000);
+      this.tokens = Math.min(this.burst, this.tokens + ((now - this.at) * this.rate) / 1000);
       this.at = now;
     }
     if (this.tokens < 1) return false;
@@ -208,7 +242,7 @@ export class Quotas {
     for (let i = 0; i < states.length; i++) {
       const id = states[i].id;
       let bucket = buckets.get(id);
-      if (!bucket) buckets.set(id, (bucket = new TokenBucket(this.limits.statesPerAgentPerSecond, now)));
+      if (!bucket) buckets.set(id, (bucket = new TokenBucket(this.limits.statesPerAgentPerSecond, now, 2 * this.limits.statesPerAgentPerSecond)));
       if (bucket.take(now)) {
         admitted?.push(states[i]);
       } else {

@@ -107,3 +107,12 @@ export class ManualClock implements Clock {
     };
   }
 }
+
+/**
+ * Runs `fn` on a later turn of the event loop, after the I/O already waiting. Not a reading of time
+ * (no Clock, ManualClock included, holds it back): it is how the layer yields between one
+ * connection's queued invocations so that other connections are served in between.
+ */
+export function nextTurn(fn: () => void): void {
+  setImmediate(fn);
+}

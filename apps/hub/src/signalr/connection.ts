@@ -28,6 +28,8 @@ export interface ConnectionHost {
   disconnected(conn: ServerConnection, error: Error | undefined, reason: CloseReason): void;
   /** Called when any connection ends (also one that never completed its handshake). */
   forget(conn: ServerConnection): void;
+  /** Called when a negotiated connection attaches its first transport. */
+  settled?(conn: ServerConnection): void;
   log(level: 'debug' | 'warn' | 'error', message: string): void;
 }
 
@@ -49,6 +51,8 @@ export class ServerConnection implements TransportSink {
   transportOpenedAt = 0;
   /** When the transport went away (stateful reconnect grace). */
   lostAt = 0;
+  /** Remote address while it counts as a pending negotiate (endpoint bookkeeping). */
+  pendingAddress: string | undefined;
   /** Why the connection ended; set once it is closed. */
   closeReason: CloseReason | undefined;
 
@@ -84,7 +88,7 @@ export class ServerConnection implements TransportSink {
     this.clock = host.options.clock;
     this.createdAt = this.lastReceived = this.lastSent = this.clock.now();
     const max = host.options.maxQueuedMessages;
-    this.queue = new OutboundQueue(max, max * 8);
+    this.queue = new OutboundQueue(max, max * 8, host.options.maxQueuedBytes);
     const self = this;
     this.context = {
       connectionId,
@@ -123,6 +127,7 @@ export class ServerConnection implements TransportSink {
   attach(transport: Transport): void {
     this.transport = transport;
     this.state = 'handshake';
+    this.host.settled?.(this);
     this.transportOpenedAt = this.clock.now();
     this.lastReceived = this.clock.now();
     const early = this.early;
@@ -267,22 +272,25 @@ export class ServerConnection implements TransportSink {
   /** Queues a message; never waits. Overflow closes the connection with an error naming the limit. */
   enqueue(out: Outbound): void {
     if (this.state === 'closed') return;
-    const result = this.queue.push(out);
+    const result = this.queue.push(out, this.sizeOf(out));
     if (result === 'coalesced') {
       // Acks replace acks too; only the app's messages are reported.
       if (this.host.options.onQueueEvent && out.coalesceKey !== KEY_ACK) {
         this.report((this.coalescedEvent ??= Object.freeze({ connectionId: this.connectionId, kind: 'coalesced' })));
       }
-    } else if (result === 'overflow') {
+    } else if (result === 'overflow' || result === 'overflow-bytes') {
       const max = this.host.options.maxQueuedMessages;
       this.close(
         closeReason(
           CloseEvents.QueueOverflow,
-          out.coalesceKey === undefined
+          result === 'overflow-bytes'
+            ? `Outbound queue limit exceeded: more than ${this.host.options.maxQueuedBytes} bytes waiting for a slow connection (maxQueuedBytes).`
+            : out.coalesceKey === undefined
             ? `Outbound queue limit exceeded: more than ${max} messages waiting for a slow connection (maxQueuedMessages).`
             : `Outbound queue limit exceeded: more than ${max * 8} distinct coalesce keys waiting (8 x maxQueuedMessages).`,
         ),
       );
+      if (result === 'overflow-bytes') this.host.options.onLimitRefused?.('maxQueuedBytes');
       // Reported after the close: a hook that sends to this connection finds it closed, so once only.
       if (this.host.options.onQueueEvent) this.report(Object.freeze({ connectionId: this.connectionId, kind: 'overflow' }));
       return;
@@ -294,6 +302,22 @@ export class ServerConnection implements TransportSink {
     } else if (!this.drainScheduled) {
       this.drainScheduled = true;
       queueMicrotask(this.scheduledDrain);
+    }
+  }
+
+  /**
+   * The bytes a message will take on this connection's socket. Serializing here rather than at drain
+   * costs nothing extra (the bytes are cached on the message, per framing, for every receiver); a
+   * message that cannot be serialized counts 0 and is dropped, logged, at drain.
+   */
+  private sizeOf(out: Outbound): number {
+    const protocol = this.protocol;
+    if (!protocol || !this.transport) return 0;
+    const framer = this.transport.framer;
+    try {
+      return out.bytes(protocol, framer, this.framingKey ?? (this.framingKey = framingKey(protocol, framer))).length;
+    } catch {
+      return 0;
     }
   }
 

@@ -2,6 +2,7 @@
 import { randomBytes } from 'node:crypto';
 import type { Timer } from './clock';
 import { CloseEvents, closeReason, type CloseReason } from './close';
+import { LimitError } from './errors';
 import { ServerConnection, type ConnectionHost } from './connection';
 import { resolveHub, type Hub, type ResolvedHub } from './hub';
 import { Invocations } from './invocations';
@@ -36,6 +37,11 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext {
   readonly tickMs: number;
   /** Closed connections stay findable briefly so a late long poll gets 204, not 404. */
   private readonly tombstones = new Map<string, number>();
+  /** Connections created and not yet closed. */
+  private open = 0;
+  /** Negotiated connections without a transport, by remote address. */
+  private readonly pendingByAddress = new Map<string, number>();
+  private pending = 0;
 
   constructor(
     readonly path: string,
@@ -61,12 +67,54 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext {
   }
 
   /** A new connection, as negotiate (or a WebSocket without negotiate) creates it. */
-  create(opts: { user: unknown; negotiateVersion: number; statefulRequested: boolean }): ServerConnection {
+  create(opts: { user: unknown; negotiateVersion: number; statefulRequested: boolean; remoteAddress?: string; pending?: boolean }): ServerConnection {
+    try {
+      return this.admit(opts);
+    } catch (e) {
+      if (e instanceof LimitError) this.options.onLimitRefused?.(e.limit);
+      throw e;
+    }
+  }
+
+  private admit(opts: { user: unknown; negotiateVersion: number; statefulRequested: boolean; remoteAddress?: string; pending?: boolean }): ServerConnection {
+    const o = this.options;
+    if (this.open >= o.maxConnections) {
+      throw new LimitError(503, 'maxConnections', `Connection limit reached: ${this.open} connections are open (maxConnections=${o.maxConnections}).`);
+    }
+    const address = opts.remoteAddress ?? 'unknown';
+    if (opts.pending) {
+      if (this.pending >= o.maxPendingNegotiates) {
+        throw new LimitError(503, 'maxPendingNegotiates', `Too many pending negotiates: ${this.pending} negotiated connections opened no transport yet (maxPendingNegotiates=${o.maxPendingNegotiates}).`);
+      }
+      const mine = this.pendingByAddress.get(address) ?? 0;
+      if (mine >= o.maxPendingNegotiatesPerAddress) {
+        throw new LimitError(
+          429,
+          'maxPendingNegotiatesPerAddress',
+          `Too many pending negotiates from ${address}: ${mine} negotiated connections opened no transport yet (maxPendingNegotiatesPerAddress=${o.maxPendingNegotiatesPerAddress}).`,
+        );
+      }
+      this.pendingByAddress.set(address, mine + 1);
+      this.pending++;
+    }
     const connectionId = newId();
     const token = opts.negotiateVersion >= 1 ? newId() : connectionId;
     const conn = new ServerConnection(connectionId, token, this, opts.user, opts.statefulRequested);
+    if (opts.pending) conn.pendingAddress = address;
+    this.open++;
     this.byToken.set(token, conn);
     return conn;
+  }
+
+  /** The connection opened its transport or closed: it no longer counts as a pending negotiate. */
+  settled(conn: ServerConnection): void {
+    const address = conn.pendingAddress;
+    if (address === undefined) return;
+    conn.pendingAddress = undefined;
+    this.pending--;
+    const mine = (this.pendingByAddress.get(address) ?? 1) - 1;
+    if (mine <= 0) this.pendingByAddress.delete(address);
+    else this.pendingByAddress.set(address, mine);
   }
 
   // ---- ConnectionHost ----
@@ -117,6 +165,8 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext {
   }
 
   forget(conn: ServerConnection): void {
+    this.settled(conn);
+    this.open--;
     this.tombstones.set(conn.token, this.options.clock.now());
   }
 

@@ -9,6 +9,19 @@ export class HubError extends Error {
   }
 }
 
+/** A server limit refused a new connection (negotiate or a WebSocket): answered with `status` and this text. */
+export class LimitError extends Error {
+  constructor(
+    readonly status: number,
+    /** The option whose limit was reached. */
+    readonly limit: string,
+    message: string,
+  ) {
+    super(message);
+    this.name = 'LimitError';
+  }
+}
+
 /**
  * The peer broke the wire protocol or one of its limits; the connection is closed with this message
  * in the Close error, for the reason `event` (a protocol error unless said otherwise).

@@ -8,6 +8,7 @@ import type { WebSocketServer } from 'ws';
 import { CloseEvents, closeReason } from './close';
 import type { ServerConnection } from './connection';
 import type { HubEndpoint } from './endpoint';
+import { LimitError } from './errors';
 import { LongPollingTransport } from './transports/longpolling';
 import { ServerSentEventsTransport } from './transports/sse';
 import { WebSocketTransport } from './transports/websocket';
@@ -19,6 +20,11 @@ const TRANSPORTS = [
   { transport: 'ServerSentEvents', transferFormats: ['Text'] },
   { transport: 'LongPolling', transferFormats: ['Text', 'Binary'] },
 ];
+
+function remote(req: IncomingMessage): { remoteAddress?: string } {
+  const address = req.socket?.remoteAddress;
+  return address ? { remoteAddress: address } : {};
+}
 
 class HttpFailure extends Error {
   constructor(
@@ -155,7 +161,9 @@ export class HttpEndpoint {
         res.destroy();
         return;
       }
-      if (e instanceof HttpFailure) {
+      if (e instanceof LimitError) {
+        text(res, e.status, e.message);
+      } else if (e instanceof HttpFailure) {
         for (const [k, v] of Object.entries(e.headers)) res.setHeader(k, v);
         text(res, e.status, e.message);
         if (e.status === 413) res.once('finish', () => req.destroy());
@@ -178,7 +186,7 @@ export class HttpEndpoint {
     // Drain any body the client sent; negotiate reads only the query.
     await readBody(req, 64 * 1024);
     const statefulRequested = query.get('useStatefulReconnect') === 'true';
-    const conn = this.endpoint.create({ user, negotiateVersion, statefulRequested });
+    const conn = this.endpoint.create({ user, negotiateVersion, statefulRequested, pending: true, ...remote(req) });
     const body: Record<string, unknown> = { negotiateVersion, connectionId: conn.connectionId };
     if (negotiateVersion >= 1) body.connectionToken = conn.token;
     body.availableTransports = TRANSPORTS;
@@ -275,7 +283,7 @@ export class HttpEndpoint {
       if (id === null) {
         // skipNegotiation: the WebSocket is the whole connection; no connectionToken, no stateful reconnect.
         const user = await authenticate(this.endpoint, req, query);
-        conn = this.endpoint.create({ user, negotiateVersion: 0, statefulRequested: false });
+        conn = this.endpoint.create({ user, negotiateVersion: 0, statefulRequested: false, ...remote(req) });
       } else {
         const found = this.endpoint.byToken.get(id);
         if (!found || found.state === 'closed') throw new HttpFailure(404, `No connection with id '${id}'.`);
@@ -311,14 +319,14 @@ export class HttpEndpoint {
         }
       });
     } catch (e) {
-      const status = e instanceof HttpFailure ? e.status : 500;
+      const status = e instanceof HttpFailure || e instanceof LimitError ? e.status : 500;
       const message = e instanceof Error ? e.message : String(e);
       rejectUpgrade(socket, status, message);
     }
   }
 }
 
-const REASONS: Record<number, string> = { 400: 'Bad Request', 401: 'Unauthorized', 403: 'Forbidden', 404: 'Not Found', 409: 'Conflict', 500: 'Internal Server Error' };
+const REASONS: Record<number, string> = { 400: 'Bad Request', 401: 'Unauthorized', 403: 'Forbidden', 404: 'Not Found', 409: 'Conflict', 429: 'Too Many Requests', 500: 'Internal Server Error', 503: 'Service Unavailable' };
 
 export function rejectUpgrade(socket: Duplex, status: number, message: string): void {
   const body = Buffer.from(message, 'utf8');

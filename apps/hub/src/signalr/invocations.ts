@@ -1,7 +1,7 @@
 // Hub method dispatch for one connection: invocations (with the parallel-invocation limit),
 // server-to-client streams with cancellation, client-to-server stream arguments, and client results.
 import { ClientStream } from './client-stream';
-import type { Timer } from './clock';
+import { nextTurn, type Timer } from './clock';
 import { CloseEvents, closeReason } from './close';
 import type { ServerConnection } from './connection';
 import type { ResolvedHub, ResolvedMethod } from './hub';
@@ -132,9 +132,18 @@ export class Invocations {
   }
 
   private readonly release = (): void => {
-    this.running--;
     const next = this.waiting.shift();
-    if (next && !this.disposed) next();
+    if (!next) {
+      this.running--;
+      return;
+    }
+    // The next queued invocation starts on a later turn of the event loop, after the I/O that is
+    // waiting: one client pipelining heavy calls never holds the loop for the others for long. The
+    // slot stays taken meanwhile, so a later arrival cannot overtake the queued one.
+    nextTurn(() => {
+      this.running--;
+      if (!this.disposed) next();
+    });
   };
 
   private async run(

@@ -20,6 +20,18 @@ export interface ResolvedHubOptions {
    */
   maxQueuedMessages: number;
   /**
+   * Per-connection outbound queue bound in bytes (16 MiB), counted as serialized and framed: a slow
+   * receiver of large messages (snapshots) is closed naming this limit long before it costs the hub
+   * memory. One message is always accepted into an empty queue, however large.
+   */
+  maxQueuedBytes: number;
+  /** Open connections of the hub, from negotiate to close (10 000); negotiate past it gets 503. */
+  maxConnections: number;
+  /** Negotiated connections that opened no transport yet (1 000); they expire after connectTimeoutMs. */
+  maxPendingNegotiates: number;
+  /** The same per remote address (100); past it negotiate gets 429. */
+  maxPendingNegotiatesPerAddress: number;
+  /**
    * Stateful reconnect replay buffer (100 000 bytes, as the official clients). When it is full the
    * oldest unacknowledged message is dropped; a later reconnect that would need it fails with an error.
    */
@@ -40,6 +52,7 @@ export interface ResolvedHubOptions {
   sameUser: HubOptions['sameUser'];
   /** The browser origins allowed (every origin by default). */
   isOriginAllowed: HubOptions['isOriginAllowed'];
+  onLimitRefused: HubOptions['onLimitRefused'];
   /** Reports coalesced messages and overflows of outbound queues (none by default). */
   onQueueEvent: HubOptions['onQueueEvent'];
   /** Every time reading and every timer of the hub goes through this (systemClock by default). */
@@ -89,6 +102,10 @@ export function resolveOptions(o: HubOptions & HubOptionsExtra = {}, defaultCloc
     keepAliveIntervalMs: positive('keepAliveIntervalMs', o.keepAliveIntervalMs, 15_000),
     clientTimeoutMs: positive('clientTimeoutMs', o.clientTimeoutMs, 30_000),
     maxQueuedMessages: positive('maxQueuedMessages', o.maxQueuedMessages, 4096),
+    maxQueuedBytes: positive('maxQueuedBytes', o.maxQueuedBytes, 16 * 1024 * 1024),
+    maxConnections: positive('maxConnections', o.maxConnections, 10_000),
+    maxPendingNegotiates: positive('maxPendingNegotiates', o.maxPendingNegotiates, 1_000),
+    maxPendingNegotiatesPerAddress: positive('maxPendingNegotiatesPerAddress', o.maxPendingNegotiatesPerAddress, 100),
     statefulReconnectBufferSize: positive('statefulReconnectBufferSize', o.statefulReconnectBufferSize, 100_000),
     disconnectGraceMs: positive('disconnectGraceMs', o.disconnectGraceMs, 30_000),
     longPollTimeoutMs: positive('longPollTimeoutMs', o.longPollTimeoutMs, 90_000),
@@ -98,6 +115,7 @@ export function resolveOptions(o: HubOptions & HubOptionsExtra = {}, defaultCloc
     sameUser: hook('sameUser', o.sameUser),
     isOriginAllowed: hook('isOriginAllowed', o.isOriginAllowed),
     onQueueEvent: hook('onQueueEvent', o.onQueueEvent),
+    onLimitRefused: hook('onLimitRefused', o.onLimitRefused),
     clock: clockOption(o.clock, defaultClock),
   };
 }

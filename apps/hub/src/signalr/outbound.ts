@@ -56,16 +56,24 @@ export class Outbound {
   }
 }
 
-/** `coalesced`: the message took the place of a queued one with the same key (which is never sent). */
-export type EnqueueResult = 'ok' | 'coalesced' | 'overflow';
+/**
+ * `coalesced`: the message took the place of a queued one with the same key (which is never sent).
+ * `overflow`: past the message or key bound; `overflow-bytes`: past the byte bound.
+ */
+export type EnqueueResult = 'ok' | 'coalesced' | 'overflow' | 'overflow-bytes';
 
 /**
- * FIFO of Outbounds for one connection. At most `maxPlain` non-coalescible messages and
- * `maxKeys` distinct coalesce keys may wait; beyond that `push` reports overflow and the caller
- * closes the connection (memory stays bounded).
+ * FIFO of Outbounds for one connection. At most `maxPlain` non-coalescible messages, `maxKeys`
+ * distinct coalesce keys and `maxBytes` bytes (as `push` is told each message's size) may wait; beyond
+ * that `push` reports overflow and the caller closes the connection (memory stays bounded). A message
+ * is always taken into an empty queue, whatever its size.
  */
 export class OutboundQueue {
   private items: (Outbound | undefined)[] = [];
+  /** The size of each item, at the same index. */
+  private sizes: number[] = [];
+  /** Bytes of the queued messages. */
+  bytes = 0;
   private head = 0;
   /** Absolute index of items[0], so coalesce positions survive compaction. */
   private base = 0;
@@ -76,27 +84,37 @@ export class OutboundQueue {
   constructor(
     readonly maxPlain: number,
     readonly maxKeys: number,
+    readonly maxBytes: number = Infinity,
   ) {}
 
   get length(): number {
     return this.items.length - this.head;
   }
 
-  push(out: Outbound): EnqueueResult {
+  push(out: Outbound, size = 0): EnqueueResult {
     const key = out.coalesceKey;
     if (key !== undefined) {
       const at = this.keyed.get(key);
       if (at !== undefined) {
-        this.items[at - this.base] = out;
+        const i = at - this.base;
+        const grown = this.bytes - this.sizes[i] + size;
+        if (grown > this.maxBytes && this.length > 1) return 'overflow-bytes';
+        this.items[i] = out;
+        this.sizes[i] = size;
+        this.bytes = grown;
         return 'coalesced';
       }
       if (this.keyed.size >= this.maxKeys) return 'overflow';
+      if (this.bytes + size > this.maxBytes && this.length > 0) return 'overflow-bytes';
       this.keyed.set(key, this.base + this.items.length);
     } else {
       if (this.plain >= this.maxPlain) return 'overflow';
+      if (this.bytes + size > this.maxBytes && this.length > 0) return 'overflow-bytes';
       this.plain++;
     }
     this.items.push(out);
+    this.sizes.push(size);
+    this.bytes += size;
     return 'ok';
   }
 
@@ -109,6 +127,7 @@ export class OutboundQueue {
     if (this.head >= this.items.length) return undefined;
     const out = this.items[this.head]!;
     this.items[this.head] = undefined;
+    this.bytes -= this.sizes[this.head];
     const key = out.coalesceKey;
     if (key !== undefined) {
       if (this.keyed.get(key) === this.base + this.head) this.keyed.delete(key);
@@ -120,9 +139,11 @@ export class OutboundQueue {
       // Emptied: reuse the array (the common case for a socket that keeps up).
       this.base += this.head;
       this.items.length = 0;
+      this.sizes.length = 0;
       this.head = 0;
     } else if (this.head >= 1024 && this.head * 2 >= this.items.length) {
       this.items = this.items.slice(this.head);
+      this.sizes = this.sizes.slice(this.head);
       this.base += this.head;
       this.head = 0;
     }
@@ -132,6 +153,8 @@ export class OutboundQueue {
   clear(): void {
     this.base += this.items.length;
     this.items = [];
+    this.sizes = [];
+    this.bytes = 0;
     this.head = 0;
     this.keyed.clear();
     this.plain = 0;

@@ -120,6 +120,15 @@ export interface HubOptions {
   clientTimeoutMs?: number;
   /** Bound on queued outbound messages per connection; README.md says what happens when it fills. */
   maxQueuedMessages?: number;
+  /** Bound on queued outbound bytes per connection (serialized, framed). */
+  maxQueuedBytes?: number;
+  /** Open connections of the hub; negotiate (or a WebSocket without one) past it gets 503. */
+  maxConnections?: number;
+  /** Negotiated connections without a transport yet, in total (503 past it) and per remote address (429). */
+  maxPendingNegotiates?: number;
+  maxPendingNegotiatesPerAddress?: number;
+  /** Called with the option's name when one of these limits refuses a connection or closes one (maxQueuedBytes). */
+  onLimitRefused?(limit: string): void;
   /** Stateful reconnect: bytes kept for replay per connection. */
   statefulReconnectBufferSize?: number;
   /** How long a stateful-reconnect connection may stay without a transport before it is closed. */

@@ -100,15 +100,16 @@ describe('quotas against a real hub', () => {
     const attacker = await connect(hub, 'chatty');
     try {
       await attacker.announce(announcement('chatty-1', 'chatty'));
-      const states = Array.from({ length: 150 }, (_, i) => state('chatty-1', i + 1));
+      // 2,000 states of one agent in one call: the burst (twice the rate of 1,000/s) passes, the rest is refused.
+      const states = Array.from({ length: 2_500 }, (_, i) => state('chatty-1', i + 1));
       const before = await metric(hub, 'cam_quota_refusals_total', 'limit="CAM_MAX_STATES_PER_AGENT_PER_SECOND"');
       await expect(
         attacker.call('PublishStates', { states }),
-      ).rejects.toThrow(/quota: more than 100 states per second for agent 'chatty-1' \(\d+ states refused\) \(limit CAM_MAX_STATES_PER_AGENT_PER_SECOND=100\)/);
+      ).rejects.toThrow(/quota: more than 1000 states per second for agent 'chatty-1' \(\d+ states refused\) \(limit CAM_MAX_STATES_PER_AGENT_PER_SECOND=1000\)/);
       expect(await metric(hub, 'cam_quota_refusals_total', 'limit="CAM_MAX_STATES_PER_AGENT_PER_SECOND"')).toBe(before + 1);
       const record = await hub.cam.store.getAgent('chatty-1');
-      expect(record!.state.seq).toBeGreaterThanOrEqual(100);
-      expect(record!.state.seq).toBeLessThan(150);
+      expect(record!.state.seq).toBeGreaterThanOrEqual(2_000);
+      expect(record!.state.seq).toBeLessThan(2_500);
     } finally {
       await attacker.close();
     }

@@ -18,6 +18,11 @@ export interface HandoverOptions {
   graceMs?: number;
   /** How often held agents are offered to workers again, ms (default 1000). */
   retryMs?: number;
+  /**
+   * How long the hub holds an agent whose owner is gone and that no worker took, ms (CAM_HELD_TTL,
+   * default 10 min); then it is removed with reason `expired`. Checked at every retry.
+   */
+  heldTtlMs?: number;
   /** Hub time and timers (grace periods, retries); the system clock by default. */
   clock?: Clock;
   log?: (message: string) => void;
@@ -27,13 +32,15 @@ export interface HandoverOptions {
 export type DeliverAdoption = (connectionId: string, adoption: AdoptAgents) => void;
 
 export const DEFAULT_GRACE_MS = 3_000;
+export const DEFAULT_HELD_TTL_MS = 10 * 60_000;
 
 export class WorkerHandover implements HandoverPolicy {
   readonly graceMs: number;
   /** agentId -> ownerId of the owner it returns to when that owner comes back. */
   private readonly home = new Map<string, string>();
-  /** Agents whose owner is gone and that no worker had room for. */
-  private readonly held = new Set<string>();
+  /** Agents whose owner is gone and that no worker had room for, with the hub time they were first held. */
+  private readonly held = new Map<string, number>();
+  readonly heldTtlMs: number;
   /** connectionId -> grace timer of an owner lost abruptly. */
   private readonly timers = new Map<string, Timer>();
   private readonly retry: Timer;
@@ -52,16 +59,25 @@ export class WorkerHandover implements HandoverPolicy {
     this.graceMs = grace;
     const retryMs = options.retryMs ?? 1_000;
     if (!Number.isFinite(retryMs) || retryMs <= 0) throw new RangeError(`handover retryMs must be a number > 0, got ${retryMs}`);
+    const ttl = options.heldTtlMs ?? DEFAULT_HELD_TTL_MS;
+    if (!Number.isFinite(ttl) || ttl <= 0) throw new RangeError(`handover heldTtlMs (CAM_HELD_TTL) must be a number > 0, got ${ttl}`);
+    this.heldTtlMs = ttl;
     this.clock = options.clock ?? systemClock;
     this.log = options.log ?? (() => {});
     this.retry = this.clock.setInterval(() => {
-      if (this.held.size > 0 && this.ownership) void this.serial(() => this.placeHeld(this.ownership!));
+      if (this.held.size > 0 && this.ownership) {
+        const ownership = this.ownership;
+        void this.serial(async () => {
+          await this.expireHeld(ownership);
+          await this.placeHeld(ownership);
+        });
+      }
     }, retryMs);
   }
 
   /** Agents waiting for a worker with room. */
   heldAgents(): string[] {
-    return [...this.held];
+    return [...this.held.keys()];
   }
 
   /** How many agents wait for a worker with room (the held-agents gauge). */
@@ -152,12 +168,18 @@ export class WorkerHandover implements HandoverPolicy {
   }
 
   /** Gives agents to workers by free capacity; the rest are held. */
-  private async handOut(records: readonly AgentRecord[], reason: OwnershipChanged['reason'], ownership: OwnershipService): Promise<void> {
+  private async handOut(
+    records: readonly AgentRecord[],
+    reason: OwnershipChanged['reason'],
+    ownership: OwnershipService,
+    since?: ReadonlyMap<string, number>,
+  ): Promise<void> {
     if (records.length === 0) return;
     const workers = await this.workerLoads();
     const byId = new Map(records.map((r) => [r.announcement.id, r]));
     const { assigned, unplaced } = placeAgents([...byId.keys()], workers.map((w) => w.load));
-    for (const id of unplaced) this.held.add(id);
+    const now = this.clock.now();
+    for (const id of unplaced) if (!this.held.has(id)) this.held.set(id, since?.get(id) ?? now);
     if (unplaced.length > 0) this.log(`no worker has room for ${unplaced.length} agents; the hub holds them`);
     for (const [connectionId, ids] of assigned) {
       const worker = workers.find((w) => w.load.connectionId === connectionId)!.ref;
@@ -203,18 +225,33 @@ export class WorkerHandover implements HandoverPolicy {
     if (this.held.size === 0) return;
     const live = new Set((await this.store.listSessions()).map((s) => s.connectionId));
     const records: AgentRecord[] = [];
-    for (const id of [...this.held]) {
+    for (const id of [...this.held.keys()]) {
       const record = await this.store.getAgent(id);
       // Gone, or someone live flies it now (it was re-announced or reclaimed): no longer held.
       if (!record || live.has(record.connectionId)) this.held.delete(id);
       else records.push(record);
     }
     if (records.length === 0) return;
+    // Those still unplaced are held again from the time they were first held (the TTL runs on).
+    const since = new Map(this.held);
     this.held.clear();
     const workerLeft = records.filter((r) => r.ownerKind === 'worker');
     const ownerLeft = records.filter((r) => r.ownerKind !== 'worker');
-    await this.handOut(workerLeft, 'worker-left', ownership);
-    await this.handOut(ownerLeft, 'owner-left', ownership);
+    await this.handOut(workerLeft, 'worker-left', ownership, since);
+    await this.handOut(ownerLeft, 'owner-left', ownership, since);
+  }
+
+  /** Removes agents held longer than heldTtlMs, with reason `expired`. */
+  private async expireHeld(ownership: OwnershipService): Promise<void> {
+    const now = this.clock.now();
+    const expired = [...this.held].filter(([, at]) => now - at >= this.heldTtlMs).map(([id]) => id);
+    if (expired.length === 0) return;
+    for (const id of expired) {
+      this.held.delete(id);
+      this.home.delete(id);
+      await ownership.remove(id, 'expired');
+    }
+    this.log(`${expired.length} held agents expired after ${this.heldTtlMs} ms (CAM_HELD_TTL)`);
   }
 
   private async workerLoads(): Promise<{ ref: OwnerRef; load: WorkerLoad }[]> {
