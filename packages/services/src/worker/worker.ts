@@ -8,7 +8,8 @@ import { catchUp, MAX_CATCH_UP_S } from './catchup';
 // real time, states published at its rate under the agent's epoch, commands and convoy plans obeyed,
 // neighbours observed. An old hand-over is first flown forward (catchup.ts). It lets go of an agent
 // when the hub gives it to someone else (OwnershipChanged with a higher epoch) or removes it. Its connection does not use stateful reconnect: a worker that dies is noticed at once, and its
-// agents move on to another worker.
+// agents move on to another worker. A worker the hub closes (a client timeout, a queue overflow) or
+// loses connects again by itself with the same ownerId and takes back what the hub held for it.
 
 export interface WorkerOptions {
   /** The hub's /hub URL. */
@@ -28,6 +29,8 @@ export interface WorkerOptions {
   /** Bearer token for a hub that authenticates (the CLI passes CAM_TOKEN). */
   accessToken?: string;
   log?: (message: string) => void;
+  /** Waits before each attempt to connect again after the hub closed it, ms (default 250, 1000, 2000, 5000 ...). */
+  retryDelaysMs?: readonly number[];
 }
 
 export class HeadlessWorker {
@@ -38,6 +41,8 @@ export class HeadlessWorker {
   private link!: AgentLink<AgentHost>;
   private readonly log: (message: string) => void;
   private errors = 0;
+  private closing = false;
+  private rejoining = false;
 
   private constructor(private readonly options: WorkerOptions) {
     this.ownerId = options.ownerId ?? `worker-${hostname().replace(/[^A-Za-z0-9._:@-]/g, '-')}-${process.pid}`;
@@ -63,6 +68,7 @@ export class HeadlessWorker {
 
   /** Stops flying and closes cleanly: the hub gives the agents to another worker at once. */
   async close(): Promise<void> {
+    this.closing = true;
     this.link.disconnect();
     for (const id of this.host.ids()) this.host.remove(id);
     await this.client.close();
@@ -70,7 +76,22 @@ export class HeadlessWorker {
 
   private async connect(): Promise<void> {
     const o = this.options;
-    this.client = await CamClient.connect({
+    const maxCatchUp = o.maxCatchUpSeconds ?? MAX_CATCH_UP_S;
+    this.link = new AgentLink(this.host, {
+      ownerId: this.ownerId,
+      ownerKind: 'worker',
+      dropWhenOffline: true,
+      catchUp: (snapshot, age) => catchUp(snapshot, age, this.host.dt, maxCatchUp).snapshot,
+      warn: (m) => this.warn(m),
+      log: this.log,
+    });
+    await this.join();
+  }
+
+  /** Connects (again) and flies through the new connection; the hub hands held agents to it on Hello. */
+  private async join(): Promise<void> {
+    const o = this.options;
+    const client = await CamClient.connect({
       url: o.url,
       ownerId: this.ownerId,
       ownerKind: 'worker',
@@ -81,18 +102,37 @@ export class HeadlessWorker {
       ...(o.protocol ? { protocol: o.protocol } : {}),
       ...(o.accessToken ? { accessToken: () => o.accessToken ?? '' } : {}),
     });
-    const maxCatchUp = o.maxCatchUpSeconds ?? MAX_CATCH_UP_S;
-    this.link = new AgentLink(this.host, {
-      ownerId: this.ownerId,
-      ownerKind: 'worker',
-      dropWhenOffline: true,
-      catchUp: (snapshot, age) => catchUp(snapshot, age, this.host.dt, maxCatchUp).snapshot,
-      warn: (m) => this.warn(m),
-      log: this.log,
+    this.client = client;
+    client.onError((e) => this.warn(`hub: ${e.message}`));
+    client.onStatus((status) => {
+      if (status === 'disconnected' && client === this.client && !this.closing) void this.rejoin();
     });
-    this.client.onError((e) => this.warn(`hub: ${e.message}`));
-    await this.link.connect(this.client);
+    await this.link.connect(client);
     this.link.run(o.periodMs ?? 20);
+  }
+
+  /** The hub closed the connection for good (the client's own reconnect gave up or was not offered). */
+  private async rejoin(): Promise<void> {
+    if (this.rejoining) return;
+    this.rejoining = true;
+    const delays = this.options.retryDelaysMs ?? [250, 1_000, 2_000, 5_000];
+    this.log(`${this.ownerId}: the hub closed the connection; connecting again`);
+    try {
+      for (let attempt = 0; !this.closing; attempt++) {
+        await new Promise((resolve) => setTimeout(resolve, delays[Math.min(attempt, delays.length - 1)]));
+        if (this.closing) return;
+        try {
+          this.link.disconnect();
+          await this.join();
+          this.log(`${this.ownerId}: connected again (${this.client.connectionId})`);
+          return;
+        } catch (error) {
+          this.warn(`connecting again failed: ${(error as Error).message}`);
+        }
+      }
+    } finally {
+      this.rejoining = false;
+    }
   }
 
   private warn(message: string): void {
