@@ -236,6 +236,9 @@ export class Quotas {
   admitStates(connectionId: string, states: readonly AgentState[]): { admitted: readonly AgentState[]; over: string[] } {
     const use = this.use(connectionId);
     const buckets = (use.states ??= new Map());
+    // States for ids the connection does not own are refused later, but still get a bucket here: past
+    // what any owner may hold, start afresh rather than grow (memory stays bounded; rates reset).
+    if (buckets.size > this.limits.agentsPerServiceOwner) buckets.clear();
     const now = this.clock.now();
     let over: string[] | undefined;
     let admitted: AgentState[] | undefined;
@@ -261,11 +264,6 @@ export class Quotas {
       message: `${topic}: quota: more than ${this.limits.statesPerAgentPerSecond} states per second for agent '${over[0]}'${over.length > 1 ? ` (${over.length} states refused)` : ''} (limit ${name}=${this.limits.statesPerAgentPerSecond})`,
       agentIds: [...new Set(over)].slice(0, 5_000),
     };
-  }
-
-  /** A state rate no longer needed: the agent left the connection. */
-  forgetAgent(connectionId: string, agentId: string): void {
-    this.byConnection.get(connectionId)?.states?.delete(agentId);
   }
 
   zone(principal: string, zone: NoFlyZone): void {
