@@ -28,6 +28,8 @@ export interface WorkerOptions {
   /** Bearer token for a hub that authenticates (the CLI passes CAM_TOKEN). */
   accessToken?: string;
   log?: (message: string) => void;
+  /** Waits before each attempt to connect again after the hub closed it, ms (default 250, 1000, 2000, 5000 ...). */
+  retryDelaysMs?: readonly number[];
 }
 
 export class HeadlessWorker {
@@ -39,6 +41,8 @@ export class HeadlessWorker {
   private link!: AgentLink<AgentHost>;
   private readonly log: (message: string) => void;
   private errors = 0;
+  private closing = false;
+  private rejoining = false;
 
   private constructor(private readonly options: WorkerOptions) {
     this.ownerId = options.ownerId ?? `worker-${hostname().replace(/[^A-Za-z0-9._:@-]/g, '-')}-${process.pid}`;
@@ -67,6 +71,7 @@ export class HeadlessWorker {
 
   /** Stops flying and closes cleanly: the hub gives the agents to another worker at once. */
   async close(): Promise<void> {
+    this.closing = true;
     this.link.disconnect();
     for (const id of this.host.ids()) this.host.remove(id);
     await this.client.close();
@@ -74,19 +79,9 @@ export class HeadlessWorker {
 
   private async connect(): Promise<void> {
     const o = this.options;
-    this.client = await CamClient.connect({
-      url: o.url,
-      ownerId: this.ownerId,
-      ownerKind: 'worker',
-      name: o.name ?? `Worker ${this.ownerId}`,
-      capacity: this.capacity,
-      statefulReconnect: false,
-      logLevel: 'error',
-      ...(o.protocol ? { protocol: o.protocol } : {}),
-      ...(o.accessToken ? { accessToken: () => o.accessToken ?? '' } : {}),
-    });
+    const client = await this.open();
     const dt = o.dt ?? 0.02;
-    const wind = hostWind(this.client.world, this.client.hubNow(), dt);
+    const wind = hostWind(client.world, client.hubNow(), dt);
     this.flying = new AgentHost({ dt, publishHz: o.publishHz, ...wind });
     const maxCatchUp = o.maxCatchUpSeconds ?? MAX_CATCH_UP_S;
     this.link = new AgentLink(this.host, {
@@ -97,9 +92,58 @@ export class HeadlessWorker {
       warn: (m) => this.warn(m),
       log: this.log,
     });
-    this.client.onError((e) => this.warn(`hub: ${e.message}`));
-    await this.link.connect(this.client);
-    this.link.run(o.periodMs ?? 20);
+    await this.fly(client);
+  }
+
+  /** A connection to the hub as this worker. */
+  private open(): Promise<CamClient> {
+    const o = this.options;
+    return CamClient.connect({
+      url: o.url,
+      ownerId: this.ownerId,
+      ownerKind: 'worker',
+      name: o.name ?? `Worker ${this.ownerId}`,
+      capacity: this.capacity,
+      statefulReconnect: false,
+      logLevel: 'error',
+      ...(o.protocol ? { protocol: o.protocol } : {}),
+      ...(o.accessToken ? { accessToken: () => o.accessToken ?? '' } : {}),
+    });
+  }
+
+  /** Flies through a (new) connection; the hub hands held agents to it on Hello. */
+  private async fly(client: CamClient): Promise<void> {
+    this.client = client;
+    client.onError((e) => this.warn(`hub: ${e.message}`));
+    client.onStatus((status) => {
+      if (status === 'disconnected' && client === this.client && !this.closing) void this.rejoin();
+    });
+    await this.link.connect(client);
+    this.link.run(this.options.periodMs ?? 20);
+  }
+
+  /** The hub closed the connection for good (the client's own reconnect gave up or was not offered). */
+  private async rejoin(): Promise<void> {
+    if (this.rejoining) return;
+    this.rejoining = true;
+    const delays = this.options.retryDelaysMs ?? [250, 1_000, 2_000, 5_000];
+    this.log(`${this.ownerId}: the hub closed the connection; connecting again`);
+    try {
+      for (let attempt = 0; !this.closing; attempt++) {
+        await new Promise((resolve) => setTimeout(resolve, delays[Math.min(attempt, delays.length - 1)]));
+        if (this.closing) return;
+        try {
+          this.link.disconnect();
+          await this.fly(await this.open());
+          this.log(`${this.ownerId}: connected again (${this.client.connectionId})`);
+          return;
+        } catch (error) {
+          this.warn(`connecting again failed: ${(error as Error).message}`);
+        }
+      }
+    } finally {
+      this.rejoining = false;
+    }
   }
 
   private warn(message: string): void {
