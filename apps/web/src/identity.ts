@@ -6,13 +6,36 @@
 const IDS_KEY = 'cam.ownerIds';
 const NAME_KEY = (id: string) => `cam.name.${id}`;
 const SEQ_KEY = (id: string) => `cam.agentSeq.${id}`;
+/** The hub's secret for the id (Welcome.ownerToken): kept beside it, so a reload can reclaim its agents. */
+const TOKEN_KEY = (id: string) => `cam.ownerToken.${id}`;
 
 export interface Identity {
   ownerId: string;
   name: string;
   setName(name: string): void;
+  /** The ownerToken the hub gave this id, if it gave one yet. */
+  ownerToken(): string | undefined;
+  setOwnerToken(token: string): void;
   /** A fresh agent id, unique for this owner across reloads. */
   nextAgentId(prefix: string): string;
+}
+
+/** The ownerToken the hub gave `ownerId` in this browser, if any. */
+export function readOwnerToken(ownerId: string): string | undefined {
+  try {
+    return localStorage.getItem(TOKEN_KEY(ownerId)) ?? undefined;
+  } catch {
+    return undefined;
+  }
+}
+
+/** Keeps the ownerToken beside the id (a later reload presents it in Hello). */
+export function keepOwnerToken(ownerId: string, token: string): void {
+  try {
+    localStorage.setItem(TOKEN_KEY(ownerId), token);
+  } catch {
+    // Storage full or disabled: this tab keeps the token in memory (the client has it) until it closes.
+  }
 }
 
 function randomId(): string {
@@ -68,6 +91,8 @@ export async function claimIdentity(): Promise<Identity> {
       identity.name = name.trim().slice(0, 80) || identity.name;
       localStorage.setItem(NAME_KEY(id), identity.name);
     },
+    ownerToken: () => readOwnerToken(id),
+    setOwnerToken: (token: string) => keepOwnerToken(id, token),
     nextAgentId(prefix: string) {
       const n = Number(localStorage.getItem(SEQ_KEY(id)) ?? '0') + 1;
       localStorage.setItem(SEQ_KEY(id), String(n));

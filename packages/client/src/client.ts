@@ -87,6 +87,8 @@ export class CamClient {
   lastSnapshot: WorldSnapshot | undefined;
   /** The latest hub clock estimate. */
   clock: ClockEstimate = { offset: 0, roundTrip: 0 };
+  /** The secret proving this client's ownerId (from Welcome): persist it beside the id to come back as the same owner. */
+  ownerToken: string | undefined;
 
   private readonly connection: HubConnection;
   private readonly handlers = new Map<TopicName, Set<AnyHandler>>();
@@ -107,6 +109,7 @@ export class CamClient {
   private closing = false;
 
   private constructor(private readonly options: CamClientOptions) {
+    this.ownerToken = options.ownerToken;
     this.connection = this.build();
     this.batcher = new StateBatcher(
       // A send, not an invocation: the hub answers nothing, and refusals come back as StatesRefused.
@@ -344,6 +347,7 @@ export class CamClient {
       ownerKind: this.options.ownerKind,
       ...(this.options.name !== undefined ? { name: this.options.name } : {}),
       ...(this.options.capacity !== undefined ? { capacity: this.options.capacity } : {}),
+      ...(this.ownerToken !== undefined ? { ownerToken: this.ownerToken } : {}),
     };
     const welcome = await this.call('Hello', hello);
     if (welcome.protocolVersion !== PROTOCOL_VERSION) {
@@ -351,6 +355,10 @@ export class CamClient {
     }
     this.connectionId = welcome.connectionId;
     this.world = welcome.world;
+    if (welcome.ownerToken !== this.ownerToken) {
+      this.ownerToken = welcome.ownerToken;
+      this.options.onOwnerToken?.(welcome.ownerToken);
+    }
   }
 
   /** After a full reconnect: a new connection, so Hello again and replay the subscriptions. */

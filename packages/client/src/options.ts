@@ -11,6 +11,14 @@ export interface CamClientOptions {
   /** Stable identity: a tab keeps it across reloads, so it can reclaim its agents. */
   ownerId: string;
   ownerKind: OwnerKind;
+  /**
+   * The secret the hub gave this ownerId in an earlier Welcome (kept by the app beside the id). The
+   * hub refuses a Hello for an ownerId it knows without it. The client keeps the newest one itself
+   * and presents it on every reconnect.
+   */
+  ownerToken?: string;
+  /** Called with the ownerToken of every Welcome, so the app can persist it beside the ownerId. */
+  onOwnerToken?: (ownerToken: string) => void;
   name?: string;
   /** Hub protocol; default 'json'. */
   protocol?: CamProtocol;

@@ -172,14 +172,27 @@ const advisory: ConflictAdvisory = {
 const batch: AgentStateBatch = { states: [state, quadState] };
 
 const hello: Hello = { protocolVersion: 1, ownerId: 'python-demo', ownerKind: 'external', name: 'Python demo' };
-const workerHello: Hello = { protocolVersion: 1, ownerId: 'worker-1', ownerKind: 'worker', name: 'Headless worker', capacity: 2000 };
+const workerHello: Hello = {
+  protocolVersion: 1,
+  ownerId: 'worker-1',
+  ownerKind: 'worker',
+  name: 'Headless worker',
+  capacity: 2000,
+  ownerToken: 'q8Yb1w0bXbq0R2yqkq6h1H8o3y1vUe6m2tQ3fXgk9rA',
+};
 
 const subscription: Subscription = { topics: ['AgentAnnouncement', 'AgentState', 'AgentRemoved', 'OwnershipChanged', 'NoFlyZone'] };
 const batchedSubscription: Subscription = { topics: ['AgentState'], agentIds: ['vtol-1', 'sar-quad-1'], batched: true };
 
 const hubTime = 1_797_163_260_000;
 
-const welcome: Welcome = { protocolVersion: 1, connectionId: 'b3JpZ2luLWNvbm4tMQ', world: DEFAULT_WORLD, hubTime };
+const welcome: Welcome = {
+  protocolVersion: 1,
+  connectionId: 'b3JpZ2luLWNvbm4tMQ',
+  world: DEFAULT_WORLD,
+  hubTime,
+  ownerToken: 'Zk3m0vQ9pW2rT6yB8nL1cX4hJ7dS5aE0uI3oP6qR9tU',
+};
 
 const snapshot: WorldSnapshot = {
   world: DEFAULT_WORLD,

@@ -44,6 +44,7 @@ export const Hello = z.object({
   name: z.string().max(80).optional().describe('display name'),
   /** Workers only: how many agents this worker will adopt. */
   capacity: z.number().int().nonnegative().max(100_000).optional().describe('workers only: how many agents this worker will adopt'),
+  ownerToken: z.string().min(1).max(200).optional().describe('the ownerToken the hub gave this ownerId in an earlier Welcome; required when the hub already knows the ownerId'),
 }).meta({ id: 'Hello', description: 'first call of every client: who it is and which protocol it speaks' });
 export type Hello = z.infer<typeof Hello>;
 
@@ -52,6 +53,7 @@ export const Welcome = z.object({
   connectionId: z.string().describe('SignalR connection id of this connection'),
   world: WorldDescription,
   hubTime: HubTime,
+  ownerToken: z.string().describe('secret proving this ownerId: keep it with the id and present it as Hello.ownerToken on every later Hello (reconnects, reloads)'),
 }).meta({ id: 'Welcome', description: 'what the hub tells a client that said Hello: its protocol version, the connection id, the world and the hub clock' });
 export type Welcome = z.infer<typeof Welcome>;
 
@@ -99,8 +101,8 @@ export type AnnounceResult = z.infer<typeof AnnounceResult>;
 
 /** Why the hub refused a message: the label of the `cam_rejected_messages_total` metric. */
 export const RefusalReason = z
-  .enum(['invalid', 'no-hello', 'protocol-version', 'not-owner', 'stale-epoch', 'unknown-agent', 'conflict'])
-  .describe('invalid = failed the schema; no-hello = sent before Hello; protocol-version = another protocol version; not-owner = not the caller\'s agent; stale-epoch = an older ownership epoch; unknown-agent = no such agent; conflict = clashes with the connection\'s Hello');
+  .enum(['invalid', 'no-hello', 'protocol-version', 'not-owner', 'stale-epoch', 'unknown-agent', 'conflict', 'forbidden', 'owner-token'])
+  .describe('invalid = failed the schema; no-hello = sent before Hello; protocol-version = another protocol version; not-owner = not the caller\'s agent; stale-epoch = an older ownership epoch; unknown-agent = no such agent; conflict = clashes with the connection\'s Hello; forbidden = the caller\'s roles do not allow it; owner-token = Hello claimed a known ownerId without its ownerToken');
 export type RefusalReason = z.infer<typeof RefusalReason>;
 
 /** Client method StatesRefused (hub to a state publisher): some states it sent were refused. */

@@ -15,6 +15,9 @@ import { bindHubMethods, type CamHandlers } from './inbound';
 import { OwnershipService, ownerOf } from './ownership';
 import { peekSession, setSession, type Session } from './session';
 import { snapshotOf } from './agent-snapshot';
+import { boundSubject, callerPrincipal } from './caller';
+import { checkOwnerKind, forbidden, has } from './permissions';
+import { newOwnerToken } from './owner-token';
 import type { WorldStore } from './store';
 
 export { versionMismatch } from './inbound';
@@ -30,6 +33,8 @@ export interface CamHubDeps {
   metrics: CamMetrics;
   /** Hub time (ms since the Unix epoch); the system clock by default. */
   clock?: Clock;
+  /** Connections without a principal hold every role (a hub mounted without an auth hook: in-process use only). */
+  trustUnauthenticated?: boolean;
 }
 
 /** What the connection's authenticate step found in the URL (`?v=<protocol version>`). */
@@ -44,6 +49,10 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
   const { store, fanout, ownership, metrics } = deps;
   const clock = deps.clock ?? systemClock;
   const now = () => clock.now();
+  const principal = (invocation: HubInvocationContext) => callerPrincipal(invocation.context, deps.trustUnauthenticated ?? false);
+  const roles = (invocation: HubInvocationContext) => principal(invocation).roles;
+  /** The owner token of this connection's Hello, kept beside its session (never in the shared session list). */
+  const tokens = new WeakMap<Session, string>();
 
   async function snapshot(agentIds?: readonly string[]): Promise<WorldSnapshot> {
     const contents = await store.contents(agentIds ? new Set(agentIds) : undefined);
@@ -93,8 +102,26 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
   const handlers: CamHandlers = {
     async Hello({ invocation, session: existing }, hello) {
       const { context } = invocation;
+      const caller = principal(invocation);
+      checkOwnerKind(hello.ownerKind, caller.roles);
       if (existing && (existing.ownerId !== hello.ownerId || existing.ownerKind !== hello.ownerKind)) {
         throw new CamError('conflict', `Hello: ownerId: this connection already said Hello as '${existing.ownerId}' (${existing.ownerKind})`);
+      }
+      let ownerToken = existing ? tokens.get(existing) : undefined;
+      if (!existing || ownerToken === undefined) {
+        // Nothing changes hands before the claim holds: no session, no hand-over.
+        const claim = await store.claimOwner({ ownerId: hello.ownerId, presented: hello.ownerToken, sub: boundSubject(caller), fresh: newOwnerToken() });
+        if (!claim.ok) {
+          throw new CamError(
+            'owner-token',
+            claim.why === 'subject'
+              ? `Hello: ownerId: owner '${hello.ownerId}' is bound to another principal than '${caller.sub}'`
+              : hello.ownerToken === undefined
+                ? `Hello: ownerToken: owner '${hello.ownerId}' is known to this hub; present its ownerToken`
+                : `Hello: ownerToken: not the ownerToken of owner '${hello.ownerId}'`,
+          );
+        }
+        ownerToken = claim.token;
       }
       if (!existing) {
         const session: Session = {
@@ -106,12 +133,13 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
           ...(hello.name !== undefined ? { name: hello.name } : {}),
           ...(hello.capacity !== undefined ? { capacity: hello.capacity } : {}),
         };
+        tokens.set(session, ownerToken);
         setSession(context, session);
         await store.putSession(session);
         metrics.connected(session.ownerKind);
         await ownership.ownerArrived(session);
       }
-      return { protocolVersion: PROTOCOL_VERSION, connectionId: context.connectionId, world: store.world, hubTime: now() };
+      return { protocolVersion: PROTOCOL_VERSION, connectionId: context.connectionId, world: store.world, hubTime: now(), ownerToken };
     },
 
     async Subscribe({ session }, subscription) {
@@ -148,8 +176,17 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
       await publishStates(session, batch.states, 'AgentStateBatch');
     },
 
-    async SendCommand(_call, command) {
+    async SendCommand({ invocation, session }, sent) {
       metrics.in('AgentCommand');
+      // issuedBy is the sender's ownerId, whatever the client wrote.
+      const command = { ...sent, issuedBy: session.ownerId };
+      const callerRoles = roles(invocation);
+      if (!has(callerRoles, 'operator') && !has(callerRoles, 'service')) {
+        const target = await store.getAgent(command.agentId);
+        if (target && target.ownerId !== session.ownerId) {
+          throw forbidden('SendCommand', ['operator', 'service'], callerRoles, `agentId: agent '${command.agentId}' is owned by '${target.ownerId}';`);
+        }
+      }
       const record = await store.setCommand(command.agentId, command.command);
       if (!record) throw new CamError('unknown-agent', `AgentCommand: agentId: no agent '${command.agentId}'`);
       // The owner gets it whether or not it subscribed; subscribers (monitors) get a copy.
@@ -157,10 +194,11 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
       fanout.publishEvent('AgentCommand', command, { agentId: command.agentId, except: record.connectionId });
     },
 
-    async RemoveAgent({ session }, removal) {
+    async RemoveAgent({ invocation, session }, removal) {
       metrics.in('AgentRemoved');
-      // An operator (an external program or a service) may end any agent with reason 'operator'.
-      const operator = removal.reason === 'operator' && (session.ownerKind === 'external' || session.ownerKind === 'service');
+      // Reason 'operator' ends any agent, and only an operator may give it.
+      const operator = removal.reason === 'operator';
+      if (operator && !has(roles(invocation), 'operator')) throw forbidden('RemoveAgent', ['operator'], roles(invocation), "reason: 'operator'");
       const result = await store.removeAgent(removal.id, operator ? null : ownerOf(session));
       if (!result.ok) throw new CamError(result.reason, `AgentRemoved: ${result.message}`);
       fanout.publishEvent('AgentRemoved', { id: removal.id, reason: removal.reason, by: session.ownerId }, { agentId: removal.id });
@@ -170,15 +208,19 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
       await ownership.release(session, release.ids);
     },
 
-    async PublishNoFlyZone(_call, zone) {
+    async PublishNoFlyZone({ invocation, session }, sent) {
       metrics.in('NoFlyZone');
-      await store.putZone(zone);
+      const zone = { ...sent, issuedBy: session.ownerId };
+      const put = await store.putZone(zone, { ownerId: session.ownerId, override: has(roles(invocation), 'operator') });
+      if (!put.ok) throw forbidden('PublishNoFlyZone', ['operator'], roles(invocation), `id: zone '${zone.id}' was issued by '${put.issuedBy}'; changing it`);
       fanout.publishEvent('NoFlyZone', zone);
     },
 
-    async PublishSarOperation(_call, operation) {
+    async PublishSarOperation({ invocation, session }, sent) {
       metrics.in('SarOperation');
-      await store.putOperation(operation);
+      const operation = { ...sent, issuedBy: session.ownerId };
+      const put = await store.putOperation(operation, { ownerId: session.ownerId, override: has(roles(invocation), 'operator') });
+      if (!put.ok) throw forbidden('PublishSarOperation', ['operator'], roles(invocation), `id: operation '${operation.id}' was issued by '${put.issuedBy}'; changing it`);
       fanout.publishEvent('SarOperation', operation);
     },
 
@@ -198,7 +240,7 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
   };
 
   return {
-    methods: bindHubMethods(handlers, { refused }),
+    methods: bindHubMethods(handlers, { refused, roles }),
 
     onConnected(this: HubInvocationContext) {
       const info = this.context.user as CamConnectionInfo | undefined;

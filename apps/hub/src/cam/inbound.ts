@@ -11,10 +11,12 @@ import {
   type HubMethodName,
   type HubMethodResult,
   type HubMethods,
+  type Role,
 } from '@cam/protocol';
 import type { z } from 'zod';
 import type { HubInvocationContext, HubMethod } from '../signalr/types';
 import { CamError } from './errors';
+import { checkMethod } from './permissions';
 import { peekSession, requireSession, type Session } from './session';
 
 // Checks every inbound argument against its schema before anything else looks at it, and turns a
@@ -108,11 +110,13 @@ export type CamHandlers = { readonly [M in HubMethodName]: CamHandler<M> };
 export interface BindOptions {
   /** Every refusal (a CamError, or anything a handler threw) of every method, before it reaches the caller. */
   refused(method: HubMethodName, error: unknown, invocation: HubInvocationContext): void;
+  /** The caller's roles, checked against the permission table before the argument is even parsed. */
+  roles(invocation: HubInvocationContext): readonly Role[];
 }
 
 /**
- * The SignalR methods of the CAM hub: each checks the session (every method but Hello needs one),
- * parses its argument with the schema of HUB_METHODS, then runs its handler. Each function declares
+ * The SignalR methods of the CAM hub: each checks the session (every method but Hello needs one)
+ * and the caller's roles against the permission table (permissions.ts), parses its argument with the schema of HUB_METHODS, then runs its handler. Each function declares
  * exactly the parameters of the map (the SignalR layer checks the argument count against them).
  */
 export function bindHubMethods(handlers: CamHandlers, options: BindOptions): Record<HubMethodName, HubMethod> {
@@ -122,6 +126,7 @@ export function bindHubMethods(handlers: CamHandlers, options: BindOptions): Rec
     async function run(invocation: HubInvocationContext, raw: unknown): Promise<unknown> {
       try {
         const session = name === 'Hello' ? peekSession(invocation.context) : requireSession(invocation.context, name);
+        checkMethod(name, options.roles(invocation));
         const call = { invocation, session } as CamCall<HubMethodName>;
         if (HUB_METHODS[name].argument === null) return await handler(call);
         return await handler(call, parseArgument(name, raw));

@@ -17,6 +17,8 @@ export * from './hub';
 export * from './local-fanout';
 export * from './memory-store';
 export * from './ownership';
+export * from './permissions';
+export * from './owner-token';
 export * from './rules';
 export * from './session';
 export * from './store';
@@ -67,8 +69,15 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
   const fanout = new LocalFanout(hubContext, metrics);
   const ownership = new OwnershipService(store, fanout, removeOnOwnerLeft, { changed: (event) => metrics.handover(event.reason) });
   metrics.countAgentsFrom(store);
-  const definition = createCamHub({ store, fanout, ownership, metrics, ...(options.clock ? { clock: options.clock } : {}) });
   const userAuthenticate = options.hubOptions?.authenticate;
+  const definition = createCamHub({
+    store,
+    fanout,
+    ownership,
+    metrics,
+    trustUnauthenticated: userAuthenticate === undefined,
+    ...(options.clock ? { clock: options.clock } : {}),
+  });
   const userQueueEvent = options.hubOptions?.onQueueEvent;
   context = signalr.mapHub(options.path ?? '/hub', definition, {
     // State batches are the point of PublishStates: allow 1 MiB messages (about 4,000 states in JSON).

@@ -14,13 +14,19 @@ import type {
   AgentRecord,
   ApplyStatesResult,
   ClaimResult,
+  Issuer,
+  OwnerClaim,
+  OwnerClaimResult,
+  OwnerRecord,
   OwnerRef,
+  PutResult,
   RemoveResult,
   StateRefusal,
   WorldContents,
   WorldStore,
 } from './store';
 import type { Session } from './session';
+import { sameOwnerToken } from './owner-token';
 
 // The registry of one hub process. Promises resolve at once; each method runs without yielding,
 // so a check and the change it guards cannot interleave with another caller.
@@ -33,6 +39,7 @@ export class MemoryWorldStore implements WorldStore {
   private readonly operations = new Map<string, SarOperation>();
   private readonly convoys = new Map<string, ConvoyPlan>();
   private readonly sessions = new Map<string, Session>();
+  private readonly owners = new Map<string, OwnerRecord>();
 
   /** `clock` stamps each stored state (`stateAt`); the system clock by default. */
   constructor(
@@ -129,14 +136,20 @@ export class MemoryWorldStore implements WorldStore {
     return counts;
   }
 
-  async putZone(zone: NoFlyZone): Promise<void> {
+  async putZone(zone: NoFlyZone, issuer?: Issuer): Promise<PutResult> {
+    const refused = othersRecord(this.zones.get(zone.id), issuer);
+    if (refused) return refused;
     if (zone.active) this.zones.set(zone.id, zone);
     else this.zones.delete(zone.id);
+    return { ok: true };
   }
 
-  async putOperation(operation: SarOperation): Promise<void> {
+  async putOperation(operation: SarOperation, issuer?: Issuer): Promise<PutResult> {
+    const refused = othersRecord(this.operations.get(operation.id), issuer);
+    if (refused) return refused;
     if (operation.status === 'ended') this.operations.delete(operation.id);
     else this.operations.set(operation.id, operation);
+    return { ok: true };
   }
 
   async putConvoy(plan: ConvoyPlan): Promise<void> {
@@ -161,6 +174,24 @@ export class MemoryWorldStore implements WorldStore {
       convoys: [...this.convoys.values()],
       operations: [...this.operations.values()],
     };
+  }
+
+  async claimOwner(claim: OwnerClaim): Promise<OwnerClaimResult> {
+    const record = this.owners.get(claim.ownerId);
+    if (!record) {
+      const created: OwnerRecord = { ownerId: claim.ownerId, token: claim.fresh, ...(claim.sub !== undefined ? { sub: claim.sub } : {}) };
+      this.owners.set(claim.ownerId, created);
+      return { ok: true, token: created.token, created: true };
+    }
+    if (record.sub !== undefined && claim.sub !== undefined && record.sub !== claim.sub) return { ok: false, why: 'subject', boundTo: record.sub };
+    // The bound subject itself proves the id (a restarted program with the same credentials).
+    if (record.sub !== undefined && claim.sub === record.sub) return { ok: true, token: record.token, created: false };
+    if (!sameOwnerToken(record.token, claim.presented)) return { ok: false, why: 'token' };
+    return { ok: true, token: record.token, created: false };
+  }
+
+  async getOwner(ownerId: string): Promise<OwnerRecord | undefined> {
+    return this.owners.get(ownerId);
   }
 
   async putSession(session: Session): Promise<void> {
@@ -189,4 +220,11 @@ export class MemoryWorldStore implements WorldStore {
     ids.delete(record.announcement.id);
     if (ids.size === 0) this.byConnection.delete(record.connectionId);
   }
+}
+
+/** A refusal when `current` was issued by another owner and the issuer may not override it. */
+function othersRecord(current: { issuedBy?: string } | undefined, issuer: Issuer | undefined): PutResult | undefined {
+  if (!issuer || !current || issuer.override) return undefined;
+  if (current.issuedBy === undefined || current.issuedBy === issuer.ownerId) return undefined;
+  return { ok: false, issuedBy: current.issuedBy };
 }

@@ -57,6 +57,36 @@ export type RemoveResult =
   | { ok: true; record: AgentRecord }
   | { ok: false; reason: RejectReason; message: string };
 
+/** Who publishes a zone or an operation: a record of another owner is replaced only with `override` (an operator). */
+export interface Issuer {
+  readonly ownerId: string;
+  readonly override: boolean;
+}
+
+export type PutResult = { ok: true } | { ok: false; issuedBy: string };
+
+/** What the hub keeps about an ownerId: its secret, and the authenticated subject bound to it. */
+export interface OwnerRecord {
+  readonly ownerId: string;
+  readonly token: string;
+  /** The JWT `sub` of the principal that first claimed the id (unset for anonymous claims). */
+  readonly sub?: string;
+}
+
+export interface OwnerClaim {
+  readonly ownerId: string;
+  /** The token presented with the claim (Hello.ownerToken). */
+  readonly presented?: string;
+  /** The claimant's authenticated subject (undefined for anonymous connections). */
+  readonly sub?: string;
+  /** A new token, used only when the id is unknown (the store never derives one). */
+  readonly fresh: string;
+}
+
+export type OwnerClaimResult =
+  | { ok: true; token: string; created: boolean }
+  | { ok: false; why: 'token' | 'subject'; boundTo?: string };
+
 export interface WorldContents {
   readonly agents: AgentRecord[];
   readonly zones: NoFlyZone[];
@@ -85,15 +115,26 @@ export interface WorldStore {
   agentsOfConnection(connectionId: string): Promise<AgentRecord[]>;
   countAgentsByOwnerKind(): Promise<Partial<Record<OwnerKind, number>>>;
 
-  /** Active zones are kept; an inactive one is deleted (it was lifted). */
-  putZone(zone: NoFlyZone): Promise<void>;
-  /** Ended operations are deleted. */
-  putOperation(operation: SarOperation): Promise<void>;
+  /**
+   * Active zones are kept; an inactive one is deleted (it was lifted). With an issuer, a zone of the
+   * same id published by another owner is left alone unless the issuer may override it.
+   */
+  putZone(zone: NoFlyZone, issuer?: Issuer): Promise<PutResult>;
+  /** Ended operations are deleted; an issuer is checked as for zones. */
+  putOperation(operation: SarOperation, issuer?: Issuer): Promise<PutResult>;
   /** Disbanded convoys are deleted. */
   putConvoy(plan: ConvoyPlan): Promise<void>;
 
   /** Everything live, for a snapshot; agents restricted to `agentIds` when given. */
   contents(agentIds?: ReadonlySet<string>): Promise<WorldContents>;
+
+  /**
+   * Claims an ownerId in one call: an unknown id gets a record with `claim.fresh` as its token; a
+   * known one needs the same token (compared in constant time) or the bound subject, else nothing
+   * changes. Records are kept for the life of the store (see docs/security.md).
+   */
+  claimOwner(claim: OwnerClaim): Promise<OwnerClaimResult>;
+  getOwner(ownerId: string): Promise<OwnerRecord | undefined>;
 
   /** Live sessions (in every hub process), e.g. to find a worker with spare capacity. */
   putSession(session: Session): Promise<void>;

@@ -1,18 +1,27 @@
 // Shared pieces of the CAM hub tests: a hub on an ephemeral port, connected clients, bounded
 // waits for events, sample messages, a TCP proxy that can cut sockets, and a raw SignalR socket.
+import { randomBytes } from 'node:crypto';
 import net from 'node:net';
 import WebSocket from 'ws';
 import { CamClient, type CamClientOptions } from '@cam/client';
-import type { AgentAnnouncement, AgentState, ClientMethodName, HubMethodName, OwnerKind, TopicName, TopicPayload } from '@cam/protocol';
+import { ROLES, type AgentAnnouncement, type AgentState, type ClientMethodName, type HubMethodName, type OwnerKind, type TopicName, type TopicPayload } from '@cam/protocol';
 import { until, within } from '@cam/testing';
 import { startHub, type RunningHub, type StartHubOptions } from '../../src/server';
 
 // The bounded waits are the repository's shared ones.
 export { until, within } from '@cam/testing';
 
+/**
+ * A hub on an ephemeral loopback port. Unless the test sets `auth`, anonymous connections hold every
+ * role, so tests of other concerns can say Hello as a worker or service without a token; the role
+ * checks have their own suite (test/adversarial).
+ */
 export async function startCamHub(options: StartHubOptions = {}): Promise<RunningHub> {
-  return startHub({ port: 0, host: '127.0.0.1', ...options });
+  return startHub({ port: 0, host: '127.0.0.1', auth: { secret: randomBytes(32), anonymousRoles: ROLES }, ...options });
 }
+
+/** hub url -> ownerId -> the ownerToken of its last Welcome, presented again by later connects (as an app that keeps it would). */
+const ownerTokens = new Map<string, Map<string, string>>();
 
 export function hubUrl(hub: { url: string }): string {
   return `${hub.url}/hub`;
@@ -24,7 +33,19 @@ export async function connect(
   ownerKind: OwnerKind = 'tab',
   extra: Partial<CamClientOptions> = {},
 ): Promise<CamClient> {
-  return CamClient.connect({ url: hubUrl(hub), ownerId, ownerKind, logLevel: 'none', ...extra });
+  let tokens = ownerTokens.get(hub.url);
+  if (!tokens) ownerTokens.set(hub.url, (tokens = new Map()));
+  const kept = tokens;
+  const ownerToken = kept.get(ownerId);
+  return CamClient.connect({
+    url: hubUrl(hub),
+    ownerId,
+    ownerKind,
+    logLevel: 'none',
+    ...(ownerToken !== undefined ? { ownerToken } : {}),
+    onOwnerToken: (token) => kept.set(ownerId, token),
+    ...extra,
+  });
 }
 
 /** The next message of `topic` that matches, within `ms`. */

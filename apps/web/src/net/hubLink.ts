@@ -1,5 +1,6 @@
 import { CamClient, type CamStatus } from '@cam/client';
 import type { TopicName, WorldSnapshot } from '@cam/protocol';
+import { keepOwnerToken, readOwnerToken } from '../identity';
 import { currentToken, storeToken, takeTokenFromUrl } from './token';
 import { fetchWhoAmI, type WhoAmI } from './whoami';
 
@@ -57,7 +58,18 @@ export class HubLink {
     try {
       // A factory: the official client asks it at every negotiate and transport connect.
       const accessToken = currentToken() ? () => currentToken() ?? '' : undefined;
-      client = await CamClient.connect({ url: this.options.url, ownerId: this.options.ownerId, ownerKind: 'tab', name: this.options.name, ...(accessToken ? { accessToken } : {}) });
+      const { ownerId } = this.options;
+      // The ownerToken is kept beside the id: a reload, a reconnect and a reclaim present it.
+      const ownerToken = readOwnerToken(ownerId);
+      client = await CamClient.connect({
+        url: this.options.url,
+        ownerId,
+        ownerKind: 'tab',
+        name: this.options.name,
+        ...(ownerToken !== undefined ? { ownerToken } : {}),
+        onOwnerToken: (token) => keepOwnerToken(ownerId, token),
+        ...(accessToken ? { accessToken } : {}),
+      });
     } catch (err) {
       const delay = BACKOFF_MS[Math.min(this.attempt, BACKOFF_MS.length - 1)];
       this.attempt++;

@@ -38,6 +38,8 @@ export class HeadlessWorker {
   private link!: AgentLink<AgentHost>;
   private readonly log: (message: string) => void;
   private errors = 0;
+  /** The hub's proof of this worker's ownerId, kept for every later connection of this worker. */
+  private ownerToken: string | undefined;
 
   private constructor(private readonly options: WorkerOptions) {
     this.ownerId = options.ownerId ?? `worker-${hostname().replace(/[^A-Za-z0-9._:@-]/g, '-')}-${process.pid}`;
@@ -74,6 +76,8 @@ export class HeadlessWorker {
       url: o.url,
       ownerId: this.ownerId,
       ownerKind: 'worker',
+      ...(this.ownerToken !== undefined ? { ownerToken: this.ownerToken } : {}),
+      onOwnerToken: (token) => (this.ownerToken = token),
       name: o.name ?? `Worker ${this.ownerId}`,
       capacity: this.capacity,
       statefulReconnect: false,

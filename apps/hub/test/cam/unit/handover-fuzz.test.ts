@@ -123,7 +123,9 @@ async function run(seed: number, steps: number): Promise<void> {
         const capacity = 1 + Math.floor(rnd() * 3);
         const client = await h.connect(ownerId, 'worker', { capacity, hello: false });
         // The tab's end (if any) and this Hello reach the hub in the same round, in a seeded order.
-        await client.call('Hello', { protocolVersion: PROTOCOL_VERSION, ownerId, ownerKind: 'worker', capacity });
+        const ownerToken = h.ownerTokens.get(ownerId);
+        const welcome = await client.call('Hello', { protocolVersion: PROTOCOL_VERSION, ownerId, ownerKind: 'worker', capacity, ...(ownerToken ? { ownerToken } : {}) });
+        h.ownerTokens.set(ownerId, welcome.ownerToken);
         live.set(ownerId, { client, capacity });
         log.push(`${racing ? `${racing[0]} ends as ` : ''}${ownerId} connects with capacity ${capacity}`);
       }

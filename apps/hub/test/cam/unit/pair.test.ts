@@ -56,7 +56,7 @@ describe('in-memory pair', () => {
       hubOptions: {
         authenticate: (token, req) => {
           seen.push({ token, url: req.url });
-          return token === 'good' ? { user: 'u' } : false;
+          return token === 'good' ? { sub: 'u', roles: ['pilot'], anonymous: false } : false;
         },
       },
     });

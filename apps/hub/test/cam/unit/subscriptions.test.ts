@@ -37,7 +37,7 @@ describe('subscriptions over the pair', () => {
     await tab.call('RemoveAgent', { id: 'a1', reason: 'removed' });
     expect(watcher.order()).toEqual(['NoFlyZone', 'AgentRemoved']);
     expect(watcher.received('AgentRemoved')).toEqual([{ id: 'a1', reason: 'removed', by: 'tab-1' }]);
-    expect(watcher.received('NoFlyZone')).toEqual([zone]);
+    expect(watcher.received('NoFlyZone')).toEqual([{ ...zone, issuedBy: watcher.ownerId }]);
   });
 
   it('agentIds narrows agent topics and the snapshot, not the others', async () => {
@@ -139,7 +139,7 @@ describe('subscriptions over the pair', () => {
     await hub.settle();
     await published;
     expect(slow.received('AgentState').map((s) => `${s.id}:${s.seq}`)).toEqual(['a1:5', 'a2:5']);
-    expect(slow.received('NoFlyZone')).toEqual([zone]);
+    expect(slow.received('NoFlyZone')).toEqual([{ ...zone, issuedBy: slow.ownerId }]);
   });
 });
 

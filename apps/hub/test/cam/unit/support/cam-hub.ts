@@ -173,6 +173,11 @@ export interface ConnectOptions {
   name?: string;
   /** Say Hello after the handshake (default true). */
   hello?: boolean;
+  /**
+   * The ownerToken to present: by default the one the hub gave this ownerId last (as an app that
+   * keeps its token would); null presents none.
+   */
+  ownerToken?: string | null;
   request?: MemoryRequest;
 }
 
@@ -182,6 +187,8 @@ export class CamTestHub {
   readonly cam: CamHub;
   readonly handover: WorkerHandover | undefined;
   private readonly signalr: SignalRServer;
+  /** ownerId -> the ownerToken of its last Welcome, presented again by later connects. */
+  readonly ownerTokens = new Map<string, string>();
 
   constructor(
     readonly clock: ManualClock,
@@ -209,13 +216,16 @@ export class CamTestHub {
     await handshake;
     const client = new CamTestClient(raw, this.net, ownerId, ownerKind);
     if (options.hello !== false) {
-      await client.call('Hello', {
+      const ownerToken = options.ownerToken === null ? undefined : (options.ownerToken ?? this.ownerTokens.get(ownerId));
+      const welcome = await client.call('Hello', {
         protocolVersion: PROTOCOL_VERSION,
         ownerId,
         ownerKind,
         ...(options.capacity !== undefined ? { capacity: options.capacity } : {}),
         ...(options.name !== undefined ? { name: options.name } : {}),
+        ...(ownerToken !== undefined ? { ownerToken } : {}),
       });
+      this.ownerTokens.set(ownerId, welcome.ownerToken);
     }
     return client;
   }
