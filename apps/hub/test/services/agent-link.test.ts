@@ -2,9 +2,10 @@ import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import { AgentLink, type CamClient } from '@cam/client';
 import type { AgentState, ConvoyPlan, OwnershipChanged } from '@cam/protocol';
 import { AgentHost } from '@cam/sim';
-import { startHub, type RunningHub } from '../../src/server';
+import type { RunningHub } from '../../src/server';
 import { catchUp } from '@cam/services';
 import { announcement, connect, cutSocket, nextEvent, startHandoverHub, state, until } from './worker/helpers';
+import { startCamHub } from '../cam/helpers';
 
 // AgentLink against the real AgentHost and real CamClients on a real hub: announce, publish, commands,
 // convoy plans, adoption (AdoptAgents), release, ownership changes and a full reconnect that makes
@@ -256,7 +257,7 @@ describe('AgentLink across a full reconnect', () => {
 
   beforeAll(async () => {
     // No hand-over: an owner's agents leave the world with its connection.
-    hub = await startHub({ port: 0, host: '127.0.0.1' });
+    hub = await startCamHub();
     watcher = await connect(hub, 're-watcher', 'external');
     await watcher.subscribe({ topics: ['AgentAnnouncement', 'AgentState', 'AgentRemoved'] });
   });

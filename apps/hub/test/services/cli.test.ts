@@ -6,9 +6,10 @@ import { fileURLToPath } from 'node:url';
 import { afterAll, beforeAll, describe, expect, it, vi } from 'vitest';
 import type { NoFlyZone, SarOperation } from '@cam/protocol';
 import { CamClient } from '@cam/client';
-import { startHub, type RunningHub } from '../../src/server';
+import type { RunningHub } from '../../src/server';
 import { COMMANDS, main } from '@cam/services/cli';
 import { CLI_MAIN } from '@cam/services/processes';
+import { startCamHub } from '../cam/helpers';
 
 // The `cam` bin as a separate process, the way the e2e tests and users start it.
 
@@ -43,7 +44,7 @@ function waitForOutput(stderr: () => string, pattern: RegExp, child: ChildProces
 
 let hub: RunningHub;
 beforeAll(async () => {
-  hub = await startHub({ port: 0, host: '127.0.0.1' });
+  hub = await startCamHub();
 });
 afterAll(async () => {
   await hub?.close();

@@ -4,8 +4,9 @@ import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { AgentCommand, ConflictAdvisory } from '@cam/protocol';
 import { CamClient } from '@cam/client';
 import { AgentHost } from '@cam/sim';
-import { startHub, type RunningHub } from '../../src/server';
+import type { RunningHub } from '../../src/server';
 import { CLI_MAIN } from '@cam/services/processes';
+import { startCamHub } from '../cam/helpers';
 
 // The conflict service as a separate process (`cam conflicts`) against a real hub: a pilot program
 // flies two quadrotors head-on, a monitor subscribes to AgentCommand. The monitor sees the service's
@@ -17,7 +18,7 @@ const bin = CLI_MAIN;
 
 let hub: RunningHub;
 beforeAll(async () => {
-  hub = await startHub({ port: 0, host: '127.0.0.1' });
+  hub = await startCamHub();
 });
 afterAll(async () => {
   await hub?.close();

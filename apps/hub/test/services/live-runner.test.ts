@@ -1,13 +1,14 @@
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import { CamClient } from '@cam/client';
 import { parseScenario, runLive } from '@cam/services';
-import { startHub, type RunningHub } from '../../src/server';
+import type { RunningHub } from '../../src/server';
+import { startCamHub } from '../cam/helpers';
 
 // `cam run --hub`: a short scenario live against a real hub, in real time, services as their own client.
 
 let hub: RunningHub;
 beforeAll(async () => {
-  hub = await startHub({ port: 0, host: '127.0.0.1' });
+  hub = await startCamHub();
 });
 afterAll(async () => {
   await hub?.close();

@@ -2,7 +2,8 @@ import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { ConvoyPlan, NoFlyZone, SarOperation, TopicName, TopicPayload, Vec3 } from '@cam/protocol';
 import { CamClient } from '@cam/client';
 import { LiveHost, areaToShape, sample, signedDistance, startServices, type RunningServices } from '@cam/services';
-import { startHub, type RunningHub } from '../../src/server';
+import type { RunningHub } from '../../src/server';
+import { startCamHub } from '../cam/helpers';
 
 // The convoy and SAR services against a real hub over real sockets, with the official-client-based CamClient.
 
@@ -35,7 +36,7 @@ function waitFor<T extends TopicName>(topic: T, match: (v: TopicPayload<T>) => b
 }
 
 beforeAll(async () => {
-  hub = await startHub({ port: 0, host: '127.0.0.1' });
+  hub = await startCamHub();
   const url = `${hub.url}/hub`;
   services = await startServices({
     url,

@@ -6,9 +6,10 @@ import { fileURLToPath } from 'node:url';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import { PROTOCOL_VERSION, TOPICS, type AgentState, type TopicName } from '@cam/protocol';
 import { CamClient } from '@cam/client';
-import { startHub, type RunningHub } from '../../src/server';
+import type { RunningHub } from '../../src/server';
 import { recordRun, type RecordedRun, openRecording, type RecordedMessage, McapRecorder, topicSchemaText, loadScenario } from '@cam/services';
 import { CLI_MAIN } from '@cam/services/processes';
+import { startCamHub } from '../cam/helpers';
 
 // Recording in MCAP: the Oracle Park demo headless, read back with @mcap/core and with Python's reference reader
 // (CRCs, JSON Schema validation); a live hub recorded by `cam record` as its own process, stopped by a signal.
@@ -137,7 +138,7 @@ describe('the Python check', () => {
 describe('cam record against a live hub', () => {
   let hub: RunningHub;
   beforeAll(async () => {
-    hub = await startHub({ port: 0, host: '127.0.0.1' });
+    hub = await startCamHub();
   });
   afterAll(async () => {
     await hub?.close();

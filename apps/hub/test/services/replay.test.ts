@@ -6,9 +6,10 @@ import { fileURLToPath } from 'node:url';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { AgentAnnouncement, AgentState } from '@cam/protocol';
 import { CamClient } from '@cam/client';
-import { startHub, type RunningHub } from '../../src/server';
+import type { RunningHub } from '../../src/server';
 import { recordRun, openRecording, replay, loadScenario } from '@cam/services';
 import { CLI_MAIN } from '@cam/services/processes';
+import { startCamHub } from '../cam/helpers';
 
 // Replay: a headless recording of the Oracle Park demo (its first 60 s) published into a real hub at high speed;
 // a subscriber over a real socket sees, per agent, the recorded sequence of states.
@@ -31,7 +32,7 @@ beforeAll(async () => {
     recorded.get(m.value.id)!.push(m.value);
   }
   await rec.close();
-  hub = await startHub({ port: 0, host: '127.0.0.1' });
+  hub = await startCamHub();
 }, 120_000);
 afterAll(async () => {
   await hub?.close();

@@ -7,9 +7,10 @@ import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { NoFlyZone } from '@cam/protocol';
 import { CamClient } from '@cam/client';
 import { DEFAULT_CONVOY_PARAMS, geodeticToEnu } from '@cam/sim';
-import { startHub, type RunningHub } from '../../src/server';
+import type { RunningHub } from '../../src/server';
 import { pointInPolygon } from '@cam/services';
 import { CLI_MAIN } from '@cam/services/processes';
+import { startCamHub } from '../cam/helpers';
 
 // The weather service as a separate process (`cam weather`) against a real hub: a convoy plan is known,
 // a storm cell appears north of its route drifting south, and a subscriber sees the zone closed where the
@@ -21,7 +22,7 @@ const origin = { lat: 37.7786, lon: -122.3893, alt: 0 };
 
 let hub: RunningHub;
 beforeAll(async () => {
-  hub = await startHub({ port: 0, host: '127.0.0.1' });
+  hub = await startCamHub();
 });
 afterAll(async () => {
   await hub?.close();

@@ -7,7 +7,8 @@ import type { AgentAnnouncement, AgentState, OwnerKind, TopicName, TopicPayload 
 import { WORKER_MAIN } from '@cam/services/processes';
 import { within } from '@cam/testing';
 import type { HandoverOptions } from '../../../src/cam/handover/index';
-import { startHub, type RunningHub } from '../../../src/server';
+import type { RunningHub } from '../../../src/server';
+import { startCamHub } from '../../cam/helpers';
 
 const ROOT = fileURLToPath(new URL('../../../../../', import.meta.url));
 
@@ -15,7 +16,7 @@ const ROOT = fileURLToPath(new URL('../../../../../', import.meta.url));
 export { until, within } from '@cam/testing';
 
 export async function startHandoverHub(handover: HandoverOptions = {}): Promise<RunningHub> {
-  return startHub({ port: 0, host: '127.0.0.1', handover });
+  return startCamHub({ handover });
 }
 
 export const hubUrl = (hub: { url: string }) => `${hub.url}/hub`;
