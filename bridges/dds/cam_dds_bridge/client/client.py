@@ -10,6 +10,7 @@ connection id behind. Hub refusals reject the awaited call with HubError carryin
 import asyncio
 import inspect
 import logging
+import os
 import random
 import time
 from collections import defaultdict
@@ -81,8 +82,15 @@ class CamClient:
         backoff_max: float = 5.0,
         seed: int | None = None,
         max_batch_bytes: int = 24_000,
+        access_token: str | None = None,
+        owner_token: str | None = None,
     ) -> None:
         self.url = url
+        # A bearer token for hubs that need a role (a bridge needs 'bridge'); CAM_TOKEN by default.
+        self.access_token = access_token if access_token is not None else (os.environ.get("CAM_TOKEN") or None)
+        # The hub's proof of owner_id (Welcome.ownerToken): presented in every Hello, kept from every Welcome.
+        # Persist it beside owner_id to come back as the same owner after a restart.
+        self.owner_token = owner_token
         self.owner_id = owner_id
         self.owner_kind = owner_kind
         self.name = name
@@ -340,8 +348,9 @@ class CamClient:
 
     async def _connect_once(self) -> bool:
         """One connection from negotiate to loss; returns True if it got as far as Hello."""
+        headers = {"Authorization": f"Bearer {self.access_token}"} if self.access_token else None
         sr = SignalRClient(self.url, protocol=_JsonProtocol(), retry_count=1,
-                           connection_timeout=int(max(1, self.connect_timeout)))
+                           connection_timeout=int(max(1, self.connect_timeout)), headers=headers)
         opened, closed = asyncio.Event(), asyncio.Event()
 
         async def on_open() -> None:
@@ -369,6 +378,8 @@ class CamClient:
                 hello["name"] = self.name
             if self.capacity is not None:
                 hello["capacity"] = self.capacity
+            if self.owner_token is not None:
+                hello["ownerToken"] = self.owner_token
             welcome: Welcome = await self._invoke_on(sr, "Hello", (hello,))
             if welcome.get("protocolVersion") != PROTOCOL_VERSION:
                 raise ProtocolMismatch(
@@ -376,6 +387,8 @@ class CamClient:
                     f"this client speaks {PROTOCOL_VERSION}")
             hello_done = True
             self.welcome, self.connection_id, self.world = welcome, welcome["connectionId"], welcome["world"]
+            if welcome.get("ownerToken"):
+                self.owner_token = welcome["ownerToken"]
             sent = time.time() * 1000.0
             hub_time = await self._invoke_on(sr, "Time", ())
             self.clock_offset_ms = float(hub_time) - (sent + time.time() * 1000.0) / 2

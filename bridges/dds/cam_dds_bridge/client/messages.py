@@ -200,6 +200,7 @@ class Welcome(TypedDict):
     connectionId: str
     world: WorldDescription
     hubTime: int
+    ownerToken: str
 
 
 class AgentSnapshot(TypedDict):
