@@ -190,7 +190,8 @@ describe('worker hand-over', () => {
     await tab.close();
     expect((await adopted).ownerId).toBe('worker-a');
     const other = await connect(hub, 'tab-other');
-    await expect(other.removeAgent({ id: 'op-1', reason: 'operator' })).rejects.toThrow(/AgentRemoved: id: agent 'op-1' is owned by 'worker-a', not by 'tab-other'/);
+    // Reason 'operator' needs the operator role (test/adversarial/roles.test.ts); as its owner, it may not.
+    await expect(other.removeAgent({ id: 'op-1', reason: 'removed' })).rejects.toThrow(/AgentRemoved: id: agent 'op-1' is owned by 'worker-a', not by 'tab-other'/);
     await other.close();
     const removed = nextEvent(watcher, 'AgentRemoved', (r) => r.id === 'op-1');
     await watcher.removeAgent({ id: 'op-1', reason: 'operator' });

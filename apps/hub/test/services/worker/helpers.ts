@@ -8,7 +8,7 @@ import { WORKER_MAIN } from '@cam/services/processes';
 import { within } from '@cam/testing';
 import type { HandoverOptions } from '../../../src/cam/handover/index';
 import type { RunningHub } from '../../../src/server';
-import { startCamHub } from '../../cam/helpers';
+import { connect as connectKeepingToken, startCamHub } from '../../cam/helpers';
 
 const ROOT = fileURLToPath(new URL('../../../../../', import.meta.url));
 
@@ -21,8 +21,9 @@ export async function startHandoverHub(handover: HandoverOptions = {}): Promise<
 
 export const hubUrl = (hub: { url: string }) => `${hub.url}/hub`;
 
+/** A simulated tab or program; a later connect with the same ownerId presents the ownerToken of the last (as an app keeps it). */
 export function connect(hub: { url: string }, ownerId: string, ownerKind: OwnerKind = 'tab', extra: Partial<CamClientOptions> = {}): Promise<CamClient> {
-  return CamClient.connect({ url: hubUrl(hub), ownerId, ownerKind, logLevel: 'none', reconnect: false, ...extra });
+  return connectKeepingToken(hub, ownerId, ownerKind, { reconnect: false, ...extra });
 }
 
 /** The next message of `topic` that matches, within `ms`. */
