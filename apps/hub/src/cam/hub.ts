@@ -211,7 +211,7 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
     async PublishNoFlyZone({ invocation, session }, sent) {
       metrics.in('NoFlyZone');
       const zone = { ...sent, issuedBy: session.ownerId };
-      const put = await store.putZone(zone, { ownerId: session.ownerId, override: has(roles(invocation), 'operator') });
+      const put = await store.putZone(zone, { ownerId: session.ownerId, ownerKind: session.ownerKind, override: has(roles(invocation), 'operator') });
       if (!put.ok) throw forbidden('PublishNoFlyZone', ['operator'], roles(invocation), `id: zone '${zone.id}' was issued by '${put.issuedBy}'; changing it`);
       fanout.publishEvent('NoFlyZone', zone);
     },
@@ -219,7 +219,7 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
     async PublishSarOperation({ invocation, session }, sent) {
       metrics.in('SarOperation');
       const operation = { ...sent, issuedBy: session.ownerId };
-      const put = await store.putOperation(operation, { ownerId: session.ownerId, override: has(roles(invocation), 'operator') });
+      const put = await store.putOperation(operation, { ownerId: session.ownerId, ownerKind: session.ownerKind, override: has(roles(invocation), 'operator') });
       if (!put.ok) throw forbidden('PublishSarOperation', ['operator'], roles(invocation), `id: operation '${operation.id}' was issued by '${put.issuedBy}'; changing it`);
       fanout.publishEvent('SarOperation', operation);
     },

@@ -40,6 +40,9 @@ export class MemoryWorldStore implements WorldStore {
   private readonly convoys = new Map<string, ConvoyPlan>();
   private readonly sessions = new Map<string, Session>();
   private readonly owners = new Map<string, OwnerRecord>();
+  /** Zone and operation id -> the ownerKind of whoever published it last. */
+  private readonly zoneIssuers = new Map<string, OwnerKind>();
+  private readonly operationIssuers = new Map<string, OwnerKind>();
 
   /** `clock` stamps each stored state (`stateAt`); the system clock by default. */
   constructor(
@@ -137,18 +140,28 @@ export class MemoryWorldStore implements WorldStore {
   }
 
   async putZone(zone: NoFlyZone, issuer?: Issuer): Promise<PutResult> {
-    const refused = othersRecord(this.zones.get(zone.id), issuer);
+    const refused = othersRecord(this.zones.get(zone.id), this.zoneIssuers.get(zone.id), issuer);
     if (refused) return refused;
-    if (zone.active) this.zones.set(zone.id, zone);
-    else this.zones.delete(zone.id);
+    if (zone.active) {
+      this.zones.set(zone.id, zone);
+      if (issuer) this.zoneIssuers.set(zone.id, issuer.ownerKind);
+    } else {
+      this.zones.delete(zone.id);
+      this.zoneIssuers.delete(zone.id);
+    }
     return { ok: true };
   }
 
   async putOperation(operation: SarOperation, issuer?: Issuer): Promise<PutResult> {
-    const refused = othersRecord(this.operations.get(operation.id), issuer);
+    const refused = othersRecord(this.operations.get(operation.id), this.operationIssuers.get(operation.id), issuer);
     if (refused) return refused;
-    if (operation.status === 'ended') this.operations.delete(operation.id);
-    else this.operations.set(operation.id, operation);
+    if (operation.status === 'ended') {
+      this.operations.delete(operation.id);
+      this.operationIssuers.delete(operation.id);
+    } else {
+      this.operations.set(operation.id, operation);
+      if (issuer) this.operationIssuers.set(operation.id, issuer.ownerKind);
+    }
     return { ok: true };
   }
 
@@ -222,9 +235,10 @@ export class MemoryWorldStore implements WorldStore {
   }
 }
 
-/** A refusal when `current` was issued by another owner and the issuer may not override it. */
-function othersRecord(current: { issuedBy?: string } | undefined, issuer: Issuer | undefined): PutResult | undefined {
+/** A refusal when `current` was issued by another owner and the issuer may not take it over (see Issuer). */
+function othersRecord(current: { issuedBy?: string } | undefined, currentKind: OwnerKind | undefined, issuer: Issuer | undefined): PutResult | undefined {
   if (!issuer || !current || issuer.override) return undefined;
   if (current.issuedBy === undefined || current.issuedBy === issuer.ownerId) return undefined;
+  if (issuer.ownerKind === 'service' && currentKind !== 'service') return undefined;
   return { ok: false, issuedBy: current.issuedBy };
 }

@@ -28,8 +28,8 @@ export const PERMISSIONS: { readonly [M in HubMethodName]: MethodPermission } = 
   ReleaseAgents: { roles: OWNERS, scope: "agents the caller's connection holds" },
   RemoveAgent: { roles: [...OWNERS, 'operator'], scope: "its own agents; reason 'operator' (any agent) needs operator" },
   SendCommand: { roles: ['pilot', 'operator', 'service'], scope: 'pilot: agents it owns; operator and service: any agent' },
-  PublishNoFlyZone: { roles: ['operator', 'service'], scope: "replacing or lifting another owner's zone needs operator" },
-  PublishSarOperation: { roles: ['operator', 'service'], scope: "updating or ending another owner's operation needs operator" },
+  PublishNoFlyZone: { roles: ['operator', 'service'], scope: "replacing or lifting a service's zone needs that service or operator; a service may take over others' zones" },
+  PublishSarOperation: { roles: ['operator', 'service'], scope: "updating or ending a service's operation needs that service or operator; a service may take over others' operations" },
   PublishConvoyPlan: { roles: ['operator', 'service'] },
 };
 

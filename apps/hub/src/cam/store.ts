@@ -57,9 +57,14 @@ export type RemoveResult =
   | { ok: true; record: AgentRecord }
   | { ok: false; reason: RejectReason; message: string };
 
-/** Who publishes a zone or an operation: a record of another owner is replaced only with `override` (an operator). */
+/**
+ * Who publishes a zone or an operation. A record of another owner is replaced only with `override`
+ * (an operator), or by a service when no service published it (services run the operations that
+ * operators announce): a service's records are its own.
+ */
 export interface Issuer {
   readonly ownerId: string;
+  readonly ownerKind: OwnerKind;
   readonly override: boolean;
 }
 
