@@ -36,7 +36,11 @@ EVENTS = ("NoFlyZone", "SarOperation", "ConvoyPlan")
 
 
 def canonical(topic: str, message: Any) -> str:
-    """One text per meaning: through the IdlStruct and back, so defaults and 1 vs 1.0 agree."""
+    """One text per meaning: through the IdlStruct and back, so defaults and 1 vs 1.0 agree.
+
+    issuedBy is blanked: the hub sets it from the sender (the bridge), so its echo differs there."""
+    if isinstance(message, dict) and "issuedBy" in message:
+        message = dict(message, issuedBy="-")
     try:
         return json.dumps(to_message(topic, to_struct(topic, message)), sort_keys=True)
     except ConversionError:

@@ -109,9 +109,9 @@ class Proc:
 
 
 def start_hub(port: int = 0, timeout: float = 90.0) -> tuple[Proc, str]:
-    # The bridge says Hello as ownerKind 'bridge', which needs that role: this loopback test hub grants
+    # The bridge (ownerKind bridge) and `cam run` (ownerKind service) need those roles: this loopback test hub grants
     # it to anonymous connections (a deployed bridge presents a token with the role instead).
-    env = dict(os.environ, PORT=str(port), HOST="127.0.0.1", CAM_ANON_ROLES="pilot,operator,bridge")
+    env = dict(os.environ, PORT=str(port), HOST="127.0.0.1", CAM_ANON_ROLES="pilot,operator,service,bridge")
     proc = Proc(["node", "--import", "tsx", "apps/hub/src/main.ts"], env, REPO, "hub")
     found = proc.wait_line(r"CAM hub listening on (http://\S+)", timeout)
     base = found.group(1).rstrip("/")

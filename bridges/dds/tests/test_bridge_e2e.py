@@ -59,7 +59,8 @@ def test_dds_waypoint_command_reaches_the_owner_exactly(hub: str, peer: Any) -> 
                                    "speed": 25.5, "tolerance": 10.0, "loop": False}}
             await thread(peer.write, "AgentCommand", command)
             received = await inbox.wait("AgentCommand", {"commandId": "cmd-dds-1"})
-            assert received == command
+            # issuedBy is the hub's: the bridge's ownerId, not what the DDS sample said.
+            assert {**received, "issuedBy": command["issuedBy"]} == command and received["issuedBy"].startswith("dds-bridge-")
             assert received["command"]["waypoints"][0] == [-1500.0, 600.25, 120.0]  # metres ENU, untouched
 
             # Commands issued on SignalR reach DDS; the hub's echo of the DDS command did not come back.
@@ -85,7 +86,8 @@ def test_dds_no_fly_zone_reaches_signalr_clients_and_is_not_echoed(hub: str, pee
                     "floor": 0.0, "ceiling": 300.0, "active": True, "reason": "SAR in progress", "issuedBy": "aeon-sar"}
             await thread(peer.write, "NoFlyZone", zone)
             received = await inbox.wait("NoFlyZone", {"id": "zone-from-dds"})
-            assert received == zone
+            # issuedBy is the hub's: the bridge's ownerId, not what the DDS sample said.
+            assert {**received, "issuedBy": zone["issuedBy"]} == zone and received["issuedBy"].startswith("dds-bridge-")
 
             # A later zone from SignalR crosses to DDS; had the bridge echoed the first, it would be there before it.
             marker = {"id": "zone-marker", "area": {"kind": "polygon", "points": [
@@ -93,7 +95,7 @@ def test_dds_no_fly_zone_reaches_signalr_clients_and_is_not_echoed(hub: str, pee
                 "floor": 10.0, "ceiling": 900.0, "active": True}
             await watcher.publish_no_fly_zone(marker)
             seen = await thread(peer.wait, "NoFlyZone", {"id": "zone-marker"})
-            same(seen, marker)
+            same(seen, dict(marker, issuedBy="tab-e2e-3"))  # the hub sets issuedBy from the sender
             assert await thread(peer.count, "NoFlyZone", {"id": "zone-from-dds"}) == 0
         finally:
             await watcher.close()
@@ -173,7 +175,9 @@ def test_bad_dds_samples_are_logged_with_the_field_and_dropped(hub: str, peer: A
             # Still running, and good samples still cross.
             good = {"agentId": "vtol-e2e-5", "issuedBy": "aeon", "commandId": "good-1", "command": {"kind": "land"}}
             await thread(peer.write, "AgentCommand", good)
-            assert await inbox.wait("AgentCommand", {"commandId": "good-1"}) == good
+            received = await inbox.wait("AgentCommand", {"commandId": "good-1"})
+            # issuedBy is the hub's: the bridge's ownerId, not what the DDS sample said.
+            assert {**received, "issuedBy": good["issuedBy"]} == good and received["issuedBy"].startswith("dds-bridge-")
             assert [m["commandId"] for m in inbox.messages["AgentCommand"]] == ["good-1"]
             assert bridge.alive()
         finally:
@@ -195,7 +199,9 @@ def test_dds_sar_operation_reaches_signalr_clients(hub: str, peer: Any) -> None:
                                                                 {"lat": 37.8087, "lon": -122.4080},
                                                                 {"lat": 37.8075, "lon": -122.4089}]}}
             await thread(peer.write, "SarOperation", operation)
-            assert await inbox.wait("SarOperation", {"id": "sar-from-dds"}) == operation
+            received = await inbox.wait("SarOperation", {"id": "sar-from-dds"})
+            # issuedBy is the hub's: the bridge's ownerId, not what the DDS sample said.
+            assert {**received, "issuedBy": operation["issuedBy"]} == operation and received["issuedBy"].startswith("dds-bridge-")
         finally:
             await watcher.close()
 

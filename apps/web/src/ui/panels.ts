@@ -5,7 +5,7 @@ import type { Renderer } from '../render';
 import type { AgentRecord } from '../store';
 import { el, toast } from './dom';
 import type { Input } from './input';
-import { SarPanel } from './sarPanel';
+import { gateByRoles, SarPanel } from './sarPanel';
 
 // The side panels: connection, spawn, selection and commands, the agent list, world events
 // and view options. Lists refresh a few times a second, not every frame.
@@ -55,6 +55,9 @@ export class Panels {
   private eventsList!: HTMLElement;
   private statsLine!: HTMLElement;
   private onlyMine!: HTMLInputElement;
+  private sar!: SarPanel;
+  /** Buttons the hub's permission table gates: the roles that may use each, and what it does. */
+  private readonly gated: { button: HTMLButtonElement; roles: readonly string[]; what: string }[] = [];
   private listVersion = '';
   private worldVersion = -1;
   private eventsVersion = -1;
@@ -121,14 +124,18 @@ export class Panels {
       const at: [number, number, number] | undefined = where.value === 'point' ? [Number(px.value), Number(py.value), Number(pz.value)] : undefined;
       void this.spawnMany(t, n, at);
     });
+    // Announce and PublishStates need an owner role: a tab is a pilot.
+    this.gated.push({ button: go, roles: ['pilot'], what: 'Spawning' });
     this.section('Spawn', el('div', { class: 'row' }, type, ' × ', count), el('div', { class: 'row' }, 'Where ', where), point, el('div', { class: 'row' }, go));
 
     // Selection and commands.
     this.selectionInfo = el('div', { class: 'row small', text: 'Nothing selected: click a vehicle (shift adds).' });
     this.altitude = numberInput('altitude', '120', { min: '1', max: '3000' });
+    // SendCommand and RemoveAgent: a pilot its own agents, an operator any.
     const button = (label: string, testid: string, fn: () => void) => {
       const b = el('button', { type: 'button', 'data-testid': testid, text: label });
       b.addEventListener('click', fn);
+      this.gated.push({ button: b, roles: ['pilot', 'operator'], what: testid === 'remove' ? 'Removing' : 'Commanding' });
       return b;
     };
     this.commandMessage = el('div', { class: 'row small message', role: 'status', 'data-testid': 'command-message' });
@@ -153,7 +160,8 @@ export class Panels {
     );
 
     // Search and rescue: the operator's panel (its own module).
-    this.root.append(new SarPanel(this.app, this.renderer).section);
+    this.sar = new SarPanel(this.app, this.renderer);
+    this.root.append(this.sar.section);
 
     // Agents.
     this.agentCount = el('span', { class: 'small' });
@@ -202,11 +210,18 @@ export class Panels {
       this.principalLine.textContent = `${p.anonymous ? 'Anonymous' : `Signed in as ${p.sub}`} · roles: ${p.roles.join(', ') || 'none'}`;
       this.principalLine.dataset.sub = p.sub;
       this.principalLine.dataset.roles = p.roles.join(',');
+      this.applyRoles(p.roles);
     } catch (error) {
       this.principalLine.textContent = `Identity unknown: ${(error as Error).message}`;
       delete this.principalLine.dataset.sub;
       delete this.principalLine.dataset.roles;
     }
+  }
+
+  /** Disables what the roles do not allow (the hub would refuse it), with the reason as the tooltip. */
+  private applyRoles(roles: readonly string[] | undefined): void {
+    for (const { button, roles: needed, what } of this.gated) gateByRoles(button, roles, needed, what);
+    this.sar.applyRoles(roles);
   }
 
   private showStatus(s: LinkStatus, detail: string): void {

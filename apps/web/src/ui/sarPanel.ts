@@ -7,6 +7,26 @@ import { SearchTracks } from '../scene/searchTracks';
 import { el, toast } from './dom';
 import { SarPick } from './sarPick';
 
+/**
+ * Enables `button` when `roles` hold one of `needed` (the hub's permission table, docs/security.md);
+ * otherwise disables it with the reason as its tooltip. Unknown roles (the hub did not say yet) leave it enabled.
+ */
+export function gateByRoles(button: HTMLButtonElement, roles: readonly string[] | undefined, needed: readonly string[], what: string): void {
+  const allowed = roles === undefined || needed.some((role) => roles.includes(role));
+  button.disabled = !allowed;
+  if (allowed) {
+    if (button.dataset.gated) button.removeAttribute('title');
+    delete button.dataset.gated;
+    return;
+  }
+  const need = needed.length === 1 ? `role ${needed[0]}` : `one of the roles ${needed.join(', ')}`;
+  button.title = `${what} needs ${need} (this tab has: ${roles.join(', ') || 'none'})`;
+  button.dataset.gated = 'roles';
+}
+
+/** Roles that may publish and end SAR operations (PublishSarOperation in the hub's table). */
+const SAR_ROLES = ['operator', 'service'];
+
 // The SAR operator's panel: draw an area (a click on the ground sets the centre, a drag the
 // radius, or type them), give a time window and announce it; the SAR service activates it. The
 // list shows every operation with its status, coverage, units and time left, and ends one.
@@ -35,6 +55,9 @@ export class SarPanel {
   private readonly message = el('div', { class: 'row small message', role: 'status', 'data-testid': 'sar-message' });
   private readonly list = el('ul', { class: 'world sar-ops', 'data-testid': 'sar-ops' });
   private readonly pickButton = el('button', { type: 'button', 'data-testid': 'sar-pick', text: 'Draw on map…' });
+  private readonly announceButton = el('button', { type: 'button', 'data-testid': 'sar-announce', text: 'Announce' });
+  /** The tab's roles as the hub reported them (undefined until it did). */
+  private roles: readonly string[] | undefined;
   private readonly draft = new SarDraft();
   readonly tracks = new SearchTracks();
   private readonly pick: SarPick;
@@ -73,7 +96,7 @@ export class SarPanel {
       this.say('Press on the ground for the centre; drag for the radius (Esc cancels)');
     });
     for (const input of [this.east, this.north, this.radius]) input.addEventListener('input', () => this.showDraft());
-    const announce = el('button', { type: 'button', 'data-testid': 'sar-announce', text: 'Announce' });
+    const announce = this.announceButton;
     announce.addEventListener('click', () => void this.announce());
     this.list.addEventListener('click', (ev) => {
       const button = (ev.target as HTMLElement).closest('button[data-op]') as HTMLButtonElement | null;
@@ -175,9 +198,20 @@ export class SarPanel {
           { class: `sar ${op.status}`, 'data-op': op.id, 'data-status': op.status },
           el('span', { text: `${op.name}${radius}: ${parts.join(', ')}`, title: op.id }),
         );
-        if (op.status !== 'ended') li.append(' ', el('button', { type: 'button', class: 'end', 'data-op': op.id, 'data-testid': 'sar-end', text: 'End' }));
+        if (op.status !== 'ended') {
+          const end = el('button', { type: 'button', class: 'end', 'data-op': op.id, 'data-testid': 'sar-end', text: 'End' });
+          gateByRoles(end, this.roles, SAR_ROLES, 'Ending an operation');
+          li.append(' ', end);
+        }
         return li;
       }),
     );
+  }
+
+  /** Disables what the tab's roles do not allow, with the reason as a tooltip. */
+  applyRoles(roles: readonly string[] | undefined): void {
+    this.roles = roles;
+    gateByRoles(this.announceButton, roles, SAR_ROLES, 'Announcing an operation');
+    for (const end of this.list.querySelectorAll<HTMLButtonElement>('button[data-op]')) gateByRoles(end, roles, SAR_ROLES, 'Ending an operation');
   }
 }
