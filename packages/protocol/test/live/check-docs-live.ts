@@ -37,8 +37,17 @@ async function connect(url: string): Promise<signalR.HubConnection> {
   return connection;
 }
 
-async function hello(connection: signalR.HubConnection, ownerId: string, ownerKind: string): Promise<void> {
-  await withTimeout(connection.invoke('Hello', { protocolVersion: PROTOCOL_VERSION, ownerId, ownerKind }), 5_000, 'Hello');
+/** ownerId -> the ownerToken of its last Welcome: a later Hello with the id presents it, as a client that keeps it does. */
+const ownerTokens = new Map<string, string>();
+
+async function hello(connection: signalR.HubConnection, ownerId: string, ownerKind: string, extra: Record<string, unknown> = {}): Promise<void> {
+  const ownerToken = ownerTokens.get(ownerId);
+  const welcome = (await withTimeout(
+    connection.invoke('Hello', { protocolVersion: PROTOCOL_VERSION, ownerId, ownerKind, ...extra, ...(ownerToken ? { ownerToken } : {}) }),
+    5_000,
+    'Hello',
+  )) as { ownerToken: string };
+  ownerTokens.set(ownerId, welcome.ownerToken);
 }
 
 /** The error text of a refused invocation (the hub's Completion error). */
@@ -158,11 +167,12 @@ async function checkExamples(url: string): Promise<void> {
   await owner.invoke('PublishNoFlyZone', sparse);
   const snapshot = (await owner.invoke('GetSnapshot')) as { zones: unknown[] };
   const stored = snapshot.zones.find((z) => (z as { id: string }).id === 'sparse-zone');
-  const expected = NoFlyZone.parse(sparse);
+  // issuedBy is the publisher's ownerId, set by the hub.
+  const expected = NoFlyZone.parse({ ...sparse, issuedBy: 'tab-7f3a' });
   check('receivers get defaults filled in and unknown fields dropped', JSON.stringify(stored) === JSON.stringify(expected), JSON.stringify(stored));
   const deadline = Date.now() + 5_000;
   while ((received.NoFlyZone?.length ?? 0) < 3 && Date.now() < deadline) await new Promise((r) => setTimeout(r, 20));
-  check('a subscriber received the zone examples as published', JSON.stringify(received.NoFlyZone?.[0]) === JSON.stringify(EXAMPLES.NoFlyZone[0]));
+  check('a subscriber received the zone examples as published', JSON.stringify(received.NoFlyZone?.[0]) === JSON.stringify({ ...(EXAMPLES.NoFlyZone[0] as object), issuedBy: 'tab-7f3a' }));
   await Promise.all([monitor.stop(), owner.stop()]);
 }
 
@@ -216,7 +226,7 @@ async function checkMessagePack(url: string): Promise<void> {
   const zone = EXAMPLES.NoFlyZone[1];
   await packed.invoke('PublishNoFlyZone', zone);
   const received = await withTimeout(got, 5_000, 'NoFlyZone from a MessagePack publisher');
-  check('a MessagePack publisher reaches a JSON subscriber with the same message', JSON.stringify(received) === JSON.stringify(zone), JSON.stringify(received));
+  check('a MessagePack publisher reaches a JSON subscriber with the same message', JSON.stringify(received) === JSON.stringify({ ...(zone as object), issuedBy: (EXAMPLES.Hello[0] as { ownerId: string }).ownerId }), JSON.stringify(received));
   await Promise.all([packed.stop(), listener.stop()]);
 }
 
@@ -242,7 +252,7 @@ async function checkHandover(url: string): Promise<void> {
   const adoptions: unknown[] = [];
   const worker = await connect(url);
   worker.on('AdoptAgents', (a: unknown) => adoptions.push(a));
-  await worker.invoke('Hello', { protocolVersion: PROTOCOL_VERSION, ownerId: 'docs-worker', ownerKind: 'worker', capacity: 10 });
+  await hello(worker, 'docs-worker', 'worker', { capacity: 10 });
 
   const tab = await connect(url);
   await hello(tab, 'tab-7f3a', 'tab');
@@ -393,7 +403,9 @@ const sections: Array<[string, (url: string) => Promise<void>, Record<string, st
 // Each section gets a hub of its own, so agents left behind by one (or adopted by the embedded worker)
 // cannot change what the next one sees.
 for (const [name, run, env] of sections) {
-  const hub = await startHubProcess(REPO_ROOT, env);
+  // Every role for anonymous connections: these checks say Hello as workers and services (the role
+  // checks have their own suite, apps/hub/test/adversarial).
+  const hub = await startHubProcess(REPO_ROOT, { CAM_ANON_ROLES: 'viewer,pilot,operator,service,worker,bridge', ...env });
   console.log(`== ${name} (hub at ${hub.url})`);
   const before = failures.length;
   try {
