@@ -126,7 +126,7 @@ export const TOPIC_INFO: TopicInfo[] = [
 
 /** One line per hub method for the docs; a method of HUB_METHODS without one does not compile. */
 const METHOD_SUMMARY: Record<HubMethodName, string> = {
-  Hello: 'Identify yourself and check the protocol version. Must be the first call.',
+  Hello: 'Identify yourself and check the protocol version. Must be the first call. Keep `Welcome.ownerToken` with your `ownerId` and send it as `ownerToken` in every later Hello with that id: the hub refuses a known ownerId without it. `ownerKind` service, worker and bridge need that role (docs/security.md).',
   Subscribe:
     'Start receiving the named topics (added to what the connection already gets); answers with the world as it is now, its agents narrowed to `agentIds` when given.',
   Unsubscribe: 'Stop receiving the named topics; with `agentIds`, only those agents of a subscription that named agents.',
