@@ -1,4 +1,4 @@
-import { spawn, type ChildProcess } from 'node:child_process';
+import { execFileSync, spawn, type ChildProcess } from 'node:child_process';
 import { readFileSync, writeFileSync } from 'node:fs';
 import { fileURLToPath } from 'node:url';
 import { expect, test, type Page } from '@playwright/test';
@@ -26,8 +26,13 @@ interface Proc {
   exited: Promise<number | string | null>;
 }
 
+/** A service token signed with this machine's hub key (the hub under test reads the same key): services and `cam run` say Hello as services. */
+function serviceToken(): string {
+  return execFileSync(process.execPath, [CAM, 'token', '--role', 'service', '--sub', 'e2e-services', '--ttl', '1h'], { cwd: ROOT }).toString().trim();
+}
+
 function startCam(name: string, args: string[]): Proc {
-  const child = spawn(process.execPath, [CAM, ...args], { cwd: ROOT, stdio: ['ignore', 'pipe', 'pipe'] });
+  const child = spawn(process.execPath, [CAM, ...args], { cwd: ROOT, stdio: ['ignore', 'pipe', 'pipe'], env: { ...process.env, CAM_TOKEN: serviceToken() } });
   const output: string[] = [];
   const keep = (d: Buffer) => {
     for (const line of d.toString().split('\n')) if (line.trim()) output.push(line);
