@@ -45,11 +45,11 @@ def test_the_tables_are_the_schemas() -> None:
 def test_a_literal_and_a_kind_added_to_the_protocol_cross_unchanged(tmp_path: Path) -> None:
     directory = tmp_path / "schema"
     shutil.copytree(schema_dir(), directory)
-    removed = {"id": "a1", "reason": "expired"}
+    removed = {"id": "a1", "reason": "dissolved"}
     refused = run(directory, "AgentRemoved", removed)
     assert refused.returncode != 0 and "AgentRemoved: reason: must be one of" in refused.stderr
 
-    edit(directory, "AgentRemoved", "RemovalReason", lambda d: d["enum"].append("expired"))
+    edit(directory, "AgentRemoved", "RemovalReason", lambda d: d["enum"].append("dissolved"))
     edit(directory, "ConvoyPlan", "ConvoyGraph", lambda d: d["oneOf"].append(
         {"type": "object", "properties": {"kind": {"type": "string", "const": "ring"}}, "required": ["kind"]}))
     crossed = run(directory, "AgentRemoved", removed)

@@ -20,6 +20,8 @@ export * from './local-fanout';
 export * from './memory-store';
 export * from './quotas';
 export * from './ownership';
+export * from './permissions';
+export * from './owner-token';
 export * from './rules';
 export * from './session';
 export * from './store';
@@ -76,8 +78,16 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
   metrics.countAgentsFrom(store);
   const quotas = new Quotas({ ...DEFAULT_QUOTAS, ...options.quotas }, options.clock ?? systemClock, metrics);
   metrics.knowQuotas([...Object.values(QUOTA_ENV), 'maxQueuedBytes', 'maxConnections', 'maxPendingNegotiates', 'maxPendingNegotiatesPerAddress']);
-  const definition = createCamHub({ store, fanout, ownership, metrics, quotas, ...(options.clock ? { clock: options.clock } : {}) });
   const userAuthenticate = options.hubOptions?.authenticate;
+  const definition = createCamHub({
+    store,
+    fanout,
+    ownership,
+    metrics,
+    quotas,
+    trustUnauthenticated: userAuthenticate === undefined,
+    ...(options.clock ? { clock: options.clock } : {}),
+  });
   const userQueueEvent = options.hubOptions?.onQueueEvent;
   context = signalr.mapHub(options.path ?? '/hub', definition, {
     // State batches are the point of PublishStates: allow 1 MiB messages (about 4,000 states in JSON).

@@ -3,7 +3,8 @@ import { hostWind, type CamClient } from '@cam/client';
 import { DEFAULT_WORLD, type AgentState, type WindSpec } from '@cam/protocol';
 import { LiveHost } from '@cam/services';
 import { AgentHost } from '@cam/sim';
-import { startHub, type RunningHub } from '../../src/server';
+import type { RunningHub } from '../../src/server';
+import { startCamHub } from '../cam/helpers';
 import { windFromEnv } from '../../src/wind-env';
 import { announcement, connect, nextEvent, startWorker, state, type WorkerProcess } from './worker/helpers';
 
@@ -20,7 +21,7 @@ describe('the world\'s wind for every owner', () => {
   let watcher: CamClient;
 
   beforeAll(async () => {
-    hub = await startHub({ port: 0, host: '127.0.0.1', cam: { world: { ...DEFAULT_WORLD, wind: WIND } }, handover: { graceMs: 1_000 } });
+    hub = await startCamHub({ cam: { world: { ...DEFAULT_WORLD, wind: WIND } }, handover: { graceMs: 1_000 } });
     worker = await startWorker(hub, 'wind-worker', 10);
     watcher = await connect(hub, 'wind-watcher', 'external');
     await watcher.subscribe({ topics: ['AgentState', 'OwnershipChanged'] });

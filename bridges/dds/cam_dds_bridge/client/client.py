@@ -10,6 +10,7 @@ connection id behind. Hub refusals reject the awaited call with HubError carryin
 import asyncio
 import inspect
 import logging
+import os
 import random
 import time
 from collections import defaultdict
@@ -81,9 +82,15 @@ class CamClient:
         backoff_max: float = 5.0,
         seed: int | None = None,
         max_batch_bytes: int = 24_000,
+        access_token: str | None = None,
         owner_token: str | None = None,
     ) -> None:
         self.url = url
+        # A bearer token for hubs that need a role (a bridge needs 'bridge'); CAM_TOKEN by default.
+        self.access_token = access_token if access_token is not None else (os.environ.get("CAM_TOKEN") or None)
+        # The hub's proof of owner_id (Welcome.ownerToken): presented in every Hello, kept from every Welcome.
+        # Persist it beside owner_id to come back as the same owner after a restart.
+        self.owner_token = owner_token
         self.owner_id = owner_id
         self.owner_kind = owner_kind
         self.name = name
@@ -95,9 +102,6 @@ class CamClient:
         self.backoff_max = backoff_max
         self._random = random.Random(seed)
         self.max_batch_bytes = max_batch_bytes
-        # The secret a hub may issue in Welcome for this owner id; offered again in every later Hello,
-        # so a reconnect keeps the id (and its agents). Pass one to resume an owner across processes.
-        self.owner_token = owner_token
 
         self.connection_id: str | None = None
         self.world: WorldDescription | None = None
@@ -363,8 +367,9 @@ class CamClient:
 
     async def _connect_once(self) -> bool:
         """One connection from negotiate to loss; returns True if it got as far as Hello."""
+        headers = {"Authorization": f"Bearer {self.access_token}"} if self.access_token else None
         sr = SignalRClient(self.url, protocol=_JsonProtocol(), retry_count=1,
-                           connection_timeout=int(max(1, self.connect_timeout)))
+                           connection_timeout=int(max(1, self.connect_timeout)), headers=headers)
         opened, closed = asyncio.Event(), asyncio.Event()
 
         async def on_open() -> None:

@@ -278,7 +278,7 @@ class Welcome(TypedDict):
     connectionId: str
     world: WorldDescription
     hubTime: int
-    ownerToken: NotRequired[str]  # hubs that bind owner ids to a secret: offer it in every later Hello
+    ownerToken: str
 
 
 class AgentSnapshot(TypedDict):

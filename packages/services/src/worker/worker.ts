@@ -43,6 +43,8 @@ export class HeadlessWorker {
   private errors = 0;
   private closing = false;
   private rejoining = false;
+  /** The hub's proof of this worker's ownerId, kept for every later connection of this worker. */
+  private ownerToken: string | undefined;
 
   private constructor(private readonly options: WorkerOptions) {
     this.ownerId = options.ownerId ?? `worker-${hostname().replace(/[^A-Za-z0-9._:@-]/g, '-')}-${process.pid}`;
@@ -102,6 +104,8 @@ export class HeadlessWorker {
       url: o.url,
       ownerId: this.ownerId,
       ownerKind: 'worker',
+      ...(this.ownerToken !== undefined ? { ownerToken: this.ownerToken } : {}),
+      onOwnerToken: (token) => (this.ownerToken = token),
       name: o.name ?? `Worker ${this.ownerId}`,
       capacity: this.capacity,
       statefulReconnect: false,
