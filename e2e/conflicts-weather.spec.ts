@@ -1,4 +1,4 @@
-import { spawn, type ChildProcess } from 'node:child_process';
+import { execFileSync, spawn, type ChildProcess } from 'node:child_process';
 import { readFileSync, writeFileSync } from 'node:fs';
 import { createServer } from 'node:net';
 import { fileURLToPath } from 'node:url';
@@ -33,6 +33,11 @@ function start(name: string, args: string[], env: NodeJS.ProcessEnv = {}): Proc 
   child.stderr?.on('data', keep);
   const exited = new Promise<number | string | null>((resolve) => child.once('exit', (code, signal) => resolve(code ?? signal)));
   return { name, child, output, exited };
+}
+
+/** A service token signed with this machine's hub key (the hub under test reads the same key): the services say Hello as services. */
+function serviceToken(): string {
+  return execFileSync(process.execPath, [CAM, 'token', '--role', 'service', '--sub', 'e2e-services', '--ttl', '1h'], { cwd: ROOT }).toString().trim();
 }
 
 /** Resolves when a line of the process matches; fails with its output when it exits first or after `ms`. */
@@ -82,8 +87,9 @@ test('the tab draws the conflict advisory between two crossing drones, a moving 
   try {
     hub = start('hub', ['--import', 'tsx', 'apps/hub/src/main.ts'], { PORT: String(port), HOST: '127.0.0.1', CAM_WORKERS: '0', CAM_SERVICES: '0', CAM_WIND: JSON.stringify(WIND) });
     await line(hub, /CAM hub listening/, 30_000);
-    conflicts = start('cam conflicts', [CAM, 'conflicts', '--hub', url, '--rpz', '30', '--hpz', '10', '--lookahead', '40', '--period', '0.5', '--id', 'e2e-conflicts']);
-    weather = start('cam weather', [CAM, 'weather', '--hub', url, '--scenario', scenarioFile, '--id', 'e2e-weather']);
+    const token = { CAM_TOKEN: serviceToken() };
+    conflicts = start('cam conflicts', [CAM, 'conflicts', '--hub', url, '--rpz', '30', '--hpz', '10', '--lookahead', '40', '--period', '0.5', '--id', 'e2e-conflicts'], token);
+    weather = start('cam weather', [CAM, 'weather', '--hub', url, '--scenario', scenarioFile, '--id', 'e2e-weather'], token);
     await Promise.all([line(conflicts, /cam conflicts: ready on/, 45_000), line(weather, /cam weather: ready on/, 45_000)]);
 
     context = await browser.newContext();
