@@ -18,3 +18,4 @@ export * from './comms';
 export * from './waypointResume';
 export * from './agentHost';
 export { SpawnSpecSchema } from './validation';
+export * from './convoyFigures';

@@ -1,10 +1,9 @@
 import type { AgentState, ConvoyPlan } from '@cam/protocol';
+import { convoyInstant } from '@cam/sim';
 
-// Convoy figures with the definitions of the headless runner's report (services' runner/metrics.ts,
-// whose maths sits inside its tally class, so it is restated here rather than imported the wrong
-// way): cohesion is the largest distance between two members (the group's diameter), polarisation
-// the length of the mean unit velocity of members moving faster than 0.5 m/s (1: all aligned, 0
-// when none moves), minimum separation the closest distance between two members.
+// Convoy figures with the definitions of the headless runner's report (both take the maths from
+// @cam/sim's convoyInstant): cohesion is the group's diameter, polarisation the length of the mean
+// unit velocity of moving members, minimum separation the closest distance between two members.
 
 export interface ConvoyFigures {
   cohesion: number;
@@ -19,29 +18,6 @@ export function convoyFigures(plan: ConvoyPlan, byId: ReadonlyMap<string, AgentS
     if (s) members.push(s);
   }
   if (members.length === 0) return undefined;
-  let diameter = 0;
-  let closest = Infinity;
-  for (let i = 0; i < members.length; i++) {
-    for (let j = i + 1; j < members.length; j++) {
-      const a = members[i].position;
-      const b = members[j].position;
-      const d = Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
-      if (d > diameter) diameter = d;
-      if (d < closest) closest = d;
-    }
-  }
-  let sx = 0;
-  let sy = 0;
-  let sz = 0;
-  let n = 0;
-  for (const m of members) {
-    const v = m.velocity;
-    const s = Math.hypot(v[0], v[1], v[2]);
-    if (s < 0.5) continue;
-    sx += v[0] / s;
-    sy += v[1] / s;
-    sz += v[2] / s;
-    n++;
-  }
-  return { cohesion: diameter, polarisation: n > 0 ? Math.hypot(sx, sy, sz) / n : 0, minSeparation: closest };
+  const now = convoyInstant(members);
+  return { cohesion: now.diameter, polarisation: now.polarisation, minSeparation: now.closest };
 }

@@ -1,5 +1,5 @@
 import type { AgentState, ConvoyPlan } from '@cam/protocol';
-import { SpatialHash } from '@cam/sim';
+import { convoyInstant, SpatialHash } from '@cam/sim';
 import { signedDistance, type Obstacle } from '../geometry/obstacles';
 
 // The figures a scenario report gives, gathered from samples of every agent's state: convoy cohesion and
@@ -81,37 +81,16 @@ class ConvoyTally {
   sample(t: number, plan: ConvoyPlan, byId: Map<string, AgentState>): void {
     const members = plan.members.map((id) => byId.get(id)).filter((s): s is AgentState => s !== undefined);
     if (members.length === 0) return;
-    let diameter = 0;
-    for (let i = 0; i < members.length; i++) {
-      for (let j = i + 1; j < members.length; j++) {
-        const a = members[i].position;
-        const b = members[j].position;
-        const d = Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
-        diameter = Math.max(diameter, d);
-        if (d < this.closest.value) this.closest = { value: d, between: [members[i].id, members[j].id], t };
-      }
-    }
-    let sx = 0;
-    let sy = 0;
-    let sz = 0;
-    let n = 0;
-    for (const m of members) {
-      const v = m.velocity;
-      const s = Math.hypot(v[0], v[1], v[2]);
-      if (s < 0.5) continue;
-      sx += v[0] / s;
-      sy += v[1] / s;
-      sz += v[2] / s;
-      n++;
-    }
+    const now = convoyInstant(members);
+    if (now.between && now.closest < this.closest.value) this.closest = { value: now.closest, between: now.between, t };
     const leader = byId.get(plan.leaderId);
     if (leader) {
       if (this.last) this.flown += Math.hypot(leader.position[0] - this.last[0], leader.position[1] - this.last[1]);
       this.last = [leader.position[0], leader.position[1]];
     }
     this.t.push(t);
-    this.diameter.push(diameter);
-    this.polarisation.push(n > 0 ? Math.hypot(sx, sy, sz) / n : 0);
+    this.diameter.push(now.diameter);
+    this.polarisation.push(now.polarisation);
   }
 }
 
