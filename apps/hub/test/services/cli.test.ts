@@ -1,46 +1,16 @@
-import { spawn, type ChildProcess } from 'node:child_process';
 import { mkdtempSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { fileURLToPath } from 'node:url';
 import { afterAll, beforeAll, describe, expect, it, vi } from 'vitest';
 import type { NoFlyZone, SarOperation } from '@cam/protocol';
 import { CamClient } from '@cam/client';
 import type { RunningHub } from '../../src/server';
 import { COMMANDS, main } from '@cam/services/cli';
-import { CLI_MAIN } from '@cam/services/processes';
+import { cam, waitForOutput } from './cam-process';
 import { startCamHub } from '../cam/helpers';
 
 // The `cam` bin as a separate process, the way the e2e tests and users start it.
 
-const root = fileURLToPath(new URL('../../../../', import.meta.url));
-const bin = CLI_MAIN;
-
-function cam(args: string[]): { child: ChildProcess; stderr: () => string; exited: Promise<number | null> } {
-  const child = spawn(process.execPath, [bin, ...args], { cwd: root, stdio: ['ignore', 'pipe', 'pipe'] });
-  let err = '';
-  child.stderr!.on('data', (d: Buffer) => (err += d.toString()));
-  child.stdout!.resume();
-  const exited = new Promise<number | null>((resolve) => child.once('exit', (code) => resolve(code)));
-  return { child, stderr: () => err, exited };
-}
-
-function waitForOutput(stderr: () => string, pattern: RegExp, child: ChildProcess, timeoutMs: number): Promise<void> {
-  return new Promise((resolve, reject) => {
-    const onData = () => {
-      if (!pattern.test(stderr())) return;
-      clearTimeout(timer);
-      child.stderr!.off('data', onData);
-      resolve();
-    };
-    const timer = setTimeout(() => {
-      child.stderr!.off('data', onData);
-      reject(new Error(`no ${pattern} within ${timeoutMs} ms; stderr:\n${stderr()}`));
-    }, timeoutMs);
-    child.stderr!.on('data', onData);
-    onData();
-  });
-}
 
 let hub: RunningHub;
 beforeAll(async () => {

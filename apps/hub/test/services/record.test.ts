@@ -1,4 +1,4 @@
-import { spawn, spawnSync, type ChildProcess } from 'node:child_process';
+import { spawnSync } from 'node:child_process';
 import { existsSync, mkdtempSync, readFileSync, statSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
@@ -8,14 +8,13 @@ import { PROTOCOL_VERSION, TOPICS, type AgentState, type TopicName } from '@cam/
 import { CamClient } from '@cam/client';
 import type { RunningHub } from '../../src/server';
 import { recordRun, type RecordedRun, openRecording, type RecordedMessage, McapRecorder, topicSchemaText, loadScenario } from '@cam/services';
-import { CLI_MAIN } from '@cam/services/processes';
+import { cam, waitForOutput } from './cam-process';
 import { startCamHub } from '../cam/helpers';
 
 // Recording in MCAP: the Oracle Park demo headless, read back with @mcap/core and with Python's reference reader
 // (CRCs, JSON Schema validation); a live hub recorded by `cam record` as its own process, stopped by a signal.
 
 const root = fileURLToPath(new URL('../../../../', import.meta.url));
-const bin = CLI_MAIN;
 const python = join(root, '.venv/bin/python');
 const checker = fileURLToPath(new URL('../../../../packages/services/test/python/check_mcap.py', import.meta.url));
 const dir = mkdtempSync(join(tmpdir(), 'cam-record-'));
@@ -144,29 +143,6 @@ describe('cam record against a live hub', () => {
     await hub?.close();
   });
 
-  function cam(args: string[]): { child: ChildProcess; stderr: () => string; exited: Promise<number | null> } {
-    const child = spawn(process.execPath, [bin, ...args], { cwd: root, stdio: ['ignore', 'pipe', 'pipe'] });
-    let err = '';
-    child.stderr!.on('data', (d: Buffer) => (err += d.toString()));
-    child.stdout!.resume();
-    const exited = new Promise<number | null>((resolve) => child.once('exit', (code) => resolve(code)));
-    return { child, stderr: () => err, exited };
-  }
-
-  function waitFor(stderr: () => string, pattern: RegExp, child: ChildProcess, ms: number): Promise<void> {
-    return new Promise((resolve, reject) => {
-      const check = () => {
-        if (!pattern.test(stderr())) return;
-        clearTimeout(timer);
-        child.stderr!.off('data', check);
-        resolve();
-      };
-      const timer = setTimeout(() => reject(new Error(`no ${pattern} within ${ms} ms:\n${stderr()}`)), ms);
-      child.stderr!.on('data', check);
-      check();
-    });
-  }
-
   const state = (id: string, seq: number, x: number): AgentState => ({ id, seq, t: seq * 0.1, position: [x, 0, 50], velocity: [1, 0, 0], attitude: [0, 0, 0], mode: 'hold' });
 
   it.each(['SIGINT', 'SIGTERM'] as const)('records the world and what follows, and leaves a complete file on %s', async (signal) => {
@@ -178,7 +154,7 @@ describe('cam record against a live hub', () => {
     const proc = cam(['record', '--hub', hub.url, '--out', file]);
     const startedAt = Date.now();
     try {
-      await waitFor(proc.stderr, /cam record: recording .* to /, proc.child, 30_000);
+      await waitForOutput(proc.stderr, /cam record: recording .* to /, proc.child, 30_000);
       // A watcher subscribed after the recorder sees everything after it, so when the watcher has the last
       // state the recorder (subscribed earlier, same hub) has had it delivered too; give the recorder that state.
       const watcher = await CamClient.connect({ url: `${hub.url}/hub`, ownerId: `rec-watch-${signal}`, ownerKind: 'external' });
