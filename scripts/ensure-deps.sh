@@ -1,13 +1,16 @@
 #!/usr/bin/env bash
 # Installs, idempotently, what the test suite needs beyond npm packages: Debian's Chromium for the
-# browser tests, Maven for the Java client test, and a Python venv for the Python clients and the
-# DDS bridge.
+# browser tests, Maven for the Java client test, redis-server and haproxy for the scale-out tests
+# (each test starts its own on a free port; none is started as a system service here), and a
+# Python venv for the Python clients and the DDS bridge.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 need_apt=()
 command -v chromium >/dev/null 2>&1 || need_apt+=(chromium)
 command -v mvn >/dev/null 2>&1 || need_apt+=(maven)
+command -v redis-server >/dev/null 2>&1 || need_apt+=(redis-server)
+command -v haproxy >/dev/null 2>&1 || [ -x /usr/sbin/haproxy ] || need_apt+=(haproxy)
 if [ ${#need_apt[@]} -gt 0 ]; then
   if [ "$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi
   $SUDO apt-get update -qq

@@ -3,3 +3,4 @@
 // only tests import it (the dependency check refuses it in src/).
 export { until, within, type UntilOptions } from './wait';
 export { rng } from './rng';
+export { startRedis, freePort, type RedisOptions, type TestRedis } from './redis';
