@@ -1,0 +1,27 @@
+"""cam_sim: the Python SDK of the CAM hub.
+
+    async with CamClient("http://localhost:8080/hub", "my-module") as cam:
+        cam.on_agent_state(lambda s: print(s["id"], s["position"]))
+        snapshot = await cam.subscribe(["AgentState"])
+
+Typed models of every topic and hub method are in cam_sim.models (generated from the protocol's JSON Schema);
+rows for pandas in cam_sim.analysis.
+"""
+
+from .client import TOKEN_ENV, CamClient, Status
+from .errors import HubError, HubUnavailable, ProtocolMismatch
+from .models import CLIENT_METHODS, METHODS, PROTOCOL_VERSION, TOPIC_TYPES, TOPICS
+
+__all__ = [
+    "CLIENT_METHODS",
+    "METHODS",
+    "PROTOCOL_VERSION",
+    "TOKEN_ENV",
+    "TOPICS",
+    "TOPIC_TYPES",
+    "CamClient",
+    "HubError",
+    "HubUnavailable",
+    "ProtocolMismatch",
+    "Status",
+]
