@@ -17,10 +17,10 @@ fi
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
-# Python packages: the Python SignalR client tests, the DDS bridge (editable, with its test extras) and the
+# Python packages: the Python SignalR client tests, the Python SDK (with pandas), the DDS bridge (editable, with its test extras) and the
 # MCAP recording check (mcap, jsonschema).
 # A stamp of the requirement files' hashes keeps reruns instant.
-py_inputs=$(ls apps/hub/test/clients/python/requirements.txt bridges/dds/pyproject.toml packages/services/test/python/requirements.txt 2>/dev/null || true)
+py_inputs=$(ls apps/hub/test/clients/python/requirements.txt packages/client-py/pyproject.toml bridges/dds/pyproject.toml packages/services/test/python/requirements.txt 2>/dev/null || true)
 if [ -n "$py_inputs" ]; then
   stamp=.venv/.deps.sha
   sum=$(cat $py_inputs | sha256sum | cut -d' ' -f1)
@@ -31,6 +31,9 @@ if [ -n "$py_inputs" ]; then
     fi
     if [ -f packages/services/test/python/requirements.txt ]; then
       "${pip[@]}" -r packages/services/test/python/requirements.txt
+    fi
+    if [ -f packages/client-py/pyproject.toml ]; then  # the Python SDK (before the DDS bridge, which needs it)
+      "${pip[@]}" -e "packages/client-py[test,pandas,mcap]"
     fi
     if [ -f bridges/dds/pyproject.toml ]; then
       "${pip[@]}" -e "bridges/dds[test]"

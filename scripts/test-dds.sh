@@ -9,8 +9,9 @@ if [ ! -x .venv/bin/python ]; then
 fi
 # Install (editable) only when the package's declaration changed.
 stamp=.venv/.cam-dds-bridge.sha
-sum=$(sha256sum bridges/dds/pyproject.toml | cut -d' ' -f1)
-if [ "$(cat "$stamp" 2>/dev/null)" != "$sum" ] || ! .venv/bin/python -c 'import cam_dds_bridge, cyclonedds, pysignalr, jsonschema' 2>/dev/null; then
+sum=$(cat bridges/dds/pyproject.toml packages/client-py/pyproject.toml | sha256sum | cut -d' ' -f1)
+if [ "$(cat "$stamp" 2>/dev/null)" != "$sum" ] || ! .venv/bin/python -c 'import cam_dds_bridge, cam_sim, cyclonedds, pysignalr, jsonschema' 2>/dev/null; then
+  .venv/bin/pip install -q --disable-pip-version-check -e packages/client-py  # the SDK the bridge depends on
   .venv/bin/pip install -q --disable-pip-version-check -e 'bridges/dds[test]'
   echo "$sum" > "$stamp"
 fi

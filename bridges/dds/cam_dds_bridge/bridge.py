@@ -23,7 +23,7 @@ from typing import Any
 
 from cyclonedds.idl import IdlStruct
 
-from .client import CamClient, HubError, HubUnavailable
+from cam_sim import CamClient, HubError, HubUnavailable
 from .convert import ConversionError, state_cdr, to_message, to_struct
 from .dds import DdsSide
 from .types import AgentState

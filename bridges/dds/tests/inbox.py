@@ -3,7 +3,7 @@
 import asyncio
 from typing import Any
 
-from cam_dds_bridge.client import CamClient
+from cam_sim import CamClient
 
 
 class Inbox:

@@ -1,4 +1,4 @@
-"""End to end: a real hub, the bridge CLI, SignalR clients (cam_dds_bridge.client over pysignalr)
+"""End to end: a real hub, the bridge CLI, SignalR clients (the SDK, cam_sim, over pysignalr)
 and a separate DDS participant process (dds_peer.py, its own IdlStructs, cyclonedds directly)."""
 
 import asyncio
@@ -8,7 +8,7 @@ from conftest import run
 from inbox import Inbox, same
 from procs import Peer
 
-from cam_dds_bridge.client import CamClient
+from cam_sim import CamClient
 
 ALL = ["AgentAnnouncement", "AgentState", "AgentRemoved", "OwnershipChanged", "NoFlyZone", "SarOperation", "ConvoyPlan"]
 

@@ -1,4 +1,4 @@
-"""cam_dds_bridge.client against the real hub: Hello, typed topics, refusals that name the field."""
+"""the SDK (cam_sim) as the bridge uses it, against the real hub: Hello, typed topics, refusals that name the field."""
 
 import asyncio
 from typing import Any
@@ -8,7 +8,7 @@ import pytest
 from conftest import run
 from inbox import Inbox
 
-from cam_dds_bridge.client import CamClient, HubError, HubUnavailable
+from cam_sim import CamClient, HubError, HubUnavailable
 
 
 def state(seq: int) -> dict[str, Any]:

@@ -7,7 +7,7 @@ from conftest import run
 from inbox import Inbox
 from procs import Peer, domain_for, free_port, start_bridge, start_hub
 
-from cam_dds_bridge.client import CamClient
+from cam_sim import CamClient
 
 
 def state(agent_id: str, seq: int) -> dict[str, Any]:
