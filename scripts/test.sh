@@ -10,6 +10,7 @@ echo "== dependencies"; node scripts/check-deps.mjs --self-test
 echo "== vitest"; npx vitest run
 echo "== java client"; bash scripts/test-java.sh
 echo "== python clients"; bash scripts/test-python-clients.sh
+echo "== python SDK"; bash scripts/test-python-sdk.sh
 echo "== DDS bridge"; bash scripts/test-dds.sh
 echo "== protocol docs"; bash scripts/test-protocol-docs.sh
 echo "== browsers"; bash scripts/test-e2e.sh
