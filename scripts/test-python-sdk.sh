@@ -13,4 +13,4 @@ fi
 echo "== python SDK: generated models up to date"
 node --import tsx packages/protocol/scripts/python-models.ts --check
 echo "== python SDK: pytest"
-timeout -k 10 600 .venv/bin/python -m pytest -q -p no:cacheprovider packages/client-py/tests "$@"
+timeout -k 10 600 .venv/bin/python -m pytest -q -p no:cacheprovider packages/client-py/tests examples/python "$@"
