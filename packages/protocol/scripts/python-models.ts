@@ -1,5 +1,5 @@
 import { readFileSync, readdirSync, writeFileSync } from 'node:fs';
-import { join } from 'node:path';
+import { join, resolve } from 'node:path';
 import { REPO_ROOT, SCHEMA_DIR } from './outputs';
 
 // Writes packages/client-py/cam_sim/models.py, the Python SDK's typed models, from the JSON Schema files on
@@ -371,10 +371,17 @@ export function renderModels(schemaDir: string): string {
   return `${lines.join('\n').replace(/\n{3,}/g, '\n\n\n')}\n`;
 }
 
+/** The value of `--name VALUE`, if given. */
+function option(name: string): string | undefined {
+  const i = process.argv.indexOf(name);
+  return i >= 0 ? process.argv[i + 1] : undefined;
+}
+
 function main(): void {
   const check = process.argv.includes('--check');
-  const text = renderModels(join(REPO_ROOT, SCHEMA_DIR));
-  const path = join(REPO_ROOT, MODELS_PATH);
+  // --schema-dir and --out: another export of the protocol, somewhere else (the SDK's tests use them).
+  const text = renderModels(resolve(option('--schema-dir') ?? join(REPO_ROOT, SCHEMA_DIR)));
+  const path = resolve(option('--out') ?? join(REPO_ROOT, MODELS_PATH));
   if (check) {
     let onDisk = '';
     try {
