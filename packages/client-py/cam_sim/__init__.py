@@ -5,11 +5,12 @@
         snapshot = await cam.subscribe(["AgentState"])
 
 Typed models of every topic and hub method are in cam_sim.models (generated from the protocol's JSON Schema);
-rows for pandas in cam_sim.analysis.
+rows for pandas in cam_sim.analysis; own agents flown by simple kinematics in cam_sim.fleet.
 """
 
 from .client import TOKEN_ENV, CamClient, Status
 from .errors import HubError, HubUnavailable, ProtocolMismatch
+from .fleet import Fleet
 from .models import CLIENT_METHODS, METHODS, PROTOCOL_VERSION, TOPIC_TYPES, TOPICS
 
 __all__ = [
@@ -20,6 +21,7 @@ __all__ = [
     "TOPICS",
     "TOPIC_TYPES",
     "CamClient",
+    "Fleet",
     "HubError",
     "HubUnavailable",
     "ProtocolMismatch",

@@ -259,3 +259,45 @@ def test_rows_for_pandas_from_the_snapshot_and_the_live_stream(hub: str) -> None
             await watcher.close()
 
     run(body())
+
+
+def test_a_fleet_flies_its_own_agents_by_the_commands_it_gets_and_survives_a_reconnect(hub: str) -> None:
+    from cam_sim.fleet import Fleet
+
+    async def body() -> None:
+        pilot = await CamClient.connect(hub, "sdk-fleet", access_token=token("pilot"), backoff_initial=0.05,
+                                        protocol="messagepack")
+        ops = await CamClient.connect(hub, "sdk-fleet-ops", access_token=token("operator"))
+        watcher = await CamClient.connect(hub, "sdk-fleet-watch", access_token=token("viewer"))
+        last: dict[str, Any] = {}
+        watcher.on_agent_state(lambda s: last.__setitem__(s["id"], s))
+        fleet = Fleet(pilot, rate=20)
+        try:
+            await watcher.subscribe(["AgentState"])
+            await fleet.add("sdk-f-1", "quadrotor", [0.0, 0.0, 30.0])
+            fleet.start()
+            await ops.send_command({"agentId": "sdk-f-1", "issuedBy": "sdk-fleet-ops",
+                                    "command": {"kind": "waypoints", "waypoints": [[24.0, 0.0, 30.0]], "speed": 8}})
+
+            async def until(check: Any, what: str, timeout: float = 20.0) -> None:
+                for _ in range(int(timeout / 0.05)):
+                    if check():
+                        return
+                    await asyncio.sleep(0.05)
+                raise AssertionError(f"{what} within {timeout} s; last state {last.get('sdk-f-1')}")
+
+            await until(lambda: last.get("sdk-f-1", {}).get("mode") == "waypoint"
+                        and 0 < last["sdk-f-1"]["velocity"][0] <= 8.0 + 1e-6, "flying east at most 8 m/s")
+            assert pilot._sr is not None
+            await pilot._sr._transport._ws.close()  # type: ignore[attr-defined]
+            await until(lambda: pilot.connects == 2 and pilot.connected, "reconnected")
+            seq = last["sdk-f-1"]["seq"]
+            await until(lambda: last["sdk-f-1"]["seq"] > seq + 5, "states again after the reconnect")
+            await until(lambda: last["sdk-f-1"]["mode"] == "hold"
+                        and abs(last["sdk-f-1"]["position"][0] - 24.0) < 5.0, "holding at the waypoint")
+        finally:
+            await fleet.stop()
+            for client in (pilot, ops, watcher):
+                await client.close()
+
+    run(body())
