@@ -27,7 +27,15 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from cam_sim import CamClient, HubError, HubUnavailable
-from cam_sim.models import AgentAnnouncement, AgentCommand, AgentRemoved, AgentState, Command, WorldSnapshot
+from cam_sim.models import (
+    AgentAnnouncement,
+    AgentCommand,
+    AgentRemoved,
+    AgentState,
+    AgentStateBatch,
+    Command,
+    WorldSnapshot,
+)
 
 log = logging.getLogger("avoid")
 
@@ -86,7 +94,7 @@ class Avoider:
         client.on_snapshot(self._on_snapshot)
         client.on_agent_announcement(self._on_announcement)
         client.on_agent_state(self._on_state)
-        client.on_agent_state_batch(lambda batch: [self._on_state(s) for s in batch["states"]])
+        client.on_agent_state_batch(self._on_batch)
         client.on_agent_command(self._on_command)
         client.on_agent_removed(self._on_removed)
 
@@ -111,6 +119,10 @@ class Avoider:
         elif state["seq"] >= track.state["seq"] or state.get("epoch", 0) != track.state.get("epoch", 0):
             track.state, track.received = state, time.monotonic()
 
+    def _on_batch(self, batch: AgentStateBatch) -> None:
+        for state in batch["states"]:
+            self._on_state(state)
+
     def _on_command(self, command: AgentCommand) -> None:
         if command["issuedBy"] == self.client.owner_id:
             return  # our own manoeuvre, not a task
@@ -118,8 +130,9 @@ class Avoider:
         self.active.pop(command["agentId"], None)  # someone else took over: their command is the task now
 
     def _on_removed(self, removed: AgentRemoved) -> None:
-        for table in (self.tracks, self.tasks, self.active):
-            table.pop(removed["id"], None)  # type: ignore[attr-defined]
+        self.tracks.pop(removed["id"], None)
+        self.tasks.pop(removed["id"], None)
+        self.active.pop(removed["id"], None)
 
     # ---- the cycle ----------------------------------------------------------------------------
 

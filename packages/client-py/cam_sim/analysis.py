@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 from .models import AgentState, WorldSnapshot
 
 if TYPE_CHECKING:
-    import pandas
+    import pandas  # type: ignore[import-untyped, unused-ignore]
 
     from .client import CamClient
 
@@ -94,7 +94,7 @@ class StateStream:
 def recording_messages(path: str | Path, topics: Iterable[str] | None = None) -> Iterator[tuple[str, float, Any]]:
     """(topic, log_time in seconds, message) of an MCAP recording, in log-time order (needs the `mcap` extra)."""
     try:
-        from mcap.reader import make_reader
+        from mcap.reader import make_reader  # type: ignore[import-not-found, unused-ignore]
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ImportError("reading recordings needs the mcap extra: pip install 'cam-sim-client[mcap]'") from exc
     wanted = list(topics) if topics is not None else None
@@ -115,7 +115,7 @@ def recording_rows(path: str | Path, topic: str = "AgentState") -> list[Row]:
 
 def to_frame(rows: Iterable[Row]) -> "pandas.DataFrame":
     try:
-        import pandas
+        import pandas  # type: ignore[import-untyped, unused-ignore]
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ImportError("to_frame needs pandas: pip install 'cam-sim-client[pandas]'") from exc
     return pandas.DataFrame(list(rows))

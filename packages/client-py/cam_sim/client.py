@@ -18,7 +18,7 @@ from collections.abc import Awaitable, Callable, Sequence
 from typing import Any, Literal
 
 from pysignalr.client import SignalRClient
-from pysignalr.messages import CompletionMessage
+from pysignalr.messages import CompletionMessage, Message
 
 from .errors import HubError, HubUnavailable, ProtocolMismatch
 from .models import (
@@ -308,8 +308,8 @@ class CamClient(TopicHandlers):
         future: asyncio.Future[Any] = asyncio.get_running_loop().create_future()
         self._pending.add(future)
 
-        async def on_completion(message: CompletionMessage) -> None:
-            if future.done():
+        async def on_completion(message: Message) -> None:
+            if future.done() or not isinstance(message, CompletionMessage):
                 return
             if message.error:
                 future.set_exception(HubError(message.error))

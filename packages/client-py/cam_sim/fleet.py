@@ -91,19 +91,18 @@ class Fleet:
     def apply(self, agent_id: str, command: Command) -> None:
         a = self.agents[agent_id]
         a.command, a.leg = command, 0
-        kind = command["kind"]
-        if kind == "hold":
-            a.target, a.mode = list(command.get("position") or a.position), "hold"  # type: ignore[arg-type]
-        elif kind == "takeoff":
-            a.target, a.mode = [a.position[0], a.position[1], float(command["altitude"])], "takeoff"  # type: ignore[typeddict-item]
-        elif kind == "land":
+        if command["kind"] == "hold":
+            a.target, a.mode = list(command.get("position") or a.position), "hold"
+        elif command["kind"] == "takeoff":
+            a.target, a.mode = [a.position[0], a.position[1], float(command["altitude"])], "takeoff"
+        elif command["kind"] == "land":
             a.target, a.mode = [a.position[0], a.position[1], 0.0], "land"
-        elif kind == "waypoints":
+        elif command["kind"] == "waypoints":
             a.mode = "waypoint"
-        elif kind == "velocity":
+        elif command["kind"] == "velocity":
             a.mode = "velocity"
         else:  # attitude and convoy control need the full models: hover where it is
-            log.warning("%s: %s commands are not flown by a Fleet; holding", agent_id, kind)
+            log.warning("%s: %s commands are not flown by a Fleet; holding", agent_id, command["kind"])
             a.command, a.target, a.mode = {"kind": "hold"}, list(a.position), "hold"
 
     def step(self, dt: float) -> None:
@@ -132,10 +131,10 @@ class Fleet:
         if a.mode == "landed":
             return [0.0, 0.0, 0.0]
         if c is not None and c["kind"] == "velocity":
-            return [float(x) for x in c["velocity"]]  # type: ignore[typeddict-item]
+            return [float(x) for x in c["velocity"]]
         if c is not None and c["kind"] == "waypoints":
-            points: list[Any] = c["waypoints"]  # type: ignore[typeddict-item]
-            tolerance = float(c.get("tolerance", 5.0))  # type: ignore[arg-type]
+            points: list[Any] = c["waypoints"]
+            tolerance = float(c.get("tolerance", 5.0))
             while a.leg < len(points) and math.dist(points[a.leg], a.position) < tolerance:
                 a.leg += 1
                 if a.leg == len(points) and c.get("loop"):
@@ -143,7 +142,7 @@ class Fleet:
             if a.leg >= len(points):
                 a.command, a.target, a.mode = {"kind": "hold"}, [float(x) for x in points[-1]], "hold"
             else:
-                return _toward(a, [float(x) for x in points[a.leg]], float(c.get("speed", 10.0)), limits)  # type: ignore[arg-type]
+                return _toward(a, [float(x) for x in points[a.leg]], float(c.get("speed", 10.0)), limits)
         return _toward(a, a.target or a.position, limits.speed, limits)
 
     def start(self) -> None:
