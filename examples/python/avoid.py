@@ -1,13 +1,13 @@
 """Detect and avoid for quadrotors: an on-board intelligence module that runs as its own process on the hub.
 
-    npx cam token --role operator > token && CAM_TOKEN=$(cat token) python examples/python/avoid.py --hub URL
+    CAM_TOKEN=$(npx cam token --role operator) python examples/python/avoid.py --hub URL
 
 It watches every state (cam_sim, the Python SDK, is all it uses), projects each pair of quadrotors ahead in a
 straight line (the horizontal closest point of approach within --lookahead seconds, and the vertical gap there),
 and when a pair will come within --rpz metres horizontally and --hpz metres vertically it commands the
 lower-priority vehicle of the pair (priority: the smaller agent id goes first) to climb (or, with --manoeuvre
-sidestep, to turn right) with an ordinary `velocity` command. A climb levels off once the vehicle is --clearance
-metres above or below every vehicle it avoids. Once the pair is past its closest approach (moving apart and more
+sidestep, to turn 60 degrees, level, to the side that clears the pair soonest) with an ordinary `velocity` command. A
+climb levels off once the vehicle is --clearance metres above or below every vehicle it avoids. Once the pair is past its closest approach (moving apart and more
 than rpz apart) the vehicle gets its task back: the last command anyone else gave it (from the snapshot and the
 AgentCommand topic), sent again; a vehicle with no known task is told to hold where it is.
 
@@ -167,9 +167,16 @@ class Avoider:
         p, v = self.tracks[agent].at(now)
         if self.s.manoeuvre == "climb":
             velocity = [v[0], v[1], self.s.climb_rate]
-        else:  # sidestep: the same speed, 60 degrees to the right, level
-            c, s = math.cos(-math.pi / 3), math.sin(-math.pi / 3)
-            velocity = [v[0] * c - v[1] * s, v[0] * s + v[1] * c, 0.0]
+        else:  # sidestep: the same speed, level, turned 60 degrees to one side or the other
+            q, w = self.tracks[against].at(now)
+            turns = []
+            for angle in (math.pi / 3, -math.pi / 3):
+                c, s = math.cos(angle), math.sin(angle)
+                turned = [v[0] * c - v[1] * s, v[0] * s + v[1] * c, 0.0]
+                tcpa, dh, _ = closest_approach(p, turned, q, w)
+                # The side that clears the protected zone and gets past soonest; else the one that opens the gap more.
+                turns.append((dh >= self.s.rpz, -tcpa if dh >= self.s.rpz else dh, turned))
+            velocity = max(turns, key=lambda t: (t[0], t[1]))[2]
         if await self._command(agent, {"kind": "velocity", "velocity": velocity}):
             self.active[agent] = Manoeuvre(self.s.manoeuvre, {against})
             self.manoeuvres += 1
