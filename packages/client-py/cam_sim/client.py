@@ -17,7 +17,9 @@ from collections import defaultdict
 from collections.abc import Awaitable, Callable, Sequence
 from typing import Any, Literal
 
+import aiohttp
 from pysignalr.client import SignalRClient
+from pysignalr.exceptions import AuthorizationError
 from pysignalr.messages import CompletionMessage, Message
 
 from .errors import HubError, HubUnavailable, ProtocolMismatch
@@ -326,6 +328,16 @@ class CamClient(TopicHandlers):
         finally:
             self._pending.discard(future)
 
+    async def _refusal(self, headers: dict[str, str] | None) -> str:
+        """The hub's reason for a 401 at negotiate (an expired token, a bad signature, no anonymous access)."""
+        try:
+            async with aiohttp.ClientSession(headers=headers) as session:
+                async with session.post(self.url.rstrip("/") + "/negotiate?negotiateVersion=1",
+                                        timeout=aiohttp.ClientTimeout(total=self.connect_timeout)) as response:
+                    return (await response.text()).strip() or f"HTTP {response.status}"
+        except (aiohttp.ClientError, TimeoutError) as exc:
+            return f"no reason given ({exc})"
+
     async def _measure_offset(self, sr: SignalRClient | None) -> float:
         sent = time.time() * 1000.0
         hub_time = await self._invoke_on(sr, "Time", ())
@@ -403,7 +415,12 @@ class CamClient(TopicHandlers):
         run = asyncio.get_running_loop().create_task(sr.run())
         hello_done = False
         try:
-            await _first(run, opened.wait(), timeout=self.connect_timeout, what=f"connect to {self.url}")
+            try:
+                await _first(run, opened.wait(), timeout=self.connect_timeout, what=f"connect to {self.url}")
+            except ConnectionError as exc:
+                if _caused_by(exc, AuthorizationError):  # pysignalr keeps no reason: ask the hub for it
+                    raise ConnectionError(f"the hub refused the connection (401): {await self._refusal(headers)}") from None
+                raise
             welcome: Welcome = await self._invoke_on(sr, "Hello", (self.hello(),))
             if welcome.get("protocolVersion") != PROTOCOL_VERSION:
                 raise ProtocolMismatch(
@@ -426,6 +443,7 @@ class CamClient(TopicHandlers):
         finally:
             self._connected.clear()
             self._sr = None
+            await _close_socket(sr)
             run.cancel()
             try:
                 await run
@@ -479,6 +497,28 @@ def _subscription(topics: Sequence[TopicName] | Subscription, agent_ids: Sequenc
     return sub
 
 
+async def _close_socket(sr: SignalRClient) -> None:
+    """Closes the WebSocket with a close frame, so the hub ends the session at once. pysignalr has no stop(): a
+    cancelled run() leaves its socket open until the hub's keep-alive timeout, and the hub would hand the
+    owner's agents to nobody (or keep a worker that is gone) meanwhile."""
+    ws = getattr(getattr(sr, "_transport", None), "_ws", None)
+    if ws is None:
+        return
+    try:
+        await asyncio.wait_for(ws.close(), 2.0)
+    except Exception:  # already closed, or the hub went away: nothing left to tell it
+        pass
+
+
+def _caused_by(exc: BaseException, kind: type[BaseException]) -> bool:
+    seen: BaseException | None = exc
+    while seen is not None:
+        if isinstance(seen, kind):
+            return True
+        seen = seen.__cause__ or seen.__context__
+    return False
+
+
 async def _first(run: "asyncio.Task[None]", waitable: Awaitable[Any], timeout: float | None, what: str) -> None:
     """Waits for `waitable`; raises the reason if the pysignalr run task ends first."""
     waiter = asyncio.ensure_future(waitable)
@@ -488,7 +528,8 @@ async def _first(run: "asyncio.Task[None]", waitable: Awaitable[Any], timeout: f
     waiter.cancel()
     if run in done:
         exc = run.exception()
-        raise ConnectionError(f"{what}: {exc or 'closed'}")
+        reason = (str(exc) or type(exc).__name__) if exc is not None else "closed"
+        raise ConnectionError(f"{what}: {reason}") from exc
     raise TimeoutError(f"{what}: timed out after {timeout:g} s")
 
 

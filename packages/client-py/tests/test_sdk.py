@@ -62,7 +62,7 @@ def test_roles_a_viewer_is_refused_a_pilot_method_and_a_bad_token_the_connection
                 await viewer.send_command({"agentId": "sdk-v-1", "issuedBy": "sdk-viewer", "command": {"kind": "land"}})
         with pytest.raises(HubError, match=r"Hello: ownerKind: 'service' needs role service"):
             await CamClient.connect(hub, "sdk-not-a-service", "service", access_token=token("pilot"), reconnect=False)
-        with pytest.raises(HubUnavailable, match="could not connect"):
+        with pytest.raises(HubUnavailable, match=r"could not connect .*: the hub refused the connection \(401\): \S+"):
             await CamClient.connect(hub, "sdk-forged", access_token=token("operator", secret="x" * 40),
                                     reconnect=False, connect_timeout=5)
 
