@@ -39,6 +39,7 @@ import {
 } from '@cam/protocol';
 import type { z } from 'zod';
 import { StateBatcher } from './batcher';
+import { StateFrames, type StateFrame } from './frames';
 import { measureClock, type ClockEstimate } from './clock';
 import type { CamClientOptions, CamLogLevel, CamStatus } from './options';
 
@@ -97,11 +98,16 @@ export class CamClient {
   private readonly statusHandlers = new Set<(status: CamStatus) => void>();
   private readonly errorHandlers = new Set<(error: Error) => void>();
   private readonly adoptHandlers = new Set<(adoption: AdoptAgents) => void>();
+  private readonly frameHandlers = new Set<(frame: StateFrame) => void>();
+  /** Handles and the decoder of compact state frames (subscriptions with encoding 'compact'). */
+  readonly frames = new StateFrames();
   private earlyAdoptions: unknown[] = [];
   /** Subscribe/Unsubscribe in the order made, replayed after a full reconnect. */
   private readonly subscriptionLog: { op: 'Subscribe' | 'Unsubscribe'; value: Subscription }[] = [];
   /** Live messages held back while a snapshot is on its way, so handlers see the snapshot first. */
   private holding = 0;
+  /** The last UpdateRegion, replayed after the subscriptions on a full reconnect. */
+  private regionLog: HubMethodArgs<'UpdateRegion'>[0] | undefined;
   private held: [TopicName, unknown][] = [];
   private readonly batcher: StateBatcher;
   private currentStatus: CamStatus = 'disconnected';
@@ -149,6 +155,22 @@ export class CamClient {
     this.earlyAdoptions = [];
     for (const payload of early) this.adopted(payload);
     return () => this.adoptHandlers.delete(handler);
+  }
+
+  /**
+   * Compact state frames (a subscription with `encoding: 'compact'`), decoded into typed columns
+   * with ids by handle. The frame's arrays are reused: read them inside the handler, do not keep them.
+   */
+  onStateFrame(handler: (frame: StateFrame) => void): () => void {
+    this.frameHandlers.add(handler);
+    return () => this.frameHandlers.delete(handler);
+  }
+
+  /** Moves the region of this connection's state subscription (null: the whole world); replayed after a reconnect. */
+  async updateRegion(region: HubMethodArgs<'UpdateRegion'>[0]['region']): Promise<void> {
+    const value = check(HUB_METHODS.UpdateRegion.argument, region ? { region } : {});
+    await this.call('UpdateRegion', value);
+    this.regionLog = value;
   }
 
   /** Every snapshot: the first subscribe's and each one after a reconnect. */
@@ -375,6 +397,7 @@ export class CamClient {
       if (op === 'Subscribe') await this.runSubscribe(value);
       else await this.call('Unsubscribe', value);
     }
+    if (this.regionLog) await this.call('UpdateRegion', this.regionLog);
     this.setStatus('connected');
     this.batcher.resume();
   }
@@ -384,6 +407,7 @@ export class CamClient {
     try {
       const snapshot = await this.call('Subscribe', value);
       this.lastSnapshot = snapshot;
+      this.frames.snapshot(snapshot);
       for (const handler of this.snapshotHandlers) this.safely(() => handler(snapshot));
       return snapshot;
     } finally {
@@ -400,9 +424,28 @@ export class CamClient {
       this.held.push([topic, payload]);
       return;
     }
+    if (topic === 'AgentAnnouncement') this.frames.announced(payload as AgentAnnouncement);
+    else if (topic === 'AgentStateFrame' && this.frameHandlers.size > 0) this.deliverFrame(payload);
     const set = this.handlers.get(topic);
     if (!set) return;
     for (const handler of set) this.safely(() => handler(payload));
+  }
+
+  private deliverFrame(payload: unknown): void {
+    const bytes = (payload as { frame?: unknown } | null)?.frame;
+    if (!(bytes instanceof Uint8Array) && typeof bytes !== 'string') {
+      this.reportError(new Error('AgentStateFrame: frame: expected bytes (MessagePack bin) or base64 text'));
+      return;
+    }
+    let frame: StateFrame | undefined;
+    try {
+      frame = this.frames.decode(bytes);
+    } catch (error) {
+      this.reportError(error as Error);
+      return;
+    }
+    if (!frame) return;
+    for (const handler of this.frameHandlers) this.safely(() => handler(frame));
   }
 
   private adopted(payload: unknown): void {

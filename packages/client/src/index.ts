@@ -4,3 +4,4 @@ export { estimateClock, measureClock, type ClockEstimate, type ClockSample } fro
 export { StateBatcher, MAX_BATCH } from './batcher';
 export { AgentLink, LINK_TOPICS, snapshotAge, type AgentLinkOptions, type LinkedHost, type SteppedHost } from './agentLink';
 export { hostWind, type HostWind } from './worldWind';
+export { StateFrames, type StateFrame } from './frames';

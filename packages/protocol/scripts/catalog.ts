@@ -127,6 +127,15 @@ export const TOPIC_INFO: TopicInfo[] = [
       'An unbounded `tin` or `tout` (no relative motion inside the zone) is sent as null; the hub reads null as absent, so subscribers get the field left out.',
     ],
   },
+  {
+    name: 'AgentStateFrame',
+    publishedBy: 'the hub, from the states owners publish (`PublishState`, `PublishStates`)',
+    receivedBy: "subscribers of `AgentState` whose subscription says `encoding: 'compact'`, and subscribers of the topic `AgentStateFrame` itself",
+    notes: [
+      'The states of one publisher batch in the binary layout of [Compact state frames](#compact-state-frames): columns of typed arrays, agents named by the `handle` of their announcement and snapshot entry. MessagePack connections get the frame as bin, JSON connections as base64 text.',
+      'Coalesced like `AgentStateBatch`: a newer frame of the same publisher and batch shape replaces one still queued for a slow receiver. With a `region`, a frame holds only the grid cells of the region (see [Interest management](#interest-management)).',
+    ],
+  },
 ];
 
 /** One line per hub method for the docs; a method of HUB_METHODS without one does not compile. */
@@ -148,6 +157,8 @@ const METHOD_SUMMARY: Record<HubMethodName, string> = {
   PublishConflictAdvisory: 'Relay a conflict advisory to the subscribers of `ConflictAdvisory`. Not stored: snapshots hold no advisories.',
   GetSnapshot: 'The world as it is now, without subscribing.',
   Time: "The hub's clock, for estimating your offset to it.",
+  UpdateRegion:
+    'Move the region of your state subscription (null: the whole world). Agents that come into it are sent with their latest state before this call completes; others stop when they leave it.',
 };
 
 /** Every hub method in the order of HUB_METHODS, its argument and result named as in the map. */
@@ -166,6 +177,7 @@ export function schemaEntries(): SchemaEntry[] {
   entries.push({ name: 'Hello', schema: HUB_METHODS.Hello.argument.schema, io: 'input', role: 'argument of Hello' });
   entries.push({ name: 'Subscription', schema: HUB_METHODS.Subscribe.argument.schema, io: 'input', role: 'argument of Subscribe and Unsubscribe' });
   entries.push({ name: 'ReleaseAgents', schema: HUB_METHODS.ReleaseAgents.argument.schema, io: 'input', role: 'argument of ReleaseAgents' });
+  entries.push({ name: 'RegionUpdate', schema: HUB_METHODS.UpdateRegion.argument.schema, io: 'input', role: 'argument of UpdateRegion' });
   entries.push({ name: 'AdoptAgents', schema: CLIENT_METHODS.AdoptAgents, io: 'output', role: 'client method AdoptAgents, sent by the hub to a worker' });
   entries.push({ name: 'StatesRefused', schema: CLIENT_METHODS.StatesRefused, io: 'output', role: 'client method StatesRefused, sent by the hub to a publisher whose states it refused' });
   entries.push({ name: 'Welcome', schema: Welcome, io: 'output', role: 'result of Hello' });

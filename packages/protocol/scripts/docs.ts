@@ -1,7 +1,7 @@
 import { readFileSync } from 'node:fs';
 import { dirname, join } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { HUB_METHODS, PROTOCOL_VERSION, TOPICS } from '../src/index';
+import { FAR_RATE_HZ, HUB_METHODS, MAX_REGION_CELLS, PROTOCOL_VERSION, REGION_CELL_M, REGION_LAYER_M, TOPICS } from '../src/index';
 import { METHOD_INFO, TOPIC_INFO } from './catalog';
 import { ERROR_EXAMPLES } from './error-examples';
 import { EXAMPLES } from './examples';
@@ -206,6 +206,10 @@ export function renderProtocolDoc(schemas: GeneratedSchema[]): string {
     sharedTypes: () => sharedTypeSections(schemas),
     errorExamples,
     schemaFiles: () => schemaFileTable(schemas),
+    regionCell: () => REGION_CELL_M.toLocaleString('en-US'),
+    regionLayer: () => REGION_LAYER_M.toLocaleString('en-US'),
+    regionMaxCells: () => MAX_REGION_CELLS.toLocaleString('en-US'),
+    farRateHz: () => String(FAR_RATE_HZ),
   };
   const template = readFileSync(TEMPLATE, 'utf8');
   const page = template.replace(/\{\{([a-zA-Z]+)(?::([A-Za-z0-9_.-]+))?\}\}/g, (_m, key: string, arg?: string) => {

@@ -16,7 +16,7 @@ import type {
   Welcome,
   WorldSnapshot,
 } from '../src/index';
-import { DEFAULT_WORLD } from '../src/index';
+import { DEFAULT_WORLD, encodeStateFrame } from '../src/index';
 
 // Example messages for the docs and the JSON Schema files. One small, consistent scene over the
 // San Francisco waterfront: a tab flies an air taxi, the SAR service closes an area, a convoy reroutes.
@@ -183,6 +183,12 @@ const workerHello: Hello = {
 
 const subscription: Subscription = { topics: ['AgentAnnouncement', 'AgentState', 'AgentRemoved', 'OwnershipChanged', 'NoFlyZone'] };
 const batchedSubscription: Subscription = { topics: ['AgentState'], agentIds: ['vtol-1', 'sar-quad-1'], batched: true };
+const regionSubscription: Subscription = {
+  topics: ['AgentState'],
+  encoding: 'compact',
+  region: { kind: 'circle', center: [0, 0], radius: 5000, floor: 0, ceiling: 1000, focus: [0, 0, 100], fullRateWithin: 2000 },
+};
+const regionUpdate = { region: { kind: 'box' as const, min: [-2000, -2000, 0] as [number, number, number], max: [3000, 2500, 600] as [number, number, number] } };
 
 const hubTime = 1_797_163_260_000;
 
@@ -197,13 +203,17 @@ const welcome: Welcome = {
 const snapshot: WorldSnapshot = {
   world: DEFAULT_WORLD,
   hubTime,
-  agents: [{ announcement: { ...announcement, epoch: 1 }, state, command: waypointCommand.command, epoch: 1 }],
+  agents: [{ announcement: { ...announcement, epoch: 1, handle: 1 }, state, command: waypointCommand.command, epoch: 1, handle: 1 }],
+  handleSpace: 2_918_337_001,
   zones: [zone],
   convoys: [convoy],
   operations: [operation],
 };
 
 const release: ReleaseAgents = { ids: ['vtol-1'] };
+
+// The frame of `batch` as a JSON connection gets it (vtol-1 is handle 1, sar-quad-1 handle 2).
+const frame = { frame: encodeStateFrame(batch.states, (id) => (id === 'vtol-1' ? 1 : 2), 2_918_337_001, hubTime).toJSON() };
 
 const adoption: AdoptAgents = {
   agents: [
@@ -238,7 +248,9 @@ export const EXAMPLES: Record<string, readonly unknown[]> = {
   ConvoyPlan: [convoy],
   ConflictAdvisory: [advisory],
   Hello: [hello, workerHello],
-  Subscription: [subscription, batchedSubscription],
+  Subscription: [subscription, batchedSubscription, regionSubscription],
+  RegionUpdate: [regionUpdate, {}],
+  AgentStateFrame: [frame],
   Welcome: [welcome],
   WorldSnapshot: [snapshot],
   AnnounceResult: [{ epoch: 1 }],

@@ -1,4 +1,5 @@
 import { z } from 'zod';
+import { FrameBytes } from '../src/index';
 import type { SchemaEntry } from './catalog';
 
 // Turns one zod schema into a self-contained JSON Schema (draft 2020-12) document with zod's own export,
@@ -77,7 +78,19 @@ function hoistRoot(doc: JsonSchema): JsonSchema {
 
 /** The JSON Schema document of one entry, with its examples (parsed for output schemas, so defaults show). */
 export function toJsonSchemaDocument(entry: SchemaEntry, examples: readonly unknown[]): JsonSchema {
-  const exported = z.toJSONSchema(entry.schema, { target: 'draft-2020-12', io: entry.io }) as JsonSchema;
+  const exported = z.toJSONSchema(entry.schema, {
+    target: 'draft-2020-12',
+    io: entry.io,
+    unrepresentable: 'any',
+    // Frame bytes are bin in MessagePack; JSON Schema describes the JSON form, base64 text.
+    override: (ctx) => {
+      if (ctx.zodSchema !== FrameBytes) return;
+      const json = ctx.jsonSchema as Record<string, unknown>;
+      delete json.anyOf;
+      json.type = 'string';
+      json.contentEncoding = 'base64';
+    },
+  }) as JsonSchema;
   const doc = hoistRoot(exported);
   doc.title = entry.name;
   if (examples.length > 0) {

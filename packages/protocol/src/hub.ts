@@ -11,6 +11,8 @@ import {
 import { HubTime, Id, OwnerKind } from './primitives';
 import { ConvoyPlan, NoFlyZone, SarOperation, WorldDescription } from './world';
 import { ConflictAdvisory } from './conflicts';
+import { AgentStateFrame } from './compact';
+import { Region, RegionUpdate } from './interest';
 
 // The CAM hub at /hub: the methods a client calls, and the client methods the hub calls. Both maps
 // below carry every name with its schemas; the hub registers its handlers from HUB_METHODS and the
@@ -31,6 +33,7 @@ export const TOPICS = {
   SarOperation,
   ConvoyPlan,
   ConflictAdvisory,
+  AgentStateFrame,
 } as const;
 export type TopicName = keyof typeof TOPICS;
 export const TopicName = z.enum(Object.keys(TOPICS) as [TopicName, ...TopicName[]]);
@@ -63,6 +66,10 @@ export const Subscription = z.object({
   agentIds: z.array(Id).max(10_000).optional().describe('restrict agent topics to these agents; omit for every agent'),
   /** Receive states as AgentStateBatch messages instead of one AgentState per agent. */
   batched: z.boolean().optional().describe('receive states as AgentStateBatch messages instead of one AgentState per agent'),
+  /** 'compact': states arrive as AgentStateFrame (binary columns, agents by handle) instead of AgentState / AgentStateBatch. */
+  encoding: z.enum(['json', 'compact']).optional().describe("'compact': states arrive as AgentStateFrame messages (binary columns, agents named by handle) instead of AgentState / AgentStateBatch; default 'json'"),
+  /** Only states of agents in this region (level of detail inside); announcements and removals still come for every agent. */
+  region: Region.optional().describe('only states of agents in this region, at the rates its level of detail says; other topics are not narrowed. Not with agentIds'),
 }).meta({ id: 'Subscription', description: 'which topics (and agents) a connection receives' });
 export type Subscription = z.infer<typeof Subscription>;
 
@@ -71,8 +78,14 @@ export const WorldSnapshot = z.object({
   world: WorldDescription,
   hubTime: HubTime,
   agents: z
-    .array(AgentSnapshot.extend({ epoch: z.number().int().nonnegative().describe('current ownership epoch') }))
+    .array(
+      AgentSnapshot.extend({
+        epoch: z.number().int().nonnegative().describe('current ownership epoch'),
+        handle: z.number().int().positive().optional().describe('the numeric handle naming this agent in compact state frames'),
+      }),
+    )
     .describe('every live agent with its last state, active command and ownership epoch'),
+  handleSpace: z.number().int().nonnegative().optional().describe('names the numbering of agent handles (AgentAnnouncement.handle): a compact frame of another handleSpace is from another hub process and is ignored'),
   zones: z.array(NoFlyZone).describe('no-fly zones known to the hub (inactive ones close nothing)'),
   convoys: z.array(ConvoyPlan).describe('convoys'),
   operations: z.array(SarOperation).describe('SAR operations known to the hub'),
@@ -149,6 +162,7 @@ export const HUB_METHODS = {
   PublishConflictAdvisory: { argument: named('ConflictAdvisory', ConflictAdvisory), result: null },
   GetSnapshot: { argument: null, result: named('WorldSnapshot', WorldSnapshot) },
   Time: { argument: null, result: named('HubTime', HubTime) },
+  UpdateRegion: { argument: named('RegionUpdate', RegionUpdate), result: null },
 } as const satisfies Record<string, HubMethodSpec>;
 
 export type HubMethods = typeof HUB_METHODS;

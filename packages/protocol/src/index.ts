@@ -6,3 +6,5 @@ export * from './hub';
 export * from './validate';
 export * from './fast-state';
 export * from './roles';
+export * from './compact';
+export * from './interest';

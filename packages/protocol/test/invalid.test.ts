@@ -25,6 +25,7 @@ const SCHEMAS: Record<string, import('zod').ZodType> = {
   Hello: HUB_METHODS.Hello.argument.schema,
   Subscription: HUB_METHODS.Subscribe.argument.schema,
   ReleaseAgents: HUB_METHODS.ReleaseAgents.argument.schema,
+  RegionUpdate: HUB_METHODS.UpdateRegion.argument.schema,
   AdoptAgents: CLIENT_METHODS.AdoptAgents,
   StatesRefused: CLIENT_METHODS.StatesRefused,
 };
@@ -136,6 +137,17 @@ const CASES: Record<string, Case[]> = {
     { what: 'an unknown status', value: withField('ConvoyPlan', 'status', 'lost'), path: 'status' },
     { what: 'a negative revision', value: withField('ConvoyPlan', 'revision', -1), path: 'revision' },
     { what: 'a bad member id', value: withField('ConvoyPlan', 'members', ['vtol-2', 'vtol 3']), path: 'members.1' },
+  ],
+  AgentStateFrame: [
+    { what: 'no frame', value: withField('AgentStateFrame', 'frame', undefined), path: 'frame' },
+    { what: 'a number for the frame', value: withField('AgentStateFrame', 'frame', 12), path: 'frame' },
+    { what: 'frame text that is not base64', value: withField('AgentStateFrame', 'frame', 'not base64!'), path: 'frame', jsonSchema: false },
+  ],
+  RegionUpdate: [
+    { what: 'a region that is a string', value: withField('RegionUpdate', 'region', 'everywhere'), path: 'region' },
+    { what: 'a box with max below min', value: withField('RegionUpdate', 'region.max.1', -3000), path: 'region.max.1', problem: /at least min/, jsonSchema: false },
+    { what: 'an unknown kind', value: withField('RegionUpdate', 'region.kind', 'sphere'), path: 'region.kind' },
+    { what: 'a circle of radius 0', value: { region: { kind: 'circle', center: [0, 0], radius: 0 } }, path: 'region.radius' },
   ],
   ConflictAdvisory: [
     { what: 'rpz 0', value: withField('ConflictAdvisory', 'rpz', 0), path: 'rpz' },

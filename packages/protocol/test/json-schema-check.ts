@@ -9,7 +9,7 @@ const ANNOTATIONS = new Set(['$schema', '$id', 'title', 'description', 'default'
 const KNOWN = new Set([
   ...ANNOTATIONS, '$ref', 'type', 'const', 'enum', 'properties', 'required', 'additionalProperties', 'prefixItems',
   'items', 'minItems', 'maxItems', 'minLength', 'maxLength', 'pattern', 'minimum', 'exclusiveMinimum', 'maximum',
-  'exclusiveMaximum', 'oneOf', 'anyOf', 'allOf',
+  'exclusiveMaximum', 'oneOf', 'anyOf', 'allOf', 'contentEncoding',
 ]);
 
 function isObj(v: unknown): v is { [key: string]: Json } {

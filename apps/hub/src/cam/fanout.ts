@@ -1,11 +1,11 @@
-import type { AgentState, ClientMethodArg, ClientMethodName, Subscription, TopicName, TopicPayload } from '@cam/protocol';
+import type { AgentState, ClientMethodArg, ClientMethodName, Region, Subscription, TopicName, TopicPayload } from '@cam/protocol';
 
 // Delivery to subscribers behind an interface. The local implementation serves the connections of
 // this process; a shared one (Redis pub/sub) publishes to every hub process, each of which delivers
 // to its own subscribers, so nothing here may assume all connections live in one process.
 
 /** Topics delivered reliably and in order (everything but states). */
-export type EventTopic = Exclude<TopicName, 'AgentState' | 'AgentStateBatch'>;
+export type EventTopic = Exclude<TopicName, 'AgentState' | 'AgentStateBatch' | 'AgentStateFrame'>;
 
 export interface EventOptions {
   /** The agent the event concerns, for subscribers narrowed to some agents. */
@@ -17,6 +17,12 @@ export interface EventOptions {
 export interface Fanout {
   subscribe(connectionId: string, subscription: Subscription): void;
   unsubscribe(connectionId: string, subscription: Subscription): void;
+  /**
+   * Moves the region of a connection's state subscription (null: the whole world); the connection
+   * gets the latest states of the agents that came into view before this returns. Throws a CamError
+   * when the connection has no state subscription or the region is too large.
+   */
+  updateRegion(connectionId: string, region: Region | null): void;
   /** Forgets a connection's subscriptions (it closed). */
   dropConnection(connectionId: string): void;
   /** Delivers an event to its subscribers, reliably and in order per sender. */

@@ -19,6 +19,8 @@ import { boundSubject, callerPrincipal } from './caller';
 import { checkOwnerKind, forbidden, has } from './permissions';
 import { newOwnerToken } from './owner-token';
 import type { WorldStore } from './store';
+import type { AgentHandles } from './handles';
+import { regionCells } from './interest';
 import { DEFAULT_QUOTAS, Quotas, principalKeyOf, quotaConnected, quotaForAnnounce } from './quotas';
 
 export { versionMismatch } from './inbound';
@@ -38,6 +40,8 @@ export interface CamHubDeps {
   quotas?: Quotas;
   /** Connections without a principal hold every role (a hub mounted without an auth hook: in-process use only). */
   trustUnauthenticated?: boolean;
+  /** Agent handles of compact frames, named in every snapshot entry (the fanout's). */
+  handles?: AgentHandles;
 }
 
 /** What the connection's authenticate step found in the URL (`?v=<protocol version>`). */
@@ -51,7 +55,7 @@ export interface CamConnectionInfo {
 const STATE_METHODS: ReadonlySet<HubMethodName> = new Set<HubMethodName>(['PublishState', 'PublishStates']);
 
 export function createCamHub(deps: CamHubDeps): HubDefinition {
-  const { store, fanout, ownership, metrics } = deps;
+  const { store, fanout, ownership, metrics, handles } = deps;
   const clock = deps.clock ?? systemClock;
   const now = () => clock.now();
   const quotas = deps.quotas ?? new Quotas(DEFAULT_QUOTAS, clock, metrics);
@@ -65,7 +69,13 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
     return {
       world: store.world,
       hubTime: now(),
-      agents: contents.agents.map((record) => ({ ...snapshotOf(record), epoch: record.epoch })),
+      agents: contents.agents.map((record) => {
+        const entry = { ...snapshotOf(record), epoch: record.epoch };
+        if (!handles) return entry;
+        const handle = handles.of(record.announcement.id);
+        return { ...entry, announcement: { ...entry.announcement, handle }, handle };
+      }),
+      ...(handles ? { handleSpace: handles.space } : {}),
       zones: contents.zones,
       convoys: contents.convoys,
       operations: contents.operations,
@@ -157,6 +167,10 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
     async Subscribe({ session }, subscription) {
       // Subscribe first, then read: whatever happens in between is in the snapshot, and the client
       // holds live messages back until the snapshot is applied.
+      if (subscription.region) {
+        if (subscription.agentIds) throw new CamError('invalid', 'Subscription: region: cannot be combined with agentIds');
+        regionCells(subscription.region, 'Subscription');
+      }
       quotas.subscribe(session.connectionId, subscription);
       fanout.subscribe(session.connectionId, subscription);
       return snapshot(subscription.agentIds);
@@ -260,6 +274,10 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
 
     async Time() {
       return now();
+    },
+
+    async UpdateRegion({ session }, update) {
+      fanout.updateRegion(session.connectionId, update.region ?? null);
     },
   };
 

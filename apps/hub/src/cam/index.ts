@@ -26,6 +26,9 @@ export * from './rules';
 export * from './session';
 export * from './store';
 export * from './subscriptions';
+export * from './handles';
+export * from './interest';
+export * from './spatial-index';
 export { CamMetrics } from '../metrics';
 
 export const CAM_MAX_MESSAGE_BYTES = 1024 * 1024;
@@ -73,7 +76,7 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
     if (!context) throw new Error('CAM hub used before it was mapped');
     return context;
   };
-  const fanout = new LocalFanout(hubContext, metrics);
+  const fanout = new LocalFanout(hubContext, metrics, options.clock ? { clock: options.clock } : {});
   const ownership = new OwnershipService(store, fanout, removeOnOwnerLeft, { changed: (event) => metrics.handover(event.reason) });
   metrics.countAgentsFrom(store);
   const quotas = new Quotas({ ...DEFAULT_QUOTAS, ...options.quotas }, options.clock ?? systemClock, metrics);
@@ -85,6 +88,7 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
     ownership,
     metrics,
     quotas,
+    handles: fanout.handles,
     trustUnauthenticated: userAuthenticate === undefined,
     ...(options.clock ? { clock: options.clock } : {}),
   });

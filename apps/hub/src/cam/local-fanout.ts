@@ -1,9 +1,27 @@
-import { TOPICS, type AgentState, type ClientMethodArg, type ClientMethodName, type Subscription, type TopicName, type TopicPayload } from '@cam/protocol';
+import {
+  TOPICS,
+  assembleFrame,
+  encodeBlock,
+  type AgentAnnouncement,
+  type AgentState,
+  type ClientMethodArg,
+  type ClientMethodName,
+  type Region,
+  type Subscription,
+  type TopicName,
+  type TopicPayload,
+} from '@cam/protocol';
 import type { ClientProxy, HubContext } from '../signalr/types';
+import { systemClock, type Clock } from '../signalr/clock';
 import type { CamMetrics } from '../metrics';
 import { sendClientMethod } from './client-methods';
+import { CamError } from './errors';
 import type { EventOptions, EventTopic, Fanout } from './fanout';
-import { SubscriptionTable } from './subscriptions';
+import { AgentHandles } from './handles';
+import { InterestTable, STATE_TOPICS, regionCells, type StateTopic } from './interest';
+import { SpatialIndex } from './spatial-index';
+import { RegionDelivery } from './region-delivery';
+import { SubscriptionTable, deliveryTopics } from './subscriptions';
 
 // Fan-out to the subscribers of this process through the SignalR hub context. The SignalR layer
 // serializes a message once per hub protocol and queues it per receiver; coalesce keys let a newer
@@ -13,33 +31,111 @@ import { SubscriptionTable } from './subscriptions';
 
 const groupOf = (topic: TopicName) => `cam:${topic}`;
 
+export interface LocalFanoutOptions {
+  /** Hub time for the far-rate slots of region subscriptions; the system clock by default. */
+  clock?: Clock;
+  /** Agent handles of compact frames (shared with the snapshots); a fresh numbering by default. */
+  handles?: AgentHandles;
+}
+
 export class LocalFanout implements Fanout {
   readonly table = new SubscriptionTable();
+  /** Region subscriptions, by grid cell. */
+  readonly interest = new InterestTable();
+  /** Every agent's cell and latest state. */
+  readonly index = new SpatialIndex();
+  readonly handles: AgentHandles;
+  private readonly clock: Clock;
+  private readonly regions: RegionDelivery;
   /** connectionId -> topics whose group it is in. */
   private readonly joined = new Map<string, Set<TopicName>>();
+  private readonly handleOf: (id: string) => number;
 
   constructor(
     private readonly hub: () => HubContext,
     private readonly metrics: CamMetrics,
-  ) {}
+    options: LocalFanoutOptions = {},
+  ) {
+    this.clock = options.clock ?? systemClock;
+    this.handles = options.handles ?? new AgentHandles();
+    this.handleOf = (id) => this.handles.of(id);
+    this.regions = new RegionDelivery(hub, metrics, this.interest, this.handleOf, this.handles.space, this.clock);
+  }
 
   subscribe(connectionId: string, subscription: Subscription): void {
-    this.table.add(connectionId, subscription);
+    const stateTopics = deliveryTopics(subscription).filter(isStateTopic);
+    if (subscription.region) {
+      if (subscription.agentIds) throw new CamError('invalid', 'Subscription: region: cannot be combined with agentIds');
+      const cells = regionCells(subscription.region, 'Subscription');
+      const others = subscription.topics.filter((t) => t !== 'AgentState' && !isStateTopic(t));
+      if (others.length > 0) this.table.add(connectionId, { ...subscription, topics: others });
+      // A region replaces the connection's whole-world subscription of those topics.
+      if (stateTopics.length > 0) {
+        this.table.remove(connectionId, { topics: stateTopics });
+        this.interest.set(connectionId, stateTopics, subscription.region, cells);
+      }
+    } else {
+      this.table.add(connectionId, subscription);
+      if (!subscription.agentIds) this.interest.removeTopics(connectionId, stateTopics);
+    }
     this.syncGroups(connectionId);
   }
 
   unsubscribe(connectionId: string, subscription: Subscription): void {
     this.table.remove(connectionId, subscription);
+    if (!subscription.agentIds) this.interest.removeTopics(connectionId, deliveryTopics(subscription));
     this.syncGroups(connectionId);
+  }
+
+  /**
+   * Moves the region of the connection's state subscription (null: the whole world) and sends it,
+   * at once, the latest states of the agents that came into view.
+   */
+  updateRegion(connectionId: string, region: Region | null): void {
+    const interest = this.interest.get(connectionId);
+    const whole = [...this.table.topicsOf(connectionId)].filter(([t, f]) => f === 'all' && isStateTopic(t)).map(([t]) => t as StateTopic);
+    if (!interest && whole.length === 0) {
+      throw new CamError('invalid', 'RegionUpdate: region: this connection has no state subscription for every agent; Subscribe to AgentState first');
+    }
+    if (region === null) {
+      if (!interest) return; // the whole world already
+      const topics = [...interest.topics];
+      const seen = interest.cells;
+      this.interest.drop(connectionId);
+      this.table.add(connectionId, { topics });
+      this.syncGroups(connectionId);
+      const cells: number[] = [];
+      for (const cell of this.index.occupied()) if (!seen.has(cell)) cells.push(cell);
+      this.regions.sendLatest(connectionId, new Set(topics), cells, this.index);
+      return;
+    }
+    const cells = regionCells(region, 'RegionUpdate');
+    if (whole.length > 0) {
+      this.table.remove(connectionId, { topics: whole });
+      this.syncGroups(connectionId);
+    }
+    const entered = this.interest.set(connectionId, whole, region, cells);
+    // A connection that had the whole world has every agent already.
+    if (interest) this.regions.sendLatest(connectionId, this.interest.get(connectionId)!.topics, entered, this.index);
   }
 
   dropConnection(connectionId: string): void {
     this.table.drop(connectionId);
+    this.interest.drop(connectionId);
     // The SignalR layer already took a closed connection out of its groups.
     this.joined.delete(connectionId);
   }
 
   publishEvent<T extends EventTopic>(topic: T, payload: TopicPayload<T>, options: EventOptions = {}): void {
+    if (topic === 'AgentAnnouncement') {
+      // Every announcement names the agent's handle (for compact frames) and places it in the grid.
+      const a = payload as AgentAnnouncement;
+      payload = { ...a, handle: this.handles.of(a.id) } as TopicPayload<T>;
+      const far = { far: false };
+      this.index.update(a.state, '', this.clock.now(), far);
+    } else if (topic === 'AgentRemoved') {
+      this.index.remove((payload as TopicPayload<'AgentRemoved'>).id);
+    }
     const { agentId, except } = options;
     // One Outbound for every receiver: the message is serialized once per protocol.
     let ids: string[] = [...this.table.everyone(topic)];
@@ -55,8 +151,19 @@ export class LocalFanout implements Fanout {
 
   publishStates(states: readonly AgentState[], sender: string): void {
     if (states.length === 0) return;
+    // The grid follows every state (UpdateRegion sends the latest ones), regions or not.
+    const cells = new Float64Array(states.length);
+    const far = new Uint8Array(states.length);
+    const now = this.clock.now();
+    const flag = { far: false };
+    for (let i = 0; i < states.length; i++) {
+      cells[i] = this.index.update(states[i], sender, now, flag);
+      far[i] = flag.far ? 1 : 0;
+    }
     this.single(states, sender);
     this.batched(states, sender);
+    this.frames(states, sender);
+    if (this.interest.size > 0) this.regions.deliver(states, sender, cells, far);
   }
 
   sendTo<M extends ClientMethodName>(connectionId: string, method: M, payload: ClientMethodArg<M>): void {
@@ -124,6 +231,16 @@ export class LocalFanout implements Fanout {
     this.metrics.out('AgentStateBatch', messages);
   }
 
+  /** One AgentStateFrame per publisher batch, encoded once, to every compact subscriber of the whole world but the publisher. */
+  private frames(states: readonly AgentState[], sender: string): void {
+    const receivers = this.table.everyone('AgentStateFrame').length - (this.table.getsAll('AgentStateFrame', sender) ? 1 : 0);
+    if (receivers <= 0) return;
+    const frame = assembleFrame([encodeBlock(states, this.handleOf)], this.handles.space, this.clock.now());
+    const key = `AgentStateFrame:${sender}:${states[0].id}:${states.length}`;
+    sendClientMethod(this.groupProxyExcept('AgentStateFrame', sender), 'AgentStateFrame', { frame }, { coalesceKey: key });
+    this.metrics.out('AgentStateFrame', receivers);
+  }
+
   /** The group of a topic without one connection: the SignalR layer skips it while it walks the group. */
   private groupProxyExcept(topic: TopicName, connectionId: string): ClientProxy {
     return this.hub().clients.groupExcept(groupOf(topic), [connectionId]);
@@ -140,6 +257,10 @@ export class LocalFanout implements Fanout {
     if (want.size > 0) this.joined.set(connectionId, want);
     else this.joined.delete(connectionId);
   }
+}
+
+function isStateTopic(topic: TopicName): topic is StateTopic {
+  return STATE_TOPICS.has(topic);
 }
 
 /** Topics are counted in cam_messages_out_total; the other client methods (AdoptAgents, ...) are not. */

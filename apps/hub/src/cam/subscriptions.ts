@@ -9,6 +9,7 @@ export const AGENT_TOPICS: ReadonlySet<TopicName> = new Set<TopicName>([
   'AgentAnnouncement',
   'AgentState',
   'AgentStateBatch',
+  'AgentStateFrame',
   'AgentCommand',
   'AgentRemoved',
   'OwnershipChanged',
@@ -154,11 +155,13 @@ export class SubscriptionTable {
   }
 }
 
-/** The topics a subscription delivers: batched state subscribers get AgentStateBatch instead of AgentState. */
+/**
+ * The topics a subscription delivers: compact state subscribers get AgentStateFrame instead of
+ * AgentState, batched ones AgentStateBatch.
+ */
 export function deliveryTopics(subscription: Subscription): TopicName[] {
   const out = new Set<TopicName>();
-  for (const topic of subscription.topics) {
-    out.add(topic === 'AgentState' && subscription.batched ? 'AgentStateBatch' : topic);
-  }
+  const states: TopicName = subscription.encoding === 'compact' ? 'AgentStateFrame' : subscription.batched ? 'AgentStateBatch' : 'AgentState';
+  for (const topic of subscription.topics) out.add(topic === 'AgentState' ? states : topic);
   return [...out];
 }

@@ -19,6 +19,7 @@ import {
   type HubMethodName,
   type NoFlyZone,
   type OwnerKind,
+  type RegionUpdate,
   type ReleaseAgents,
   type SarOperation,
   type Subscription,
@@ -53,6 +54,7 @@ export interface HubCalls {
   PublishConflictAdvisory: [ConflictAdvisory, void];
   GetSnapshot: [undefined, WorldSnapshot];
   Time: [undefined, number];
+  UpdateRegion: [RegionUpdate, void];
 }
 // Every hub method of the protocol has an entry, and nothing else does.
 type Exact<A, B> = [A] extends [B] ? ([B] extends [A] ? true : never) : never;

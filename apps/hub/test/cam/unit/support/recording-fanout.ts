@@ -1,5 +1,5 @@
 // A Fanout that records what it was asked to deliver, for tests of one module with no hub.
-import type { AgentState, ClientMethodArg, ClientMethodName, Subscription, TopicPayload } from '@cam/protocol';
+import type { AgentState, ClientMethodArg, ClientMethodName, Subscription, TopicPayload, Region } from '@cam/protocol';
 import type { EventOptions, EventTopic, Fanout } from '../../../../src/cam/fanout';
 
 export type Delivery =
@@ -12,6 +12,7 @@ export class RecordingFanout implements Fanout {
 
   subscribe(_connectionId: string, _subscription: Subscription): void {}
   unsubscribe(_connectionId: string, _subscription: Subscription): void {}
+  updateRegion(_connectionId: string, _region: Region | null): void {}
   dropConnection(_connectionId: string): void {}
 
   publishEvent<T extends EventTopic>(topic: T, payload: TopicPayload<T>, options: EventOptions = {}): void {
