@@ -131,6 +131,10 @@ export class App {
     client.on('AgentStateBatch', (b) => {
       for (const s of b.states) this.onRemoteState(s);
     });
+    client.onStateFrame((f) => {
+      const now = performance.now();
+      for (let i = 0; i < f.count; i++) this.store.applyFrameState(f, i, now);
+    });
     client.on('AgentRemoved', (r) => this.onRemoved(r));
     client.on('OwnershipChanged', (o) => this.onOwnership(o));
     client.on('AgentCommand', (c) => this.onCommand(c.agentId, c.command));

@@ -41,6 +41,24 @@ export class Track {
     return this.samples[this.samples.length - 1];
   }
 
+  /**
+   * Adds a state from columns (a compact frame: vectors 3 per state at `3 * i`) without making an
+   * object: once the track is full, the oldest sample's object is reused.
+   */
+  pushColumns(t: number, p: ArrayLike<number>, v: ArrayLike<number>, a: ArrayLike<number>, i: number, arrivalMs: number): void {
+    const k = 3 * i;
+    const spare = this.samples.length >= CAPACITY ? this.samples[0] : undefined;
+    const s: Sample = spare ?? { t: 0, p: [0, 0, 0], v: [0, 0, 0], a: [0, 0, 0] };
+    const last = this.latest();
+    if (spare && last && t <= last.t && t >= last.t - RESET_MS / 1000) return; // out of order: dropped as push() would
+    if (spare) this.samples.shift();
+    s.t = t;
+    s.p[0] = p[k]; s.p[1] = p[k + 1]; s.p[2] = p[k + 2];
+    s.v[0] = v[k]; s.v[1] = v[k + 1]; s.v[2] = v[k + 2];
+    s.a[0] = a[k]; s.a[1] = a[k + 1]; s.a[2] = a[k + 2];
+    this.push(s, arrivalMs);
+  }
+
   /** Adds a state received at local time `arrivalMs`. Out-of-order states are dropped. */
   push(sample: Sample, arrivalMs: number): void {
     const last = this.latest();

@@ -190,6 +190,7 @@ export class Renderer {
     if (this.source !== this.app) this.source.tick(now);
     this.syncWorld();
     controls.update();
+    this.app.link.view(controls.target, camera.position, now);
     const ms = this.updateScene(now);
     const r0 = performance.now();
     renderer.render(scene, camera);

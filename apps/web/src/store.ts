@@ -1,4 +1,5 @@
 import type { AgentAnnouncement, AgentState, Command, FlightMode, OwnerKind, VehicleType } from '@cam/protocol';
+import type { StateFrame } from '@cam/client';
 import { Track, type Sample } from './interpolation';
 
 // Every agent this tab knows, its own and everyone else's: identity, owner, the latest state and
@@ -45,6 +46,8 @@ export function sampleOf(state: AgentState): Sample {
 export class AgentStore {
   private readonly records = new Map<string, AgentRecord>();
   private readonly listeners = new Set<(e: StoreEvent) => void>();
+  /** Records whose state object this store made, so frames may write into it. */
+  private readonly ownStates = new WeakSet<AgentState>();
   /** Bumped on add, remove and owner change: lets views rebuild lists only when needed. */
   membership = 0;
 
@@ -121,6 +124,41 @@ export class AgentStore {
       record.version++;
     }
     record.track.push(sampleOf(state), nowMs);
+    return record;
+  }
+
+  /**
+   * State i of a compact frame for a remote agent: the record's own state object and its track are
+   * updated in place, so a frame of any size makes no object per state.
+   */
+  applyFrameState(frame: StateFrame, i: number, nowMs: number): AgentRecord | undefined {
+    const id = frame.idOf(i);
+    const record = id === undefined ? undefined : this.records.get(id);
+    if (!record || record.owned) return undefined;
+    const seq = frame.seq[i];
+    const t = frame.t[i];
+    if (seq < record.state.seq && t >= record.state.t - 1) return record; // stale duplicate
+    if (!this.ownStates.has(record.state)) {
+      // One copy per agent (the first state may be shared with its announcement), then written in place.
+      record.state = { ...record.state, position: [0, 0, 0], velocity: [0, 0, 0], attitude: [0, 0, 0] };
+      this.ownStates.add(record.state);
+    }
+    const s = record.state;
+    const k = 3 * i;
+    s.seq = seq;
+    s.t = t;
+    for (let j = 0; j < 3; j++) {
+      s.position[j] = frame.position[k + j];
+      s.velocity[j] = frame.velocity[k + j];
+      s.attitude[j] = frame.attitude[k + j];
+    }
+    const mode = frame.modeOf(i);
+    s.mode = mode;
+    if (record.mode !== mode) {
+      record.mode = mode;
+      record.version++;
+    }
+    record.track.pushColumns(t, frame.position, frame.velocity, frame.attitude, i, nowMs);
     return record;
   }
 

@@ -48,3 +48,28 @@ describe('AgentStore', () => {
     expect(store.membership).toBeGreaterThan(before);
   });
 });
+
+describe('compact frames into the store', () => {
+  it('write a remote agent\'s state and track in place: no new state object per frame', async () => {
+    const { encodeStateFrame } = await import('@cam/protocol');
+    const { StateFrames } = await import('@cam/client');
+    const store = new AgentStore('me');
+    const a = { id: 'r-1', type: 'quadrotor' as const, ownerId: 'other', ownerKind: 'tab' as const, name: 'R1', handle: 5, state: { id: 'r-1', seq: 0, t: 0, position: [0, 0, 0] as [number, number, number], velocity: [0, 0, 0] as [number, number, number], attitude: [0, 0, 0] as [number, number, number], mode: 'hold' as const } };
+    store.announce(a, 1, 0);
+    const frames = new StateFrames();
+    frames.announced(a);
+    let first: object | undefined;
+    for (let seq = 1; seq <= 20; seq++) {
+      const bytes = encodeStateFrame([{ ...a.state, seq, t: seq * 0.1, position: [seq, 2 * seq, 50], mode: 'waypoint' }], () => 5, 1, 0);
+      const f = frames.decode(bytes)!;
+      const r = store.applyFrameState(f, 0, seq * 100)!;
+      first ??= r.state;
+      expect(r.state).toBe(first);
+      expect(r.state.position).toEqual([seq, 2 * seq, 50]);
+      expect(r.mode).toBe('waypoint');
+      expect(r.track.latest()?.p).toEqual([seq, 2 * seq, 50]);
+    }
+    expect(a.state.position).toEqual([0, 0, 0]); // the announcement's state is left alone
+    expect(store.get('r-1')!.track.size).toBeLessThanOrEqual(8);
+  });
+});

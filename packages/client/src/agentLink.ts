@@ -12,6 +12,8 @@ import type {
   WorldSnapshot,
 } from '@cam/protocol';
 import type { CamClient } from './client';
+import type { StateFrame } from './frames';
+import { NO_EPOCH } from '@cam/protocol';
 import type { CamStatus } from './options';
 
 // AgentLink binds a host of agents (the simulation's AgentHost, or a proxy of one in another thread)
@@ -145,6 +147,7 @@ export class AgentLink<H extends LinkedHost = LinkedHost> {
       client.on('ConvoyPlan', (plan) => this.setConvoy(plan)),
       client.on('AgentState', (s) => this.observe([s])),
       client.on('AgentStateBatch', (b) => this.observe(b.states)),
+      client.onStateFrame((f) => this.observeFrame(f)),
       client.on('AgentRemoved', (r) => this.removed(r.id)),
       client.on('OwnershipChanged', (o) => void this.ownershipChanged(o)),
       client.onSnapshot((snapshot) => this.reconcile(snapshot)),
@@ -265,6 +268,28 @@ export class AgentLink<H extends LinkedHost = LinkedHost> {
     for (const s of states) {
       if (this.host.has(s.id)) continue;
       (others ??= []).push(s);
+    }
+    if (others) this.host.observe(others);
+  }
+
+  /** Others' states from a compact frame: the host observes objects (it keeps them), so they are made here. */
+  private observeFrame(f: StateFrame): void {
+    let others: AgentState[] | undefined;
+    for (let i = 0; i < f.count; i++) {
+      const id = f.idOf(i);
+      if (id === undefined || this.host.has(id)) continue;
+      const k = 3 * i;
+      const epoch = f.epoch[i];
+      (others ??= []).push({
+        id,
+        seq: f.seq[i],
+        t: f.t[i],
+        position: [f.position[k], f.position[k + 1], f.position[k + 2]],
+        velocity: [f.velocity[k], f.velocity[k + 1], f.velocity[k + 2]],
+        attitude: [f.attitude[k], f.attitude[k + 1], f.attitude[k + 2]],
+        mode: f.modeOf(i),
+        ...(epoch === NO_EPOCH ? {} : { epoch }),
+      });
     }
     if (others) this.host.observe(others);
   }

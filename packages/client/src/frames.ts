@@ -1,4 +1,4 @@
-import { StateFrameDecoder, type AgentAnnouncement, type WorldSnapshot } from '@cam/protocol';
+import { StateFrameDecoder, type AgentAnnouncement, type FlightMode, type WorldSnapshot } from '@cam/protocol';
 
 // Compact state frames at a subscriber: the decoder's typed columns plus the handle -> id map,
 // kept from the snapshots and announcements the client receives. Nothing here allocates per state.
@@ -18,6 +18,8 @@ export interface StateFrame {
   readonly hubTime: number;
   /** The agent id of state i (undefined for a handle this client was never told of). */
   idOf(i: number): string | undefined;
+  /** The flight mode of state i. */
+  modeOf(i: number): FlightMode;
 }
 
 export class StateFrames {
@@ -43,6 +45,7 @@ export class StateFrames {
       get attitude() { return d.attitude; },
       get hubTime() { return d.hubTime; },
       idOf: (i: number) => ids()[d.handle[i]],
+      modeOf: (i: number) => d.modeOf(i),
     };
   }
 

@@ -3,6 +3,7 @@ import type { TopicName, WorldSnapshot } from '@cam/protocol';
 import { keepOwnerToken, readOwnerToken } from '../identity';
 import { currentToken, storeToken, takeTokenFromUrl } from './token';
 import { fetchWhoAmI, type WhoAmI } from './whoami';
+import { ViewRegion, regionFor, type Vec } from './viewRegion';
 
 // Keeps this tab connected to the CAM hub. The SignalR client lives on the main thread: remote
 // states go straight to the renderer without a second postMessage hop, and __cam.command() can
@@ -37,9 +38,19 @@ export class HubLink {
   private attempt = 0;
   private stopped = false;
   private timer: ReturnType<typeof setTimeout> | undefined;
+  /** States come as compact frames of the region the camera looks at (`?region=off`: the whole world). */
+  private readonly followView = typeof location === 'undefined' || new URLSearchParams(location.search).get('region') !== 'off';
+  private readonly region = new ViewRegion((r) => this.require().updateRegion(r));
+  private lastView: { target: Vec; eye: Vec } | undefined;
 
   constructor(private readonly options: LinkOptions) {
     takeTokenFromUrl();
+  }
+
+  /** The camera moved (called every frame): the region follows it, debounced. */
+  view(target: Vec, eye: Vec, nowMs: number): void {
+    this.lastView = { target: { x: target.x, y: target.y, z: target.z }, eye: { x: eye.x, y: eye.y, z: eye.z } };
+    if (this.followView && this.connected()) this.region.view(target, eye, nowMs);
   }
 
   start(): void {
@@ -91,7 +102,9 @@ export class HubLink {
       }
     });
     try {
-      await client.subscribe({ topics: SUBSCRIBED_TOPICS });
+      const region = this.followView && this.lastView ? regionFor(this.lastView.target, this.lastView.eye) : undefined;
+      this.region.reset(region);
+      await client.subscribe({ topics: SUBSCRIBED_TOPICS, encoding: 'compact', ...(region ? { region } : {}) });
       this.set('connected');
     } catch (err) {
       this.set('unreachable', `subscribe failed: ${(err as Error).message}`);
