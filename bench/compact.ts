@@ -9,6 +9,7 @@
 // JSON). Each decoder parses the whole SignalR message and reads every position, as a renderer
 // would. Hub side: building the message once per batch (the SignalR layer's serialize-once), per
 // state, with its share per delivery for 20 receivers. Medians of BENCH_ROUNDS rounds.
+import { cpus, loadavg } from 'node:os';
 import { Decoder } from '@msgpack/msgpack';
 import { StateFrameDecoder, assembleFrame, encodeBlock, type AgentState } from '@cam/protocol';
 import { rng } from '@cam/testing';
@@ -120,6 +121,7 @@ function varintLength(b: Buffer): number {
   return i + 1;
 }
 
+console.log(`load average ${loadavg().map((l) => l.toFixed(1)).join(' ')} on ${cpus().length} cores`);
 console.log(`compact frames: ${N} states per batch, medians of ${ROUNDS} rounds (Node ${process.version})`);
 console.log(`bytes per state: JSON batch ${(jsonBytes.length / N).toFixed(1)}, MessagePack batch ${(packBatchBytes.length / N).toFixed(1)}, MessagePack frame ${(packFrameBytes.length / N).toFixed(1)}, JSON frame (base64) ${(jsonFrameBytes.length / N).toFixed(1)}`);
 console.log('\nsubscriber: CPU per state to decode (parse the message, read every position)');

@@ -1,0 +1,289 @@
+// A world of 10,000 agents watched by 20 region subscribers with compact frames (plus one with the
+// whole world), next to today's JSON whole-world subscription in the same run.
+//
+//   node --import tsx bench/world-10k.ts          (or: npm run bench -- world-10k)
+//   BENCH_SECONDS=5 BENCH_WARMUP=2 BENCH_AGENTS=10000 BENCH_SUBSCRIBERS=20 to change the shape
+//
+// Two publisher processes (like two headless workers, 5,000 agents each) publish at 10 Hz in
+// PublishStates batches of 1,000; agents hover in small circles over a 20 x 20 km world. Variant
+// "compact regions": 20 subscribers (official client over MessagePack, encoding 'compact'), each with
+// a 10 x 10 km box (a quarter of the world) at a seeded place, and one compact subscriber of the whole
+// world. Variant "JSON whole world" (today): 21 subscribers of AgentStateBatch for every agent, on
+// bare SignalR JSON sockets that count states without parsing them (a lighter load generator than
+// the compact subscribers, which decode every frame). Each variant has its own hub process, sampled
+// through /proc for CPU and RSS. delivered/expected counts, per subscriber, the states received of
+// agents inside its region against agents-inside x 10 Hz; latency is publish-to-receipt on one clock.
+import { fork, type ChildProcess } from 'node:child_process';
+import { readFileSync } from 'node:fs';
+import { cpus, loadavg } from 'node:os';
+import { fileURLToPath } from 'node:url';
+import WebSocket from 'ws';
+import { CamClient } from '@cam/client';
+import { PROTOCOL_VERSION, type AgentState, type Region } from '@cam/protocol';
+import { rng } from '@cam/testing';
+import { startHubProcess } from './lib/hub-process';
+import { LightClient } from './lib/light-client';
+import { median, quantile } from './lib/stats';
+
+const SELF = fileURLToPath(import.meta.url);
+const SECONDS = Number(process.env.BENCH_SECONDS ?? 5);
+const WARMUP = Number(process.env.BENCH_WARMUP ?? 2);
+const AGENTS = Number(process.env.BENCH_AGENTS ?? 10_000);
+const SUBSCRIBERS = Number(process.env.BENCH_SUBSCRIBERS ?? 20);
+const PUBLISHERS = 2;
+const HZ = 10;
+const HALF = 10_000; // the world is [-HALF, HALF]^2 metres
+const RS = '\u001e';
+const now = () => performance.timeOrigin + performance.now();
+
+type Control = { type: 'go' } | { type: 'measure' } | { type: 'report' } | { type: 'stop' };
+interface SubReport { inside: number; expectedPerSecond: number; latencies: number[] }
+
+/** Where agent i of publisher p hovers (deterministic, so subscribers know who is inside their region). */
+function home(p: number, i: number): [number, number, number] {
+  const r = rng(1_000 * p + i + 1);
+  return [(r() * 2 - 1) * (HALF - 100), (r() * 2 - 1) * (HALF - 100), 30 + r() * 400];
+}
+
+function stateOf(id: string, h: [number, number, number], seq: number): AgentState {
+  const a = seq / 20;
+  return { id, seq, t: now() / 1000, position: [h[0] + Math.cos(a) * 30, h[1] + Math.sin(a) * 30, h[2]], velocity: [-Math.sin(a) * 1.5, Math.cos(a) * 1.5, 0], attitude: [0, 0, a], mode: 'hold' };
+}
+
+function regions(): Extract<Region, { kind: 'box' }>[] {
+  const r = rng(2026);
+  return Array.from({ length: SUBSCRIBERS }, () => {
+    const x = -HALF + r() * HALF;
+    const y = -HALF + r() * HALF;
+    return { kind: 'box', min: [x, y, 0], max: [x + HALF, y + HALF, 600] };
+  });
+}
+
+const inBox = (p: ArrayLike<number>, b: Extract<Region, { kind: 'box' }>, k = 0) =>
+  p[k] >= b.min[0] && p[k] <= b.max[0] && p[k + 1] >= b.min[1] && p[k + 1] <= b.max[1] && p[k + 2] >= b.min[2] && p[k + 2] <= b.max[2];
+
+// ---------------------------------------------------------------- child roles
+
+let measuring = false;
+
+async function publisher(url: string, p: number, count: number): Promise<void> {
+  const c = await LightClient.connect(url.replace(/\/hub$/, ''));
+  const ownerId = `world-pub-${p}`;
+  await c.invoke('Hello', [{ protocolVersion: PROTOCOL_VERSION, ownerId, ownerKind: 'external' }]);
+  const ids = Array.from({ length: count }, (_, i) => `w${p}-${i}`);
+  const homes = ids.map((_, i) => home(p, i));
+  for (let start = 0; start < count; start += 500) {
+    await Promise.all(ids.slice(start, start + 500).map((id, j) => c.invoke('Announce', [{ id, type: 'vtol', ownerId, ownerKind: 'external', name: id, state: stateOf(id, homes[start + j], 0) }])));
+  }
+  let seq = 0;
+  let timer: NodeJS.Timeout | undefined;
+  process.on('message', (m: Control) => {
+    if (m.type === 'go' && !timer) {
+      timer = setInterval(() => {
+        seq++;
+        for (let start = 0; start < count; start += 1000) {
+          c.send('PublishStates', [{ states: ids.slice(start, start + 1000).map((id, j) => stateOf(id, homes[start + j], seq)) }]);
+        }
+      }, 1000 / HZ);
+    }
+    if (m.type === 'stop' && timer) clearInterval(timer);
+  });
+  process.send!({ type: 'ready' });
+}
+
+class Recorder {
+  inside = 0;
+  latencies: number[] = [];
+  constructor(readonly expectedPerSecond: number) {}
+  sample(at: number, t: number): void {
+    // Every 7th state keeps the arrays small; the quantiles do not need all of them.
+    if (this.inside % 7 === 0) this.latencies.push(at - t * 1000);
+  }
+}
+
+function answer(recorders: Recorder[]): void {
+  process.on('message', (m: Control) => {
+    if (m.type === 'measure') {
+      measuring = true;
+      for (const r of recorders) {
+        r.inside = 0;
+        r.latencies = [];
+      }
+    }
+    if (m.type === 'report') {
+      measuring = false;
+      process.send!({ type: 'report', subs: recorders.map((r) => ({ inside: r.inside, expectedPerSecond: r.expectedPerSecond, latencies: r.latencies })) });
+    }
+  });
+}
+
+function expectedInside(box: Extract<Region, { kind: 'box' }> | undefined): number {
+  let n = 0;
+  for (let p = 0; p < PUBLISHERS; p++) for (let i = 0; i < AGENTS / PUBLISHERS; i++) if (!box || inBox(home(p, i), box)) n++;
+  return n * HZ;
+}
+
+async function compactSubscribers(url: string): Promise<void> {
+  const boxes: (Extract<Region, { kind: 'box' }> | undefined)[] = [...regions(), undefined];
+  const recorders: Recorder[] = [];
+  for (const [k, box] of boxes.entries()) {
+    const client = await CamClient.connect({ url, ownerId: `world-sub-${k}`, ownerKind: 'external', protocol: 'messagepack', logLevel: 'error' });
+    const rec = new Recorder(expectedInside(box));
+    recorders.push(rec);
+    client.onStateFrame((f) => {
+      if (!measuring) return;
+      const at = now();
+      for (let i = 0; i < f.count; i++) {
+        // Margin states (a cell beyond the box) are delivered but not counted against expected.
+        if (box && !inBox(f.position, box, 3 * i)) continue;
+        rec.inside++;
+        rec.sample(at, f.t[i]);
+      }
+    });
+    await client.subscribe({ topics: ['AgentAnnouncement', 'AgentState'], encoding: 'compact', ...(box ? { region: box } : {}) });
+  }
+  answer(recorders);
+  process.send!({ type: 'ready' });
+}
+
+async function jsonSubscribers(url: string): Promise<void> {
+  const recorders: Recorder[] = [];
+  for (let k = 0; k <= SUBSCRIBERS; k++) {
+    const res = await fetch(`${url}/negotiate?negotiateVersion=1`, { method: 'POST' });
+    const { connectionToken } = (await res.json()) as { connectionToken: string };
+    const ws = new WebSocket(`${url.replace(/^http/, 'ws')}?id=${connectionToken}`, { perMessageDeflate: false });
+    await new Promise((resolve, reject) => ws.once('open', resolve).once('error', reject));
+    const rec = new Recorder(expectedInside(undefined));
+    recorders.push(rec);
+    let buffer = '';
+    let answered = 0;
+    ws.on('message', (data) => {
+      buffer += data.toString();
+      let end: number;
+      let start = 0;
+      while ((end = buffer.indexOf(RS, start)) >= 0) {
+        const record = buffer.slice(start, end);
+        start = end + 1;
+        if (!record.startsWith('{"type":1,"target":"AgentStateBatch')) {
+          if (record.startsWith('{"type":3')) answered++;
+          continue;
+        }
+        if (!measuring) continue;
+        // Count without parsing (as bench/hub-states.ts): the hub is measured, not this process.
+        const at = now();
+        const tAt = record.indexOf('"t":');
+        const t = Number.parseFloat(record.slice(tAt + 4, tAt + 40));
+        for (let i = record.indexOf('"seq":'); i >= 0; i = record.indexOf('"seq":', i + 6)) {
+          rec.inside++;
+          rec.sample(at, t);
+        }
+      }
+      buffer = buffer.slice(start);
+    });
+    ws.send(JSON.stringify({ protocol: 'json', version: 1 }) + RS);
+    ws.send(JSON.stringify({ type: 1, invocationId: '1', target: 'Hello', arguments: [{ protocolVersion: PROTOCOL_VERSION, ownerId: `world-json-${k}`, ownerKind: 'external' }] }) + RS);
+    ws.send(JSON.stringify({ type: 1, invocationId: '2', target: 'Subscribe', arguments: [{ topics: ['AgentState'], batched: true }] }) + RS);
+    const deadline = Date.now() + 30_000;
+    while (answered < 2 && Date.now() < deadline) await new Promise((r) => setTimeout(r, 20));
+    setInterval(() => ws.send(JSON.stringify({ type: 6 }) + RS), 5_000).unref();
+  }
+  answer(recorders);
+  process.send!({ type: 'ready' });
+}
+
+// ---------------------------------------------------------------- orchestration
+
+function forkRole(args: string[]): Promise<ChildProcess> {
+  const child = fork(SELF, args, { execArgv: ['--import', 'tsx'], stdio: ['ignore', 'inherit', 'inherit', 'ipc'] });
+  return new Promise((resolve, reject) => {
+    const timer = setTimeout(() => reject(new Error(`${args.join(' ')} not ready within 120 s`)), 120_000);
+    child.on('message', (m: { type: string }) => {
+      if (m.type !== 'ready') return;
+      clearTimeout(timer);
+      resolve(child);
+    });
+    child.once('exit', (code) => code !== 0 && code !== null && reject(new Error(`${args.join(' ')} exited with ${code}`)));
+  });
+}
+
+function cpuMs(pid: number): number {
+  const stat = readFileSync(`/proc/${pid}/stat`, 'utf8');
+  const f = stat.slice(stat.lastIndexOf(')') + 2).split(' ');
+  return (Number(f[11]) + Number(f[12])) * 10;
+}
+
+function report(child: ChildProcess): Promise<SubReport[]> {
+  return new Promise((resolve) => {
+    child.on('message', (m: { type: string; subs?: SubReport[] }) => m.type === 'report' && resolve(m.subs!));
+    child.send({ type: 'report' } satisfies Control);
+  });
+}
+
+interface Outcome {
+  name: string;
+  ratios: number[];
+  p50: number;
+  p99: number;
+  hubCpu: number;
+  rssMb: number;
+  deliveredPerSec: number;
+}
+
+async function variant(name: string, role: string): Promise<Outcome> {
+  const hub = await startHubProcess({ CAM_MAX_AGENTS_PER_OWNER: String(AGENTS) });
+  const url = `${hub.url}/hub`;
+  const children: ChildProcess[] = [];
+  try {
+    const pubs = await Promise.all(Array.from({ length: PUBLISHERS }, (_, p) => forkRole(['publisher', url, String(p), String(AGENTS / PUBLISHERS)])));
+    children.push(...pubs);
+    const subs = await forkRole([role, url]);
+    children.push(subs);
+    for (const p of pubs) p.send({ type: 'go' } satisfies Control);
+    await new Promise((r) => setTimeout(r, WARMUP * 1000));
+    const cpu0 = cpuMs(hub.pid);
+    const t0 = Date.now();
+    subs.send({ type: 'measure' } satisfies Control);
+    await new Promise((r) => setTimeout(r, SECONDS * 1000));
+    const got = await report(subs);
+    const elapsed = (Date.now() - t0) / 1000;
+    const hubCpu = (cpuMs(hub.pid) - cpu0) / (elapsed * 1000);
+    const rssMb = hub.rssMb();
+    for (const p of pubs) p.send({ type: 'stop' } satisfies Control);
+    const all = got.flatMap((s) => s.latencies).sort((a, b) => a - b);
+    return {
+      name,
+      ratios: got.map((s) => s.inside / elapsed / s.expectedPerSecond),
+      p50: quantile(all, 0.5),
+      p99: quantile(all, 0.99),
+      hubCpu,
+      rssMb,
+      deliveredPerSec: got.reduce((n, s) => n + s.inside, 0) / elapsed,
+    };
+  } finally {
+    for (const c of children) c.kill('SIGTERM');
+    await hub.stop();
+  }
+}
+
+async function main(): Promise<void> {
+  const [role, ...args] = process.argv.slice(2);
+  if (role === 'publisher') return publisher(args[0], Number(args[1]), Number(args[2]));
+  if (role === 'compact') return compactSubscribers(args[0]);
+  if (role === 'json') return jsonSubscribers(args[0]);
+  console.log(`load average ${loadavg().map((l) => l.toFixed(1)).join(' ')} on ${cpus().length} cores`);
+  console.log(`world-10k: ${AGENTS} agents by ${PUBLISHERS} publishers at ${HZ} Hz; ${SUBSCRIBERS} region subscribers + 1 whole world; ${WARMUP} s warm-up, ${SECONDS} s measured`);
+  const results = [await variant('compact regions (MessagePack)', 'compact'), await variant('JSON whole world (today)', 'json')];
+  const base = results[1];
+  for (const r of results) {
+    console.log(
+      `  ${r.name.padEnd(30)} [${r.ratios.map((x) => x.toFixed(2)).join(" ")}] delivered/expected median ${median(r.ratios).toFixed(3)} (min ${Math.min(...r.ratios).toFixed(3)})  ` +
+        `${Math.round(r.deliveredPerSec).toLocaleString('en-US')} states/s  p50 ${r.p50.toFixed(1)} ms  p99 ${r.p99.toFixed(1)} ms  ` +
+        `hub CPU ${(r.hubCpu * 100).toFixed(0)}% (${(r.hubCpu / base.hubCpu).toFixed(2)}x)  RSS ${r.rssMb.toFixed(0)} MB`,
+    );
+  }
+}
+
+main().catch((error) => {
+  console.error(error);
+  process.exit(1);
+});
