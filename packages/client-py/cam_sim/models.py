@@ -74,6 +74,9 @@ class AgentAnnouncement(TypedDict):
     state: AgentState
     #: ownership epoch, set by the hub
     epoch: NotRequired[int]
+    #: numeric handle naming the agent in compact state frames, set by the hub (stable while the hub
+    #: process runs)
+    handle: NotRequired[int]
 
 
 class AttitudeCommand(TypedDict):
@@ -193,6 +196,15 @@ class AgentStateBatch(TypedDict):
     states: list[AgentState]
 
 
+#: a compact state frame (layout in docs/protocol.md): base64 text in JSON, bin in MessagePack
+FrameBytes = str
+
+
+class AgentStateFrame(TypedDict):
+    """states in the compact binary layout, for subscriptions with encoding "compact""""
+    frame: FrameBytes
+
+
 class AllConvoyGraph(TypedDict):
     """every member hears every other member (the default)"""
     kind: Literal["all"]
@@ -201,6 +213,20 @@ class AllConvoyGraph(TypedDict):
 class AnnounceResult(TypedDict):
     #: ownership epoch the hub assigned; send it in your states
     epoch: int
+
+
+class BoxRegion(TypedDict):
+    kind: Literal["box"]
+    #: [east, north, up] of the lowest corner, ENU metres
+    min: Position
+    #: [east, north, up] of the highest corner, ENU metres; each component at least that of `min`
+    max: Position
+    #: where the full rate is centred (the camera target), ENU metres; default the centre of the
+    #: region
+    focus: NotRequired[Position]
+    #: metres from `focus` within which states arrive at full rate; beyond, at FAR_RATE_HZ (1 Hz).
+    #: Default: the whole region at full rate
+    fullRateWithin: NotRequired[float]
 
 
 class ChainConvoyGraph(TypedDict):
@@ -223,6 +249,24 @@ class CircleGeoArea(TypedDict):
     center: GeoPoint
     #: metres
     radius: float
+
+
+class CircleRegion(TypedDict):
+    kind: Literal["circle"]
+    #: [east, north] of the centre, ENU metres
+    center: list[float]
+    #: metres
+    radius: float
+    #: lowest up, metres (ENU); default -500
+    floor: NotRequired[float]
+    #: highest up, metres (ENU); default 100000
+    ceiling: NotRequired[float]
+    #: where the full rate is centred (the camera target), ENU metres; default the centre of the
+    #: region
+    focus: NotRequired[Position]
+    #: metres from `focus` within which states arrive at full rate; beyond, at FAR_RATE_HZ (1 Hz).
+    #: Default: the whole region at full rate
+    fullRateWithin: NotRequired[float]
 
 
 class GilbertElliottCommsLoss(TypedDict):
@@ -501,6 +545,18 @@ class OwnershipChanged(TypedDict):
     reason: Literal["owner-left", "reclaimed", "worker-left", "assigned"]
 
 
+#: a part of the world, ENU metres: a box (kind "box": min, max) or a vertical cylinder (kind
+#: "circle": center, radius, floor, ceiling), with an optional level of detail (focus,
+#: fullRateWithin)
+Region = Union[BoxRegion, CircleRegion]
+
+
+class RegionUpdate(TypedDict):
+    """moves the region of the caller's state subscription; agents that come into it arrive with their latest state at once"""
+    #: the new region; absent (or null) for the whole world
+    region: NotRequired[Union[Region, None]]
+
+
 class ReleaseAgents(TypedDict):
     """an owner hands some of its agents over to a worker now (as if it had left)"""
     #: ids of the caller's own agents to hand over
@@ -546,11 +602,17 @@ class StatesRefused(TypedDict):
 class Subscription(TypedDict):
     """which topics (and agents) a connection receives"""
     #: topic names to receive (at least one)
-    topics: list[Literal["AgentAnnouncement", "AgentState", "AgentStateBatch", "AgentCommand", "AgentRemoved", "OwnershipChanged", "NoFlyZone", "SarOperation", "ConvoyPlan", "ConflictAdvisory"]]
+    topics: list[Literal["AgentAnnouncement", "AgentState", "AgentStateBatch", "AgentCommand", "AgentRemoved", "OwnershipChanged", "NoFlyZone", "SarOperation", "ConvoyPlan", "ConflictAdvisory", "AgentStateFrame"]]
     #: restrict agent topics to these agents; omit for every agent
     agentIds: NotRequired[list[Id]]
     #: receive states as AgentStateBatch messages instead of one AgentState per agent
     batched: NotRequired[bool]
+    #: 'compact': states arrive as AgentStateFrame messages (binary columns, agents named by handle)
+    #: instead of AgentState / AgentStateBatch; default 'json'
+    encoding: NotRequired[Literal["json", "compact"]]
+    #: only states of agents in this region, at the rates its level of detail says; other topics are
+    #: not narrowed. Not with agentIds
+    region: NotRequired[Region]
 
 
 class WindSpecGusts(TypedDict):
@@ -617,6 +679,8 @@ class WorldSnapshotAgentsItem(TypedDict):
     receivedAt: NotRequired[HubTime]
     #: current ownership epoch
     epoch: int
+    #: the numeric handle naming this agent in compact state frames
+    handle: NotRequired[int]
 
 
 class WorldSnapshot(TypedDict):
@@ -625,6 +689,9 @@ class WorldSnapshot(TypedDict):
     hubTime: HubTime
     #: every live agent with its last state, active command and ownership epoch
     agents: list[WorldSnapshotAgentsItem]
+    #: names the numbering of agent handles (AgentAnnouncement.handle): a compact frame of another
+    #: handleSpace is from another hub process and is ignored
+    handleSpace: NotRequired[int]
     #: no-fly zones known to the hub (inactive ones close nothing)
     zones: list[NoFlyZone]
     #: convoys
@@ -645,10 +712,11 @@ TopicName = Literal[
     "SarOperation",
     "ConvoyPlan",
     "ConflictAdvisory",
+    "AgentStateFrame",
 ]
-TOPICS: tuple[str, ...] = ("AgentAnnouncement", "AgentState", "AgentStateBatch", "AgentCommand", "AgentRemoved", "OwnershipChanged", "NoFlyZone", "SarOperation", "ConvoyPlan", "ConflictAdvisory",)
+TOPICS: tuple[str, ...] = ("AgentAnnouncement", "AgentState", "AgentStateBatch", "AgentCommand", "AgentRemoved", "OwnershipChanged", "NoFlyZone", "SarOperation", "ConvoyPlan", "ConflictAdvisory", "AgentStateFrame",)
 #: The payload type of each topic.
-TOPIC_TYPES: dict[str, Any] = {"AgentAnnouncement": AgentAnnouncement, "AgentState": AgentState, "AgentStateBatch": AgentStateBatch, "AgentCommand": AgentCommand, "AgentRemoved": AgentRemoved, "OwnershipChanged": OwnershipChanged, "NoFlyZone": NoFlyZone, "SarOperation": SarOperation, "ConvoyPlan": ConvoyPlan, "ConflictAdvisory": ConflictAdvisory}
+TOPIC_TYPES: dict[str, Any] = {"AgentAnnouncement": AgentAnnouncement, "AgentState": AgentState, "AgentStateBatch": AgentStateBatch, "AgentCommand": AgentCommand, "AgentRemoved": AgentRemoved, "OwnershipChanged": OwnershipChanged, "NoFlyZone": NoFlyZone, "SarOperation": SarOperation, "ConvoyPlan": ConvoyPlan, "ConflictAdvisory": ConflictAdvisory, "AgentStateFrame": AgentStateFrame}
 #: Client methods the hub invokes beside the topics, and their argument types.
 CLIENT_METHODS: dict[str, Any] = {"AdoptAgents": AdoptAgents, "StatesRefused": StatesRefused}
 
@@ -669,6 +737,7 @@ MethodName = Literal[
     "PublishConflictAdvisory",
     "GetSnapshot",
     "Time",
+    "UpdateRegion",
 ]
 #: Each hub method: (argument type, result type); None where it takes no argument or returns nothing.
 METHODS: dict[str, tuple[Any, Any]] = {
@@ -687,6 +756,7 @@ METHODS: dict[str, tuple[Any, Any]] = {
     "PublishConflictAdvisory": (ConflictAdvisory, None),
     "GetSnapshot": (None, WorldSnapshot),
     "Time": (None, HubTime),
+    "UpdateRegion": (RegionUpdate, None),
 }
 
 _T = TypeVar("_T")
@@ -730,6 +800,9 @@ class TopicHandlers:
 
     def on_conflict_advisory(self, handler: Handler[ConflictAdvisory]) -> Callable[[], None]:
         return self.on("ConflictAdvisory", handler)
+
+    def on_agent_state_frame(self, handler: Handler[AgentStateFrame]) -> Callable[[], None]:
+        return self.on("AgentStateFrame", handler)
 
     def on_adopt_agents(self, handler: Handler[AdoptAgents]) -> Callable[[], None]:
         return self.on("AdoptAgents", handler)
@@ -789,3 +862,6 @@ class HubMethods:
 
     async def time(self) -> HubTime:
         return await self._invoke("Time")  # type: ignore[no-any-return]
+
+    async def update_region(self, argument: RegionUpdate) -> None:
+        await self._invoke("UpdateRegion", argument)
