@@ -201,7 +201,7 @@ FrameBytes = str
 
 
 class AgentStateFrame(TypedDict):
-    """states in the compact binary layout, for subscriptions with encoding "compact""""
+    """states in the compact binary layout, for subscriptions with encoding \"compact\""""
     frame: FrameBytes
 
 

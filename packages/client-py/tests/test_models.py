@@ -56,8 +56,8 @@ def test_variants_enumerations_and_shared_definitions() -> None:
 def test_the_generator_handles_a_topic_it_has_never_seen(tmp_path: Path) -> None:
     schemas = tmp_path / "schema"
     shutil.copytree(SCHEMA_DIR, schemas)
-    (schemas / "Vertiport.schema.json").write_text(json.dumps({
-        "$schema": "https://json-schema.org/draft/2020-12/schema", "title": "Vertiport", "description": "a pad",
+    (schemas / "Skyport.schema.json").write_text(json.dumps({
+        "$schema": "https://json-schema.org/draft/2020-12/schema", "title": "Skyport", "description": "a pad that says \"hold\"",
         "type": "object",
         "properties": {
             "id": {"type": "string"},
@@ -75,10 +75,10 @@ def test_the_generator_handles_a_topic_it_has_never_seen(tmp_path: Path) -> None
         "$defs": {"PadStatus": {"type": "string", "enum": ["open", "closed"]}},
     }))
     index = json.loads((schemas / "index.json").read_text())
-    index["topics"]["Vertiport"] = "Vertiport.schema.json"
-    index["methods"]["PublishVertiport"] = {"argument": "Vertiport.schema.json", "result": None}
-    index["schemas"].append({"name": "Vertiport", "file": "Vertiport.schema.json", "io": "input",
-                             "role": "topic Vertiport"})
+    index["topics"]["Skyport"] = "Skyport.schema.json"
+    index["methods"]["PublishSkyport"] = {"argument": "Skyport.schema.json", "result": None}
+    index["schemas"].append({"name": "Skyport", "file": "Skyport.schema.json", "io": "input",
+                             "role": "topic Skyport"})
     (schemas / "index.json").write_text(json.dumps(index))
     out = tmp_path / "models_next.py"
     done = subprocess.run(["node", "--import", "tsx", GENERATOR, "--schema-dir", str(schemas), "--out", str(out)],
@@ -89,14 +89,15 @@ def test_the_generator_handles_a_topic_it_has_never_seen(tmp_path: Path) -> None
     assert spec is not None and spec.loader is not None
     module: ModuleType = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    vertiport = module.TOPIC_TYPES["Vertiport"]
-    assert vertiport.__required_keys__ == {"id", "pads"} and "from" in vertiport.__optional_keys__
+    skyport = module.TOPIC_TYPES["Skyport"]
+    assert skyport.__required_keys__ == {"id", "pads"} and "from" in skyport.__optional_keys__
     assert set(typing.get_args(module.PadStatus)) == {"open", "closed"}
-    (shape,) = typing.get_args(vertiport.__annotations__["shape"])  # NotRequired[Union[...]]
-    assert {c.__name__ for c in typing.get_args(shape)} == {"RoundVertiportShape", "SquareVertiportShape"}
-    assert module.VertiportPadsItem.__required_keys__ == {"n"}
-    assert module.METHODS["PublishVertiport"] == (vertiport, None)
-    assert hasattr(module.TopicHandlers, "on_vertiport") and hasattr(module.HubMethods, "publish_vertiport")
+    (shape,) = typing.get_args(skyport.__annotations__["shape"])  # NotRequired[Union[...]]
+    assert {c.__name__ for c in typing.get_args(shape)} == {"RoundSkyportShape", "SquareSkyportShape"}
+    assert module.SkyportPadsItem.__required_keys__ == {"n"}
+    assert module.METHODS["PublishSkyport"] == (skyport, None)
+    assert skyport.__doc__ == 'a pad that says "hold"'  # a quote at the end of a docstring
+    assert hasattr(module.TopicHandlers, "on_skyport") and hasattr(module.HubMethods, "publish_skyport")
 
     sent: list[typing.Any] = []
 
@@ -105,5 +106,5 @@ def test_the_generator_handles_a_topic_it_has_never_seen(tmp_path: Path) -> None
 
     import asyncio
 
-    asyncio.run(module.HubMethods(invoke).publish_vertiport({"id": "v1", "pads": []}))
-    assert sent == [("PublishVertiport", {"id": "v1", "pads": []})]
+    asyncio.run(module.HubMethods(invoke).publish_skyport({"id": "v1", "pads": []}))
+    assert sent == [("PublishSkyport", {"id": "v1", "pads": []})]

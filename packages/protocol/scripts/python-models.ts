@@ -216,7 +216,8 @@ function render(ir: Ir, done: Set<string>): string {
   }
 }
 
-const docstring = (text: string, indent = ''): string => `${indent}"""${text.replace(/\\/g, '\\\\').replace(/"""/g, '\\"\\"\\"')}"""`;
+// Every double quote is escaped, so neither a triple quote inside nor a quote at the end can close the literal.
+const docstring = (text: string, indent = ''): string => `${indent}"""${text.replace(/\\/g, '\\\\').replace(/"/g, '\\"')}"""`;
 
 const comment = (text: string, indent: string): string[] => {
   const words = text.split(/\s+/);
