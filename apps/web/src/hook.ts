@@ -8,6 +8,7 @@ import { announceSar, endSar, searchTracks, type SarRequest, type SearchTrack } 
 import type { WorldEvent } from './worldEvents';
 import type { ReplayController } from './replay/controller';
 import type { MetricsPanel } from './ui/metricsPanel';
+import type { CockpitHook } from './cockpit/cockpit';
 
 /** Driving a recording opened in the tab (see README.md). */
 export interface CamReplayHook {
@@ -46,7 +47,8 @@ export interface CamAgentInfo {
   mode: FlightMode;
 }
 
-export interface CamHook {
+/** The rest of the hook comes from the cockpit and the panels that add to it (see README.md). */
+export interface CamHook extends CockpitHook {
   connected(): boolean;
   agents(): CamAgentInfo[];
   spawn(req: { type: VehicleType; position?: [number, number, number]; name?: string }): Promise<string>;
@@ -170,8 +172,9 @@ function replayHook(replay: ReplayController): CamReplayHook {
   };
 }
 
-export function installHook(app: App, renderer: Renderer, replay: ReplayController, metrics: MetricsPanel): void {
+export function installHook(app: App, renderer: Renderer, replay: ReplayController, metrics: MetricsPanel, extra: CockpitHook): void {
   const hook: CamHook = {
+    ...extra,
     replay: replayHook(replay),
     metrics: () => {
       metrics.refresh();

@@ -8,6 +8,7 @@ import { Panels } from './ui/panels';
 import { MetricsPanel } from './ui/metricsPanel';
 import { ReplayController } from './replay/controller';
 import { installTimelineBar } from './replay/timelineBar';
+import { Cockpit } from './cockpit/cockpit';
 
 // Boot: identity, controller, renderer, input, panels, the test hook; then connect.
 
@@ -37,7 +38,8 @@ async function boot(): Promise<void> {
   const metrics = new MetricsPanel(app, new URL('/metrics', hubUrl).toString());
   const replay = new ReplayController(app, renderer, metrics);
   installTimelineBar(replay);
-  installHook(app, renderer, replay, metrics);
+  const cockpit = new Cockpit(app, renderer, replay, canvas, document.getElementById('panels')!);
+  installHook(app, renderer, replay, metrics, cockpit.hook());
   const maxFps = Number(params.get('maxFps'));
   if (maxFps > 0) renderer.maxFps = maxFps;
   app.start();

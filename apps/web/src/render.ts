@@ -95,6 +95,8 @@ export class Renderer {
 
   /** Called after every frame with its scene-update time (ms): profiling. */
   readonly frameListeners = new Set<(updateMs: number, now: number) => void>();
+  /** Called at the start of every drawn frame, before the orbit controls update (camera moves). */
+  readonly beforeFrame = new Set<(now: number) => void>();
   /** Frames per second at most (0: as fast as the display refreshes). */
   maxFps = 0;
 
@@ -189,6 +191,7 @@ export class Renderer {
     this.app.tick(now);
     if (this.source !== this.app) this.source.tick(now);
     this.syncWorld();
+    for (const l of this.beforeFrame) l(now);
     controls.update();
     const ms = this.updateScene(now);
     const r0 = performance.now();

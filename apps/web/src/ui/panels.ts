@@ -33,6 +33,13 @@ function ownerLabel(r: AgentRecord): string {
   }
 }
 
+type SortKey = 'name' | 'type' | 'owner' | 'mode' | 'speed';
+const AGENT_COLUMNS: [SortKey, string][] = [['name', 'Agent'], ['type', 'Type'], ['owner', 'Owner'], ['mode', 'Mode'], ['speed', 'm/s']];
+
+function sortText(r: AgentRecord, key: SortKey): string {
+  return key === 'owner' ? ownerLabel(r) : key === 'type' ? r.type : key === 'mode' ? r.mode : r.name;
+}
+
 function speedOf(r: AgentRecord): number {
   const v = r.state.velocity;
   return Math.hypot(v[0], v[1], v[2]);
@@ -56,6 +63,8 @@ export class Panels {
   private eventsList!: HTMLElement;
   private statsLine!: HTMLElement;
   private onlyMine!: HTMLInputElement;
+  private filter!: HTMLInputElement;
+  private sort: { key: SortKey; dir: number } = { key: 'name', dir: 1 };
   private sar!: SarPanel;
   /** Buttons the hub's permission table gates: the roles that may use each, and what it does. */
   private readonly gated: { button: HTMLButtonElement; roles: readonly string[]; what: string }[] = [];
@@ -166,17 +175,32 @@ export class Panels {
     this.root.append(new ConflictPanel(this.app).section);
 
     // Agents.
-    this.agentCount = el('span', { class: 'small' });
+    this.agentCount = el('span', { class: 'small', 'data-testid': 'agent-count' });
     this.onlyMine = el('input', { type: 'checkbox' });
+    this.onlyMine.addEventListener('change', () => this.refresh());
     this.agentRows = el('tbody');
-    const table = el('table', { class: 'agents' }, el('thead', {}, el('tr', {}, ...['Agent', 'Type', 'Owner', 'Mode', 'm/s'].map((h) => el('th', { text: h })))), this.agentRows);
+    // Filter (name, id, owner, type or mode) and sort (click a heading; again: the other way).
+    this.filter = el('input', { type: 'search', placeholder: 'filter: name, owner, mode…', 'aria-label': 'filter agents', 'data-testid': 'agent-filter' });
+    this.filter.addEventListener('input', () => this.refresh());
+    const heads = AGENT_COLUMNS.map(([key, label]) => {
+      const th = el('th', { text: label, class: 'sortable', tabindex: '0', 'data-sort': key, 'aria-sort': key === this.sort.key ? 'ascending' : 'none' });
+      const sortBy = () => {
+        this.sort = { key, dir: this.sort.key === key ? -this.sort.dir : 1 };
+        for (const h of heads) h.setAttribute('aria-sort', h.dataset.sort === key ? (this.sort.dir > 0 ? 'ascending' : 'descending') : 'none');
+        this.refresh();
+      };
+      th.addEventListener('click', sortBy);
+      th.addEventListener('keydown', (e) => (e.key === 'Enter' || e.key === ' ') && (e.preventDefault(), sortBy()));
+      return th;
+    });
+    const table = el('table', { class: 'agents', 'data-testid': 'agent-table' }, el('thead', {}, el('tr', {}, ...heads)), this.agentRows);
     this.agentRows.addEventListener('click', (ev) => {
       const row = (ev.target as HTMLElement).closest('tr');
       const id = row?.dataset.id;
       if (!id) return;
       this.input.select(id, (ev as MouseEvent).shiftKey);
     });
-    this.section('Agents', el('div', { class: 'row small' }, this.agentCount, ' ', el('label', {}, this.onlyMine, ' only this tab')), el('div', { class: 'scroll' }, table));
+    this.section('Agents', el('div', { class: 'row' }, this.filter), el('div', { class: 'row small' }, this.agentCount, ' ', el('label', {}, this.onlyMine, ' only this tab')), el('div', { class: 'scroll' }, table));
 
     // World events.
     this.zonesList = el('ul', { class: 'world' });
@@ -294,10 +318,15 @@ export class Panels {
       this.selectionInfo.textContent = `${r.name} (${r.type}, ${ownerLabel(r)}), ${r.mode}, ${speedOf(r).toFixed(1)} m/s`;
     } else this.selectionInfo.textContent = `${sel.size} vehicles selected`;
 
-    const records = [...this.app.store.all()].filter((r) => !this.onlyMine.checked || r.owned);
-    this.agentCount.textContent = `${records.length} agents`;
+    const all = [...this.app.store.all()];
+    const words = this.filter.value.trim().toLowerCase().split(/\s+/).filter(Boolean);
+    const records = all.filter((r) => (!this.onlyMine.checked || r.owned) && words.every((w) => `${r.name} ${r.id} ${ownerLabel(r)} ${r.type} ${r.mode}`.toLowerCase().includes(w)));
+    const { key, dir } = this.sort;
+    records.sort((a, b) => dir * (key === 'speed' ? speedOf(a) - speedOf(b) : sortText(a, key).localeCompare(sortText(b, key), undefined, { numeric: true })));
+    this.agentCount.textContent = records.length === all.length ? `${all.length} agents` : `${records.length} of ${all.length} agents`;
+    // Long lists: the first 300 rows in the chosen order (the filter finds the others).
     const shown = records.slice(0, 300);
-    const version = shown.map((r) => `${r.id}:${r.mode}:${r.ownerId}:${sel.has(r.id) ? 1 : 0}:${speedOf(r).toFixed(0)}`).join('|');
+    const version = `${key}${dir}|` + shown.map((r) => `${r.id}:${r.mode}:${r.ownerId}:${sel.has(r.id) ? 1 : 0}:${speedOf(r).toFixed(0)}`).join('|');
     if (version !== this.listVersion) {
       this.listVersion = version;
       this.agentRows.replaceChildren(
@@ -307,7 +336,7 @@ export class Panels {
             { 'data-id': r.id, class: `${sel.has(r.id) ? 'selected' : ''} ${r.owned ? 'own' : ''}` },
             el('td', { text: r.name, title: r.id }),
             el('td', { text: r.type === 'vtol' ? 'VTOL' : 'quad' }),
-            el('td', { text: ownerLabel(r) }),
+            el('td', { text: ownerLabel(r), class: 'owner', title: ownerLabel(r) }),
             el('td', { text: r.mode }),
             el('td', { text: speedOf(r).toFixed(1) }),
           ),
