@@ -9,6 +9,10 @@ import type { WorldEvent } from './worldEvents';
 import type { ReplayController } from './replay/controller';
 import type { MetricsPanel } from './ui/metricsPanel';
 import type { CockpitHook } from './cockpit/cockpit';
+import type { ConvoyHook } from './convoy-panel/hook';
+
+/** Members added by the cockpit and the panels' own modules. */
+export type CamExtras = CockpitHook & ConvoyHook;
 
 /** Driving a recording opened in the tab (see README.md). */
 export interface CamReplayHook {
@@ -48,7 +52,7 @@ export interface CamAgentInfo {
 }
 
 /** The rest of the hook comes from the cockpit and the panels that add to it (see README.md). */
-export interface CamHook extends CockpitHook {
+export interface CamHook extends CockpitHook, ConvoyHook {
   connected(): boolean;
   agents(): CamAgentInfo[];
   spawn(req: { type: VehicleType; position?: [number, number, number]; name?: string }): Promise<string>;
@@ -172,7 +176,7 @@ function replayHook(replay: ReplayController): CamReplayHook {
   };
 }
 
-export function installHook(app: App, renderer: Renderer, replay: ReplayController, metrics: MetricsPanel, extra: CockpitHook): void {
+export function installHook(app: App, renderer: Renderer, replay: ReplayController, metrics: MetricsPanel, extra: CamExtras): void {
   const hook: CamHook = {
     ...extra,
     replay: replayHook(replay),

@@ -9,6 +9,8 @@ import { MetricsPanel } from './ui/metricsPanel';
 import { ReplayController } from './replay/controller';
 import { installTimelineBar } from './replay/timelineBar';
 import { Cockpit } from './cockpit/cockpit';
+import { ConvoyPanel } from './convoy-panel/convoyPanel';
+import { convoyHook } from './convoy-panel/hook';
 
 // Boot: identity, controller, renderer, input, panels, the test hook; then connect.
 
@@ -39,7 +41,10 @@ async function boot(): Promise<void> {
   const replay = new ReplayController(app, renderer, metrics);
   installTimelineBar(replay);
   const cockpit = new Cockpit(app, renderer, replay, canvas, document.getElementById('panels')!);
-  installHook(app, renderer, replay, metrics, cockpit.hook());
+  const panelsRoot = document.getElementById('panels')!;
+  const convoyPanel = new ConvoyPanel(app, renderer, cockpit.tools);
+  panelsRoot.insertBefore(convoyPanel.section, panelsRoot.querySelector('[data-testid=sar-panel]'));
+  installHook(app, renderer, replay, metrics, { ...cockpit.hook(), ...convoyHook(app, () => [...renderer.selected]) });
   const maxFps = Number(params.get('maxFps'));
   if (maxFps > 0) renderer.maxFps = maxFps;
   app.start();

@@ -17,6 +17,8 @@ export interface SarRequest {
   minutes: number;
   name?: string;
   id?: string;
+  /** Quadrotors the operator asks the SAR service to task (it prefers them to its own units). */
+  units?: string[];
 }
 
 export const SAR_LIMITS = { radius: [1, 50_000], minutes: [0.1, 24 * 60] } as const;
@@ -58,6 +60,7 @@ export function buildAnnouncement(req: SarRequest, origin: GeoPoint, hubNowMs: n
     status: 'announced',
     start,
     end: Math.round(start + minutes * 60_000),
+    ...(req.units && req.units.length > 0 ? { units: [...req.units] } : {}),
     issuedBy,
   };
   const checked = validate('SarOperation', SarOperationSchema, op);

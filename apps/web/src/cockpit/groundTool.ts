@@ -2,8 +2,10 @@ import type { Renderer } from '../render';
 import { pickGround } from '../scene/picking';
 
 // One tool at a time may take the map's clicks (measuring a distance, drawing a convoy route):
-// while it is active its clicks, double-clicks, Enter and Esc go to it and not to selection or
-// the orbit controls' keys. A press that moves more than a few pixels is a drag (orbit), not a click.
+// while it is active its clicks, double-clicks, Enter and Esc go to it, and selection leaves the
+// clicks alone (Input checks the canvas's data-tool). The events still propagate: the orbit
+// controls must see every pointerup, or they stay in a drag. A press that moves more than a few
+// pixels is a drag (orbit), not a click.
 
 export interface GroundToolHandlers {
   /** A click on the ground, ENU metres [east, north]. */
@@ -27,20 +29,18 @@ export class GroundTools {
     private readonly canvas: HTMLCanvasElement,
     private readonly renderer: Renderer,
   ) {
-    // Capture phase: at the canvas these run before the selection's own listeners, which are then stopped.
     canvas.addEventListener('pointerdown', (e) => {
       if (!this.active) return;
       this.down = { x: e.offsetX, y: e.offsetY };
-    }, { capture: true });
+    });
     canvas.addEventListener('pointerup', (e) => {
       if (!this.active) return;
-      e.stopImmediatePropagation();
       const d = this.down;
       this.down = undefined;
       if (!d || e.button !== 0 || Math.hypot(e.offsetX - d.x, e.offsetY - d.y) > CLICK_SLOP_PX) return;
       const p = this.ground(e.offsetX, e.offsetY);
       if (p) this.active.h.click(p);
-    }, { capture: true });
+    });
     canvas.addEventListener('dblclick', (e) => {
       if (!this.active?.h.finish) return;
       e.preventDefault();

@@ -29,6 +29,7 @@ export class Input {
     canvas.addEventListener('pointerup', (e) => {
       const d = this.down;
       this.down = undefined;
+      if (this.canvas.dataset.tool) return; // a cockpit tool (measure, route drawing) takes the clicks
       if (!d || Math.hypot(e.offsetX - d.x, e.offsetY - d.y) > CLICK_SLOP_PX || e.button !== 0) return;
       this.click(e.offsetX, e.offsetY, e.shiftKey);
     });

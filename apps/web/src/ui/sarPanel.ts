@@ -55,6 +55,8 @@ export class SarPanel {
   private readonly message = el('div', { class: 'row small message', role: 'status', 'data-testid': 'sar-message' });
   private readonly list = el('ul', { class: 'world sar-ops', 'data-testid': 'sar-ops' });
   private readonly pickButton = el('button', { type: 'button', 'data-testid': 'sar-pick', text: 'Draw on map…' });
+  /** Task the selected quadrotors as the operation's units (else the service uses its own). */
+  private readonly useSelected = el('input', { type: 'checkbox', checked: '', 'data-testid': 'sar-use-selected' });
   private readonly announceButton = el('button', { type: 'button', 'data-testid': 'sar-announce', text: 'Announce' });
   /** The tab's roles as the hub reported them (undefined until it did). */
   private roles: readonly string[] | undefined;
@@ -110,6 +112,7 @@ export class SarPanel {
       el('div', { class: 'row' }, 'Centre E ', this.east, ' N ', this.north, ' m'),
       this.latlon,
       el('div', { class: 'row' }, 'Radius ', this.radius, ' m  Window ', this.minutes, ' min'),
+      el('label', { class: 'row small' }, this.useSelected, ' task the selected quadrotors (if any)'),
       el('div', { class: 'row buttons' }, this.pickButton, announce),
       this.message,
       el('h3', { text: 'Operations' }),
@@ -147,6 +150,7 @@ export class SarPanel {
         radius: Number(this.radius.value),
         minutes: Number(this.minutes.value),
         name: this.name.value,
+        units: this.useSelected.checked ? this.selectedQuadrotors() : [],
       });
       this.draft.set(undefined, 0);
       this.pending = id;
@@ -154,6 +158,10 @@ export class SarPanel {
     } catch (err) {
       this.say((err as Error).message.replace(/^announceSar: /, ''), 'error');
     }
+  }
+
+  private selectedQuadrotors(): string[] {
+    return [...this.renderer.selected].filter((id) => this.app.store.get(id)?.type === 'quadrotor').slice(0, 64);
   }
 
   private async end(id: string): Promise<void> {

@@ -77,7 +77,7 @@ export class SarService {
   private activate(announced: SarOperation): void {
     const now = this.bus.now();
     const shape = areaToShape(announced.area, this.bus.origin);
-    const units = this.takeUnits(announced.id, shape);
+    const units = this.takeUnits(announced.id, shape, announced.units ?? []);
     if (units.length === 0) {
       this.bus.warn(`SAR operation ${announced.id}: no units available; operation not started`);
       return;
@@ -131,7 +131,13 @@ export class SarService {
     this.bus.publishNoFlyZone(this.zoneFor(op, true));
   }
 
-  private takeUnits(opId: string, shape: Shape): string[] {
+  private takeUnits(opId: string, shape: Shape, requested: readonly string[]): string[] {
+    // Quadrotors the operator named in the announcement come first, when known and not busy elsewhere.
+    const asked = requested.filter((id) => !this.busy.has(id) && this.bus.state(id));
+    if (asked.length > 0) {
+      asked.forEach((id) => this.busy.add(id));
+      return asked;
+    }
     const free = [...this.options.units, ...this.pool].filter((id) => !this.busy.has(id) && this.bus.state(id));
     if (free.length > 0) {
       free.forEach((id) => this.busy.add(id));
