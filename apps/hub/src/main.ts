@@ -8,6 +8,7 @@
 // world's wind as JSON, a WindSpec of @cam/protocol; its epoch defaults to the hub's start).
 // The children come from @cam/services through its package exports (see children/); each gets a
 // token minted with the hub key (CAM_TOKEN), so they connect when anonymous connections are refused.
+import { fileURLToPath } from 'node:url';
 import { authFromEnv, type AuthFromEnv } from './auth/index';
 import { startEmbeddedServices, startEmbeddedWorkers, workerCountFromEnv } from './children/index';
 import { startHub } from './server';
@@ -85,6 +86,8 @@ const hub = await startHub({
   diag: process.env.CAM_DIAG === '1',
   // Workers (embedded or started elsewhere) adopt the agents of owners that leave.
   handover: { ...(graceMs !== undefined ? { graceMs } : {}), ...(heldTtlMs !== undefined ? { heldTtlMs } : {}) },
+  // Scenarios from the browser: the repository's scenarios/ (or CAM_SCENARIOS_DIR); with the embedded services on, runners use them.
+  scenarios: { dir: process.env.CAM_SCENARIOS_DIR || fileURLToPath(new URL('../../../scenarios', import.meta.url)), externalServices: servicesOn === 1 },
 });
 console.log(`CAM hub listening on ${hub.url}`);
 const anon = auth.options.anonymousRoles;

@@ -16,6 +16,8 @@ import type { Clock } from './signalr/clock';
 import { SignalRServer } from './signalr/signalr-server';
 import type { HubOptionsExtra } from './signalr/options';
 import type { HubOptions } from './signalr/types';
+import { scenarioRoutes } from './scenarios/routes';
+import { ScenarioRuns } from './scenarios/runs';
 
 export interface StartHubOptions {
   /** 0 picks a free port. Default 8080. */
@@ -46,6 +48,11 @@ export interface StartHubOptions {
    * clock by default; `cam.clock` and `handover.clock`, when given, win for their part.
    */
   clock?: Clock;
+  /**
+   * Scenarios from the browser (/api/scenarios): the folder listed, and whether runners leave the
+   * services to the hub's embedded ones. Off when absent.
+   */
+  scenarios?: { dir: string; externalServices: boolean };
 }
 
 export interface RunningHub {
@@ -59,6 +66,8 @@ export interface RunningHub {
   handover?: WorkerHandover;
   /** Mints a token with this hub's key (for its embedded worker and services). */
   mintToken(sub: string, roles: readonly Role[], ttlSeconds: number): Promise<string>;
+  /** Scenarios started from the browser, when `scenarios` was given. */
+  scenarioRuns?: ScenarioRuns;
   close(): Promise<void>;
 }
 
@@ -121,6 +130,16 @@ export async function startHub(options: StartHubOptions = {}): Promise<RunningHu
   const cam = mapHubs(signalr, app, options, identity.hubOptions);
   const handoverConfig = handoverOptions(options);
   const handover = handoverConfig ? installHandover(cam, handoverConfig) : undefined;
+  const scenarioRuns = options.scenarios
+    ? new ScenarioRuns({
+        dir: options.scenarios.dir,
+        externalServices: options.scenarios.externalServices,
+        hubUrl: () => `http://127.0.0.1:${actualPort}`,
+        token: (sub) => identity.mint(sub, ['service'], 24 * 3600),
+        log: (m) => console.log(m),
+      })
+    : undefined;
+  if (options.scenarios && scenarioRuns) app.use(scenarioRoutes({ dir: options.scenarios.dir, runs: scenarioRuns, authenticate: identity.authenticate, isOriginAllowed: identity.isOriginAllowed }));
   serveWebApp(app, options.webRoot ?? DEFAULT_WEB_ROOT);
 
   const port = options.port ?? 8080;
@@ -147,9 +166,11 @@ export async function startHub(options: StartHubOptions = {}): Promise<RunningHu
     cam,
     ...(handover ? { handover } : {}),
     mintToken: identity.mint,
+    ...(scenarioRuns ? { scenarioRuns } : {}),
     close() {
       closing ??= (async () => {
         ready = false;
+        await scenarioRuns?.stopAll();
         handover?.dispose();
         await signalr.close();
         await new Promise<void>((resolve) => {

@@ -10,9 +10,10 @@ import type { ReplayController } from './replay/controller';
 import type { MetricsPanel } from './ui/metricsPanel';
 import type { CockpitHook } from './cockpit/cockpit';
 import type { ConvoyHook } from './convoy-panel/hook';
+import type { ScenarioHook } from './scenario-panel/hook';
 
 /** Members added by the cockpit and the panels' own modules. */
-export type CamExtras = CockpitHook & ConvoyHook;
+export type CamExtras = CockpitHook & ConvoyHook & ScenarioHook;
 
 /** Driving a recording opened in the tab (see README.md). */
 export interface CamReplayHook {
@@ -52,7 +53,7 @@ export interface CamAgentInfo {
 }
 
 /** The rest of the hook comes from the cockpit and the panels that add to it (see README.md). */
-export interface CamHook extends CockpitHook, ConvoyHook {
+export interface CamHook extends CockpitHook, ConvoyHook, ScenarioHook {
   connected(): boolean;
   agents(): CamAgentInfo[];
   spawn(req: { type: VehicleType; position?: [number, number, number]; name?: string }): Promise<string>;

@@ -11,6 +11,8 @@ import { installTimelineBar } from './replay/timelineBar';
 import { Cockpit } from './cockpit/cockpit';
 import { ConvoyPanel } from './convoy-panel/convoyPanel';
 import { convoyHook } from './convoy-panel/hook';
+import { ScenarioPanel } from './scenario-panel/scenarioPanel';
+import { scenarioHook } from './scenario-panel/hook';
 
 // Boot: identity, controller, renderer, input, panels, the test hook; then connect.
 
@@ -44,7 +46,9 @@ async function boot(): Promise<void> {
   const panelsRoot = document.getElementById('panels')!;
   const convoyPanel = new ConvoyPanel(app, renderer, cockpit.tools);
   panelsRoot.insertBefore(convoyPanel.section, panelsRoot.querySelector('[data-testid=sar-panel]'));
-  installHook(app, renderer, replay, metrics, { ...cockpit.hook(), ...convoyHook(app, () => [...renderer.selected]) });
+  const scenarioPanel = new ScenarioPanel(hubUrl);
+  panelsRoot.insertBefore(scenarioPanel.section, convoyPanel.section);
+  installHook(app, renderer, replay, metrics, { ...cockpit.hook(), ...convoyHook(app, () => [...renderer.selected]), ...scenarioHook(scenarioPanel) });
   const maxFps = Number(params.get('maxFps'));
   if (maxFps > 0) renderer.maxFps = maxFps;
   app.start();

@@ -153,7 +153,11 @@ export class MemoryWorldStore implements WorldStore {
   }
 
   async putOperation(operation: SarOperation, issuer?: Issuer): Promise<PutResult> {
-    const refused = othersRecord(this.operations.get(operation.id), this.operationIssuers.get(operation.id), issuer);
+    const current = this.operations.get(operation.id);
+    // An announced operation asks a SAR service to act: any service may take it over, even one a service
+    // announced (a scenario runner's scripted event, handled by the hub's embedded SAR service).
+    const takeover = current?.status === 'announced' && issuer?.ownerKind === 'service';
+    const refused = takeover ? undefined : othersRecord(current, this.operationIssuers.get(operation.id), issuer);
     if (refused) return refused;
     if (operation.status === 'ended') {
       this.operations.delete(operation.id);

@@ -29,7 +29,7 @@ export const PERMISSIONS: { readonly [M in HubMethodName]: MethodPermission } = 
   RemoveAgent: { roles: [...OWNERS, 'operator'], scope: "its own agents; reason 'operator' (any agent) needs operator" },
   SendCommand: { roles: ['pilot', 'operator', 'service'], scope: 'pilot: agents it owns; operator and service: any agent' },
   PublishNoFlyZone: { roles: ['operator', 'service'], scope: "replacing or lifting a service's zone needs that service or operator; a service may take over others' zones" },
-  PublishSarOperation: { roles: ['operator', 'service'], scope: "updating or ending a service's operation needs that service or operator; a service may take over others' operations" },
+  PublishSarOperation: { roles: ['operator', 'service'], scope: "updating or ending a service's operation needs that service or operator; a service may take over others' operations, and another service's while it is only announced" },
   PublishConvoyPlan: { roles: ['operator', 'service'] },
   PublishConflictAdvisory: { roles: ['operator', 'service'], scope: 'relayed to subscribers, never stored' },
 };

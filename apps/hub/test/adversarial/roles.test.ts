@@ -169,6 +169,20 @@ describe('roles', () => {
     await bystanderServed();
   });
 
+  it('another service may take over an operation a service only announced (a scenario runner\'s scripted event)', async () => {
+    const runner = await client('cam-run-pier', 'service', { roles: ['service'] });
+    const announced: SarOperation = { ...operation, id: 'sar-op-announced', status: 'announced' };
+    await runner.publishSarOperation(announced);
+    const sar = await client('sar-service-2', 'service', { roles: ['service'] });
+    const active = nextEvent(watcher, 'SarOperation', (o) => o.id === announced.id && o.status === 'active');
+    await sar.publishSarOperation({ ...announced, status: 'active' });
+    expect((await active).issuedBy).toBe('sar-service-2');
+    // Once active it is the SAR service's: the runner may no longer change it.
+    await expect(runner.publishSarOperation({ ...announced, status: 'ended' })).rejects.toThrow(/operation 'sar-op-announced' was issued by 'sar-service-2'/);
+    await sar.publishSarOperation({ ...announced, status: 'ended' });
+    await bystanderServed();
+  });
+
   it("commands with issuedBy 'sar-service' carry the sender's ownerId; a pilot commands only its own agents", async () => {
     const victim = await client('tab-commanded');
     await victim.announce(announcement('commanded-1', 'tab-commanded'));

@@ -139,7 +139,9 @@ export async function runLive(scenario: Scenario, options: LiveRunOptions): Prom
         if (e.sar) {
           const now = client.hubNow();
           const area = e.sar.area ?? { kind: 'circle' as const, center: e.sar.center!, radius: e.sar.radius! };
-          client.publishSarOperation({ id: e.sar.id, name: e.sar.name ?? e.sar.id, area, status: 'announced', start: Math.round(now), end: Math.round(now + e.sar.minutes * 60_000), issuedBy: ownerId }).catch(fail);
+          // The scenario's SAR quadrotors are named, so services running elsewhere (the hub's embedded ones) task them.
+          const units = scenario.services.sar.units;
+          client.publishSarOperation({ id: e.sar.id, name: e.sar.name ?? e.sar.id, area, status: 'announced', start: Math.round(now), end: Math.round(now + e.sar.minutes * 60_000), ...(units.length > 0 ? { units } : {}), issuedBy: ownerId }).catch(fail);
         } else if (e.zone) client.publishNoFlyZone({ ...e.zone, issuedBy: ownerId }).catch(fail);
         else if (e.liftZone) {
           const z = zones.get(e.liftZone);
