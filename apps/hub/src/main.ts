@@ -5,7 +5,8 @@
 // CAM_HANDOVER_GRACE_MS (default 3000) and CAM_SERVICES (1: run the convoy and SAR services as a
 // child process; default 0 here, so tests that start a hub choose their services themselves;
 // `npm start` sets 1, and `npx cam services --hub URL` runs them anywhere else), and CAM_WIND (the
-// world's wind as JSON, a WindSpec of @cam/protocol; its epoch defaults to the hub's start).
+// world's wind as JSON, a WindSpec of @cam/protocol; its epoch defaults to the hub's start), and
+// CAM_SCENARIOS_DIR (what /api/scenarios lists and starts; default the repository's scenarios/).
 // The children come from @cam/services through its package exports (see children/); each gets a
 // token minted with the hub key (CAM_TOKEN), so they connect when anonymous connections are refused.
 import { fileURLToPath } from 'node:url';
