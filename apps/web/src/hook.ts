@@ -8,6 +8,12 @@ import { announceSar, endSar, searchTracks, type SarRequest, type SearchTrack } 
 import type { WorldEvent } from './worldEvents';
 import type { ReplayController } from './replay/controller';
 import type { MetricsPanel } from './ui/metricsPanel';
+import type { CockpitHook } from './cockpit/cockpit';
+import type { ConvoyHook } from './convoy-panel/hook';
+import type { ScenarioHook } from './scenario-panel/hook';
+
+/** Members added by the cockpit and the panels' own modules. */
+export type CamExtras = CockpitHook & ConvoyHook & ScenarioHook;
 
 /** Driving a recording opened in the tab (see README.md). */
 export interface CamReplayHook {
@@ -46,7 +52,8 @@ export interface CamAgentInfo {
   mode: FlightMode;
 }
 
-export interface CamHook {
+/** The rest of the hook comes from the cockpit and the panels that add to it (see README.md). */
+export interface CamHook extends CockpitHook, ConvoyHook, ScenarioHook {
   connected(): boolean;
   agents(): CamAgentInfo[];
   spawn(req: { type: VehicleType; position?: [number, number, number]; name?: string }): Promise<string>;
@@ -170,8 +177,9 @@ function replayHook(replay: ReplayController): CamReplayHook {
   };
 }
 
-export function installHook(app: App, renderer: Renderer, replay: ReplayController, metrics: MetricsPanel): void {
+export function installHook(app: App, renderer: Renderer, replay: ReplayController, metrics: MetricsPanel, extra: CamExtras): void {
   const hook: CamHook = {
+    ...extra,
     replay: replayHook(replay),
     metrics: () => {
       metrics.refresh();

@@ -8,6 +8,11 @@ import { Panels } from './ui/panels';
 import { MetricsPanel } from './ui/metricsPanel';
 import { ReplayController } from './replay/controller';
 import { installTimelineBar } from './replay/timelineBar';
+import { Cockpit } from './cockpit/cockpit';
+import { ConvoyPanel } from './convoy-panel/convoyPanel';
+import { convoyHook } from './convoy-panel/hook';
+import { ScenarioPanel } from './scenario-panel/scenarioPanel';
+import { scenarioHook } from './scenario-panel/hook';
 
 // Boot: identity, controller, renderer, input, panels, the test hook; then connect.
 
@@ -37,7 +42,13 @@ async function boot(): Promise<void> {
   const metrics = new MetricsPanel(app, new URL('/metrics', hubUrl).toString());
   const replay = new ReplayController(app, renderer, metrics);
   installTimelineBar(replay);
-  installHook(app, renderer, replay, metrics);
+  const cockpit = new Cockpit(app, renderer, replay, canvas, document.getElementById('panels')!);
+  const panelsRoot = document.getElementById('panels')!;
+  const convoyPanel = new ConvoyPanel(app, renderer, cockpit.tools);
+  panelsRoot.insertBefore(convoyPanel.section, panelsRoot.querySelector('[data-testid=sar-panel]'));
+  const scenarioPanel = new ScenarioPanel(hubUrl);
+  panelsRoot.insertBefore(scenarioPanel.section, convoyPanel.section);
+  installHook(app, renderer, replay, metrics, { ...cockpit.hook(), ...convoyHook(app, () => [...renderer.selected]), ...scenarioHook(scenarioPanel) });
   const maxFps = Number(params.get('maxFps'));
   if (maxFps > 0) renderer.maxFps = maxFps;
   app.start();
