@@ -1,19 +1,19 @@
-import type { AgentState } from '@cam/protocol';
 import type { AgentStore } from '../store';
 
-// How old each watched agent's latest state is: the store replaces a record's state object on
-// every state received (or simulated), so a new object seen on a frame marks an arrival. Only the
+// How old each watched agent's latest state is: a state whose (seq, t) differs from the one seen on
+// the previous frame marks an arrival. Compared by value, not by object: compact state frames write
+// into the record's one state object in place, JSON states replace it. Only the
 // few agents the cockpit watches (the inspected one, those asked for) are checked, once per frame.
 
 const FORGET_MS = 30_000;
 
 export class StateAges {
-  private readonly seen = new Map<string, { state: AgentState; at: number; asked: number }>();
+  private readonly seen = new Map<string, { seq: number; t: number; at: number; asked: number }>();
 
   watch(id: string, nowMs: number): void {
     const w = this.seen.get(id);
     if (w) w.asked = nowMs;
-    else this.seen.set(id, { state: undefined as unknown as AgentState, at: Number.NaN, asked: nowMs });
+    else this.seen.set(id, { seq: Number.NaN, t: Number.NaN, at: Number.NaN, asked: nowMs });
   }
 
   tick(store: AgentStore, nowMs: number): void {
@@ -23,8 +23,9 @@ export class StateAges {
         this.seen.delete(id);
         continue;
       }
-      if (r.state !== w.state) {
-        w.state = r.state;
+      if (r.state.seq !== w.seq || r.state.t !== w.t) {
+        w.seq = r.state.seq;
+        w.t = r.state.t;
         w.at = nowMs;
       }
     }
