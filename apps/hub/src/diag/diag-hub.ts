@@ -65,12 +65,13 @@ export class DiagHub extends Hub {
     this.clients.all.send('Broadcast', [x]);
   }
 
-  JoinGroup(g: unknown): void {
-    this.groups.add(this.context.connectionId, groupName(g));
+  /** Completes once the membership holds everywhere (with a backplane: once this process hears the group). */
+  JoinGroup(g: unknown): Promise<void> {
+    return this.groups.add(this.context.connectionId, groupName(g));
   }
 
-  LeaveGroup(g: unknown): void {
-    this.groups.remove(this.context.connectionId, groupName(g));
+  LeaveGroup(g: unknown): Promise<void> {
+    return this.groups.remove(this.context.connectionId, groupName(g));
   }
 
   SendToGroup(g: unknown, x: unknown): void {

@@ -8,8 +8,12 @@ import { resolveHub, type Hub, type ResolvedHub } from './hub';
 import { Invocations } from './invocations';
 import type { ResolvedHubOptions } from './options';
 import type { HubProtocolCodec } from './protocols/protocol';
+import type { Outbound } from './outbound';
 import { CallerClients, Clients, type Registry } from './proxies';
+import type { BackplaneHost, HubBackplane, Target } from './backplane/types';
 import type { GroupManager, HubContext, HubDefinition, HubInvocationContext } from './types';
+
+const DONE: Promise<void> = Promise.resolve();
 
 /** How long a closed connection's id keeps answering (a late long poll gets 204, not 404). */
 export const TOMBSTONE_MS = 5000;
@@ -21,7 +25,7 @@ export function newId(): string {
   return randomBytes(16).toString('base64url');
 }
 
-export class HubEndpoint implements ConnectionHost, Registry, HubContext {
+export class HubEndpoint implements ConnectionHost, Registry, HubContext, BackplaneHost {
   readonly hub: ResolvedHub;
   /** Every connection by transport id (token), from negotiate until shortly after it closed. */
   readonly byToken = new Map<string, ServerConnection>();
@@ -29,6 +33,11 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext {
   readonly connections = new Map<string, ServerConnection>();
   readonly groupMembers = new Map<string, Set<ServerConnection>>();
   private readonly memberships = new Map<ServerConnection, Set<string>>();
+  /** Connections by user identifier (HubOptions.userIdentifier), and each connection's identifier. */
+  private readonly userMembers = new Map<string, Set<ServerConnection>>();
+  private readonly userOf = new Map<ServerConnection, string>();
+  /** Carries this hub's sends, group changes and client results to other processes, when configured. */
+  readonly backplane: HubBackplane | undefined;
   private readonly invocations = new Map<ServerConnection, Invocations>();
   readonly clients: Clients;
   readonly groups: GroupManager;
@@ -56,6 +65,7 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext {
       add: (connectionId, group) => this.addToGroup(connectionId, group),
       remove: (connectionId, group) => this.removeFromGroup(connectionId, group),
     };
+    this.backplane = options.backplane?.attach(this);
     const o = options;
     // Fine enough that every timeout fires within a fraction of itself after it is due.
     this.tickMs = Math.max(5, Math.min(1000, o.keepAliveIntervalMs / 2, o.clientTimeoutMs / 4, o.handshakeTimeoutMs / 2));
@@ -64,6 +74,10 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext {
 
   log(level: 'debug' | 'warn' | 'error', message: string): void {
     this.logger(level, message);
+  }
+
+  get clock() {
+    return this.options.clock;
   }
 
   /** A new connection, as negotiate (or a WebSocket without negotiate) creates it. */
@@ -129,12 +143,25 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext {
       log: this.logger,
     });
     this.invocations.set(conn, inv);
+    const userId = this.options.userIdentifier(conn.user);
+    let firstOfUser = false;
+    if (userId !== undefined) {
+      this.userOf.set(conn, userId);
+      let members = this.userMembers.get(userId);
+      if (!members) this.userMembers.set(userId, (members = new Set()));
+      firstOfUser = members.size === 0;
+      members.add(conn);
+    }
     const hook = this.hub.onConnected;
-    if (!hook) {
+    const bp = this.backplane;
+    if (!hook && !bp) {
       queueMicrotask(() => conn.ready());
     } else {
-      Promise.resolve()
-        .then(() => hook.call(this.hub.bind(inv.context)))
+      // With a backplane the hub's onConnected (and the client's first invocations) wait until other
+      // processes can reach the connection, so an id the client hands out is reachable at once.
+      const reachable = bp ? Promise.all([bp.connected(conn.connectionId), firstOfUser ? bp.userJoined(userId!) : DONE]) : DONE;
+      reachable
+        .then(() => (hook ? hook.call(this.hub.bind(inv.context)) : undefined))
         .then(
           () => conn.ready(),
           (e: unknown) => conn.close(closeReason(CloseEvents.ServerError, `onConnected failed: ${e instanceof Error ? e.message : String(e)}`)),
@@ -146,15 +173,30 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext {
   disconnected(conn: ServerConnection, error: Error | undefined, reason: CloseReason): void {
     const inv = this.invocations.get(conn);
     this.connections.delete(conn.connectionId);
+    const bp = this.backplane;
     const groups = this.memberships.get(conn);
     if (groups) {
       for (const g of groups) {
         const members = this.groupMembers.get(g);
         members?.delete(conn);
-        if (members && members.size === 0) this.groupMembers.delete(g);
+        if (members && members.size === 0) {
+          this.groupMembers.delete(g);
+          bp?.groupLeft(g);
+        }
       }
       this.memberships.delete(conn);
     }
+    const userId = this.userOf.get(conn);
+    if (userId !== undefined) {
+      this.userOf.delete(conn);
+      const members = this.userMembers.get(userId);
+      members?.delete(conn);
+      if (members && members.size === 0) {
+        this.userMembers.delete(userId);
+        bp?.userLeft(userId);
+      }
+    }
+    bp?.disconnected(conn.connectionId);
     this.invocations.delete(conn);
     const hook = this.hub.onDisconnected;
     if (hook && inv) {
@@ -174,29 +216,132 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext {
     return this.invocations.get(conn);
   }
 
+  // ---- sends and client results (Registry, BackplaneHost) ----
+
+  send(target: Target, out: Outbound, method: string, args: unknown[]): void {
+    const bp = this.backplane;
+    if (!bp) {
+      this.deliver(target, out);
+      return;
+    }
+    if (target.kind === 'connections') {
+      // Only the ids that are not here go to the other processes (none: nothing is published).
+      const missing: string[] = [];
+      this.deliver(target, out, missing);
+      if (missing.length > 0) {
+        bp.publish(missing.length === target.ids.length ? target : { kind: 'connections', ids: missing }, method, args, out.coalesceKey);
+      }
+      return;
+    }
+    this.deliver(target, out);
+    bp.publish(target, method, args, out.coalesceKey);
+  }
+
+  /** Gives `out` to the matching connections of this process; ids not found here go to `missing`. */
+  deliver(target: Target, out: Outbound, missing?: string[]): void {
+    switch (target.kind) {
+      case 'all': {
+        const ex = target.except;
+        for (const c of this.connections.values()) if (ex === undefined || !ex.has(c.connectionId)) c.enqueue(out);
+        return;
+      }
+      case 'groups':
+        this.deliverToSets(this.groupMembers, target.names, target.except, out);
+        return;
+      case 'users':
+        this.deliverToSets(this.userMembers, target.ids, undefined, out);
+        return;
+      case 'connections':
+        for (const id of target.ids) {
+          const c = this.connections.get(id);
+          if (c) c.enqueue(out);
+          else missing?.push(id);
+        }
+        return;
+    }
+  }
+
+  /** The union of some named sets, each connection once. */
+  private deliverToSets(
+    sets: ReadonlyMap<string, ReadonlySet<ServerConnection>>,
+    names: readonly string[],
+    except: ReadonlySet<string> | undefined,
+    out: Outbound,
+  ): void {
+    if (names.length === 1) {
+      const members = sets.get(names[0]);
+      if (members) for (const c of members) if (except === undefined || !except.has(c.connectionId)) c.enqueue(out);
+      return;
+    }
+    const seen = new Set<ServerConnection>();
+    for (const name of names) {
+      const members = sets.get(name);
+      if (!members) continue;
+      for (const c of members) {
+        if (seen.has(c) || (except !== undefined && except.has(c.connectionId))) continue;
+        seen.add(c);
+        c.enqueue(out);
+      }
+    }
+  }
+
+  invokeClient(connectionId: string, method: string, args: unknown[], timeoutMs: number | undefined): Promise<unknown> {
+    const conn = this.connections.get(connectionId);
+    const inv = conn && this.invocations.get(conn);
+    if (inv) return inv.invokeClient(method, args, timeoutMs);
+    if (this.backplane) return this.backplane.invokeRemote(connectionId, method, args, timeoutMs ?? this.options.clientResultTimeoutMs);
+    return Promise.reject(new Error(`Connection '${connectionId}' is not connected.`));
+  }
+
+  invokeLocal(connectionId: string, method: string, args: unknown[], timeoutMs: number): Promise<unknown> {
+    const conn = this.connections.get(connectionId);
+    const inv = conn && this.invocations.get(conn);
+    if (!inv) return Promise.reject(new Error(`Connection '${connectionId}' is not connected.`));
+    return inv.invokeClient(method, args, timeoutMs);
+  }
+
   // ---- groups ----
 
-  private addToGroup(connectionId: string, group: string): void {
+  /** A rejection nobody awaits is logged, never left unhandled. */
+  private watched(p: Promise<void>): Promise<void> {
+    p.catch((e: unknown) => this.logger('warn', e instanceof Error ? e.message : String(e)));
+    return p;
+  }
+
+  private addToGroup(connectionId: string, group: string): Promise<void> {
     if (typeof group !== 'string') throw new TypeError('groups.add: group must be a string.');
     const conn = this.connections.get(connectionId);
-    if (!conn) return;
+    if (!conn) return this.backplane ? this.watched(this.backplane.groupRemote(connectionId, group, true)) : DONE;
     let members = this.groupMembers.get(group);
+    const first = !members;
     if (!members) this.groupMembers.set(group, (members = new Set()));
     members.add(conn);
     let mine = this.memberships.get(conn);
     if (!mine) this.memberships.set(conn, (mine = new Set()));
     mine.add(group);
+    return first && this.backplane ? this.watched(this.backplane.groupJoined(group)) : DONE;
   }
 
-  private removeFromGroup(connectionId: string, group: string): void {
+  private removeFromGroup(connectionId: string, group: string): Promise<void> {
+    if (typeof group !== 'string') throw new TypeError('groups.remove: group must be a string.');
     const conn = this.connections.get(connectionId);
-    if (!conn) return;
+    if (!conn) return this.backplane ? this.watched(this.backplane.groupRemote(connectionId, group, false)) : DONE;
     const members = this.groupMembers.get(group);
     if (members) {
       members.delete(conn);
-      if (members.size === 0) this.groupMembers.delete(group);
+      if (members.size === 0) {
+        this.groupMembers.delete(group);
+        this.backplane?.groupLeft(group);
+      }
     }
     this.memberships.get(conn)?.delete(group);
+    return DONE;
+  }
+
+  async groupLocal(connectionId: string, group: string, add: boolean): Promise<boolean> {
+    if (!this.connections.has(connectionId)) return false;
+    await (add ? this.addToGroup(connectionId, group) : this.removeFromGroup(connectionId, group));
+    return true;
   }
 
   // ---- HubContext ----
@@ -231,5 +376,6 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext {
     for (const conn of [...this.byToken.values()]) conn.close(reason, { allowReconnect: true });
     this.byToken.clear();
     this.tombstones.clear();
+    this.backplane?.close();
   }
 }

@@ -1,5 +1,6 @@
 // Defaults for HubOptions. Each is documented here because clients and tests depend on them.
 import { systemClock, type Clock } from './clock';
+import type { Backplane } from './backplane/types';
 import type { HubOptions } from './types';
 
 export interface ResolvedHubOptions {
@@ -57,6 +58,29 @@ export interface ResolvedHubOptions {
   onQueueEvent: HubOptions['onQueueEvent'];
   /** Every time reading and every timer of the hub goes through this (systemClock by default). */
   clock: Clock;
+  /** The user identifier of a connection (a string user, else its string `sub`, by default). */
+  userIdentifier: (user: unknown) => string | undefined;
+  /** Carries the hub's traffic to other processes; none by default (everything stays in this process). */
+  backplane: Backplane | undefined;
+}
+
+/** The default user identifier: a string user, else the string `sub` of an object user (a JWT subject). */
+export function defaultUserIdentifier(user: unknown): string | undefined {
+  if (typeof user === 'string') return user;
+  if (typeof user === 'object' && user !== null) {
+    const sub = (user as { sub?: unknown }).sub;
+    if (typeof sub === 'string') return sub;
+  }
+  return undefined;
+}
+
+function backplaneOption(value: Backplane | null | undefined, fallback: Backplane | undefined): Backplane | undefined {
+  if (value === null) return undefined;
+  if (value === undefined) return fallback;
+  if (typeof (value as Partial<Backplane>).attach !== 'function') {
+    throw new TypeError(`Hub option 'backplane' must be a Backplane (an object with an attach function), or null.`);
+  }
+  return value;
 }
 
 export interface HubOptionsExtra {
@@ -90,7 +114,12 @@ function clockOption(value: Clock | undefined, fallback: Clock): Clock {
 }
 
 /** `defaultClock` applies when the options name none (the server's clock). */
-export function resolveOptions(o: HubOptions & HubOptionsExtra = {}, defaultClock: Clock = systemClock): ResolvedHubOptions {
+/** `defaultBackplane` applies when the options name none (the server's backplane). */
+export function resolveOptions(
+  o: HubOptions & HubOptionsExtra = {},
+  defaultClock: Clock = systemClock,
+  defaultBackplane?: Backplane,
+): ResolvedHubOptions {
   return {
     maximumReceiveMessageSize: positive('maximumReceiveMessageSize', o.maximumReceiveMessageSize, 32 * 1024),
     maximumParallelInvocationsPerClient: positive(
@@ -117,5 +146,7 @@ export function resolveOptions(o: HubOptions & HubOptionsExtra = {}, defaultCloc
     onQueueEvent: hook('onQueueEvent', o.onQueueEvent),
     onLimitRefused: hook('onLimitRefused', o.onLimitRefused),
     clock: clockOption(o.clock, defaultClock),
+    userIdentifier: hook('userIdentifier', o.userIdentifier) ?? defaultUserIdentifier,
+    backplane: backplaneOption(o.backplane, defaultBackplane),
   };
 }

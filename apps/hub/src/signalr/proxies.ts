@@ -1,7 +1,8 @@
-// Send targets. A send builds one Outbound and hands it to every target connection, so the
-// message is serialized once per hub protocol whatever the number of receivers.
-import type { ServerConnection } from './connection';
-import type { Invocations } from './invocations';
+// Send targets. A send builds one Outbound and hands it, with a Target saying who it is for, to the
+// endpoint: the endpoint gives it to every target connection of this process (the message is
+// serialized once per hub protocol whatever the number of receivers) and, with a backplane,
+// publishes it once for the other processes.
+import type { Target } from './backplane/types';
 import { MessageType } from './messages';
 import { Outbound } from './outbound';
 import type {
@@ -13,11 +14,12 @@ import type {
   SingleClientProxy,
 } from './types';
 
-/** The connection registry a proxy reads; implemented by the hub endpoint. */
+/** What a proxy needs from the hub endpoint. */
 export interface Registry {
-  readonly connections: ReadonlyMap<string, ServerConnection>;
-  readonly groupMembers: ReadonlyMap<string, ReadonlySet<ServerConnection>>;
-  invocationsOf(conn: ServerConnection): Invocations | undefined;
+  /** Delivers to the matching connections of this process and, with a backplane, of the others. */
+  send(target: Target, out: Outbound, method: string, args: unknown[]): void;
+  /** A client result from a connection, wherever it lives. */
+  invokeClient(connectionId: string, method: string, args: unknown[], timeoutMs: number | undefined): Promise<unknown>;
 }
 
 function message(method: string, args: unknown[], options: SendOptions | undefined): Outbound {
@@ -28,86 +30,65 @@ function message(method: string, args: unknown[], options: SendOptions | undefin
   return new Outbound({ type: MessageType.Invocation, target: method, arguments: args }, options?.coalesceKey);
 }
 
-class SelectProxy implements ClientProxy {
-  constructor(private readonly targets: () => Iterable<ServerConnection>) {}
+class TargetProxy implements ClientProxy {
+  constructor(
+    private readonly registry: Registry,
+    private readonly target: Target,
+  ) {}
   send(method: string, args: unknown[], options?: SendOptions): void {
-    const out = message(method, args, options);
-    for (const c of this.targets()) c.enqueue(out);
+    this.registry.send(this.target, message(method, args, options), method, args);
   }
 }
 
 class SingleProxy implements SingleClientProxy {
+  private readonly target: Target;
   constructor(
     private readonly registry: Registry,
     private readonly connectionId: string,
-  ) {}
+  ) {
+    this.target = { kind: 'connections', ids: [connectionId] };
+  }
   send(method: string, args: unknown[], options?: SendOptions): void {
-    const out = message(method, args, options);
-    this.registry.connections.get(this.connectionId)?.enqueue(out);
+    this.registry.send(this.target, message(method, args, options), method, args);
   }
   invoke(method: string, args: unknown[], options?: { timeoutMs?: number }): Promise<unknown> {
-    const conn = this.registry.connections.get(this.connectionId);
-    const inv = conn && this.registry.invocationsOf(conn);
-    if (!inv) return Promise.reject(new Error(`Connection '${this.connectionId}' is not connected.`));
-    return inv.invokeClient(method, args, options?.timeoutMs);
+    return this.registry.invokeClient(this.connectionId, method, args, options?.timeoutMs);
   }
 }
 
-function* except(conns: Iterable<ServerConnection>, excluded: ReadonlySet<string>): Iterable<ServerConnection> {
-  for (const c of conns) if (!excluded.has(c.connectionId)) yield c;
-}
-
-function* union(registry: Registry, names: readonly string[]): Iterable<ServerConnection> {
-  if (names.length === 1) {
-    const members = registry.groupMembers.get(names[0]);
-    if (members) yield* members;
-    return;
-  }
-  const seen = new Set<ServerConnection>();
-  for (const name of names) {
-    const members = registry.groupMembers.get(name);
-    if (!members) continue;
-    for (const c of members) {
-      if (seen.has(c)) continue;
-      seen.add(c);
-      yield c;
-    }
-  }
-}
-
-function* pick(registry: Registry, ids: readonly string[]): Iterable<ServerConnection> {
-  for (const id of new Set(ids)) {
-    const c = registry.connections.get(id);
-    if (c) yield c;
-  }
+function names(list: readonly string[], what: string): string[] {
+  if (!Array.isArray(list)) throw new TypeError(`${what} must be an array of strings.`);
+  return [...new Set(list)];
 }
 
 export class Clients implements HubClients {
   readonly all: ClientProxy;
   constructor(protected readonly registry: Registry) {
-    this.all = new SelectProxy(() => registry.connections.values());
+    this.all = new TargetProxy(registry, { kind: 'all' });
   }
   allExcept(connectionIds: readonly string[]): ClientProxy {
-    const ex = new Set(connectionIds);
-    return new SelectProxy(() => except(this.registry.connections.values(), ex));
+    return new TargetProxy(this.registry, { kind: 'all', except: new Set(connectionIds) });
   }
   client(connectionId: string): SingleClientProxy {
     return new SingleProxy(this.registry, connectionId);
   }
   clients(connectionIds: readonly string[]): ClientProxy {
-    const ids = [...connectionIds];
-    return new SelectProxy(() => pick(this.registry, ids));
+    return new TargetProxy(this.registry, { kind: 'connections', ids: names(connectionIds, 'clients: connectionIds') });
   }
   group(name: string): ClientProxy {
-    return new SelectProxy(() => union(this.registry, [name]));
+    return new TargetProxy(this.registry, { kind: 'groups', names: [name] });
   }
-  groups(names: readonly string[]): ClientProxy {
-    const list = [...names];
-    return new SelectProxy(() => union(this.registry, list));
+  groups(groupNames: readonly string[]): ClientProxy {
+    return new TargetProxy(this.registry, { kind: 'groups', names: names(groupNames, 'groups: names') });
   }
   groupExcept(name: string, connectionIds: readonly string[]): ClientProxy {
-    const ex = new Set(connectionIds);
-    return new SelectProxy(() => except(union(this.registry, [name]), ex));
+    return new TargetProxy(this.registry, { kind: 'groups', names: [name], except: new Set(connectionIds) });
+  }
+  user(userId: string): ClientProxy {
+    return new TargetProxy(this.registry, { kind: 'users', ids: [userId] });
+  }
+  users(userIds: readonly string[]): ClientProxy {
+    return new TargetProxy(this.registry, { kind: 'users', ids: names(userIds, 'users: userIds') });
   }
 }
 

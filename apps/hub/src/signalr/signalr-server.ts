@@ -17,6 +17,7 @@ import { jsonProtocol } from './protocols/json';
 import { messagePackProtocol } from './protocols/messagepack';
 import type { HubProtocolCodec } from './protocols/protocol';
 import type { HubContext, HubDefinition, HubOptions } from './types';
+import type { Backplane } from './backplane/types';
 
 /** The part of an express app the server uses. */
 export interface MiddlewareHost {
@@ -27,6 +28,12 @@ export interface SignalRServerOptions {
   logger?: Logger;
   /** The clock of every hub mapped here that names none in its own options (default systemClock). */
   clock?: Clock;
+  /**
+   * The backplane of every hub mapped here that names none in its own options (HubOptions.backplane):
+   * sends, groups and client results then reach the hubs mapped at the same paths on other processes.
+   * Default: none (everything stays in this process). See backplane/README.md.
+   */
+  backplane?: Backplane;
 }
 
 const defaultLogger: Logger = (level, message) => {
@@ -49,6 +56,7 @@ export class SignalRServer {
   private readonly mapped = new Map<string, Mapped>();
   private readonly logger: Logger;
   private readonly clock: Clock;
+  private readonly backplane: Backplane | undefined;
   private readonly protocols: ReadonlyMap<string, HubProtocolCodec> = new Map([
     [jsonProtocol.name, jsonProtocol],
     [messagePackProtocol.name, messagePackProtocol],
@@ -62,13 +70,14 @@ export class SignalRServer {
   ) {
     this.logger = options.logger ?? defaultLogger;
     this.clock = options.clock ?? systemClock;
+    this.backplane = options.backplane;
     httpServer.on('upgrade', this.onUpgrade);
   }
 
   mapHub(path: string, hub: Hub | HubDefinition, options?: HubOptions & HubOptionsExtra): HubContext {
     const p = normalise(path);
     if (this.mapped.has(p)) throw new Error(`A hub is already mapped at '${p}'.`);
-    const resolved = resolveOptions(options, this.clock);
+    const resolved = resolveOptions(options, this.clock, this.backplane);
     const endpoint = new HubEndpoint(p, hub, resolved, this.protocols, this.logger);
     const wss = new WebSocketServer({
       noServer: true,

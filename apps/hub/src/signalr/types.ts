@@ -41,6 +41,10 @@ export interface SingleClientProxy extends ClientProxy {
   invoke(method: string, args: unknown[], options?: { timeoutMs?: number }): Promise<unknown>;
 }
 
+/**
+ * Send targets. With a backplane (HubOptions.backplane) each reaches the connections of every
+ * process; without one, those of this process.
+ */
 export interface HubClients {
   readonly all: ClientProxy;
   allExcept(connectionIds: readonly string[]): ClientProxy;
@@ -49,6 +53,9 @@ export interface HubClients {
   group(name: string): ClientProxy;
   groups(names: readonly string[]): ClientProxy;
   groupExcept(name: string, connectionIds: readonly string[]): ClientProxy;
+  /** Every connection whose user identifier (HubOptions.userIdentifier) is `userId`. */
+  user(userId: string): ClientProxy;
+  users(userIds: readonly string[]): ClientProxy;
 }
 
 /** Clients as seen from inside an invocation: adds caller / others. */
@@ -58,9 +65,16 @@ export interface HubCallerClients extends HubClients {
   othersInGroup(name: string): ClientProxy;
 }
 
+/**
+ * Group membership. A connection of this process joins or leaves at once (the membership holds when
+ * `add` returns); the promise resolves when the change is in force everywhere: with a backplane, once
+ * this process listens to the group's channel, or once the process holding a remote connection
+ * acknowledged it. It rejects, naming the limit, when that acknowledgement does not come in time.
+ * An unknown connection is ignored. A rejection that nobody awaits is logged, never unhandled.
+ */
 export interface GroupManager {
-  add(connectionId: string, group: string): void;
-  remove(connectionId: string, group: string): void;
+  add(connectionId: string, group: string): Promise<void>;
+  remove(connectionId: string, group: string): Promise<void>;
 }
 
 /** What a hub method receives as `this`, in class hubs and object hubs alike. */
@@ -163,4 +177,15 @@ export interface HubOptions {
    * it, every origin is allowed.
    */
   isOriginAllowed?(origin: string, req: import('node:http').IncomingMessage): boolean;
+  /**
+   * The user identifier of a connection, from what authenticate returned, for `clients.user(id)`.
+   * Default: the user itself when it is a string, else its string `sub` field (a JWT subject), else none.
+   */
+  userIdentifier?(user: unknown): string | undefined;
+  /**
+   * Carries sends, group changes and client results to the hub's connections on other processes
+   * (backplane/README in the source). Default: the SignalRServer's (`SignalRServerOptions.backplane`);
+   * `null` keeps this hub in-process even when the server has one.
+   */
+  backplane?: import('./backplane/types').Backplane | null;
 }
