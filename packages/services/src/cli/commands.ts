@@ -11,6 +11,7 @@ export { detect } from './detect';
 export { conflicts } from './conflicts';
 export { weather } from './weather';
 export { token } from './token';
+export { cluster } from './cluster';
 
 // Kept for src/worker/main.ts, which imports it from here.
 export { hubUrl } from './hub';
