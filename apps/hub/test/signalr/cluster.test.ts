@@ -60,6 +60,19 @@ it('answers /healthz through the front, routes negotiate and WebSocket to one hu
   }
 });
 
+it('keeps clients without cookies sticky too: the transport id of each negotiate answer routes to its hub', async () => {
+  for (const version of [1, 0, 1, 0]) {
+    // fetch keeps no cookies: each negotiate is balanced anew, each request stands alone.
+    const negotiate = await fetch(`${front}/hub/negotiate?negotiateVersion=${version}`, { method: 'POST' });
+    const body = (await negotiate.json()) as { connectionId: string; connectionToken?: string };
+    const id = version === 1 ? body.connectionToken! : body.connectionId;
+    // The first long poll of a connection answers 200 at once on the hub that holds it, 404 elsewhere.
+    const poll = await fetch(`${front}/hub?id=${encodeURIComponent(id)}`);
+    expect(poll.status).toBe(200);
+    await fetch(`${front}/hub?id=${encodeURIComponent(id)}`, { method: 'DELETE' });
+  }
+});
+
 it('stops Redis, the hubs and the front on Ctrl-C, with exit code 0', async () => {
   proc.child.kill('SIGINT');
   expect(await proc.exited).toBe(0);
