@@ -74,6 +74,7 @@ export class RedisBackplane implements Backplane {
   private readonly log: NonNullable<RedisBackplaneOptions['log']>;
   private counters = { published: 0, dropped: 0, received: 0, malformed: 0, outages: 0 };
   private wasUp = false;
+  private everUp = false;
   private closed = false;
   /** Resolves once both connections are up the first time. */
   readonly ready: Promise<void>;
@@ -198,11 +199,13 @@ export class RedisBackplane implements Backplane {
   }
 
   private changed(reason: string): void {
+    if (this.closed) return;
     const up = this.up;
     if (up === this.wasUp) return;
     this.wasUp = up;
     if (up) {
-      this.log('warn', 'Redis is reachable again; subscriptions restored');
+      if (this.everUp) this.log('warn', 'Redis is reachable again; subscriptions restored');
+      this.everUp = true;
     } else {
       this.counters.outages++;
       this.log('warn', `lost Redis (${reason}); sends to other processes are dropped until it returns`);
