@@ -30,6 +30,12 @@ export interface ConnectionHost {
   forget(conn: ServerConnection): void;
   /** Called when a negotiated connection attaches its first transport. */
   settled?(conn: ServerConnection): void;
+  /**
+   * Called once the handshake is valid, before it is answered: a promise delays the answer (and
+   * everything after it) until it settles, so that a started client is reachable (a backplane
+   * subscribes the connection's channel). Undefined answers at once.
+   */
+  reachable?(conn: ServerConnection): Promise<void> | undefined;
   log(level: 'debug' | 'warn' | 'error', message: string): void;
 }
 
@@ -61,6 +67,8 @@ export class ServerConnection implements TransportSink {
   private replay: ReplayBuffer | undefined;
   private reader: MessageReader | undefined;
   private handshakeBuf: Buffer | undefined;
+  /** Set while a valid handshake waits for host.reachable: the bytes that came after it. */
+  private afterHandshake: Buffer[] | undefined;
   private invocations: Invocations | undefined;
   /** Messages that arrived while the hub's onConnected was still running. */
   private held: HubMessage[] | undefined;
@@ -171,7 +179,8 @@ export class ServerConnection implements TransportSink {
     if (this.state === 'closed') return;
     this.lastReceived = this.clock.now();
     if (this.state === 'handshake') {
-      this.receiveHandshake(chunk);
+      if (this.afterHandshake) this.afterHandshake.push(chunk);
+      else this.receiveHandshake(chunk);
       return;
     }
     if (!this.reader) return;
@@ -201,15 +210,33 @@ export class ServerConnection implements TransportSink {
       this.close(closeReason(CloseEvents.HandshakeFailed, result.error), { sendClose: false });
       return;
     }
-    this.protocol = result.protocol;
-    this.reader = result.protocol.createReader(this.host.options.maximumReceiveMessageSize);
-    this.stateful = this.statefulRequested && result.version >= 2 && t.name === 'WebSockets';
+    const wait = this.host.reachable?.(this);
+    if (wait) {
+      // Bytes after the handshake wait with it; the handshake timeout still applies.
+      this.afterHandshake = result.rest.length > 0 ? [result.rest] : [];
+      const go = () => {
+        const rest = this.afterHandshake!;
+        this.afterHandshake = undefined;
+        if (this.state !== 'handshake') return;
+        this.completeHandshake(result.protocol, result.version, rest.length > 0 ? Buffer.concat(rest) : Buffer.alloc(0));
+      };
+      wait.then(go, go);
+      return;
+    }
+    this.completeHandshake(result.protocol, result.version, result.rest);
+  }
+
+  private completeHandshake(protocol: HubProtocolCodec, version: number, rest: Buffer): void {
+    const t = this.transport!;
+    this.protocol = protocol;
+    this.reader = protocol.createReader(this.host.options.maximumReceiveMessageSize);
+    this.stateful = this.statefulRequested && version >= 2 && t.name === 'WebSockets';
     if (this.stateful) this.replay = new ReplayBuffer(this.host.options.statefulReconnectBufferSize);
-    this.writeRaw(HANDSHAKE_OK, result.protocol.transferFormat === 'Binary');
+    this.writeRaw(HANDSHAKE_OK, protocol.transferFormat === 'Binary');
     this.state = 'connected';
     this.held = [];
     this.invocations = this.host.connected(this);
-    if (result.rest.length > 0) this.receive(result.rest);
+    if (rest.length > 0) this.receive(rest);
   }
 
   /** Called by the endpoint when the hub's onConnected finished; releases held messages. */

@@ -157,9 +157,9 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext, Backpl
     if (!hook && !bp) {
       queueMicrotask(() => conn.ready());
     } else {
-      // With a backplane the hub's onConnected (and the client's first invocations) wait until other
-      // processes can reach the connection, so an id the client hands out is reachable at once.
-      const reachable = bp ? Promise.all([bp.connected(conn.connectionId), firstOfUser ? bp.userJoined(userId!) : DONE]) : DONE;
+      // With a backplane the connection's own channel is subscribed before the handshake answer
+      // (reachable below); the hub's onConnected also waits for its user's channel.
+      const reachable = bp && firstOfUser ? bp.userJoined(userId!) : DONE;
       reachable
         .then(() => (hook ? hook.call(this.hub.bind(inv.context)) : undefined))
         .then(
@@ -206,7 +206,14 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext, Backpl
     }
   }
 
+  /** With a backplane, the handshake answer waits until other processes can reach the connection. */
+  reachable(conn: ServerConnection): Promise<void> | undefined {
+    return this.backplane?.connected(conn.connectionId);
+  }
+
   forget(conn: ServerConnection): void {
+    // A connection that closed while its handshake waited for reachable() was subscribed too.
+    this.backplane?.disconnected(conn.connectionId);
     this.settled(conn);
     this.open--;
     this.tombstones.set(conn.token, this.options.clock.now());

@@ -14,7 +14,9 @@ import { startHub, type RunningHub } from '../../src/server';
 import { RedisBackplane } from '../../src/signalr/backplane';
 import type { BackplaneStatus } from '../../src/signalr/backplane';
 import { connectInMemory } from '../../src/signalr/transports/memory';
-import { connect as connectClient, diagEndpoint, nextCall, stopAll, until, within, type ClientOptions, type Variant } from './helpers';
+// A started client is reachable from every process at once: the handshake answer waits for its
+// channel's subscription (no warm-up call before cross-process sends in these tests).
+import { connect, diagEndpoint, nextCall, stopAll, until, within, type Variant } from './helpers';
 
 const VARIANTS: Variant[] = [
   { transport: 'WebSockets', protocol: 'json' },
@@ -53,16 +55,6 @@ afterAll(async () => {
   await Promise.all([bpA?.close(), bpB?.close()]);
   await redis?.stop();
 });
-
-/**
- * A started client whose connection other processes can reach: its first invocation runs after the
- * hub's onConnected, which waits for the connection's subscription (README, "Scale-out").
- */
-async function connect(hub: RunningHub, o: ClientOptions = {}): Promise<signalR.HubConnection> {
-  const c = await connectClient(hub, o);
-  await c.invoke('Echo', 0);
-  return c;
-}
 
 /** Records every call of some client methods on a connection. */
 function record(c: signalR.HubConnection, ...methods: string[]): unknown[][] {

@@ -36,8 +36,12 @@ export interface HubBackplane {
   groupRemote(connectionId: string, group: string, add: boolean): Promise<void>;
   /** A client result from a connection that is not on this process. */
   invokeRemote(connectionId: string, method: string, args: readonly unknown[], timeoutMs: number): Promise<unknown>;
-  /** A connection of this process completed its handshake; resolves once other processes can reach it. */
+  /**
+   * A connection of this process sent a valid handshake; resolves once other processes can reach it
+   * (the handshake answer waits for it). Never rejects.
+   */
   connected(connectionId: string): Promise<void>;
+  /** The connection ended (also one that never completed its handshake); idempotent. */
   disconnected(connectionId: string): void;
   /** This process has a first member of the group (resolves once it hears the group's sends), or lost its last. */
   groupJoined(group: string): Promise<void>;
