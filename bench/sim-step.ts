@@ -1,5 +1,5 @@
-// Convoy step cost: the N-convoy model over N agents with the cell list (cell = sigma, forward
-// half-stencil), next to the same pair maths over all pairs i < j, in the same run. Also
+// Convoy step cost: the N-convoy model over N agents with its neighbour list (pairs within sigma + skin, reused across steps; see packages/sim/README.md),
+// next to the same pair maths over all pairs i < j, in the same run. Also
 // AgentHost.step with full vehicle models. Prints medians (ms/step, wall and CPU of this process),
 // the ratio naive/hash and the per-agent CPU cost against N = 100 (1.0 = linear in N).
 // Run: node --import tsx bench/sim-step.ts

@@ -1,20 +1,23 @@
 import { z } from 'zod';
 import { type ConvoyParams, ConvoyComms, type Vec3, VehicleType } from '@cam/protocol';
 import { convoyGraphProblem, fillZeta } from './convoyGraph';
-import { CellList } from './cellList';
+import { NeighbourList } from './neighbourList';
 import { ConvoyLinks, type LinkStats, type ResolvedComms, resolveComms } from './comms';
 import { type ConvoyGains, ConvoyRole, DEFAULT_CONVOY_GAINS, SUM_STRIDE, cohesionRadius, finishAcceleration } from './convoy';
+import { RECORD, gatherRecords, partnerOffsets, scatterSums, sweepList } from './listSweep';
 import { type PairConstants, type PairFrame, addLink, addOneSided, pairConstants, sweepPairs } from './pairSweep';
 import { type RouteProgress, routeVelocity } from './route';
 import { check } from './validation';
 
 // A whole convoy in flat typed arrays, stepped in one pass: the large-N form of the model (the
 // benchmark, scale tests). Agent 0 leads along `route`. Vehicle limits are a plain acceleration and
-// speed bound here; AgentHost runs the full vehicle models. A step allocates nothing.
+// speed bound here; AgentHost runs the full vehicle models. A step allocates nothing (a rebuild of
+// the neighbour list may grow its arrays).
 //
 // Each pair within sigma is evaluated once and credited to both agents (the pair terms are
-// antisymmetric): with the spatial hash, pairs come from each cell and its forward half of
-// neighbour cells; naive, from all i < j.
+// antisymmetric). Pairs come from a neighbour list (neighbourList.ts: the pairs within sigma + skin,
+// from a cell list with cell sigma + skin, reused across steps until some pair may have closed in by
+// the skin), swept over cell-sorted slot records (listSweep.ts); naive, from all i < j.
 //
 // With a communication model (`comms`, non-zero) no pair term is shared: each receiver sees each
 // neighbour through its own link (comms.ts), delayed, lost, rate-limited, noisy or out of range, so
@@ -45,6 +48,11 @@ export interface ConvoySwarmOptions {
   type?: VehicleType;
   /** Received states older than this are not used, seconds (default 5, as AgentHost's `staleAfter`). */
   staleAfter?: number;
+  /**
+   * Skin of the neighbour list, metres (default sigma / 20): the list holds the pairs within
+   * sigma + skin and is reused until some pair may have closed in by the skin. 0 rebuilds every step.
+   */
+  skin?: number;
 }
 
 const CommsOptions = z.object({ comms: ConvoyComms, staleAfter: z.number().positive().max(3600), type: VehicleType });
@@ -58,10 +66,16 @@ export class ConvoySwarm {
   private readonly ref = new Float64Array(6);
   private readonly rv = new Float64Array(3);
   private readonly lead = new Float64Array(3);
-  private readonly cells: CellList;
+  private readonly list: NeighbourList;
+  /** Slot records of the list sweep (listSweep.ts) and its scratch. */
+  private readonly records: Float64Array;
+  private readonly hits: Int32Array;
+  private offsets: Int32Array = new Int32Array(0);
   private readonly frame: PairFrame;
   private readonly progress: RouteProgress = { segment: 0 };
   private readonly gains: ConvoyGains;
+  /** Constants of the pair terms (params and gains are fixed at construction). */
+  private readonly k: PairConstants;
   private readonly cohesion: number;
   private readonly names: string[] | null = null;
   private readonly zeta: Uint8Array | null = null;
@@ -83,7 +97,12 @@ export class ConvoySwarm {
     this.vel = new Float64Array(3 * n);
     this.acc = new Float64Array(3 * n);
     this.sums = new Float64Array(SUM_STRIDE * n);
-    this.cells = new CellList(options.params.sigma);
+    const sigma = options.params.sigma;
+    const skin = options.skin ?? sigma / 20;
+    if (!(skin >= 0 && skin <= sigma)) throw new Error(`ConvoySwarm: skin must be between 0 and sigma (${sigma}) m, got ${skin}`);
+    this.list = new NeighbourList(sigma, skin);
+    this.records = new Float64Array(RECORD * n);
+    this.hits = new Int32Array(n);
     this.frame = {
       x: new Float64Array(n),
       y: new Float64Array(n),
@@ -96,6 +115,7 @@ export class ConvoySwarm {
       hits: new Int32Array(n),
     };
     this.gains = { ...DEFAULT_CONVOY_GAINS, ...options.gains };
+    this.k = pairConstants(options.params, this.gains, options.exactPhi === true);
     this.cohesion = cohesionRadius(options.params, n);
     // params.graph: agents are named by index ('0', '1', ...) in edges, agent 0 leads, the chain runs
     // in index order. Graphs other than 'all' keep an n x n matrix and add each link on its own: for
@@ -127,12 +147,13 @@ export class ConvoySwarm {
     return this.links?.stats();
   }
 
-  /** Copies positions and velocities into the struct-of-arrays frame, in `order` (null: as they are). */
-  private gather(order: Int32Array | null): void {
+  /** Copies positions and velocities into the struct-of-arrays frame of the all-pairs sweep. */
+  private gather(): void {
     const { n, pos, vel, frame } = this;
     const { x, y, z, vx, vy, vz, id } = frame;
+    frame.sums.fill(0);
     for (let s = 0; s < n; s++) {
-      const i = order === null ? s : order[s];
+      const i = s;
       const o = 3 * i;
       x[s] = pos[o];
       y[s] = pos[o + 1];
@@ -142,7 +163,11 @@ export class ConvoySwarm {
       vz[s] = vel[o + 2];
       id[s] = i;
     }
-    frame.sums.fill(0);
+  }
+
+  /** Builds of the neighbour list so far (a step that reused it built none). */
+  get listBuilds(): number {
+    return this.list.builds;
   }
 
   /** Accelerations of the last step, before the acceleration bound, flat [ax0, ay0, az0, ...]. */
@@ -150,60 +175,64 @@ export class ConvoySwarm {
     return this.acc;
   }
 
-  /** One step of dt seconds. `naive` scans all pairs instead of querying the spatial hash (same math). */
+  /** One step of dt seconds. `naive` scans all pairs instead of using the neighbour list (same math). */
   step(dt: number, naive = false): void {
-    const { n, pos, vel, acc, ref } = this;
-    const { params, route, speed, maxAccel } = this.options;
+    const pos = this.pos;
+    const { route, speed, maxAccel } = this.options;
     this.lead[0] = pos[0];
     this.lead[1] = pos[1];
     this.lead[2] = pos[2];
     routeVelocity(route, this.progress, this.lead, speed, Math.max(100, 4 * speed), 0.5 * maxAccel, this.rv);
-    const { sums, gains, frame } = this;
-    const k = pairConstants(params, gains, this.options.exactPhi === true);
-    if (this.comms) {
-      this.throughLinks(dt, k);
-      this.integrate(dt);
-      return;
+    // Each loop below is a function of its own: V8 then optimises each on its own feedback (a long
+    // loop inside step made it run from on-stack-replaced code that deoptimised on every call).
+    if (this.comms) this.throughLinks(dt, this.k);
+    else {
+      if (naive) this.allPairSums();
+      else this.listSums();
+      if (this.zeta && this.names) this.graphSums();
+      this.finish();
     }
-    if (naive) {
-      this.gather(null);
-      for (let i = 0; i < n; i++) sweepPairs(frame, k, i, i + 1, n, 0, 0);
-      sums.set(frame.sums);
-    } else {
-      const cells = this.cells;
-      cells.build(pos, n);
-      const order = cells.order;
-      this.gather(order);
-      const { runStart, eastEnd, northStart, northEnd } = cells;
-      for (let r = 0, runs = cells.runs; r < runs; r++) {
-        const end = runStart[r + 1];
-        const east = eastEnd[r];
-        const n0 = northStart[r];
-        const n1 = northEnd[r];
-        for (let i = runStart[r]; i < end; i++) {
-          sweepPairs(frame, k, i, i + 1, east, n0, n1);
-        }
-      }
-      // Back from sorted slots to agent order.
-      const src = frame.sums;
-      for (let s = 0; s < n; s++) {
-        const o = SUM_STRIDE * order[s];
-        const q = SUM_STRIDE * s;
-        for (let m = 0; m < SUM_STRIDE; m++) sums[o + m] = src[q + m];
-      }
+    this.integrate(dt);
+  }
+
+  /** Pair sums over all pairs i < j: the O(n^2) reference. */
+  private allPairSums(): void {
+    const { n, frame, k } = this;
+    this.gather();
+    for (let i = 0; i < n; i++) sweepPairs(frame, k, i, i + 1, n, 0, 0);
+    this.sums.set(frame.sums);
+  }
+
+  /** Pair sums over the neighbour list (rebuilt when it may miss a pair), back in agent order. */
+  private listSums(): void {
+    const { n, k, list, records } = this;
+    if (list.update(this.pos, n)) this.offsets = partnerOffsets(list.partner, list.pairs, this.offsets);
+    gatherRecords(this.pos, this.vel, list.order, n, records);
+    sweepList(records, k, this.offsets, list.start, n, this.hits);
+    scatterSums(records, list.order, n, this.sums);
+  }
+
+  /** Links of the graph: consensus, spacing and n_i from each link alone (repulsion stays from the sweep). */
+  private graphSums(): void {
+    const { n, pos, vel, sums, k } = this;
+    const zeta = this.zeta!;
+    fillZeta(this.options.params.graph, this.names!, n, 0, this.names!, '0', pos, zeta);
+    for (let i = 0; i < n; i++) {
+      const o = SUM_STRIDE * i;
+      sums.fill(0, o, o + 5);
+      sums[o + 8] = 0;
+      for (let j = 0; j < n; j++) if (zeta[i * n + j] === 1) addLink(pos, vel, k, i, j, sums, o);
     }
-    if (this.zeta && this.names) {
-      // Links of the graph: consensus, spacing and n_i from each link alone (repulsion stays from the sweep).
-      const zeta = this.zeta;
-      fillZeta(params.graph, this.names, n, 0, this.names, '0', pos, zeta);
-      for (let i = 0; i < n; i++) {
-        const o = SUM_STRIDE * i;
-        sums.fill(0, o, o + 5);
-        sums[o + 8] = 0;
-        for (let j = 0; j < n; j++) if (zeta[i * n + j] === 1) addLink(pos, vel, k, i, j, sums, o);
-      }
-    }
-    // Leader: route velocity. Followers: the leader's state.
+  }
+
+  /** Accelerations from the sums. Leader: route velocity. Followers: the leader's state. */
+  private finish(): void {
+    const { n, pos, vel, acc, ref, sums, gains } = this;
+    const params = this.options.params;
+    ref[3] = this.rv[0];
+    ref[4] = this.rv[1];
+    ref[5] = this.rv[2];
+    finishAcceleration(0, pos, vel, sums, params, gains, ConvoyRole.Leader, ref, this.cohesion, acc, 0);
     ref[0] = pos[0];
     ref[1] = pos[1];
     ref[2] = pos[2];
@@ -211,11 +240,6 @@ export class ConvoySwarm {
     ref[4] = vel[1];
     ref[5] = vel[2];
     for (let i = 1; i < n; i++) finishAcceleration(i, pos, vel, sums, params, gains, ConvoyRole.Follower, ref, this.cohesion, acc, 3 * i);
-    ref[3] = this.rv[0];
-    ref[4] = this.rv[1];
-    ref[5] = this.rv[2];
-    finishAcceleration(0, pos, vel, sums, params, gains, ConvoyRole.Leader, ref, this.cohesion, acc, 0);
-    this.integrate(dt);
   }
 
   /**

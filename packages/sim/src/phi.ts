@@ -60,3 +60,22 @@ export function phiOfSquared(q: number): number {
   const o = 2 * k;
   return PHI_TABLE[o] + (t - k) * PHI_TABLE[o + 1];
 }
+
+
+// The same table for lookups without a test for q <= 1/4 (the neighbour-list sweep in ConvoySwarm):
+// one node in front (value 1, slope 0) and PHI_TABLE after it. With t = q * PHI_TABLE_SCALE +
+// PHI_CLAMPED_BIAS and k = max(t | 0, 0), phi ~ table[2k] + (t - k) table[2k + 1] for q in [0, 1]:
+// q <= 1/4 gives k = 0 (t <= 1), so exactly 1; inside the band it is PHI_TABLE's interpolation
+// (the error bound holds); at q = 1 the last node gives exactly 0. Two more zero nodes take the
+// rounding of t at q = 1.
+
+/** t = q * PHI_TABLE_SCALE + PHI_CLAMPED_BIAS indexes PHI_CLAMPED (after clamping below at 0). */
+export const PHI_CLAMPED_BIAS = 1 - 0.25 * PHI_TABLE_SCALE;
+
+/** [1, 0] then PHI_TABLE then zeros: see above. */
+export const PHI_CLAMPED: Float64Array = (() => {
+  const table = new Float64Array(PHI_TABLE.length + 6);
+  table[0] = 1;
+  table.set(PHI_TABLE, 2);
+  return table;
+})();

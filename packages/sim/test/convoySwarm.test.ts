@@ -45,3 +45,78 @@ describe('ConvoySwarm against the exact model', () => {
     expect(worst).toBeLessThan(bound);
   });
 });
+
+describe('ConvoySwarm neighbour list against the all-pairs step', () => {
+  // Two overlapping groups flying through each other (24 m/s apart), so pairs enter and leave sigma
+  // all the time: the list is reused and rebuilt, and every step must match the O(n^2) sweep.
+  function crossing(skin?: number): ConvoySwarm {
+    const n = 240;
+    const s = new ConvoySwarm({ n, params: { ...DEFAULT_CONVOY_PARAMS }, route: [[0, 0, 150], [20_000, 0, 150]], speed: 40, maxAccel: 3, maxSpeed: 60, skin });
+    const rng = new Rng(91);
+    for (let i = 0; i < n; i++) {
+      const east = i % 2 === 0;
+      s.pos[3 * i] = (east ? -300 : 300) + rng.range(-400, 400);
+      s.pos[3 * i + 1] = rng.range(-500, 500);
+      s.pos[3 * i + 2] = 150 + rng.range(-20, 20);
+      s.vel[3 * i] = east ? 12 : -12;
+      s.vel[3 * i + 1] = rng.range(-2, 2);
+    }
+    return s;
+  }
+
+  function worstAfterSteps(a: ConvoySwarm, b: ConvoySwarm, steps: number, each?: (t: number) => void): number {
+    let worst = 0;
+    for (let t = 0; t < steps; t++) {
+      each?.(t);
+      a.step(0.02, false);
+      b.step(0.02, true);
+      for (let k = 0; k < a.pos.length; k++) worst = Math.max(worst, Math.abs(a.pos[k] - b.pos[k]), Math.abs(a.vel[k] - b.vel[k]), Math.abs(a.acceleration[k] - b.acceleration[k]));
+    }
+    return worst;
+  }
+
+  it('agrees with the all-pairs sweep every step while the list is reused and rebuilt', () => {
+    const a = crossing();
+    const b = crossing();
+    const gap = (s: ConvoySwarm): number => {
+      let d = 0;
+      for (let i = 0; i < s.n; i++) d += (i % 2 === 0 ? -1 : 1) * s.pos[3 * i];
+      return d / (s.n / 2);
+    };
+    const before = gap(a);
+    const worst = worstAfterSteps(a, b, 300);
+    // Same pairs, same terms: only the order of summation differs (rounding).
+    expect(worst).toBeLessThan(1e-9);
+    expect(a.listBuilds).toBeGreaterThan(3);
+    expect(a.listBuilds).toBeLessThan(100); // reused most steps
+    // the groups did move through each other (their mean east positions came over 50 m closer)
+    expect(before - gap(a)).toBeGreaterThan(50);
+  });
+
+  it('a skin of 0 rebuilds every step and agrees too', () => {
+    const a = crossing(0);
+    const b = crossing(0);
+    expect(worstAfterSteps(a, b, 40)).toBeLessThan(1e-9);
+    expect(a.listBuilds).toBe(40);
+  });
+
+  it('catches agents moved between steps (the list is checked against the positions it is given)', () => {
+    const a = crossing();
+    const b = crossing();
+    const worst = worstAfterSteps(a, b, 60, (t) => {
+      if (t % 20 !== 10) return;
+      // move agent 7 into the middle of the other group, in both
+      for (const s of [a, b]) {
+        s.pos[3 * 7] = s.pos[3 * 8];
+        s.pos[3 * 7 + 1] = s.pos[3 * 8 + 1] + 40;
+      }
+    });
+    expect(worst).toBeLessThan(1e-9);
+  });
+
+  it('names a bad skin', () => {
+    const base = { n: 3, params: { ...DEFAULT_CONVOY_PARAMS }, route: [[0, 0, 150], [1, 0, 150]] as [number, number, number][], speed: 4, maxAccel: 3, maxSpeed: 6 };
+    expect(() => new ConvoySwarm({ ...base, skin: -1 })).toThrow(/skin must be between 0 and sigma \(250\) m, got -1/);
+    expect(() => new ConvoySwarm({ ...base, skin: Number.NaN })).toThrow(/skin must be between/);
+  });
+});

@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { PHI_TABLE_ERROR, PHI_TABLE_INTERVALS, phi, phiOfSquared } from '../src/phi';
+import { PHI_CLAMPED, PHI_CLAMPED_BIAS, PHI_TABLE_ERROR, PHI_TABLE_INTERVALS, PHI_TABLE_SCALE, phi, phiOfSquared } from '../src/phi';
 import { Rng } from '../src/rng';
 
 describe('phi (compact-support interaction function)', () => {
@@ -112,5 +112,30 @@ describe('tabulated phi (phiOfSquared)', () => {
     expect(phiOfSquared(1)).toBe(0);
     expect(phiOfSquared(4)).toBe(0);
     expect(phiOfSquared(1 - 1e-12)).toBeLessThan(1e-12);
+  });
+
+  it('PHI_CLAMPED, looked up without a branch for q <= 1/4, is exactly 1 there, the table in the band and 0 at sigma', () => {
+    const lookup = (q: number): number => {
+      const t = q * PHI_TABLE_SCALE + PHI_CLAMPED_BIAS;
+      let k = t | 0;
+      k &= ~(k >> 31);
+      return PHI_CLAMPED[2 * k] + (t - k) * PHI_CLAMPED[2 * k + 1];
+    };
+    let below = 0;
+    for (let q = 0; q <= 0.25; q += 1e-4) if (lookup(q) !== 1) below++;
+    expect(below).toBe(0);
+    expect(lookup(0.25)).toBe(1);
+    expect(lookup(1)).toBe(0);
+    let worst = 0;
+    let worstExact = 0;
+    const rng = new Rng(5);
+    for (let k = 0; k < 100_000; k++) {
+      const q = rng.range(0.25, 1);
+      worst = Math.max(worst, Math.abs(lookup(q) - phiOfSquared(q)));
+      worstExact = Math.max(worstExact, Math.abs(lookup(q) - phi(Math.sqrt(q), 1)));
+    }
+    expect(worstExact).toBeLessThan(PHI_TABLE_ERROR);
+    // the same nodes as PHI_TABLE; t differs from phiOfSquared's only by rounding
+    expect(worst).toBeLessThan(1e-12);
   });
 });
