@@ -85,8 +85,7 @@ function compare(n: number, steps: number): Row {
   for (let k = 0; k < 3 * n; k++) worst = Math.max(worst, Math.abs(today.pos[k] - previous.pos[k]), Math.abs(today.vel[k] - previous.vel[k]));
   const [todayMs, previousMs] = [median(wall[0]), median(wall[1])];
   const [todayCpuMs, previousCpuMs] = [median(cpu[0]), median(cpu[1])];
-  const listedPairs = (today as unknown as { list: { pairs: number } }).list.pairs;
-  return { n, steps, todayMs, todayCpuMs, previousMs, previousCpuMs, ratio: previousMs / todayMs, ratioCpu: previousCpuMs / todayCpuMs, listBuilds: today.listBuilds, listedPairs, worstDifference: worst };
+  return { n, steps, todayMs, todayCpuMs, previousMs, previousCpuMs, ratio: previousMs / todayMs, ratioCpu: previousCpuMs / todayCpuMs, listBuilds: today.listBuilds, listedPairs: today.listedPairs, worstDifference: worst };
 }
 
 const load0 = loadavg()[0];

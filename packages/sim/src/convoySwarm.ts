@@ -170,6 +170,11 @@ export class ConvoySwarm {
     return this.list.builds;
   }
 
+  /** Pairs in the neighbour list (within sigma + skin at its last build). */
+  get listedPairs(): number {
+    return this.list.pairs;
+  }
+
   /** Accelerations of the last step, before the acceleration bound, flat [ax0, ay0, az0, ...]. */
   get acceleration(): Float64Array {
     return this.acc;
