@@ -151,7 +151,9 @@ def test_every_dds_topic_has_a_schema_and_every_schema_topic_a_dds_topic() -> No
     index = json.loads((SCHEMA_DIR / "index.json").read_text())
     # AgentStateBatch is a SignalR packaging of AgentState; on DDS each state is its own sample.
     # ConflictAdvisory (one message per detection cycle, no key) is not bridged to DDS yet.
-    assert set(index["topics"]) - {"AgentStateBatch", "ConflictAdvisory"} == set(TOPIC_TYPES)
+    # Nor are the vertiport topics (Vertiport, VertiportSlotRequest, VertiportSlot).
+    not_bridged = {"AgentStateBatch", "ConflictAdvisory", "Vertiport", "VertiportSlotRequest", "VertiportSlot"}
+    assert set(index["topics"]) - not_bridged == set(TOPIC_TYPES)
 
 
 def _examples() -> list[tuple[str, int]]:

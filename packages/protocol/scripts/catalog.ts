@@ -127,6 +127,28 @@ export const TOPIC_INFO: TopicInfo[] = [
       'An unbounded `tin` or `tout` (no relative motion inside the zone) is sent as null; the hub reads null as absent, so subscribers get the field left out.',
     ],
   },
+  {
+    name: 'Vertiport',
+    publishedBy: 'the vertiport service (`cam vertiports`), by calling `PublishVertiport`: on every change of a pad or the queue, and again every few seconds; operators may announce new ones (the browser panel does), which the service then schedules',
+    receivedBy: 'subscribers of the topic (the browser draws the pads, coloured by status, and the queue)',
+    notes: [
+      'Pads and fixes are offsets in metres (east, north, up) from `position`, so a vertiport is the same place in any world: a receiver adds them to the ENU position of `position` around its world origin.',
+      'Holding pattern: an arrival that reaches the approach fix before its slot flies circles of `holding.radius` around the fix, at `holdLevel x holding.spacing` above it, until its slot start minus its final approach time.',
+      'Transient: the hub keeps no vertiport; a late subscriber gets each one with its next publication (every few seconds).',
+    ],
+  },
+  {
+    name: 'VertiportSlotRequest',
+    publishedBy: 'the owner or operator of a vehicle, by calling `RequestVertiportSlot` (the same `requestId` again updates the eta, e.g. a late arrival, or with `cancel` withdraws it)',
+    receivedBy: 'subscribers of the topic (the vertiport service)',
+    notes: ['Members of a convoy ask with the same `group` (id and size): the service assigns them consecutive slots once all have asked.'],
+  },
+  {
+    name: 'VertiportSlot',
+    publishedBy: 'the vertiport service, by calling `PublishVertiportSlot`: once per request, again on every revision (`revision` grows) until it is `frozen`, and when it is completed or cancelled',
+    receivedBy: 'subscribers of the topic (the vehicle\'s owner flies to the approach fix, holds if early and takes its pad at `start`)',
+    notes: ['Policies (`Vertiport.policy`): `fcfs` assigns each request once, in the order the requests came, at max(eta, the pad\'s last release); `rolling-horizon` re-sequences the unfrozen requests on each change to minimise their total delay, freezing a slot once it is within the horizon of its start.'],
+  },
 ];
 
 /** One line per hub method for the docs; a method of HUB_METHODS without one does not compile. */
@@ -146,6 +168,9 @@ const METHOD_SUMMARY: Record<HubMethodName, string> = {
   PublishSarOperation: 'Create or update a search-and-rescue operation.',
   PublishConvoyPlan: 'Create or replace a convoy plan.',
   PublishConflictAdvisory: 'Relay a conflict advisory to the subscribers of `ConflictAdvisory`. Not stored: snapshots hold no advisories.',
+  PublishVertiport: 'Announce, update or (with `active: false`) remove a vertiport; relayed to the subscribers of `Vertiport`. Not stored: the vertiport service publishes each vertiport again every few seconds.',
+  RequestVertiportSlot: 'Ask the vertiport service for a pad and a time for one of your vehicles (or withdraw the request with `cancel`); relayed to the subscribers of `VertiportSlotRequest`. The answer comes as a `VertiportSlot`.',
+  PublishVertiportSlot: 'The vertiport service answers a slot request (and revises the slot until it is frozen); relayed to the subscribers of `VertiportSlot`.',
   GetSnapshot: 'The world as it is now, without subscribing.',
   Time: "The hub's clock, for estimating your offset to it.",
 };

@@ -7,6 +7,9 @@ import type {
   AgentStateBatch,
   ConflictAdvisory,
   ConvoyPlan,
+  Vertiport,
+  VertiportSlot,
+  VertiportSlotRequest,
   Hello,
   NoFlyZone,
   OwnershipChanged,
@@ -169,6 +172,55 @@ const advisory: ConflictAdvisory = {
   resuming: ['east-1'],
 };
 
+const vertiport: Vertiport = {
+  id: 'vp-ferry-building',
+  name: 'Ferry Building (bay side)',
+  position: { lat: 37.7956, lon: -122.3925, alt: 0 },
+  pads: [
+    { id: 'vp-ferry-building-pad-1', position: [-20, 0, 0], status: 'occupied', agentId: 'taxi-4', until: 1_797_163_290_000 },
+    { id: 'vp-ferry-building-pad-2', position: [20, 0, 0], status: 'reserved', agentId: 'taxi-9', until: 1_797_163_260_000 },
+  ],
+  approachFix: [600, 0, 120],
+  departureFix: [0, 600, 150],
+  holding: { radius: 150, spacing: 30, levels: 6 },
+  landingOccupancy: 90,
+  departureOccupancy: 60,
+  capacity: 96,
+  status: 'open',
+  queue: [
+    { agentId: 'taxi-4', operation: 'landing', padId: 'vp-ferry-building-pad-1', start: 1_797_163_200_000, holding: false },
+    { agentId: 'taxi-9', operation: 'landing', padId: 'vp-ferry-building-pad-2', start: 1_797_163_260_000, holding: true },
+  ],
+  policy: 'rolling-horizon',
+  active: true,
+  issuedBy: 'cam-vertiports',
+};
+
+const slotRequest: VertiportSlotRequest = {
+  requestId: 'taxi-9-trip-3-landing',
+  agentId: 'taxi-9',
+  vertiportId: 'vp-ferry-building',
+  operation: 'landing',
+  eta: 1_797_163_225_000,
+};
+
+const slot: VertiportSlot = {
+  requestId: 'taxi-9-trip-3-landing',
+  agentId: 'taxi-9',
+  vertiportId: 'vp-ferry-building',
+  operation: 'landing',
+  status: 'assigned',
+  padId: 'vp-ferry-building-pad-2',
+  start: 1_797_163_260_000,
+  end: 1_797_163_350_000,
+  eta: 1_797_163_225_000,
+  delay: 35,
+  holdLevel: 0,
+  revision: 1,
+  frozen: true,
+  issuedBy: 'cam-vertiports',
+};
+
 const batch: AgentStateBatch = { states: [state, quadState] };
 
 const hello: Hello = { protocolVersion: 1, ownerId: 'python-demo', ownerKind: 'external', name: 'Python demo' };
@@ -237,6 +289,9 @@ export const EXAMPLES: Record<string, readonly unknown[]> = {
   SarOperation: [operation],
   ConvoyPlan: [convoy],
   ConflictAdvisory: [advisory],
+  Vertiport: [vertiport],
+  VertiportSlotRequest: [slotRequest, { ...slotRequest, cancel: true }],
+  VertiportSlot: [slot, { requestId: slot.requestId, agentId: 'taxi-9', vertiportId: 'vp-ferry-building', operation: 'landing', status: 'cancelled', eta: slot.eta, revision: 2, frozen: true, reason: 'withdrawn by the requester', issuedBy: 'cam-vertiports' }],
   Hello: [hello, workerHello],
   Subscription: [subscription, batchedSubscription],
   Welcome: [welcome],

@@ -11,6 +11,7 @@ import {
 import { HubTime, Id, OwnerKind } from './primitives';
 import { ConvoyPlan, NoFlyZone, SarOperation, WorldDescription } from './world';
 import { ConflictAdvisory } from './conflicts';
+import { Vertiport, VertiportSlot, VertiportSlotRequest } from './vertiports';
 
 // The CAM hub at /hub: the methods a client calls, and the client methods the hub calls. Both maps
 // below carry every name with its schemas; the hub registers its handlers from HUB_METHODS and the
@@ -31,6 +32,9 @@ export const TOPICS = {
   SarOperation,
   ConvoyPlan,
   ConflictAdvisory,
+  Vertiport,
+  VertiportSlotRequest,
+  VertiportSlot,
 } as const;
 export type TopicName = keyof typeof TOPICS;
 export const TopicName = z.enum(Object.keys(TOPICS) as [TopicName, ...TopicName[]]);
@@ -147,6 +151,9 @@ export const HUB_METHODS = {
   PublishSarOperation: { argument: named('SarOperation', SarOperation), result: null },
   PublishConvoyPlan: { argument: named('ConvoyPlan', ConvoyPlan), result: null },
   PublishConflictAdvisory: { argument: named('ConflictAdvisory', ConflictAdvisory), result: null },
+  PublishVertiport: { argument: named('Vertiport', Vertiport), result: null },
+  RequestVertiportSlot: { argument: named('VertiportSlotRequest', VertiportSlotRequest), result: null },
+  PublishVertiportSlot: { argument: named('VertiportSlot', VertiportSlot), result: null },
   GetSnapshot: { argument: null, result: named('WorldSnapshot', WorldSnapshot) },
   Time: { argument: null, result: named('HubTime', HubTime) },
 } as const satisfies Record<string, HubMethodSpec>;

@@ -2,6 +2,7 @@ export * from './primitives';
 export * from './agents';
 export * from './world';
 export * from './conflicts';
+export * from './vertiports';
 export * from './hub';
 export * from './validate';
 export * from './fast-state';

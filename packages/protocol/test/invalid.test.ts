@@ -145,6 +145,23 @@ const CASES: Record<string, Case[]> = {
     { what: 'a 2-vector resolution velocity', value: withField('ConflictAdvisory', 'resolutions.0.velocity', [1, 2]), path: 'resolutions.0.velocity' },
     { what: 'no resuming list', value: withField('ConflictAdvisory', 'resuming', undefined), path: 'resuming' },
   ],
+  Vertiport: [
+    { what: 'no pads', value: withField('Vertiport', 'pads', []), path: 'pads', problem: />=1/ },
+    { what: 'an unknown pad status', value: withField('Vertiport', 'pads.1.status', 'flooded'), path: 'pads.1.status' },
+    { what: 'a zero landing occupancy', value: withField('Vertiport', 'landingOccupancy', 0), path: 'landingOccupancy' },
+    { what: 'a latitude of 91', value: withField('Vertiport', 'position.lat', 91), path: 'position.lat' },
+    { what: 'a holding radius of 5 m', value: withField('Vertiport', 'holding.radius', 5), path: 'holding.radius' },
+  ],
+  VertiportSlotRequest: [
+    { what: 'an unknown operation', value: withField('VertiportSlotRequest', 'operation', 'taxi'), path: 'operation' },
+    { what: 'a negative eta', value: withField('VertiportSlotRequest', 'eta', -1), path: 'eta' },
+    { what: 'a group of 0', value: withField('VertiportSlotRequest', 'group', { id: 'c1', size: 0 }), path: 'group.size' },
+  ],
+  VertiportSlot: [
+    { what: 'an unknown status', value: withField('VertiportSlot', 'status', 'maybe'), path: 'status' },
+    { what: 'a negative delay', value: withField('VertiportSlot', 'delay', -3), path: 'delay' },
+    { what: 'no revision', value: withField('VertiportSlot', 'revision', undefined), path: 'revision' },
+  ],
   Hello: [
     { what: 'protocol version 0', value: withField('Hello', 'protocolVersion', 0), path: 'protocolVersion' },
     { what: 'no owner id', value: withField('Hello', 'ownerId', undefined), path: 'ownerId' },

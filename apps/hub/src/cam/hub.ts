@@ -254,6 +254,32 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
       fanout.publishEvent('ConflictAdvisory', advisory);
     },
 
+    // Vertiports and their slots are transient like advisories: relayed, never stored. The vertiport
+    // service publishes each vertiport again every few seconds, so a late subscriber soon has them all.
+    async PublishVertiport({ session }, vertiport) {
+      metrics.in('Vertiport');
+      fanout.publishEvent('Vertiport', { ...vertiport, issuedBy: session.ownerId });
+    },
+
+    async RequestVertiportSlot({ invocation, session }, sent) {
+      metrics.in('VertiportSlotRequest');
+      const request = { ...sent, issuedBy: session.ownerId };
+      const callerRoles = roles(invocation);
+      if (!has(callerRoles, 'operator') && !has(callerRoles, 'service')) {
+        const target = await store.getAgent(request.agentId);
+        if (!target) throw new CamError('unknown-agent', `VertiportSlotRequest: agentId: no agent '${request.agentId}'`);
+        if (target.ownerId !== session.ownerId) {
+          throw forbidden('RequestVertiportSlot', ['operator', 'service'], callerRoles, `agentId: agent '${request.agentId}' is owned by '${target.ownerId}';`);
+        }
+      }
+      fanout.publishEvent('VertiportSlotRequest', request);
+    },
+
+    async PublishVertiportSlot({ session }, slot) {
+      metrics.in('VertiportSlot');
+      fanout.publishEvent('VertiportSlot', { ...slot, issuedBy: session.ownerId });
+    },
+
     async GetSnapshot() {
       return snapshot();
     },

@@ -32,6 +32,9 @@ export const PERMISSIONS: { readonly [M in HubMethodName]: MethodPermission } = 
   PublishSarOperation: { roles: ['operator', 'service'], scope: "updating or ending a service's operation needs that service or operator; a service may take over others' operations" },
   PublishConvoyPlan: { roles: ['operator', 'service'] },
   PublishConflictAdvisory: { roles: ['operator', 'service'], scope: 'relayed to subscribers, never stored' },
+  PublishVertiport: { roles: ['operator', 'service'], scope: 'relayed to subscribers, never stored (the vertiport service publishes each vertiport again every few seconds)' },
+  RequestVertiportSlot: { roles: ['pilot', 'operator', 'service', 'worker'], scope: 'pilot and worker: agents they own; relayed to subscribers (the vertiport service), never stored' },
+  PublishVertiportSlot: { roles: ['operator', 'service'], scope: 'relayed to subscribers, never stored' },
 };
 
 /** The role an ownerKind needs in Hello (tabs and external programs need none beyond Hello's). */

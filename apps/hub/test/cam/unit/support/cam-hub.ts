@@ -14,6 +14,9 @@ import {
   type AgentStateBatch,
   type ClientMethodName,
   type ConflictAdvisory,
+  type Vertiport,
+  type VertiportSlot,
+  type VertiportSlotRequest,
   type ConvoyPlan,
   type Hello,
   type HubMethodName,
@@ -51,6 +54,9 @@ export interface HubCalls {
   PublishSarOperation: [SarOperation, void];
   PublishConvoyPlan: [ConvoyPlan, void];
   PublishConflictAdvisory: [ConflictAdvisory, void];
+  PublishVertiport: [Vertiport, void];
+  RequestVertiportSlot: [VertiportSlotRequest, void];
+  PublishVertiportSlot: [VertiportSlot, void];
   GetSnapshot: [undefined, WorldSnapshot];
   Time: [undefined, number];
 }
