@@ -11,6 +11,7 @@ import { toEnu } from '../scenario/places';
 import { buildReport, type Report } from './report';
 import { makeTraffic } from './traffic';
 import { InProcessBus } from './world';
+import { VertiportRun, type VertiportRunFigures } from '../vertiports/run';
 
 // Runs a scenario in one process, as fast as the machine allows, on simulation time only: the same scenario
 // and seed give the same report, byte for byte.
@@ -25,7 +26,7 @@ export interface RunOptions {
 export type PublishedMessage = { [K in TopicName]: { topic: K; value: TopicPayload<K> } }[TopicName];
 
 export interface RunResult {
-  report: Report & { conflicts?: ConflictFigures; weather?: WeatherFigures };
+  report: Report & { conflicts?: ConflictFigures; weather?: WeatherFigures; vertiports?: VertiportRunFigures };
   /** Wall-clock seconds the run took (not part of the report, which must not depend on the machine). */
   wallSeconds: number;
   speedup: number;
@@ -41,6 +42,7 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
   const conflictRun = scenario.services.conflicts ? new ConflictRun(bus, scenario.services.conflicts, host) : null;
   const weatherRun = scenario.weather ? new WeatherRun(bus, scenario.weather.cells.map((c) => ({ ...c, center: toEnu(c.center, origin) })), { margin: scenario.weather.margin, predict: scenario.weather.predict }, host) : null;
 
+  const vertiportRun = scenario.vertiports ? new VertiportRun(bus, scenario.vertiports, scenario.seed, host) : null;
   for (const a of scenario.agents) {
     const position = toEnu(a.position, origin);
     host.spawn({ id: a.id, type: a.type, position, velocity: a.velocity, yaw: a.yaw, mode: a.mode });
@@ -115,6 +117,13 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
           operations.set(p.value.id, p.value);
           sarService.onOperation(p.value);
           break;
+        case 'VertiportSlotRequest':
+          vertiportRun?.onRequest(p.value);
+          break;
+        case 'VertiportSlot':
+          vertiportRun?.onSlot(p.value);
+          break;
+        case 'Vertiport':
         case 'Spawn':
           break;
       }
@@ -171,6 +180,7 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
       sarService.tick();
       conflictRun?.sample(sampleEvery * scenario.dt);
       weatherRun?.sample(sampleEvery * scenario.dt);
+      vertiportRun?.sample();
       drain();
       const due = host.takeDue();
       if (options.onPublish) publishStates(due, options.onPublish);
@@ -192,7 +202,7 @@ export function runScenario(scenario: Scenario, options: RunOptions = {}): RunRe
     links: new Map(scenario.convoys.map((c) => [c.id, host.linkStats(c.id)] as const)),
   });
   const wallSeconds = (performance.now() - started) / 1000;
-  const extra = { ...(conflictRun ? { conflicts: conflictRun.figures() } : {}), ...(weatherRun ? { weather: weatherRun.figures(convoyService.replans) } : {}) };
+  const extra = { ...(conflictRun ? { conflicts: conflictRun.figures() } : {}), ...(weatherRun ? { weather: weatherRun.figures(convoyService.replans) } : {}), ...(vertiportRun ? { vertiports: vertiportRun.figures(host.time) } : {}) };
   return { report: { ...report, ...extra }, wallSeconds, speedup: scenario.duration / Math.max(wallSeconds, 1e-9) };
 }
 

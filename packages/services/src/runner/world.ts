@@ -1,6 +1,7 @@
-import type { AgentCommand, AgentState, ConvoyPlan, GeoPoint, NoFlyZone, SarOperation, Vec3 } from '@cam/protocol';
+import type { AgentCommand, AgentState, ConvoyPlan, GeoPoint, NoFlyZone, SarOperation, Vec3, Vertiport, VertiportSlot, VertiportSlotRequest } from '@cam/protocol';
 import type { AgentHost } from '@cam/sim';
 import type { ServiceBus } from '../services/bus';
+import type { FleetBus, VertiportBus } from '../vertiports/bus';
 
 // The services' bus inside one process: publications are queued and delivered in order when the runner
 // drains the queue, so the run is deterministic and no handler runs inside another.
@@ -10,9 +11,12 @@ export type Publication =
   | { topic: 'NoFlyZone'; value: NoFlyZone }
   | { topic: 'SarOperation'; value: SarOperation }
   | { topic: 'AgentCommand'; value: AgentCommand }
+  | { topic: 'Vertiport'; value: Vertiport }
+  | { topic: 'VertiportSlotRequest'; value: VertiportSlotRequest }
+  | { topic: 'VertiportSlot'; value: VertiportSlot }
   | { topic: 'Spawn'; value: { ids: string[]; base: Vec3 } };
 
-export class InProcessBus implements ServiceBus {
+export class InProcessBus implements ServiceBus, VertiportBus, FleetBus {
   readonly queue: Publication[] = [];
   readonly warnings: string[] = [];
 
@@ -35,6 +39,15 @@ export class InProcessBus implements ServiceBus {
   }
   sendCommand(value: AgentCommand): void {
     this.queue.push({ topic: 'AgentCommand', value });
+  }
+  publishVertiport(value: Vertiport): void {
+    this.queue.push({ topic: 'Vertiport', value: { ...value, issuedBy: this.ownerId } });
+  }
+  publishVertiportSlot(value: VertiportSlot): void {
+    this.queue.push({ topic: 'VertiportSlot', value: { ...value, issuedBy: this.ownerId } });
+  }
+  requestVertiportSlot(value: VertiportSlotRequest): void {
+    this.queue.push({ topic: 'VertiportSlotRequest', value: { ...value, issuedBy: this.ownerId } });
   }
   spawnUnits(ids: string[], base: Vec3): void {
     // Spawned at once so the service can command them in the same breath.

@@ -1,4 +1,5 @@
 import { z } from 'zod';
+import { VertiportsSpec } from '../vertiports/spec';
 import { Command, ConvoyComms, ConvoyParams, FlightMode, GeoArea, GeoPoint, Id, NoFlyZone, Vec3, VehicleType } from '@cam/protocol';
 
 // The scenario file (JSON or YAML): world, agents, convoys, services, timed events, duration and seed.
@@ -178,6 +179,7 @@ export const Scenario = z.object({
   comms: ConvoyComms.optional(),
   services: ServicesSpec.default(ServicesSpec.parse({})),
   weather: WeatherSpec.optional(),
+  vertiports: VertiportsSpec.optional(),
   events: z.array(ScenarioEvent).max(10_000).default([]),
   report: z.object({
     /** Sampling rate of the report's metrics, Hz. */
