@@ -9,7 +9,7 @@
 // The children come from @cam/services through its package exports (see children/); each gets a
 // token minted with the hub key (CAM_TOKEN), so they connect when anonymous connections are refused.
 import { authFromEnv, type AuthFromEnv } from './auth/index';
-import { startEmbeddedServices, startEmbeddedWorkers, workerCountFromEnv } from './children/index';
+import { startEmbeddedServices, startEmbeddedVertiports, startEmbeddedWorkers, workerCountFromEnv } from './children/index';
 import { startHub } from './server';
 import { windFromEnv } from './wind-env';
 import { heldTtlFromEnv, quotaLimitsFromEnv, signalrLimitsFromEnv, type QuotaLimits } from './cam/quotas';
@@ -105,6 +105,11 @@ const services =
   servicesOn === 1
     ? startEmbeddedServices({ hubUrl: `http://127.0.0.1:${hub.port}/hub`, token: () => hub.mintToken('cam-services', ['service'], CHILD_TOKEN_TTL_S) })
     : undefined;
+// The vertiport service is a process of its own beside the convoy and SAR services.
+const vertiports =
+  servicesOn === 1
+    ? startEmbeddedVertiports({ hubUrl: `http://127.0.0.1:${hub.port}/hub`, token: () => hub.mintToken('cam-vertiports', ['service'], CHILD_TOKEN_TTL_S) })
+    : undefined;
 
 let stopping = false;
 async function shutdown(signal: string): Promise<void> {
@@ -113,7 +118,7 @@ async function shutdown(signal: string): Promise<void> {
   console.log(`CAM hub stopping (${signal})`);
   const force = setTimeout(() => process.exit(1), 5000);
   force.unref();
-  await Promise.all([workers?.stop(), services?.stop()]);
+  await Promise.all([workers?.stop(), services?.stop(), vertiports?.stop()]);
   await hub.close();
   process.exit(0);
 }

@@ -28,3 +28,12 @@ export { openRecording, type Recording, type RecordedMessage } from './record/re
 export { McapRecorder, type RecorderStats } from './record/recorder';
 export { topicSchemaText } from './record/schemas';
 export { replay, type ReplayOptions, type ReplayStats } from './replay/replay';
+export * from './vertiports/schedule';
+export { FcfsScheduler } from './vertiports/fcfs';
+export { RollingHorizonScheduler, type RollingHorizonOptions } from './vertiports/rollingHorizon';
+export { VertiportService, type VertiportServiceOptions, type VertiportTally } from './vertiports/service';
+export { TaxiFleet, type TaxiFleetOptions, type FleetTaxi } from './vertiports/fleet';
+export { VertiportsSpec, specSites } from './vertiports/spec';
+export { startVertiportService, startTaxiFleet, type RunningVertiportService, type RunningTaxiFleet } from './vertiports/live';
+export type { VertiportFigures, VertiportRunFigures } from './vertiports/run';
+export { siteFrame, standPosition, holdingCircle } from './vertiports/geometry';

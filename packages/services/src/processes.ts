@@ -30,3 +30,8 @@ export function workerProcessArgs(options: WorkerProcessOptions): string[] {
 export function servicesProcessArgs(options: { hubUrl: string }): string[] {
   return [CLI_MAIN, 'services', '--hub', options.hubUrl];
 }
+
+/** Node arguments that run the vertiport service against a hub until SIGTERM. */
+export function vertiportsProcessArgs(options: { hubUrl: string }): string[] {
+  return [CLI_MAIN, 'vertiports', '--hub', options.hubUrl];
+}

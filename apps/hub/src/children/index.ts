@@ -3,3 +3,4 @@
 export { supervise, type Supervised, type SupervisedOptions } from './supervised';
 export { startEmbeddedWorkers, workerCountFromEnv, type EmbeddedWorkers, type EmbeddedWorkersOptions } from './workers';
 export { startEmbeddedServices, type EmbeddedServicesOptions } from './services';
+export { startEmbeddedVertiports, type EmbeddedVertiportsOptions } from './vertiports';

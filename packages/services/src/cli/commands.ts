@@ -10,6 +10,7 @@ export { worker } from './worker';
 export { detect } from './detect';
 export { conflicts } from './conflicts';
 export { weather } from './weather';
+export { vertiports } from './vertiports';
 export { token } from './token';
 
 // Kept for src/worker/main.ts, which imports it from here.

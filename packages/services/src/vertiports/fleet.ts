@@ -21,6 +21,8 @@ export interface FleetTaxi {
   id: string;
   /** Where it starts, parked on a stand. */
   home: string;
+  /** Starts airborne where it is instead, its first leg a landing at this vertiport. */
+  arriving?: boolean;
 }
 
 export interface TaxiFleetOptions {
@@ -40,10 +42,14 @@ export interface TaxiFleetOptions {
   dwell: number;
   /** A taxi predicted this many seconds past its slot start asks again (a late arrival). */
   lateAfter: number;
+  /** Procedure heights over the pad, m: arrival (descent starts there), departure climb, hover-taxi (defaults 30, 40, 8). */
+  heights?: { final: number; climb: number; taxi: number };
+  /** Metres from the vertiport's reference point to its first row of stands (default 80). */
+  standOffset?: number;
 }
 
 type Phase =
-  | 'parked' | 'asked-departure' | 'to-pad' | 'climb-out' | 'enroute' | 'holding' | 'final' | 'descending' | 'on-pad' | 'to-stand' | 'parking';
+  | 'arriving' | 'parked' | 'asked-departure' | 'to-pad' | 'climb-out' | 'enroute' | 'holding' | 'final' | 'descending' | 'on-pad' | 'to-stand' | 'parking';
 
 interface Taxi {
   id: string;
@@ -107,13 +113,19 @@ export class TaxiFleet {
       if (!this.sites.has(t.home)) throw new Error(`TaxiFleet: taxis: ${t.id}: no vertiport '${t.home}'`);
       const stand = this.takeStand(t.home);
       const readyAt = now + this.rng.range(0, options.firstWithin);
-      this.taxis.set(t.id, { id: t.id, phase: 'parked', at: t.home, stand, readyAt, askAt: readyAt - this.lead(), trip: 0, held: 0 });
+      const taxi: Taxi = { id: t.id, phase: 'parked', at: t.home, stand, readyAt, askAt: readyAt - this.lead(), trip: 0, held: 0 };
+      if (t.arriving) Object.assign(taxi, { phase: 'arriving', dest: t.home, destStand: stand });
+      this.taxis.set(t.id, taxi);
     }
   }
 
-  /** Where each taxi starts (world ENU): on its stand. */
+  /** Where each taxi parked at the start is (world ENU): on its stand. */
   startPositions(): Map<string, Vec3> {
-    return new Map([...this.taxis.values()].map((t) => [t.id, standPosition(this.sites.get(t.at)!.frame, t.stand)]));
+    return new Map([...this.taxis.values()].filter((t) => t.phase === 'parked').map((t) => [t.id, this.stand(this.sites.get(t.at)!.frame, t.stand)]));
+  }
+
+  private stand(frame: SiteFrame, k: number): Vec3 {
+    return standPosition(frame, k, this.options.standOffset);
   }
 
   tally(vertiportId: string): FleetTally | undefined {
@@ -150,7 +162,15 @@ export class TaxiFleet {
     if (!state) return;
     const here = this.sites.get(t.at)!;
     const pos = state.position;
+    const h = this.options.heights ?? { final: 30, climb: 40, taxi: 8 };
     switch (t.phase) {
+      case 'arriving': {
+        const there = this.sites.get(t.dest!)!;
+        this.command(t, { kind: 'waypoints', waypoints: [there.frame.approachFix], speed: this.options.cruiseSpeed });
+        this.ask(t, t.dest!, 'landing', now + legTime(pos, there.frame.approachFix, this.options.cruiseSpeed) * SPEED_MARGIN + this.finalTime(there, there.frame.approachFix, t) * SPEED_MARGIN);
+        t.phase = 'enroute';
+        return;
+      }
       case 'parked':
         if (now >= t.askAt) {
           this.ask(t, t.at, 'departure', t.readyAt);
@@ -161,21 +181,21 @@ export class TaxiFleet {
         const slot = t.departure;
         if (!slot?.start || !slot.padId || now * 1000 < slot.start) return;
         const pad = here.frame.pads.get(slot.padId)!;
-        const stand = standPosition(here.frame, t.stand);
-        this.command(t, { kind: 'waypoints', waypoints: [[stand[0], stand[1], stand[2] + 8], [pad[0], pad[1], pad[2] + 8]], speed: 6, tolerance: 1.5 });
+        const stand = this.stand(here.frame, t.stand);
+        this.command(t, { kind: 'waypoints', waypoints: [[stand[0], stand[1], stand[2] + h.taxi], [pad[0], pad[1], pad[2] + h.taxi]], speed: 6, tolerance: 1.5 });
         t.phase = 'to-pad';
         return;
       }
       case 'to-pad': {
         const pad = here.frame.pads.get(t.departure!.padId!)!;
-        if (distance(pos, [pad[0], pad[1], pad[2] + 8]) > 2) return;
+        if (distance(pos, [pad[0], pad[1], pad[2] + h.taxi]) > 2) return;
         this.stands.get(t.at)!.delete(t.stand);
         const dest = this.pickDestination(t.at);
         const there = this.sites.get(dest)!;
         t.dest = dest;
         t.destStand = this.takeStand(dest);
         t.landing = undefined;
-        const route: Vec3[] = [[pad[0], pad[1], pad[2] + 40], here.frame.departureFix, there.frame.approachFix];
+        const route: Vec3[] = [[pad[0], pad[1], pad[2] + h.climb], here.frame.departureFix, there.frame.approachFix];
         this.command(t, { kind: 'waypoints', waypoints: route, speed: this.options.cruiseSpeed });
         // Ask for the landing slot as it leaves: the eta is this route at cruise plus the final approach.
         const eta = now + this.flightTime([pos, ...route]) + this.finalTime(there, there.frame.approachFix, t) * SPEED_MARGIN;
@@ -211,9 +231,10 @@ export class TaxiFleet {
         const there = this.sites.get(t.dest!)!;
         const slot = t.landing!;
         const pad = there.frame.pads.get(slot.padId!)!;
-        const over: Vec3 = [pad[0], pad[1], pad[2] + 30];
+        const over: Vec3 = [pad[0], pad[1], pad[2] + h.final];
         const d = distance(pos, over);
-        if (d <= 4 && now * 1000 >= slot.start!) {
+        // Down only at its slot start, and only onto a pad no other taxi of this operator is still on.
+        if (d <= 4 && now * 1000 >= slot.start! && this.padClear(t, pad)) {
           this.command(t, { kind: 'land' });
           t.phase = 'descending';
           return;
@@ -237,14 +258,14 @@ export class TaxiFleet {
       case 'on-pad': {
         if (now < t.until!) return;
         const pad = here.frame.pads.get(t.landing!.padId!)!;
-        const stand = standPosition(here.frame, t.stand);
-        this.command(t, { kind: 'waypoints', waypoints: [[pad[0], pad[1], pad[2] + 8], [stand[0], stand[1], stand[2] + 8]], speed: 6, tolerance: 1.5 });
+        const stand = this.stand(here.frame, t.stand);
+        this.command(t, { kind: 'waypoints', waypoints: [[pad[0], pad[1], pad[2] + h.taxi], [stand[0], stand[1], stand[2] + h.taxi]], speed: 6, tolerance: 1.5 });
         t.phase = 'to-stand';
         return;
       }
       case 'to-stand': {
-        const stand = standPosition(here.frame, t.stand);
-        if (distance(pos, [stand[0], stand[1], stand[2] + 8]) > 2) return;
+        const stand = this.stand(here.frame, t.stand);
+        if (distance(pos, [stand[0], stand[1], stand[2] + h.taxi]) > 2) return;
         this.command(t, { kind: 'land' });
         t.phase = 'parking';
         return;
@@ -260,6 +281,17 @@ export class TaxiFleet {
     }
   }
 
+  /** No other taxi within 15 m of the pad centre and below the final approach height over it. */
+  private padClear(t: Taxi, pad: Vec3): boolean {
+    const final = this.options.heights?.final ?? 30;
+    for (const other of this.taxis.values()) {
+      if (other === t) continue;
+      const s = this.bus.state(other.id);
+      if (s && horizontal(s.position, pad) < 15 && s.position[2] - pad[2] < final - 1) return false;
+    }
+    return true;
+  }
+
   private hold(t: Taxi, there: { site: VertiportSite; frame: SiteFrame }, now: number): void {
     if (t.phase === 'holding') return;
     if (t.holdSince === undefined) t.holdSince = now;
@@ -271,7 +303,8 @@ export class TaxiFleet {
     t.passedFix = false;
     const pad = there.frame.pads.get(t.landing!.padId!)!;
     const fix = there.frame.approachFix;
-    this.command(t, { kind: 'waypoints', waypoints: [fix, [pad[0], pad[1], pad[2] + 30]], speed: this.options.approachSpeed, tolerance: 3 });
+    const final = this.options.heights?.final ?? 30;
+    this.command(t, { kind: 'waypoints', waypoints: [fix, [pad[0], pad[1], pad[2] + final]], speed: this.options.approachSpeed, tolerance: 3 });
     t.phase = 'final';
   }
 
@@ -284,7 +317,7 @@ export class TaxiFleet {
   private finalTime(there: { site: VertiportSite; frame: SiteFrame }, from: Vec3, t: Taxi): number {
     const fix = there.frame.approachFix;
     const pad = t.landing?.padId ? there.frame.pads.get(t.landing.padId)! : there.frame.center;
-    const over: Vec3 = [pad[0], pad[1], pad[2] + 30];
+    const over: Vec3 = [pad[0], pad[1], pad[2] + (this.options.heights?.final ?? 30)];
     return legTime(from, fix, this.options.approachSpeed) + legTime(fix, over, this.options.approachSpeed);
   }
 

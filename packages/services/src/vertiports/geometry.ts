@@ -35,12 +35,12 @@ export function holdingCircle(frame: SiteFrame, site: VertiportSite, level: numb
 }
 
 /**
- * Parking stand k of a vertiport: rows of five, 30 m apart, starting 80 m north of the reference point, so
+ * Parking stand k of a vertiport: rows of five, 30 m apart, starting `offset` m north of the reference point, so
  * that no stand and no path between a stand and a pad crosses another pad.
  */
-export function standPosition(frame: SiteFrame, k: number): Vec3 {
+export function standPosition(frame: SiteFrame, k: number, offset = 80): Vec3 {
   const [x, y, z] = frame.center;
-  return [x + ((k % 5) - 2) * 30, y + 80 + Math.floor(k / 5) * 30, z];
+  return [x + ((k % 5) - 2) * 30, y + offset + Math.floor(k / 5) * 30, z];
 }
 
 export const horizontal = (a: Vec3, b: Vec3): number => Math.hypot(a[0] - b[0], a[1] - b[1]);
