@@ -51,6 +51,8 @@ export class App {
   readonly world = new WorldState();
   /** The conflict service's latest advisory (transient: the hub keeps none). */
   readonly advisories = new Advisories();
+  /** Called with each new hub client before it subscribes: modules of their own add their topic handlers. */
+  readonly clientListeners = new Set<(client: CamClient) => void>();
   worldDescription: WorldDescription = DEFAULT_WORLD;
   statusDetail = '';
   private lastObserve = 0;
@@ -138,6 +140,7 @@ export class App {
     client.on('SarOperation', (o) => this.onOperation(o));
     client.on('ConvoyPlan', (p) => this.onConvoy(p));
     client.on('ConflictAdvisory', (a) => this.advisories.set(a, performance.now()));
+    for (const l of this.clientListeners) l(client);
     client.onError((err) => this.events.add('error', err.message));
   }
 

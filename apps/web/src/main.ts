@@ -8,6 +8,7 @@ import { Panels } from './ui/panels';
 import { MetricsPanel } from './ui/metricsPanel';
 import { ReplayController } from './replay/controller';
 import { installTimelineBar } from './replay/timelineBar';
+import { installVertiports } from './vertiports/index';
 
 // Boot: identity, controller, renderer, input, panels, the test hook; then connect.
 
@@ -38,6 +39,7 @@ async function boot(): Promise<void> {
   const replay = new ReplayController(app, renderer, metrics);
   installTimelineBar(replay);
   installHook(app, renderer, replay, metrics);
+  installVertiports(app, renderer);
   const maxFps = Number(params.get('maxFps'));
   if (maxFps > 0) renderer.maxFps = maxFps;
   app.start();

@@ -17,7 +17,7 @@ export type LinkStatus = CamStatus | 'connecting' | 'unreachable';
 // that the tab can draw what a SAR unit was told to fly. The tab's AgentLink does not subscribe on
 // its own: this list holds every topic of LINK_TOPICS (AgentState, OwnershipChanged, AgentRemoved,
 // ConvoyPlan).
-export const SUBSCRIBED_TOPICS: TopicName[] = ['AgentAnnouncement', 'AgentState', 'AgentCommand', 'AgentRemoved', 'OwnershipChanged', 'NoFlyZone', 'SarOperation', 'ConvoyPlan', 'ConflictAdvisory'];
+export const SUBSCRIBED_TOPICS: TopicName[] = ['AgentAnnouncement', 'AgentState', 'AgentCommand', 'AgentRemoved', 'OwnershipChanged', 'NoFlyZone', 'SarOperation', 'ConvoyPlan', 'ConflictAdvisory', 'Vertiport', 'VertiportSlot'];
 
 export interface LinkOptions {
   url: string;
