@@ -46,7 +46,8 @@ export async function runSweep(options: SweepOptions): Promise<SweepSummary> {
   const text = await readFile(options.file, 'utf8');
   const name = basename(options.file);
   const base = parseScenario(text, name); // the file itself must be valid first
-  if (!base.traffic && !base.variation) {
+  // A vertiport fleet's demand is drawn from the seed too.
+  if (!base.traffic && !base.variation && !base.vertiports?.fleet) {
     options.onWarning?.(`${name} has neither traffic nor variation: every seed gives the same run (see "variation" in the scenario docs)`);
   }
   const raw: unknown = parseYaml(text);
