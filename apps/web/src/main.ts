@@ -13,6 +13,7 @@ import { ConvoyPanel } from './convoy-panel/convoyPanel';
 import { convoyHook } from './convoy-panel/hook';
 import { ScenarioPanel } from './scenario-panel/scenarioPanel';
 import { scenarioHook } from './scenario-panel/hook';
+import { installVertiports } from './vertiports/index';
 
 // Boot: identity, controller, renderer, input, panels, the test hook; then connect.
 
@@ -49,6 +50,7 @@ async function boot(): Promise<void> {
   const scenarioPanel = new ScenarioPanel(hubUrl);
   panelsRoot.insertBefore(scenarioPanel.section, convoyPanel.section);
   installHook(app, renderer, replay, metrics, { ...cockpit.hook(), ...convoyHook(app, () => [...renderer.selected]), ...scenarioHook(scenarioPanel) });
+  installVertiports(app, renderer);
   const maxFps = Number(params.get('maxFps'));
   if (maxFps > 0) renderer.maxFps = maxFps;
   app.start();

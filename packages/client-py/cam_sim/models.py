@@ -509,6 +509,17 @@ class Hello(TypedDict):
     ownerToken: NotRequired[str]
 
 
+class HoldingPattern(TypedDict):
+    """how early arrivals wait: circles around the approach fix, one level per waiting vehicle"""
+    #: radius of the circular hold around the approach fix, metres
+    radius: float
+    #: vertical spacing of the stacked holding levels, metres (level k flies k * spacing above the
+    #: fix)
+    spacing: float
+    #: levels in the stack; more early arrivals than this wait at the last level
+    levels: int
+
+
 class NoFlyZone(TypedDict):
     """closed airspace: an area between floor and ceiling (ceiling must be above floor)"""
     #: zone id; publishing the same id again replaces the zone
@@ -543,6 +554,12 @@ class OwnershipChanged(TypedDict):
     #: owner-left = adopted after its owner went away; reclaimed = its original owner came back;
     #: worker-left = moved off a worker that went away; assigned = given by the hub
     reason: Literal["owner-left", "reclaimed", "worker-left", "assigned"]
+
+
+#: free = no slot due; reserved = the next slot is assigned (agentId, from `until` on it is
+#: occupied); occupied = a vehicle lands, stands or departs on it (until `until`); closed = takes no
+#: slots
+PadStatus = Literal["free", "reserved", "occupied", "closed"]
 
 
 #: a part of the world, ENU metres: a box (kind "box": min, max) or a vertical cylinder (kind
@@ -587,6 +604,10 @@ class SarOperation(TypedDict):
     issuedBy: NotRequired[Id]
 
 
+#: what a slot is for
+SlotOperation = Literal["landing", "departure"]
+
+
 class StatesRefused(TypedDict):
     """sent by the hub to a publisher whose states it refused, so a non-blocking send still learns of it"""
     #: the hub method that carried the states
@@ -602,7 +623,7 @@ class StatesRefused(TypedDict):
 class Subscription(TypedDict):
     """which topics (and agents) a connection receives"""
     #: topic names to receive (at least one)
-    topics: list[Literal["AgentAnnouncement", "AgentState", "AgentStateBatch", "AgentCommand", "AgentRemoved", "OwnershipChanged", "NoFlyZone", "SarOperation", "ConvoyPlan", "ConflictAdvisory", "AgentStateFrame"]]
+    topics: list[Literal["AgentAnnouncement", "AgentState", "AgentStateBatch", "AgentCommand", "AgentRemoved", "OwnershipChanged", "NoFlyZone", "SarOperation", "ConvoyPlan", "ConflictAdvisory", "AgentStateFrame", "Vertiport", "VertiportSlotRequest", "VertiportSlot"]]
     #: restrict agent topics to these agents; omit for every agent
     agentIds: NotRequired[list[Id]]
     #: receive states as AgentStateBatch messages instead of one AgentState per agent
@@ -613,6 +634,130 @@ class Subscription(TypedDict):
     #: only states of agents in this region, at the rates its level of detail says; other topics are
     #: not narrowed. Not with agentIds
     region: NotRequired[Region]
+
+
+class VertiportPad(TypedDict):
+    """one landing and take-off pad (FATO) of a vertiport"""
+    #: pad id, unique within the vertiport
+    id: Id
+    #: offset of the pad centre from the vertiport position, metres [east, north, up]
+    position: Vec3
+    status: PadStatus
+    #: occupied: the vehicle on the pad; reserved: the vehicle whose slot is next
+    agentId: NotRequired[Id]
+    #: occupied: when the pad is released; reserved: when the next slot starts
+    until: NotRequired[HubTime]
+
+
+class VertiportQueueEntry(TypedDict):
+    """a vehicle with an assigned slot that has not yet ended"""
+    #: the vehicle
+    agentId: Id
+    operation: SlotOperation
+    #: the pad assigned
+    padId: Id
+    #: slot start: the pad is the vehicle's from then
+    start: HubTime
+    #: true while the vehicle waits in the holding pattern at the approach fix
+    holding: bool
+
+
+class Vertiport(TypedDict):
+    """a vertiport: its pads with their status, approach and departure fixes, holding pattern, pad occupancy times, capacity and queue"""
+    #: vertiport id; publishing the same id again replaces it
+    id: Id
+    #: display name
+    name: str
+    #: reference point of the vertiport on Earth (`alt`: height of its deck above the world origin,
+    #: default 0)
+    position: GeoPoint
+    #: landing and take-off pads
+    pads: list[VertiportPad]
+    #: where arrivals join the final approach: offset from the vertiport position, metres [east,
+    #: north, up]
+    approachFix: Vec3
+    #: where departures leave the vertiport's airspace: offset from the vertiport position, metres
+    departureFix: Vec3
+    holding: HoldingPattern
+    #: seconds a landing holds its pad (final descent, touchdown, passengers out)
+    landingOccupancy: float
+    #: seconds a departure holds its pad (passengers in, lift-off, climb clear)
+    departureOccupancy: float
+    #: operations (landings + departures) per hour the pads can carry: pads x 3600 / mean occupancy
+    capacity: float
+    #: closed: no new slots are assigned
+    status: Literal["open", "closed"]
+    #: vehicles with a slot not yet ended, by slot start
+    queue: list[VertiportQueueEntry]
+    #: the scheduling policy assigning its slots (fcfs, rolling-horizon)
+    policy: NotRequired[str]
+    #: false removes the vertiport
+    active: bool
+    #: owner id of the publisher (the hub sets it)
+    issuedBy: NotRequired[Id]
+
+
+class VertiportSlot(TypedDict):
+    """the vertiport service's answer to a slot request: a pad and a time, revised until frozen"""
+    #: the request this answers
+    requestId: Id
+    #: the vehicle
+    agentId: Id
+    #: the vertiport
+    vertiportId: Id
+    operation: SlotOperation
+    #: assigned (again on every revision); cancelled = withdrawn or freed; refused = cannot be served
+    #: (reason); completed = the pad was released
+    status: Literal["assigned", "cancelled", "refused", "completed"]
+    #: assigned: the pad
+    padId: NotRequired[Id]
+    #: assigned: when the pad is the vehicle's
+    start: NotRequired[HubTime]
+    #: assigned: when it must have released the pad
+    end: NotRequired[HubTime]
+    #: the eta the slot was computed for
+    eta: HubTime
+    #: assigned: start - eta, seconds
+    delay: NotRequired[float]
+    #: landing: the holding level to wait at if early (0 = the fix's altitude)
+    holdLevel: NotRequired[int]
+    #: grows each time this slot changes
+    revision: int
+    #: true: this slot will not move any more (inside the scheduling horizon)
+    frozen: bool
+    #: refused or cancelled: why
+    reason: NotRequired[str]
+    #: owner id of the vertiport service (the hub sets it)
+    issuedBy: NotRequired[Id]
+
+
+class VertiportSlotRequestGroup(TypedDict):
+    """vehicles arriving together (a convoy): they get consecutive slots"""
+    #: the group (a convoy id)
+    id: Id
+    #: members in the group; the slots are assigned once all have asked
+    size: int
+
+
+class VertiportSlotRequest(TypedDict):
+    """a vehicle asks for a pad at a vertiport for a landing or a departure"""
+    #: request id; the same id again updates the request (a new eta: a late arrival) or, with cancel,
+    #: withdraws it
+    requestId: Id
+    #: the vehicle
+    agentId: Id
+    #: the vertiport
+    vertiportId: Id
+    operation: SlotOperation
+    #: earliest time the vehicle can take the pad: landing = over the pad, departure = ready to lift
+    #: off
+    eta: HubTime
+    #: vehicles arriving together (a convoy): they get consecutive slots
+    group: NotRequired[VertiportSlotRequestGroup]
+    #: true withdraws the request and frees its slot
+    cancel: NotRequired[bool]
+    #: owner id of the requester (the hub sets it)
+    issuedBy: NotRequired[Id]
 
 
 class WindSpecGusts(TypedDict):
@@ -713,10 +858,13 @@ TopicName = Literal[
     "ConvoyPlan",
     "ConflictAdvisory",
     "AgentStateFrame",
+    "Vertiport",
+    "VertiportSlotRequest",
+    "VertiportSlot",
 ]
-TOPICS: tuple[str, ...] = ("AgentAnnouncement", "AgentState", "AgentStateBatch", "AgentCommand", "AgentRemoved", "OwnershipChanged", "NoFlyZone", "SarOperation", "ConvoyPlan", "ConflictAdvisory", "AgentStateFrame",)
+TOPICS: tuple[str, ...] = ("AgentAnnouncement", "AgentState", "AgentStateBatch", "AgentCommand", "AgentRemoved", "OwnershipChanged", "NoFlyZone", "SarOperation", "ConvoyPlan", "ConflictAdvisory", "AgentStateFrame", "Vertiport", "VertiportSlotRequest", "VertiportSlot",)
 #: The payload type of each topic.
-TOPIC_TYPES: dict[str, Any] = {"AgentAnnouncement": AgentAnnouncement, "AgentState": AgentState, "AgentStateBatch": AgentStateBatch, "AgentCommand": AgentCommand, "AgentRemoved": AgentRemoved, "OwnershipChanged": OwnershipChanged, "NoFlyZone": NoFlyZone, "SarOperation": SarOperation, "ConvoyPlan": ConvoyPlan, "ConflictAdvisory": ConflictAdvisory, "AgentStateFrame": AgentStateFrame}
+TOPIC_TYPES: dict[str, Any] = {"AgentAnnouncement": AgentAnnouncement, "AgentState": AgentState, "AgentStateBatch": AgentStateBatch, "AgentCommand": AgentCommand, "AgentRemoved": AgentRemoved, "OwnershipChanged": OwnershipChanged, "NoFlyZone": NoFlyZone, "SarOperation": SarOperation, "ConvoyPlan": ConvoyPlan, "ConflictAdvisory": ConflictAdvisory, "AgentStateFrame": AgentStateFrame, "Vertiport": Vertiport, "VertiportSlotRequest": VertiportSlotRequest, "VertiportSlot": VertiportSlot}
 #: Client methods the hub invokes beside the topics, and their argument types.
 CLIENT_METHODS: dict[str, Any] = {"AdoptAgents": AdoptAgents, "StatesRefused": StatesRefused}
 
@@ -735,6 +883,9 @@ MethodName = Literal[
     "PublishSarOperation",
     "PublishConvoyPlan",
     "PublishConflictAdvisory",
+    "PublishVertiport",
+    "RequestVertiportSlot",
+    "PublishVertiportSlot",
     "GetSnapshot",
     "Time",
     "UpdateRegion",
@@ -754,6 +905,9 @@ METHODS: dict[str, tuple[Any, Any]] = {
     "PublishSarOperation": (SarOperation, None),
     "PublishConvoyPlan": (ConvoyPlan, None),
     "PublishConflictAdvisory": (ConflictAdvisory, None),
+    "PublishVertiport": (Vertiport, None),
+    "RequestVertiportSlot": (VertiportSlotRequest, None),
+    "PublishVertiportSlot": (VertiportSlot, None),
     "GetSnapshot": (None, WorldSnapshot),
     "Time": (None, HubTime),
     "UpdateRegion": (RegionUpdate, None),
@@ -803,6 +957,15 @@ class TopicHandlers:
 
     def on_agent_state_frame(self, handler: Handler[AgentStateFrame]) -> Callable[[], None]:
         return self.on("AgentStateFrame", handler)
+
+    def on_vertiport(self, handler: Handler[Vertiport]) -> Callable[[], None]:
+        return self.on("Vertiport", handler)
+
+    def on_vertiport_slot_request(self, handler: Handler[VertiportSlotRequest]) -> Callable[[], None]:
+        return self.on("VertiportSlotRequest", handler)
+
+    def on_vertiport_slot(self, handler: Handler[VertiportSlot]) -> Callable[[], None]:
+        return self.on("VertiportSlot", handler)
 
     def on_adopt_agents(self, handler: Handler[AdoptAgents]) -> Callable[[], None]:
         return self.on("AdoptAgents", handler)
@@ -856,6 +1019,15 @@ class HubMethods:
 
     async def publish_conflict_advisory(self, argument: ConflictAdvisory) -> None:
         await self._invoke("PublishConflictAdvisory", argument)
+
+    async def publish_vertiport(self, argument: Vertiport) -> None:
+        await self._invoke("PublishVertiport", argument)
+
+    async def request_vertiport_slot(self, argument: VertiportSlotRequest) -> None:
+        await self._invoke("RequestVertiportSlot", argument)
+
+    async def publish_vertiport_slot(self, argument: VertiportSlot) -> None:
+        await self._invoke("PublishVertiportSlot", argument)
 
     async def get_snapshot(self) -> WorldSnapshot:
         return await self._invoke("GetSnapshot")  # type: ignore[no-any-return]
