@@ -22,6 +22,7 @@ import type {
   PutResult,
   RemoveResult,
   StateRefusal,
+  TransferExpectation,
   WorldContents,
   WorldStore,
 } from './store';
@@ -107,9 +108,10 @@ export class MemoryWorldStore implements WorldStore {
     return { ok: true, record };
   }
 
-  async transferAgent(agentId: string, to: OwnerRef): Promise<AgentRecord | undefined> {
+  async transferAgent(agentId: string, to: OwnerRef, expected?: TransferExpectation): Promise<AgentRecord | undefined> {
     const previous = this.agents.get(agentId);
     if (!previous) return undefined;
+    if (expected && (previous.connectionId !== expected.connectionId || previous.epoch !== expected.epoch)) return undefined;
     const epoch = previous.epoch + 1;
     const record: AgentRecord = {
       ...previous,

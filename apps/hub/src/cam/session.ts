@@ -15,6 +15,8 @@ export interface Session {
   readonly protocol: string;
   /** Hub time of the Hello. */
   readonly since: number;
+  /** The hub process holding the connection (set by a shared store; absent in one process). */
+  readonly process?: string;
 }
 
 const SESSION_KEY = 'cam.session';

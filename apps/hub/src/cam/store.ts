@@ -37,6 +37,12 @@ export interface AgentRecord {
   readonly epoch: number;
 }
 
+/** What a transfer expects to find (the record its decision was taken on). */
+export interface TransferExpectation {
+  readonly connectionId: string;
+  readonly epoch: number;
+}
+
 export type ClaimResult =
   | { ok: true; record: AgentRecord; created: boolean; previous?: AgentRecord }
   | { ok: false; current: AgentRecord };
@@ -114,8 +120,12 @@ export interface WorldStore {
   setCommand(agentId: string, command: Command): Promise<AgentRecord | undefined>;
   /** Removes the agent; with an owner, only when that owner holds it (null: the hub itself removes it). */
   removeAgent(agentId: string, owner: OwnerRef | null): Promise<RemoveResult>;
-  /** Gives the agent to a new owner with epoch + 1 (the hand-over seam). */
-  transferAgent(agentId: string, to: OwnerRef): Promise<AgentRecord | undefined>;
+  /**
+   * Gives the agent to a new owner with epoch + 1 (the hand-over seam). With `expected`, only while
+   * the agent is still on that connection and epoch (a decision taken on a record read earlier, which
+   * another hub process may have changed meanwhile); undefined otherwise.
+   */
+  transferAgent(agentId: string, to: OwnerRef, expected?: TransferExpectation): Promise<AgentRecord | undefined>;
   getAgent(agentId: string): Promise<AgentRecord | undefined>;
   agentsOfConnection(connectionId: string): Promise<AgentRecord[]>;
   countAgentsByOwnerKind(): Promise<Partial<Record<OwnerKind, number>>>;
