@@ -44,6 +44,8 @@ export class MemoryWorldStore implements WorldStore {
   /** Zone and operation id -> the ownerKind of whoever published it last. */
   private readonly zoneIssuers = new Map<string, OwnerKind>();
   private readonly operationIssuers = new Map<string, OwnerKind>();
+  /** Held agents (hand-over records) with the time they were first held. */
+  private readonly held = new Map<string, number>();
 
   /** `clock` stamps each stored state (`stateAt`); the system clock by default. */
   constructor(
@@ -61,6 +63,7 @@ export class MemoryWorldStore implements WorldStore {
       state: announcement.state,
       stateAt: this.clock.now(),
       command: previous?.command,
+      ...(previous?.home !== undefined ? { home: previous.home } : {}),
       ownerId: owner.ownerId,
       ownerKind: owner.ownerKind,
       connectionId: owner.connectionId,
@@ -104,6 +107,7 @@ export class MemoryWorldStore implements WorldStore {
       if (violation) return { ok: false, reason: violation.reason, message: violation.detail };
     }
     this.agents.delete(agentId);
+    this.held.delete(agentId);
     this.unindex(record);
     return { ok: true, record };
   }
@@ -207,6 +211,25 @@ export class MemoryWorldStore implements WorldStore {
 
   async getOwner(ownerId: string): Promise<OwnerRecord | undefined> {
     return this.owners.get(ownerId);
+  }
+
+  async setHome(agentId: string, ownerId: string | undefined): Promise<void> {
+    const record = this.agents.get(agentId);
+    if (!record) return;
+    const { home: _old, ...rest } = record;
+    this.agents.set(agentId, ownerId === undefined ? rest : { ...rest, home: ownerId });
+  }
+
+  async heldAgents(): Promise<Map<string, number>> {
+    return new Map(this.held);
+  }
+
+  async holdAgents(since: ReadonlyMap<string, number>): Promise<void> {
+    for (const [id, at] of since) if (!this.held.has(id)) this.held.set(id, at);
+  }
+
+  async unholdAgents(agentIds: readonly string[]): Promise<void> {
+    for (const id of agentIds) this.held.delete(id);
   }
 
   async putSession(session: Session): Promise<void> {

@@ -3,7 +3,7 @@ import type { CloseKind } from '../signalr/close';
 import { CamError } from './errors';
 import type { Fanout } from './fanout';
 import type { Session } from './session';
-import type { AgentRecord, OwnerRef, WorldStore } from './store';
+import type { AgentRecord, OwnerRef, TransferExpectation, WorldStore } from './store';
 
 // Who owns which agent, and what happens when an owner goes away. The hand-over to workers plugs in
 // as a HandoverPolicy: the hub calls `ownerGone` from its one disconnect path.
@@ -77,12 +77,14 @@ export class OwnershipService {
 
   /**
    * Gives an agent to a new owner: epoch + 1, OwnershipChanged to subscribers. The new owner must
-   * be told the agent's snapshot by the caller (it knows how it reaches its workers).
+   * be told the agent's snapshot by the caller (it knows how it reaches its workers). With `expected`,
+   * only while the agent is still on that connection and epoch.
    */
-  async transfer(agentId: string, to: OwnerRef, reason: OwnershipChanged['reason']): Promise<AgentRecord | undefined> {
+  async transfer(agentId: string, to: OwnerRef, reason: OwnershipChanged['reason'], expected?: TransferExpectation): Promise<AgentRecord | undefined> {
     const previous = await this.store.getAgent(agentId);
     if (!previous) return undefined;
-    const record = await this.store.transferAgent(agentId, to);
+    // Never from another record than the one read here (or the caller's, when it gives one).
+    const record = await this.store.transferAgent(agentId, to, expected ?? { connectionId: previous.connectionId, epoch: previous.epoch });
     if (record) this.changed(record, previous, reason);
     return record;
   }

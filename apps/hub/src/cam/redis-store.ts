@@ -29,7 +29,7 @@ import type {
 import type { Session } from './session';
 import { sameOwnerToken } from './owner-token';
 import { keysFor, type Keys } from './redis/keys';
-import { recordOf } from './redis/record';
+import { fieldsOf, recordOf } from './redis/record';
 import { ScriptRunner, type RedisCommands, type Reply } from './redis/runner';
 import {
   CLAIM_AGENT,
@@ -38,6 +38,7 @@ import {
   PUT_ISSUED,
   REMOVE_AGENT,
   SET_COMMAND,
+  SET_HOME,
   TRANSFER_AGENT,
   WRITE_STATES,
 } from './redis/scripts';
@@ -92,6 +93,8 @@ export class RedisWorldStore implements WorldStore {
   private readonly writer: ReturnType<typeof setInterval>;
   private readonly heartbeat: ReturnType<typeof setInterval>;
   private closed = false;
+  /** Connections of this process that said Hello (sendTo delivers to them here). */
+  private readonly localSessions = new Set<string>();
   /** States written, and write calls that failed (Redis away): the metrics read them. */
   statesWritten = 0;
   stateWriteFailures = 0;
@@ -308,12 +311,33 @@ export class RedisWorldStore implements WorldStore {
     return json ? (JSON.parse(json) as OwnerRecord) : undefined;
   }
 
+  async setHome(agentId: string, ownerId: string | undefined): Promise<void> {
+    await this.scripts.run(SET_HOME, [this.keys.prefix, agentId, ownerId ?? '']);
+  }
+
+  async heldAgents(): Promise<Map<string, number>> {
+    const reply = (await this.redis.sendCommand(['HGETALL', this.keys.held])) as Record<string, string> | string[];
+    const held = new Map<string, number>();
+    for (const [id, at] of fieldsOf(reply)) held.set(id, Number(at));
+    return held;
+  }
+
+  async holdAgents(since: ReadonlyMap<string, number>): Promise<void> {
+    await Promise.all([...since].map(([id, at]) => this.redis.sendCommand(['HSETNX', this.keys.held, id, String(at)])));
+  }
+
+  async unholdAgents(agentIds: readonly string[]): Promise<void> {
+    if (agentIds.length > 0) await this.redis.sendCommand(['HDEL', this.keys.held, ...agentIds]);
+  }
+
   async putSession(session: Session): Promise<void> {
+    this.localSessions.add(session.connectionId);
     const stored: StoredSession = { ...session, process: this.processId };
     await this.redis.sendCommand(['HSET', this.keys.sessions, session.connectionId, JSON.stringify(stored)]);
   }
 
   async deleteSession(connectionId: string): Promise<void> {
+    this.localSessions.delete(connectionId);
     await this.redis.sendCommand(['HDEL', this.keys.sessions, connectionId]);
   }
 
@@ -328,6 +352,11 @@ export class RedisWorldStore implements WorldStore {
   async allSessions(): Promise<StoredSession[]> {
     const values = (await this.redis.sendCommand(['HVALS', this.keys.sessions])) as string[];
     return values.map((v) => JSON.parse(v) as StoredSession);
+  }
+
+  /** Whether the connection's session was put by this process. */
+  isLocalSession(connectionId: string): boolean {
+    return this.localSessions.has(connectionId);
   }
 
   /** The process holding a connection, if the connection has a session. */

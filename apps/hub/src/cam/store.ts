@@ -35,6 +35,8 @@ export interface AgentRecord {
   readonly connectionId: string;
   /** Ownership epoch: starts at 1, grows by one on every change of owner or owner connection. */
   readonly epoch: number;
+  /** Hand-over record: the owner an adopted agent goes back to when it returns (set by the worker hand-over). */
+  readonly home?: string;
 }
 
 /** What a transfer expects to find (the record its decision was taken on). */
@@ -150,6 +152,14 @@ export interface WorldStore {
    */
   claimOwner(claim: OwnerClaim): Promise<OwnerClaimResult>;
   getOwner(ownerId: string): Promise<OwnerRecord | undefined>;
+
+  /** Hand-over records: sets (or with undefined clears) the agent's `home`; nothing for an unknown agent. */
+  setHome(agentId: string, ownerId: string | undefined): Promise<void>;
+  /** Agents the hub holds because no worker had room, with the hub time each was first held. */
+  heldAgents(): Promise<Map<string, number>>;
+  /** Records agents as held since the given times; one already held keeps its time. */
+  holdAgents(since: ReadonlyMap<string, number>): Promise<void>;
+  unholdAgents(agentIds: readonly string[]): Promise<void>;
 
   /** Live sessions (in every hub process), e.g. to find a worker with spare capacity. */
   putSession(session: Session): Promise<void>;

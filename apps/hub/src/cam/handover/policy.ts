@@ -6,6 +6,7 @@ import type { Session } from '../session';
 import { snapshotOf } from '../agent-snapshot';
 import type { AgentRecord, OwnerRef, WorldStore } from '../store';
 import { placeAgents, type WorkerLoad } from './placement';
+import { HeldRecords, HomeRecords } from './records';
 
 // The worker hand-over. When an owner's connection ends, its agents go to headless workers (spread by
 // free capacity) with their last state and active command, under a higher epoch; a tab that comes back
@@ -37,9 +38,9 @@ export const DEFAULT_HELD_TTL_MS = 10 * 60_000;
 export class WorkerHandover implements HandoverPolicy {
   readonly graceMs: number;
   /** agentId -> ownerId of the owner it returns to when that owner comes back. */
-  private readonly home = new Map<string, string>();
+  private readonly home: HomeRecords;
   /** Agents whose owner is gone and that no worker had room for, with the hub time they were first held. */
-  private readonly held = new Map<string, number>();
+  private readonly held: HeldRecords;
   readonly heldTtlMs: number;
   /** connectionId -> grace timer of an owner lost abruptly. */
   private readonly timers = new Map<string, Timer>();
@@ -64,10 +65,17 @@ export class WorkerHandover implements HandoverPolicy {
     this.heldTtlMs = ttl;
     this.clock = options.clock ?? systemClock;
     this.log = options.log ?? (() => {});
+    // Both records are kept in the store (handover/records.ts), so any hub process can carry on.
+    const failed = (error: unknown) => this.log(`handover record not stored: ${(error as Error).message}`);
+    this.home = new HomeRecords(store, failed);
+    this.held = new HeldRecords(store, failed);
     this.retry = this.clock.setInterval(() => {
-      if (this.held.size > 0 && this.ownership) {
+      if (this.ownership) {
         const ownership = this.ownership;
         void this.serial(async () => {
+          // Agents held by another process (or before a restart) are offered here too.
+          await this.held.load();
+          if (this.held.size === 0) return;
           await this.expireHeld(ownership);
           await this.placeHeld(ownership);
         });
@@ -90,9 +98,10 @@ export class WorkerHandover implements HandoverPolicy {
     return this.home.get(agentId);
   }
 
-  /** Resolves when every decision queued so far is done (tests, shutdown). */
-  idle(): Promise<void> {
-    return this.chain;
+  /** Resolves when every decision queued so far is done and its records are stored (tests, shutdown). */
+  async idle(): Promise<void> {
+    await this.chain;
+    await Promise.all([this.home.idle(), this.held.idle()]);
   }
 
   dispose(): void {
@@ -186,7 +195,8 @@ export class WorkerHandover implements HandoverPolicy {
       const snapshots: AgentSnapshot[] = [];
       for (const id of ids) {
         const previous = byId.get(id)!;
-        const record = await ownership.transfer(id, worker, reason);
+        // Only while the agent is where this decision found it (another process may decide too).
+        const record = await ownership.transfer(id, worker, reason, { connectionId: previous.connectionId, epoch: previous.epoch });
         if (!record) continue; // removed meanwhile
         this.held.delete(id);
         if (previous.ownerKind !== 'worker') this.home.set(id, previous.ownerId);
@@ -204,7 +214,7 @@ export class WorkerHandover implements HandoverPolicy {
     let moved = 0;
     for (const record of agents) {
       const id = record.announcement.id;
-      const home = this.home.get(id) ?? (record.ownerKind === 'worker' ? undefined : record.ownerId);
+      const home = this.home.get(id) ?? record.home ?? (record.ownerKind === 'worker' ? undefined : record.ownerId);
       if (home !== session.ownerId || record.connectionId === session.connectionId) continue;
       // Never take an agent from a live connection of the same owner (another tab of it is flying it).
       if (record.ownerKind !== 'worker' && live.has(record.connectionId)) continue;

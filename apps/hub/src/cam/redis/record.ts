@@ -24,6 +24,7 @@ export function recordOf(reply: Reply | Record<string, string> | undefined): Age
   const epoch = Number(f.get('e'));
   const stateAt = f.get('t');
   const command = f.get('c');
+  const home = f.get('h');
   const announcement = JSON.parse(announced) as AgentAnnouncement;
   return {
     announcement: { ...announcement, ownerId, ownerKind, epoch },
@@ -34,5 +35,6 @@ export function recordOf(reply: Reply | Record<string, string> | undefined): Age
     ownerKind,
     connectionId: f.get('n')!,
     epoch,
+    ...(home !== undefined ? { home } : {}),
   };
 }

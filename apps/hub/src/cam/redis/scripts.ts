@@ -155,6 +155,17 @@ return {1}
 `,
 };
 
+/** setHome. ARGV: p, id, ownerId ('' = clear). Nothing for an unknown agent. */
+export const SET_HOME: ScriptSource = {
+  name: 'setHome',
+  lua: `
+local key = ARGV[1] .. 'agent:' .. ARGV[2]
+if redis.call('EXISTS', key) == 0 then return 0 end
+if ARGV[3] == '' then redis.call('HDEL', key, 'h') else redis.call('HSET', key, 'h', ARGV[3]) end
+return 1
+`,
+};
+
 /** claimOwner: the record is created only when the id is unknown. ARGV: owners hash, id, fresh record JSON. Returns {1, json} (created) | {0, json}. */
 export const CLAIM_OWNER: ScriptSource = {
   name: 'claimOwner',
@@ -189,4 +200,4 @@ return 0
 `,
 };
 
-export const SCRIPTS = [CLAIM_AGENT, OWNERS_OF, WRITE_STATES, SET_COMMAND, REMOVE_AGENT, TRANSFER_AGENT, PUT_ISSUED, CLAIM_OWNER, ACQUIRE_LEASE, RELEASE_LEASE];
+export const SCRIPTS = [SET_HOME, CLAIM_AGENT, OWNERS_OF, WRITE_STATES, SET_COMMAND, REMOVE_AGENT, TRANSFER_AGENT, PUT_ISSUED, CLAIM_OWNER, ACQUIRE_LEASE, RELEASE_LEASE];

@@ -193,6 +193,24 @@ export function worldStoreContract(make: (clock: ManualClock) => Promise<MadeSto
       expect((await store.contents()).agents).toHaveLength(2);
     });
 
+    it('keeps the hand-over records: home with the agent (through transfers and re-announces), held agents with their first time', async () => {
+      await store.claimAgent(announcement('a1', 'tab-a'), tabA);
+      await store.setHome('a1', 'tab-a');
+      await store.setHome('zz', 'tab-a');
+      expect(await store.getAgent('zz')).toBeUndefined();
+      expect(await store.transferAgent('a1', worker)).toMatchObject({ home: 'tab-a' });
+      expect(await store.getAgent('a1')).toMatchObject({ home: 'tab-a', ownerId: 'w-1' });
+      await store.setHome('a1', undefined);
+      expect((await store.getAgent('a1'))!.home).toBeUndefined();
+      await store.holdAgents(new Map([['a1', 5], ['a2', 6]]));
+      await store.holdAgents(new Map([['a1', 9]]));
+      expect(await store.heldAgents()).toEqual(new Map([['a1', 5], ['a2', 6]]));
+      await store.unholdAgents(['a2']);
+      expect([...(await store.heldAgents()).keys()]).toEqual(['a1']);
+      await store.removeAgent('a1', null);
+      expect((await store.heldAgents()).size).toBe(0);
+    });
+
     it('puts, lists and deletes sessions', async () => {
       const session: Session = { connectionId: 'c1', ownerId: 'tab-a', ownerKind: 'tab', protocol: 'json', since: 0 };
       await store.putSession(session);
