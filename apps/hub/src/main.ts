@@ -4,8 +4,10 @@
 // CAM_WORKERS (embedded headless workers, default 1; 0 for none), CAM_WORKER_CAPACITY,
 // CAM_HANDOVER_GRACE_MS (default 3000) and CAM_SERVICES (1: run the convoy and SAR services as a
 // child process; default 0 here, so tests that start a hub choose their services themselves;
-// `npm start` sets 1, and `npx cam services --hub URL` runs them anywhere else), and CAM_WIND (the
-// world's wind as JSON, a WindSpec of @cam/protocol; its epoch defaults to the hub's start).
+// `npm start` sets 1, and `npx cam services --hub URL` runs them anywhere else), CAM_WIND (the
+// world's wind as JSON, a WindSpec of @cam/protocol; its epoch defaults to the hub's start), and
+// CAM_REDIS_URL (keep the world in Redis and share it with other hub processes; CAM_REDIS_PREFIX,
+// default `cam:`, for several worlds on one server); without it the world lives in this process.
 // The children come from @cam/services through its package exports (see children/); each gets a
 // token minted with the hub key (CAM_TOKEN), so they connect when anonymous connections are refused.
 import { authFromEnv, type AuthFromEnv } from './auth/index';
@@ -76,17 +78,31 @@ try {
   process.exit(2);
 }
 
-const hub = await startHub({
-  cam: { quotas, ...(world ? { world } : {}) },
-  signalr: signalrLimits,
-  port: parsePort(process.env.PORT),
-  host,
-  auth: auth.options,
-  diag: process.env.CAM_DIAG === '1',
-  // Workers (embedded or started elsewhere) adopt the agents of owners that leave.
-  handover: { ...(graceMs !== undefined ? { graceMs } : {}), ...(heldTtlMs !== undefined ? { heldTtlMs } : {}) },
-});
-console.log(`CAM hub listening on ${hub.url}`);
+const redisUrl = process.env.CAM_REDIS_URL || undefined;
+const redis = redisUrl
+  ? { url: redisUrl, ...(process.env.CAM_REDIS_PREFIX ? { prefix: process.env.CAM_REDIS_PREFIX } : {}), log: (m: string) => console.log(`CAM hub: ${m}`) }
+  : undefined;
+
+let hub: Awaited<ReturnType<typeof startHub>>;
+try {
+  hub = await startHub({
+    ...(redis ? { redis } : {}),
+    cam: { quotas, ...(world ? { world } : {}) },
+    signalr: signalrLimits,
+    port: parsePort(process.env.PORT),
+    host,
+    auth: auth.options,
+    diag: process.env.CAM_DIAG === '1',
+    // Workers (embedded or started elsewhere) adopt the agents of owners that leave.
+    handover: { ...(graceMs !== undefined ? { graceMs } : {}), ...(heldTtlMs !== undefined ? { heldTtlMs } : {}) },
+  });
+} catch (error) {
+  // A configured Redis that cannot be reached is a setting to fix, not a crash.
+  if (!(error instanceof Error) || !error.message.startsWith('CAM_REDIS_URL')) throw error;
+  console.error(`${error.message}.`);
+  process.exit(2);
+}
+console.log(`CAM hub listening on ${hub.url}${hub.redis ? ` (world in Redis, process ${hub.redis.processId})` : ''}`);
 const anon = auth.options.anonymousRoles;
 console.log(
   `CAM hub key: ${auth.keySource}${auth.keyCreated ? ' (generated)' : ''}; anonymous connections: ${anon ? anon.join(',') || 'no roles' : 'refused'}`,

@@ -6,10 +6,11 @@ import { createServer, type Server } from 'node:http';
 import type { AddressInfo } from 'node:net';
 import { fileURLToPath } from 'node:url';
 import path from 'node:path';
-import type { Role } from '@cam/protocol';
+import { DEFAULT_WORLD, type Role } from '@cam/protocol';
 import express from 'express';
 import { defaultAnonymousRoles, hubIdentity, metricsGuard, whoami, type HubAuthOptions } from './auth/index';
-import { mountCamHub, type CamHub, type CamHubOptions } from './cam/index';
+import { mountCamHub, type CamHub, type CamHubOptions, type LocalFanout } from './cam/index';
+import { RedisWorld, type CamRedisOptions } from './cam/redis/setup';
 import { DEFAULT_GRACE_MS, installHandover, type HandoverOptions, type WorkerHandover } from './cam/handover/index';
 import { DiagHub } from './diag/diag-hub';
 import type { Clock } from './signalr/clock';
@@ -37,6 +38,11 @@ export interface StartHubOptions {
   /** The CAM hub at /hub: world, registry store, metrics. */
   cam?: CamHubOptions;
   /**
+   * Keep the world in Redis and deliver across hub processes (CAM_REDIS_URL): the Redis store and
+   * fan-out replace the memory ones; /healthz answers 503 while Redis is unreachable.
+   */
+  redis?: CamRedisOptions;
+  /**
    * Hand the agents of an owner that left to headless workers (and back to a tab that returns).
    * Off by default: then an owner's agents leave with it (reason owner-left). `npm start` turns it on.
    */
@@ -50,6 +56,8 @@ export interface StartHubOptions {
 
 export interface RunningHub {
   port: number;
+  /** The Redis part of this process, with CAM_REDIS_URL. */
+  redis?: RedisWorld;
   url: string;
   signalr: SignalRServer;
   app: express.Express;
@@ -65,14 +73,16 @@ export interface RunningHub {
 const DEFAULT_WEB_ROOT = fileURLToPath(new URL('../../web/dist', import.meta.url));
 
 /** Every hub of the process is mapped here. */
-function mapHubs(signalr: SignalRServer, app: express.Express, options: StartHubOptions, identity: HubOptions): CamHub {
+function mapHubs(signalr: SignalRServer, app: express.Express, options: StartHubOptions, identity: HubOptions, redis: RedisWorld | undefined): CamHub {
   const handover = handoverOptions(options);
   const common = { ...identity, ...options.signalr };
   // With hand-over, a stateful reconnect must come back within the grace period to keep its agents.
   const hubOptions = handover ? { disconnectGraceMs: Math.max(1, handover.graceMs ?? DEFAULT_GRACE_MS), ...common } : common;
   // One clock for the SignalR layer's timeouts and the CAM hub's (an explicit signalr.clock wins).
   const timed = options.clock ? { clock: options.clock, ...hubOptions } : hubOptions;
-  const cam = mountCamHub(signalr, app, { hubOptions: timed, ...(options.clock ? { clock: options.clock } : {}), ...options.cam });
+  const shared = redis ? { store: redis.store, fanout: (local: LocalFanout) => redis.makeFanout(local) } : {};
+  const cam = mountCamHub(signalr, app, { hubOptions: timed, ...(options.clock ? { clock: options.clock } : {}), ...options.cam, ...shared });
+  if (redis) redis.registerMetrics(cam.metrics.registry);
   if (options.diag ?? process.env.CAM_DIAG === '1') {
     signalr.mapHub('/diag', new DiagHub(), common);
   }
@@ -104,10 +114,16 @@ export async function startHub(options: StartHubOptions = {}): Promise<RunningHu
   const httpServer: Server = createServer(app);
   const signalr = new SignalRServer(app, httpServer);
   let ready = false;
+  const redis = options.redis ? await RedisWorld.connect(options.cam?.world ?? DEFAULT_WORLD, options.redis, options.cam?.clock ?? options.clock) : undefined;
 
   app.get('/healthz', (_req, res) => {
     if (!ready) {
       res.status(503).json({ status: 'starting' });
+      return;
+    }
+    const link = redis?.health();
+    if (link && !link.ok) {
+      res.status(503).json({ status: 'degraded', reason: link.reason });
       return;
     }
     res.json({ status: 'ok' });
@@ -118,7 +134,8 @@ export async function startHub(options: StartHubOptions = {}): Promise<RunningHu
   app.get('/whoami', whoami(identity.authenticate, identity.isOriginAllowed));
   // Before the CAM hub maps /metrics, so the guard runs first.
   if (auth.metricsToken) app.use('/metrics', metricsGuard(auth.metricsToken));
-  const cam = mapHubs(signalr, app, options, identity.hubOptions);
+  const cam = mapHubs(signalr, app, options, identity.hubOptions, redis);
+  await redis?.listen();
   const handoverConfig = handoverOptions(options);
   const handover = handoverConfig ? installHandover(cam, handoverConfig) : undefined;
   serveWebApp(app, options.webRoot ?? DEFAULT_WEB_ROOT);
@@ -145,6 +162,7 @@ export async function startHub(options: StartHubOptions = {}): Promise<RunningHu
     signalr,
     app,
     cam,
+    ...(redis ? { redis } : {}),
     ...(handover ? { handover } : {}),
     mintToken: identity.mint,
     close() {
@@ -156,6 +174,7 @@ export async function startHub(options: StartHubOptions = {}): Promise<RunningHu
           httpServer.close(() => resolve());
           httpServer.closeAllConnections();
         });
+        await redis?.close();
       })();
       return closing;
     },

@@ -5,6 +5,7 @@ import type { HubContext, HubDefinition, HubOptions } from '../signalr/types';
 import { CamMetrics } from '../metrics';
 import { createCamHub, type CamConnectionInfo } from './hub';
 import { LocalFanout } from './local-fanout';
+import type { Fanout } from './fanout';
 import { MemoryWorldStore } from './memory-store';
 import { OwnershipService, removeOnOwnerLeft } from './ownership';
 import type { WorldStore } from './store';
@@ -18,6 +19,9 @@ export * from './fanout';
 export * from './hub';
 export * from './local-fanout';
 export * from './memory-store';
+export * from './redis-store';
+export * from './redis-fanout';
+export { RedisWorld, newProcessId, type CamRedisOptions } from './redis/setup';
 export * from './quotas';
 export * from './ownership';
 export * from './permissions';
@@ -46,12 +50,17 @@ export interface CamHubOptions {
   clock?: Clock;
   /** Per owner, principal and connection limits (quotas.ts: defaults and environment variables). */
   quotas?: Partial<QuotaLimits>;
+  /** Delivery built around this process's LocalFanout (several processes: RedisFanout); the LocalFanout alone by default. */
+  fanout?: (local: LocalFanout) => Fanout;
 }
 
 export interface CamHub {
   readonly context: HubContext;
   readonly store: WorldStore;
-  readonly fanout: LocalFanout;
+  /** Delivery to subscribers wherever they are connected. */
+  readonly fanout: Fanout;
+  /** Delivery to the subscribers of this process. */
+  readonly localFanout: LocalFanout;
   readonly ownership: OwnershipService;
   readonly metrics: CamMetrics;
   readonly quotas: Quotas;
@@ -73,7 +82,8 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
     if (!context) throw new Error('CAM hub used before it was mapped');
     return context;
   };
-  const fanout = new LocalFanout(hubContext, metrics);
+  const localFanout = new LocalFanout(hubContext, metrics);
+  const fanout = options.fanout ? options.fanout(localFanout) : localFanout;
   const ownership = new OwnershipService(store, fanout, removeOnOwnerLeft, { changed: (event) => metrics.handover(event.reason) });
   metrics.countAgentsFrom(store);
   const quotas = new Quotas({ ...DEFAULT_QUOTAS, ...options.quotas }, options.clock ?? systemClock, metrics);
@@ -110,5 +120,5 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
       : metrics.queueEvent,
   });
   app.get('/metrics', metrics.handler());
-  return { context, store, fanout, ownership, metrics, quotas };
+  return { context, store, fanout, localFanout, ownership, metrics, quotas };
 }
