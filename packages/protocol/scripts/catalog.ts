@@ -1,5 +1,5 @@
 import type { z } from 'zod';
-import { AnnounceResult, CLIENT_METHODS, HUB_METHODS, HUB_METHOD_NAMES, HubTime, TOPICS, Welcome, WorldSnapshot } from '../src/index';
+import { AnnounceResult, CLIENT_METHODS, HUB_METHODS, HUB_METHOD_NAMES, HubTime, LeaseResult, TOPICS, Welcome, WorldSnapshot } from '../src/index';
 import type { HubMethodName, TopicName } from '../src/index';
 
 // What the generator exports and documents: every topic, every hub method with its argument and result,
@@ -148,6 +148,8 @@ const METHOD_SUMMARY: Record<HubMethodName, string> = {
   PublishConflictAdvisory: 'Relay a conflict advisory to the subscribers of `ConflictAdvisory`. Not stored: snapshots hold no advisories.',
   GetSnapshot: 'The world as it is now, without subscribing.',
   Time: "The hub's clock, for estimating your offset to it.",
+  AcquireLease: 'Take or renew the lease of a SAR operation or a convoy (services): only the holder handles it. Renew at a third of `ttlMs`; a lease not renewed expires and the next instance that asks takes it over.',
+  ReleaseLease: 'Give up a lease you hold (the operation ended, the service stops).',
 };
 
 /** Every hub method in the order of HUB_METHODS, its argument and result named as in the map. */
@@ -172,5 +174,8 @@ export function schemaEntries(): SchemaEntry[] {
   entries.push({ name: 'WorldSnapshot', schema: WorldSnapshot, io: 'output', role: 'result of Subscribe and GetSnapshot' });
   entries.push({ name: 'AnnounceResult', schema: AnnounceResult, io: 'output', role: 'result of Announce' });
   entries.push({ name: 'HubTime', schema: HubTime, io: 'output', role: 'result of Time' });
+  entries.push({ name: 'LeaseRequest', schema: HUB_METHODS.AcquireLease.argument.schema, io: 'input', role: 'argument of AcquireLease' });
+  entries.push({ name: 'LeaseRelease', schema: HUB_METHODS.ReleaseLease.argument.schema, io: 'input', role: 'argument of ReleaseLease' });
+  entries.push({ name: 'LeaseResult', schema: LeaseResult, io: 'output', role: 'result of AcquireLease' });
   return entries;
 }

@@ -246,4 +246,7 @@ export const EXAMPLES: Record<string, readonly unknown[]> = {
   AdoptAgents: [adoption],
   StatesRefused: [statesRefused, { method: 'PublishState', reason: 'invalid', message: 'AgentState: position.2: must be a finite number' }],
   HubTime: [hubTime],
+  LeaseRequest: [{ kind: 'sar', id: 'sar-1', ttlMs: 5_000 }, { kind: 'convoy', id: 'convoy-1' }],
+  LeaseRelease: [{ kind: 'sar', id: 'sar-1' }],
+  LeaseResult: [{ held: true, holder: 'cam-services', ttlMs: 5_000 }, { held: false, holder: 'cam-services-2', ttlMs: 3_120 }],
 };

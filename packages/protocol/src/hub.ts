@@ -85,6 +85,33 @@ export const ReleaseAgents = z.object({
 }).meta({ id: 'ReleaseAgents', description: 'an owner hands some of its agents over to a worker now (as if it had left)' });
 export type ReleaseAgents = z.infer<typeof ReleaseAgents>;
 
+/** What a service lease is held on: exactly one service instance handles a SAR operation or a convoy at a time. */
+export const LeaseKind = z.enum(['sar', 'convoy']).describe('sar = a SAR operation (id: the operation id); convoy = a convoy (id: the convoy id)');
+export type LeaseKind = z.infer<typeof LeaseKind>;
+
+/** Hub method AcquireLease: take a free or expired lease, or renew one the caller's ownerId holds. */
+export const LeaseRequest = z.object({
+  kind: LeaseKind,
+  id: Id.describe('the operation or convoy id'),
+  ttlMs: z.number().int().min(1_000).max(60_000).optional().describe('how long the lease lasts unless renewed, ms (default 5000); renew at a third of it'),
+}).meta({ id: 'LeaseRequest', description: 'take or renew the lease on a SAR operation or a convoy; a lease whose holder stops renewing it expires and can be taken over' });
+export type LeaseRequest = z.infer<typeof LeaseRequest>;
+
+/** Hub method AcquireLease answers with who holds the lease now. */
+export const LeaseResult = z.object({
+  held: z.boolean().describe("true when the caller's ownerId holds the lease now"),
+  holder: Id.describe('the ownerId holding the lease'),
+  ttlMs: z.number().int().nonnegative().describe('ms until the lease expires unless its holder renews it'),
+}).meta({ id: 'LeaseResult', description: 'the state of a service lease after AcquireLease' });
+export type LeaseResult = z.infer<typeof LeaseResult>;
+
+/** Hub method ReleaseLease: give a lease up (only its holder can). */
+export const LeaseRelease = z.object({
+  kind: LeaseKind,
+  id: Id.describe('the operation or convoy id'),
+}).meta({ id: 'LeaseRelease', description: "give up a lease the caller's ownerId holds (an operation ended, a service stops)" });
+export type LeaseRelease = z.infer<typeof LeaseRelease>;
+
 /** Client method AdoptAgents (hub to worker): agents this worker owns from now on, with what it needs to fly them on. */
 export const AdoptAgents = z.object({
   agents: z.array(AgentSnapshot).min(1).max(5_000).describe("each agent's announcement (with the new epoch), last state, active command and the hub time of that state"),
@@ -149,6 +176,8 @@ export const HUB_METHODS = {
   PublishConflictAdvisory: { argument: named('ConflictAdvisory', ConflictAdvisory), result: null },
   GetSnapshot: { argument: null, result: named('WorldSnapshot', WorldSnapshot) },
   Time: { argument: null, result: named('HubTime', HubTime) },
+  AcquireLease: { argument: named('LeaseRequest', LeaseRequest), result: named('LeaseResult', LeaseResult) },
+  ReleaseLease: { argument: named('LeaseRelease', LeaseRelease), result: null },
 } as const satisfies Record<string, HubMethodSpec>;
 
 export type HubMethods = typeof HUB_METHODS;

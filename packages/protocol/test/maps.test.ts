@@ -27,7 +27,7 @@ describe('HUB_METHODS and CLIENT_METHODS', () => {
     expect(HUB_METHOD_NAMES).toEqual([
       'Hello', 'Subscribe', 'Unsubscribe', 'Announce', 'PublishState', 'PublishStates', 'SendCommand', 'RemoveAgent',
       'ReleaseAgents', 'PublishNoFlyZone', 'PublishSarOperation', 'PublishConvoyPlan', 'PublishConflictAdvisory',
-      'GetSnapshot', 'Time',
+      'GetSnapshot', 'Time', 'AcquireLease', 'ReleaseLease',
     ]);
     for (const name of HUB_METHOD_NAMES) {
       const { argument, result } = HUB_METHODS[name];

@@ -19,6 +19,7 @@ import { boundSubject, callerPrincipal } from './caller';
 import { checkOwnerKind, forbidden, has } from './permissions';
 import { newOwnerToken } from './owner-token';
 import type { WorldStore } from './store';
+import { DEFAULT_LEASE_TTL_MS } from './leases';
 import { DEFAULT_QUOTAS, Quotas, principalKeyOf, quotaConnected, quotaForAnnounce } from './quotas';
 
 export { versionMismatch } from './inbound';
@@ -260,6 +261,15 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
 
     async Time() {
       return now();
+    },
+
+    // Service leases (leases.ts): held under the caller's ownerId, so a reconnected instance keeps its own.
+    async AcquireLease({ session }, request) {
+      return store.acquireLease(request.kind, request.id, session.ownerId, request.ttlMs ?? DEFAULT_LEASE_TTL_MS);
+    },
+
+    async ReleaseLease({ session }, release) {
+      await store.releaseLease(release.kind, release.id, session.ownerId);
     },
   };
 

@@ -19,6 +19,7 @@ export * from './fanout';
 export * from './hub';
 export * from './local-fanout';
 export * from './memory-store';
+export * from './leases';
 export * from './redis-store';
 export * from './redis-fanout';
 export { RedisWorld, newProcessId, type CamRedisOptions } from './redis/setup';

@@ -1,4 +1,6 @@
 import type {
+  LeaseKind,
+  LeaseResult,
   AgentAnnouncement,
   AgentState,
   Command,
@@ -28,6 +30,7 @@ import type {
 } from './store';
 import type { Session } from './session';
 import { sameOwnerToken } from './owner-token';
+import { LeaseTable } from './leases';
 
 // The registry of one hub process. Promises resolve at once; each method runs without yielding,
 // so a check and the change it guards cannot interleave with another caller.
@@ -47,11 +50,15 @@ export class MemoryWorldStore implements WorldStore {
   /** Held agents (hand-over records) with the time they were first held. */
   private readonly held = new Map<string, number>();
 
-  /** `clock` stamps each stored state (`stateAt`); the system clock by default. */
+  private readonly leases: LeaseTable;
+
+  /** `clock` stamps each stored state (`stateAt`) and runs the lease TTLs; the system clock by default. */
   constructor(
     readonly world: WorldDescription,
     private readonly clock: Clock = systemClock,
-  ) {}
+  ) {
+    this.leases = new LeaseTable(clock);
+  }
 
   async claimAgent(announcement: AgentAnnouncement, owner: OwnerRef): Promise<ClaimResult> {
     const previous = this.agents.get(announcement.id);
@@ -230,6 +237,14 @@ export class MemoryWorldStore implements WorldStore {
 
   async unholdAgents(agentIds: readonly string[]): Promise<void> {
     for (const id of agentIds) this.held.delete(id);
+  }
+
+  async acquireLease(kind: LeaseKind, id: string, holder: string, ttlMs: number): Promise<LeaseResult> {
+    return this.leases.acquire(kind, id, holder, ttlMs);
+  }
+
+  async releaseLease(kind: LeaseKind, id: string, holder: string): Promise<boolean> {
+    return this.leases.release(kind, id, holder);
   }
 
   async putSession(session: Session): Promise<void> {

@@ -32,6 +32,8 @@ export const PERMISSIONS: { readonly [M in HubMethodName]: MethodPermission } = 
   PublishSarOperation: { roles: ['operator', 'service'], scope: "updating or ending a service's operation needs that service or operator; a service may take over others' operations" },
   PublishConvoyPlan: { roles: ['operator', 'service'] },
   PublishConflictAdvisory: { roles: ['operator', 'service'], scope: 'relayed to subscribers, never stored' },
+  AcquireLease: { roles: ['service'], scope: "held under the caller's ownerId; another holder's lease only once it expired" },
+  ReleaseLease: { roles: ['service'], scope: "only a lease the caller's ownerId holds" },
 };
 
 /** The role an ownerKind needs in Hello (tabs and external programs need none beyond Hello's). */

@@ -1,4 +1,6 @@
 import type {
+  LeaseKind,
+  LeaseResult,
   AgentAnnouncement,
   AgentState,
   Command,
@@ -32,6 +34,8 @@ import { keysFor, type Keys } from './redis/keys';
 import { fieldsOf, recordOf } from './redis/record';
 import { ScriptRunner, type RedisCommands, type Reply } from './redis/runner';
 import {
+  ACQUIRE_LEASE,
+  RELEASE_LEASE,
   CLAIM_AGENT,
   CLAIM_OWNER,
   OWNERS_OF,
@@ -328,6 +332,15 @@ export class RedisWorldStore implements WorldStore {
 
   async unholdAgents(agentIds: readonly string[]): Promise<void> {
     if (agentIds.length > 0) await this.redis.sendCommand(['HDEL', this.keys.held, ...agentIds]);
+  }
+
+  async acquireLease(kind: LeaseKind, id: string, holder: string, ttlMs: number): Promise<LeaseResult> {
+    const reply = (await this.scripts.run(ACQUIRE_LEASE, [this.keys.lease(kind, id), holder, ttlMs])) as Reply[];
+    return { held: reply[0] === 1, holder: String(reply[1]), ttlMs: Math.max(0, Number(reply[2])) };
+  }
+
+  async releaseLease(kind: LeaseKind, id: string, holder: string): Promise<boolean> {
+    return (await this.scripts.run(RELEASE_LEASE, [this.keys.lease(kind, id), holder])) === 1;
   }
 
   async putSession(session: Session): Promise<void> {

@@ -1,4 +1,6 @@
 import type {
+  LeaseKind,
+  LeaseResult,
   AgentAnnouncement,
   AgentState,
   Command,
@@ -160,6 +162,14 @@ export interface WorldStore {
   /** Records agents as held since the given times; one already held keeps its time. */
   holdAgents(since: ReadonlyMap<string, number>): Promise<void>;
   unholdAgents(agentIds: readonly string[]): Promise<void>;
+
+  /**
+   * Service leases (leases.ts): takes the lease for `holder` when it is free, expired or already
+   * `holder`'s (a renewal), for `ttlMs`; otherwise says who holds it. Atomic: two callers never both hold one.
+   */
+  acquireLease(kind: LeaseKind, id: string, holder: string, ttlMs: number): Promise<LeaseResult>;
+  /** Gives a lease up; only its holder can (false otherwise). */
+  releaseLease(kind: LeaseKind, id: string, holder: string): Promise<boolean>;
 
   /** Live sessions (in every hub process), e.g. to find a worker with spare capacity. */
   putSession(session: Session): Promise<void>;

@@ -1,6 +1,6 @@
 import type { AgentCommand, AgentState, ConvoyPlan, GeoPoint, NoFlyZone, SarOperation, Vec3 } from '@cam/protocol';
 import type { CamClient } from '@cam/client';
-import type { ServiceBus } from '../services/bus';
+import type { LeaseGate, ServiceBus } from '../services/bus';
 import type { LiveHost } from './host';
 
 // The services' bus over the hub: hub clock, agent states as received, publications through the client.
@@ -16,6 +16,7 @@ export class HubBus implements ServiceBus {
     readonly origin: GeoPoint,
     private readonly units: LiveHost | null,
     private readonly log: (message: string) => void,
+    readonly leases?: LeaseGate,
   ) {}
 
   /** Records a received state (the services' view of the world). */

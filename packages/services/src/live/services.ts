@@ -3,6 +3,7 @@ import { CamClient } from '@cam/client';
 import { ConvoyService, type ConvoyServiceOptions } from '../services/convoy';
 import { SarService, type SarServiceOptions } from '../services/sar';
 import { HubBus } from './bus';
+import { HubLeases } from './leases';
 import { LiveHost } from './host';
 
 // The convoy and SAR services as one client of the hub (`cam services --hub URL`): they hear operations,
@@ -21,6 +22,8 @@ export interface StartServicesOptions {
   accessToken?: string;
   /** Service loop period, ms (default 200). */
   periodMs?: number;
+  /** TTL of the service leases, ms (default 5000): how soon another instance takes over from one that died. */
+  leaseTtlMs?: number;
   log?: (message: string) => void;
 }
 
@@ -29,6 +32,7 @@ export interface RunningServices {
   convoy: ConvoyService;
   sar: SarService;
   bus: HubBus;
+  leases: HubLeases;
   /** Flies the SAR units this process spawns. */
   units: LiveHost;
   close(options?: { removeUnits?: boolean }): Promise<void>;
@@ -48,9 +52,14 @@ export async function startServices(options: StartServicesOptions): Promise<Runn
   });
   const origin: GeoPoint = client.world.origin;
   const units = await LiveHost.start({ client, ownerId, warn: log });
-  const bus = new HubBus(client, ownerId, origin, units, log);
+  // Several services processes may serve one hub: each operation and convoy is handled by the lease holder.
+  const leases = new HubLeases(client, { ...(options.leaseTtlMs !== undefined ? { ttlMs: options.leaseTtlMs } : {}), log });
+  const bus = new HubBus(client, ownerId, origin, units, log, leases);
   const convoy = new ConvoyService(bus, options.convoy);
   const sar = new SarService(bus, options.sar);
+  leases.onGained((kind, id) => {
+    if (kind === 'sar') guard(`operation ${id}`, () => sar.leaseGained(id));
+  });
   const adopt = options.adoptPlans ?? true;
 
   const guard = (what: string, fn: () => void) => {
@@ -86,10 +95,12 @@ export async function startServices(options: StartServicesOptions): Promise<Runn
     convoy,
     sar,
     bus,
+    leases,
     units,
     async close(closeOptions = {}) {
       clearInterval(timer);
       for (const off of offs) off();
+      await leases.close();
       await units.stop(closeOptions.removeUnits ?? true);
       await client.close();
     },

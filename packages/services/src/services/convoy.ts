@@ -76,6 +76,8 @@ export class ConvoyService {
       ...(spec.comms ? { comms: spec.comms } : {}),
     };
     this.convoys.set(spec.id, { plan, progress: 0, arrivalRadius: this.options.arrivalRadius ?? 100 });
+    // Whoever forms it publishes the first plan; replans come from the lease holder alone.
+    this.bus.leases?.want('convoy', spec.id);
     this.bus.publishConvoyPlan(plan);
     for (const agentId of plan.members) {
       this.bus.sendCommand({ agentId, command: { kind: 'convoy', convoyId: plan.id }, issuedBy: this.bus.ownerId });
@@ -91,6 +93,8 @@ export class ConvoyService {
     const known = this.convoys.get(plan.id);
     if (known && known.plan.revision >= plan.revision) return;
     this.convoys.set(plan.id, { plan, progress: known?.progress ?? 0, arrivalRadius: this.options.arrivalRadius ?? 100 });
+    if (plan.status === 'arrived' || plan.status === 'disbanded') this.bus.leases?.drop('convoy', plan.id);
+    else this.bus.leases?.want('convoy', plan.id);
     if (!known && this.zones.size > 0) this.replan(this.convoys.get(plan.id)!);
   }
 
@@ -164,6 +168,9 @@ export class ConvoyService {
   }
 
   private publish(managed: Managed, plan: ConvoyPlan): void {
+    // Several instances follow the convoy; only the lease holder replans it.
+    const leases = this.bus.leases;
+    if (leases && !leases.holds('convoy', plan.id)) return;
     managed.plan = plan;
     this.bus.publishConvoyPlan(plan);
     this.record(plan);

@@ -59,6 +59,8 @@ export class SarService {
   /** Units this service spawned: idle ones are tasked again before any new one is spawned. */
   private readonly pool: string[] = [];
   readonly operations: OperationRecord[] = [];
+  /** Operations this service would run but whose lease another instance holds (latest version seen). */
+  private readonly waiting = new Map<string, SarOperation>();
 
   constructor(private readonly bus: ServiceBus, private readonly options: SarServiceOptions) {}
 
@@ -70,8 +72,32 @@ export class SarService {
   /** A SarOperation arrived on the topic (from an operator, the web app, or this service's own echo). */
   onOperation(op: SarOperation): void {
     const mine = this.running.get(op.id);
-    if (op.status === 'announced' && !mine && !this.operations.some((o) => o.id === op.id)) this.activate(op);
-    else if (op.status === 'ended' && mine && op.issuedBy !== this.bus.ownerId) this.end(mine, 'operator');
+    const leases = this.bus.leases;
+    if (op.status === 'ended') {
+      this.waiting.delete(op.id);
+      if (mine && op.issuedBy !== this.bus.ownerId) this.end(mine, 'operator');
+      else if (!mine) leases?.drop('sar', op.id);
+      return;
+    }
+    if (mine || this.operations.some((o) => o.id === op.id)) return;
+    if (leases) {
+      // Another instance may run it: only the lease holder does. Still wanted here, so this service
+      // takes it over if the holder stops renewing (leaseGained); run by another, it is 'active' by now.
+      if (op.status !== 'announced' && !this.waiting.has(op.id)) return;
+      this.waiting.set(op.id, op);
+      leases.want('sar', op.id);
+      if (leases.holds('sar', op.id)) this.leaseGained(op.id);
+      return;
+    }
+    if (op.status === 'announced') this.activate(op);
+  }
+
+  /** This instance now holds the lease of an operation it waits for: it runs it. */
+  leaseGained(id: string): void {
+    const op = this.waiting.get(id);
+    if (!op || this.running.has(id)) return;
+    this.waiting.delete(id);
+    this.activate(op);
   }
 
   private activate(announced: SarOperation): void {
@@ -194,6 +220,7 @@ export class SarService {
 
   private end(run: Running, reason: NonNullable<OperationRecord['endReason']>): void {
     this.running.delete(run.op.id);
+    this.bus.leases?.drop('sar', run.op.id);
     run.record.endedAt = this.bus.now();
     run.record.endReason = reason;
     run.record.coverage = run.grid.fraction();

@@ -17,6 +17,9 @@ import {
   type ConvoyPlan,
   type Hello,
   type HubMethodName,
+  type LeaseRelease,
+  type LeaseRequest,
+  type LeaseResult,
   type NoFlyZone,
   type OwnerKind,
   type ReleaseAgents,
@@ -53,6 +56,8 @@ export interface HubCalls {
   PublishConflictAdvisory: [ConflictAdvisory, void];
   GetSnapshot: [undefined, WorldSnapshot];
   Time: [undefined, number];
+  AcquireLease: [LeaseRequest, LeaseResult];
+  ReleaseLease: [LeaseRelease, void];
 }
 // Every hub method of the protocol has an entry, and nothing else does.
 type Exact<A, B> = [A] extends [B] ? ([B] extends [A] ? true : never) : never;

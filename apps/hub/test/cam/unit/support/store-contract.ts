@@ -5,6 +5,7 @@ import type { ConvoyPlan, NoFlyZone, SarOperation } from '@cam/protocol';
 import type { Session } from '../../../../src/cam/session';
 import type { OwnerRef, WorldStore } from '../../../../src/cam/store';
 import { ManualClock } from '../../../../src/signalr/clock';
+import { until } from '@cam/testing';
 import { announcement, state } from './samples';
 
 export interface MadeStore {
@@ -209,6 +210,26 @@ export function worldStoreContract(make: (clock: ManualClock) => Promise<MadeSto
       expect([...(await store.heldAgents()).keys()]).toEqual(['a1']);
       await store.removeAgent('a1', null);
       expect((await store.heldAgents()).size).toBe(0);
+    });
+
+    it('service leases: one holder at a time, renewed by it, released only by it, taken over once expired', async () => {
+      expect(await store.acquireLease('sar', 'op1', 'svc-a', 60_000)).toEqual({ held: true, holder: 'svc-a', ttlMs: 60_000 });
+      expect(await store.acquireLease('sar', 'op1', 'svc-b', 60_000)).toMatchObject({ held: false, holder: 'svc-a' });
+      // Another kind or id is another lease.
+      expect(await store.acquireLease('convoy', 'op1', 'svc-b', 60_000)).toMatchObject({ held: true, holder: 'svc-b' });
+      expect(await store.acquireLease('sar', 'op1', 'svc-a', 60_000)).toMatchObject({ held: true });
+      expect(await store.releaseLease('sar', 'op1', 'svc-b')).toBe(false);
+      expect(await store.releaseLease('sar', 'op1', 'svc-a')).toBe(true);
+      expect(await store.acquireLease('sar', 'op1', 'svc-b', 50)).toMatchObject({ held: true, holder: 'svc-b' });
+      // svc-b stops renewing: its lease expires (memory: on the store's clock; Redis: the key's own expiry).
+      await until(
+        async () => {
+          clock.advance(20);
+          return (await store.acquireLease('sar', 'op1', 'svc-a', 60_000)).held;
+        },
+        5_000,
+        'the expired lease to be taken over',
+      );
     });
 
     it('puts, lists and deletes sessions', async () => {
