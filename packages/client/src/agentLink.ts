@@ -8,6 +8,7 @@ import type {
   ConvoyPlan,
   OwnerKind,
   OwnershipChanged,
+  StatesRefused,
   TopicName,
   WorldSnapshot,
 } from '@cam/protocol';
@@ -105,6 +106,8 @@ export class AgentLink<H extends LinkedHost = LinkedHost> {
   /** Highest epoch seen per agent with its owner, so a late hand-over cannot undo a newer one. */
   private readonly latest = new Map<string, { epoch: number; ownerId: string }>();
   private timer: ReturnType<typeof setInterval> | undefined;
+  /** Agents being announced again (a refusal of their states said the hub lacks them). */
+  private readonly reannouncing = new Set<string>();
   private readonly warn: (message: string) => void;
 
   constructor(
@@ -148,6 +151,7 @@ export class AgentLink<H extends LinkedHost = LinkedHost> {
       client.on('AgentRemoved', (r) => this.removed(r.id)),
       client.on('OwnershipChanged', (o) => void this.ownershipChanged(o)),
       client.onSnapshot((snapshot) => this.reconcile(snapshot)),
+      client.onStatesRefused((refusal) => this.statesRefused(refusal)),
       client.onStatus((status) => this.statusChanged(status)),
     );
     if (this.options.subscribe !== false) await client.subscribe({ topics: [...LINK_TOPICS], batched: true });
@@ -345,6 +349,23 @@ export class AgentLink<H extends LinkedHost = LinkedHost> {
     for (const plan of snapshot.convoys) this.setConvoy(plan);
     // Flown here but gone from the hub (it let go of them while we were away): announce them again.
     for (const [id, own] of this.own) if (!listed.has(id)) void this.reannounce(id, own);
+  }
+
+  /**
+   * The hub no longer has agents flown here (it restarted without them, or they went while we were
+   * away: "no agent ...; announce it first"), or holds them for an older connection of this owner
+   * ("announce it again to reclaim it"): announce them again, once per agent at a time.
+   */
+  private statesRefused(refusal: StatesRefused): void {
+    const gone = refusal.reason === 'unknown-agent';
+    const elsewhere = refusal.reason === 'not-owner' && refusal.message.includes('another connection of');
+    if (!gone && !elsewhere) return;
+    for (const id of refusal.agentIds ?? []) {
+      const own = this.own.get(id);
+      if (!own || this.reannouncing.has(id)) continue;
+      this.reannouncing.add(id);
+      void this.reannounce(id, own).finally(() => this.reannouncing.delete(id));
+    }
   }
 
   private statusChanged(status: CamStatus): void {

@@ -97,6 +97,7 @@ export class CamClient {
   private readonly statusHandlers = new Set<(status: CamStatus) => void>();
   private readonly errorHandlers = new Set<(error: Error) => void>();
   private readonly adoptHandlers = new Set<(adoption: AdoptAgents) => void>();
+  private readonly refusedHandlers = new Set<(refusal: StatesRefused) => void>();
   private earlyAdoptions: unknown[] = [];
   /** Subscribe/Unsubscribe in the order made, replayed after a full reconnect. */
   private readonly subscriptionLog: { op: 'Subscribe' | 'Unsubscribe'; value: Subscription }[] = [];
@@ -149,6 +150,12 @@ export class CamClient {
     this.earlyAdoptions = [];
     for (const payload of early) this.adopted(payload);
     return () => this.adoptHandlers.delete(handler);
+  }
+
+  /** The hub's refusals of states this client sent (client method StatesRefused), parsed; they also go to onError. */
+  onStatesRefused(handler: (refusal: StatesRefused) => void): () => void {
+    this.refusedHandlers.add(handler);
+    return () => this.refusedHandlers.delete(handler);
   }
 
   /** Every snapshot: the first subscribe's and each one after a reconnect. */
@@ -427,6 +434,7 @@ export class CamClient {
   /** A refusal of states this client sent: the hub's message, as an invocation would have failed with it. */
   private statesRefused(payload: unknown): void {
     const result = validate('StatesRefused', StatesRefused, payload);
+    if (result.ok) for (const handler of this.refusedHandlers) this.safely(() => handler(result.value));
     this.reportError(new Error(result.ok ? result.value.message : `the hub refused states; its notice was malformed: ${result.error}`));
   }
 
