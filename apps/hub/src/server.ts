@@ -138,6 +138,8 @@ export async function startHub(options: StartHubOptions = {}): Promise<RunningHu
   await redis?.listen();
   const handoverConfig = handoverOptions(options);
   const handover = handoverConfig ? installHandover(cam, handoverConfig) : undefined;
+  // After the hand-over policy is in place: agents of a stopped process go through it.
+  redis?.startReaper(cam.ownership);
   serveWebApp(app, options.webRoot ?? DEFAULT_WEB_ROOT);
 
   const port = options.port ?? 8080;

@@ -4,6 +4,7 @@ import { Counter, Gauge, type Registry } from 'prom-client';
 import type { WorldDescription } from '@cam/protocol';
 import type { Clock } from '../../signalr/clock';
 import type { LocalFanout } from '../local-fanout';
+import type { OwnershipService } from '../ownership';
 import { RedisFanout } from '../redis-fanout';
 import { RedisWorldStore } from '../redis-store';
 import { keysFor } from './keys';
@@ -37,7 +38,10 @@ export class RedisWorld {
   readonly link: RedisLink;
   readonly store: RedisWorldStore;
   fanout: RedisFanout | undefined;
+  /** Sessions of dead hub processes this process took over (their connections' agents moved on). */
+  reaped = 0;
   private readonly options: CamRedisOptions;
+  private reaper: ReturnType<typeof setInterval> | undefined;
 
   private constructor(world: WorldDescription, options: CamRedisOptions, clock: Clock | undefined) {
     this.options = options;
@@ -92,6 +96,36 @@ export class RedisWorld {
     });
   }
 
+  /**
+   * Every processTtlMs, looks for sessions of hub processes that stopped without a goodbye (SIGKILL,
+   * a crash: no heartbeat). Deleting such a session is the claim (HDEL answers 1 to one process
+   * only); the claimant runs the ordinary disconnect path for it (an abrupt loss: the hand-over's
+   * grace period, then workers, or the owner reclaims on any process).
+   */
+  startReaper(ownership: OwnershipService): void {
+    const store = this.store;
+    const sweep = async () => {
+      const sessions = await store.allSessions();
+      const alive = await store.liveProcesses(sessions.map((s) => s.process));
+      for (const session of sessions) {
+        if (alive.has(session.process)) continue;
+        const claimed = (await this.link.commands.sendCommand(['HDEL', store.keys.sessions, session.connectionId])) === 1;
+        if (!claimed) continue;
+        this.reaped++;
+        await ownership.connectionClosed(session, false, `its hub process ${session.process} stopped`);
+      }
+    };
+    let running = false;
+    this.reaper = setInterval(() => {
+      if (running || !this.link.health().ok) return;
+      running = true;
+      sweep()
+        .catch((error: Error) => this.options.log?.(`sweeping sessions of stopped processes failed: ${error.message}`))
+        .finally(() => (running = false));
+    }, store.processTtlMs);
+    this.reaper.unref();
+  }
+
   health(): LinkHealth {
     return this.link.health();
   }
@@ -123,10 +157,12 @@ export class RedisWorld {
     );
     counter(registry, 'cam_backplane_undeliverable_total', 'Sends to a connection that no live hub process holds', () => fan()?.undeliverable ?? 0);
     counter(registry, 'cam_backplane_publish_failures_total', 'Publishes that failed (Redis away)', () => fan()?.publishFailures ?? 0);
+    counter(registry, 'cam_redis_reaped_sessions_total', 'Sessions of stopped hub processes this process took over (their agents went through the hand-over)', () => self.reaped);
     counter(registry, 'cam_backplane_resyncs_total', 'Times subscribers were brought up to date from the store after Redis came back', () => fan()?.resyncs ?? 0);
   }
 
   async close(): Promise<void> {
+    if (this.reaper) clearInterval(this.reaper);
     this.fanout?.dispose();
     await this.store.close();
     // Sessions of this process are gone with it.
