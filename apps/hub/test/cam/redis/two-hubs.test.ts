@@ -84,11 +84,16 @@ describe('two hubs over Redis', () => {
     expect((await a.cam.store.getAgent('leaving-1'))!.epoch).toBe(epoch + 2);
   });
 
-  it('Redis away: /healthz says 503 with the reason, calls fail with a clear error, the hubs stay up; on return they resync and count the gap', async () => {
+  it('Redis restarts under load: /healthz says 503 with the reason, calls fail with a clear error, the hubs stay up; on return they resync, stream on and count the gap', async () => {
     const owner = await open(a, 'tab-outage');
     const watcher = await open(b, 'watch-outage', 'external');
     await watcher.subscribe({ topics: ['AgentAnnouncement', 'AgentState', 'AgentRemoved'] });
     await owner.announce(announcement('out-1', 'tab-outage'));
+    // Under load: the owner streams states at 20 Hz through the whole outage.
+    let seq = 0;
+    const stream = setInterval(() => owner.publishStates([state('out-1', ++seq)]), 50);
+    const received = collect(watcher, 'AgentState');
+    await until(() => received.some((x) => x.id === 'out-1'), 5_000, 'states of out-1 on B before the outage');
     await redis.kill();
     await until(async () => (await fetch(`${a.url}/healthz`)).status === 503, 5_000, '/healthz of A to report Redis');
     const health = (await (await fetch(`${b.url}/healthz`)).json()) as { status: string; reason: string };
@@ -106,6 +111,11 @@ describe('two hubs over Redis', () => {
     await redis.start();
     await until(async () => (await fetch(`${a.url}/healthz`)).status === 200 && (await fetch(`${b.url}/healthz`)).status === 200, 15_000, 'both hubs healthy again');
     expect((await resynced).ownerId).toBe('tab-outage');
+    // The stream goes on across processes after the return (no crash, no stuck subscription).
+    const resumedFrom = seq;
+    await until(() => received.some((x) => x.id === 'out-1' && x.seq > resumedFrom), 10_000, 'states of out-1 on B after Redis returned');
+    clearInterval(stream);
+    expect((await b.cam.store.getAgent('out-1'))?.ownerId).toBe('tab-outage');
     // Events published while B was away are counted as missed once B hears from A again.
     await owner.announce(announcement('out-3', 'tab-outage'));
     await nextEvent(watcher, 'AgentAnnouncement', (x) => x.id === 'out-3');
