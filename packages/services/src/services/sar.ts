@@ -83,7 +83,8 @@ export class SarService {
     if (leases) {
       // Another instance may run it: only the lease holder does. Still wanted here, so this service
       // takes it over if the holder stops renewing (leaseGained); run by another, it is 'active' by now.
-      if (op.status !== 'announced' && !this.waiting.has(op.id)) return;
+      // An active one is wanted only when this owner ran it before (a restart: the lease is still its own).
+      if (op.status !== 'announced' && !this.waiting.has(op.id) && op.issuedBy !== this.bus.ownerId) return;
       this.waiting.set(op.id, op);
       leases.want('sar', op.id);
       if (leases.holds('sar', op.id)) this.leaseGained(op.id);
