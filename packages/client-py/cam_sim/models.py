@@ -520,6 +520,34 @@ class HoldingPattern(TypedDict):
     levels: int
 
 
+class LeaseRelease(TypedDict):
+    """give up a lease the caller's ownerId holds (an operation ended, a service stops)"""
+    #: sar = a SAR operation (id: the operation id); convoy = a convoy (id: the convoy id)
+    kind: Literal["sar", "convoy"]
+    #: the operation or convoy id
+    id: Id
+
+
+class LeaseRequest(TypedDict):
+    """take or renew the lease on a SAR operation or a convoy; a lease whose holder stops renewing it expires and can be taken over"""
+    #: sar = a SAR operation (id: the operation id); convoy = a convoy (id: the convoy id)
+    kind: Literal["sar", "convoy"]
+    #: the operation or convoy id
+    id: Id
+    #: how long the lease lasts unless renewed, ms (default 5000); renew at a third of it
+    ttlMs: NotRequired[int]
+
+
+class LeaseResult(TypedDict):
+    """the state of a service lease after AcquireLease"""
+    #: true when the caller's ownerId holds the lease now
+    held: bool
+    #: the ownerId holding the lease
+    holder: Id
+    #: ms until the lease expires unless its holder renews it
+    ttlMs: int
+
+
 class NoFlyZone(TypedDict):
     """closed airspace: an area between floor and ceiling (ceiling must be above floor)"""
     #: zone id; publishing the same id again replaces the zone
@@ -889,6 +917,8 @@ MethodName = Literal[
     "GetSnapshot",
     "Time",
     "UpdateRegion",
+    "AcquireLease",
+    "ReleaseLease",
 ]
 #: Each hub method: (argument type, result type); None where it takes no argument or returns nothing.
 METHODS: dict[str, tuple[Any, Any]] = {
@@ -911,6 +941,8 @@ METHODS: dict[str, tuple[Any, Any]] = {
     "GetSnapshot": (None, WorldSnapshot),
     "Time": (None, HubTime),
     "UpdateRegion": (RegionUpdate, None),
+    "AcquireLease": (LeaseRequest, LeaseResult),
+    "ReleaseLease": (LeaseRelease, None),
 }
 
 _T = TypeVar("_T")
@@ -1037,3 +1069,9 @@ class HubMethods:
 
     async def update_region(self, argument: RegionUpdate) -> None:
         await self._invoke("UpdateRegion", argument)
+
+    async def acquire_lease(self, argument: LeaseRequest) -> LeaseResult:
+        return await self._invoke("AcquireLease", argument)  # type: ignore[no-any-return]
+
+    async def release_lease(self, argument: LeaseRelease) -> None:
+        await self._invoke("ReleaseLease", argument)

@@ -101,6 +101,7 @@ export class CamClient {
   private readonly frameHandlers = new Set<(frame: StateFrame) => void>();
   /** Handles and the decoder of compact state frames (subscriptions with encoding 'compact'). */
   readonly frames = new StateFrames();
+  private readonly refusedHandlers = new Set<(refusal: StatesRefused) => void>();
   private earlyAdoptions: unknown[] = [];
   /** Subscribe/Unsubscribe in the order made, replayed after a full reconnect. */
   private readonly subscriptionLog: { op: 'Subscribe' | 'Unsubscribe'; value: Subscription }[] = [];
@@ -171,6 +172,12 @@ export class CamClient {
     const value = check(HUB_METHODS.UpdateRegion.argument, region ? { region } : {});
     await this.call('UpdateRegion', value);
     this.regionLog = value;
+  }
+
+  /** The hub's refusals of states this client sent (client method StatesRefused), parsed; they also go to onError. */
+  onStatesRefused(handler: (refusal: StatesRefused) => void): () => void {
+    this.refusedHandlers.add(handler);
+    return () => this.refusedHandlers.delete(handler);
   }
 
   /** Every snapshot: the first subscribe's and each one after a reconnect. */
@@ -470,6 +477,7 @@ export class CamClient {
   /** A refusal of states this client sent: the hub's message, as an invocation would have failed with it. */
   private statesRefused(payload: unknown): void {
     const result = validate('StatesRefused', StatesRefused, payload);
+    if (result.ok) for (const handler of this.refusedHandlers) this.safely(() => handler(result.value));
     this.reportError(new Error(result.ok ? result.value.message : `the hub refused states; its notice was malformed: ${result.error}`));
   }
 

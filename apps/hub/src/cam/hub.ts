@@ -21,6 +21,7 @@ import { newOwnerToken } from './owner-token';
 import type { WorldStore } from './store';
 import type { AgentHandles } from './handles';
 import { regionCells } from './interest';
+import { DEFAULT_LEASE_TTL_MS } from './leases';
 import { DEFAULT_QUOTAS, Quotas, principalKeyOf, quotaConnected, quotaForAnnounce } from './quotas';
 
 export { versionMismatch } from './inbound';
@@ -304,6 +305,15 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
 
     async UpdateRegion({ session }, update) {
       fanout.updateRegion(session.connectionId, update.region ?? null);
+    },
+
+    // Service leases (leases.ts): held under the caller's ownerId, so a reconnected instance keeps its own.
+    async AcquireLease({ session }, request) {
+      return store.acquireLease(request.kind, request.id, session.ownerId, request.ttlMs ?? DEFAULT_LEASE_TTL_MS);
+    },
+
+    async ReleaseLease({ session }, release) {
+      await store.releaseLease(release.kind, release.id, session.ownerId);
     },
   };
 

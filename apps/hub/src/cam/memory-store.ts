@@ -1,4 +1,6 @@
 import type {
+  LeaseKind,
+  LeaseResult,
   AgentAnnouncement,
   AgentState,
   Command,
@@ -22,11 +24,13 @@ import type {
   PutResult,
   RemoveResult,
   StateRefusal,
+  TransferExpectation,
   WorldContents,
   WorldStore,
 } from './store';
 import type { Session } from './session';
 import { sameOwnerToken } from './owner-token';
+import { LeaseTable } from './leases';
 
 // The registry of one hub process. Promises resolve at once; each method runs without yielding,
 // so a check and the change it guards cannot interleave with another caller.
@@ -43,12 +47,18 @@ export class MemoryWorldStore implements WorldStore {
   /** Zone and operation id -> the ownerKind of whoever published it last. */
   private readonly zoneIssuers = new Map<string, OwnerKind>();
   private readonly operationIssuers = new Map<string, OwnerKind>();
+  /** Held agents (hand-over records) with the time they were first held. */
+  private readonly held = new Map<string, number>();
 
-  /** `clock` stamps each stored state (`stateAt`); the system clock by default. */
+  private readonly leases: LeaseTable;
+
+  /** `clock` stamps each stored state (`stateAt`) and runs the lease TTLs; the system clock by default. */
   constructor(
     readonly world: WorldDescription,
     private readonly clock: Clock = systemClock,
-  ) {}
+  ) {
+    this.leases = new LeaseTable(clock);
+  }
 
   async claimAgent(announcement: AgentAnnouncement, owner: OwnerRef): Promise<ClaimResult> {
     const previous = this.agents.get(announcement.id);
@@ -60,6 +70,7 @@ export class MemoryWorldStore implements WorldStore {
       state: announcement.state,
       stateAt: this.clock.now(),
       command: previous?.command,
+      ...(previous?.home !== undefined ? { home: previous.home } : {}),
       ownerId: owner.ownerId,
       ownerKind: owner.ownerKind,
       connectionId: owner.connectionId,
@@ -103,13 +114,15 @@ export class MemoryWorldStore implements WorldStore {
       if (violation) return { ok: false, reason: violation.reason, message: violation.detail };
     }
     this.agents.delete(agentId);
+    this.held.delete(agentId);
     this.unindex(record);
     return { ok: true, record };
   }
 
-  async transferAgent(agentId: string, to: OwnerRef): Promise<AgentRecord | undefined> {
+  async transferAgent(agentId: string, to: OwnerRef, expected?: TransferExpectation): Promise<AgentRecord | undefined> {
     const previous = this.agents.get(agentId);
     if (!previous) return undefined;
+    if (expected && (previous.connectionId !== expected.connectionId || previous.epoch !== expected.epoch)) return undefined;
     const epoch = previous.epoch + 1;
     const record: AgentRecord = {
       ...previous,
@@ -209,6 +222,33 @@ export class MemoryWorldStore implements WorldStore {
 
   async getOwner(ownerId: string): Promise<OwnerRecord | undefined> {
     return this.owners.get(ownerId);
+  }
+
+  async setHome(agentId: string, ownerId: string | undefined): Promise<void> {
+    const record = this.agents.get(agentId);
+    if (!record) return;
+    const { home: _old, ...rest } = record;
+    this.agents.set(agentId, ownerId === undefined ? rest : { ...rest, home: ownerId });
+  }
+
+  async heldAgents(): Promise<Map<string, number>> {
+    return new Map(this.held);
+  }
+
+  async holdAgents(since: ReadonlyMap<string, number>): Promise<void> {
+    for (const [id, at] of since) if (!this.held.has(id)) this.held.set(id, at);
+  }
+
+  async unholdAgents(agentIds: readonly string[]): Promise<void> {
+    for (const id of agentIds) this.held.delete(id);
+  }
+
+  async acquireLease(kind: LeaseKind, id: string, holder: string, ttlMs: number): Promise<LeaseResult> {
+    return this.leases.acquire(kind, id, holder, ttlMs);
+  }
+
+  async releaseLease(kind: LeaseKind, id: string, holder: string): Promise<boolean> {
+    return this.leases.release(kind, id, holder);
   }
 
   async putSession(session: Session): Promise<void> {

@@ -36,6 +36,8 @@ export const PERMISSIONS: { readonly [M in HubMethodName]: MethodPermission } = 
   PublishVertiport: { roles: ['operator', 'service'], scope: 'relayed to subscribers, never stored (the vertiport service publishes each vertiport again every few seconds)' },
   RequestVertiportSlot: { roles: ['pilot', 'operator', 'service', 'worker'], scope: 'pilot and worker: agents they own; relayed to subscribers (the vertiport service), never stored' },
   PublishVertiportSlot: { roles: ['operator', 'service'], scope: 'relayed to subscribers, never stored' },
+  AcquireLease: { roles: ['service'], scope: "held under the caller's ownerId; another holder's lease only once it expired" },
+  ReleaseLease: { roles: ['service'], scope: "only a lease the caller's ownerId holds" },
 };
 
 /** The role an ownerKind needs in Hello (tabs and external programs need none beyond Hello's). */

@@ -1,4 +1,6 @@
 import type {
+  LeaseKind,
+  LeaseResult,
   AgentAnnouncement,
   AgentState,
   Command,
@@ -34,6 +36,14 @@ export interface AgentRecord {
   readonly ownerKind: OwnerKind;
   readonly connectionId: string;
   /** Ownership epoch: starts at 1, grows by one on every change of owner or owner connection. */
+  readonly epoch: number;
+  /** Hand-over record: the owner an adopted agent goes back to when it returns (set by the worker hand-over). */
+  readonly home?: string;
+}
+
+/** What a transfer expects to find (the record its decision was taken on). */
+export interface TransferExpectation {
+  readonly connectionId: string;
   readonly epoch: number;
 }
 
@@ -114,8 +124,12 @@ export interface WorldStore {
   setCommand(agentId: string, command: Command): Promise<AgentRecord | undefined>;
   /** Removes the agent; with an owner, only when that owner holds it (null: the hub itself removes it). */
   removeAgent(agentId: string, owner: OwnerRef | null): Promise<RemoveResult>;
-  /** Gives the agent to a new owner with epoch + 1 (the hand-over seam). */
-  transferAgent(agentId: string, to: OwnerRef): Promise<AgentRecord | undefined>;
+  /**
+   * Gives the agent to a new owner with epoch + 1 (the hand-over seam). With `expected`, only while
+   * the agent is still on that connection and epoch (a decision taken on a record read earlier, which
+   * another hub process may have changed meanwhile); undefined otherwise.
+   */
+  transferAgent(agentId: string, to: OwnerRef, expected?: TransferExpectation): Promise<AgentRecord | undefined>;
   getAgent(agentId: string): Promise<AgentRecord | undefined>;
   agentsOfConnection(connectionId: string): Promise<AgentRecord[]>;
   countAgentsByOwnerKind(): Promise<Partial<Record<OwnerKind, number>>>;
@@ -140,6 +154,22 @@ export interface WorldStore {
    */
   claimOwner(claim: OwnerClaim): Promise<OwnerClaimResult>;
   getOwner(ownerId: string): Promise<OwnerRecord | undefined>;
+
+  /** Hand-over records: sets (or with undefined clears) the agent's `home`; nothing for an unknown agent. */
+  setHome(agentId: string, ownerId: string | undefined): Promise<void>;
+  /** Agents the hub holds because no worker had room, with the hub time each was first held. */
+  heldAgents(): Promise<Map<string, number>>;
+  /** Records agents as held since the given times; one already held keeps its time. */
+  holdAgents(since: ReadonlyMap<string, number>): Promise<void>;
+  unholdAgents(agentIds: readonly string[]): Promise<void>;
+
+  /**
+   * Service leases (leases.ts): takes the lease for `holder` when it is free, expired or already
+   * `holder`'s (a renewal), for `ttlMs`; otherwise says who holds it. Atomic: two callers never both hold one.
+   */
+  acquireLease(kind: LeaseKind, id: string, holder: string, ttlMs: number): Promise<LeaseResult>;
+  /** Gives a lease up; only its holder can (false otherwise). */
+  releaseLease(kind: LeaseKind, id: string, holder: string): Promise<boolean>;
 
   /** Live sessions (in every hub process), e.g. to find a worker with spare capacity. */
   putSession(session: Session): Promise<void>;

@@ -20,6 +20,9 @@ import {
   type ConvoyPlan,
   type Hello,
   type HubMethodName,
+  type LeaseRelease,
+  type LeaseRequest,
+  type LeaseResult,
   type NoFlyZone,
   type OwnerKind,
   type RegionUpdate,
@@ -61,6 +64,8 @@ export interface HubCalls {
   GetSnapshot: [undefined, WorldSnapshot];
   Time: [undefined, number];
   UpdateRegion: [RegionUpdate, void];
+  AcquireLease: [LeaseRequest, LeaseResult];
+  ReleaseLease: [LeaseRelease, void];
 }
 // Every hub method of the protocol has an entry, and nothing else does.
 type Exact<A, B> = [A] extends [B] ? ([B] extends [A] ? true : never) : never;
