@@ -5,12 +5,13 @@
         snapshot = await cam.subscribe(["AgentState"])
 
 Typed models of every topic and hub method are in cam_sim.models (generated from the protocol's JSON Schema);
-rows for pandas in cam_sim.analysis; own agents flown by simple kinematics in cam_sim.fleet.
+compact state frames in cam_sim.frames; rows for pandas in cam_sim.analysis; own agents flown by simple kinematics in cam_sim.fleet.
 """
 
 from .client import TOKEN_ENV, CamClient, Status
 from .errors import HubError, HubUnavailable, ProtocolMismatch
 from .fleet import Fleet
+from .frames import FrameError, HandleTable, StateFrame, decode_frame
 from .models import CLIENT_METHODS, METHODS, PROTOCOL_VERSION, TOPIC_TYPES, TOPICS
 
 __all__ = [
@@ -22,8 +23,12 @@ __all__ = [
     "TOPIC_TYPES",
     "CamClient",
     "Fleet",
+    "FrameError",
+    "HandleTable",
     "HubError",
     "HubUnavailable",
     "ProtocolMismatch",
+    "StateFrame",
     "Status",
+    "decode_frame",
 ]

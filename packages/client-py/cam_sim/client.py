@@ -23,6 +23,7 @@ from pysignalr.exceptions import AuthorizationError
 from pysignalr.messages import CompletionMessage, Message
 
 from .errors import HubError, HubUnavailable, ProtocolMismatch
+from .frames import FrameError, HandleTable, StateFrame
 from .models import (
     CLIENT_METHODS,
     PROTOCOL_VERSION,
@@ -38,6 +39,7 @@ from .models import (
     HubMethods,
     NoFlyZone,
     OwnerKind,
+    Region,
     SarOperation,
     Subscription,
     TopicHandlers,
@@ -111,6 +113,11 @@ class CamClient(TopicHandlers):
         self._handlers: defaultdict[str, list[Handler[Any]]] = defaultdict(list)
         self._snapshot_handlers: list[Handler[WorldSnapshot]] = []
         self._status_handlers: list[Handler[Status]] = []
+        self._frame_handlers: list[Handler[StateFrame]] = []
+        self._frame_error_handlers: list[Handler[FrameError]] = []
+        # handle -> agent id for compact state frames, from snapshots and announcements
+        self.frames = HandleTable()
+        self.frame_errors = 0  # frames that could not be decoded
         self._subscriptions: list[Subscription] = []
         self._sr: SignalRClient | None = None
         self._pending: set[asyncio.Future[Any]] = set()
@@ -202,24 +209,51 @@ class CamClient(TopicHandlers):
         self._status_handlers.append(handler)
         return lambda: self._status_handlers.remove(handler) if handler in self._status_handlers else None
 
+    def on_state_frame(self, handler: Handler[StateFrame]) -> Callable[[], None]:
+        """Called with every compact state frame, decoded into columns (`StateFrame`; `frame.states()` gives
+        AgentState dicts). Frames of another handleSpace are ignored (`client.frames.foreign` counts them).
+        `on_agent_state_frame` still gets the raw message."""
+        self._frame_handlers.append(handler)
+        return lambda: self._frame_handlers.remove(handler) if handler in self._frame_handlers else None
+
+    def on_frame_error(self, handler: Handler[FrameError]) -> Callable[[], None]:
+        """Called with the FrameError of a frame that could not be decoded (the connection carries on)."""
+        self._frame_error_handlers.append(handler)
+        return lambda: self._frame_error_handlers.remove(handler) if handler in self._frame_error_handlers else None
+
     # ---- hub methods ------------------------------------------------------------------------
 
     async def subscribe(self, topics: Sequence[TopicName] | Subscription, agent_ids: Sequence[str] | None = None,
-                        batched: bool | None = None) -> WorldSnapshot:
-        """Subscribes (again after every reconnect) and returns the world snapshot."""
-        sub = _subscription(topics, agent_ids, batched)
+                        batched: bool | None = None, *, encoding: Literal["json", "compact"] | None = None,
+                        region: Region | None = None) -> WorldSnapshot:
+        """Subscribes (again after every reconnect) and returns the world snapshot. encoding="compact": states
+        arrive as AgentStateFrame (see on_state_frame); region: only states of agents in it (ENU metres)."""
+        sub = _subscription(topics, agent_ids, batched, encoding, region)
         snapshot: WorldSnapshot = await self.invoke("Subscribe", sub)
         self._subscriptions.append(sub)
+        self.frames.snapshot(snapshot)
         await self._emit(self._snapshot_handlers, snapshot)
         return snapshot
 
     async def keep_subscribed(self, topics: Sequence[TopicName] | Subscription,
-                              agent_ids: Sequence[str] | None = None, batched: bool | None = None) -> None:
+                              agent_ids: Sequence[str] | None = None, batched: bool | None = None, *,
+                              encoding: Literal["json", "compact"] | None = None, region: Region | None = None) -> None:
         """Like subscribe, but also works while offline: applied on every (re)connect."""
         if self._sr is not None and self._connected.is_set():
-            await self.subscribe(topics, agent_ids, batched)
+            await self.subscribe(topics, agent_ids, batched, encoding=encoding, region=region)
             return
-        self._subscriptions.append(_subscription(topics, agent_ids, batched))
+        self._subscriptions.append(_subscription(topics, agent_ids, batched, encoding, region))
+
+    async def update_region(self, region: Region | None) -> None:
+        """Moves the region of the state subscription (None: the whole world). Agents that come into it arrive
+        with their latest state before this returns; the new region is also the one used after a reconnect."""
+        await self.hub.update_region({"region": region})
+        for kept in self._subscriptions:
+            if "AgentState" in kept["topics"] and "agentIds" not in kept:
+                if region is None:
+                    kept.pop("region", None)
+                else:
+                    kept["region"] = region
 
     async def unsubscribe(self, topics: Sequence[TopicName]) -> None:
         await self.invoke("Unsubscribe", {"topics": list(topics)})
@@ -257,7 +291,9 @@ class CamClient(TopicHandlers):
         await self.hub.publish_convoy_plan(plan)
 
     async def get_snapshot(self) -> WorldSnapshot:
-        return await self.hub.get_snapshot()
+        snapshot = await self.hub.get_snapshot()
+        self.frames.snapshot(snapshot)
+        return snapshot
 
     async def time(self) -> int:
         """The hub clock now (ms since the Unix epoch), as the hub answers Time."""
@@ -432,6 +468,7 @@ class CamClient(TopicHandlers):
             self._sr = sr
             for sub in list(self._subscriptions):
                 snapshot = await self._invoke_on(sr, "Subscribe", (sub,))
+                self.frames.snapshot(snapshot)
                 await self._emit(self._snapshot_handlers, snapshot)
             self.connects += 1
             self._connected.set()
@@ -457,9 +494,26 @@ class CamClient(TopicHandlers):
     def _dispatcher(self, topic: str) -> Callable[[Any], Awaitable[None]]:
         async def dispatch(arguments: Any) -> None:
             payload = arguments[0] if isinstance(arguments, list) and arguments else arguments
+            if topic == "AgentAnnouncement" and isinstance(payload, dict):
+                self.frames.announced(payload)  # type: ignore[arg-type]
+            elif topic == "AgentStateFrame" and self._frame_handlers:
+                await self._deliver_frame(payload)
             await self._emit(self._handlers.get(topic, []), payload)
 
         return dispatch
+
+    async def _deliver_frame(self, payload: Any) -> None:
+        try:
+            if not isinstance(payload, dict) or "frame" not in payload:
+                raise FrameError("AgentStateFrame: frame: missing (expected an object with the frame's bytes)")
+            frame = self.frames.decode(payload["frame"])
+        except FrameError as exc:
+            self.frame_errors += 1
+            log.warning("%s", exc)
+            await self._emit(self._frame_error_handlers, exc)
+            return
+        if frame is not None:
+            await self._emit(self._frame_handlers, frame)
 
     async def _emit(self, handlers: Sequence[Handler[Any]], payload: Any) -> None:
         for handler in list(handlers):
@@ -484,9 +538,11 @@ class CamClient(TopicHandlers):
 
 
 def _subscription(topics: Sequence[TopicName] | Subscription, agent_ids: Sequence[str] | None,
-                  batched: bool | None) -> Subscription:
+                  batched: bool | None, encoding: str | None = None, region: Region | None = None) -> Subscription:
     if isinstance(topics, dict):
         return dict(topics)  # type: ignore[return-value]
+    if encoding is not None and encoding not in ("json", "compact"):
+        raise ValueError(f"encoding: {encoding!r} is not an encoding; use 'json' or 'compact'")
     if isinstance(topics, str):
         raise TypeError("topics: a list of topic names, not one string")
     sub: Subscription = {"topics": list(topics)}
@@ -494,6 +550,10 @@ def _subscription(topics: Sequence[TopicName] | Subscription, agent_ids: Sequenc
         sub["agentIds"] = list(agent_ids)
     if batched is not None:
         sub["batched"] = batched
+    if encoding is not None:
+        sub["encoding"] = encoding  # type: ignore[typeddict-item]
+    if region is not None:
+        sub["region"] = region
     return sub
 
 
