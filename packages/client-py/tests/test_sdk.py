@@ -134,13 +134,17 @@ def test_typed_round_trips_of_every_topic(hub: str, protocol: str) -> None:
                                           protocol=protocol)
         batched = await CamClient.connect(hub, f"sdk-rt-batch-{protocol}", access_token=token("viewer"),
                                           protocol=protocol)
+        compact = await CamClient.connect(hub, f"sdk-rt-compact-{protocol}", access_token=token("viewer"),
+                                          protocol=protocol)
         inbox, batches = Inbox(watcher, list(TOPICS)), Inbox(batched, ["AgentStateBatch"])
+        frames = Inbox(compact, ["AgentStateFrame"])
         typed: list[str] = []
         watcher.on_agent_state(lambda s: typed.append(s["id"]))
         seen: set[str] = set()
         try:
             await watcher.subscribe(list(TOPICS))
             await batched.subscribe(["AgentState"], batched=True)
+            await compact.subscribe(["AgentAnnouncement", "AgentState"], encoding="compact")
             await owner.subscribe(["AgentCommand"])
             owner_commands = Inbox(owner, ["AgentCommand"])
 
@@ -154,6 +158,10 @@ def test_typed_round_trips_of_every_topic(hub: str, protocol: str) -> None:
             assert (await inbox.wait("AgentState", {"id": agent, "seq": 1}))["position"] == [1.5, 2.25, 31.0]
             assert agent in typed
             seen.add("AgentState")
+            frame = compact.frames.decode((await frames.wait("AgentStateFrame", {}))["frame"])
+            assert frame is not None and frame.count == 1  # the values of state() are exact in float32
+            assert {k: v for k, v in frame.state(0).items() if k != "epoch"} == state(agent, 1)
+            seen.add("AgentStateFrame")
             owner.publish_states([state(agent, 2), state(agent, 3)])  # one loop turn: the newest only
             batch = await batches.wait("AgentStateBatch", {"states": [{"id": agent, "seq": 3}]})
             assert batch["states"][0]["velocity"] == [0.5, 0.0, 1.0]
@@ -196,7 +204,7 @@ def test_typed_round_trips_of_every_topic(hub: str, protocol: str) -> None:
                 await worker.close()
             assert seen == set(TOPICS), f"topics without a round trip: {set(TOPICS) - seen}"
         finally:
-            for client in (owner, ops, watcher, batched):
+            for client in (owner, ops, watcher, batched, compact):
                 await client.close()
 
     run(body(), timeout=90)
