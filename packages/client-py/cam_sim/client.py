@@ -118,6 +118,9 @@ class CamClient(TopicHandlers):
         # handle -> agent id for compact state frames, from snapshots and announcements
         self.frames = HandleTable()
         self.frame_errors = 0  # frames that could not be decoded
+        # Frames that arrive while a Subscribe is under way wait for its snapshot, which names their handles.
+        self._subscribing = 0
+        self._held_frames: list[Any] = []
         self._subscriptions: list[Subscription] = []
         self._sr: SignalRClient | None = None
         self._pending: set[asyncio.Future[Any]] = set()
@@ -229,9 +232,13 @@ class CamClient(TopicHandlers):
         """Subscribes (again after every reconnect) and returns the world snapshot. encoding="compact": states
         arrive as AgentStateFrame (see on_state_frame); region: only states of agents in it (ENU metres)."""
         sub = _subscription(topics, agent_ids, batched, encoding, region)
-        snapshot: WorldSnapshot = await self.invoke("Subscribe", sub)
+        self._subscribing += 1
+        try:
+            snapshot: WorldSnapshot = await self.invoke("Subscribe", sub)
+            self.frames.snapshot(snapshot)
+        finally:
+            await self._subscribed()
         self._subscriptions.append(sub)
-        self.frames.snapshot(snapshot)
         await self._emit(self._snapshot_handlers, snapshot)
         return snapshot
 
@@ -467,8 +474,12 @@ class CamClient(TopicHandlers):
             self.clock_offset_ms = await self._measure_offset(sr)
             self._sr = sr
             for sub in list(self._subscriptions):
-                snapshot = await self._invoke_on(sr, "Subscribe", (sub,))
-                self.frames.snapshot(snapshot)
+                self._subscribing += 1
+                try:
+                    snapshot = await self._invoke_on(sr, "Subscribe", (sub,))
+                    self.frames.snapshot(snapshot)
+                finally:
+                    await self._subscribed()
                 await self._emit(self._snapshot_handlers, snapshot)
             self.connects += 1
             self._connected.set()
@@ -502,7 +513,17 @@ class CamClient(TopicHandlers):
 
         return dispatch
 
+    async def _subscribed(self) -> None:
+        self._subscribing -= 1
+        if self._subscribing == 0 and self._held_frames:
+            held, self._held_frames = self._held_frames, []
+            for payload in held:
+                await self._deliver_frame(payload)
+
     async def _deliver_frame(self, payload: Any) -> None:
+        if self._subscribing > 0 and len(self._held_frames) < 10_000:
+            self._held_frames.append(payload)
+            return
         try:
             if not isinstance(payload, dict) or "frame" not in payload:
                 raise FrameError("AgentStateFrame: frame: missing (expected an object with the frame's bytes)")

@@ -73,7 +73,8 @@ class StateFrame:
         return FLIGHT_MODES[index] if index < len(FLIGHT_MODES) else "hold"
 
     def state(self, i: int) -> AgentState:
-        """State i as an AgentState dict (positions as the float32 values the frame carries)."""
+        """State i as an AgentState dict (vectors as the float32 values the frame carries; id "" for an unknown
+        handle)."""
         k = 3 * i
         p, v, a = self.position, self.velocity, self.attitude
         out: AgentState = {"id": self.ids[i] or "", "seq": self.seq[i], "t": self.t[i],

@@ -284,3 +284,29 @@ def test_a_region_subscription_gets_states_inside_not_outside_and_update_region_
             await owner.close()
 
     run(body())
+
+
+
+def test_a_frame_that_arrives_before_the_snapshot_waits_for_it_and_is_named_by_it(hub: str) -> None:
+    async def body() -> None:
+        rng = random.Random(2)
+        owner, _ = await own(hub, "cf-early-owner", {"cf-early": random_state(rng, "cf-early", 0)})
+        watcher = await CamClient.connect(hub, "cf-early-watch", access_token=token("viewer"))
+        try:
+            known = await owner.get_snapshot()  # the same hub process: the handle the watcher's snapshot will name
+            handle = next(e["handle"] for e in known["agents"] if e["announcement"]["id"] == "cf-early")
+            want = random_state(rng, "cf-early", 4)
+            early = ts_encode([want], {"cf-early": handle}, known["handleSpace"], 0.0)
+            frames = Frames(watcher)
+            subscribing = asyncio.ensure_future(watcher.subscribe(["AgentState"], encoding="compact"))
+            await asyncio.sleep(0)  # Subscribe is on its way; its snapshot is not back yet
+            await watcher._dispatcher("AgentStateFrame")([{"frame": early}])  # as if it overtook the completion
+            assert frames.frames == []
+            await subscribing
+            assert len(frames.frames) >= 1 and frames.frames[0].ids == ["cf-early"]
+            assert_same(frames.frames[0], 0, want)
+        finally:
+            await watcher.close()
+            await owner.close()
+
+    run(body())
