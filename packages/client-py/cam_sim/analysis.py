@@ -17,6 +17,7 @@ if TYPE_CHECKING:
     import pandas  # type: ignore[import-untyped, unused-ignore]
 
     from .client import CamClient
+    from .frames import StateFrame
 
 Row = dict[str, Any]
 
@@ -60,7 +61,8 @@ def flatten(message: Any, prefix: str = "") -> Row:
 
 
 class StateStream:
-    """Collects every AgentState a client receives (batched or not) as rows; `frame()` gives the DataFrame.
+    """Collects every AgentState a client receives (batched, or in compact frames, or not) as rows; `frame()` gives
+    the DataFrame.
 
         stream = StateStream(client)
         await client.subscribe(["AgentState"])
@@ -72,7 +74,8 @@ class StateStream:
         self.rows: list[Row] = []
         self.limit = limit
         self._client = client
-        self._off = [client.on_agent_state(self._add), client.on_agent_state_batch(self._add_batch)]
+        self._off = [client.on_agent_state(self._add), client.on_agent_state_batch(self._add_batch),
+                     client.on_state_frame(self._add_frame)]
 
     def _add(self, state: AgentState) -> None:
         self.rows.append({**state_row(state), "time": self._client.hub_now() / 1000.0})
@@ -81,6 +84,10 @@ class StateStream:
 
     def _add_batch(self, batch: Any) -> None:
         for state in batch["states"]:
+            self._add(state)
+
+    def _add_frame(self, frame: "StateFrame") -> None:
+        for state in frame.states():  # compact subscriptions: states of known handles, float32 vectors
             self._add(state)
 
     def close(self) -> None:

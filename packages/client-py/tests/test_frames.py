@@ -15,6 +15,7 @@ from conftest import run
 from hubproc import REPO, token
 
 from cam_sim import CamClient, FrameError, StateFrame, decode_frame
+from cam_sim.analysis import StateStream
 from cam_sim.frames import FLIGHT_MODES, NO_EPOCH
 
 PROTOCOLS = ["json", "messagepack"]
@@ -172,7 +173,7 @@ def test_a_compact_subscriber_decodes_exactly_the_states_published(hub: str, pro
         owner, epochs = await own(hub, f"cf-owner-{protocol}", {a: random_state(rng, a, 0) for a in agents})
         watcher = await CamClient.connect(hub, f"cf-watch-{protocol}", access_token=token("viewer"), protocol=protocol)
         try:
-            frames = Frames(watcher)
+            frames, stream = Frames(watcher), StateStream(watcher)
             snapshot = await watcher.subscribe(["AgentState"], encoding="compact")
             assert watcher.frames.space == snapshot["handleSpace"]
             assert all(watcher.frames.ids[e["handle"]] == e["announcement"]["id"] for e in snapshot["agents"])
@@ -189,6 +190,8 @@ def test_a_compact_subscriber_decodes_exactly_the_states_published(hub: str, pro
             assert len(last.position) == 3 * last.count and len(last.t) == last.count  # columns, not dicts
             assert isinstance(frames.raw[-1], bytes if protocol == "messagepack" else str)
             assert not frames.errors and watcher.frames.foreign == 0
+            rows = {(r["id"], r["seq"]): r for r in stream.rows}  # the analysis rows take frames too
+            assert all(rows[(w["id"], 2)]["x"] == f32(w["position"][0]) for w in published)
         finally:
             await watcher.close()
             await owner.close()
