@@ -560,10 +560,15 @@ class CamClient(TopicHandlers):
 
 def _subscription(topics: Sequence[TopicName] | Subscription, agent_ids: Sequence[str] | None,
                   batched: bool | None, encoding: str | None = None, region: Region | None = None) -> Subscription:
-    if isinstance(topics, dict):
-        return dict(topics)  # type: ignore[return-value]
     if encoding is not None and encoding not in ("json", "compact"):
         raise ValueError(f"encoding: {encoding!r} is not an encoding; use 'json' or 'compact'")
+    if isinstance(topics, dict):
+        given: Subscription = dict(topics)  # type: ignore[assignment]
+        if encoding is not None:
+            given["encoding"] = encoding  # type: ignore[typeddict-item]
+        if region is not None:
+            given["region"] = region
+        return given
     if isinstance(topics, str):
         raise TypeError("topics: a list of topic names, not one string")
     sub: Subscription = {"topics": list(topics)}
