@@ -13,6 +13,7 @@ import { startEmbeddedServices, startEmbeddedWorkers, workerCountFromEnv } from 
 import { startHub } from './server';
 import { windFromEnv } from './wind-env';
 import { heldTtlFromEnv, quotaLimitsFromEnv, signalrLimitsFromEnv, type QuotaLimits } from './cam/quotas';
+import { snapshotIntervalFromEnv } from './cam/snapshots';
 
 function parsePort(raw: string | undefined): number {
   if (raw === undefined || raw === '') return 8080;
@@ -67,7 +68,9 @@ try {
 let quotas: QuotaLimits;
 let heldTtlMs: number | undefined;
 let signalrLimits: ReturnType<typeof signalrLimitsFromEnv>;
+let snapshotIntervalMs: number | undefined;
 try {
+  snapshotIntervalMs = snapshotIntervalFromEnv(process.env.CAM_SNAPSHOT_INTERVAL_MS);
   quotas = quotaLimitsFromEnv(process.env);
   heldTtlMs = heldTtlFromEnv(process.env.CAM_HELD_TTL);
   signalrLimits = signalrLimitsFromEnv(process.env);
@@ -77,7 +80,7 @@ try {
 }
 
 const hub = await startHub({
-  cam: { quotas, ...(world ? { world } : {}) },
+  cam: { quotas, ...(world ? { world } : {}), ...(snapshotIntervalMs !== undefined ? { snapshotIntervalMs } : {}) },
   signalr: signalrLimits,
   port: parsePort(process.env.PORT),
   host,

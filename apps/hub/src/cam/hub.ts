@@ -11,10 +11,10 @@ import type { CamMetrics } from '../metrics';
 import { sendClientMethod } from './client-methods';
 import { CamError } from './errors';
 import type { Fanout } from './fanout';
-import { bindHubMethods, type CamHandlers } from './inbound';
+import { bindHubMethods, receipted, type CamHandlers, type Receipted } from './inbound';
+import { SNAPSHOTS_IN_FLIGHT, SnapshotCache, SnapshotFlights, buildSnapshot } from './snapshots';
 import { OwnershipService, ownerOf } from './ownership';
 import { peekSession, setSession, type Session } from './session';
-import { snapshotOf } from './agent-snapshot';
 import { boundSubject, callerPrincipal } from './caller';
 import { checkOwnerKind, forbidden, has } from './permissions';
 import { newOwnerToken } from './owner-token';
@@ -36,6 +36,8 @@ export interface CamHubDeps {
   clock?: Clock;
   /** Per owner, principal and connection limits (quotas.ts); the defaults when absent. */
   quotas?: Quotas;
+  /** Full-world snapshots shared by callers (snapshots.ts); by default shared only by callers of one running build. */
+  snapshots?: SnapshotCache;
   /** Connections without a principal hold every role (a hub mounted without an auth hook: in-process use only). */
   trustUnauthenticated?: boolean;
 }
@@ -60,16 +62,23 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
   /** The owner token of this connection's Hello, kept beside its session (never in the shared session list). */
   const tokens = new WeakMap<Session, string>();
 
-  async function snapshot(agentIds?: readonly string[]): Promise<WorldSnapshot> {
-    const contents = await store.contents(agentIds ? new Set(agentIds) : undefined);
-    return {
-      world: store.world,
-      hubTime: now(),
-      agents: contents.agents.map((record) => ({ ...snapshotOf(record), epoch: record.epoch })),
-      zones: contents.zones,
-      convoys: contents.convoys,
-      operations: contents.operations,
-    };
+  // Interval 0: builds are shared only by callers that arrive while one runs (an in-process hub).
+  const snapshots = deps.snapshots ?? new SnapshotCache(() => buildSnapshot(store, now()), clock, 0);
+  const flights = new SnapshotFlights();
+
+  /**
+   * The snapshot for a caller holding its connection's snapshot slot: the shared full-world one, or
+   * one of its own for some agents; sent with a receipt that frees the slot once it left.
+   */
+  async function snapshotFor(invocation: HubInvocationContext, release: () => void, agentIds?: readonly string[]): Promise<Receipted<WorldSnapshot>> {
+    try {
+      if (invocation.signal.aborted) throw new CamError('invalid', 'the connection closed before its snapshot was taken');
+      const snapshot = agentIds ? await buildSnapshot(store, now(), agentIds) : await snapshots.get();
+      return receipted<WorldSnapshot>(snapshot, release);
+    } catch (error) {
+      release();
+      throw error;
+    }
   }
 
   async function publishStates(session: Session, states: AgentStateBatchType['states'], topic: 'AgentState' | 'AgentStateBatch') {
@@ -154,12 +163,19 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
       return { protocolVersion: PROTOCOL_VERSION, connectionId: context.connectionId, world: store.world, hubTime: now(), ownerToken };
     },
 
-    async Subscribe({ session }, subscription) {
+    async Subscribe({ invocation, session }, subscription) {
       // Subscribe first, then read: whatever happens in between is in the snapshot, and the client
       // holds live messages back until the snapshot is applied.
       quotas.subscribe(session.connectionId, subscription);
+      // One snapshot in flight per connection: a Subscribe waits for the one before to leave.
+      const release = await flights.begin(session.connectionId);
+      if (invocation.signal.aborted) {
+        release();
+        throw new CamError('invalid', 'Subscribe: the connection closed');
+      }
       fanout.subscribe(session.connectionId, subscription);
-      return snapshot(subscription.agentIds);
+      // The snapshot's build starts after this point (snapshots.ts), so it is never older than the subscription.
+      return snapshotFor(invocation, release, subscription.agentIds);
     },
 
     async Unsubscribe({ session }, subscription) {
@@ -254,8 +270,16 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
       fanout.publishEvent('ConflictAdvisory', advisory);
     },
 
-    async GetSnapshot() {
-      return snapshot();
+    async GetSnapshot({ invocation, session }) {
+      const release = flights.tryBegin(session.connectionId);
+      if (!release) {
+        metrics.quotaRefused(SNAPSHOTS_IN_FLIGHT);
+        throw new CamError(
+          'quota',
+          `GetSnapshot: quota: this connection already has a snapshot in flight; wait for its result before asking again (limit ${SNAPSHOTS_IN_FLIGHT}=1)`,
+        );
+      }
+      return snapshotFor(invocation, release);
     },
 
     async Time() {
@@ -279,6 +303,7 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
     async onDisconnected(this: HubInvocationContext, error: Error | undefined, reason: CloseReason) {
       const connectionId = this.context.connectionId;
       fanout.dropConnection(connectionId);
+      flights.dropConnection(connectionId);
       quotas.connectionClosed(connectionId);
       const session = peekSession(this.context);
       if (!session) return;

@@ -15,6 +15,7 @@ import {
 } from '@cam/protocol';
 import type { z } from 'zod';
 import type { HubInvocationContext, HubMethod } from '../signalr/types';
+import { withReceipt, type PreEncoded, type ReceiptedResult, type Settled } from '../signalr/pre-encoded';
 import { CamError } from './errors';
 import { checkMethod } from './permissions';
 import { peekSession, requireSession, type Session } from './session';
@@ -102,7 +103,17 @@ export interface CamCall<M extends HubMethodName> {
 /** The handler's parameters after the call: the parsed argument, or nothing for a method without one. */
 export type CamHandlerArgs<M extends HubMethodName> = HubMethods[M]['argument'] extends null ? [] : [argument: HubMethodArg<M>];
 
-export type CamHandler<M extends HubMethodName> = (call: CamCall<M>, ...args: CamHandlerArgs<M>) => Promise<HubMethodResult<M>>;
+/** A result sent with a receipt (signalr/pre-encoded.ts), typed by what the client decodes. */
+export type Receipted<T> = ReceiptedResult & { readonly result: T | (PreEncoded & { readonly value: T }) };
+
+export function receipted<T>(result: T | (PreEncoded & { readonly value: T }), settled: Settled): Receipted<T> {
+  return withReceipt(result, settled) as Receipted<T>;
+}
+
+export type CamHandler<M extends HubMethodName> = (
+  call: CamCall<M>,
+  ...args: CamHandlerArgs<M>
+) => Promise<HubMethodResult<M> | Receipted<HubMethodResult<M>>>;
 
 /** A handler for every hub method: a missing or misspelt name does not compile. */
 export type CamHandlers = { readonly [M in HubMethodName]: CamHandler<M> };

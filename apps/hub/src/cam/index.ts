@@ -10,6 +10,7 @@ import { OwnershipService, removeOnOwnerLeft } from './ownership';
 import type { WorldStore } from './store';
 import { DEFAULT_QUOTAS, QUOTA_ENV, Quotas, type QuotaLimits } from './quotas';
 import { systemClock } from '../signalr/clock';
+import { DEFAULT_SNAPSHOT_INTERVAL_MS, SNAPSHOTS_IN_FLIGHT, SnapshotCache, buildSnapshot } from './snapshots';
 
 // Maps the CAM hub at /hub and the metrics at /metrics on a running SignalR server.
 
@@ -26,6 +27,7 @@ export * from './rules';
 export * from './session';
 export * from './store';
 export * from './subscriptions';
+export * from './snapshots';
 export { CamMetrics } from '../metrics';
 
 export const CAM_MAX_MESSAGE_BYTES = 1024 * 1024;
@@ -46,6 +48,12 @@ export interface CamHubOptions {
   clock?: Clock;
   /** Per owner, principal and connection limits (quotas.ts: defaults and environment variables). */
   quotas?: Partial<QuotaLimits>;
+  /**
+   * Least time between the starts of two full-world snapshot builds, shared by every caller waiting
+   * (snapshots.ts; CAM_SNAPSHOT_INTERVAL_MS). Default 200 ms on the system clock; with a `clock` of
+   * its own (a test clock) 0, as paced callers would wait for that clock to move.
+   */
+  snapshotIntervalMs?: number;
 }
 
 export interface CamHub {
@@ -55,6 +63,7 @@ export interface CamHub {
   readonly ownership: OwnershipService;
   readonly metrics: CamMetrics;
   readonly quotas: Quotas;
+  readonly snapshots: SnapshotCache;
 }
 
 /** Reads `?v=` from the request URL, so a client of another protocol version is turned away at once. */
@@ -77,14 +86,18 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
   const ownership = new OwnershipService(store, fanout, removeOnOwnerLeft, { changed: (event) => metrics.handover(event.reason) });
   metrics.countAgentsFrom(store);
   const quotas = new Quotas({ ...DEFAULT_QUOTAS, ...options.quotas }, options.clock ?? systemClock, metrics);
-  metrics.knowQuotas([...Object.values(QUOTA_ENV), 'maxQueuedBytes', 'maxConnections', 'maxPendingNegotiates', 'maxPendingNegotiatesPerAddress']);
+  metrics.knowQuotas([...Object.values(QUOTA_ENV), SNAPSHOTS_IN_FLIGHT, 'maxQueuedBytes', 'maxConnections', 'maxPendingNegotiates', 'maxPendingNegotiatesPerAddress']);
   const userAuthenticate = options.hubOptions?.authenticate;
+  const clock = options.clock ?? systemClock;
+  const interval = options.snapshotIntervalMs ?? (options.clock ? 0 : DEFAULT_SNAPSHOT_INTERVAL_MS);
+  const snapshots = new SnapshotCache(() => buildSnapshot(store, clock.now()), clock, interval);
   const definition = createCamHub({
     store,
     fanout,
     ownership,
     metrics,
     quotas,
+    snapshots,
     trustUnauthenticated: userAuthenticate === undefined,
     ...(options.clock ? { clock: options.clock } : {}),
   });
@@ -110,5 +123,5 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
       : metrics.queueEvent,
   });
   app.get('/metrics', metrics.handler());
-  return { context, store, fanout, ownership, metrics, quotas };
+  return { context, store, fanout, ownership, metrics, quotas, snapshots };
 }

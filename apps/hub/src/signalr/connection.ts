@@ -271,7 +271,10 @@ export class ServerConnection implements TransportSink {
 
   /** Queues a message; never waits. Overflow closes the connection with an error naming the limit. */
   enqueue(out: Outbound): void {
-    if (this.state === 'closed') return;
+    if (this.state === 'closed') {
+      out.settle(false);
+      return;
+    }
     const result = this.queue.push(out, this.sizeOf(out));
     if (result === 'coalesced') {
       // Acks replace acks too; only the app's messages are reported.
@@ -279,6 +282,7 @@ export class ServerConnection implements TransportSink {
         this.report((this.coalescedEvent ??= Object.freeze({ connectionId: this.connectionId, kind: 'coalesced' })));
       }
     } else if (result === 'overflow' || result === 'overflow-bytes') {
+      out.settle(false);
       const max = this.host.options.maxQueuedMessages;
       this.close(
         closeReason(
@@ -368,10 +372,12 @@ export class ServerConnection implements TransportSink {
           bytes = out.bytes(protocol, framer, key);
         } catch (e) {
           this.host.log('warn', `Dropped a message that cannot be serialized as ${protocol.name}: ${(e as Error).message}`);
+          out.settle(false);
           continue;
         }
         if (this.replay && out.sequenced) this.replay.push(bytes);
         t.write(bytes, binary);
+        out.settle(true);
         wrote = true;
       }
       if (wrote) {

@@ -2,6 +2,7 @@
 export * from './types';
 export { Hub } from './hub';
 export { HubError } from './errors';
+export { PreEncoded, ReceiptedResult, withReceipt, type Settled } from './pre-encoded';
 export { SignalRServer, type SignalRServerOptions, type MiddlewareHost } from './signalr-server';
 export type { HubOptionsExtra, ResolvedHubOptions } from './options';
 export type { Logger } from './endpoint';

@@ -14,6 +14,7 @@ import {
 } from './messages';
 import type { ResolvedHubOptions } from './options';
 import { Outbound } from './outbound';
+import { ReceiptedResult } from './pre-encoded';
 import type { GroupManager, HubCallerClients, HubInvocationContext } from './types';
 
 export interface InvocationEnv {
@@ -155,7 +156,10 @@ export class Invocations {
     try {
       let r = method.fn.apply(this.env.hub.bind(this.context), args as never[]);
       if (isThenable(r)) r = await r;
-      if (invocationId === undefined) return;
+      if (invocationId === undefined) {
+        if (r instanceof ReceiptedResult) r.settled(false);
+        return;
+      }
       if (isAsyncIterable(r)) {
         this.sendError(
           invocationId,
@@ -239,6 +243,7 @@ export class Invocations {
       let r = method.fn.apply(this.env.hub.bind(ctx), args as never[]);
       if (isThenable(r)) r = await r;
       if (!isAsyncIterable(r)) {
+        if (r instanceof ReceiptedResult) r.settled(false);
         this.sendError(
           id,
           `The client attempted to invoke the non-streaming '${method.name}' method with a streaming invocation.`,
@@ -307,17 +312,22 @@ export class Invocations {
 
   // ---- replies ----
 
-  private sendResult(invocationId: string, result: unknown): void {
+  private sendResult(invocationId: string, value: unknown): void {
+    // withReceipt: the method wants to know when this Completion leaves (pre-encoded.ts).
+    const receipted = value instanceof ReceiptedResult ? value : undefined;
+    const result = receipted ? receipted.result : value;
+    const settled = receipted?.settled;
     const out =
       result === undefined
-        ? new Outbound({ type: MessageType.Completion, invocationId, hasResult: false })
-        : new Outbound({ type: MessageType.Completion, invocationId, hasResult: true, result });
+        ? new Outbound({ type: MessageType.Completion, invocationId, hasResult: false }, undefined, settled)
+        : new Outbound({ type: MessageType.Completion, invocationId, hasResult: true, result }, undefined, settled);
     const protocol = this.conn.protocol;
     if (protocol) {
       // Serialize now so a value the protocol cannot encode becomes an error the caller sees.
       try {
         out.bytes(protocol, undefined);
       } catch (e) {
+        out.settle(false);
         this.sendError(invocationId, `The result could not be serialized as ${protocol.name}: ${errorText(e)}`);
         return;
       }

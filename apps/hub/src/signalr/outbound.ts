@@ -7,6 +7,7 @@
 import type { HubMessage } from './messages';
 import { isSequenced } from './messages';
 import type { HubProtocolCodec } from './protocols/protocol';
+import type { Settled } from './pre-encoded';
 
 /**
  * Wraps protocol bytes in a transport's own framing (a WebSocket frame header, Server-Sent Events
@@ -28,12 +29,24 @@ export class Outbound {
   private key0: string | undefined;
   private bytes0: Buffer | undefined;
   private more: Map<string, Buffer> | undefined;
+  /** Told once whether the message reached its transport (see withReceipt); for one receiver only. */
+  private onSettled: Settled | undefined;
 
   constructor(
     readonly message: HubMessage,
     readonly coalesceKey?: string,
+    settled?: Settled,
   ) {
     this.sequenced = isSequenced(message);
+    this.onSettled = settled;
+  }
+
+  /** Reports, once, that the message was handed to the transport (true) or dropped (false). */
+  settle(sent: boolean): void {
+    const settled = this.onSettled;
+    if (!settled) return;
+    this.onSettled = undefined;
+    settled(sent);
   }
 
   bytes(protocol: HubProtocolCodec, framer: Framer | undefined, key = framingKey(protocol, framer)): Buffer {
@@ -99,6 +112,7 @@ export class OutboundQueue {
         const i = at - this.base;
         const grown = this.bytes - this.sizes[i] + size;
         if (grown > this.maxBytes && this.length > 1) return 'overflow-bytes';
+        this.items[i]?.settle(false);
         this.items[i] = out;
         this.sizes[i] = size;
         this.bytes = grown;
@@ -151,6 +165,7 @@ export class OutboundQueue {
   }
 
   clear(): void {
+    for (let i = this.head; i < this.items.length; i++) this.items[i]?.settle(false);
     this.base += this.items.length;
     this.items = [];
     this.sizes = [];

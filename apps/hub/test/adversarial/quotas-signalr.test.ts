@@ -1,9 +1,13 @@
 // Attacks on the SignalR layer's bounds, against a real hub over real sockets: a reader that stops
-// while pipelining snapshots, a flood of negotiates, a pipeliner of snapshots on a large world. Each
+// while pipelining snapshots (one snapshot in flight per connection), the official client pipelining
+// snapshots on both protocols, a flood of negotiates, a pipeliner of snapshots on a large world. Each
 // with a bystander (another principal) whose round trip is asserted loosely.
 import net from 'node:net';
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import WebSocket from 'ws';
+import * as signalR from '@microsoft/signalr';
+import { MessagePackHubProtocol } from '@microsoft/signalr-protocol-msgpack';
+import { PROTOCOL_VERSION } from '@cam/protocol';
 import type { CamClient } from '@cam/client';
 import type { RunningHub } from '../../src/server';
 import { announcement, connect, hubUrl, startCamHub, until, within } from '../cam/helpers';
@@ -38,9 +42,18 @@ async function rawSocket(hub: RunningHub, ownerId: string): Promise<{ ws: WebSoc
   return { ws, frames, closed, send, pause: () => (ws as unknown as { _socket: net.Socket })._socket.pause() };
 }
 
+
+/** The official client's options with its (untyped, documented) WebSocket constructor option. */
+function webSocketOptions(ctor: new (url: string, protocols?: string | string[], options?: WebSocket.ClientOptions) => WebSocket): signalR.IHttpConnectionOptions {
+  const options: signalR.IHttpConnectionOptions & { WebSocket: unknown } = { transport: signalR.HttpTransportType.WebSockets, WebSocket: ctor };
+  return options;
+}
+
 describe('SignalR bounds against a real hub', () => {
   let hub: RunningHub;
   let bystander: CamClient;
+  const refusals = async () =>
+    Number(/cam_quota_refusals_total\{limit="snapshotsInFlightPerConnection"\} (\d+)/.exec(await (await fetch(`${hub.url}/metrics`)).text())?.[1] ?? 0);
 
   beforeAll(async () => {
     hub = await startCamHub({ signalr: { maxQueuedBytes: 4 * 1024 * 1024, maxPendingNegotiatesPerAddress: 20 } });
@@ -58,22 +71,61 @@ describe('SignalR bounds against a real hub', () => {
     await hub?.close();
   });
 
-  it('closes a client that stops reading while it pipelines snapshots, naming maxQueuedBytes; RSS stays bounded', async () => {
+  it('keeps one snapshot in flight for a client that stops reading while it pipelines 400; the rest are refused naming the limit; RSS stays bounded', async () => {
     const rssBefore = process.memoryUsage().rss;
     const attacker = await rawSocket(hub, 'stops-reading');
     attacker.pause();
     for (let i = 0; i < 400; i++) attacker.send({ type: 1, invocationId: `s${i}`, target: 'GetSnapshot', arguments: [] });
-    // The hub closes it once its queue passes 4 MiB; the socket is paused, so look at the hub's side.
-    await until(async () => (await (await fetch(`${hub.url}/metrics`)).text()).includes('cam_quota_refusals_total{limit="maxQueuedBytes"} 1'), 30_000, 'the slow consumer closed for maxQueuedBytes');
+    // The socket is paused, so look at the hub's side: the refusals are counted as they happen.
+    const start = await refusals();
+    await until(async () => (await refusals()) - start >= 300, 30_000, 'most of the pipelined snapshots refused');
     const rssGrowth = process.memoryUsage().rss - rssBefore;
     console.log(`stops reading: hub RSS grew ${(rssGrowth / 1e6).toFixed(0)} MB`);
-    expect(rssGrowth).toBeLessThan(400 * 1024 * 1024);
+    expect(rssGrowth).toBeLessThan(200 * 1024 * 1024);
     expect(await roundTrip(bystander)).toBeLessThan(3_000);
-    // What the attacker reads once it reads again: the Close names the limit.
+    // Once it reads again it gets every answer: a few snapshots, the rest refusals naming the limit.
     (attacker.ws as unknown as { _socket: net.Socket })._socket.resume();
-    await within(attacker.closed, 10_000, 'attacker socket closed');
-    expect(attacker.frames.some((f) => f.includes('"type":7') && f.includes('maxQueuedBytes'))).toBe(true);
+    await until(() => attacker.frames.filter((f) => f.includes('"invocationId":"s')).length >= 300, 30_000, 'the refusals read');
+    const refused = attacker.frames.filter((f) => f.includes('"invocationId":"s') && f.includes('snapshot in flight'));
+    expect(refused.length).toBeGreaterThanOrEqual(300);
+    expect(refused[0]).toContain('GetSnapshot: quota: this connection already has a snapshot in flight; wait for its result before asking again (limit snapshotsInFlightPerConnection=1)');
+    expect(attacker.ws.readyState).toBe(WebSocket.OPEN);
+    attacker.ws.terminate();
   }, 60_000);
+
+  for (const protocol of ['json', 'messagepack'] as const) {
+    it(`refuses a second GetSnapshot of the official client (${protocol}) while its first is still unsent; calls one after another are never refused`, async () => {
+      const sockets: WebSocket[] = [];
+      class Pausable extends WebSocket {
+        constructor(url: string, protocols?: string | string[], options?: WebSocket.ClientOptions) {
+          super(url, protocols, options);
+          sockets.push(this);
+        }
+      }
+      const builder = new signalR.HubConnectionBuilder()
+        .withUrl(hubUrl(hub), webSocketOptions(Pausable))
+        .configureLogging(signalR.LogLevel.None);
+      if (protocol === 'messagepack') builder.withHubProtocol(new MessagePackHubProtocol());
+      const c = builder.build();
+      await within(c.start(), 10_000, 'start');
+      await c.invoke('Hello', { protocolVersion: PROTOCOL_VERSION, ownerId: `in-flight-${protocol}`, ownerKind: 'tab' });
+      for (let i = 0; i < 3; i++) expect((await c.invoke('GetSnapshot')).agents.length).toBeGreaterThanOrEqual(5_000);
+      const tcp = (sockets[0] as unknown as { _socket: net.Socket })._socket;
+      tcp.pause();
+      const calls = Array.from({ length: 30 }, () => c.invoke('GetSnapshot').then(() => 'ok', (e: Error) => e.message));
+      // The client sends all 30 at once; answers wait in the paused socket until it reads again.
+      const start = await refusals();
+      await until(async () => (await refusals()) > start, 30_000, 'a GetSnapshot refused while the socket is paused');
+      tcp.resume();
+      const answers = await within(Promise.all(calls), 30_000, 'every answer');
+      const refused = answers.filter((a) => a !== 'ok');
+      expect(refused.length).toBeGreaterThan(0);
+      expect(answers.length - refused.length).toBeGreaterThan(0);
+      for (const message of refused) expect(message).toContain('snapshot in flight; wait for its result before asking again (limit snapshotsInFlightPerConnection=1)');
+      expect(c.state).toBe(signalR.HubConnectionState.Connected);
+      await c.stop();
+    }, 60_000);
+  }
 
   it("keeps a bystander's Time() round trip short while another client pipelines 60 GetSnapshot calls", async () => {
     const alone: number[] = [];

@@ -3,6 +3,7 @@
 import { MessageType, type HubMessage } from '../messages';
 import { ProtocolError } from '../errors';
 import { RecordReader } from '../framing';
+import { PreEncoded } from '../pre-encoded';
 import {
   type HubProtocolCodec,
   type MessageReader,
@@ -136,6 +137,7 @@ export function jsonText(m: HubMessage): string {
       return JSON.stringify({ type: MessageType.StreamItem, invocationId: m.invocationId, item: m.item ?? null });
     case MessageType.Completion:
       if (m.error !== undefined) return JSON.stringify({ type: MessageType.Completion, invocationId: m.invocationId, error: m.error });
+      if (m.hasResult && m.result instanceof PreEncoded) return `${completionHead(m.invocationId)}${m.result.encoded(jsonProtocol).toString('utf8')}}`;
       if (m.hasResult) return JSON.stringify({ type: MessageType.Completion, invocationId: m.invocationId, result: m.result ?? null });
       return JSON.stringify({ type: MessageType.Completion, invocationId: m.invocationId });
     case MessageType.StreamInvocation:
@@ -177,6 +179,17 @@ class JsonReader implements MessageReader {
 }
 
 const PING = Buffer.from('{"type":6}\x1e');
+const COMPLETION_TAIL = Buffer.from('}\x1e');
+
+/** A Completion up to its result's value: what differs per caller of a shared result. */
+function completionHead(invocationId: string): string {
+  return `{"type":3,"invocationId":${JSON.stringify(invocationId)},"result":`;
+}
+
+/** The JSON text of a value; undefined is null, as in a Completion's result. */
+function encodeJsonValue(value: unknown): Buffer {
+  return Buffer.from(JSON.stringify(value ?? null) ?? 'null', 'utf8');
+}
 
 export const jsonProtocol: HubProtocolCodec = {
   name: 'json',
@@ -185,6 +198,11 @@ export const jsonProtocol: HubProtocolCodec = {
   createReader: (max) => new JsonReader(max),
   write(message: HubMessage): Buffer {
     if (message.type === MessageType.Ping) return PING;
+    if (message.type === MessageType.Completion && message.error === undefined && message.hasResult && message.result instanceof PreEncoded) {
+      // One copy of the shared bytes per caller, never a re-encoding.
+      return Buffer.concat([Buffer.from(completionHead(message.invocationId), 'utf8'), message.result.encoded(jsonProtocol), COMPLETION_TAIL]);
+    }
     return Buffer.from(jsonText(message) + '\x1e', 'utf8');
   },
+  encodeValue: encodeJsonValue,
 };

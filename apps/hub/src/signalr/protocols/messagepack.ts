@@ -5,7 +5,7 @@
 import { Decoder, Encoder } from '@msgpack/msgpack';
 import { MessageType, type HubMessage } from '../messages';
 import { ProtocolError } from '../errors';
-import { LengthPrefixedReader, lengthPrefixed } from '../framing';
+import { LengthPrefixedReader, lengthPrefixed, varIntLength, writeVarInt } from '../framing';
 import {
   type HubProtocolCodec,
   type MessageReader,
@@ -17,6 +17,7 @@ import {
   expectString,
 } from './protocol';
 import { MAX_JSON_DEPTH } from './json';
+import { PreEncoded } from '../pre-encoded';
 
 const encoder = new Encoder({ ignoreUndefined: false });
 const decoder = new Decoder();
@@ -154,6 +155,24 @@ class MessagePackReader implements MessageReader {
 }
 
 const PING = lengthPrefixed(encoder.encode([MessageType.Ping]));
+/** MessagePack nil: one byte, the last one of [3, headers, id, 3, nil]. */
+const NIL = 0xc0;
+
+/**
+ * A Completion around a shared, already encoded result: [3, {}, id, NonVoid, <value bytes>]. The head
+ * is the Completion encoded with nil as its result, less that last byte.
+ */
+function preEncodedCompletion(invocationId: string, value: Buffer): Buffer {
+  const head = encoder.encode([MessageType.Completion, NO_HEADERS, invocationId, ResultKind.NonVoid, null]);
+  if (head[head.length - 1] !== NIL) throw new Error('MessagePack: unexpected Completion layout');
+  const size = head.length - 1 + value.length;
+  const prefix = varIntLength(size);
+  const out = Buffer.allocUnsafe(prefix + size);
+  writeVarInt(size, out, 0);
+  out.set(head.subarray(0, head.length - 1), prefix);
+  out.set(value, prefix + head.length - 1);
+  return out;
+}
 
 export const messagePackProtocol: HubProtocolCodec = {
   name: 'messagepack',
@@ -162,7 +181,14 @@ export const messagePackProtocol: HubProtocolCodec = {
   createReader: (max) => new MessagePackReader(max),
   write(message: HubMessage): Buffer {
     if (message.type === MessageType.Ping) return PING;
+    if (message.type === MessageType.Completion && message.error === undefined && message.hasResult && message.result instanceof PreEncoded) {
+      return preEncodedCompletion(message.invocationId, message.result.encoded(messagePackProtocol));
+    }
     // encodeSharedRef avoids one copy; lengthPrefixed copies the bytes out before the next encode.
     return lengthPrefixed(encoder.encodeSharedRef(toArray(message)));
+  },
+  encodeValue(value: unknown): Buffer {
+    const bytes = encoder.encode(value ?? null); // a fresh copy: wrap it, do not copy again
+    return Buffer.from(bytes.buffer, bytes.byteOffset, bytes.byteLength);
   },
 };

@@ -16,8 +16,13 @@ export interface HubProtocolCodec {
   /** Highest hub protocol version spoken; handshakes asking for more are refused. */
   readonly maxVersion: number;
   createReader(maxMessageSize: number): MessageReader;
-  /** The framed bytes of one message (separator or length prefix included). */
+  /**
+   * The framed bytes of one message (separator or length prefix included). A Completion whose result
+   * is a `PreEncoded` gets that value's shared bytes spliced in (see pre-encoded.ts).
+   */
   write(message: HubMessage): Buffer;
+  /** One value on its own, as it would appear inside a message (what `PreEncoded` keeps). */
+  encodeValue(value: unknown): Buffer;
 }
 
 // Field checks shared by the protocols; errors name the field and what was expected.

@@ -1,0 +1,75 @@
+// Pre-encoded results: one value shared by many callers is encoded once per hub protocol and spliced
+// into each caller's Completion, over every transport and protocol, with the official client. Receipts
+// tell the hub method when its Completion left, or that it never will.
+import { afterAll, beforeAll, describe, expect, it } from 'vitest';
+import type { RunningHub } from '../../src/server';
+import { PreEncoded, withReceipt } from '../../src/signalr/pre-encoded';
+import type { HubInvocationContext } from '../../src/signalr/types';
+import { MATRIX, connect, startDiag, until } from './helpers';
+
+describe('pre-encoded results', () => {
+  let hub: RunningHub;
+  /** Each encoding of the shared value reads its `probe` once (JSON.stringify and MessagePack alike). */
+  let encodings = 0;
+  let shared: PreEncoded;
+  const receipts: boolean[] = [];
+  const value = () => ({
+    name: 'shared',
+    items: Array.from({ length: 200 }, (_, i) => ({ i, text: `item ${i} ü`, xyz: [i, -i, i / 3] })),
+    get probe() {
+      encodings++;
+      return 1;
+    },
+  });
+
+  beforeAll(async () => {
+    hub = await startDiag();
+    shared = new PreEncoded(value());
+    hub.signalr.mapHub('/shared', {
+      methods: {
+        Shared() {
+          return shared;
+        },
+        WithReceipt(this: HubInvocationContext) {
+          return withReceipt(shared, (sent) => receipts.push(sent));
+        },
+        Unencodable() {
+          return withReceipt(new PreEncoded({ n: 10n }), (sent) => receipts.push(sent));
+        },
+      },
+    });
+  });
+
+  afterAll(async () => {
+    await hub?.close();
+  });
+
+  it('is encoded once per protocol for every caller of every transport, and decodes to the value', async () => {
+    const expected = JSON.parse(JSON.stringify(value()));
+    encodings = 0; // that stringify read a probe of its own
+    for (const variant of MATRIX) {
+      for (let caller = 0; caller < 2; caller++) {
+        const c = await connect(hub, { variant, path: '/shared' });
+        expect(await c.invoke('Shared'), `${variant.transport}/${variant.protocol}`).toEqual(expected);
+        await c.stop();
+      }
+    }
+    // JSON and MessagePack: two encodings for ten callers.
+    expect(shared.encodings).toBe(2);
+    expect(encodings).toBe(2);
+  });
+
+  it("reports its Completion sent, and one that could not be encoded as not sent (the caller gets the error)", async () => {
+    const c = await connect(hub, { path: '/shared' });
+    receipts.length = 0;
+    await c.invoke('WithReceipt');
+    expect(receipts).toEqual([true]);
+    await expect(c.invoke('Unencodable')).rejects.toThrow(/could not be serialized as json/);
+    expect(receipts).toEqual([true, false]);
+    // Sent without an invocation id: no Completion will ever carry it.
+    await c.send('WithReceipt');
+    await until(() => receipts.length === 3, 5_000, 'the receipt of a send');
+    expect(receipts[2]).toBe(false);
+    await c.stop();
+  });
+});
