@@ -14,7 +14,7 @@ import {
 } from './messages';
 import type { ResolvedHubOptions } from './options';
 import { Outbound } from './outbound';
-import { ReceiptedResult } from './pre-encoded';
+import { PreEncoded, ReceiptedResult } from './pre-encoded';
 import type { GroupManager, HubCallerClients, HubInvocationContext } from './types';
 
 export interface InvocationEnv {
@@ -160,6 +160,10 @@ export class Invocations {
         if (r instanceof ReceiptedResult) r.settled(false);
         return;
       }
+      // A shared result is encoded a slice at a time before its first caller of this protocol gets it.
+      const shared = r instanceof ReceiptedResult ? r.result : r;
+      const protocol = this.conn.protocol;
+      if (shared instanceof PreEncoded && protocol && !shared.has(protocol)) await shared.prepare(protocol);
       if (isAsyncIterable(r)) {
         this.sendError(
           invocationId,

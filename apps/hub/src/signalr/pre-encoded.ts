@@ -11,11 +11,44 @@
 // `settled(false)` when it never will be (the connection closed first, or the result could not be
 // encoded). The app uses it to bound what one connection has in flight.
 import type { HubProtocolCodec } from './protocols/protocol';
+import { nextTurn } from './clock';
+
+const yieldTurn = (): Promise<void> => new Promise((resolve) => nextTurn(resolve));
 
 export class PreEncoded {
   private readonly byProtocol = new Map<string, Buffer>();
+  private readonly preparing = new Map<string, Promise<void>>();
 
   constructor(readonly value: unknown) {}
+
+  /** True once the value's bytes in `protocol` exist. */
+  has(protocol: HubProtocolCodec): boolean {
+    return this.byProtocol.has(protocol.name);
+  }
+
+  /**
+   * Encodes the value for `protocol` a slice at a time, yielding to the event loop between slices
+   * (`encodeValueSliced`), once however many callers wait for it. The layer awaits this before it sends
+   * a Completion carrying the value, so a large shared result never holds the loop for long. A failure
+   * is left to `encoded()`, which the caller's Completion reports.
+   */
+  prepare(protocol: HubProtocolCodec): Promise<void> {
+    if (this.byProtocol.has(protocol.name)) return Promise.resolve();
+    let running = this.preparing.get(protocol.name);
+    if (!running) {
+      running = protocol
+        .encodeValueSliced(this.value, yieldTurn)
+        .then(
+          (bytes) => {
+            if (!this.byProtocol.has(protocol.name)) this.byProtocol.set(protocol.name, bytes);
+          },
+          () => undefined,
+        )
+        .finally(() => this.preparing.delete(protocol.name));
+      this.preparing.set(protocol.name, running);
+    }
+    return running;
+  }
 
   /** The value's bytes in `protocol` (JSON text, or one MessagePack value), encoded on first use. */
   encoded(protocol: HubProtocolCodec): Buffer {

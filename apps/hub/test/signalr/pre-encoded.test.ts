@@ -15,7 +15,7 @@ describe('pre-encoded results', () => {
   const receipts: boolean[] = [];
   const value = () => ({
     name: 'shared',
-    items: Array.from({ length: 200 }, (_, i) => ({ i, text: `item ${i} ü`, xyz: [i, -i, i / 3] })),
+    items: Array.from({ length: 600 }, (_, i) => ({ i, text: `item ${i} ü`, xyz: [i, -i, i / 3] })), // more than one slice
     get probe() {
       encodings++;
       return 1;

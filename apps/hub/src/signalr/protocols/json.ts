@@ -13,6 +13,8 @@ import {
   expectOptionalString,
   expectStreamIds,
   expectString,
+  isPlainRecord,
+  SLICE_ELEMENTS,
 } from './protocol';
 
 /** Message names by type, for error texts. */
@@ -186,6 +188,37 @@ function completionHead(invocationId: string): string {
   return `{"type":3,"invocationId":${JSON.stringify(invocationId)},"result":`;
 }
 
+/** encodeValueSliced for JSON: the text JSON.stringify gives, built field by field and slice by slice. */
+async function encodeJsonSliced(value: unknown, pause: () => Promise<void>): Promise<Buffer> {
+  if (!isPlainRecord(value)) return encodeJsonValue(value);
+  const parts: Buffer[] = [];
+  let text = '{';
+  for (const key of Object.keys(value)) {
+    const field = value[key];
+    if (field === undefined || typeof field === 'function' || typeof field === 'symbol') continue;
+    text += `${text === '{' ? '' : ','}${JSON.stringify(key)}:`;
+    if (!Array.isArray(field) || field.length <= SLICE_ELEMENTS || !isPlainArray(field)) {
+      text += JSON.stringify(field);
+      continue;
+    }
+    parts.push(Buffer.from(text + '[', 'utf8'));
+    text = '';
+    for (let i = 0; i < field.length; i += SLICE_ELEMENTS) {
+      await pause();
+      const slice = JSON.stringify(field.slice(i, i + SLICE_ELEMENTS));
+      parts.push(Buffer.from((i === 0 ? '' : ',') + slice.slice(1, -1), 'utf8'));
+    }
+    text = ']';
+  }
+  parts.push(Buffer.from(text + '}', 'utf8'));
+  await pause();
+  return Buffer.concat(parts);
+}
+
+function isPlainArray(a: unknown[]): boolean {
+  return Object.getPrototypeOf(a) === Array.prototype && typeof (a as { toJSON?: unknown }).toJSON !== 'function';
+}
+
 /** The JSON text of a value; undefined is null, as in a Completion's result. */
 function encodeJsonValue(value: unknown): Buffer {
   return Buffer.from(JSON.stringify(value ?? null) ?? 'null', 'utf8');
@@ -205,4 +238,5 @@ export const jsonProtocol: HubProtocolCodec = {
     return Buffer.from(jsonText(message) + '\x1e', 'utf8');
   },
   encodeValue: encodeJsonValue,
+  encodeValueSliced: encodeJsonSliced,
 };

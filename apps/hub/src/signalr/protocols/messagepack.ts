@@ -15,6 +15,8 @@ import {
   expectOptionalString,
   expectStreamIds,
   expectString,
+  isPlainRecord,
+  SLICE_ELEMENTS,
 } from './protocol';
 import { MAX_JSON_DEPTH } from './json';
 import { PreEncoded } from '../pre-encoded';
@@ -155,6 +157,46 @@ class MessagePackReader implements MessageReader {
 }
 
 const PING = lengthPrefixed(encoder.encode([MessageType.Ping]));
+
+/** A MessagePack map or array header for `n` entries (fix, 16- or 32-bit form). */
+function containerHeader(n: number, kind: 'map' | 'array'): Buffer {
+  const [fix, b16, b32] = kind === 'map' ? [0x80, 0xde, 0xdf] : [0x90, 0xdc, 0xdd];
+  if (n < 16) return Buffer.from([fix | n]);
+  if (n < 0x10000) return Buffer.from([b16, n >> 8, n & 0xff]);
+  const b = Buffer.allocUnsafe(5);
+  b[0] = b32;
+  b.writeUInt32BE(n, 1);
+  return b;
+}
+
+function wrap(bytes: Uint8Array): Buffer {
+  return Buffer.from(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+}
+
+/** encodeValueSliced for MessagePack: the map of a plain object field by field, large arrays slice by slice. */
+async function encodeMessagePackSliced(value: unknown, pause: () => Promise<void>): Promise<Buffer> {
+  if (!isPlainRecord(value)) return wrap(encoder.encode(value ?? null));
+  const keys = Object.keys(value);
+  const parts: Buffer[] = [containerHeader(keys.length, 'map')];
+  for (const key of keys) {
+    const field = value[key];
+    parts.push(wrap(encoder.encode(key)));
+    if (!Array.isArray(field) || field.length <= SLICE_ELEMENTS) {
+      parts.push(wrap(encoder.encode(field)));
+      continue;
+    }
+    parts.push(containerHeader(field.length, 'array'));
+    for (let i = 0; i < field.length; i += SLICE_ELEMENTS) {
+      await pause();
+      const slice = field.slice(i, i + SLICE_ELEMENTS);
+      // The slice as an array, less its own header: its elements' bytes.
+      const bytes = wrap(encoder.encode(slice));
+      parts.push(bytes.subarray(containerHeader(slice.length, 'array').length));
+    }
+  }
+  await pause();
+  return Buffer.concat(parts);
+}
 /** MessagePack nil: one byte, the last one of [3, headers, id, 3, nil]. */
 const NIL = 0xc0;
 
@@ -188,7 +230,7 @@ export const messagePackProtocol: HubProtocolCodec = {
     return lengthPrefixed(encoder.encodeSharedRef(toArray(message)));
   },
   encodeValue(value: unknown): Buffer {
-    const bytes = encoder.encode(value ?? null); // a fresh copy: wrap it, do not copy again
-    return Buffer.from(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+    return wrap(encoder.encode(value ?? null)); // a fresh copy: wrap it, do not copy again
   },
+  encodeValueSliced: encodeMessagePackSliced,
 };

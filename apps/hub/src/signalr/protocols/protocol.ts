@@ -23,6 +23,22 @@ export interface HubProtocolCodec {
   write(message: HubMessage): Buffer;
   /** One value on its own, as it would appear inside a message (what `PreEncoded` keeps). */
   encodeValue(value: unknown): Buffer;
+  /**
+   * The same bytes' meaning, encoded a slice at a time: the fields of a plain object one by one, and
+   * the elements of a large array field SLICE_ELEMENTS at a time, awaiting `pause()` between slices,
+   * so a large value never holds the event loop for long.
+   */
+  encodeValueSliced(value: unknown, pause: () => Promise<void>): Promise<Buffer>;
+}
+
+/** Elements of an array encoded between two pauses of encodeValueSliced. */
+export const SLICE_ELEMENTS = 256;
+
+/** An object whose own fields are what JSON and MessagePack encode (no toJSON, no class). */
+export function isPlainRecord(value: unknown): value is Record<string, unknown> {
+  if (typeof value !== 'object' || value === null || Array.isArray(value)) return false;
+  const proto = Object.getPrototypeOf(value);
+  return (proto === Object.prototype || proto === null) && typeof (value as { toJSON?: unknown }).toJSON !== 'function';
 }
 
 // Field checks shared by the protocols; errors name the field and what was expected.
