@@ -53,7 +53,10 @@ try {
   process.exit(2);
 }
 
-/** Children's tokens live as long as a month and are minted again at every (re)start of a child. */
+/**
+ * Children's tokens live as long as a month and are minted again at every (re)start of a child; a child
+ * still running a day before its token expires is started again with a fresh one (children/).
+ */
 const CHILD_TOKEN_TTL_S = 30 * 24 * 3600;
 
 const host = process.env.HOST || '127.0.0.1';
@@ -101,12 +104,17 @@ const workers =
         hubUrl: `http://127.0.0.1:${hub.port}`,
         count: workerCount,
         token: (id) => hub.mintToken(id, ['worker'], CHILD_TOKEN_TTL_S),
+        tokenLifetimeMs: CHILD_TOKEN_TTL_S * 1000,
         ...(capacity !== undefined ? { capacity } : {}),
       })
     : undefined;
 const services =
   servicesOn === 1
-    ? startEmbeddedServices({ hubUrl: `http://127.0.0.1:${hub.port}/hub`, token: () => hub.mintToken('cam-services', ['service'], CHILD_TOKEN_TTL_S) })
+    ? startEmbeddedServices({
+        hubUrl: `http://127.0.0.1:${hub.port}/hub`,
+        token: () => hub.mintToken('cam-services', ['service'], CHILD_TOKEN_TTL_S),
+        tokenLifetimeMs: CHILD_TOKEN_TTL_S * 1000,
+      })
     : undefined;
 
 let stopping = false;

@@ -1,6 +1,6 @@
 import { TOKEN_ENV } from '@cam/services/auth';
 import { servicesProcessArgs } from '@cam/services/processes';
-import { supervise, type Supervised } from './supervised';
+import { renewBefore, supervise, type Supervised } from './supervised';
 
 // The embedded convoy and SAR services of `npm start` (CAM_SERVICES=1): one supervised child process,
 // an ordinary client of the hub, started again after a pause if it exits.
@@ -12,6 +12,8 @@ export interface EmbeddedServicesOptions {
   restartMs?: number;
   /** A token for each launch, given to the services as CAM_TOKEN. */
   token?: () => Promise<string>;
+  /** How long each token is valid, ms: the services are started again before it expires (see workers.ts). */
+  tokenLifetimeMs?: number;
   log?: (message: string) => void;
 }
 
@@ -22,6 +24,7 @@ export function startEmbeddedServices(options: EmbeddedServicesOptions): Supervi
     args: servicesProcessArgs({ hubUrl: options.hubUrl }),
     ...(token ? { env: async () => ({ [TOKEN_ENV]: await token() }) } : {}),
     ...(options.restartMs !== undefined ? { restartMs: options.restartMs } : {}),
+    ...(token && options.tokenLifetimeMs !== undefined ? { renewAfterMs: renewBefore(options.tokenLifetimeMs) } : {}),
     ...(options.log ? { log: options.log } : {}),
   });
 }

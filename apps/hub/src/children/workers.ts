@@ -1,7 +1,7 @@
 import type { ChildProcess } from 'node:child_process';
 import { TOKEN_ENV } from '@cam/services/auth';
 import { workerProcessArgs } from '@cam/services/processes';
-import { supervise, type Supervised } from './supervised';
+import { renewBefore, supervise, type Supervised } from './supervised';
 
 // The embedded workers of `npm start`: headless workers run as supervised child processes of the hub.
 // A crashed worker is started again after a pause; its agents have meanwhile gone to another worker
@@ -18,6 +18,12 @@ export interface EmbeddedWorkersOptions {
   restartMs?: number;
   /** A token for each launch of the worker with this ownerId, given to it as CAM_TOKEN. */
   token?: (ownerId: string) => Promise<string>;
+  /**
+   * How long each token is valid, ms. A worker reads its token once, and presents it at every
+   * reconnect, so it is started again (renewBefore: a day before expiry for long tokens) with a fresh
+   * one; its agents wait for it as for any worker that restarts. Default: no renewal.
+   */
+  tokenLifetimeMs?: number;
   log?: (message: string) => void;
 }
 
@@ -50,6 +56,7 @@ export function startEmbeddedWorkers(options: EmbeddedWorkersOptions): EmbeddedW
         args,
         ...(token ? { env: async () => ({ [TOKEN_ENV]: await token(id) }) } : {}),
         ...(options.restartMs !== undefined ? { restartMs: options.restartMs } : {}),
+        ...(token && options.tokenLifetimeMs !== undefined ? { renewAfterMs: renewBefore(options.tokenLifetimeMs) } : {}),
         ...(options.log ? { log: options.log } : {}),
       }),
     );
