@@ -12,7 +12,7 @@ import { sendClientMethod } from './client-methods';
 import { CamError } from './errors';
 import type { Fanout } from './fanout';
 import { bindHubMethods, receipted, type CamHandlers, type Receipted } from './inbound';
-import { SNAPSHOTS_IN_FLIGHT, SnapshotCache, SnapshotFlights, buildSnapshot } from './snapshots';
+import { SNAPSHOTS_IN_FLIGHT, SnapshotCache, SnapshotFlights, snapshotBuilder, type SharedSnapshot } from './snapshots';
 import { OwnershipService, ownerOf } from './ownership';
 import { peekSession, setSession, type Session } from './session';
 import { boundSubject, callerPrincipal } from './caller';
@@ -38,6 +38,8 @@ export interface CamHubDeps {
   quotas?: Quotas;
   /** Full-world snapshots shared by callers (snapshots.ts); by default shared only by callers of one running build. */
   snapshots?: SnapshotCache;
+  /** Builds a snapshot (of some agents, or the world); the cache's own builder, so agents' encodings are shared too. */
+  buildSnapshot?: (agentIds?: readonly string[]) => Promise<SharedSnapshot>;
   /** Connections without a principal hold every role (a hub mounted without an auth hook: in-process use only). */
   trustUnauthenticated?: boolean;
 }
@@ -63,7 +65,8 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
   const tokens = new WeakMap<Session, string>();
 
   // Interval 0: builds are shared only by callers that arrive while one runs (an in-process hub).
-  const snapshots = deps.snapshots ?? new SnapshotCache(() => buildSnapshot(store, now()), clock, 0);
+  const build = deps.buildSnapshot ?? snapshotBuilder(store, now);
+  const snapshots = deps.snapshots ?? new SnapshotCache(() => build(), clock, 0);
   const flights = new SnapshotFlights();
 
   /**
@@ -73,7 +76,7 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
   async function snapshotFor(invocation: HubInvocationContext, release: () => void, agentIds?: readonly string[]): Promise<Receipted<WorldSnapshot>> {
     try {
       if (invocation.signal.aborted) throw new CamError('invalid', 'the connection closed before its snapshot was taken');
-      const snapshot = agentIds ? await buildSnapshot(store, now(), agentIds) : await snapshots.get();
+      const snapshot = agentIds ? await build(agentIds) : await snapshots.get();
       return receipted<WorldSnapshot>(snapshot, release);
     } catch (error) {
       release();

@@ -103,10 +103,13 @@ export interface CamCall<M extends HubMethodName> {
 /** The handler's parameters after the call: the parsed argument, or nothing for a method without one. */
 export type CamHandlerArgs<M extends HubMethodName> = HubMethods[M]['argument'] extends null ? [] : [argument: HubMethodArg<M>];
 
-/** A result sent with a receipt (signalr/pre-encoded.ts), typed by what the client decodes. */
-export type Receipted<T> = ReceiptedResult & { readonly result: T | (PreEncoded & { readonly value: T }) };
+/** A PreEncoded that decodes to a T (`decodesTo` only carries the type). */
+export type EncodedAs<T> = PreEncoded & { readonly decodesTo?: T };
 
-export function receipted<T>(result: T | (PreEncoded & { readonly value: T }), settled: Settled): Receipted<T> {
+/** A result sent with a receipt (signalr/pre-encoded.ts), typed by what the client decodes. */
+export type Receipted<T> = ReceiptedResult & { readonly result: T | EncodedAs<T> };
+
+export function receipted<T>(result: T | EncodedAs<T>, settled: Settled): Receipted<T> {
   return withReceipt(result, settled) as Receipted<T>;
 }
 

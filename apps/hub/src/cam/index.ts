@@ -10,7 +10,7 @@ import { OwnershipService, removeOnOwnerLeft } from './ownership';
 import type { WorldStore } from './store';
 import { DEFAULT_QUOTAS, QUOTA_ENV, Quotas, type QuotaLimits } from './quotas';
 import { systemClock } from '../signalr/clock';
-import { DEFAULT_SNAPSHOT_INTERVAL_MS, SNAPSHOTS_IN_FLIGHT, SnapshotCache, buildSnapshot } from './snapshots';
+import { DEFAULT_SNAPSHOT_INTERVAL_MS, SNAPSHOTS_IN_FLIGHT, SnapshotCache, snapshotBuilder } from './snapshots';
 
 // Maps the CAM hub at /hub and the metrics at /metrics on a running SignalR server.
 
@@ -90,7 +90,8 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
   const userAuthenticate = options.hubOptions?.authenticate;
   const clock = options.clock ?? systemClock;
   const interval = options.snapshotIntervalMs ?? (options.clock ? 0 : DEFAULT_SNAPSHOT_INTERVAL_MS);
-  const snapshots = new SnapshotCache(() => buildSnapshot(store, clock.now()), clock, interval);
+  const build = snapshotBuilder(store, () => clock.now());
+  const snapshots = new SnapshotCache(() => build(), clock, interval);
   const definition = createCamHub({
     store,
     fanout,
@@ -98,6 +99,7 @@ export function mountCamHub(signalr: HubHost, app: Express, options: CamHubOptio
     metrics,
     quotas,
     snapshots,
+    buildSnapshot: build,
     trustUnauthenticated: userAuthenticate === undefined,
     ...(options.clock ? { clock: options.clock } : {}),
   });

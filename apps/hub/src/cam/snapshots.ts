@@ -2,7 +2,7 @@ import type { WorldSnapshot } from '@cam/protocol';
 import type { Clock, Timer } from '../signalr/clock';
 import { PreEncoded } from '../signalr/pre-encoded';
 import { snapshotOf } from './agent-snapshot';
-import type { WorldStore } from './store';
+import type { AgentRecord, WorldStore } from './store';
 
 // Snapshots of the whole world, built and encoded once for many callers.
 //
@@ -34,19 +34,35 @@ export function snapshotIntervalFromEnv(raw: string | undefined): number | undef
   return ms;
 }
 
-/** A snapshot as the hub sends it: the value, encoded at most once per hub protocol. */
-export type SharedSnapshot = PreEncoded & { readonly value: WorldSnapshot };
+/**
+ * A snapshot as the hub sends it: encoded at most once per hub protocol, each agent in it a PreEncoded
+ * of its own (decodes to a WorldSnapshot; `decodesTo` only carries that type).
+ */
+export type SharedSnapshot = PreEncoded & { readonly decodesTo?: WorldSnapshot };
 
-/** The world as clients see it (agents restricted to `agentIds` when given), at hub time `now`. */
-export async function buildSnapshot(store: WorldStore, now: number, agentIds?: readonly string[]): Promise<WorldSnapshot> {
-  const contents = await store.contents(agentIds ? new Set(agentIds) : undefined);
-  return {
-    world: store.world,
-    hubTime: now,
-    agents: contents.agents.map((record) => ({ ...snapshotOf(record), epoch: record.epoch })),
-    zones: contents.zones,
-    convoys: contents.convoys,
-    operations: contents.operations,
+/**
+ * Builds snapshots (agents restricted to `agentIds` when given) at hub time `now()`. Each agent's
+ * entry is encoded once per protocol for as long as its record is unchanged: the memory store keeps
+ * a record object until the agent changes, so a snapshot of a world where most agents stand still
+ * re-encodes only the ones that moved (a store that reads fresh objects each time encodes them all).
+ */
+export function snapshotBuilder(store: WorldStore, now: () => number): (agentIds?: readonly string[]) => Promise<SharedSnapshot> {
+  const entries = new WeakMap<AgentRecord, PreEncoded>();
+  const entryOf = (record: AgentRecord): PreEncoded => {
+    let entry = entries.get(record);
+    if (!entry) entries.set(record, (entry = new PreEncoded({ ...snapshotOf(record), epoch: record.epoch })));
+    return entry;
+  };
+  return async (agentIds) => {
+    const contents = await store.contents(agentIds ? new Set(agentIds) : undefined);
+    return new PreEncoded({
+      world: store.world,
+      hubTime: now(),
+      agents: contents.agents.map(entryOf),
+      zones: contents.zones,
+      convoys: contents.convoys,
+      operations: contents.operations,
+    }) as SharedSnapshot;
   };
 }
 
@@ -67,7 +83,7 @@ export class SnapshotCache {
   builds = 0;
 
   constructor(
-    private readonly build: () => Promise<WorldSnapshot>,
+    private readonly build: () => Promise<SharedSnapshot>,
     private readonly clock: Clock,
     readonly intervalMs: number,
   ) {}
@@ -113,7 +129,7 @@ export class SnapshotCache {
     this.next = undefined;
     this.lastStart = this.clock.now();
     this.builds++;
-    const run = this.build().then((snapshot) => new PreEncoded(snapshot) as SharedSnapshot);
+    const run = this.build();
     this.running = run;
     run.then(batch.resolve, batch.reject).finally(() => {
       this.running = undefined;

@@ -4,7 +4,9 @@
 // returns a `PreEncoded` of it: the value is encoded at most once per hub protocol, the first time a
 // caller of that protocol needs it, and every caller's Completion is its own small head (type and
 // invocation id differ per caller) spliced in front of those shared bytes. Only a Completion's result
-// is spliced; a PreEncoded anywhere else in a message is an error.
+// is spliced, and a PreEncoded inside a PreEncoded's value (a field of its object, an element of one of
+// its arrays): each is encoded once per protocol however many values hold it. A PreEncoded anywhere
+// else in a message is an error.
 //
 // `withReceipt(result, settled)` tells the hub method when its Completion left: `settled(true)` once its
 // bytes were handed to the transport (written to the socket, or to the poll that carries them),

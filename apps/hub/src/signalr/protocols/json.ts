@@ -14,7 +14,10 @@ import {
   expectStreamIds,
   expectString,
   isPlainRecord,
+  runSlices,
+  runSlicesPaced,
   SLICE_ELEMENTS,
+  type Slices,
 } from './protocol';
 
 /** Message names by type, for error texts. */
@@ -188,31 +191,58 @@ function completionHead(invocationId: string): string {
   return `{"type":3,"invocationId":${JSON.stringify(invocationId)},"result":`;
 }
 
-/** encodeValueSliced for JSON: the text JSON.stringify gives, built field by field and slice by slice. */
-async function encodeJsonSliced(value: unknown, pause: () => Promise<void>): Promise<Buffer> {
-  if (!isPlainRecord(value)) return encodeJsonValue(value);
+/**
+ * The JSON text JSON.stringify gives, built field by field and slice by slice (a yield between slices).
+ * A PreEncoded field or array element (shared bytes of its own: one agent of a snapshot, say) is
+ * spliced in as its JSON bytes, encoded once for every value that holds it.
+ */
+function* jsonSlices(value: unknown): Slices {
+  if (value instanceof PreEncoded) return value.encoded(jsonProtocol);
+  if (!isPlainRecord(value)) return plainJson(value);
   const parts: Buffer[] = [];
   let text = '{';
   for (const key of Object.keys(value)) {
     const field = value[key];
     if (field === undefined || typeof field === 'function' || typeof field === 'symbol') continue;
     text += `${text === '{' ? '' : ','}${JSON.stringify(key)}:`;
-    if (!Array.isArray(field) || field.length <= SLICE_ELEMENTS || !isPlainArray(field)) {
+    const spliced = field instanceof PreEncoded;
+    const sliced = Array.isArray(field) && isPlainArray(field) && (field.length > SLICE_ELEMENTS || field.some((e) => e instanceof PreEncoded));
+    if (!spliced && !sliced) {
       text += JSON.stringify(field);
       continue;
     }
-    parts.push(Buffer.from(text + '[', 'utf8'));
-    text = '';
-    for (let i = 0; i < field.length; i += SLICE_ELEMENTS) {
-      await pause();
-      const slice = JSON.stringify(field.slice(i, i + SLICE_ELEMENTS));
-      parts.push(Buffer.from((i === 0 ? '' : ',') + slice.slice(1, -1), 'utf8'));
+    parts.push(Buffer.from(text, 'utf8'));
+    if (spliced) {
+      parts.push(field.encoded(jsonProtocol));
+      text = '';
+      continue;
+    }
+    const items = field as unknown[];
+    parts.push(OPEN_ARRAY);
+    for (let i = 0; i < items.length; i += SLICE_ELEMENTS) {
+      if (i > 0) yield;
+      const end = Math.min(items.length, i + SLICE_ELEMENTS);
+      const slice: Buffer[] = [];
+      for (let k = i; k < end; k++) {
+        if (k > 0) slice.push(COMMA);
+        const item = items[k];
+        slice.push(item instanceof PreEncoded ? item.encoded(jsonProtocol) : plainJson(item));
+      }
+      parts.push(Buffer.concat(slice));
     }
     text = ']';
   }
   parts.push(Buffer.from(text + '}', 'utf8'));
-  await pause();
+  yield;
   return Buffer.concat(parts);
+}
+
+const OPEN_ARRAY = Buffer.from('[');
+const COMMA = Buffer.from(',');
+
+/** JSON.stringify's text of a value outside an object (undefined and functions are null, as in arrays). */
+function plainJson(value: unknown): Buffer {
+  return Buffer.from(JSON.stringify(value) ?? 'null', 'utf8');
 }
 
 function isPlainArray(a: unknown[]): boolean {
@@ -221,7 +251,7 @@ function isPlainArray(a: unknown[]): boolean {
 
 /** The JSON text of a value; undefined is null, as in a Completion's result. */
 function encodeJsonValue(value: unknown): Buffer {
-  return Buffer.from(JSON.stringify(value ?? null) ?? 'null', 'utf8');
+  return runSlices(jsonSlices(value ?? null));
 }
 
 export const jsonProtocol: HubProtocolCodec = {
@@ -238,5 +268,5 @@ export const jsonProtocol: HubProtocolCodec = {
     return Buffer.from(jsonText(message) + '\x1e', 'utf8');
   },
   encodeValue: encodeJsonValue,
-  encodeValueSliced: encodeJsonSliced,
+  encodeValueSliced: (value, pause) => runSlicesPaced(jsonSlices(value ?? null), pause),
 };

@@ -16,7 +16,10 @@ import {
   expectStreamIds,
   expectString,
   isPlainRecord,
+  runSlices,
+  runSlicesPaced,
   SLICE_ELEMENTS,
+  type Slices,
 } from './protocol';
 import { MAX_JSON_DEPTH } from './json';
 import { PreEncoded } from '../pre-encoded';
@@ -173,30 +176,42 @@ function wrap(bytes: Uint8Array): Buffer {
   return Buffer.from(bytes.buffer, bytes.byteOffset, bytes.byteLength);
 }
 
-/** encodeValueSliced for MessagePack: the map of a plain object field by field, large arrays slice by slice. */
-async function encodeMessagePackSliced(value: unknown, pause: () => Promise<void>): Promise<Buffer> {
-  if (!isPlainRecord(value)) return wrap(encoder.encode(value ?? null));
+/**
+ * The MessagePack of a value, a plain object's fields one by one and large arrays slice by slice (a
+ * yield between slices). A PreEncoded field or element is spliced in as its own MessagePack bytes.
+ */
+function* messagePackSlices(value: unknown): Slices {
+  if (value instanceof PreEncoded) return value.encoded(messagePackProtocol);
+  if (!isPlainRecord(value)) return wrap(encoder.encode(value));
   const keys = Object.keys(value);
   const parts: Buffer[] = [containerHeader(keys.length, 'map')];
   for (const key of keys) {
     const field = value[key];
     parts.push(wrap(encoder.encode(key)));
-    if (!Array.isArray(field) || field.length <= SLICE_ELEMENTS) {
+    if (field instanceof PreEncoded) {
+      parts.push(field.encoded(messagePackProtocol));
+      continue;
+    }
+    if (!Array.isArray(field) || (field.length <= SLICE_ELEMENTS && !field.some((e) => e instanceof PreEncoded))) {
       parts.push(wrap(encoder.encode(field)));
       continue;
     }
     parts.push(containerHeader(field.length, 'array'));
     for (let i = 0; i < field.length; i += SLICE_ELEMENTS) {
-      await pause();
-      const slice = field.slice(i, i + SLICE_ELEMENTS);
-      // The slice as an array, less its own header: its elements' bytes.
-      const bytes = wrap(encoder.encode(slice));
-      parts.push(bytes.subarray(containerHeader(slice.length, 'array').length));
+      if (i > 0) yield;
+      const end = Math.min(field.length, i + SLICE_ELEMENTS);
+      const slice: Buffer[] = [];
+      for (let k = i; k < end; k++) {
+        const item: unknown = field[k];
+        slice.push(item instanceof PreEncoded ? item.encoded(messagePackProtocol) : wrap(encoder.encode(item)));
+      }
+      parts.push(Buffer.concat(slice));
     }
   }
-  await pause();
+  yield;
   return Buffer.concat(parts);
 }
+
 /** MessagePack nil: one byte, the last one of [3, headers, id, 3, nil]. */
 const NIL = 0xc0;
 
@@ -229,8 +244,6 @@ export const messagePackProtocol: HubProtocolCodec = {
     // encodeSharedRef avoids one copy; lengthPrefixed copies the bytes out before the next encode.
     return lengthPrefixed(encoder.encodeSharedRef(toArray(message)));
   },
-  encodeValue(value: unknown): Buffer {
-    return wrap(encoder.encode(value ?? null)); // a fresh copy: wrap it, do not copy again
-  },
-  encodeValueSliced: encodeMessagePackSliced,
+  encodeValue: (value) => runSlices(messagePackSlices(value ?? null)),
+  encodeValueSliced: (value, pause) => runSlicesPaced(messagePackSlices(value ?? null), pause),
 };

@@ -34,6 +34,27 @@ export interface HubProtocolCodec {
 /** Elements of an array encoded between two pauses of encodeValueSliced. */
 export const SLICE_ELEMENTS = 256;
 
+/**
+ * A value encoded in steps: the generator yields between slices and returns the bytes. `runSlices`
+ * runs it at once, `runSlicesPaced` with a pause at each yield.
+ */
+export type Slices = Generator<void, Buffer, void>;
+
+export function runSlices(slices: Slices): Buffer {
+  for (;;) {
+    const step = slices.next();
+    if (step.done) return step.value;
+  }
+}
+
+export async function runSlicesPaced(slices: Slices, pause: () => Promise<void>): Promise<Buffer> {
+  for (;;) {
+    const step = slices.next();
+    if (step.done) return step.value;
+    await pause();
+  }
+}
+
 /** An object whose own fields are what JSON and MessagePack encode (no toJSON, no class). */
 export function isPlainRecord(value: unknown): value is Record<string, unknown> {
   if (typeof value !== 'object' || value === null || Array.isArray(value)) return false;
