@@ -5,7 +5,7 @@ import { HANDSHAKE_OK, handshakeError, parseHandshake } from './handshake';
 import { MessageType, isSequenced, type HubMessage } from './messages';
 import { ProtocolError } from './errors';
 import type { ResolvedHubOptions } from './options';
-import { Outbound, OutboundQueue, ReplayBuffer, framingKey } from './outbound';
+import { Outbound, OutboundQueue, ReplayBuffer, framingKey, wireLength, type Wire } from './outbound';
 import type { HubProtocolCodec, MessageReader } from './protocols/protocol';
 import type { Transport, TransportName, TransportSink } from './transports/transport';
 import type { HubCallerContext, QueueEvent } from './types';
@@ -319,7 +319,7 @@ export class ServerConnection implements TransportSink {
     if (!protocol || !this.transport) return 0;
     const framer = this.transport.framer;
     try {
-      return out.bytes(protocol, framer, this.framingKey ?? (this.framingKey = framingKey(protocol, framer))).length;
+      return wireLength(out.wire(protocol, framer, this.framingKey ?? (this.framingKey = framingKey(protocol, framer))));
     } catch {
       return 0;
     }
@@ -367,16 +367,23 @@ export class ServerConnection implements TransportSink {
     try {
       while (this.queue.length > 0 && t.canWrite()) {
         const out = this.queue.shift()!;
-        let bytes: Buffer;
+        let wire: Wire;
         try {
-          bytes = out.bytes(protocol, framer, key);
+          wire = out.wire(protocol, framer, key);
         } catch (e) {
           this.host.log('warn', `Dropped a message that cannot be serialized as ${protocol.name}: ${(e as Error).message}`);
           out.settle(false);
           continue;
         }
-        if (this.replay && out.sequenced) this.replay.push(bytes);
-        t.write(bytes, binary);
+        if (Buffer.isBuffer(wire)) {
+          if (this.replay && out.sequenced) this.replay.push(wire);
+          t.write(wire, binary);
+        } else {
+          // A shared result in two parts: joined only where a replay must keep it, or the transport cannot take parts.
+          if (this.replay && out.sequenced) this.replay.push(Buffer.concat(wire));
+          if (t.writeParts) t.writeParts(wire, binary);
+          else t.write(Buffer.concat(wire), binary);
+        }
         out.settle(true);
         wrote = true;
       }

@@ -327,9 +327,11 @@ export class Invocations {
         : new Outbound({ type: MessageType.Completion, invocationId, hasResult: true, result }, undefined, settled);
     const protocol = this.conn.protocol;
     if (protocol) {
-      // Serialize now so a value the protocol cannot encode becomes an error the caller sees.
+      // Serialize now so a value the protocol cannot encode becomes an error the caller sees (a shared
+      // result: its own bytes only, the rest is spliced when it is sent).
       try {
-        out.bytes(protocol, undefined);
+        if (result instanceof PreEncoded) result.encoded(protocol);
+        else out.bytes(protocol, undefined);
       } catch (e) {
         out.settle(false);
         this.sendError(invocationId, `The result could not be serialized as ${protocol.name}: ${errorText(e)}`);

@@ -16,6 +16,15 @@ import type { Settled } from './pre-encoded';
 export interface Framer {
   readonly key: string;
   frame(protocolBytes: Buffer, binary: boolean): Buffer;
+  /** The framing in front of a payload of this many bytes, when the payload may follow in parts. */
+  frameHeader?(payloadLength: number, binary: boolean): Buffer;
+}
+
+/** What goes on a transport for one message: one buffer, or a head and shared bytes written in turn. */
+export type Wire = Buffer | readonly [Buffer, Buffer];
+
+export function wireLength(wire: Wire): number {
+  return Buffer.isBuffer(wire) ? wire.length : wire[0].length + wire[1].length;
 }
 
 /** The cache key of a protocol plus framing (computed once per connection). */
@@ -48,6 +57,24 @@ export class Outbound {
     this.onSettled = undefined;
     settled(sent);
   }
+
+  /**
+   * The message on a transport with `framer`. A Completion carrying a shared result (PreEncoded) on a
+   * framer that frames split payloads is a small head (framing plus the caller's own Completion
+   * prefix) and the shared bytes themselves: nothing of the shared result is copied per caller.
+   */
+  wire(protocol: HubProtocolCodec, framer: Framer | undefined, key = framingKey(protocol, framer)): Wire {
+    if (this.split?.key === key) return this.split.wire;
+    const parts = framer?.frameHeader && protocol.writeSplit?.(this.message);
+    if (!parts) return this.bytes(protocol, framer, key);
+    const binary = protocol.transferFormat === 'Binary';
+    const head = Buffer.concat([framer.frameHeader!(parts[0].length + parts[1].length, binary), parts[0]]);
+    const wire = [head, parts[1]] as const;
+    this.split = { key, wire };
+    return wire;
+  }
+
+  private split: { key: string; wire: readonly [Buffer, Buffer] } | undefined;
 
   bytes(protocol: HubProtocolCodec, framer: Framer | undefined, key = framingKey(protocol, framer)): Buffer {
     if (this.key0 === key) return this.bytes0!;

@@ -62,6 +62,18 @@ export class PreEncoded {
     return bytes;
   }
 
+  /** The value's bytes followed by `tail` (a message's closing bytes), joined once per protocol. */
+  suffixed(protocol: HubProtocolCodec, tail: Buffer): Buffer {
+    let joined = this.withTail.get(protocol.name);
+    if (!joined) {
+      joined = Buffer.concat([this.encoded(protocol), tail]);
+      this.withTail.set(protocol.name, joined);
+    }
+    return joined;
+  }
+
+  private readonly withTail = new Map<string, Buffer>();
+
   /** How many protocols it was encoded for so far (each at most once). */
   get encodings(): number {
     return this.byProtocol.size;

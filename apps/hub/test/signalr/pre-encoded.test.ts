@@ -59,6 +59,22 @@ describe('pre-encoded results', () => {
     expect(encodings).toBe(2);
   });
 
+  it('splices a PreEncoded element of a shared value as its own bytes, encoded once per protocol for every value holding it', async () => {
+    const inner = Array.from({ length: 300 }, (_, i) => new PreEncoded({ i, name: `agent ${i}` }));
+    const outer = [new PreEncoded({ hubTime: 1, agents: inner }), new PreEncoded({ hubTime: 2, agents: inner.slice(0, 10) })];
+    let next = 0;
+    hub.signalr.mapHub('/nested', { methods: { Next: () => outer[next++ % 2] } });
+    for (const variant of MATRIX.filter((v) => v.transport === 'WebSockets')) {
+      const c = await connect(hub, { variant, path: '/nested' });
+      next = 0;
+      const [a, b] = [await c.invoke('Next'), await c.invoke('Next')];
+      expect(a).toEqual({ hubTime: 1, agents: inner.map((e) => e.value) });
+      expect(b).toEqual({ hubTime: 2, agents: inner.slice(0, 10).map((e) => e.value) });
+      await c.stop();
+    }
+    for (const e of inner) expect(e.encodings).toBe(2);
+  });
+
   it("reports its Completion sent, and one that could not be encoded as not sent (the caller gets the error)", async () => {
     const c = await connect(hub, { path: '/shared' });
     receipts.length = 0;

@@ -261,11 +261,14 @@ export const jsonProtocol: HubProtocolCodec = {
   createReader: (max) => new JsonReader(max),
   write(message: HubMessage): Buffer {
     if (message.type === MessageType.Ping) return PING;
-    if (message.type === MessageType.Completion && message.error === undefined && message.hasResult && message.result instanceof PreEncoded) {
-      // One copy of the shared bytes per caller, never a re-encoding.
-      return Buffer.concat([Buffer.from(completionHead(message.invocationId), 'utf8'), message.result.encoded(jsonProtocol), COMPLETION_TAIL]);
-    }
+    const split = jsonProtocol.writeSplit!(message);
+    // One copy of the shared bytes per caller (transports that take parts get none), never a re-encoding.
+    if (split) return Buffer.concat(split);
     return Buffer.from(jsonText(message) + '\x1e', 'utf8');
+  },
+  writeSplit(message: HubMessage): [Buffer, Buffer] | undefined {
+    if (message.type !== MessageType.Completion || message.error !== undefined || !message.hasResult || !(message.result instanceof PreEncoded)) return undefined;
+    return [Buffer.from(completionHead(message.invocationId), 'utf8'), message.result.suffixed(jsonProtocol, COMPLETION_TAIL)];
   },
   encodeValue: encodeJsonValue,
   encodeValueSliced: (value, pause) => runSlicesPaced(jsonSlices(value ?? null), pause),

@@ -219,16 +219,15 @@ const NIL = 0xc0;
  * A Completion around a shared, already encoded result: [3, {}, id, NonVoid, <value bytes>]. The head
  * is the Completion encoded with nil as its result, less that last byte.
  */
-function preEncodedCompletion(invocationId: string, value: Buffer): Buffer {
+function preEncodedCompletion(invocationId: string, value: Buffer): [Buffer, Buffer] {
   const head = encoder.encode([MessageType.Completion, NO_HEADERS, invocationId, ResultKind.NonVoid, null]);
   if (head[head.length - 1] !== NIL) throw new Error('MessagePack: unexpected Completion layout');
   const size = head.length - 1 + value.length;
   const prefix = varIntLength(size);
-  const out = Buffer.allocUnsafe(prefix + size);
+  const out = Buffer.allocUnsafe(prefix + head.length - 1);
   writeVarInt(size, out, 0);
   out.set(head.subarray(0, head.length - 1), prefix);
-  out.set(value, prefix + head.length - 1);
-  return out;
+  return [out, value];
 }
 
 export const messagePackProtocol: HubProtocolCodec = {
@@ -238,11 +237,14 @@ export const messagePackProtocol: HubProtocolCodec = {
   createReader: (max) => new MessagePackReader(max),
   write(message: HubMessage): Buffer {
     if (message.type === MessageType.Ping) return PING;
-    if (message.type === MessageType.Completion && message.error === undefined && message.hasResult && message.result instanceof PreEncoded) {
-      return preEncodedCompletion(message.invocationId, message.result.encoded(messagePackProtocol));
-    }
+    const split = messagePackProtocol.writeSplit!(message);
+    if (split) return Buffer.concat(split);
     // encodeSharedRef avoids one copy; lengthPrefixed copies the bytes out before the next encode.
     return lengthPrefixed(encoder.encodeSharedRef(toArray(message)));
+  },
+  writeSplit(message: HubMessage): [Buffer, Buffer] | undefined {
+    if (message.type !== MessageType.Completion || message.error !== undefined || !message.hasResult || !(message.result instanceof PreEncoded)) return undefined;
+    return preEncodedCompletion(message.invocationId, message.result.encoded(messagePackProtocol));
   },
   encodeValue: (value) => runSlices(messagePackSlices(value ?? null)),
   encodeValueSliced: (value, pause) => runSlicesPaced(messagePackSlices(value ?? null), pause),

@@ -21,6 +21,11 @@ export interface HubProtocolCodec {
    * is a `PreEncoded` gets that value's shared bytes spliced in (see pre-encoded.ts).
    */
   write(message: HubMessage): Buffer;
+  /**
+   * A Completion whose result is a `PreEncoded`, as two parts that together are `write(message)`: the
+   * caller's own head, then bytes shared by every caller. Undefined for every other message.
+   */
+  writeSplit?(message: HubMessage): [Buffer, Buffer] | undefined;
   /** One value on its own, as it would appear inside a message (what `PreEncoded` keeps). */
   encodeValue(value: unknown): Buffer;
   /**

@@ -56,6 +56,10 @@ export const webSocketFramer: Framer | undefined = builder && {
     const list = builder.frame(payload, binary ? BINARY_FRAME : TEXT_FRAME);
     return list.length === 1 ? list[0] : Buffer.concat(list);
   },
+  // ws sizes the header from the payload's length alone (unmasked frames never touch the payload).
+  frameHeader(payloadLength: number, binary: boolean): Buffer {
+    return builder.frame({ length: payloadLength } as Buffer, binary ? BINARY_FRAME : TEXT_FRAME)[0];
+  },
 };
 
 /** The socket's sender, when pre-encoded frames can go through it; undefined means use ws.send. */
@@ -129,6 +133,21 @@ export class WebSocketTransport implements Transport {
     }
     if (this.sender) this.sender.sendFrame([bytes], this.sent);
     else this.ws.send(bytes, binary ? BINARY : TEXT, this.sent);
+  }
+
+  /** A frame in two parts (header and head, then shared bytes): two writes through ws's sender. */
+  writeParts(parts: readonly [Buffer, Buffer], binary: boolean): void {
+    if (!this.sender) {
+      this.write(Buffer.concat(parts), binary);
+      return;
+    }
+    if (this.ws.readyState !== WebSocket.OPEN) return;
+    if (this.tcp && !this.corked) {
+      this.corked = true;
+      this.tcp.cork();
+      process.nextTick(this.uncork);
+    }
+    this.sender.sendFrame([parts[0], parts[1]], this.sent);
   }
 
   private readonly uncork = (): void => {
