@@ -330,7 +330,7 @@ export class Invocations {
       // Serialize now so a value the protocol cannot encode becomes an error the caller sees (a shared
       // result: its own bytes only, the rest is spliced when it is sent).
       try {
-        if (result instanceof PreEncoded) result.encoded(protocol);
+        if (result instanceof PreEncoded) result.chunks(protocol);
         else out.bytes(protocol, undefined);
       } catch (e) {
         out.settle(false);

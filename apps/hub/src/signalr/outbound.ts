@@ -20,11 +20,14 @@ export interface Framer {
   frameHeader?(payloadLength: number, binary: boolean): Buffer;
 }
 
-/** What goes on a transport for one message: one buffer, or a head and shared bytes written in turn. */
-export type Wire = Buffer | readonly [Buffer, Buffer];
+/** What goes on a transport for one message: one buffer, or a head and shared chunks written in turn. */
+export type Wire = Buffer | readonly Buffer[];
 
 export function wireLength(wire: Wire): number {
-  return Buffer.isBuffer(wire) ? wire.length : wire[0].length + wire[1].length;
+  if (Buffer.isBuffer(wire)) return wire.length;
+  let n = 0;
+  for (const part of wire) n += part.length;
+  return n;
 }
 
 /** The cache key of a protocol plus framing (computed once per connection). */
@@ -61,20 +64,19 @@ export class Outbound {
   /**
    * The message on a transport with `framer`. A Completion carrying a shared result (PreEncoded) on a
    * framer that frames split payloads is a small head (framing plus the caller's own Completion
-   * prefix) and the shared bytes themselves: nothing of the shared result is copied per caller.
+   * prefix) and the shared chunks themselves: nothing of the shared result is copied per caller.
    */
   wire(protocol: HubProtocolCodec, framer: Framer | undefined, key = framingKey(protocol, framer)): Wire {
     if (this.split?.key === key) return this.split.wire;
     const parts = framer?.frameHeader && protocol.writeSplit?.(this.message);
     if (!parts) return this.bytes(protocol, framer, key);
     const binary = protocol.transferFormat === 'Binary';
-    const head = Buffer.concat([framer.frameHeader!(parts[0].length + parts[1].length, binary), parts[0]]);
-    const wire = [head, parts[1]] as const;
-    this.split = { key, wire };
-    return wire;
+    parts[0] = Buffer.concat([framer.frameHeader!(wireLength(parts), binary), parts[0]]);
+    this.split = { key, wire: parts };
+    return parts;
   }
 
-  private split: { key: string; wire: readonly [Buffer, Buffer] } | undefined;
+  private split: { key: string; wire: readonly Buffer[] } | undefined;
 
   bytes(protocol: HubProtocolCodec, framer: Framer | undefined, key = framingKey(protocol, framer)): Buffer {
     if (this.key0 === key) return this.bytes0!;

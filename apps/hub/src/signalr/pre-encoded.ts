@@ -18,7 +18,9 @@ import { nextTurn } from './clock';
 const yieldTurn = (): Promise<void> => new Promise((resolve) => nextTurn(resolve));
 
 export class PreEncoded {
-  private readonly byProtocol = new Map<string, Buffer>();
+  /** The value's bytes per protocol, as the chunks the encoder made (written in turn, never joined to send). */
+  private readonly byProtocol = new Map<string, readonly Buffer[]>();
+  private readonly joined = new Map<string, Buffer>();
   private readonly preparing = new Map<string, Promise<void>>();
 
   constructor(readonly value: unknown) {}
@@ -32,7 +34,7 @@ export class PreEncoded {
    * Encodes the value for `protocol` a slice at a time, yielding to the event loop between slices
    * (`encodeValueSliced`), once however many callers wait for it. The layer awaits this before it sends
    * a Completion carrying the value, so a large shared result never holds the loop for long. A failure
-   * is left to `encoded()`, which the caller's Completion reports.
+   * is left to `chunks()`, which the caller's Completion reports.
    */
   prepare(protocol: HubProtocolCodec): Promise<void> {
     if (this.byProtocol.has(protocol.name)) return Promise.resolve();
@@ -41,8 +43,8 @@ export class PreEncoded {
       running = protocol
         .encodeValueSliced(this.value, yieldTurn)
         .then(
-          (bytes) => {
-            if (!this.byProtocol.has(protocol.name)) this.byProtocol.set(protocol.name, bytes);
+          (chunks) => {
+            if (!this.byProtocol.has(protocol.name)) this.byProtocol.set(protocol.name, chunks);
           },
           () => undefined,
         )
@@ -52,27 +54,26 @@ export class PreEncoded {
     return running;
   }
 
-  /** The value's bytes in `protocol` (JSON text, or one MessagePack value), encoded on first use. */
+  /** The value's bytes in `protocol`, in chunks; encoded at once on first use if not prepared. */
+  chunks(protocol: HubProtocolCodec): readonly Buffer[] {
+    let chunks = this.byProtocol.get(protocol.name);
+    if (!chunks) {
+      chunks = [protocol.encodeValue(this.value)];
+      this.byProtocol.set(protocol.name, chunks);
+    }
+    return chunks;
+  }
+
+  /** The value's bytes in `protocol` as one buffer (JSON text, or one MessagePack value). */
   encoded(protocol: HubProtocolCodec): Buffer {
-    let bytes = this.byProtocol.get(protocol.name);
+    let bytes = this.joined.get(protocol.name);
     if (!bytes) {
-      bytes = protocol.encodeValue(this.value);
-      this.byProtocol.set(protocol.name, bytes);
+      const chunks = this.chunks(protocol);
+      bytes = chunks.length === 1 ? chunks[0] : Buffer.concat(chunks);
+      this.joined.set(protocol.name, bytes);
     }
     return bytes;
   }
-
-  /** The value's bytes followed by `tail` (a message's closing bytes), joined once per protocol. */
-  suffixed(protocol: HubProtocolCodec, tail: Buffer): Buffer {
-    let joined = this.withTail.get(protocol.name);
-    if (!joined) {
-      joined = Buffer.concat([this.encoded(protocol), tail]);
-      this.withTail.set(protocol.name, joined);
-    }
-    return joined;
-  }
-
-  private readonly withTail = new Map<string, Buffer>();
 
   /** How many protocols it was encoded for so far (each at most once). */
   get encodings(): number {
@@ -87,7 +88,7 @@ export class PreEncoded {
   /** Encoded bytes held, all protocols together. */
   get bytes(): number {
     let n = 0;
-    for (const b of this.byProtocol.values()) n += b.length;
+    for (const chunks of this.byProtocol.values()) for (const c of chunks) n += c.length;
     return n;
   }
 }

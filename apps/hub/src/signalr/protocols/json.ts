@@ -197,8 +197,8 @@ function completionHead(invocationId: string): string {
  * spliced in as its JSON bytes, encoded once for every value that holds it.
  */
 function* jsonSlices(value: unknown): Slices {
-  if (value instanceof PreEncoded) return value.encoded(jsonProtocol);
-  if (!isPlainRecord(value)) return plainJson(value);
+  if (value instanceof PreEncoded) return [...value.chunks(jsonProtocol)];
+  if (!isPlainRecord(value)) return [plainJson(value)];
   const parts: Buffer[] = [];
   let text = '{';
   for (const key of Object.keys(value)) {
@@ -233,8 +233,7 @@ function* jsonSlices(value: unknown): Slices {
     text = ']';
   }
   parts.push(Buffer.from(text + '}', 'utf8'));
-  yield;
-  return Buffer.concat(parts);
+  return parts;
 }
 
 const OPEN_ARRAY = Buffer.from('[');
@@ -251,7 +250,8 @@ function isPlainArray(a: unknown[]): boolean {
 
 /** The JSON text of a value; undefined is null, as in a Completion's result. */
 function encodeJsonValue(value: unknown): Buffer {
-  return runSlices(jsonSlices(value ?? null));
+  const chunks = runSlices(jsonSlices(value ?? null));
+  return chunks.length === 1 ? chunks[0] : Buffer.concat(chunks);
 }
 
 export const jsonProtocol: HubProtocolCodec = {
@@ -266,9 +266,9 @@ export const jsonProtocol: HubProtocolCodec = {
     if (split) return Buffer.concat(split);
     return Buffer.from(jsonText(message) + '\x1e', 'utf8');
   },
-  writeSplit(message: HubMessage): [Buffer, Buffer] | undefined {
+  writeSplit(message: HubMessage): Buffer[] | undefined {
     if (message.type !== MessageType.Completion || message.error !== undefined || !message.hasResult || !(message.result instanceof PreEncoded)) return undefined;
-    return [Buffer.from(completionHead(message.invocationId), 'utf8'), message.result.suffixed(jsonProtocol, COMPLETION_TAIL)];
+    return [Buffer.from(completionHead(message.invocationId), 'utf8'), ...message.result.chunks(jsonProtocol), COMPLETION_TAIL];
   },
   encodeValue: encodeJsonValue,
   encodeValueSliced: (value, pause) => runSlicesPaced(jsonSlices(value ?? null), pause),

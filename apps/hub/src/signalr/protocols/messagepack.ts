@@ -181,8 +181,8 @@ function wrap(bytes: Uint8Array): Buffer {
  * yield between slices). A PreEncoded field or element is spliced in as its own MessagePack bytes.
  */
 function* messagePackSlices(value: unknown): Slices {
-  if (value instanceof PreEncoded) return value.encoded(messagePackProtocol);
-  if (!isPlainRecord(value)) return wrap(encoder.encode(value));
+  if (value instanceof PreEncoded) return [...value.chunks(messagePackProtocol)];
+  if (!isPlainRecord(value)) return [wrap(encoder.encode(value))];
   const keys = Object.keys(value);
   const parts: Buffer[] = [containerHeader(keys.length, 'map')];
   for (const key of keys) {
@@ -208,8 +208,7 @@ function* messagePackSlices(value: unknown): Slices {
       parts.push(Buffer.concat(slice));
     }
   }
-  yield;
-  return Buffer.concat(parts);
+  return parts;
 }
 
 /** MessagePack nil: one byte, the last one of [3, headers, id, 3, nil]. */
@@ -219,15 +218,17 @@ const NIL = 0xc0;
  * A Completion around a shared, already encoded result: [3, {}, id, NonVoid, <value bytes>]. The head
  * is the Completion encoded with nil as its result, less that last byte.
  */
-function preEncodedCompletion(invocationId: string, value: Buffer): [Buffer, Buffer] {
+function preEncodedCompletion(invocationId: string, value: readonly Buffer[]): Buffer[] {
   const head = encoder.encode([MessageType.Completion, NO_HEADERS, invocationId, ResultKind.NonVoid, null]);
   if (head[head.length - 1] !== NIL) throw new Error('MessagePack: unexpected Completion layout');
-  const size = head.length - 1 + value.length;
+  let valueLength = 0;
+  for (const chunk of value) valueLength += chunk.length;
+  const size = head.length - 1 + valueLength;
   const prefix = varIntLength(size);
   const out = Buffer.allocUnsafe(prefix + head.length - 1);
   writeVarInt(size, out, 0);
   out.set(head.subarray(0, head.length - 1), prefix);
-  return [out, value];
+  return [out, ...value];
 }
 
 export const messagePackProtocol: HubProtocolCodec = {
@@ -242,10 +243,13 @@ export const messagePackProtocol: HubProtocolCodec = {
     // encodeSharedRef avoids one copy; lengthPrefixed copies the bytes out before the next encode.
     return lengthPrefixed(encoder.encodeSharedRef(toArray(message)));
   },
-  writeSplit(message: HubMessage): [Buffer, Buffer] | undefined {
+  writeSplit(message: HubMessage): Buffer[] | undefined {
     if (message.type !== MessageType.Completion || message.error !== undefined || !message.hasResult || !(message.result instanceof PreEncoded)) return undefined;
-    return preEncodedCompletion(message.invocationId, message.result.encoded(messagePackProtocol));
+    return preEncodedCompletion(message.invocationId, message.result.chunks(messagePackProtocol));
   },
-  encodeValue: (value) => runSlices(messagePackSlices(value ?? null)),
+  encodeValue(value: unknown): Buffer {
+    const chunks = runSlices(messagePackSlices(value ?? null));
+    return chunks.length === 1 ? chunks[0] : Buffer.concat(chunks);
+  },
   encodeValueSliced: (value, pause) => runSlicesPaced(messagePackSlices(value ?? null), pause),
 };

@@ -22,10 +22,10 @@ export interface HubProtocolCodec {
    */
   write(message: HubMessage): Buffer;
   /**
-   * A Completion whose result is a `PreEncoded`, as two parts that together are `write(message)`: the
-   * caller's own head, then bytes shared by every caller. Undefined for every other message.
+   * A Completion whose result is a `PreEncoded`, as parts that together are `write(message)`: the
+   * caller's own head, then the chunks shared by every caller. Undefined for every other message.
    */
-  writeSplit?(message: HubMessage): [Buffer, Buffer] | undefined;
+  writeSplit?(message: HubMessage): Buffer[] | undefined;
   /** One value on its own, as it would appear inside a message (what `PreEncoded` keeps). */
   encodeValue(value: unknown): Buffer;
   /**
@@ -33,26 +33,27 @@ export interface HubProtocolCodec {
    * the elements of a large array field SLICE_ELEMENTS at a time, awaiting `pause()` between slices,
    * so a large value never holds the event loop for long.
    */
-  encodeValueSliced(value: unknown, pause: () => Promise<void>): Promise<Buffer>;
+  encodeValueSliced(value: unknown, pause: () => Promise<void>): Promise<Buffer[]>;
 }
 
 /** Elements of an array encoded between two pauses of encodeValueSliced. */
-export const SLICE_ELEMENTS = 256;
+export const SLICE_ELEMENTS = 64;
 
 /**
- * A value encoded in steps: the generator yields between slices and returns the bytes. `runSlices`
- * runs it at once, `runSlicesPaced` with a pause at each yield.
+ * A value encoded in steps: the generator yields between slices and returns the value's bytes as
+ * chunks, in order (never joined: a large value is written chunk by chunk). `runSlices` runs it at
+ * once, `runSlicesPaced` with a pause at each yield.
  */
-export type Slices = Generator<void, Buffer, void>;
+export type Slices = Generator<void, Buffer[], void>;
 
-export function runSlices(slices: Slices): Buffer {
+export function runSlices(slices: Slices): Buffer[] {
   for (;;) {
     const step = slices.next();
     if (step.done) return step.value;
   }
 }
 
-export async function runSlicesPaced(slices: Slices, pause: () => Promise<void>): Promise<Buffer> {
+export async function runSlicesPaced(slices: Slices, pause: () => Promise<void>): Promise<Buffer[]> {
   for (;;) {
     const step = slices.next();
     if (step.done) return step.value;

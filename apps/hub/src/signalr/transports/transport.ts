@@ -24,10 +24,10 @@ export interface Transport {
   /** Writes framed bytes; `binary` selects the WebSocket frame type. */
   write(bytes: Buffer, binary: boolean): void;
   /**
-   * Writes one frame given as two parts (a small head, then shared bytes), without joining them;
+   * Writes one frame given in parts (a small head, then shared chunks), without joining them;
    * offered where the framer can frame a split message (`Framer.frameHeader`).
    */
-  writeParts?(parts: readonly [Buffer, Buffer], binary: boolean): void;
+  writeParts?(parts: readonly Buffer[], binary: boolean): void;
   /** End of a batch of writes (long polling answers the held poll here). */
   flush(): void;
   /** Ends the transport after what was written. */

@@ -135,8 +135,8 @@ export class WebSocketTransport implements Transport {
     else this.ws.send(bytes, binary ? BINARY : TEXT, this.sent);
   }
 
-  /** A frame in two parts (header and head, then shared bytes): two writes through ws's sender. */
-  writeParts(parts: readonly [Buffer, Buffer], binary: boolean): void {
+  /** A frame in parts (header and head, then shared chunks): one write each through ws's sender, corked. */
+  writeParts(parts: readonly Buffer[], binary: boolean): void {
     if (!this.sender) {
       this.write(Buffer.concat(parts), binary);
       return;
@@ -147,7 +147,10 @@ export class WebSocketTransport implements Transport {
       this.tcp.cork();
       process.nextTick(this.uncork);
     }
-    this.sender.sendFrame([parts[0], parts[1]], this.sent);
+    // sendFrame with one buffer is one socket write; the last carries the drain callback.
+    const last = parts.length - 1;
+    for (let i = 0; i < last; i++) this.sender.sendFrame([parts[i]]);
+    this.sender.sendFrame([parts[last]], this.sent);
   }
 
   private readonly uncork = (): void => {
