@@ -17,6 +17,7 @@ import { startEmbeddedServices, startEmbeddedVertiports, startEmbeddedWorkers, w
 import { startHub } from './server';
 import { windFromEnv } from './wind-env';
 import { heldTtlFromEnv, quotaLimitsFromEnv, signalrLimitsFromEnv, type QuotaLimits } from './cam/quotas';
+import { snapshotIntervalFromEnv } from './cam/snapshots';
 
 function parsePort(raw: string | undefined): number {
   if (raw === undefined || raw === '') return 8080;
@@ -56,7 +57,10 @@ try {
   process.exit(2);
 }
 
-/** Children's tokens live as long as a month and are minted again at every (re)start of a child. */
+/**
+ * Children's tokens live as long as a month and are minted again at every (re)start of a child; a child
+ * still running a day before its token expires is started again with a fresh one (children/).
+ */
 const CHILD_TOKEN_TTL_S = 30 * 24 * 3600;
 
 const host = process.env.HOST || '127.0.0.1';
@@ -71,7 +75,9 @@ try {
 let quotas: QuotaLimits;
 let heldTtlMs: number | undefined;
 let signalrLimits: ReturnType<typeof signalrLimitsFromEnv>;
+let snapshotIntervalMs: number | undefined;
 try {
+  snapshotIntervalMs = snapshotIntervalFromEnv(process.env.CAM_SNAPSHOT_INTERVAL_MS);
   quotas = quotaLimitsFromEnv(process.env);
   heldTtlMs = heldTtlFromEnv(process.env.CAM_HELD_TTL);
   signalrLimits = signalrLimitsFromEnv(process.env);
@@ -89,7 +95,7 @@ let hub: Awaited<ReturnType<typeof startHub>>;
 try {
   hub = await startHub({
     ...(redis ? { redis } : {}),
-    cam: { quotas, ...(world ? { world } : {}) },
+    cam: { quotas, ...(world ? { world } : {}), ...(snapshotIntervalMs !== undefined ? { snapshotIntervalMs } : {}) },
     signalr: signalrLimits,
     port: parsePort(process.env.PORT),
     host,
@@ -118,12 +124,17 @@ const workers =
         hubUrl: `http://127.0.0.1:${hub.port}`,
         count: workerCount,
         token: (id) => hub.mintToken(id, ['worker'], CHILD_TOKEN_TTL_S),
+        tokenLifetimeMs: CHILD_TOKEN_TTL_S * 1000,
         ...(capacity !== undefined ? { capacity } : {}),
       })
     : undefined;
 const services =
   servicesOn === 1
-    ? startEmbeddedServices({ hubUrl: `http://127.0.0.1:${hub.port}/hub`, token: () => hub.mintToken('cam-services', ['service'], CHILD_TOKEN_TTL_S) })
+    ? startEmbeddedServices({
+        hubUrl: `http://127.0.0.1:${hub.port}/hub`,
+        token: () => hub.mintToken('cam-services', ['service'], CHILD_TOKEN_TTL_S),
+        tokenLifetimeMs: CHILD_TOKEN_TTL_S * 1000,
+      })
     : undefined;
 // The vertiport service is a process of its own beside the convoy and SAR services.
 const vertiports =

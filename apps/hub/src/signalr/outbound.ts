@@ -7,6 +7,7 @@
 import type { HubMessage } from './messages';
 import { isSequenced } from './messages';
 import type { HubProtocolCodec } from './protocols/protocol';
+import type { Settled } from './pre-encoded';
 
 /**
  * Wraps protocol bytes in a transport's own framing (a WebSocket frame header, Server-Sent Events
@@ -15,6 +16,18 @@ import type { HubProtocolCodec } from './protocols/protocol';
 export interface Framer {
   readonly key: string;
   frame(protocolBytes: Buffer, binary: boolean): Buffer;
+  /** The framing in front of a payload of this many bytes, when the payload may follow in parts. */
+  frameHeader?(payloadLength: number, binary: boolean): Buffer;
+}
+
+/** What goes on a transport for one message: one buffer, or a head and shared chunks written in turn. */
+export type Wire = Buffer | readonly Buffer[];
+
+export function wireLength(wire: Wire): number {
+  if (Buffer.isBuffer(wire)) return wire.length;
+  let n = 0;
+  for (const part of wire) n += part.length;
+  return n;
 }
 
 /** The cache key of a protocol plus framing (computed once per connection). */
@@ -28,13 +41,42 @@ export class Outbound {
   private key0: string | undefined;
   private bytes0: Buffer | undefined;
   private more: Map<string, Buffer> | undefined;
+  /** Told once whether the message reached its transport (see withReceipt); for one receiver only. */
+  private onSettled: Settled | undefined;
 
   constructor(
     readonly message: HubMessage,
     readonly coalesceKey?: string,
+    settled?: Settled,
   ) {
     this.sequenced = isSequenced(message);
+    this.onSettled = settled;
   }
+
+  /** Reports, once, that the message was handed to the transport (true) or dropped (false). */
+  settle(sent: boolean): void {
+    const settled = this.onSettled;
+    if (!settled) return;
+    this.onSettled = undefined;
+    settled(sent);
+  }
+
+  /**
+   * The message on a transport with `framer`. A Completion carrying a shared result (PreEncoded) on a
+   * framer that frames split payloads is a small head (framing plus the caller's own Completion
+   * prefix) and the shared chunks themselves: nothing of the shared result is copied per caller.
+   */
+  wire(protocol: HubProtocolCodec, framer: Framer | undefined, key = framingKey(protocol, framer)): Wire {
+    if (this.split?.key === key) return this.split.wire;
+    const parts = framer?.frameHeader && protocol.writeSplit?.(this.message);
+    if (!parts) return this.bytes(protocol, framer, key);
+    const binary = protocol.transferFormat === 'Binary';
+    parts[0] = Buffer.concat([framer.frameHeader!(wireLength(parts), binary), parts[0]]);
+    this.split = { key, wire: parts };
+    return parts;
+  }
+
+  private split: { key: string; wire: readonly Buffer[] } | undefined;
 
   bytes(protocol: HubProtocolCodec, framer: Framer | undefined, key = framingKey(protocol, framer)): Buffer {
     if (this.key0 === key) return this.bytes0!;
@@ -99,6 +141,7 @@ export class OutboundQueue {
         const i = at - this.base;
         const grown = this.bytes - this.sizes[i] + size;
         if (grown > this.maxBytes && this.length > 1) return 'overflow-bytes';
+        this.items[i]?.settle(false);
         this.items[i] = out;
         this.sizes[i] = size;
         this.bytes = grown;
@@ -151,6 +194,7 @@ export class OutboundQueue {
   }
 
   clear(): void {
+    for (let i = this.head; i < this.items.length; i++) this.items[i]?.settle(false);
     this.base += this.items.length;
     this.items = [];
     this.sizes = [];

@@ -3,6 +3,7 @@
 import { MessageType, type HubMessage } from '../messages';
 import { ProtocolError } from '../errors';
 import { RecordReader } from '../framing';
+import { PreEncoded } from '../pre-encoded';
 import {
   type HubProtocolCodec,
   type MessageReader,
@@ -12,6 +13,11 @@ import {
   expectOptionalString,
   expectStreamIds,
   expectString,
+  isPlainRecord,
+  runSlices,
+  runSlicesPaced,
+  SLICE_ELEMENTS,
+  type Slices,
 } from './protocol';
 
 /** Message names by type, for error texts. */
@@ -136,6 +142,7 @@ export function jsonText(m: HubMessage): string {
       return JSON.stringify({ type: MessageType.StreamItem, invocationId: m.invocationId, item: m.item ?? null });
     case MessageType.Completion:
       if (m.error !== undefined) return JSON.stringify({ type: MessageType.Completion, invocationId: m.invocationId, error: m.error });
+      if (m.hasResult && m.result instanceof PreEncoded) return `${completionHead(m.invocationId)}${m.result.encoded(jsonProtocol).toString('utf8')}}`;
       if (m.hasResult) return JSON.stringify({ type: MessageType.Completion, invocationId: m.invocationId, result: m.result ?? null });
       return JSON.stringify({ type: MessageType.Completion, invocationId: m.invocationId });
     case MessageType.StreamInvocation:
@@ -177,6 +184,75 @@ class JsonReader implements MessageReader {
 }
 
 const PING = Buffer.from('{"type":6}\x1e');
+const COMPLETION_TAIL = Buffer.from('}\x1e');
+
+/** A Completion up to its result's value: what differs per caller of a shared result. */
+function completionHead(invocationId: string): string {
+  return `{"type":3,"invocationId":${JSON.stringify(invocationId)},"result":`;
+}
+
+/**
+ * The JSON text JSON.stringify gives, built field by field and slice by slice (a yield between slices).
+ * A PreEncoded field or array element (shared bytes of its own: one agent of a snapshot, say) is
+ * spliced in as its JSON bytes, encoded once for every value that holds it.
+ */
+function* jsonSlices(value: unknown): Slices {
+  if (value instanceof PreEncoded) return [...value.chunks(jsonProtocol)];
+  if (!isPlainRecord(value)) return [plainJson(value)];
+  const parts: Buffer[] = [];
+  let text = '{';
+  for (const key of Object.keys(value)) {
+    const field = value[key];
+    if (field === undefined || typeof field === 'function' || typeof field === 'symbol') continue;
+    text += `${text === '{' ? '' : ','}${JSON.stringify(key)}:`;
+    const spliced = field instanceof PreEncoded;
+    const sliced = Array.isArray(field) && isPlainArray(field) && (field.length > SLICE_ELEMENTS || field.some((e) => e instanceof PreEncoded));
+    if (!spliced && !sliced) {
+      text += JSON.stringify(field);
+      continue;
+    }
+    parts.push(Buffer.from(text, 'utf8'));
+    if (spliced) {
+      parts.push(field.encoded(jsonProtocol));
+      text = '';
+      continue;
+    }
+    const items = field as unknown[];
+    parts.push(OPEN_ARRAY);
+    for (let i = 0; i < items.length; i += SLICE_ELEMENTS) {
+      if (i > 0) yield;
+      const end = Math.min(items.length, i + SLICE_ELEMENTS);
+      const slice: Buffer[] = [];
+      for (let k = i; k < end; k++) {
+        if (k > 0) slice.push(COMMA);
+        const item = items[k];
+        slice.push(item instanceof PreEncoded ? item.encoded(jsonProtocol) : plainJson(item));
+      }
+      parts.push(Buffer.concat(slice));
+    }
+    text = ']';
+  }
+  parts.push(Buffer.from(text + '}', 'utf8'));
+  return parts;
+}
+
+const OPEN_ARRAY = Buffer.from('[');
+const COMMA = Buffer.from(',');
+
+/** JSON.stringify's text of a value outside an object (undefined and functions are null, as in arrays). */
+function plainJson(value: unknown): Buffer {
+  return Buffer.from(JSON.stringify(value) ?? 'null', 'utf8');
+}
+
+function isPlainArray(a: unknown[]): boolean {
+  return Object.getPrototypeOf(a) === Array.prototype && typeof (a as { toJSON?: unknown }).toJSON !== 'function';
+}
+
+/** The JSON text of a value; undefined is null, as in a Completion's result. */
+function encodeJsonValue(value: unknown): Buffer {
+  const chunks = runSlices(jsonSlices(value ?? null));
+  return chunks.length === 1 ? chunks[0] : Buffer.concat(chunks);
+}
 
 export const jsonProtocol: HubProtocolCodec = {
   name: 'json',
@@ -185,6 +261,15 @@ export const jsonProtocol: HubProtocolCodec = {
   createReader: (max) => new JsonReader(max),
   write(message: HubMessage): Buffer {
     if (message.type === MessageType.Ping) return PING;
+    const split = jsonProtocol.writeSplit!(message);
+    // One copy of the shared bytes per caller (transports that take parts get none), never a re-encoding.
+    if (split) return Buffer.concat(split);
     return Buffer.from(jsonText(message) + '\x1e', 'utf8');
   },
+  writeSplit(message: HubMessage): Buffer[] | undefined {
+    if (message.type !== MessageType.Completion || message.error !== undefined || !message.hasResult || !(message.result instanceof PreEncoded)) return undefined;
+    return [Buffer.from(completionHead(message.invocationId), 'utf8'), ...message.result.chunks(jsonProtocol), COMPLETION_TAIL];
+  },
+  encodeValue: encodeJsonValue,
+  encodeValueSliced: (value, pause) => runSlicesPaced(jsonSlices(value ?? null), pause),
 };

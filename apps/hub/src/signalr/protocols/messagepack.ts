@@ -5,7 +5,7 @@
 import { Decoder, Encoder } from '@msgpack/msgpack';
 import { MessageType, type HubMessage } from '../messages';
 import { ProtocolError } from '../errors';
-import { LengthPrefixedReader, lengthPrefixed } from '../framing';
+import { LengthPrefixedReader, lengthPrefixed, varIntLength, writeVarInt } from '../framing';
 import {
   type HubProtocolCodec,
   type MessageReader,
@@ -15,8 +15,14 @@ import {
   expectOptionalString,
   expectStreamIds,
   expectString,
+  isPlainRecord,
+  runSlices,
+  runSlicesPaced,
+  SLICE_ELEMENTS,
+  type Slices,
 } from './protocol';
 import { MAX_JSON_DEPTH } from './json';
+import { PreEncoded } from '../pre-encoded';
 
 const encoder = new Encoder({ ignoreUndefined: false });
 const decoder = new Decoder();
@@ -155,6 +161,76 @@ class MessagePackReader implements MessageReader {
 
 const PING = lengthPrefixed(encoder.encode([MessageType.Ping]));
 
+/** A MessagePack map or array header for `n` entries (fix, 16- or 32-bit form). */
+function containerHeader(n: number, kind: 'map' | 'array'): Buffer {
+  const [fix, b16, b32] = kind === 'map' ? [0x80, 0xde, 0xdf] : [0x90, 0xdc, 0xdd];
+  if (n < 16) return Buffer.from([fix | n]);
+  if (n < 0x10000) return Buffer.from([b16, n >> 8, n & 0xff]);
+  const b = Buffer.allocUnsafe(5);
+  b[0] = b32;
+  b.writeUInt32BE(n, 1);
+  return b;
+}
+
+function wrap(bytes: Uint8Array): Buffer {
+  return Buffer.from(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+}
+
+/**
+ * The MessagePack of a value, a plain object's fields one by one and large arrays slice by slice (a
+ * yield between slices). A PreEncoded field or element is spliced in as its own MessagePack bytes.
+ */
+function* messagePackSlices(value: unknown): Slices {
+  if (value instanceof PreEncoded) return [...value.chunks(messagePackProtocol)];
+  if (!isPlainRecord(value)) return [wrap(encoder.encode(value))];
+  const keys = Object.keys(value);
+  const parts: Buffer[] = [containerHeader(keys.length, 'map')];
+  for (const key of keys) {
+    const field = value[key];
+    parts.push(wrap(encoder.encode(key)));
+    if (field instanceof PreEncoded) {
+      parts.push(field.encoded(messagePackProtocol));
+      continue;
+    }
+    if (!Array.isArray(field) || (field.length <= SLICE_ELEMENTS && !field.some((e) => e instanceof PreEncoded))) {
+      parts.push(wrap(encoder.encode(field)));
+      continue;
+    }
+    parts.push(containerHeader(field.length, 'array'));
+    for (let i = 0; i < field.length; i += SLICE_ELEMENTS) {
+      if (i > 0) yield;
+      const end = Math.min(field.length, i + SLICE_ELEMENTS);
+      const slice: Buffer[] = [];
+      for (let k = i; k < end; k++) {
+        const item: unknown = field[k];
+        slice.push(item instanceof PreEncoded ? item.encoded(messagePackProtocol) : wrap(encoder.encode(item)));
+      }
+      parts.push(Buffer.concat(slice));
+    }
+  }
+  return parts;
+}
+
+/** MessagePack nil: one byte, the last one of [3, headers, id, 3, nil]. */
+const NIL = 0xc0;
+
+/**
+ * A Completion around a shared, already encoded result: [3, {}, id, NonVoid, <value bytes>]. The head
+ * is the Completion encoded with nil as its result, less that last byte.
+ */
+function preEncodedCompletion(invocationId: string, value: readonly Buffer[]): Buffer[] {
+  const head = encoder.encode([MessageType.Completion, NO_HEADERS, invocationId, ResultKind.NonVoid, null]);
+  if (head[head.length - 1] !== NIL) throw new Error('MessagePack: unexpected Completion layout');
+  let valueLength = 0;
+  for (const chunk of value) valueLength += chunk.length;
+  const size = head.length - 1 + valueLength;
+  const prefix = varIntLength(size);
+  const out = Buffer.allocUnsafe(prefix + head.length - 1);
+  writeVarInt(size, out, 0);
+  out.set(head.subarray(0, head.length - 1), prefix);
+  return [out, ...value];
+}
+
 export const messagePackProtocol: HubProtocolCodec = {
   name: 'messagepack',
   transferFormat: 'Binary',
@@ -162,7 +238,18 @@ export const messagePackProtocol: HubProtocolCodec = {
   createReader: (max) => new MessagePackReader(max),
   write(message: HubMessage): Buffer {
     if (message.type === MessageType.Ping) return PING;
+    const split = messagePackProtocol.writeSplit!(message);
+    if (split) return Buffer.concat(split);
     // encodeSharedRef avoids one copy; lengthPrefixed copies the bytes out before the next encode.
     return lengthPrefixed(encoder.encodeSharedRef(toArray(message)));
   },
+  writeSplit(message: HubMessage): Buffer[] | undefined {
+    if (message.type !== MessageType.Completion || message.error !== undefined || !message.hasResult || !(message.result instanceof PreEncoded)) return undefined;
+    return preEncodedCompletion(message.invocationId, message.result.chunks(messagePackProtocol));
+  },
+  encodeValue(value: unknown): Buffer {
+    const chunks = runSlices(messagePackSlices(value ?? null));
+    return chunks.length === 1 ? chunks[0] : Buffer.concat(chunks);
+  },
+  encodeValueSliced: (value, pause) => runSlicesPaced(messagePackSlices(value ?? null), pause),
 };

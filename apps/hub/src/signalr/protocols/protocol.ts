@@ -16,8 +16,56 @@ export interface HubProtocolCodec {
   /** Highest hub protocol version spoken; handshakes asking for more are refused. */
   readonly maxVersion: number;
   createReader(maxMessageSize: number): MessageReader;
-  /** The framed bytes of one message (separator or length prefix included). */
+  /**
+   * The framed bytes of one message (separator or length prefix included). A Completion whose result
+   * is a `PreEncoded` gets that value's shared bytes spliced in (see pre-encoded.ts).
+   */
   write(message: HubMessage): Buffer;
+  /**
+   * A Completion whose result is a `PreEncoded`, as parts that together are `write(message)`: the
+   * caller's own head, then the chunks shared by every caller. Undefined for every other message.
+   */
+  writeSplit?(message: HubMessage): Buffer[] | undefined;
+  /** One value on its own, as it would appear inside a message (what `PreEncoded` keeps). */
+  encodeValue(value: unknown): Buffer;
+  /**
+   * The same bytes' meaning, encoded a slice at a time: the fields of a plain object one by one, and
+   * the elements of a large array field SLICE_ELEMENTS at a time, awaiting `pause()` between slices,
+   * so a large value never holds the event loop for long.
+   */
+  encodeValueSliced(value: unknown, pause: () => Promise<void>): Promise<Buffer[]>;
+}
+
+/** Elements of an array encoded between two pauses of encodeValueSliced. */
+export const SLICE_ELEMENTS = 64;
+
+/**
+ * A value encoded in steps: the generator yields between slices and returns the value's bytes as
+ * chunks, in order (never joined: a large value is written chunk by chunk). `runSlices` runs it at
+ * once, `runSlicesPaced` with a pause at each yield.
+ */
+export type Slices = Generator<void, Buffer[], void>;
+
+export function runSlices(slices: Slices): Buffer[] {
+  for (;;) {
+    const step = slices.next();
+    if (step.done) return step.value;
+  }
+}
+
+export async function runSlicesPaced(slices: Slices, pause: () => Promise<void>): Promise<Buffer[]> {
+  for (;;) {
+    const step = slices.next();
+    if (step.done) return step.value;
+    await pause();
+  }
+}
+
+/** An object whose own fields are what JSON and MessagePack encode (no toJSON, no class). */
+export function isPlainRecord(value: unknown): value is Record<string, unknown> {
+  if (typeof value !== 'object' || value === null || Array.isArray(value)) return false;
+  const proto = Object.getPrototypeOf(value);
+  return (proto === Object.prototype || proto === null) && typeof (value as { toJSON?: unknown }).toJSON !== 'function';
 }
 
 // Field checks shared by the protocols; errors name the field and what was expected.
