@@ -64,7 +64,7 @@ def test_the_generator_handles_a_topic_it_has_never_seen(tmp_path: Path) -> None
             "from": {"description": "a key Python cannot write in a class body", "type": "number"},
             "pads": {"type": "array", "items": {"type": "object", "properties": {"n": {"type": "integer"}},
                                                "required": ["n"]}},
-            "status": {"$ref": "#/$defs/PadStatus"},
+            "status": {"$ref": "#/$defs/SkyportGate"},
             "shape": {"oneOf": [
                 {"type": "object", "properties": {"kind": {"const": "round"}, "r": {"type": "number"}},
                  "required": ["kind", "r"]},
@@ -72,7 +72,7 @@ def test_the_generator_handles_a_topic_it_has_never_seen(tmp_path: Path) -> None
                  "required": ["kind", "side"]}]},
         },
         "required": ["id", "pads"],
-        "$defs": {"PadStatus": {"type": "string", "enum": ["open", "closed"]}},
+        "$defs": {"SkyportGate": {"type": "string", "enum": ["open", "closed"]}},
     }))
     index = json.loads((schemas / "index.json").read_text())
     index["topics"]["Skyport"] = "Skyport.schema.json"
@@ -91,7 +91,7 @@ def test_the_generator_handles_a_topic_it_has_never_seen(tmp_path: Path) -> None
     spec.loader.exec_module(module)
     skyport = module.TOPIC_TYPES["Skyport"]
     assert skyport.__required_keys__ == {"id", "pads"} and "from" in skyport.__optional_keys__
-    assert set(typing.get_args(module.PadStatus)) == {"open", "closed"}
+    assert set(typing.get_args(module.SkyportGate)) == {"open", "closed"}
     (shape,) = typing.get_args(skyport.__annotations__["shape"])  # NotRequired[Union[...]]
     assert {c.__name__ for c in typing.get_args(shape)} == {"RoundSkyportShape", "SquareSkyportShape"}
     assert module.SkyportPadsItem.__required_keys__ == {"n"}

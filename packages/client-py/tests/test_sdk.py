@@ -174,10 +174,11 @@ def test_typed_round_trips_of_every_topic(hub: str, protocol: str) -> None:
             assert contains_all(await inbox.wait("AgentCommand", {"commandId": "c-1"}), command)
             seen.add("AgentCommand")
 
-            # Every topic a hub method publishes, with the schema's own examples (new topics get in by themselves).
+            # Every topic a hub method relays, with the schema's own examples (new topics get in by themselves).
             for method, (argument, _result) in METHODS.items():
                 topic = getattr(argument, "__name__", None)
-                if not method.startswith("Publish") or topic not in TOPICS or topic in seen:
+                # Publish* and Request* methods relay their topic (RequestVertiportSlot -> VertiportSlotRequest).
+                if not method.startswith(("Publish", "Request")) or topic not in TOPICS or topic in seen:
                     continue
                 for example in examples(topic):
                     await ops.invoke(method, example)
