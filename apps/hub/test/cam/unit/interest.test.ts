@@ -185,6 +185,30 @@ describe('region subscriptions (compact frames)', () => {
     expect((await c.call('Subscribe', { topics: ['AgentState'], region: { kind: 'circle', center: [0, 0], radius: 1_000 } })).agents).toHaveLength(60);
   });
 
+  it('look up subscribers once per occupied cell, whatever the number of regions', async () => {
+    const lookups = async (regions: number): Promise<number> => {
+      const w = await world();
+      for (let k = 0; k < regions; k++) {
+        const c = await w.hub.connect(`far-${k}`, 'external');
+        // Regions away from every agent: they must cost the publisher nothing per state.
+        await c.call('Subscribe', { topics: ['AgentState'], encoding: 'compact', region: { kind: 'circle', center: [40_000 + k * 3_000, 40_000], radius: 1_000 } });
+      }
+      const interest = w.hub.cam.fanout.interest;
+      const at = interest.at.bind(interest);
+      let calls = 0;
+      interest.at = (cell) => {
+        calls++;
+        return at(cell);
+      };
+      await w.publish(1);
+      return calls;
+    };
+    const one = await lookups(1);
+    expect(one).toBeGreaterThan(0);
+    expect(one).toBeLessThanOrEqual(60); // at most one per cell of the batch
+    expect(await lookups(40)).toBe(one);
+  });
+
   it('JSON region subscribers get AgentStateBatch messages of their region', async () => {
     const w = await world();
     const box = { min: [0, 0, 0], max: [8_000, 8_000, 600] };
