@@ -9,7 +9,9 @@
 // JSON). Each decoder parses the whole SignalR message and reads every position, as a renderer
 // would. Hub side: building the message once per batch (the SignalR layer's serialize-once), per
 // state, with its share per delivery for 20 receivers. Medians of BENCH_ROUNDS rounds.
+import { existsSync } from 'node:fs';
 import { cpus, loadavg } from 'node:os';
+import { fileURLToPath } from 'node:url';
 import { Decoder } from '@msgpack/msgpack';
 import { StateFrameDecoder, assembleFrame, encodeBlock, type AgentState } from '@cam/protocol';
 import { rng } from '@cam/testing';
@@ -137,3 +139,28 @@ for (const [name, fn] of Object.entries(hub)) {
   console.log(`  ${name.padEnd(32)} ${ns.toFixed(1).padStart(8)} ns/state   ${(ns / RECEIVERS).toFixed(2).padStart(7)} ns/delivery   ${(hubBase / ns).toFixed(1).padStart(6)}x less than JSON`);
 }
 if (sink.sum === 42) console.log('');
+
+// ---- headless Chromium: the same decode on a browser's main thread (skipped without Chromium)
+const CHROMIUM = process.env.CHROMIUM_PATH ?? '/usr/bin/chromium';
+if (process.env.BENCH_BROWSER !== '0' && existsSync(CHROMIUM)) {
+  const { build } = await import('esbuild');
+  const bundle = await build({ entryPoints: [fileURLToPath(new URL('./lib/decode-page.ts', import.meta.url))], bundle: true, write: false, format: 'iife', globalName: 'decodeBench', platform: 'browser' });
+  const { chromium } = await import('playwright-core');
+  const { CHROMIUM_ARGS } = await import('../e2e/playwright.config');
+  const browser = await chromium.launch({ executablePath: CHROMIUM, args: CHROMIUM_ARGS });
+  try {
+    const page = await browser.newPage();
+    await page.addScriptTag({ content: bundle.outputFiles[0].text });
+    const got = await page.evaluate(([n, rounds]) => (window as unknown as { decodeBench: { run(n: number, r: number): Record<string, number> } }).decodeBench.run(n, rounds), [N, ROUNDS] as const);
+    console.log(`\nheadless Chromium (${browser.version()}): CPU per state to decode on the main thread`);
+    const json = got['JSON AgentStateBatch'];
+    for (const [name, ns] of Object.entries(got)) {
+      if (name === 'sink') continue;
+      console.log(`  ${name.padEnd(32)} ${ns.toFixed(1).padStart(8)} ns/state   ${(json / ns).toFixed(1).padStart(6)}x less than JSON`);
+    }
+  } finally {
+    await browser.close();
+  }
+} else {
+  console.log(`\nheadless Chromium: skipped (no ${CHROMIUM}, or BENCH_BROWSER=0)`);
+}

@@ -75,6 +75,8 @@ async function publisher(url: string, p: number, count: number): Promise<void> {
   for (let start = 0; start < count; start += 500) {
     await Promise.all(ids.slice(start, start + 500).map((id, j) => c.invoke('Announce', [{ id, type: 'vtol', ownerId, ownerKind: 'external', name: id, state: stateOf(id, homes[start + j], 0) }])));
   }
+  // Traffic the hub sees while the subscribers set up: without it, the hub's client timeout closes us.
+  setInterval(() => void c.invoke('Time').catch(() => undefined), 5_000).unref();
   let seq = 0;
   let timer: NodeJS.Timeout | undefined;
   process.on('message', (m: Control) => {
@@ -123,11 +125,23 @@ function expectedInside(box: Extract<Region, { kind: 'box' }> | undefined): numb
   return n * HZ;
 }
 
+/** The official client over MessagePack; a loaded machine may refuse a negotiate now and then. */
+async function connectRetrying(url: string, ownerId: string): Promise<CamClient> {
+  for (let attempt = 1; ; attempt++) {
+    try {
+      return await CamClient.connect({ url, ownerId, ownerKind: 'external', protocol: 'messagepack', logLevel: 'none' });
+    } catch (error) {
+      if (attempt >= 5) throw error;
+      await new Promise((r) => setTimeout(r, 1_000 * attempt));
+    }
+  }
+}
+
 async function compactSubscribers(url: string): Promise<void> {
   const boxes: (Extract<Region, { kind: 'box' }> | undefined)[] = [...regions(), undefined];
   const recorders: Recorder[] = [];
   for (const [k, box] of boxes.entries()) {
-    const client = await CamClient.connect({ url, ownerId: `world-sub-${k}`, ownerKind: 'external', protocol: 'messagepack', logLevel: 'error' });
+    const client = await connectRetrying(url, `world-sub-${k}`);
     const rec = new Recorder(expectedInside(box));
     recorders.push(rec);
     client.onStateFrame((f) => {
@@ -219,7 +233,17 @@ function report(child: ChildProcess): Promise<SubReport[]> {
   });
 }
 
+/** One counter of the hub's /metrics (summed over label sets matching `labels`). */
+async function metric(hubUrl: string, name: string, labels = ''): Promise<number> {
+  const text = await (await fetch(`${hubUrl}/metrics`)).text();
+  let sum = 0;
+  for (const line of text.split('\n')) if (line.startsWith(name) && line.includes(labels)) sum += Number(line.slice(line.lastIndexOf(' ') + 1));
+  return sum;
+}
+
 interface Outcome {
+  publishedRatio: number;
+  closed: number;
   name: string;
   ratios: number[];
   p50: number;
@@ -240,6 +264,7 @@ async function variant(name: string, role: string): Promise<Outcome> {
     children.push(subs);
     for (const p of pubs) p.send({ type: 'go' } satisfies Control);
     await new Promise((r) => setTimeout(r, WARMUP * 1000));
+    const in0 = await metric(hub.url, 'cam_messages_in_total', 'topic="AgentState"');
     const cpu0 = cpuMs(hub.pid);
     const t0 = Date.now();
     subs.send({ type: 'measure' } satisfies Control);
@@ -248,10 +273,14 @@ async function variant(name: string, role: string): Promise<Outcome> {
     const elapsed = (Date.now() - t0) / 1000;
     const hubCpu = (cpuMs(hub.pid) - cpu0) / (elapsed * 1000);
     const rssMb = hub.rssMb();
+    const publishedRatio = (await metric(hub.url, 'cam_messages_in_total', 'topic="AgentState"') - in0) / elapsed / (AGENTS * HZ);
+    const closed = await metric(hub.url, 'cam_quota_refusals_total', 'maxQueuedBytes');
     for (const p of pubs) p.send({ type: 'stop' } satisfies Control);
     const all = got.flatMap((s) => s.latencies).sort((a, b) => a - b);
     return {
       name,
+      publishedRatio,
+      closed,
       ratios: got.map((s) => s.inside / elapsed / s.expectedPerSecond),
       p50: quantile(all, 0.5),
       p99: quantile(all, 0.99),
@@ -259,6 +288,9 @@ async function variant(name: string, role: string): Promise<Outcome> {
       rssMb,
       deliveredPerSec: got.reduce((n, s) => n + s.inside, 0) / elapsed,
     };
+  } catch (error) {
+    if (!hub.alive()) console.error(`the hub process ended: ${hub.ready.child.exitCode ?? hub.ready.child.signalCode}`);
+    throw error;
   } finally {
     for (const c of children) c.kill('SIGTERM');
     await hub.stop();
@@ -278,7 +310,8 @@ async function main(): Promise<void> {
     console.log(
       `  ${r.name.padEnd(30)} [${r.ratios.map((x) => x.toFixed(2)).join(" ")}] delivered/expected median ${median(r.ratios).toFixed(3)} (min ${Math.min(...r.ratios).toFixed(3)})  ` +
         `${Math.round(r.deliveredPerSec).toLocaleString('en-US')} states/s  p50 ${r.p50.toFixed(1)} ms  p99 ${r.p99.toFixed(1)} ms  ` +
-        `hub CPU ${(r.hubCpu * 100).toFixed(0)}% (${(r.hubCpu / base.hubCpu).toFixed(2)}x)  RSS ${r.rssMb.toFixed(0)} MB`,
+        `hub CPU ${(r.hubCpu * 100).toFixed(0)}% (${(r.hubCpu / base.hubCpu).toFixed(2)}x)  RSS ${r.rssMb.toFixed(0)} MB  ` +
+        `published/offered ${r.publishedRatio.toFixed(2)}  subscribers closed for queued bytes ${r.closed}`,
     );
   }
 }
