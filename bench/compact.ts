@@ -40,14 +40,16 @@ const handles = new Map(states.map((s, i) => [s.id, i + 1]));
 const handleOf = (id: string) => handles.get(id)!;
 const invocation = (target: string, arg: unknown): HubMessage => ({ type: MessageType.Invocation, target, arguments: [arg] });
 
-/** ns per state of `fn` (which handles one batch of N), over enough repetitions to take ~150 ms. */
+/** CPU ns per state of `fn` (which handles one batch of N), over enough repetitions to take ~150 ms of CPU. */
 function nsPerState(fn: () => void): number {
   fn();
   let reps = 1;
   for (;;) {
-    const t0 = process.hrtime.bigint();
+    // CPU time of this process (user + system), not wall time: the machine is shared.
+    const c0 = process.cpuUsage();
     for (let i = 0; i < reps; i++) fn();
-    const ns = Number(process.hrtime.bigint() - t0);
+    const c = process.cpuUsage(c0);
+    const ns = (c.user + c.system) * 1000;
     if (ns > 150e6) return ns / reps / N;
     reps *= 2;
   }
@@ -152,7 +154,7 @@ if (process.env.BENCH_BROWSER !== '0' && existsSync(CHROMIUM)) {
     const page = await browser.newPage();
     await page.addScriptTag({ content: bundle.outputFiles[0].text });
     const got = await page.evaluate(([n, rounds]) => (window as unknown as { decodeBench: { run(n: number, r: number): Record<string, number> } }).decodeBench.run(n, rounds), [N, ROUNDS] as const);
-    console.log(`\nheadless Chromium (${browser.version()}): CPU per state to decode on the main thread`);
+    console.log(`\nheadless Chromium (${browser.version()}): main-thread time per state to decode (wall clock, performance.now)`);
     const json = got['JSON AgentStateBatch'];
     for (const [name, ns] of Object.entries(got)) {
       if (name === 'sink') continue;
