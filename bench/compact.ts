@@ -9,7 +9,9 @@
 // JSON). Each decoder parses the whole SignalR message and reads every position, as a renderer
 // would. Hub side: building the message once per batch (the SignalR layer's serialize-once), per
 // state, with its share per delivery for 20 receivers. Medians of BENCH_ROUNDS rounds.
+import { existsSync } from 'node:fs';
 import { cpus, loadavg } from 'node:os';
+import { fileURLToPath } from 'node:url';
 import { Decoder } from '@msgpack/msgpack';
 import { StateFrameDecoder, assembleFrame, encodeBlock, type AgentState } from '@cam/protocol';
 import { rng } from '@cam/testing';
@@ -38,14 +40,16 @@ const handles = new Map(states.map((s, i) => [s.id, i + 1]));
 const handleOf = (id: string) => handles.get(id)!;
 const invocation = (target: string, arg: unknown): HubMessage => ({ type: MessageType.Invocation, target, arguments: [arg] });
 
-/** ns per state of `fn` (which handles one batch of N), over enough repetitions to take ~150 ms. */
+/** CPU ns per state of `fn` (which handles one batch of N), over enough repetitions to take ~150 ms of CPU. */
 function nsPerState(fn: () => void): number {
   fn();
   let reps = 1;
   for (;;) {
-    const t0 = process.hrtime.bigint();
+    // CPU time of this process (user + system), not wall time: the machine is shared.
+    const c0 = process.cpuUsage();
     for (let i = 0; i < reps; i++) fn();
-    const ns = Number(process.hrtime.bigint() - t0);
+    const c = process.cpuUsage(c0);
+    const ns = (c.user + c.system) * 1000;
     if (ns > 150e6) return ns / reps / N;
     reps *= 2;
   }
@@ -137,3 +141,28 @@ for (const [name, fn] of Object.entries(hub)) {
   console.log(`  ${name.padEnd(32)} ${ns.toFixed(1).padStart(8)} ns/state   ${(ns / RECEIVERS).toFixed(2).padStart(7)} ns/delivery   ${(hubBase / ns).toFixed(1).padStart(6)}x less than JSON`);
 }
 if (sink.sum === 42) console.log('');
+
+// ---- headless Chromium: the same decode on a browser's main thread (skipped without Chromium)
+const CHROMIUM = process.env.CHROMIUM_PATH ?? '/usr/bin/chromium';
+if (process.env.BENCH_BROWSER !== '0' && existsSync(CHROMIUM)) {
+  const { build } = await import('esbuild');
+  const bundle = await build({ entryPoints: [fileURLToPath(new URL('./lib/decode-page.ts', import.meta.url))], bundle: true, write: false, format: 'iife', globalName: 'decodeBench', platform: 'browser' });
+  const { chromium } = await import('playwright-core');
+  const { CHROMIUM_ARGS } = await import('../e2e/playwright.config');
+  const browser = await chromium.launch({ executablePath: CHROMIUM, args: CHROMIUM_ARGS });
+  try {
+    const page = await browser.newPage();
+    await page.addScriptTag({ content: bundle.outputFiles[0].text });
+    const got = await page.evaluate(([n, rounds]) => (window as unknown as { decodeBench: { run(n: number, r: number): Record<string, number> } }).decodeBench.run(n, rounds), [N, ROUNDS] as const);
+    console.log(`\nheadless Chromium (${browser.version()}): main-thread time per state to decode (wall clock, performance.now)`);
+    const json = got['JSON AgentStateBatch'];
+    for (const [name, ns] of Object.entries(got)) {
+      if (name === 'sink') continue;
+      console.log(`  ${name.padEnd(32)} ${ns.toFixed(1).padStart(8)} ns/state   ${(json / ns).toFixed(1).padStart(6)}x less than JSON`);
+    }
+  } finally {
+    await browser.close();
+  }
+} else {
+  console.log(`\nheadless Chromium: skipped (no ${CHROMIUM}, or BENCH_BROWSER=0)`);
+}
