@@ -13,7 +13,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "packages/client-py/tests"))
 
-from hubproc import Proc, start_hub, token  # noqa: E402
+from hubproc import Proc, proc_ready, spawn_hub, token  # noqa: E402
 
 SCENARIO = "scenarios/quad-crossing.json"
 GUARDED = ("climb", "sidestep")
@@ -37,11 +37,9 @@ def events(proc: Proc, name: str) -> list[dict[str, Any]]:
 def test_avoid_turns_the_crossing_runs_losses_from_several_to_zero(tmp_path: Path) -> None:
     procs: list[Proc] = []
     try:
-        bases = []
-        for _ in range(1 + len(GUARDED)):
-            hub, base = start_hub()
-            procs.append(hub)
-            bases.append(base)
+        spawned = [spawn_hub() for _ in range(1 + len(GUARDED))]  # starting at once: the start-up is the slow part
+        procs += spawned
+        bases = [proc_ready(hub)[1] for hub in spawned]
         plain, guarded = bases[0], dict(zip(GUARDED, bases[1:]))
         modules = {}
         for manoeuvre, base in guarded.items():

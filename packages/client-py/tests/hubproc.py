@@ -80,12 +80,20 @@ class Proc:
                 self.popen.wait(timeout)
 
 
-def start_hub(port: int = 0, timeout: float = 90.0, **env_extra: str) -> tuple[Proc, str]:
+def spawn_hub(port: int = 0, **env_extra: str) -> Proc:
     """A hub on loopback that needs tokens signed with SECRET; anonymous connections are viewers."""
     env = dict(os.environ, PORT=str(port), HOST="127.0.0.1", CAM_AUTH_SECRET=SECRET, CAM_ANON_ROLES="viewer",
                CAM_WORKERS="0", **env_extra)
     env.pop("CAM_TOKEN", None)
-    proc = Proc(["node", "--import", "tsx", "apps/hub/src/main.ts"], env, "hub")
+    return Proc(["node", "--import", "tsx", "apps/hub/src/main.ts"], env, "hub")
+
+
+def start_hub(port: int = 0, timeout: float = 90.0, **env_extra: str) -> tuple[Proc, str]:
+    return proc_ready(spawn_hub(port, **env_extra), timeout)
+
+
+def proc_ready(proc: Proc, timeout: float = 90.0) -> tuple[Proc, str]:
+    """Waits for a spawned hub to listen and answer /healthz; returns it and its base URL."""
     base = proc.wait_line(r"CAM hub listening on (http://\S+)", timeout).group(1).rstrip("/")
     deadline = time.monotonic() + timeout
     while True:
