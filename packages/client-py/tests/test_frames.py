@@ -52,7 +52,7 @@ def ts_encode(states: list[dict[str, Any]], handles: dict[str, int], handle_spac
     payload = {"states": states, "handles": handles, "handleSpace": handle_space, "hubTime": hub_time}
     if blocks is not None:
         payload["blocks"] = blocks
-    done = subprocess.run(["node", "--import", "tsx", str(REPO / "packages/client-py/tests/encode_frame.ts")],
+    done = subprocess.run(["node", "--import", "tsx", str(REPO / "packages/protocol/scripts/encode-frame.ts")],
                           input=json.dumps(payload), capture_output=True, text=True, cwd=REPO, timeout=90, check=True)
     return done.stdout.strip()
 

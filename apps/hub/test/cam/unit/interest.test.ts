@@ -193,7 +193,7 @@ describe('region subscriptions (compact frames)', () => {
         // Regions away from every agent: they must cost the publisher nothing per state.
         await c.call('Subscribe', { topics: ['AgentState'], encoding: 'compact', region: { kind: 'circle', center: [40_000 + k * 3_000, 40_000], radius: 1_000 } });
       }
-      const interest = w.hub.cam.fanout.interest;
+      const interest = w.hub.cam.localFanout.interest;
       const at = interest.at.bind(interest);
       let calls = 0;
       interest.at = (cell) => {

@@ -1,7 +1,7 @@
-// Encodes states with the protocol's own TypeScript encoder, so the Python decoder is tested against it.
+// Encodes states with the protocol's own encoder, for other languages' decoders to be tested against (the Python SDK's tests run it).
 // stdin: {"states": [...], "handles": {"id": handle}, "handleSpace": n, "hubTime": ms, "blocks": [[i, ...], ...]?}
 // stdout: the frame as base64.
-import { assembleFrame, encodeBlock, type FrameState } from '@cam/protocol';
+import { assembleFrame, encodeBlock, type FrameState } from '../src/index';
 
 const chunks: Buffer[] = [];
 for await (const chunk of process.stdin) chunks.push(chunk as Buffer);
