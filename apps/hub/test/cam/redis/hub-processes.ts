@@ -163,12 +163,38 @@ export function checkWorld(
   return seen;
 }
 
-/** Whether checkWorld would pass now (for bounded waits until the world has settled after a fault). */
-export function settled(snap: WorldSnapshot, expected: ReadonlyMap<string, string>, owners: readonly LiveHost[], gone: ReadonlySet<string>, before: ReadonlyMap<string, Seen>): boolean {
-  try {
-    checkWorld(snap, expected, owners, gone, before);
-    return true;
-  } catch {
-    return false;
-  }
+/**
+ * Waits (bounded, polling `look`) until checkWorld passes, then returns what it saw. When the bound runs
+ * out, checkWorld on the latest look fails with what is wrong (which agent, whose, which epoch).
+ */
+export async function settleWorld(
+  look: () => Promise<WorldSnapshot | undefined>,
+  expected: ReadonlyMap<string, string>,
+  owners: readonly LiveHost[],
+  gone: ReadonlySet<string>,
+  before: ReadonlyMap<string, Seen>,
+  ms: number,
+  what: string,
+): Promise<Map<string, Seen>> {
+  let last: WorldSnapshot | undefined;
+  const ready = await until(
+    async () => {
+      const snap = await look();
+      if (snap) last = snap;
+      if (!snap || !owners.every((o) => o.client.status === 'connected')) return false;
+      try {
+        return checkWorld(snap, expected, owners, gone, before);
+      } catch {
+        return false;
+      }
+    },
+    ms,
+    what,
+    { everyMs: 100 },
+  ).catch(() => undefined);
+  if (ready) return ready;
+  if (!last) throw new Error(`no look at the world while waiting for ${what}`);
+  for (const o of owners) expect(o.client.status, `${o.ownerId} connected after ${what}`).toBe('connected');
+  checkWorld(last, expected, owners, gone, before);
+  throw new Error(`timed out after ${ms} ms waiting for ${what}`);
 }

@@ -11,7 +11,7 @@ import { CamClient } from '@cam/client';
 import { LiveHost } from '@cam/services';
 import { freePort, rng, startRedis, until, type TestRedis } from '@cam/testing';
 import { TcpProxy } from '../helpers';
-import { checkWorld, Front, HubProcess, settled, type Seen } from './hub-processes';
+import { checkWorld, Front, healthy, HubProcess, settleWorld, type Seen } from './hub-processes';
 
 type Step = 'kill A' | 'start A' | 'restart Redis' | 'cut owners';
 
@@ -100,29 +100,10 @@ for (const seed of SEEDS) {
           // SIGTERM: Redis flushes its append-only file, as a restart would (SIGKILL may lose its last second by design).
           await redis.kill('SIGTERM');
           await redis.start();
-          await until(() => healthy(b), 20_000, 'hub B healthy again after Redis came back');
+          await until(() => healthy(b.url), 20_000, 'hub B healthy again after Redis came back');
         } else proxy.cut();
-        const before = seen;
-        const ok = await until(
-          async () => {
-            const snap = await snapshot();
-            return snap !== undefined && owners.every((o) => o.client.status === 'connected') && settled(snap, expected, owners, none, before) && snap;
-          },
-          40_000,
-          `the world to settle after step ${i + 1} (${step})`,
-          { everyMs: 100 },
-        ).catch(() => undefined);
-        // Settled, or not within the bound: either way the check says what is wrong, if anything.
-        seen = checkWorld(ok ?? (await viewer.getSnapshot()), expected, owners, none, before);
+        seen = await settleWorld(snapshot, expected, owners, none, seen, 40_000, `the world to settle after step ${i + 1} (${step})`);
       }
     });
   });
-}
-
-async function healthy(hub: HubProcess): Promise<boolean> {
-  try {
-    return (await fetch(`${hub.url}/healthz`, { signal: AbortSignal.timeout(2000) })).status === 200;
-  } catch {
-    return false;
-  }
 }

@@ -9,7 +9,7 @@ import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import { CamClient } from '@cam/client';
 import { LiveHost } from '@cam/services';
 import { freePort, startRedis, until, type TestRedis } from '@cam/testing';
-import { checkWorld, Front, HubProcess, settled, type Seen } from './hub-processes';
+import { checkWorld, Front, HubProcess, settleWorld, type Seen } from './hub-processes';
 
 const OWNERS = ['owner-1', 'owner-2', 'owner-3', 'owner-4'];
 
@@ -75,10 +75,8 @@ describe('SIGKILL one hub of two behind the front', () => {
     leaver.link.disconnect();
     const gone = new Set(['leaver']);
     // Bounded: A's heartbeat lapses (5 s), B's next sweep reaps its sessions, the grace period (0.5 s) runs out.
-    await until(async () => settled(await viewer.getSnapshot(), expected, owners, gone, seen), 40_000, 'the world to settle after hub A died');
+    seen = await settleWorld(() => viewer.getSnapshot().catch(() => undefined), expected, owners, gone, seen, 40_000, 'the world to settle after hub A died');
     const snap = await viewer.getSnapshot();
-    seen = checkWorld(snap, expected, owners, gone, seen);
-    for (const o of owners) expect(o.client.status).toBe('connected');
     // Those that were on A came back on B (the only hub left) under a new epoch; the others kept theirs.
     const reannounced = [...seen].filter(([id, s]) => id !== 'leaver-agent' && s.epoch > epochsBefore.get(id)!);
     expect(reannounced.length).toBe(2 * (onA - 1));
