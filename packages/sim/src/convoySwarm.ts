@@ -4,7 +4,7 @@ import { convoyGraphProblem, fillZeta } from './convoyGraph';
 import { NeighbourList } from './neighbourList';
 import { ConvoyLinks, type LinkStats, type ResolvedComms, resolveComms } from './comms';
 import { type ConvoyGains, ConvoyRole, DEFAULT_CONVOY_GAINS, SUM_STRIDE, cohesionRadius, finishAcceleration } from './convoy';
-import { RECORD, gatherRecords, partnerOffsets, scatterSums, sweepList } from './listSweep';
+import { type FinishConstants, RECORD, finishAndIntegrate, gatherRecords, partnerOffsets, scatterSums, sweepList } from './listSweep';
 import { type PairConstants, type PairFrame, addLink, addOneSided, pairConstants, sweepPairs } from './pairSweep';
 import { type RouteProgress, routeVelocity } from './route';
 import { check } from './validation';
@@ -69,7 +69,6 @@ export class ConvoySwarm {
   private readonly list: NeighbourList;
   /** Slot records of the list sweep (listSweep.ts) and its scratch. */
   private readonly records: Float64Array;
-  private readonly hits: Int32Array;
   private offsets: Int32Array = new Int32Array(0);
   private readonly frame: PairFrame;
   private readonly progress: RouteProgress = { segment: 0 };
@@ -77,6 +76,10 @@ export class ConvoySwarm {
   /** Constants of the pair terms (params and gains are fixed at construction). */
   private readonly k: PairConstants;
   private readonly cohesion: number;
+  /** Constants of finishAndIntegrate (the list path without a graph). */
+  private readonly fk: FinishConstants;
+  /** Leader position and velocity, route velocity: the reference of finishAndIntegrate. */
+  private readonly lref = new Float64Array(9);
   private readonly names: string[] | null = null;
   private readonly zeta: Uint8Array | null = null;
   /** The communication model (null: perfect links, the shared-pair path). */
@@ -102,7 +105,6 @@ export class ConvoySwarm {
     if (!(skin >= 0 && skin <= sigma)) throw new Error(`ConvoySwarm: skin must be between 0 and sigma (${sigma}) m, got ${skin}`);
     this.list = new NeighbourList(sigma, skin);
     this.records = new Float64Array(RECORD * n);
-    this.hits = new Int32Array(n);
     this.frame = {
       x: new Float64Array(n),
       y: new Float64Array(n),
@@ -117,6 +119,19 @@ export class ConvoySwarm {
     this.gains = { ...DEFAULT_CONVOY_GAINS, ...options.gains };
     this.k = pairConstants(options.params, this.gains, options.exactPhi === true);
     this.cohesion = cohesionRadius(options.params, n);
+    const g = this.gains;
+    this.fk = {
+      beta: options.params.beta,
+      mean: options.params.coupling !== 'sum',
+      kLeader: g.kLeader,
+      kFollow: g.kFollow,
+      kSpacing: g.kSpacing,
+      kAltitude: g.kAltitude,
+      kCohesion: g.kCohesion,
+      cohesion: this.cohesion,
+      maxAccel: options.maxAccel,
+      maxSpeed: options.maxSpeed,
+    };
     // params.graph: agents are named by index ('0', '1', ...) in edges, agent 0 leads, the chain runs
     // in index order. Graphs other than 'all' keep an n x n matrix and add each link on its own: for
     // studies and checks, not for scale.
@@ -191,7 +206,12 @@ export class ConvoySwarm {
     // Each loop below is a function of its own: V8 then optimises each on its own feedback (a long
     // loop inside step made it run from on-stack-replaced code that deoptimised on every call).
     if (this.comms) this.throughLinks(dt, this.k);
-    else {
+    else if (!naive && !this.zeta) {
+      // the common path: sums, accelerations and the step in slot order, one pass each
+      this.listSweep();
+      this.finishList(dt);
+      return;
+    } else {
       if (naive) this.allPairSums();
       else this.listSums();
       if (this.zeta && this.names) this.graphSums();
@@ -213,8 +233,29 @@ export class ConvoySwarm {
     const { n, k, list, records } = this;
     if (list.update(this.pos, n)) this.offsets = partnerOffsets(list.partner, list.pairs, this.offsets);
     gatherRecords(this.pos, this.vel, list.order, n, records);
-    sweepList(records, k, this.offsets, list.start, n, this.hits);
+    sweepList(records, k, this.offsets, list.start, n);
     scatterSums(records, list.order, n, this.sums);
+  }
+
+  /** The list path's pair sums, left in the slot records. */
+  private listSweep(): void {
+    const { n, k, list, records } = this;
+    if (list.update(this.pos, n)) this.offsets = partnerOffsets(list.partner, list.pairs, this.offsets);
+    gatherRecords(this.pos, this.vel, list.order, n, records);
+    sweepList(records, k, this.offsets, list.start, n);
+  }
+
+  /** Accelerations and the step from the slot records (the leader's state as it was before the step). */
+  private finishList(dt: number): void {
+    const { pos, vel, lref, rv, fk } = this;
+    fk.maxAccel = this.options.maxAccel;
+    fk.maxSpeed = this.options.maxSpeed;
+    for (let d = 0; d < 3; d++) {
+      lref[d] = pos[d];
+      lref[3 + d] = vel[d];
+      lref[6 + d] = rv[d];
+    }
+    finishAndIntegrate(this.records, this.list.order, this.n, this.fk, lref, dt, pos, vel, this.acc);
   }
 
   /** Links of the graph: consensus, spacing and n_i from each link alone (repulsion stays from the sweep). */

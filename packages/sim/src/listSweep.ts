@@ -1,6 +1,6 @@
 import { SUM_STRIDE } from './convoy';
 import type { PairConstants } from './pairSweep';
-import { PHI_CLAMPED, PHI_CLAMPED_BIAS, PHI_TABLE_SCALE, phi } from './phi';
+import { PHI_CLAMPED, PHI_CLAMPED_BIAS, PHI_CLAMPED_LAST, PHI_TABLE_SCALE, phi } from './phi';
 
 // The pair terms of the N-convoy model over a neighbour list (neighbourList.ts): the same terms as
 // sweepPairs (consensus phi * dv, the phi-weighted horizontal spacing spring, repulsion with closing
@@ -8,10 +8,17 @@ import { PHI_CLAMPED, PHI_CLAMPED_BIAS, PHI_TABLE_SCALE, phi } from './phi';
 //
 // The agents sit in records of RECORD numbers, one per sorted slot: state and sums side by side,
 // so a partner costs two adjacent cache lines (state, then the sums it is credited with) where
-// separate arrays cost eight. For each slot a first pass keeps the partners within sigma (one
-// squared distance each, branch-free: whether a listed partner is within sigma follows no pattern
-// a branch predictor could learn); the second pass evaluates the terms on those alone. phi comes
-// from PHI_CLAMPED by r^2 (no branch for r <= sigma/2; within PHI_TABLE_ERROR of the exact phi).
+// separate arrays cost eight. One pass per slot runs the terms on every listed partner: phi comes
+// from PHI_CLAMPED by r^2, clamped at both ends (exactly 1 for r <= sigma/2, within
+// PHI_TABLE_ERROR of the exact phi in the band, exactly 0 from sigma on), so a partner the skin
+// listed but that lies at or beyond sigma adds exact zeros (and 0 to n_i) without a branch:
+// whether a listed partner is within sigma follows no pattern a predictor could learn. With the
+// skin small (listed pairs about 1.3 x those within sigma) that costs less than a first pass that
+// filters them out. A listed pair is at most sigma + 2 skin apart (neighbourList.ts), so the table
+// index stays small.
+//
+// After the sweep, finishAndIntegrate turns the records' sums into accelerations and steps every
+// agent in the same slot order.
 
 /** Numbers per slot record: x y z vx vy vz, n_i, index | consensus xyz, spacing xy, repulsion xyz. */
 export const RECORD = 16;
@@ -56,35 +63,26 @@ export function partnerOffsets(partner: Int32Array, count: number, out: Int32Arr
 
 /**
  * sweepSlot for every slot (a loop of its own: see ConvoySwarm.step). `offsets`: the list's partners
- * as record offsets (partnerOffsets: no multiply per pair), `hits`: scratch of n entries.
+ * as record offsets (partnerOffsets: no multiply per pair).
  */
-export function sweepList(rec: Float64Array, k: PairConstants, offsets: Int32Array, start: Int32Array, n: number, hits: Int32Array): void {
-  for (let s = 0; s < n; s++) sweepSlot(rec, k, s, offsets, start[s], start[s + 1], hits);
+export function sweepList(rec: Float64Array, k: PairConstants, offsets: Int32Array, start: Int32Array, n: number): void {
+  for (let s = 0; s < n; s++) sweepSlot(rec, k, s, offsets, start[s], start[s + 1]);
 }
 
-/** The pair terms of slot i with its listed partners (record offsets offsets[p0 .. p1)) that lie within sigma. */
-function sweepSlot(rec: Float64Array, k: PairConstants, i: number, offsets: Int32Array, p0: number, p1: number, hits: Int32Array): void {
+/** The pair terms of slot i with its listed partners (record offsets offsets[p0 .. p1)); those at or beyond sigma add exact zeros. */
+function sweepSlot(rec: Float64Array, k: PairConstants, i: number, offsets: Int32Array, p0: number, p1: number): void {
+  if (p0 === p1) return;
   const oi = RECORD * i;
   const xi = rec[oi];
   const yi = rec[oi + 1];
   const zi = rec[oi + 2];
-  const sigma2 = k.sigma2;
-  let m = 0;
-  for (let p = p0; p < p1; p++) {
-    const o = offsets[p];
-    const dx = rec[o] - xi;
-    const dy = rec[o + 1] - yi;
-    const dz = rec[o + 2] - zi;
-    hits[m] = o;
-    m += +(dx * dx + dy * dy + dz * dz < sigma2);
-  }
-  if (m === 0) return;
-  const { spacing, range, range2, kRepulsion, kClosing, exact, sigma } = k;
+  const { spacing, range, range2, kRepulsion, kClosing, exact, sigma, sigma2 } = k;
   const tScale = k.invSigma2 * PHI_TABLE_SCALE;
   const table = PHI_CLAMPED;
   const vxi = rec[oi + 3];
   const vyi = rec[oi + 4];
   const vzi = rec[oi + 5];
+  let m = 0;
   let c0 = 0;
   let c1 = 0;
   let c2 = 0;
@@ -93,19 +91,21 @@ function sweepSlot(rec: Float64Array, k: PairConstants, i: number, offsets: Int3
   let r0 = 0;
   let r1 = 0;
   let r2s = 0;
-  for (let h = 0; h < m; h++) {
-    const o = hits[h];
+  for (let p = p0; p < p1; p++) {
+    const o = offsets[p];
     const dx = rec[o] - xi;
     const dy = rec[o + 1] - yi;
     const dz = rec[o + 2] - zi;
     const rh2 = dx * dx + dy * dy;
     const r2 = rh2 + dz * dz;
+    const inside = +(r2 < sigma2);
     let w: number;
-    if (exact) w = phi(Math.sqrt(r2), sigma);
+    if (exact) w = inside * phi(Math.sqrt(r2), sigma);
     else {
       const t = r2 * tScale + PHI_CLAMPED_BIAS;
       let kt = t | 0;
       kt &= ~(kt >> 31); // max(kt, 0): below sigma/2 the first node, exactly 1
+      kt = Math.min(kt, PHI_CLAMPED_LAST); // beyond sigma: zeros
       const e = kt << 1; // kt is small: a shift, where 2 * kt would check for overflow
       w = table[e] + (t - kt) * table[e + 1];
     }
@@ -123,12 +123,13 @@ function sweepSlot(rec: Float64Array, k: PairConstants, i: number, offsets: Int3
       sx = ks * dx;
       sy = ks * dy;
     }
+    m += inside;
     c0 += cx;
     c1 += cy;
     c2 += cz;
     s0 += sx;
     s1 += sy;
-    rec[o + N] += 1;
+    rec[o + N] += inside;
     rec[o + SUMS] -= cx;
     rec[o + SUMS + 1] -= cy;
     rec[o + SUMS + 2] -= cz;
@@ -166,4 +167,101 @@ function sweepSlot(rec: Float64Array, k: PairConstants, i: number, offsets: Int3
   rec[oi + SUMS + 5] += r0;
   rec[oi + SUMS + 6] += r1;
   rec[oi + SUMS + 7] += r2s;
+}
+
+/** What finishAndIntegrate needs besides the records: the model's constants and the leader's reference. */
+export interface FinishConstants {
+  /** Consensus gain before the 1 / n_i of coupling 'mean' (params.beta), and whether to divide by n_i. */
+  beta: number;
+  mean: boolean;
+  kLeader: number;
+  kFollow: number;
+  kSpacing: number;
+  kAltitude: number;
+  kCohesion: number;
+  cohesion: number;
+  maxAccel: number;
+  maxSpeed: number;
+}
+
+/**
+ * The accelerations from the records' sums (finishAcceleration's arithmetic, in its order), then
+ * the bounds and the step (ConvoySwarm.integrate's), slot by slot, written back to the agents'
+ * arrays: one pass over the records where scatterSums, finishAcceleration and integrate made
+ * three over agent-order arrays. `ref`: [leader position, leader velocity, route velocity], as
+ * they were before the step (the followers' reference).
+ */
+export function finishAndIntegrate(rec: Float64Array, order: Int32Array, n: number, f: FinishConstants, ref: Float64Array, dt: number, pos: Float64Array, vel: Float64Array, acc: Float64Array): void {
+  const { beta, mean, kLeader, kFollow, kSpacing, kAltitude, kCohesion, cohesion, maxAccel, maxSpeed } = f;
+  const lx = ref[0];
+  const ly = ref[1];
+  const lz = ref[2];
+  const lvx = ref[3];
+  const lvy = ref[4];
+  const lvz = ref[5];
+  for (let s = 0; s < n; s++) {
+    const o = RECORD * s;
+    const i = order[s];
+    const a = 3 * i;
+    const px = rec[o];
+    const py = rec[o + 1];
+    const pz = rec[o + 2];
+    const vxi = rec[o + 3];
+    const vyi = rec[o + 4];
+    const vzi = rec[o + 5];
+    let ax = rec[o + SUMS + 5];
+    let ay = rec[o + SUMS + 6];
+    let az = rec[o + SUMS + 7];
+    if (i === 0) {
+      ax += kLeader * (ref[6] - vxi);
+      ay += kLeader * (ref[7] - vyi);
+      az += kLeader * (ref[8] - vzi);
+    } else {
+      const count = rec[o + N];
+      if (count > 0) {
+        const inv = 1 / count;
+        const b = mean ? beta * inv : beta;
+        ax += b * rec[o + SUMS] + kSpacing * inv * rec[o + SUMS + 3];
+        ay += b * rec[o + SUMS + 1] + kSpacing * inv * rec[o + SUMS + 4];
+        az += b * rec[o + SUMS + 2];
+      }
+      ax += kFollow * (lvx - vxi);
+      ay += kFollow * (lvy - vyi);
+      az += kFollow * (lvz - vzi) + kAltitude * (lz - pz);
+      const dx = lx - px;
+      const dy = ly - py;
+      const d = Math.sqrt(dx * dx + dy * dy);
+      if (d > cohesion) {
+        const k = (kCohesion * (d - cohesion)) / d;
+        ax += k * dx;
+        ay += k * dy;
+      }
+    }
+    acc[a] = ax;
+    acc[a + 1] = ay;
+    acc[a + 2] = az;
+    const am = Math.sqrt(ax * ax + ay * ay + az * az);
+    if (am > maxAccel) {
+      const k = maxAccel / am;
+      ax *= k;
+      ay *= k;
+      az *= k;
+    }
+    let vx = vxi + ax * dt;
+    let vy = vyi + ay * dt;
+    let vz = vzi + az * dt;
+    const v = Math.sqrt(vx * vx + vy * vy + vz * vz);
+    if (v > maxSpeed) {
+      const k = maxSpeed / v;
+      vx *= k;
+      vy *= k;
+      vz *= k;
+    }
+    vel[a] = vx;
+    vel[a + 1] = vy;
+    vel[a + 2] = vz;
+    pos[a] = px + vx * dt;
+    pos[a + 1] = py + vy * dt;
+    pos[a + 2] = pz + vz * dt;
+  }
 }

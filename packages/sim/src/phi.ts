@@ -66,15 +66,20 @@ export function phiOfSquared(q: number): number {
 // one node in front (value 1, slope 0) and PHI_TABLE after it. With t = q * PHI_TABLE_SCALE +
 // PHI_CLAMPED_BIAS and k = max(t | 0, 0), phi ~ table[2k] + (t - k) table[2k + 1] for q in [0, 1]:
 // q <= 1/4 gives k = 0 (t <= 1), so exactly 1; inside the band it is PHI_TABLE's interpolation
-// (the error bound holds); at q = 1 the last node gives exactly 0. Two more zero nodes take the
-// rounding of t at q = 1.
+// (the error bound holds); at q = 1 the last node gives exactly 0. Zero nodes follow up to
+// PHI_CLAMPED_LAST: with k also clamped to at most PHI_CLAMPED_LAST, every q >= 1 (t | 0 exact,
+// i.e. q below about 390,000) gives exactly 0, so a sweep may run the pair terms on pairs beyond
+// sigma without a branch: they add exact zeros.
 
 /** t = q * PHI_TABLE_SCALE + PHI_CLAMPED_BIAS indexes PHI_CLAMPED (after clamping below at 0). */
 export const PHI_CLAMPED_BIAS = 1 - 0.25 * PHI_TABLE_SCALE;
 
-/** [1, 0] then PHI_TABLE then zeros: see above. */
+/** Last node of PHI_CLAMPED: nodes after q = 1 (node PHI_TABLE_INTERVALS + 1) up to it are zero. */
+export const PHI_CLAMPED_LAST = PHI_TABLE_INTERVALS + 64;
+
+/** [1, 0] then PHI_TABLE then zeros up to node PHI_CLAMPED_LAST: see above. */
 export const PHI_CLAMPED: Float64Array = (() => {
-  const table = new Float64Array(PHI_TABLE.length + 6);
+  const table = new Float64Array(2 * (PHI_CLAMPED_LAST + 1));
   table[0] = 1;
   table.set(PHI_TABLE, 2);
   return table;

@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { PHI_CLAMPED, PHI_CLAMPED_BIAS, PHI_TABLE_ERROR, PHI_TABLE_INTERVALS, PHI_TABLE_SCALE, phi, phiOfSquared } from '../src/phi';
+import { PHI_CLAMPED, PHI_CLAMPED_BIAS, PHI_CLAMPED_LAST, PHI_TABLE_ERROR, PHI_TABLE_INTERVALS, PHI_TABLE_SCALE, phi, phiOfSquared } from '../src/phi';
 import { Rng } from '../src/rng';
 
 describe('phi (compact-support interaction function)', () => {
@@ -119,6 +119,7 @@ describe('tabulated phi (phiOfSquared)', () => {
       const t = q * PHI_TABLE_SCALE + PHI_CLAMPED_BIAS;
       let k = t | 0;
       k &= ~(k >> 31);
+      k = Math.min(k, PHI_CLAMPED_LAST);
       return PHI_CLAMPED[2 * k] + (t - k) * PHI_CLAMPED[2 * k + 1];
     };
     let below = 0;
@@ -126,6 +127,11 @@ describe('tabulated phi (phiOfSquared)', () => {
     expect(below).toBe(0);
     expect(lookup(0.25)).toBe(1);
     expect(lookup(1)).toBe(0);
+    // beyond sigma (a listed pair of the neighbour list may be up to sigma + 2 skin apart): exactly 0
+    let beyond = 0;
+    for (let q = 1; q <= 100; q += 1e-3) if (lookup(q) !== 0) beyond++;
+    expect(beyond).toBe(0);
+    expect(lookup(1e5)).toBe(0);
     let worst = 0;
     let worstExact = 0;
     const rng = new Rng(5);
