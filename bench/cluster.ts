@@ -1,7 +1,8 @@
 // One hub process with the memory store next to two hub processes over one Redis, in the same run.
 //
 //   node --import tsx bench/cluster.ts            (or: npm run bench -- cluster)
-//   BENCH_SECONDS=5 BENCH_WARMUP=2 BENCH_AGENTS=1000 BENCH_SUBSCRIBERS=10 BENCH_PUBLISHERS=4 to change the shape
+//   BENCH_SECONDS=4 BENCH_WARMUP=2 BENCH_ROUNDS=3 BENCH_GRACE_MS=1500 BENCH_AGENTS=1000 BENCH_SUBSCRIBERS=10
+//   BENCH_PUBLISHERS=4 to change the shape
 //
 // 1,000 agents at 10 Hz from 4 publisher connections (PublishStates, one batch per connection per
 // tick) and 10 subscribers of every state (AgentStateBatch, JSON). Variant "1 process, memory": all
@@ -13,7 +14,9 @@
 //
 // The measured window is one of publish time: publishers count the states they stamp inside it,
 // subscribers count the states stamped inside it that reach them (waiting BENCH_GRACE_MS after it
-// for the late ones), so delivered/expected is exact, not cut by where the window falls. Latency is
+// for the late ones), so delivered/expected is exact, not cut by where the window falls. Both
+// variants are set up once and measured in alternating rounds (one variant idle while the other
+// runs), so a change in the machine's load hits both; the figures are medians over the rounds. Latency is
 // publish-to-receipt on one machine clock, per state; "remote" is a state that crossed processes.
 // Publishers and subscribers are bare SignalR JSON sockets that scan records instead of parsing
 // them (as bench/hub-states.ts), so the load generator stays light on a 2-core machine.
@@ -31,12 +34,13 @@ import { LightClient } from './lib/light-client';
 import { median } from './lib/stats';
 
 const SELF = fileURLToPath(import.meta.url);
-const SECONDS = Number(process.env.BENCH_SECONDS ?? 5);
+const SECONDS = Number(process.env.BENCH_SECONDS ?? 4);
 const WARMUP = Number(process.env.BENCH_WARMUP ?? 2);
 const AGENTS = Number(process.env.BENCH_AGENTS ?? 1000);
 const SUBSCRIBERS = Number(process.env.BENCH_SUBSCRIBERS ?? 10);
 const PUBLISHERS = Number(process.env.BENCH_PUBLISHERS ?? 4);
 const GRACE_MS = Number(process.env.BENCH_GRACE_MS ?? 1500);
+const ROUNDS = Number(process.env.BENCH_ROUNDS ?? 3);
 const HZ = 10;
 const RS = '\u001e';
 const now = () => performance.timeOrigin + performance.now();
@@ -126,9 +130,15 @@ async function publishers(urls: string[], count: number, agents: number): Promis
         }
       }, 1000 / HZ);
     }
-    if (m.type === 'window') window = { from: m.from, to: m.to };
+    if (m.type === 'window') {
+      window = { from: m.from, to: m.to };
+      sent = 0;
+    }
     if (m.type === 'report') process.send!({ type: 'report', sent });
-    if (m.type === 'stop' && timer) clearInterval(timer);
+    if (m.type === 'stop' && timer) {
+      clearInterval(timer);
+      timer = undefined;
+    }
   });
   process.send!({ type: 'ready' });
 }
@@ -137,17 +147,22 @@ async function publishers(urls: string[], count: number, agents: number): Promis
 
 interface SubReport {
   hub: number;
-  /** States stamped inside the window that arrived, per second of the window. */
-  perSecond: number[];
+  /** States stamped inside the window that arrived. */
+  delivered: number;
   local: [number, number][];
   remote: [number, number][];
 }
 
 class Recorder {
-  perSecond: number[] = [];
-  readonly local = new Histogram();
-  readonly remote = new Histogram();
+  delivered = 0;
+  local = new Histogram();
+  remote = new Histogram();
   constructor(readonly hub: number) {}
+  reset(): void {
+    this.delivered = 0;
+    this.local = new Histogram();
+    this.remote = new Histogram();
+  }
 }
 
 let window = { from: Infinity, to: -Infinity };
@@ -160,8 +175,7 @@ function scan(record: string, rec: Recorder, at: number): void {
     if (tAt < 0) return;
     const tMs = Number.parseFloat(record.slice(tAt + 4, tAt + 30)) * 1000;
     if (!(tMs >= window.from && tMs < window.to)) continue;
-    const second = Math.floor((tMs - window.from) / 1000);
-    rec.perSecond[second] = (rec.perSecond[second] ?? 0) + 1;
+    rec.delivered++;
     (hub === rec.hub ? rec.local : rec.remote).add(at - tMs);
   }
 }
@@ -201,9 +215,12 @@ async function subscribers(urls: string[], count: number): Promise<void> {
   const recorders = Array.from({ length: count }, (_, k) => new Recorder(k % urls.length));
   await Promise.all(recorders.map((rec, k) => subscriberSocket(urls[k % urls.length], k, rec)));
   process.on('message', (m: Control) => {
-    if (m.type === 'window') window = { from: m.from, to: m.to };
+    if (m.type === 'window') {
+      window = { from: m.from, to: m.to };
+      for (const r of recorders) r.reset();
+    }
     if (m.type === 'report') {
-      const subs: SubReport[] = recorders.map((r) => ({ hub: r.hub, perSecond: Array.from(r.perSecond, (n) => n ?? 0), local: r.local.sparse(), remote: r.remote.sparse() }));
+      const subs: SubReport[] = recorders.map((r) => ({ hub: r.hub, delivered: r.delivered, local: r.local.sparse(), remote: r.remote.sparse() }));
       process.send!({ type: 'report', subs });
     }
   });
@@ -288,12 +305,19 @@ interface HubFigures {
   /** Hub CPU per state it delivered to its own subscribers, µs. */
   cpuUsPerDelivery: number;
   delivered: number;
-  missed: number;
+}
+
+interface RedisFigures {
+  cpuPercent: number;
+  cpuUsPerDelivery: number;
+  inPerState: number;
+  outPerState: number;
+  commandsPerSec: number;
+  /** Calls per second by command name. */
+  calls: Record<string, number>;
 }
 
 interface Outcome {
-  name: string;
-  seconds: number;
   sent: number;
   delivered: number;
   deliveredPerSec: number;
@@ -303,13 +327,31 @@ interface Outcome {
   local: { p50: number; p99: number; count: number };
   remote: { p50: number; p99: number; count: number };
   hubs: HubFigures[];
-  redis?: { cpuPercent: number; cpuUsPerDelivery: number; inPerState: number; outPerState: number; commandsPerSec: number; topCommands: [string, number][] };
+  /** All server processes (hubs and redis-server) together. */
+  cpuUsPerDelivery: number;
+  redis?: RedisFigures;
 }
 
-async function variant(name: string, hubCount: 1 | 2): Promise<Outcome> {
+/** One variant's processes, started once and measured in several rounds. */
+interface Setup {
+  name: string;
+  hubs: HubProcess[];
+  redis?: TestRedis;
+  redisPid: number;
+  subs: ChildProcess;
+  pubs: ChildProcess;
+  stop(): Promise<void>;
+}
+
+async function setUp(name: string, hubCount: 1 | 2): Promise<Setup> {
   const redis = hubCount > 1 ? await startRedis() : undefined;
   const hubs: HubProcess[] = [];
   const children: ChildProcess[] = [];
+  const stop = async () => {
+    for (const c of children) c.kill('SIGTERM');
+    await Promise.all(hubs.map((h) => h.stop()));
+    await redis?.stop();
+  };
   try {
     const redisPid = redis ? Number((await redisInfo(redis, 'server')).process_id) : 0;
     for (let h = 0; h < hubCount; h++) {
@@ -320,113 +362,126 @@ async function variant(name: string, hubCount: 1 | 2): Promise<Outcome> {
     children.push(subs);
     const pubs = await forkRole(['publishers', urls, String(PUBLISHERS), String(AGENTS)]);
     children.push(pubs);
+    // A first run, unmeasured, so that no round measures freshly started processes.
     pubs.send({ type: 'go' } satisfies Control);
     await sleep(WARMUP * 1000);
-    // The window starts a little ahead, so both load generators know it before it opens.
-    const from = now() + 200;
-    const to = from + SECONDS * 1000;
-    for (const c of children) c.send({ type: 'window', from, to } satisfies Control);
-    await sleep(from - now());
-    const cpu0 = hubs.map((h) => cpuMs(h.pid));
-    const redisCpu0 = redis ? cpuMs(redisPid) : 0;
-    const counters0 = redis ? await redisCounters(redis) : undefined;
-    const missed0 = await Promise.all(hubs.map((h) => metric(h, 'cam_backplane_missed_total')));
-    await sleep(to - now());
-    const cpu1 = hubs.map((h) => cpuMs(h.pid));
-    const redisCpu1 = redis ? cpuMs(redisPid) : 0;
-    const counters1 = redis ? await redisCounters(redis) : undefined;
-    const missed1 = await Promise.all(hubs.map((h) => metric(h, 'cam_backplane_missed_total')));
-    await sleep(GRACE_MS);
-    for (const h of hubs) if (!h.alive()) throw new Error(`${name}: a hub process exited during the run`);
-    const { sent } = await ask<{ sent: number }>(pubs);
-    const { subs: got } = await ask<{ subs: SubReport[] }>(subs);
     pubs.send({ type: 'stop' } satisfies Control);
-
-    const count = (r: SubReport) => r.perSecond.reduce((a, b) => a + b, 0);
-    const delivered = got.reduce((n, r) => n + count(r), 0);
-    const perSecond = Array.from({ length: SECONDS }, (_, s) => got.reduce((n, r) => n + (r.perSecond[s] ?? 0), 0));
-    const local = merge(got.map((r) => r.local));
-    const remote = merge(got.map((r) => r.remote));
-    const all = merge([...local.entries(), ...remote.entries()].map((e) => [e]));
-    const size = (h: Map<number, number>) => [...h.values()].reduce((a, b) => a + b, 0);
-    const elapsedMs = SECONDS * 1000;
-    const hubFigures = hubs.map((_, h): HubFigures => {
-      const mine = got.filter((r) => r.hub === h).reduce((n, r) => n + count(r), 0);
-      const used = cpu1[h] - cpu0[h];
-      return { cpuPercent: (used / elapsedMs) * 100, cpuUsPerDelivery: (used * 1000) / mine, delivered: mine, missed: missed1[h] - missed0[h] };
-    });
-    const statesSent = sent;
-    return {
-      name,
-      seconds: SECONDS,
-      sent: statesSent,
-      delivered,
-      deliveredPerSec: median(perSecond),
-      ratio: delivered / (statesSent * SUBSCRIBERS),
-      p50: quantileOf(all, 0.5),
-      p99: quantileOf(all, 0.99),
-      local: { p50: quantileOf(local, 0.5), p99: quantileOf(local, 0.99), count: size(local) },
-      remote: { p50: quantileOf(remote, 0.5), p99: quantileOf(remote, 0.99), count: size(remote) },
-      hubs: hubFigures,
-      ...(redis && counters0 && counters1
-        ? {
-            redis: {
-              cpuPercent: ((redisCpu1 - redisCpu0) / elapsedMs) * 100,
-              cpuUsPerDelivery: ((redisCpu1 - redisCpu0) * 1000) / delivered,
-              inPerState: (counters1.input - counters0.input) / statesSent,
-              outPerState: (counters1.output - counters0.output) / statesSent,
-              commandsPerSec: (counters1.commands - counters0.commands) / (elapsedMs / 1000),
-              topCommands: [...counters1.calls]
-                .map(([c, n]): [string, number] => [c, (n - (counters0.calls.get(c) ?? 0)) / (elapsedMs / 1000)])
-                .filter(([, n]) => n > 0)
-                .sort((a, b) => b[1] - a[1])
-                .slice(0, 6),
-            },
-          }
-        : {}),
-    };
-  } finally {
-    for (const c of children) c.kill('SIGTERM');
-    await Promise.all(hubs.map((h) => h.stop()));
-    await redis?.stop();
+    return { name, hubs, ...(redis ? { redis } : {}), redisPid, subs, pubs, stop };
+  } catch (error) {
+    await stop();
+    throw error;
   }
 }
 
-const ms = (x: number) => (Number.isFinite(x) ? `${x.toFixed(1)} ms` : 'n/a');
+/** One round: publish, warm up, measure a window of publish time, wait for the late states, stop. */
+async function measure(setup: Setup): Promise<Outcome> {
+  const { hubs, redis, redisPid, subs, pubs } = setup;
+  pubs.send({ type: 'go' } satisfies Control);
+  await sleep(WARMUP * 1000);
+  // The window starts a little ahead, so both load generators know it before it opens.
+  const from = now() + 200;
+  const to = from + SECONDS * 1000;
+  for (const c of [subs, pubs]) c.send({ type: 'window', from, to } satisfies Control);
+  await sleep(from - now());
+  const cpu0 = hubs.map((h) => cpuMs(h.pid));
+  const redisCpu0 = redis ? cpuMs(redisPid) : 0;
+  const counters0 = redis ? await redisCounters(redis) : undefined;
+  await sleep(to - now());
+  const cpu1 = hubs.map((h) => cpuMs(h.pid));
+  const redisCpu1 = redis ? cpuMs(redisPid) : 0;
+  const counters1 = redis ? await redisCounters(redis) : undefined;
+  await sleep(GRACE_MS);
+  for (const h of hubs) if (!h.alive()) throw new Error(`${setup.name}: a hub process exited during the run`);
+  const { sent } = await ask<{ sent: number }>(pubs);
+  const { subs: got } = await ask<{ subs: SubReport[] }>(subs);
+  pubs.send({ type: 'stop' } satisfies Control);
 
-function print(r: Outcome, base?: Outcome): void {
-  const x = (a: number, b: number | undefined) => (b ? ` (${(a / b).toFixed(2)}x)` : '');
-  console.log(`  ${r.name}`);
+  const count = (r: SubReport) => r.delivered;
+  const delivered = got.reduce((n, r) => n + count(r), 0);
+  const local = merge(got.map((r) => r.local));
+  const remote = merge(got.map((r) => r.remote));
+  const all = merge([...local.entries(), ...remote.entries()].map((e) => [e]));
+  const size = (h: Map<number, number>) => [...h.values()].reduce((a, b) => a + b, 0);
+  const elapsedMs = SECONDS * 1000;
+  const hubFigures = hubs.map((_, h): HubFigures => {
+    const mine = got.filter((r) => r.hub === h).reduce((n, r) => n + count(r), 0);
+    const used = cpu1[h] - cpu0[h];
+    return { cpuPercent: (used / elapsedMs) * 100, cpuUsPerDelivery: (used * 1000) / mine, delivered: mine };
+  });
+  const serverCpuMs = cpu1.reduce((n, c, h) => n + c - cpu0[h], 0) + (redisCpu1 - redisCpu0);
+  let redisFigures: RedisFigures | undefined;
+  if (counters0 && counters1) {
+    const calls: Record<string, number> = {};
+    for (const [c, n] of counters1.calls) calls[c] = (n - (counters0.calls.get(c) ?? 0)) / (elapsedMs / 1000);
+    redisFigures = {
+      cpuPercent: ((redisCpu1 - redisCpu0) / elapsedMs) * 100,
+      cpuUsPerDelivery: ((redisCpu1 - redisCpu0) * 1000) / delivered,
+      inPerState: (counters1.input - counters0.input) / sent,
+      outPerState: (counters1.output - counters0.output) / sent,
+      commandsPerSec: (counters1.commands - counters0.commands) / (elapsedMs / 1000),
+      calls,
+    };
+  }
+  return {
+    sent,
+    delivered,
+    deliveredPerSec: delivered / SECONDS,
+    ratio: delivered / (sent * SUBSCRIBERS),
+    p50: quantileOf(all, 0.5),
+    p99: quantileOf(all, 0.99),
+    local: { p50: quantileOf(local, 0.5), p99: quantileOf(local, 0.99), count: size(local) },
+    remote: { p50: quantileOf(remote, 0.5), p99: quantileOf(remote, 0.99), count: size(remote) },
+    hubs: hubFigures,
+    cpuUsPerDelivery: (serverCpuMs * 1000) / delivered,
+    ...(redisFigures ? { redis: redisFigures } : {}),
+  };
+}
+
+/** The median of every number over rounds of the same shape (keys missing in a round count as absent). */
+function medianOf<T>(values: T[]): T {
+  const first = values[0] as unknown;
+  if (typeof first === 'number') return median(values as number[]) as T;
+  if (Array.isArray(first)) return first.map((_, i) => medianOf(values.map((v) => (v as unknown[])[i]))) as T;
+  if (first && typeof first === 'object') {
+    const keys = new Set(values.flatMap((v) => Object.keys(v as object)));
+    const out: Record<string, unknown> = {};
+    for (const k of keys) out[k] = medianOf(values.map((v) => (v as Record<string, unknown>)[k]).filter((x) => x !== undefined));
+    return out as T;
+  }
+  return first as T;
+}
+
+const ms = (x: number) => (Number.isFinite(x) ? `${x.toFixed(1)} ms` : 'n/a');
+const n = (x: number) => Math.round(x).toLocaleString('en-US');
+const x = (a: number, b: number | undefined) => (b ? ` (${(a / b).toFixed(2)}x)` : '');
+
+function print(name: string, r: Outcome, base?: Outcome): void {
+  console.log(`  ${name}`);
   console.log(
-    `    delivered ${r.delivered.toLocaleString('en-US')} of ${(r.sent * SUBSCRIBERS).toLocaleString('en-US')} expected (${r.sent.toLocaleString('en-US')} states x ${SUBSCRIBERS}): ` +
-      `delivered/expected ${r.ratio.toFixed(4)}; ${Math.round(r.deliveredPerSec).toLocaleString('en-US')} delivered/s (median over seconds; nominal ${(AGENTS * HZ * SUBSCRIBERS).toLocaleString('en-US')})`,
+    `    delivered/expected ${r.ratio.toFixed(4)} (${n(r.delivered)} of ${n(r.sent * SUBSCRIBERS)}: ${n(r.sent)} states x ${SUBSCRIBERS}); ` +
+      `${n(r.deliveredPerSec)} delivered/s (${n(r.sent / SECONDS)} states/s published x ${SUBSCRIBERS}; nominal ${n(AGENTS * HZ * SUBSCRIBERS)})`,
   );
   console.log(`    publish-to-receipt p50 ${ms(r.p50)}${x(r.p50, base?.p50)}  p99 ${ms(r.p99)}${x(r.p99, base?.p99)}`);
   if (r.remote.count > 0) {
     console.log(
-      `      same process (${r.local.count.toLocaleString('en-US')} states) p50 ${ms(r.local.p50)} p99 ${ms(r.local.p99)}; ` +
-        `through Redis (${r.remote.count.toLocaleString('en-US')}) p50 ${ms(r.remote.p50)} p99 ${ms(r.remote.p99)}`,
+      `      same process (${n(r.local.count)} states) p50 ${ms(r.local.p50)} p99 ${ms(r.local.p99)}; ` +
+        `through Redis (${n(r.remote.count)}) p50 ${ms(r.remote.p50)} p99 ${ms(r.remote.p99)}`,
     );
   }
   r.hubs.forEach((h, i) =>
     console.log(
-      `    hub ${i + 1}: CPU ${h.cpuPercent.toFixed(0)}%, ${h.cpuUsPerDelivery.toFixed(2)} µs per delivery${x(h.cpuUsPerDelivery, base?.hubs[0].cpuUsPerDelivery)} (${h.delivered.toLocaleString('en-US')} deliveries)` +
-        (Number.isFinite(h.missed) ? `, backplane messages missed ${h.missed}` : ''),
+      `    hub ${i + 1}: CPU ${h.cpuPercent.toFixed(0)}%, ${h.cpuUsPerDelivery.toFixed(2)} µs per delivery${x(h.cpuUsPerDelivery, base?.hubs[0].cpuUsPerDelivery)} (${n(h.delivered)} deliveries)`,
     ),
   );
-  const total = r.hubs.reduce((n, h) => n + h.cpuUsPerDelivery * h.delivered, 0) / r.delivered + (r.redis?.cpuUsPerDelivery ?? 0);
   if (r.redis) {
+    const top = Object.entries(r.redis.calls).filter(([, c]) => c > 0).sort((a, b) => b[1] - a[1]).slice(0, 6);
     console.log(
       `    redis-server: CPU ${r.redis.cpuPercent.toFixed(0)}%, ${r.redis.cpuUsPerDelivery.toFixed(2)} µs per delivery; ` +
         `${r.redis.inPerState.toFixed(0)} bytes in and ${r.redis.outPerState.toFixed(0)} bytes out per state`,
     );
-    console.log(
-      `      ${Math.round(r.redis.commandsPerSec).toLocaleString('en-US')} commands/s, counting those inside scripts: ` +
-        r.redis.topCommands.map(([c, n]) => `${c} ${Math.round(n).toLocaleString('en-US')}/s`).join(', '),
-    );
+    console.log(`      ${n(r.redis.commandsPerSec)} commands/s, counting those run inside scripts: ${top.map(([c, k]) => `${c} ${n(k)}/s`).join(', ')}`);
   }
-  const baseTotal = base ? base.hubs.reduce((n, h) => n + h.cpuUsPerDelivery * h.delivered, 0) / base.delivered : undefined;
-  console.log(`    all server processes: ${total.toFixed(2)} µs CPU per delivery${x(total, baseTotal)}`);
+  console.log(`    all server processes: ${r.cpuUsPerDelivery.toFixed(2)} µs CPU per delivery${x(r.cpuUsPerDelivery, base?.cpuUsPerDelivery)}`);
 }
 
 async function main(): Promise<void> {
@@ -437,19 +492,43 @@ async function main(): Promise<void> {
   console.log(`load average ${loadavg().map((l) => l.toFixed(1)).join(' ')} on ${cpus().length} cores`);
   console.log(
     `cluster: ${AGENTS} agents at ${HZ} Hz from ${PUBLISHERS} publisher connections, ${SUBSCRIBERS} subscribers of every state (JSON AgentStateBatch); ` +
-      `${WARMUP} s warm-up, ${SECONDS} s measured per variant`,
+      `${ROUNDS} rounds of each variant, alternating, ${WARMUP} s warm-up and ${SECONDS} s measured each`,
   );
-  const single = await variant('1 process, memory store', 1);
-  const cluster = await variant(`2 processes over one Redis (${PUBLISHERS / 2} publishers and ${SUBSCRIBERS / 2} subscribers on each)`, 2);
-  print(single);
-  print(cluster, single);
-  const p99Ratio = cluster.p99 / single.p99;
-  const everything = cluster.ratio >= 0.999 && single.ratio >= 0.999;
-  console.log(`  cluster p99 / single-process p99: ${p99Ratio.toFixed(2)}x`);
-  console.log(
-    `  aim (everything delivered, p99 within 2x): ${everything && p99Ratio <= 2 ? 'met' : 'NOT met'} ` +
-      `(delivered/expected ${cluster.ratio.toFixed(4)} vs ${single.ratio.toFixed(4)}; p99 ${p99Ratio.toFixed(2)}x); total ${((performance.now() - started) / 1000).toFixed(0)} s`,
-  );
+  const names = ['1 process, memory store', `2 processes over one Redis (${PUBLISHERS / 2} publishers and ${SUBSCRIBERS / 2} subscribers on each)`];
+  const setups: Setup[] = [];
+  try {
+    setups.push(await setUp(names[0], 1));
+    setups.push(await setUp(names[1], 2));
+    const rounds: [Outcome, Outcome][] = [];
+    for (let r = 0; r < ROUNDS; r++) {
+      const single = await measure(setups[0]);
+      const cluster = await measure(setups[1]);
+      rounds.push([single, cluster]);
+      console.log(
+        `  round ${r + 1}: memory p50 ${ms(single.p50)} p99 ${ms(single.p99)} delivered/expected ${single.ratio.toFixed(4)}; ` +
+          `Redis p50 ${ms(cluster.p50)} p99 ${ms(cluster.p99)} delivered/expected ${cluster.ratio.toFixed(4)}; p99 ratio ${(cluster.p99 / single.p99).toFixed(2)}x; ` +
+          `hub CPU ${single.hubs.map((h) => `${h.cpuPercent.toFixed(0)}%`).join(' ')} vs ${cluster.hubs.map((h) => `${h.cpuPercent.toFixed(0)}%`).join(' ')} + redis ${cluster.redis?.cpuPercent.toFixed(0)}%`,
+      );
+    }
+    const single = medianOf(rounds.map((r) => r[0]));
+    const cluster = medianOf(rounds.map((r) => r[1]));
+    console.log(`medians over ${ROUNDS} rounds (ratios against the single process):`);
+    print(names[0], single);
+    print(names[1], cluster, single);
+    const missed = await Promise.all(setups[1].hubs.map((h) => metric(h, 'cam_backplane_missed_total')));
+    console.log(`  backplane messages missed (sequence gaps, /metrics cam_backplane_missed_total, whole run): ${missed.map((k, i) => `hub ${i + 1} ${k}`).join(', ')}`);
+    const p99Ratio = median(rounds.map(([s, c]) => c.p99 / s.p99));
+    const missing = rounds.reduce((k, [s, c]) => k + (s.sent * SUBSCRIBERS - s.delivered) + (c.sent * SUBSCRIBERS - c.delivered), 0);
+    const missingCluster = rounds.reduce((k, [, c]) => k + (c.sent * SUBSCRIBERS - c.delivered), 0);
+    console.log(`  cluster p99 / single-process p99: ${p99Ratio.toFixed(2)}x (median of the rounds' ratios)`);
+    console.log(
+      `  aim (everything delivered, p99 within 2x of the single process): ${missingCluster === 0 && p99Ratio <= 2 ? 'met' : 'NOT met'} ` +
+        `(states not delivered within ${GRACE_MS} ms: ${missingCluster} over Redis, ${missing - missingCluster} in the single process; p99 ${p99Ratio.toFixed(2)}x); ` +
+        `total ${((performance.now() - started) / 1000).toFixed(0)} s`,
+    );
+  } finally {
+    for (const s of setups) await s.stop();
+  }
 }
 
 main().catch((error) => {
