@@ -113,6 +113,8 @@ async function publishers(urls: string[], count: number, agents: number): Promis
       return { c, ids };
     }),
   );
+  // Idle between rounds: ping, or the hub's client timeout closes the connections (and its agents go).
+  setInterval(() => conns.forEach(({ c }) => c.ping()), 5_000).unref();
   let window = { from: Infinity, to: -Infinity };
   let sent = 0;
   let timer: NodeJS.Timeout | undefined;
@@ -134,7 +136,7 @@ async function publishers(urls: string[], count: number, agents: number): Promis
       window = { from: m.from, to: m.to };
       sent = 0;
     }
-    if (m.type === 'report') process.send!({ type: 'report', sent });
+    if (m.type === 'report') process.send!({ type: 'report', sent, closed: conns.filter(({ c }) => c.closed).length });
     if (m.type === 'stop' && timer) {
       clearInterval(timer);
       timer = undefined;
@@ -149,12 +151,14 @@ interface SubReport {
   hub: number;
   /** States stamped inside the window that arrived. */
   delivered: number;
+  closed: boolean;
   local: [number, number][];
   remote: [number, number][];
 }
 
 class Recorder {
   delivered = 0;
+  closed = false;
   local = new Histogram();
   remote = new Histogram();
   constructor(readonly hub: number) {}
@@ -185,6 +189,7 @@ async function subscriberSocket(url: string, k: number, rec: Recorder): Promise<
   const { connectionToken } = (await res.json()) as { connectionToken: string };
   const ws = new WebSocket(`${url.replace(/^http/, 'ws')}/hub?id=${connectionToken}`, { perMessageDeflate: false });
   await new Promise((resolve, reject) => ws.once('open', resolve).once('error', reject));
+  ws.on('close', () => (rec.closed = true));
   let buffer = '';
   const answers: string[] = [];
   ws.on('message', (data) => {
@@ -220,7 +225,7 @@ async function subscribers(urls: string[], count: number): Promise<void> {
       for (const r of recorders) r.reset();
     }
     if (m.type === 'report') {
-      const subs: SubReport[] = recorders.map((r) => ({ hub: r.hub, delivered: r.delivered, local: r.local.sparse(), remote: r.remote.sparse() }));
+      const subs: SubReport[] = recorders.map((r) => ({ hub: r.hub, delivered: r.delivered, closed: r.closed, local: r.local.sparse(), remote: r.remote.sparse() }));
       process.send!({ type: 'report', subs });
     }
   });
@@ -392,9 +397,11 @@ async function measure(setup: Setup): Promise<Outcome> {
   const counters1 = redis ? await redisCounters(redis) : undefined;
   await sleep(GRACE_MS);
   for (const h of hubs) if (!h.alive()) throw new Error(`${setup.name}: a hub process exited during the run`);
-  const { sent } = await ask<{ sent: number }>(pubs);
+  const { sent, closed } = await ask<{ sent: number; closed: number }>(pubs);
+  if (closed > 0) throw new Error(`${setup.name}: ${closed} publisher connection(s) closed during the run`);
   const { subs: got } = await ask<{ subs: SubReport[] }>(subs);
   pubs.send({ type: 'stop' } satisfies Control);
+  if (got.some((r) => r.closed)) throw new Error(`${setup.name}: a subscriber's connection closed during the run`);
 
   const count = (r: SubReport) => r.delivered;
   const delivered = got.reduce((n, r) => n + count(r), 0);

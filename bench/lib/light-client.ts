@@ -75,6 +75,11 @@ export class LightClient {
     this.ws.send(`{"type":1,"target":${JSON.stringify(target)},"arguments":${JSON.stringify(args)}}\x1e`);
   }
 
+  /** A Ping message: keeps the hub's client timeout satisfied while this connection sends nothing else. */
+  ping(): void {
+    this.ws.send('{"type":6}\x1e');
+  }
+
   /** Calls waiting for their answer. */
   get inFlight(): number {
     return this.waiting.size;
