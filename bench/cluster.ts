@@ -10,18 +10,21 @@
 // connection i on hub i % 2, so half the publishers and half the subscribers are on each and every
 // subscriber gets half its states through Redis. Hubs and redis-server run in their own processes,
 // sampled through /proc for CPU; Redis's traffic comes from INFO stats (total_net_input_bytes,
-// total_net_output_bytes, total_commands_processed), no MONITOR.
+// total_net_output_bytes, total_commands_processed) and INFO commandstats, no MONITOR. Bytes per
+// state count everything the hubs exchange with Redis in the window (state checks, the coalesced
+// state writes, pub/sub) over the states published; pub/sub sends each states message to every hub
+// of the channel, its own publisher's too, so "out" holds each state twice.
 //
 // The measured window is one of publish time: publishers count the states they stamp inside it,
 // subscribers count the states stamped inside it that reach them (waiting BENCH_GRACE_MS after it
 // for the late ones), so delivered/expected is exact, not cut by where the window falls. Both
 // variants are set up once and measured in alternating rounds (one variant idle while the other
-// runs), so a change in the machine's load hits both; the figures are medians over the rounds. Latency is
-// publish-to-receipt on one machine clock, per state; "remote" is a state that crossed processes.
+// runs), so a change in the machine's load hits both; the figures are medians over the rounds.
+// Latency is publish-to-receipt on one machine clock, per state; "through Redis" is a state whose
+// publisher is on the other hub.
 // Publishers and subscribers are bare SignalR JSON sockets that scan records instead of parsing
 // them (as bench/hub-states.ts), so the load generator stays light on a 2-core machine.
-import { execFile } from 'node:child_process';
-import { fork, type ChildProcess } from 'node:child_process';
+import { execFile, fork, type ChildProcess } from 'node:child_process';
 import { readFileSync } from 'node:fs';
 import { cpus, loadavg } from 'node:os';
 import { fileURLToPath } from 'node:url';
