@@ -468,8 +468,8 @@ const x = (a: number, b: number | undefined) => (b ? ` (${(a / b).toFixed(2)}x)`
 function print(name: string, r: Outcome, base?: Outcome): void {
   console.log(`  ${name}`);
   console.log(
-    `    delivered/expected ${r.ratio.toFixed(4)} (${n(r.delivered)} of ${n(r.sent * SUBSCRIBERS)}: ${n(r.sent)} states x ${SUBSCRIBERS}); ` +
-      `${n(r.deliveredPerSec)} delivered/s (${n(r.sent / SECONDS)} states/s published x ${SUBSCRIBERS}; nominal ${n(AGENTS * HZ * SUBSCRIBERS)})`,
+    `    delivered/expected ${r.ratio.toFixed(4)} (all rounds: ${n(r.delivered)} of ${n(r.sent * SUBSCRIBERS)}, ${n(r.sent)} states published x ${SUBSCRIBERS}); ` +
+      `${n(r.deliveredPerSec)} delivered/s (median; nominal ${n(AGENTS * HZ * SUBSCRIBERS)})`,
   );
   console.log(`    publish-to-receipt p50 ${ms(r.p50)}${x(r.p50, base?.p50)}  p99 ${ms(r.p99)}${x(r.p99, base?.p99)}`);
   if (r.remote.count > 0) {
@@ -480,7 +480,7 @@ function print(name: string, r: Outcome, base?: Outcome): void {
   }
   r.hubs.forEach((h, i) =>
     console.log(
-      `    hub ${i + 1}: CPU ${h.cpuPercent.toFixed(0)}%, ${h.cpuUsPerDelivery.toFixed(2)} µs per delivery${x(h.cpuUsPerDelivery, base?.hubs[0].cpuUsPerDelivery)} (${n(h.delivered)} deliveries)`,
+      `    hub ${i + 1}: CPU ${h.cpuPercent.toFixed(0)}%, ${h.cpuUsPerDelivery.toFixed(2)} µs per delivery${x(h.cpuUsPerDelivery, base?.hubs[0].cpuUsPerDelivery)} (${n(h.delivered)} deliveries in all rounds)`,
     ),
   );
   if (r.redis) {
@@ -520,9 +520,16 @@ async function main(): Promise<void> {
           `hub CPU ${single.hubs.map((h) => `${h.cpuPercent.toFixed(0)}%`).join(' ')} vs ${cluster.hubs.map((h) => `${h.cpuPercent.toFixed(0)}%`).join(' ')} + redis ${cluster.redis?.cpuPercent.toFixed(0)}%`,
       );
     }
-    const single = medianOf(rounds.map((r) => r[0]));
-    const cluster = medianOf(rounds.map((r) => r[1]));
-    console.log(`medians over ${ROUNDS} rounds (ratios against the single process):`);
+    // Medians of every figure, but the counts and delivered/expected are the rounds' totals.
+    const summary = (outcomes: Outcome[]): Outcome => {
+      const sent = outcomes.reduce((k, o) => k + o.sent, 0);
+      const delivered = outcomes.reduce((k, o) => k + o.delivered, 0);
+      const m = medianOf(outcomes);
+      return { ...m, sent, delivered, ratio: delivered / (sent * SUBSCRIBERS), hubs: m.hubs.map((h, i) => ({ ...h, delivered: outcomes.reduce((k, o) => k + o.hubs[i].delivered, 0) })) };
+    };
+    const single = summary(rounds.map((r) => r[0]));
+    const cluster = summary(rounds.map((r) => r[1]));
+    console.log(`medians over ${ROUNDS} rounds (ratios against the single process; load average now ${loadavg()[0].toFixed(1)}):`);
     print(names[0], single);
     print(names[1], cluster, single);
     const missed = await Promise.all(setups[1].hubs.map((h) => metric(h, 'cam_backplane_missed_total')));
