@@ -23,6 +23,7 @@ import { PROTOCOL_VERSION, type AgentState, type Region } from '@cam/protocol';
 import { rng } from '@cam/testing';
 import { startHubProcess } from './lib/hub-process';
 import { LightClient } from './lib/light-client';
+import { MsgpackClient, StateBatchTemplate } from './lib/msgpack-publisher';
 import { median, quantile } from './lib/stats';
 
 const SELF = fileURLToPath(import.meta.url);
@@ -31,6 +32,7 @@ const WARMUP = Number(process.env.BENCH_WARMUP ?? 2);
 const AGENTS = Number(process.env.BENCH_AGENTS ?? 10_000);
 const SUBSCRIBERS = Number(process.env.BENCH_SUBSCRIBERS ?? 20);
 const PUBLISHERS = 2;
+const BATCH = Number(process.env.BENCH_BATCH ?? 1000); // states per PublishStates message (the hub takes up to 5,000)
 const HZ = 10;
 const HALF = 10_000; // the world is [-HALF, HALF]^2 metres
 const RS = '\u001e';
@@ -38,6 +40,8 @@ const now = () => performance.timeOrigin + performance.now();
 
 type Control = { type: 'go' } | { type: 'measure' } | { type: 'report' } | { type: 'stop' };
 interface SubReport { inside: number; expectedPerSecond: number; latencies: number[] }
+/** What a publisher sent while measured: states/s handed to its socket, ticks/s, CPU (cores), bytes still queued. */
+interface PubReport { statesPerSecond: number; ticksPerSecond: number; skipped: number; cpu: number; bufferedMb: number }
 
 /** Where agent i of publisher p hovers (deterministic, so subscribers know who is inside their region). */
 function home(p: number, i: number): [number, number, number] {
@@ -66,29 +70,131 @@ const inBox = (p: ArrayLike<number>, b: Extract<Region, { kind: 'box' }>, k = 0)
 
 let measuring = false;
 
-async function publisher(url: string, p: number, count: number): Promise<void> {
+/** Position, velocity and attitude of agent `h` at tick `seq` into out[0..8]: a 30 m circle at 1.5 m/s. */
+function poseOf(h: [number, number, number], seq: number, out: Float64Array): void {
+  const a = seq / 20;
+  out[0] = h[0] + Math.cos(a) * 30;
+  out[1] = h[1] + Math.sin(a) * 30;
+  out[2] = h[2];
+  out[3] = -Math.sin(a) * 1.5;
+  out[4] = Math.cos(a) * 1.5;
+  out[5] = 0;
+  out[6] = 0;
+  out[7] = 0;
+  out[8] = a;
+}
+
+/**
+ * How a synthetic publisher sends. 'prebuilt' (default): MessagePack, one PublishStates frame per
+ * batch encoded once and rewritten in place each tick, on a fixed-rate schedule that catches up.
+ * 'objects' (the first version, kept as the baseline): JSON, a new state object per agent per tick
+ * through JSON.stringify, on setInterval (which drifts under load).
+ */
+const PUBLISHER = process.env.BENCH_PUBLISHER === 'objects' ? 'objects' : 'prebuilt';
+/** Ticks sent back to back at most when the schedule is late; beyond that, ticks are skipped (and counted). */
+const MAX_CATCH_UP = 3;
+
+interface PublisherLink {
+  invoke(target: string, args: unknown[]): Promise<unknown>;
+  /** Sends tick `seq` of every agent; returns the states sent. */
+  tick(seq: number): number;
+  buffered(): number;
+}
+
+async function objectsLink(url: string, ids: string[], homes: [number, number, number][]): Promise<PublisherLink> {
   const c = await LightClient.connect(url.replace(/\/hub$/, ''));
+  return {
+    invoke: (target, args) => c.invoke(target, args),
+    tick: (seq) => {
+      for (let start = 0; start < ids.length; start += BATCH) {
+        c.send('PublishStates', [{ states: ids.slice(start, start + BATCH).map((id, j) => stateOf(id, homes[start + j], seq)) }]);
+      }
+      return ids.length;
+    },
+    buffered: () => c.sendBuffered,
+  };
+}
+
+async function prebuiltLink(url: string, ids: string[], homes: [number, number, number][]): Promise<PublisherLink> {
+  const c = await MsgpackClient.connect(url);
+  const batches: StateBatchTemplate[] = [];
+  for (let start = 0; start < ids.length; start += BATCH) batches.push(new StateBatchTemplate(ids.slice(start, start + BATCH), 'hold'));
+  const pose = new Float64Array(9);
+  return {
+    invoke: (target, args) => c.invoke(target, args),
+    tick: (seq) => {
+      let k = 0;
+      for (const b of batches) {
+        const t = now() / 1000;
+        for (let i = 0; i < b.count; i++, k++) {
+          poseOf(homes[k], seq, pose);
+          b.set(i, seq, t, pose);
+        }
+        c.sendFrame(b.bytes); // ws copies the bytes as it masks them, so the next tick may rewrite the template
+      }
+      return k;
+    },
+    buffered: () => c.sendBuffered,
+  };
+}
+
+/** A synthetic publisher (agents hover on circles; no vehicle model): `count` agents at HZ. */
+async function publisher(url: string, p: number, count: number): Promise<void> {
   const ownerId = `world-pub-${p}`;
-  await c.invoke('Hello', [{ protocolVersion: PROTOCOL_VERSION, ownerId, ownerKind: 'external' }]);
   const ids = Array.from({ length: count }, (_, i) => `w${p}-${i}`);
   const homes = ids.map((_, i) => home(p, i));
+  const c = await (PUBLISHER === 'objects' ? objectsLink : prebuiltLink)(url, ids, homes);
+  await c.invoke('Hello', [{ protocolVersion: PROTOCOL_VERSION, ownerId, ownerKind: 'external' }]);
   for (let start = 0; start < count; start += 500) {
     await Promise.all(ids.slice(start, start + 500).map((id, j) => c.invoke('Announce', [{ id, type: 'vtol', ownerId, ownerKind: 'external', name: id, state: stateOf(id, homes[start + j], 0) }])));
   }
   // Traffic the hub sees while the subscribers set up: without it, the hub's client timeout closes us.
-  setInterval(() => void c.invoke('Time').catch(() => undefined), 5_000).unref();
+  setInterval(() => void c.invoke('Time', []).catch(() => undefined), 5_000).unref();
+  const period = 1000 / HZ;
   let seq = 0;
   let timer: NodeJS.Timeout | undefined;
+  const sent = { states: 0, ticks: 0, skipped: 0, cpu0: process.cpuUsage(), t0: 0 };
+  const send = () => {
+    seq++;
+    sent.ticks++;
+    sent.states += c.tick(seq);
+  };
+  // Fixed rate: tick k is due at start + k * period; a late turn sends the ticks it owes (up to MAX_CATCH_UP).
+  let start = 0;
+  let due = 0;
+  const fixedRate = () => {
+    const owed = Math.floor((performance.now() - start) / period) + 1;
+    let n = 0;
+    while (due < owed && n++ < MAX_CATCH_UP) {
+      due++;
+      send();
+    }
+    if (due < owed) {
+      sent.skipped += owed - due;
+      seq += owed - due;
+      due = owed;
+    }
+    timer = setTimeout(fixedRate, Math.max(0, start + due * period - performance.now()));
+  };
   process.on('message', (m: Control) => {
     if (m.type === 'go' && !timer) {
-      timer = setInterval(() => {
-        seq++;
-        for (let start = 0; start < count; start += 1000) {
-          c.send('PublishStates', [{ states: ids.slice(start, start + 1000).map((id, j) => stateOf(id, homes[start + j], seq)) }]);
-        }
-      }, 1000 / HZ);
+      if (PUBLISHER === 'objects') timer = setInterval(send, period);
+      else {
+        start = performance.now();
+        fixedRate();
+      }
     }
-    if (m.type === 'stop' && timer) clearInterval(timer);
+    if (m.type === 'measure') Object.assign(sent, { states: 0, ticks: 0, skipped: 0, cpu0: process.cpuUsage(), t0: performance.now() });
+    if (m.type === 'report') {
+      const cpu = process.cpuUsage(sent.cpu0);
+      const seconds = (performance.now() - sent.t0) / 1000;
+      process.send!({ type: 'report', pub: { statesPerSecond: sent.states / seconds, ticksPerSecond: sent.ticks / seconds, skipped: sent.skipped, cpu: (cpu.user + cpu.system) / 1e6 / seconds, bufferedMb: c.buffered() / 1e6 } });
+    }
+    if (m.type === 'stop') {
+      clearInterval(timer);
+      clearTimeout(timer);
+      timer = undefined;
+    }
   });
   process.send!({ type: 'ready' });
 }
@@ -226,9 +332,9 @@ function cpuMs(pid: number): number {
   return (Number(f[11]) + Number(f[12])) * 10;
 }
 
-function report(child: ChildProcess): Promise<SubReport[]> {
+function report<K extends 'subs' | 'pub'>(child: ChildProcess, key: K): Promise<{ subs: SubReport[]; pub: PubReport }[K]> {
   return new Promise((resolve) => {
-    child.on('message', (m: { type: string; subs?: SubReport[] }) => m.type === 'report' && resolve(m.subs!));
+    child.on('message', (m: { type: string; subs?: SubReport[]; pub?: PubReport }) => m.type === 'report' && resolve(m[key] as { subs: SubReport[]; pub: PubReport }[K]));
     child.send({ type: 'report' } satisfies Control);
   });
 }
@@ -242,6 +348,7 @@ async function metric(hubUrl: string, name: string, labels = ''): Promise<number
 }
 
 interface Outcome {
+  pubs: PubReport[];
   publishedRatio: number;
   closed: number;
   name: string;
@@ -267,9 +374,9 @@ async function variant(name: string, role: string): Promise<Outcome> {
     const in0 = await metric(hub.url, 'cam_messages_in_total', 'topic="AgentState"');
     const cpu0 = cpuMs(hub.pid);
     const t0 = Date.now();
-    subs.send({ type: 'measure' } satisfies Control);
+    for (const c of [subs, ...pubs]) c.send({ type: 'measure' } satisfies Control);
     await new Promise((r) => setTimeout(r, SECONDS * 1000));
-    const got = await report(subs);
+    const [got, ...pubReports] = await Promise.all([report(subs, 'subs'), ...pubs.map((p) => report(p, 'pub'))]);
     const elapsed = (Date.now() - t0) / 1000;
     const hubCpu = (cpuMs(hub.pid) - cpu0) / (elapsed * 1000);
     const rssMb = hub.rssMb();
@@ -279,6 +386,7 @@ async function variant(name: string, role: string): Promise<Outcome> {
     const all = got.flatMap((s) => s.latencies).sort((a, b) => a - b);
     return {
       name,
+      pubs: pubReports,
       publishedRatio,
       closed,
       ratios: got.map((s) => s.inside / elapsed / s.expectedPerSecond),
@@ -304,14 +412,22 @@ async function main(): Promise<void> {
   if (role === 'json') return jsonSubscribers(args[0]);
   console.log(`load average ${loadavg().map((l) => l.toFixed(1)).join(' ')} on ${cpus().length} cores`);
   console.log(`world-10k: ${AGENTS} agents by ${PUBLISHERS} publishers at ${HZ} Hz; ${SUBSCRIBERS} region subscribers + 1 whole world; ${WARMUP} s warm-up, ${SECONDS} s measured`);
-  const results = [await variant('compact regions (MessagePack)', 'compact'), await variant('JSON whole world (today)', 'json')];
-  const base = results[1];
+  const only = process.env.BENCH_VARIANTS; // 'compact' or 'json' runs one (for quick checks); both by default
+  const results: Outcome[] = [];
+  if (only !== 'json') results.push(await variant('compact regions (MessagePack)', 'compact'));
+  if (only !== 'compact') results.push(await variant('JSON whole world (today)', 'json'));
+  const base = results[results.length - 1];
   for (const r of results) {
     console.log(
       `  ${r.name.padEnd(30)} [${r.ratios.map((x) => x.toFixed(2)).join(" ")}] delivered/expected median ${median(r.ratios).toFixed(3)} (min ${Math.min(...r.ratios).toFixed(3)})  ` +
         `${Math.round(r.deliveredPerSec).toLocaleString('en-US')} states/s  p50 ${r.p50.toFixed(1)} ms  p99 ${r.p99.toFixed(1)} ms  ` +
         `hub CPU ${(r.hubCpu * 100).toFixed(0)}% (${(r.hubCpu / base.hubCpu).toFixed(2)}x)  RSS ${r.rssMb.toFixed(0)} MB  ` +
-        `published/offered ${r.publishedRatio.toFixed(2)}  subscribers closed for queued bytes ${r.closed}`,
+        `hub took in/offered ${r.publishedRatio.toFixed(2)}  subscribers closed for queued bytes ${r.closed}`,
+    );
+    console.log(
+      `  ${''.padEnd(30)} publishers sent/offered ${r.pubs.map((p) => (p.statesPerSecond / ((AGENTS / PUBLISHERS) * HZ)).toFixed(2)).join(' ')}  ` +
+        `ticks/s ${r.pubs.map((p) => p.ticksPerSecond.toFixed(1)).join(' ')} (skipped ${r.pubs.map((p) => p.skipped).join(' ')})  CPU ${r.pubs.map((p) => `${(p.cpu * 100).toFixed(0)}%`).join(' ')}  ` +
+        `left in socket ${r.pubs.map((p) => `${p.bufferedMb.toFixed(1)} MB`).join(' ')}`,
     );
   }
 }
