@@ -43,6 +43,8 @@ const OBSERVE_EVERY_MS = 100;
 
 export class App {
   readonly store: AgentStore;
+  /** Compact state frames received, their states, and main-thread ms spent applying them to the store (for __cam.stateFrames()). */
+  readonly stateFrames = { frames: 0, states: 0, applyMs: 0 };
   readonly bridge = new SimBridge();
   readonly link: HubLink;
   /** Binds the simulation worker's agents to the hub (the client of `link`). */
@@ -136,6 +138,10 @@ export class App {
     client.onStateFrame((f) => {
       const now = performance.now();
       for (let i = 0; i < f.count; i++) this.store.applyFrameState(f, i, now);
+      const c = this.stateFrames;
+      c.frames++;
+      c.states += f.count;
+      c.applyMs += performance.now() - now;
     });
     client.on('AgentRemoved', (r) => this.onRemoved(r));
     client.on('OwnershipChanged', (o) => this.onOwnership(o));

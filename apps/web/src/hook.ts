@@ -59,6 +59,8 @@ export interface CamHook extends CockpitHook, ConvoyHook, ScenarioHook {
   spawn(req: { type: VehicleType; position?: [number, number, number]; name?: string }): Promise<string>;
   command(agentId: string, command: Command): Promise<void>;
   stats(): { fps: number; agentsDrawn: number; drawCalls: number; updateMs: number; updateMedianMs: number; frames: number };
+  /** Compact state frames received since the page loaded: count, states, main-thread ms spent applying them to the store. */
+  stateFrames(): { frames: number; states: number; applyMs: number };
   ownerId(): string;
   status(): string;
   remove(agentId: string): Promise<void>;
@@ -207,6 +209,7 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
       const s = renderer.stats;
       return { fps: s.fps, agentsDrawn: s.agentsDrawn, drawCalls: s.drawCalls, updateMs: s.updateMs, updateMedianMs: s.updateMedianMs, frames: s.frames };
     },
+    stateFrames: () => ({ ...app.stateFrames }),
     ownerId: () => app.ownerId,
     status: () => app.link.status,
     remove: (agentId) => app.remove(agentId),
