@@ -1,29 +1,39 @@
 // A world of 10,000 agents watched by 20 region subscribers with compact frames (plus one with the
-// whole world), next to today's JSON whole-world subscription in the same run.
+// whole world) and one headless Chromium tab of the web app, next to today's JSON whole-world
+// subscription in the same run.
 //
 //   node --import tsx bench/world-10k.ts          (or: npm run bench -- world-10k)
-//   BENCH_SECONDS=5 BENCH_WARMUP=2 BENCH_AGENTS=10000 BENCH_SUBSCRIBERS=20 to change the shape
+//   BENCH_SECONDS=5 BENCH_WARMUP=2 BENCH_AGENTS=10000 BENCH_SUBSCRIBERS=20 BENCH_BATCH=1000 to change the shape;
+//   BENCH_VARIANTS=compact|json runs one variant; BENCH_TAB=0 leaves the tab out, BENCH_SKIP_BUILD=1 the
+//   web build; BENCH_PUBLISHER=objects uses the first publishers (JSON objects on setInterval).
 //
-// Two publisher processes (like two headless workers, 5,000 agents each) publish at 10 Hz in
-// PublishStates batches of 1,000; agents hover in small circles over a 20 x 20 km world. Variant
-// "compact regions": 20 subscribers (official client over MessagePack, encoding 'compact'), each with
-// a 10 x 10 km box (a quarter of the world) at a seeded place, and one compact subscriber of the whole
-// world. Variant "JSON whole world" (today): 21 subscribers of AgentStateBatch for every agent, on
-// bare SignalR JSON sockets that count states without parsing them (a lighter load generator than
-// the compact subscribers, which decode every frame). Each variant has its own hub process, sampled
-// through /proc for CPU and RSS. delivered/expected counts, per subscriber, the states received of
-// agents inside its region against agents-inside x 10 Hz; latency is publish-to-receipt on one clock.
-import { fork, type ChildProcess } from 'node:child_process';
+// Two synthetic publisher processes (5,000 agents each, hovering in 30 m circles over a 20 x 20 km
+// world: no vehicle model is flown, so the figures are the hub's and the subscribers', not the sim's)
+// publish at 10 Hz in PublishStates batches of 1,000. By default they speak MessagePack and rewrite
+// pre-encoded batches in place on a fixed-rate schedule that catches up after a late turn (see
+// lib/msgpack-publisher.ts); each reports what it handed to its socket, so "sent/offered" (publisher)
+// and "hub took in/offered" (the hub's cam_messages_in_total) tell a slow publisher from a slow hub.
+// Variant "compact regions": 20 subscribers (official client over MessagePack, encoding 'compact'),
+// each with a 10 x 10 km box (a quarter of the world) at a seeded place, one compact subscriber of the
+// whole world, and the tab (lib/world-tab.ts) with its camera-driven region. Variant "JSON whole
+// world" (today): 21 subscribers of AgentStateBatch for every agent, on bare SignalR JSON sockets that
+// count states without parsing them (a lighter load generator than the compact subscribers, which
+// decode every frame). Each variant has its own hub process, sampled through /proc for CPU and RSS.
+// delivered/expected counts, per subscriber, the states received of agents inside its region against
+// agents-inside x 10 Hz; latency is publish-to-receipt on one clock.
+import { fork, spawnSync, type ChildProcess } from 'node:child_process';
 import { readFileSync } from 'node:fs';
 import { cpus, loadavg } from 'node:os';
 import { fileURLToPath } from 'node:url';
 import WebSocket from 'ws';
 import { CamClient } from '@cam/client';
-import { PROTOCOL_VERSION, type AgentState, type Region } from '@cam/protocol';
+import { FAR_RATE_HZ, PROTOCOL_VERSION, type AgentState, type Region } from '@cam/protocol';
+import { regionFor } from '../apps/web/src/net/viewRegion';
 import { rng } from '@cam/testing';
 import { startHubProcess } from './lib/hub-process';
 import { LightClient } from './lib/light-client';
 import { MsgpackClient, StateBatchTemplate } from './lib/msgpack-publisher';
+import { WorldTab, type TabFigures } from './lib/world-tab';
 import { median, quantile } from './lib/stats';
 
 const SELF = fileURLToPath(import.meta.url);
@@ -36,6 +46,10 @@ const BATCH = Number(process.env.BENCH_BATCH ?? 1000); // states per PublishStat
 const HZ = 10;
 const HALF = 10_000; // the world is [-HALF, HALF]^2 metres
 const RS = '\u001e';
+/** The headless Chromium tab (compact variant only; BENCH_TAB=0 leaves it out): its camera, so its region is about a quarter of the world. */
+const TAB = process.env.BENCH_TAB !== '0';
+const TAB_EYE: [number, number, number] = [2_000, 1_000, 1_000];
+const TAB_TARGET: [number, number, number] = [2_000, 2_000, 100];
 const now = () => performance.timeOrigin + performance.now();
 
 type Control = { type: 'go' } | { type: 'measure' } | { type: 'report' } | { type: 'stop' };
@@ -348,6 +362,7 @@ async function metric(hubUrl: string, name: string, labels = ''): Promise<number
 }
 
 interface Outcome {
+  tab: TabFigures | undefined;
   pubs: PubReport[];
   publishedRatio: number;
   closed: number;
@@ -364,18 +379,26 @@ async function variant(name: string, role: string): Promise<Outcome> {
   const hub = await startHubProcess({ CAM_MAX_AGENTS_PER_OWNER: String(AGENTS) });
   const url = `${hub.url}/hub`;
   const children: ChildProcess[] = [];
+  let tab: WorldTab | undefined;
   try {
     const pubs = await Promise.all(Array.from({ length: PUBLISHERS }, (_, p) => forkRole(['publisher', url, String(p), String(AGENTS / PUBLISHERS)])));
     children.push(...pubs);
     const subs = await forkRole([role, url]);
     children.push(subs);
+    // The tab loads before the states flow: a hub busy with 100,000 states/s serves its files slowly.
+    if (role === 'compact' && TAB) tab = await WorldTab.open(hub.url, TAB_EYE, TAB_TARGET);
     for (const p of pubs) p.send({ type: 'go' } satisfies Control);
     await new Promise((r) => setTimeout(r, WARMUP * 1000));
     const in0 = await metric(hub.url, 'cam_messages_in_total', 'topic="AgentState"');
     const cpu0 = cpuMs(hub.pid);
     const t0 = Date.now();
     for (const c of [subs, ...pubs]) c.send({ type: 'measure' } satisfies Control);
+    // Settled at once, so that a failure surfaces after the wait below, not as an unhandled rejection.
+    const tabFigures = tab?.measure(SECONDS * 1000).then((figures) => ({ figures }), (error: unknown) => ({ error }));
     await new Promise((r) => setTimeout(r, SECONDS * 1000));
+    const tabOutcome = await tabFigures;
+    if (tabOutcome && 'error' in tabOutcome) throw tabOutcome.error;
+    const tabResult = tabOutcome?.figures;
     const [got, ...pubReports] = await Promise.all([report(subs, 'subs'), ...pubs.map((p) => report(p, 'pub'))]);
     const elapsed = (Date.now() - t0) / 1000;
     const hubCpu = (cpuMs(hub.pid) - cpu0) / (elapsed * 1000);
@@ -386,6 +409,7 @@ async function variant(name: string, role: string): Promise<Outcome> {
     const all = got.flatMap((s) => s.latencies).sort((a, b) => a - b);
     return {
       name,
+      tab: tabResult,
       pubs: pubReports,
       publishedRatio,
       closed,
@@ -400,23 +424,65 @@ async function variant(name: string, role: string): Promise<Outcome> {
     if (!hub.alive()) console.error(`the hub process ended: ${hub.ready.child.exitCode ?? hub.ready.child.signalCode}`);
     throw error;
   } finally {
+    await tab?.close();
     for (const c of children) c.kill('SIGTERM');
     await hub.stop();
   }
 }
 
+/** What the tab's camera region promises, about (the hub rounds to grid cells): states/s inside its circle, full rate near the focus, 1 Hz beyond. */
+function tabPromise(): { near: number; far: number; perSecond: number } {
+  const region = regionFor({ x: TAB_TARGET[0], y: TAB_TARGET[1], z: TAB_TARGET[2] }, { x: TAB_EYE[0], y: TAB_EYE[1], z: TAB_EYE[2] });
+  if (region.kind !== 'circle') throw new Error('the tab region is a circle');
+  let near = 0;
+  let far = 0;
+  for (let p = 0; p < PUBLISHERS; p++) {
+    for (let i = 0; i < AGENTS / PUBLISHERS; i++) {
+      const h = home(p, i);
+      if (Math.hypot(h[0] - region.center[0], h[1] - region.center[1]) > region.radius) continue;
+      const f = region.focus ?? [region.center[0], region.center[1], 0];
+      if (Math.hypot(h[0] - f[0], h[1] - f[1], h[2] - f[2]) <= (region.fullRateWithin ?? Infinity)) near++;
+      else far++;
+    }
+  }
+  return { near, far, perSecond: near * HZ + far * FAR_RATE_HZ };
+}
+
+function printTab(t: TabFigures): void {
+  const promise = tabPromise();
+  console.log(
+    `  headless Chromium tab (camera region ${promise.near} agents near + ${promise.far} far, about ${promise.perSecond.toLocaleString('en-US')} states/s promised): ` +
+      `${Math.round(t.statesPerSecond).toLocaleString('en-US')} states/s in ${t.framesPerSecond.toFixed(0)} frames/s (${(t.statesPerSecond / promise.perSecond).toFixed(2)} of promised, margin cells included); ${t.agentsDrawn} agents drawn`,
+  );
+  console.log(
+    `    frame interval p50 ${t.frameP50Ms.toFixed(1)} ms p99 ${t.frameP99Ms.toFixed(1)} ms (${t.fps.toFixed(1)} fps, ${t.frames} frames); scene update median ${t.updateMedianMs.toFixed(2)} ms p95 ${t.updateP95Ms.toFixed(2)} ms; render call median ${t.renderMedianMs.toFixed(2)} ms`,
+  );
+  console.log(
+    `    main thread on hub messages ${t.messageMsPerSecond.toFixed(1)} ms/s: decoding (SignalR parse + frame decode) ${t.decodeMsPerSecond.toFixed(1)} ms/s = ${t.decodeNsPerState.toFixed(0)} ns/state, ` +
+      `store update ${t.applyMsPerSecond.toFixed(1)} ms/s; longest message ${t.longestMessageMs.toFixed(1)} ms`,
+  );
+}
+
 async function main(): Promise<void> {
   const [role, ...args] = process.argv.slice(2);
+  // A child role ends with the run that forked it, even when that run crashed.
+  if (role) process.on('disconnect', () => process.exit(0));
   if (role === 'publisher') return publisher(args[0], Number(args[1]), Number(args[2]));
   if (role === 'compact') return compactSubscribers(args[0]);
   if (role === 'json') return jsonSubscribers(args[0]);
   console.log(`load average ${loadavg().map((l) => l.toFixed(1)).join(' ')} on ${cpus().length} cores`);
   console.log(`world-10k: ${AGENTS} agents by ${PUBLISHERS} publishers at ${HZ} Hz; ${SUBSCRIBERS} region subscribers + 1 whole world; ${WARMUP} s warm-up, ${SECONDS} s measured`);
+  if (TAB && process.env.BENCH_SKIP_BUILD !== '1') {
+    // The tab loads the built web app from the hub (BENCH_SKIP_BUILD=1 when apps/web/dist is current).
+    const build = spawnSync('npm', ['run', 'build', '-w', '@cam/web'], { cwd: fileURLToPath(new URL('..', import.meta.url)), stdio: 'ignore' });
+    if (build.status !== 0) throw new Error('building the web app failed (npm run build)');
+  }
   const only = process.env.BENCH_VARIANTS; // 'compact' or 'json' runs one (for quick checks); both by default
   const results: Outcome[] = [];
   if (only !== 'json') results.push(await variant('compact regions (MessagePack)', 'compact'));
   if (only !== 'compact') results.push(await variant('JSON whole world (today)', 'json'));
   const base = results[results.length - 1];
+  console.log('results (delivered/expected per subscriber, the last one the whole world; latency publish-to-receipt on one clock):');
   for (const r of results) {
     console.log(
       `  ${r.name.padEnd(30)} [${r.ratios.map((x) => x.toFixed(2)).join(" ")}] delivered/expected median ${median(r.ratios).toFixed(3)} (min ${Math.min(...r.ratios).toFixed(3)})  ` +
@@ -429,6 +495,7 @@ async function main(): Promise<void> {
         `ticks/s ${r.pubs.map((p) => p.ticksPerSecond.toFixed(1)).join(' ')} (skipped ${r.pubs.map((p) => p.skipped).join(' ')})  CPU ${r.pubs.map((p) => `${(p.cpu * 100).toFixed(0)}%`).join(' ')}  ` +
         `left in socket ${r.pubs.map((p) => `${p.bufferedMb.toFixed(1)} MB`).join(' ')}`,
     );
+    if (r.tab) printTab(r.tab);
   }
 }
 

@@ -1,0 +1,118 @@
+// One headless Chromium tab of the built web app in a running world, measured from outside: frame
+// intervals (requestAnimationFrame), the scene update and render call (window.__cam.profile), and the
+// main-thread time spent on hub messages. The latter is timed around the WebSocket's onmessage
+// handler (installed before the app loads), which runs the SignalR parse, the frame decode and the
+// store update in one synchronous call; __cam.stateFrames() gives the store-update part, so decoding
+// is the difference.
+import { chromium, type Browser, type Page } from 'playwright-core';
+import { CHROMIUM_ARGS } from '../../e2e/playwright.config';
+
+export interface TabFigures {
+  frames: number;
+  fps: number;
+  frameP50Ms: number;
+  frameP99Ms: number;
+  updateMedianMs: number;
+  updateP95Ms: number;
+  renderMedianMs: number;
+  agentsDrawn: number;
+  /** Main-thread ms per second in the socket's message handler (parse + decode + store update). */
+  messageMsPerSecond: number;
+  /** Of which: applying decoded frames to the store. */
+  applyMsPerSecond: number;
+  /** The rest: SignalR parse and frame decoding, per second and per state. */
+  decodeMsPerSecond: number;
+  decodeNsPerState: number;
+  statesPerSecond: number;
+  framesPerSecond: number;
+  longestMessageMs: number;
+}
+
+// Page scripts are plain text: a TypeScript function passed to the page would carry the bundler's
+// helper calls (keepNames), which the page does not define.
+
+/** Runs before the app: times every WebSocket onmessage handler the page installs. */
+const TIME_SOCKET_HANDLERS = `(() => {
+  const cost = { messages: 0, ms: 0, max: 0 };
+  window.__camSocketCost = cost;
+  const d = Object.getOwnPropertyDescriptor(WebSocket.prototype, 'onmessage');
+  Object.defineProperty(WebSocket.prototype, 'onmessage', {
+    configurable: true,
+    get() { return d.get.call(this); },
+    set(fn) {
+      d.set.call(this, typeof fn !== 'function' ? fn : function (ev) {
+        const t0 = performance.now();
+        try { return fn.call(this, ev); } finally {
+          const ms = performance.now() - t0;
+          cost.messages++;
+          cost.ms += ms;
+          if (ms > cost.max) cost.max = ms;
+        }
+      });
+    },
+  });
+})()`;
+
+/** Measures for DURATION ms while the tab runs (frame intervals, __cam.profile, message handler time). */
+const MEASURE = `(async (duration) => {
+  const c0 = { ...window.__camSocketCost };
+  const f0 = window.__cam.stateFrames();
+  const intervals = [];
+  let last = performance.now();
+  let on = true;
+  const loop = (t) => { intervals.push(t - last); last = t; if (on) requestAnimationFrame(loop); };
+  requestAnimationFrame(loop);
+  const t0 = performance.now();
+  const p = await window.__cam.profile(duration);
+  on = false;
+  const seconds = (performance.now() - t0) / 1000;
+  const c1 = window.__camSocketCost;
+  const f1 = window.__cam.stateFrames();
+  intervals.shift();
+  intervals.sort((a, b) => a - b);
+  const q = (f) => (intervals.length ? intervals[Math.min(intervals.length - 1, Math.ceil(f * intervals.length) - 1)] : NaN);
+  const messageMs = c1.ms - c0.ms;
+  const applyMs = f1.applyMs - f0.applyMs;
+  const states = f1.states - f0.states;
+  return {
+    frames: p.frames, fps: p.fps, frameP50Ms: q(0.5), frameP99Ms: q(0.99),
+    updateMedianMs: p.updateMedianMs, updateP95Ms: p.updateP95Ms, renderMedianMs: p.renderMedianMs, agentsDrawn: p.agentsDrawn,
+    messageMsPerSecond: messageMs / seconds, applyMsPerSecond: applyMs / seconds,
+    decodeMsPerSecond: (messageMs - applyMs) / seconds,
+    decodeNsPerState: states > 0 ? ((messageMs - applyMs) * 1e6) / states : NaN,
+    statesPerSecond: states / seconds, framesPerSecond: (f1.frames - f0.frames) / seconds, longestMessageMs: c1.max,
+  };
+})`;
+
+export class WorldTab {
+  private constructor(
+    private readonly browser: Browser,
+    private readonly page: Page,
+  ) {}
+
+  /** Opens the app, waits (bounded) until it is connected, and points the camera at `target` from `eye`. */
+  static async open(hubUrl: string, eye: [number, number, number], target: [number, number, number]): Promise<WorldTab> {
+    const browser = await chromium.launch({ executablePath: process.env.CHROMIUM_PATH ?? '/usr/bin/chromium', args: CHROMIUM_ARGS });
+    try {
+      const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+      const page = await context.newPage();
+      await page.addInitScript({ content: TIME_SOCKET_HANDLERS });
+      await page.goto(`${hubUrl}/?pixelRatio=0.5`, { timeout: 120_000 });
+      await page.waitForFunction(() => window.__cam?.connected() === true, undefined, { polling: 100, timeout: 120_000 });
+      await page.evaluate(`window.__cam.view(${JSON.stringify(eye)}, ${JSON.stringify(target)})`);
+      return new WorldTab(browser, page);
+    } catch (error) {
+      await browser.close();
+      throw error;
+    }
+  }
+
+  /** Measures for `ms`. */
+  async measure(ms: number): Promise<TabFigures> {
+    return (await this.page.evaluate(`${MEASURE}(${Number(ms)})`)) as TabFigures;
+  }
+
+  async close(): Promise<void> {
+    await this.browser.close();
+  }
+}
