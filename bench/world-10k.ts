@@ -11,7 +11,8 @@
 // world: no vehicle model is flown, so the figures are the hub's and the subscribers', not the sim's)
 // publish at 10 Hz in PublishStates batches of 1,000. By default they speak MessagePack and rewrite
 // pre-encoded batches in place on a fixed-rate schedule that catches up after a late turn (see
-// lib/msgpack-publisher.ts); each reports what it handed to its socket, so "sent/offered" (publisher)
+// lib/msgpack-publisher.ts), and hold a tick back while their socket has more than 2 MB queued
+// (BENCH_MAX_QUEUED_MB), so a slow hub sees fresh states rather than a backlog; each reports what it handed to its socket, so "sent/offered" (publisher)
 // and "hub took in/offered" (the hub's cam_messages_in_total) tell a slow publisher from a slow hub.
 // Variant "compact regions": 20 subscribers (official client over MessagePack, encoding 'compact'),
 // each with a 10 x 10 km box (a quarter of the world) at a seeded place, one compact subscriber of the
@@ -55,7 +56,7 @@ const now = () => performance.timeOrigin + performance.now();
 type Control = { type: 'go' } | { type: 'measure' } | { type: 'report' } | { type: 'stop' };
 interface SubReport { inside: number; expectedPerSecond: number; latencies: number[] }
 /** What a publisher sent while measured: states/s handed to its socket, ticks/s, CPU (cores), bytes still queued. */
-interface PubReport { statesPerSecond: number; ticksPerSecond: number; skipped: number; cpu: number; bufferedMb: number }
+interface PubReport { statesPerSecond: number; ticksPerSecond: number; skipped: number; heldBack: number; cpu: number; bufferedMb: number }
 
 /** Where agent i of publisher p hovers (deterministic, so subscribers know who is inside their region). */
 function home(p: number, i: number): [number, number, number] {
@@ -107,6 +108,12 @@ function poseOf(h: [number, number, number], seq: number, out: Float64Array): vo
 const PUBLISHER = process.env.BENCH_PUBLISHER === 'objects' ? 'objects' : 'prebuilt';
 /** Ticks sent back to back at most when the schedule is late; beyond that, ticks are skipped (and counted). */
 const MAX_CATCH_UP = 3;
+/**
+ * A prebuilt publisher skips a tick while more than this many bytes wait in its socket (counted as
+ * "held back"): states are state-like, so a newer tick replaces a queued one instead of queueing
+ * behind it, as a real publisher should (BENCH_MAX_QUEUED_MB; 0 turns it off).
+ */
+const MAX_QUEUED_BYTES = Number(process.env.BENCH_MAX_QUEUED_MB ?? 2) * 1e6;
 
 interface PublisherLink {
   invoke(target: string, args: unknown[]): Promise<unknown>;
@@ -167,9 +174,13 @@ async function publisher(url: string, p: number, count: number): Promise<void> {
   const period = 1000 / HZ;
   let seq = 0;
   let timer: NodeJS.Timeout | undefined;
-  const sent = { states: 0, ticks: 0, skipped: 0, cpu0: process.cpuUsage(), t0: 0 };
+  const sent = { states: 0, ticks: 0, skipped: 0, heldBack: 0, cpu0: process.cpuUsage(), t0: 0 };
   const send = () => {
     seq++;
+    if (PUBLISHER === 'prebuilt' && MAX_QUEUED_BYTES > 0 && c.buffered() > MAX_QUEUED_BYTES) {
+      sent.heldBack++;
+      return;
+    }
     sent.ticks++;
     sent.states += c.tick(seq);
   };
@@ -198,11 +209,11 @@ async function publisher(url: string, p: number, count: number): Promise<void> {
         fixedRate();
       }
     }
-    if (m.type === 'measure') Object.assign(sent, { states: 0, ticks: 0, skipped: 0, cpu0: process.cpuUsage(), t0: performance.now() });
+    if (m.type === 'measure') Object.assign(sent, { states: 0, ticks: 0, skipped: 0, heldBack: 0, cpu0: process.cpuUsage(), t0: performance.now() });
     if (m.type === 'report') {
       const cpu = process.cpuUsage(sent.cpu0);
       const seconds = (performance.now() - sent.t0) / 1000;
-      process.send!({ type: 'report', pub: { statesPerSecond: sent.states / seconds, ticksPerSecond: sent.ticks / seconds, skipped: sent.skipped, cpu: (cpu.user + cpu.system) / 1e6 / seconds, bufferedMb: c.buffered() / 1e6 } });
+      process.send!({ type: 'report', pub: { statesPerSecond: sent.states / seconds, ticksPerSecond: sent.ticks / seconds, skipped: sent.skipped, heldBack: sent.heldBack, cpu: (cpu.user + cpu.system) / 1e6 / seconds, bufferedMb: c.buffered() / 1e6 } });
     }
     if (m.type === 'stop') {
       clearInterval(timer);
@@ -492,7 +503,7 @@ async function main(): Promise<void> {
     );
     console.log(
       `  ${''.padEnd(30)} publishers sent/offered ${r.pubs.map((p) => (p.statesPerSecond / ((AGENTS / PUBLISHERS) * HZ)).toFixed(2)).join(' ')}  ` +
-        `ticks/s ${r.pubs.map((p) => p.ticksPerSecond.toFixed(1)).join(' ')} (skipped ${r.pubs.map((p) => p.skipped).join(' ')})  CPU ${r.pubs.map((p) => `${(p.cpu * 100).toFixed(0)}%`).join(' ')}  ` +
+        `ticks/s ${r.pubs.map((p) => p.ticksPerSecond.toFixed(1)).join(' ')} (skipped late ${r.pubs.map((p) => p.skipped).join(' ')}, held back for a full socket ${r.pubs.map((p) => p.heldBack).join(' ')})  CPU ${r.pubs.map((p) => `${(p.cpu * 100).toFixed(0)}%`).join(' ')}  ` +
         `left in socket ${r.pubs.map((p) => `${p.bufferedMb.toFixed(1)} MB`).join(' ')}`,
     );
     if (r.tab) printTab(r.tab);
