@@ -1,28 +1,40 @@
 // A world of 10,000 agents watched by 20 region subscribers with compact frames (plus one with the
-// whole world), next to today's JSON whole-world subscription in the same run.
+// whole world) and one headless Chromium tab of the web app, next to today's JSON whole-world
+// subscription in the same run.
 //
 //   node --import tsx bench/world-10k.ts          (or: npm run bench -- world-10k)
-//   BENCH_SECONDS=5 BENCH_WARMUP=2 BENCH_AGENTS=10000 BENCH_SUBSCRIBERS=20 to change the shape
+//   BENCH_SECONDS=5 BENCH_WARMUP=2 BENCH_AGENTS=10000 BENCH_SUBSCRIBERS=20 BENCH_BATCH=1000 to change the shape;
+//   BENCH_VARIANTS=compact|json runs one variant; BENCH_TAB=0 leaves the tab out, BENCH_SKIP_BUILD=1 the
+//   web build; BENCH_PUBLISHER=objects uses the first publishers (JSON objects on setInterval).
 //
-// Two publisher processes (like two headless workers, 5,000 agents each) publish at 10 Hz in
-// PublishStates batches of 1,000; agents hover in small circles over a 20 x 20 km world. Variant
-// "compact regions": 20 subscribers (official client over MessagePack, encoding 'compact'), each with
-// a 10 x 10 km box (a quarter of the world) at a seeded place, and one compact subscriber of the whole
-// world. Variant "JSON whole world" (today): 21 subscribers of AgentStateBatch for every agent, on
-// bare SignalR JSON sockets that count states without parsing them (a lighter load generator than
-// the compact subscribers, which decode every frame). Each variant has its own hub process, sampled
-// through /proc for CPU and RSS. delivered/expected counts, per subscriber, the states received of
-// agents inside its region against agents-inside x 10 Hz; latency is publish-to-receipt on one clock.
-import { fork, type ChildProcess } from 'node:child_process';
+// Two synthetic publisher processes (5,000 agents each, hovering in 30 m circles over a 20 x 20 km
+// world: no vehicle model is flown, so the figures are the hub's and the subscribers', not the sim's)
+// publish at 10 Hz in PublishStates batches of 1,000. By default they speak MessagePack and rewrite
+// pre-encoded batches in place on a fixed-rate schedule that catches up after a late turn (see
+// lib/msgpack-publisher.ts), and hold a tick back while their socket has more than 2 MB queued
+// (BENCH_MAX_QUEUED_MB), so a slow hub sees fresh states rather than a backlog; each reports what it handed to its socket, so "sent/offered" (publisher)
+// and "hub took in/offered" (the hub's cam_messages_in_total) tell a slow publisher from a slow hub.
+// Variant "compact regions": 20 subscribers (official client over MessagePack, encoding 'compact'),
+// each with a 10 x 10 km box (a quarter of the world) at a seeded place, one compact subscriber of the
+// whole world, and the tab (lib/world-tab.ts) with its camera-driven region. Variant "JSON whole
+// world" (today): 21 subscribers of AgentStateBatch for every agent, on bare SignalR JSON sockets that
+// count states without parsing them (a lighter load generator than the compact subscribers, which
+// decode every frame). Each variant has its own hub process, sampled through /proc for CPU and RSS.
+// delivered/expected counts, per subscriber, the states received of agents inside its region against
+// agents-inside x 10 Hz; latency is publish-to-receipt on one clock.
+import { fork, spawnSync, type ChildProcess } from 'node:child_process';
 import { readFileSync } from 'node:fs';
 import { cpus, loadavg } from 'node:os';
 import { fileURLToPath } from 'node:url';
 import WebSocket from 'ws';
 import { CamClient } from '@cam/client';
-import { PROTOCOL_VERSION, type AgentState, type Region } from '@cam/protocol';
+import { FAR_RATE_HZ, PROTOCOL_VERSION, type AgentState, type Region } from '@cam/protocol';
+import { regionFor } from '../apps/web/src/net/viewRegion';
 import { rng } from '@cam/testing';
 import { startHubProcess } from './lib/hub-process';
 import { LightClient } from './lib/light-client';
+import { MsgpackClient, StateBatchTemplate } from './lib/msgpack-publisher';
+import { WorldTab, type TabFigures } from './lib/world-tab';
 import { median, quantile } from './lib/stats';
 
 const SELF = fileURLToPath(import.meta.url);
@@ -31,13 +43,20 @@ const WARMUP = Number(process.env.BENCH_WARMUP ?? 2);
 const AGENTS = Number(process.env.BENCH_AGENTS ?? 10_000);
 const SUBSCRIBERS = Number(process.env.BENCH_SUBSCRIBERS ?? 20);
 const PUBLISHERS = 2;
+const BATCH = Number(process.env.BENCH_BATCH ?? 1000); // states per PublishStates message (the hub takes up to 5,000)
 const HZ = 10;
 const HALF = 10_000; // the world is [-HALF, HALF]^2 metres
 const RS = '\u001e';
+/** The headless Chromium tab (compact variant only; BENCH_TAB=0 leaves it out): its camera, so its region is about a quarter of the world. */
+const TAB = process.env.BENCH_TAB !== '0';
+const TAB_EYE: [number, number, number] = [2_000, 1_000, 1_000];
+const TAB_TARGET: [number, number, number] = [2_000, 2_000, 100];
 const now = () => performance.timeOrigin + performance.now();
 
 type Control = { type: 'go' } | { type: 'measure' } | { type: 'report' } | { type: 'stop' };
 interface SubReport { inside: number; expectedPerSecond: number; latencies: number[] }
+/** What a publisher sent while measured: states/s handed to its socket, ticks/s, CPU (cores), bytes still queued. */
+interface PubReport { statesPerSecond: number; ticksPerSecond: number; skipped: number; heldBack: number; cpu: number; bufferedMb: number }
 
 /** Where agent i of publisher p hovers (deterministic, so subscribers know who is inside their region). */
 function home(p: number, i: number): [number, number, number] {
@@ -66,29 +85,141 @@ const inBox = (p: ArrayLike<number>, b: Extract<Region, { kind: 'box' }>, k = 0)
 
 let measuring = false;
 
-async function publisher(url: string, p: number, count: number): Promise<void> {
+/** Position, velocity and attitude of agent `h` at tick `seq` into out[0..8]: a 30 m circle at 1.5 m/s. */
+function poseOf(h: [number, number, number], seq: number, out: Float64Array): void {
+  const a = seq / 20;
+  out[0] = h[0] + Math.cos(a) * 30;
+  out[1] = h[1] + Math.sin(a) * 30;
+  out[2] = h[2];
+  out[3] = -Math.sin(a) * 1.5;
+  out[4] = Math.cos(a) * 1.5;
+  out[5] = 0;
+  out[6] = 0;
+  out[7] = 0;
+  out[8] = a;
+}
+
+/**
+ * How a synthetic publisher sends. 'prebuilt' (default): MessagePack, one PublishStates frame per
+ * batch encoded once and rewritten in place each tick, on a fixed-rate schedule that catches up.
+ * 'objects' (the first version, kept as the baseline): JSON, a new state object per agent per tick
+ * through JSON.stringify, on setInterval (which drifts under load).
+ */
+const PUBLISHER = process.env.BENCH_PUBLISHER === 'objects' ? 'objects' : 'prebuilt';
+/** Ticks sent back to back at most when the schedule is late; beyond that, ticks are skipped (and counted). */
+const MAX_CATCH_UP = 3;
+/**
+ * A prebuilt publisher skips a tick while more than this many bytes wait in its socket (counted as
+ * "held back"): states are state-like, so a newer tick replaces a queued one instead of queueing
+ * behind it, as a real publisher should (BENCH_MAX_QUEUED_MB; 0 turns it off).
+ */
+const MAX_QUEUED_BYTES = Number(process.env.BENCH_MAX_QUEUED_MB ?? 2) * 1e6;
+
+interface PublisherLink {
+  invoke(target: string, args: unknown[]): Promise<unknown>;
+  /** Sends tick `seq` of every agent; returns the states sent. */
+  tick(seq: number): number;
+  buffered(): number;
+}
+
+async function objectsLink(url: string, ids: string[], homes: [number, number, number][]): Promise<PublisherLink> {
   const c = await LightClient.connect(url.replace(/\/hub$/, ''));
+  return {
+    invoke: (target, args) => c.invoke(target, args),
+    tick: (seq) => {
+      for (let start = 0; start < ids.length; start += BATCH) {
+        c.send('PublishStates', [{ states: ids.slice(start, start + BATCH).map((id, j) => stateOf(id, homes[start + j], seq)) }]);
+      }
+      return ids.length;
+    },
+    buffered: () => c.sendBuffered,
+  };
+}
+
+async function prebuiltLink(url: string, ids: string[], homes: [number, number, number][]): Promise<PublisherLink> {
+  const c = await MsgpackClient.connect(url);
+  const batches: StateBatchTemplate[] = [];
+  for (let start = 0; start < ids.length; start += BATCH) batches.push(new StateBatchTemplate(ids.slice(start, start + BATCH), 'hold'));
+  const pose = new Float64Array(9);
+  return {
+    invoke: (target, args) => c.invoke(target, args),
+    tick: (seq) => {
+      let k = 0;
+      for (const b of batches) {
+        const t = now() / 1000;
+        for (let i = 0; i < b.count; i++, k++) {
+          poseOf(homes[k], seq, pose);
+          b.set(i, seq, t, pose);
+        }
+        c.sendFrame(b.bytes); // ws copies the bytes as it masks them, so the next tick may rewrite the template
+      }
+      return k;
+    },
+    buffered: () => c.sendBuffered,
+  };
+}
+
+/** A synthetic publisher (agents hover on circles; no vehicle model): `count` agents at HZ. */
+async function publisher(url: string, p: number, count: number): Promise<void> {
   const ownerId = `world-pub-${p}`;
-  await c.invoke('Hello', [{ protocolVersion: PROTOCOL_VERSION, ownerId, ownerKind: 'external' }]);
   const ids = Array.from({ length: count }, (_, i) => `w${p}-${i}`);
   const homes = ids.map((_, i) => home(p, i));
+  const c = await (PUBLISHER === 'objects' ? objectsLink : prebuiltLink)(url, ids, homes);
+  await c.invoke('Hello', [{ protocolVersion: PROTOCOL_VERSION, ownerId, ownerKind: 'external' }]);
   for (let start = 0; start < count; start += 500) {
     await Promise.all(ids.slice(start, start + 500).map((id, j) => c.invoke('Announce', [{ id, type: 'vtol', ownerId, ownerKind: 'external', name: id, state: stateOf(id, homes[start + j], 0) }])));
   }
   // Traffic the hub sees while the subscribers set up: without it, the hub's client timeout closes us.
-  setInterval(() => void c.invoke('Time').catch(() => undefined), 5_000).unref();
+  setInterval(() => void c.invoke('Time', []).catch(() => undefined), 5_000).unref();
+  const period = 1000 / HZ;
   let seq = 0;
   let timer: NodeJS.Timeout | undefined;
+  const sent = { states: 0, ticks: 0, skipped: 0, heldBack: 0, cpu0: process.cpuUsage(), t0: 0 };
+  const send = () => {
+    seq++;
+    if (PUBLISHER === 'prebuilt' && MAX_QUEUED_BYTES > 0 && c.buffered() > MAX_QUEUED_BYTES) {
+      sent.heldBack++;
+      return;
+    }
+    sent.ticks++;
+    sent.states += c.tick(seq);
+  };
+  // Fixed rate: tick k is due at start + k * period; a late turn sends the ticks it owes (up to MAX_CATCH_UP).
+  let start = 0;
+  let due = 0;
+  const fixedRate = () => {
+    const owed = Math.floor((performance.now() - start) / period) + 1;
+    let n = 0;
+    while (due < owed && n++ < MAX_CATCH_UP) {
+      due++;
+      send();
+    }
+    if (due < owed) {
+      sent.skipped += owed - due;
+      seq += owed - due;
+      due = owed;
+    }
+    timer = setTimeout(fixedRate, Math.max(0, start + due * period - performance.now()));
+  };
   process.on('message', (m: Control) => {
     if (m.type === 'go' && !timer) {
-      timer = setInterval(() => {
-        seq++;
-        for (let start = 0; start < count; start += 1000) {
-          c.send('PublishStates', [{ states: ids.slice(start, start + 1000).map((id, j) => stateOf(id, homes[start + j], seq)) }]);
-        }
-      }, 1000 / HZ);
+      if (PUBLISHER === 'objects') timer = setInterval(send, period);
+      else {
+        start = performance.now();
+        fixedRate();
+      }
     }
-    if (m.type === 'stop' && timer) clearInterval(timer);
+    if (m.type === 'measure') Object.assign(sent, { states: 0, ticks: 0, skipped: 0, heldBack: 0, cpu0: process.cpuUsage(), t0: performance.now() });
+    if (m.type === 'report') {
+      const cpu = process.cpuUsage(sent.cpu0);
+      const seconds = (performance.now() - sent.t0) / 1000;
+      process.send!({ type: 'report', pub: { statesPerSecond: sent.states / seconds, ticksPerSecond: sent.ticks / seconds, skipped: sent.skipped, heldBack: sent.heldBack, cpu: (cpu.user + cpu.system) / 1e6 / seconds, bufferedMb: c.buffered() / 1e6 } });
+    }
+    if (m.type === 'stop') {
+      clearInterval(timer);
+      clearTimeout(timer);
+      timer = undefined;
+    }
   });
   process.send!({ type: 'ready' });
 }
@@ -226,9 +357,9 @@ function cpuMs(pid: number): number {
   return (Number(f[11]) + Number(f[12])) * 10;
 }
 
-function report(child: ChildProcess): Promise<SubReport[]> {
+function report<K extends 'subs' | 'pub'>(child: ChildProcess, key: K): Promise<{ subs: SubReport[]; pub: PubReport }[K]> {
   return new Promise((resolve) => {
-    child.on('message', (m: { type: string; subs?: SubReport[] }) => m.type === 'report' && resolve(m.subs!));
+    child.on('message', (m: { type: string; subs?: SubReport[]; pub?: PubReport }) => m.type === 'report' && resolve(m[key] as { subs: SubReport[]; pub: PubReport }[K]));
     child.send({ type: 'report' } satisfies Control);
   });
 }
@@ -242,6 +373,8 @@ async function metric(hubUrl: string, name: string, labels = ''): Promise<number
 }
 
 interface Outcome {
+  tab: TabFigures | undefined;
+  pubs: PubReport[];
   publishedRatio: number;
   closed: number;
   name: string;
@@ -257,19 +390,27 @@ async function variant(name: string, role: string): Promise<Outcome> {
   const hub = await startHubProcess({ CAM_MAX_AGENTS_PER_OWNER: String(AGENTS) });
   const url = `${hub.url}/hub`;
   const children: ChildProcess[] = [];
+  let tab: WorldTab | undefined;
   try {
     const pubs = await Promise.all(Array.from({ length: PUBLISHERS }, (_, p) => forkRole(['publisher', url, String(p), String(AGENTS / PUBLISHERS)])));
     children.push(...pubs);
     const subs = await forkRole([role, url]);
     children.push(subs);
+    // The tab loads before the states flow: a hub busy with 100,000 states/s serves its files slowly.
+    if (role === 'compact' && TAB) tab = await WorldTab.open(hub.url, TAB_EYE, TAB_TARGET);
     for (const p of pubs) p.send({ type: 'go' } satisfies Control);
     await new Promise((r) => setTimeout(r, WARMUP * 1000));
     const in0 = await metric(hub.url, 'cam_messages_in_total', 'topic="AgentState"');
     const cpu0 = cpuMs(hub.pid);
     const t0 = Date.now();
-    subs.send({ type: 'measure' } satisfies Control);
+    for (const c of [subs, ...pubs]) c.send({ type: 'measure' } satisfies Control);
+    // Settled at once, so that a failure surfaces after the wait below, not as an unhandled rejection.
+    const tabFigures = tab?.measure(SECONDS * 1000).then((figures) => ({ figures }), (error: unknown) => ({ error }));
     await new Promise((r) => setTimeout(r, SECONDS * 1000));
-    const got = await report(subs);
+    const tabOutcome = await tabFigures;
+    if (tabOutcome && 'error' in tabOutcome) throw tabOutcome.error;
+    const tabResult = tabOutcome?.figures;
+    const [got, ...pubReports] = await Promise.all([report(subs, 'subs'), ...pubs.map((p) => report(p, 'pub'))]);
     const elapsed = (Date.now() - t0) / 1000;
     const hubCpu = (cpuMs(hub.pid) - cpu0) / (elapsed * 1000);
     const rssMb = hub.rssMb();
@@ -279,6 +420,8 @@ async function variant(name: string, role: string): Promise<Outcome> {
     const all = got.flatMap((s) => s.latencies).sort((a, b) => a - b);
     return {
       name,
+      tab: tabResult,
+      pubs: pubReports,
       publishedRatio,
       closed,
       ratios: got.map((s) => s.inside / elapsed / s.expectedPerSecond),
@@ -292,27 +435,78 @@ async function variant(name: string, role: string): Promise<Outcome> {
     if (!hub.alive()) console.error(`the hub process ended: ${hub.ready.child.exitCode ?? hub.ready.child.signalCode}`);
     throw error;
   } finally {
+    await tab?.close();
     for (const c of children) c.kill('SIGTERM');
     await hub.stop();
   }
 }
 
+/** What the tab's camera region promises, about (the hub rounds to grid cells): states/s inside its circle, full rate near the focus, 1 Hz beyond. */
+function tabPromise(): { near: number; far: number; perSecond: number } {
+  const region = regionFor({ x: TAB_TARGET[0], y: TAB_TARGET[1], z: TAB_TARGET[2] }, { x: TAB_EYE[0], y: TAB_EYE[1], z: TAB_EYE[2] });
+  if (region.kind !== 'circle') throw new Error('the tab region is a circle');
+  let near = 0;
+  let far = 0;
+  for (let p = 0; p < PUBLISHERS; p++) {
+    for (let i = 0; i < AGENTS / PUBLISHERS; i++) {
+      const h = home(p, i);
+      if (Math.hypot(h[0] - region.center[0], h[1] - region.center[1]) > region.radius) continue;
+      const f = region.focus ?? [region.center[0], region.center[1], 0];
+      if (Math.hypot(h[0] - f[0], h[1] - f[1], h[2] - f[2]) <= (region.fullRateWithin ?? Infinity)) near++;
+      else far++;
+    }
+  }
+  return { near, far, perSecond: near * HZ + far * FAR_RATE_HZ };
+}
+
+function printTab(t: TabFigures): void {
+  const promise = tabPromise();
+  console.log(
+    `  headless Chromium tab (camera region ${promise.near} agents near + ${promise.far} far, about ${promise.perSecond.toLocaleString('en-US')} states/s promised): ` +
+      `${Math.round(t.statesPerSecond).toLocaleString('en-US')} states/s in ${t.framesPerSecond.toFixed(0)} frames/s (${(t.statesPerSecond / promise.perSecond).toFixed(2)} of promised, margin cells included); ${t.agentsDrawn} agents drawn`,
+  );
+  console.log(
+    `    frame interval p50 ${t.frameP50Ms.toFixed(1)} ms p99 ${t.frameP99Ms.toFixed(1)} ms (${t.fps.toFixed(1)} fps, ${t.frames} frames); scene update median ${t.updateMedianMs.toFixed(2)} ms p95 ${t.updateP95Ms.toFixed(2)} ms; render call median ${t.renderMedianMs.toFixed(2)} ms`,
+  );
+  console.log(
+    `    main thread on hub messages ${t.messageMsPerSecond.toFixed(1)} ms/s: decoding (SignalR parse + frame decode) ${t.decodeMsPerSecond.toFixed(1)} ms/s = ${t.decodeNsPerState.toFixed(0)} ns/state, ` +
+      `store update ${t.applyMsPerSecond.toFixed(1)} ms/s; longest message ${t.longestMessageMs.toFixed(1)} ms`,
+  );
+}
+
 async function main(): Promise<void> {
   const [role, ...args] = process.argv.slice(2);
+  // A child role ends with the run that forked it, even when that run crashed.
+  if (role) process.on('disconnect', () => process.exit(0));
   if (role === 'publisher') return publisher(args[0], Number(args[1]), Number(args[2]));
   if (role === 'compact') return compactSubscribers(args[0]);
   if (role === 'json') return jsonSubscribers(args[0]);
   console.log(`load average ${loadavg().map((l) => l.toFixed(1)).join(' ')} on ${cpus().length} cores`);
   console.log(`world-10k: ${AGENTS} agents by ${PUBLISHERS} publishers at ${HZ} Hz; ${SUBSCRIBERS} region subscribers + 1 whole world; ${WARMUP} s warm-up, ${SECONDS} s measured`);
-  const results = [await variant('compact regions (MessagePack)', 'compact'), await variant('JSON whole world (today)', 'json')];
-  const base = results[1];
+  if (TAB && process.env.BENCH_SKIP_BUILD !== '1') {
+    // The tab loads the built web app from the hub (BENCH_SKIP_BUILD=1 when apps/web/dist is current).
+    const build = spawnSync('npm', ['run', 'build', '-w', '@cam/web'], { cwd: fileURLToPath(new URL('..', import.meta.url)), stdio: 'ignore' });
+    if (build.status !== 0) throw new Error('building the web app failed (npm run build)');
+  }
+  const only = process.env.BENCH_VARIANTS; // 'compact' or 'json' runs one (for quick checks); both by default
+  const results: Outcome[] = [];
+  if (only !== 'json') results.push(await variant('compact regions (MessagePack)', 'compact'));
+  if (only !== 'compact') results.push(await variant('JSON whole world (today)', 'json'));
+  const base = results[results.length - 1];
+  console.log('results (delivered/expected per subscriber, the last one the whole world; latency publish-to-receipt on one clock):');
   for (const r of results) {
     console.log(
       `  ${r.name.padEnd(30)} [${r.ratios.map((x) => x.toFixed(2)).join(" ")}] delivered/expected median ${median(r.ratios).toFixed(3)} (min ${Math.min(...r.ratios).toFixed(3)})  ` +
         `${Math.round(r.deliveredPerSec).toLocaleString('en-US')} states/s  p50 ${r.p50.toFixed(1)} ms  p99 ${r.p99.toFixed(1)} ms  ` +
         `hub CPU ${(r.hubCpu * 100).toFixed(0)}% (${(r.hubCpu / base.hubCpu).toFixed(2)}x)  RSS ${r.rssMb.toFixed(0)} MB  ` +
-        `published/offered ${r.publishedRatio.toFixed(2)}  subscribers closed for queued bytes ${r.closed}`,
+        `hub took in/offered ${r.publishedRatio.toFixed(2)}  subscribers closed for queued bytes ${r.closed}`,
     );
+    console.log(
+      `  ${''.padEnd(30)} publishers sent/offered ${r.pubs.map((p) => (p.statesPerSecond / ((AGENTS / PUBLISHERS) * HZ)).toFixed(2)).join(' ')}  ` +
+        `ticks/s ${r.pubs.map((p) => p.ticksPerSecond.toFixed(1)).join(' ')} (skipped late ${r.pubs.map((p) => p.skipped).join(' ')}, held back for a full socket ${r.pubs.map((p) => p.heldBack).join(' ')})  CPU ${r.pubs.map((p) => `${(p.cpu * 100).toFixed(0)}%`).join(' ')}  ` +
+        `left in socket ${r.pubs.map((p) => `${p.bufferedMb.toFixed(1)} MB`).join(' ')}`,
+    );
+    if (r.tab) printTab(r.tab);
   }
 }
 
