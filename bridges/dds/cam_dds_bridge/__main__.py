@@ -8,7 +8,7 @@ import signal
 import sys
 
 from .bridge import Bridge
-from .client import CamClient
+from cam_sim import CamClient
 from .owner_token import read_owner_token, write_owner_token
 
 
