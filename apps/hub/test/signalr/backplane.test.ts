@@ -97,7 +97,10 @@ describe.each(VARIANTS)('/diag on two processes over $transport with $protocol',
       await cs[0].invoke('Broadcast', { n: 1 });
       await cs[3].invoke('Broadcast', { n: 2 });
       await flush(...cs);
-      for (const s of seen) expect(s).toEqual([['Broadcast', { n: 1 }], ['Broadcast', { n: 2 }]]);
+      // Each exactly once. No order across the two origins: a client on B may get B's own n: 2 before
+      // n: 1 has crossed Redis from A (order holds per publishing process only).
+      const byN = (s: unknown[][]) => [...s].sort((x, y) => (x[1] as { n: number }).n - (y[1] as { n: number }).n);
+      for (const s of seen) expect(byN(s)).toEqual([['Broadcast', { n: 1 }], ['Broadcast', { n: 2 }]]);
     } finally {
       await stopAll(...cs);
     }
