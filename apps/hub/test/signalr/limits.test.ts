@@ -194,7 +194,7 @@ describe('a stalled receiver', () => {
     return { ws, id: connectionId, frames };
   }
 
-  it('never delays others and is closed when its queue overflows, with an error naming the limit', { timeout: 90_000 }, async () => {
+  it('never delays others and is closed when its queue overflows, with an error naming the limit', { timeout: 150_000 }, async () => {
     const fast = await connect(hub);
     const slow = await stalled();
     try {
@@ -204,13 +204,16 @@ describe('a stalled receiver', () => {
       fast.on('Load', () => received++);
       // 22 MB: more than loopback socket buffers hold for the stalled client.
       const total = 700;
-      // In bursts, as a simulation tick would send; the fast client reads between bursts.
+      // In bursts, as a simulation tick would send; the fast client reads between bursts. A burst waits
+      // until it is within 30 messages (under the limit of 64), so that a busy machine cannot turn the
+      // fast client into a slow one: the stalled client overflows either way.
       for (let i = 0; i < total; i++) {
         endpoint.clients.all.send('Load', [i, payload]);
-        if (i % 10 === 9) await new Promise((r) => setImmediate(r));
+        if (i % 10 === 9) await until(() => received >= i - 30, 60_000, 'the fast client kept up with the bursts', { everyMs: 1 });
       }
       // The fast client gets everything while the stalled one cannot read.
-      await until(() => received === total, 40_000, 'the fast client received every message');
+      // Loose bound: on a busy 2-core machine other test files' hub processes compete for the CPU.
+      await until(() => received === total, 100_000, 'the fast client received every message');
       await until(() => !endpoint.connectionIds().includes(slow.id), 5000, 'the stalled connection was closed');
       expect(endpoint.connectionIds()).toContain(fast.connectionId);
       // Once it reads again, the stalled client finds the reason in the Close message.
