@@ -30,6 +30,10 @@ from cam_dds_bridge.types import TOPIC_TYPES
 SCHEMA_DIR = schema_dir()  # the directory the bridge reads its tables from (CAM_PROTOCOL_SCHEMA_DIR)
 
 
+
+# (topic, field) of schema fields that name state of one hub process (compact-frame handles): not bridged.
+HUB_PROCESS_FIELDS = {("AgentAnnouncement", "handle")}
+
 def load(topic: str) -> dict[str, Any]:
     path = SCHEMA_DIR / f"{topic}.schema.json"
     assert path.exists(), f"{path} is missing: the protocol's JSON Schema export must be generated"
@@ -119,7 +123,8 @@ def check_struct(root: dict[str, Any], node: dict[str, Any], cls: type, where: s
         union = set().union(*(p for p, _ in kinds.values())) | {"kind"}
         assert set(by_name) == union, f"{where}: IDL members {sorted(set(by_name) - union)} not in any kind"
         return
-    props = node["properties"]
+    # Fields that name state of one hub process (a compact-frame handle) are not carried to DDS.
+    props = {k: v for k, v in node["properties"].items() if (where, k) not in HUB_PROCESS_FIELDS}
     required = set(node.get("required", []))
     assert set(props) == set(by_name), (
         f"{where}: schema only {sorted(set(props) - set(by_name))}, IDL only {sorted(set(by_name) - set(props))}")
@@ -151,8 +156,9 @@ def test_every_dds_topic_has_a_schema_and_every_schema_topic_a_dds_topic() -> No
     index = json.loads((SCHEMA_DIR / "index.json").read_text())
     # AgentStateBatch is a SignalR packaging of AgentState; on DDS each state is its own sample.
     # ConflictAdvisory (one message per detection cycle, no key) is not bridged to DDS yet.
-    # Nor are the vertiport topics (Vertiport, VertiportSlotRequest, VertiportSlot).
-    not_bridged = {"AgentStateBatch", "ConflictAdvisory", "Vertiport", "VertiportSlotRequest", "VertiportSlot"}
+    # Nor are the vertiport topics (Vertiport, VertiportSlotRequest, VertiportSlot); AgentStateFrame is a compact
+    # SignalR packaging of AgentState (the bridge subscribes to JSON states).
+    not_bridged = {"AgentStateBatch", "AgentStateFrame", "ConflictAdvisory", "Vertiport", "VertiportSlotRequest", "VertiportSlot"}
     assert set(index["topics"]) - not_bridged == set(TOPIC_TYPES)
 
 
