@@ -38,10 +38,14 @@ export function rssMbOf(pid: number): number {
   }
 }
 
-/** Starts the hub on loopback; `env` adds to (or overrides) the environment. Workers off unless asked. */
+/**
+ * Starts the hub on loopback; `env` adds to (or overrides) the environment. Workers off unless asked.
+ * BENCH_HUB_PROFILE=DIR writes a V8 CPU profile of each hub process into DIR when it stops.
+ */
 export async function startHubProcess(env: NodeJS.ProcessEnv = {}): Promise<HubProcess> {
   const port = await freePort();
-  const ready = await spawnReady(process.execPath, ['--import', 'tsx', 'apps/hub/src/main.ts'], {
+  const profile = process.env.BENCH_HUB_PROFILE ? ['--cpu-prof', `--cpu-prof-dir=${process.env.BENCH_HUB_PROFILE}`] : [];
+  const ready = await spawnReady(process.execPath, [...profile, '--import', 'tsx', 'apps/hub/src/main.ts'], {
     cwd: ROOT,
     env: { ...process.env, HOST: '127.0.0.1', PORT: String(port), CAM_WORKERS: '0', CAM_SERVICES: '0', ...env },
     ready: /CAM hub listening on (\S+)/,

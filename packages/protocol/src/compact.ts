@@ -113,16 +113,12 @@ export function blockBytes(n: number): number {
   return pad8(BLOCK_HEADER_BYTES + FRAME_BYTES_PER_STATE * n);
 }
 
-/**
- * Encodes states as one block. `handleOf` names each agent. The block is its own aligned buffer, so
- * frames are assembled from blocks by copying (`assembleFrame`).
- */
-export function encodeBlock(states: readonly FrameState[], handleOf: (id: string) => number): Uint8Array {
+/** Writes one block of `states` at `offset` of `buffer` (a multiple of 8); `handleAt(i)` names state i. */
+function writeBlock(buffer: ArrayBuffer, offset: number, states: readonly FrameState[], handleAt: (i: number) => number): void {
   const n = states.length;
-  const buffer = new ArrayBuffer(blockBytes(n));
-  const head = new Uint32Array(buffer, 0, 2);
+  const head = new Uint32Array(buffer, offset, 2);
   head[0] = n;
-  let at = BLOCK_HEADER_BYTES;
+  let at = offset + BLOCK_HEADER_BYTES;
   const t = new Float64Array(buffer, at, n);
   at += 8 * n;
   const p = new Float32Array(buffer, at, 3 * n);
@@ -142,21 +138,42 @@ export function encodeBlock(states: readonly FrameState[], handleOf: (id: string
     const s = states[i];
     const k = 3 * i;
     t[i] = s.t;
-    p[k] = s.position[0];
-    p[k + 1] = s.position[1];
-    p[k + 2] = s.position[2];
-    v[k] = s.velocity[0];
-    v[k + 1] = s.velocity[1];
-    v[k + 2] = s.velocity[2];
-    a[k] = s.attitude[0];
-    a[k + 1] = s.attitude[1];
-    a[k + 2] = s.attitude[2];
-    h[i] = handleOf(s.id);
+    const sp = s.position, sv = s.velocity, sa = s.attitude;
+    p[k] = sp[0];
+    p[k + 1] = sp[1];
+    p[k + 2] = sp[2];
+    v[k] = sv[0];
+    v[k + 1] = sv[1];
+    v[k + 2] = sv[2];
+    a[k] = sa[0];
+    a[k + 1] = sa[1];
+    a[k + 2] = sa[2];
+    h[i] = handleAt(i);
     seq[i] = s.seq >>> 0;
     epoch[i] = s.epoch === undefined ? NO_EPOCH : s.epoch >>> 0;
     mode[i] = MODE_INDEX.get(s.mode) ?? 0;
   }
+}
+
+/**
+ * Encodes states as one block. `handleOf` names each agent. The block is its own aligned buffer, so
+ * frames are assembled from blocks by copying (`assembleFrame`).
+ */
+export function encodeBlock(states: readonly FrameState[], handleOf: (id: string) => number): Uint8Array {
+  const buffer = new ArrayBuffer(blockBytes(states.length));
+  writeBlock(buffer, 0, states, (i) => handleOf(states[i].id));
   return new Uint8Array(buffer);
+}
+
+function writeHeader(out: Uint8Array, count: number, handleSpace: number, blocks: number, hubTime: number): void {
+  const view = new DataView(out.buffer, out.byteOffset, FRAME_HEADER_BYTES);
+  view.setUint8(0, FRAME_VERSION);
+  view.setUint8(1, 0);
+  view.setUint16(2, FRAME_HEADER_BYTES, true);
+  view.setUint32(4, count, true);
+  view.setUint32(8, handleSpace >>> 0, true);
+  view.setUint32(12, blocks, true);
+  view.setFloat64(16, hubTime, true);
 }
 
 /** A frame of blocks (each from encodeBlock), with the hub's handle space and time. */
@@ -168,14 +185,7 @@ export function assembleFrame(blocks: readonly Uint8Array[], handleSpace: number
     count += new Uint32Array(b.buffer, b.byteOffset, 1)[0];
   }
   const out = new FrameBuffer(size);
-  const view = new DataView(out.buffer);
-  view.setUint8(0, FRAME_VERSION);
-  view.setUint8(1, 0);
-  view.setUint16(2, FRAME_HEADER_BYTES, true);
-  view.setUint32(4, count, true);
-  view.setUint32(8, handleSpace >>> 0, true);
-  view.setUint32(12, blocks.length, true);
-  view.setFloat64(16, hubTime, true);
+  writeHeader(out, count, handleSpace, blocks.length, hubTime);
   let at = FRAME_HEADER_BYTES;
   for (const b of blocks) {
     out.set(b, at);
@@ -184,9 +194,21 @@ export function assembleFrame(blocks: readonly Uint8Array[], handleSpace: number
   return out;
 }
 
-/** Encodes states as a frame of one block. */
+/** Encodes states as a frame of one block, written in place (no block copied). */
 export function encodeStateFrame(states: readonly FrameState[], handleOf: (id: string) => number, handleSpace: number, hubTime: number): FrameBuffer {
-  return assembleFrame([encodeBlock(states, handleOf)], handleSpace, hubTime);
+  const out = new FrameBuffer(FRAME_HEADER_BYTES + blockBytes(states.length));
+  writeHeader(out, states.length, handleSpace, 1, hubTime);
+  writeBlock(out.buffer as ArrayBuffer, FRAME_HEADER_BYTES, states, (i) => handleOf(states[i].id));
+  return out;
+}
+
+/** Encodes states as a frame of one block where the caller has each state's handle already (`handles[i]`). */
+export function encodeStateFrameWithHandles(states: readonly FrameState[], handles: ArrayLike<number>, handleSpace: number, hubTime: number): FrameBuffer {
+  if (handles.length !== states.length) throw new RangeError(`encodeStateFrameWithHandles: ${handles.length} handles for ${states.length} states`);
+  const out = new FrameBuffer(FRAME_HEADER_BYTES + blockBytes(states.length));
+  writeHeader(out, states.length, handleSpace, 1, hubTime);
+  writeBlock(out.buffer as ArrayBuffer, FRAME_HEADER_BYTES, states, (i) => handles[i]);
+  return out;
 }
 
 /**

@@ -1,6 +1,6 @@
 import { describe, expect, it } from 'vitest';
 import { rng } from '@cam/testing';
-import { FLIGHT_MODES, FrameBuffer, NO_EPOCH, StateFrameDecoder, assembleFrame, encodeBlock, encodeStateFrame, type AgentState } from '../src/index';
+import { FLIGHT_MODES, FrameBuffer, NO_EPOCH, StateFrameDecoder, assembleFrame, encodeBlock, encodeStateFrame, encodeStateFrameWithHandles, type AgentState } from '../src/index';
 
 // Compact frames: what the hub encodes, a subscriber decodes to the same states (float32 where the
 // layout says so), from bin bytes and from base64 text alike; malformed frames fail with a clear error.
@@ -42,6 +42,15 @@ function expectDecoded(d: StateFrameDecoder, list: AgentState[], handleOf: (id: 
 }
 
 describe('compact state frames', () => {
+  it('writes the same bytes whether handles are looked up, given in an array, or the block is assembled', () => {
+    const list = states(33, 2);
+    const h = handles(list);
+    const direct = encodeStateFrame(list, h, 9, 123.5);
+    expect(Buffer.from(encodeStateFrameWithHandles(list, list.map((s) => h(s.id)), 9, 123.5))).toEqual(Buffer.from(direct));
+    expect(Buffer.from(assembleFrame([encodeBlock(list, h)], 9, 123.5))).toEqual(Buffer.from(direct));
+    expect(() => encodeStateFrameWithHandles(list, [1, 2], 9, 0)).toThrow('2 handles for 33 states');
+  });
+
   it('round-trips a batch through bin bytes and through base64 text', () => {
     const list = states(257, 1);
     const h = handles(list);

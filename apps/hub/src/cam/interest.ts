@@ -79,6 +79,8 @@ export class InterestTable {
   private readonly byConnection = new Map<string, Interest>();
   /** cell -> connection -> level of detail. */
   private readonly byCell = new Map<number, Map<string, Detail>>();
+  /** Grows on every change of any region (lets delivery cache what it derives from the cells). */
+  version = 0;
 
   get size(): number {
     return this.byConnection.size;
@@ -100,6 +102,7 @@ export class InterestTable {
   set(connectionId: string, topics: Iterable<StateTopic>, region: Region, cells: Map<number, Detail>): number[] {
     const before = this.byConnection.get(connectionId);
     const entered: number[] = [];
+    this.version++;
     if (before) {
       for (const [cell] of before.cells) if (!cells.has(cell)) this.unlist(cell, connectionId);
     }
@@ -126,6 +129,7 @@ export class InterestTable {
   drop(connectionId: string): void {
     const interest = this.byConnection.get(connectionId);
     if (!interest) return;
+    this.version++;
     for (const [cell] of interest.cells) this.unlist(cell, connectionId);
     this.byConnection.delete(connectionId);
   }

@@ -122,6 +122,7 @@ export class LocalFanout implements Fanout {
   dropConnection(connectionId: string): void {
     this.table.drop(connectionId);
     this.interest.drop(connectionId);
+    this.regions.drop(connectionId);
     // The SignalR layer already took a closed connection out of its groups.
     this.joined.delete(connectionId);
   }
@@ -134,7 +135,9 @@ export class LocalFanout implements Fanout {
       const far = { far: false };
       this.index.update(a.state, '', this.clock.now(), far);
     } else if (topic === 'AgentRemoved') {
-      this.index.remove((payload as TopicPayload<'AgentRemoved'>).id);
+      const id = (payload as TopicPayload<'AgentRemoved'>).id;
+      this.index.remove(id);
+      this.regions.forget(id);
     }
     const { agentId, except } = options;
     // One Outbound for every receiver: the message is serialized once per protocol.

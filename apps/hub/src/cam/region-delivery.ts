@@ -1,25 +1,48 @@
-import { assembleFrame, encodeBlock, type AgentState } from '@cam/protocol';
+import { encodeStateFrameWithHandles, type AgentState } from '@cam/protocol';
 import type { HubContext } from '../signalr/types';
-import type { Clock } from '../signalr/clock';
+import type { Clock, Timer } from '../signalr/clock';
 import type { CamMetrics } from '../metrics';
 import { sendClientMethod } from './client-methods';
 import { FAR, type InterestTable, type StateTopic } from './interest';
 import type { SpatialIndex } from './spatial-index';
 
-// Delivery of states to region subscribers. A publisher batch is cut by grid cell; each cell's
-// subscribers (InterestTable) get the cell's states, all of them when near, only the far-rate ones
-// when far. A compact frame is assembled per subscriber from blocks encoded once per cell and level
-// of detail, so the encoding work does not grow with the number of subscribers; JSON subscribers
-// get one AgentStateBatch (or AgentState messages) of their states.
+// Delivery of states to region subscribers. Each publisher batch is cut by grid cell; each cell's
+// subscribers (InterestTable) take the cell's states into their own pending set, all of them where
+// near, only the far-rate ones where far. The pending sets leave every FLUSH_MS as one message per
+// subscriber (a compact frame, or JSON states), so a subscriber gets a few large frames a second
+// rather than one per publisher batch (a batch of random agents meets hundreds of cells: per-cell
+// blocks were a few states each, and their allocation cost more than the states' encoding).
+//
+// A slow subscriber never builds a backlog: while its previous message has not left for its
+// transport (the send's receipt), its pending set keeps only the newest state of each agent, and
+// the next message carries those. So memory per subscriber is bounded by the agents in its region.
 
-interface Pending {
-  near: Uint8Array[];
-  far: Uint8Array[];
-  states: AgentState[];
-  farStates: AgentState[];
+/** How long a state may wait for the next message to its subscribers, in ms. */
+export const FLUSH_MS = 10;
+/** A message carries at most this many states (the next flush sends the rest). */
+const MAX_STATES_PER_MESSAGE = 5_000;
+
+interface Subscriber {
+  readonly connectionId: string;
+  /** Agent handle -> its newest state not yet sent. */
+  pending: Map<number, AgentState>;
+  /** Set while a message to the subscriber has not reached its transport. */
+  inFlight: boolean;
+}
+
+/** A subscriber listed in a cell: `farOnly` when it takes only the far-rate states there. */
+interface Target {
+  readonly subscriber: Subscriber;
+  readonly farOnly: boolean;
 }
 
 export class RegionDelivery {
+  private readonly subscribers = new Map<string, Subscriber>();
+  /** cell -> its targets, derived from the InterestTable at `cachedVersion` (rebuilt per cell on use). */
+  private readonly targets = new Map<number, readonly Target[]>();
+  private cachedVersion = -1;
+  private timer: Timer | undefined;
+
   constructor(
     private readonly hub: () => HubContext,
     private readonly metrics: CamMetrics,
@@ -31,47 +54,41 @@ export class RegionDelivery {
 
   /** `cells[i]` is the cell of `states[i]`; `far[i]` is 1 when it also goes out at the far rate. */
   deliver(states: readonly AgentState[], sender: string, cells: Float64Array, far: Uint8Array): void {
-    const byCell = new Map<number, number[]>();
-    for (let i = 0; i < states.length; i++) {
-      const list = byCell.get(cells[i]);
-      if (list) list.push(i);
-      else byCell.set(cells[i], [i]);
+    if (this.cachedVersion !== this.interest.version) {
+      this.targets.clear();
+      this.cachedVersion = this.interest.version;
     }
-    const pending = new Map<string, Pending>();
-    for (const [cell, indices] of byCell) {
-      const subscribers = this.interest.at(cell);
-      if (!subscribers) continue;
-      // Built on first use, once per cell and level of detail, whatever the number of subscribers.
-      let all: AgentState[] | undefined;
-      let farOnly: AgentState[] | undefined;
-      let allBlock: Uint8Array | undefined;
-      let farBlock: Uint8Array | undefined;
-      for (const [connectionId, detail] of subscribers) {
-        if (connectionId === sender) continue;
-        const topics = this.interest.get(connectionId)!.topics;
-        let p = pending.get(connectionId);
-        if (!p) pending.set(connectionId, (p = { near: [], far: [], states: [], farStates: [] }));
-        if (detail === FAR) {
-          farOnly ??= indices.filter((i) => far[i] === 1).map((i) => states[i]);
-          if (farOnly.length === 0) continue;
-          if (topics.has('AgentStateFrame')) p.far.push((farBlock ??= encodeBlock(farOnly, this.handleOf)));
-          if (topics.has('AgentState') || topics.has('AgentStateBatch')) for (const s of farOnly) p.farStates.push(s);
-        } else {
-          all ??= indices.map((i) => states[i]);
-          if (topics.has('AgentStateFrame')) p.near.push((allBlock ??= encodeBlock(all, this.handleOf)));
-          if (topics.has('AgentState') || topics.has('AgentStateBatch')) for (const s of all) p.states.push(s);
-        }
+    let added = false;
+    for (let i = 0; i < states.length; i++) {
+      const targets = this.targetsAt(cells[i]);
+      if (targets.length === 0) continue;
+      const state = states[i];
+      const handle = this.handleOf(state.id);
+      const farState = far[i] === 1;
+      for (let k = 0; k < targets.length; k++) {
+        const target = targets[k];
+        if ((target.farOnly && !farState) || target.subscriber.connectionId === sender) continue;
+        target.subscriber.pending.set(handle, state);
+        added = true;
       }
     }
-    if (pending.size === 0) return;
-    const key = `${sender}:${states[0].id}:${states.length}`;
-    for (const [connectionId, p] of pending) {
-      const topics = this.interest.get(connectionId)!.topics;
-      if (p.near.length > 0) this.sendFrame(connectionId, p.near, `AgentStateFrame:${key}`);
-      if (p.far.length > 0) this.sendFrame(connectionId, p.far, `AgentStateFrame:far:${key}`);
-      this.sendJson(connectionId, topics, p.states, `${key}`);
-      this.sendJson(connectionId, topics, p.farStates, `far:${key}`);
+    if (added) this.schedule();
+  }
+
+  private targetsAt(cell: number): readonly Target[] {
+    let targets = this.targets.get(cell);
+    if (targets) return targets;
+    const listed = this.interest.at(cell);
+    const built: Target[] = [];
+    if (listed) {
+      for (const [connectionId, detail] of listed) {
+        let subscriber = this.subscribers.get(connectionId);
+        if (!subscriber) this.subscribers.set(connectionId, (subscriber = { connectionId, pending: new Map(), inFlight: false }));
+        built.push({ subscriber, farOnly: detail === FAR });
+      }
     }
+    this.targets.set(cell, (targets = built));
+    return targets;
   }
 
   /** The latest state of every agent in `cells` (but the connection's own), to one connection now. */
@@ -79,29 +96,123 @@ export class RegionDelivery {
     const states: AgentState[] = [];
     for (const cell of cells) index.statesIn(cell, connectionId, states);
     if (states.length === 0) return;
-    for (let i = 0; i < states.length; i += 5_000) {
-      const part = states.slice(i, i + 5_000);
-      if (topics.has('AgentStateFrame')) this.sendFrame(connectionId, [encodeBlock(part, this.handleOf)], undefined);
-      this.sendJson(connectionId, topics, part, undefined);
+    // Pending older states of these agents must not follow their latest ones.
+    const pending = this.subscribers.get(connectionId)?.pending;
+    if (pending) {
+      for (const s of states) {
+        const handle = this.handleOf(s.id);
+        const older = pending.get(handle);
+        if (older && older.seq <= s.seq) pending.delete(handle);
+      }
+    }
+    for (let i = 0; i < states.length; i += MAX_STATES_PER_MESSAGE) {
+      const part = states.slice(i, i + MAX_STATES_PER_MESSAGE);
+      this.send(connectionId, topics, part, part.map((s) => this.handleOf(s.id)));
     }
   }
 
-  private sendFrame(connectionId: string, blocks: Uint8Array[], coalesceKey: string | undefined): void {
-    const frame = assembleFrame(blocks, this.handleSpace, this.clock.now());
-    sendClientMethod(this.hub().clients.client(connectionId), 'AgentStateFrame', { frame }, coalesceKey ? { coalesceKey } : undefined);
-    this.metrics.out('AgentStateFrame', 1);
+  /** A connection that left (or dropped its region): nothing more is kept for it. */
+  drop(connectionId: string): void {
+    this.subscribers.delete(connectionId);
+    // Cached targets may name it.
+    this.cachedVersion = -1;
   }
 
-  private sendJson(connectionId: string, topics: ReadonlySet<StateTopic>, states: AgentState[], key: string | undefined): void {
-    if (states.length === 0) return;
+  /** A removed agent: its pending states are not sent after its removal. */
+  forget(agentId: string): void {
+    const handle = this.handleOf(agentId);
+    for (const s of this.subscribers.values()) s.pending.delete(handle);
+  }
+
+  private schedule(): void {
+    this.timer ??= this.clock.setTimeout(this.flush, FLUSH_MS);
+  }
+
+  private readonly flush = (): void => {
+    this.timer = undefined;
+    let left = false;
+    for (const [connectionId, s] of this.subscribers) {
+      if (s.pending.size === 0) continue;
+      if (s.inFlight) {
+        left = true; // sent when the message before has left (see `sent`)
+        continue;
+      }
+      const interest = this.interest.get(connectionId);
+      if (!interest) {
+        this.drop(connectionId);
+        continue;
+      }
+      const { states, handles } = take(s, MAX_STATES_PER_MESSAGE);
+      if (s.pending.size > 0) left = true;
+      s.inFlight = true;
+      this.send(connectionId, interest.topics, states, handles, (sent) => this.sent(connectionId, s, sent));
+    }
+    if (left) this.schedule();
+  };
+
+  private sent(connectionId: string, s: Subscriber, sent: boolean): void {
+    s.inFlight = false;
+    // Not sent and no region any more: the connection is gone (a message replaced in its queue by a
+    // newer one of the same agent also reports false, and the subscriber carries on).
+    if (!sent && !this.interest.get(connectionId)) {
+      if (this.subscribers.get(connectionId) === s) this.drop(connectionId);
+      return;
+    }
+    if (s.pending.size > 0) this.schedule();
+  }
+
+  /** One message of `states` in each form the connection asked for; `settled` is told when the last leaves. */
+  private send(connectionId: string, topics: ReadonlySet<StateTopic>, states: AgentState[], handles: ArrayLike<number>, settled?: (sent: boolean) => void): void {
     const client = this.hub().clients.client(connectionId);
+    const forms = (topics.has('AgentStateFrame') ? 1 : 0) + (topics.has('AgentStateBatch') ? 1 : 0) + (topics.has('AgentState') ? 1 : 0);
+    let waiting = forms;
+    const receipt = settled && ((ok: boolean) => {
+      if (!ok) waiting = -1;
+      if (waiting < 0) return settled(false);
+      if (--waiting === 0) settled(true);
+    });
+    if (forms === 0) {
+      settled?.(true);
+      return;
+    }
+    if (topics.has('AgentStateFrame')) {
+      const frame = encodeStateFrameWithHandles(states, handles, this.handleSpace, this.clock.now());
+      sendClientMethod(client, 'AgentStateFrame', { frame }, { settled: receipt });
+      this.metrics.out('AgentStateFrame', 1);
+    }
     if (topics.has('AgentStateBatch')) {
-      sendClientMethod(client, 'AgentStateBatch', { states }, key ? { coalesceKey: `AgentStateBatch:${key}` } : undefined);
+      sendClientMethod(client, 'AgentStateBatch', { states }, { settled: receipt });
       this.metrics.out('AgentStateBatch', 1);
     }
     if (topics.has('AgentState')) {
-      for (const state of states) sendClientMethod(client, 'AgentState', state, key ? { coalesceKey: `AgentState:${state.id}` } : undefined);
+      // One message per state, each replacing a queued older one of its agent; the receipt rides on the last.
+      const last = states.length - 1;
+      for (let i = 0; i < states.length; i++) {
+        sendClientMethod(client, 'AgentState', states[i], { coalesceKey: `AgentState:${states[i].id}`, ...(i === last ? { settled: receipt } : {}) });
+      }
       this.metrics.out('AgentState', states.length);
     }
   }
+}
+
+/** Takes up to `max` pending states (oldest first) with their handles; the rest stay pending. */
+function take(s: Subscriber, max: number): { states: AgentState[]; handles: number[] } {
+  const states: AgentState[] = [];
+  const handles: number[] = [];
+  if (s.pending.size <= max) {
+    // All of them: a fresh map is cheaper than deleting every entry.
+    for (const [handle, state] of s.pending) {
+      handles.push(handle);
+      states.push(state);
+    }
+    s.pending = new Map();
+    return { states, handles };
+  }
+  for (const [handle, state] of s.pending) {
+    handles.push(handle);
+    states.push(state);
+    s.pending.delete(handle);
+    if (states.length === max) break;
+  }
+  return { states, handles };
 }

@@ -76,6 +76,8 @@ export class ServerConnection implements TransportSink {
   /** Cache key of this connection's protocol and framing in Outbound (fixed after the handshake). */
   private framingKey: string | undefined;
   private draining = false;
+  /** Set while the invocation queue is full: the transport is not read (inbound backpressure). */
+  private inboundPaused = false;
   private writableWaiters: (() => void)[] = [];
   // Client-to-server sequencing (stateful reconnect).
   private recvNext = 1;
@@ -148,6 +150,7 @@ export class ServerConnection implements TransportSink {
     const old = this.transport;
     this.transport = transport;
     if (old && old !== transport) old.terminate();
+    if (this.inboundPaused) transport.pauseReading?.();
     const replay = this.replay!;
     const binary = this.protocol!.transferFormat === 'Binary';
     if (!replay.canReplay()) {
@@ -174,6 +177,30 @@ export class ServerConnection implements TransportSink {
   }
 
   // ---- inbound ----
+
+  /**
+   * Stops reading from the client while its invocations queue up (invocations.ts), so a client that
+   * pipelines faster than its calls run waits in its own socket rather than growing the server's
+   * memory with decoded messages, and sees that through its socket's buffered amount.
+   */
+  pauseInbound(): void {
+    if (this.inboundPaused || this.state === 'closed') return;
+    this.inboundPaused = true;
+    this.transport?.pauseReading?.();
+  }
+
+  /** Whether the connection stopped reading from its client (diagnostics and tests). */
+  get readingPaused(): boolean {
+    return this.inboundPaused;
+  }
+
+  resumeInbound(): void {
+    if (!this.inboundPaused) return;
+    this.inboundPaused = false;
+    // The client was not silent: the server was not reading.
+    this.lastReceived = this.clock.now();
+    this.transport?.resumeReading?.();
+  }
 
   receive(chunk: Buffer): void {
     if (this.state === 'closed') return;
@@ -471,7 +498,8 @@ export class ServerConnection implements TransportSink {
           }
           return;
         }
-        if (now - this.lastReceived > o.clientTimeoutMs) {
+        // While paused the server is not reading, so silence is not the client's.
+        if (!this.inboundPaused && now - this.lastReceived > o.clientTimeoutMs) {
           this.close(closeReason(CloseEvents.ClientTimeout, `Client timeout: nothing received for ${o.clientTimeoutMs} ms (clientTimeoutMs).`));
           return;
         }

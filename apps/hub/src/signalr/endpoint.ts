@@ -227,17 +227,19 @@ export class HubEndpoint implements ConnectionHost, Registry, HubContext, Backpl
 
   send(target: Target, out: Outbound, method: string, args: unknown[]): void {
     const bp = this.backplane;
-    if (!bp) {
-      this.deliver(target, out);
-      return;
-    }
     if (target.kind === 'connections') {
       // Only the ids that are not here go to the other processes (none: nothing is published).
       const missing: string[] = [];
       this.deliver(target, out, missing);
       if (missing.length > 0) {
-        bp.publish(missing.length === target.ids.length ? target : { kind: 'connections', ids: missing }, method, args, out.coalesceKey);
+        if (bp) bp.publish(missing.length === target.ids.length ? target : { kind: 'connections', ids: missing }, method, args, out.coalesceKey);
+        // A receipt (one receiver) for a connection that is not here: handed on, or nowhere to go.
+        out.settle(bp !== undefined);
       }
+      return;
+    }
+    if (!bp) {
+      this.deliver(target, out);
       return;
     }
     this.deliver(target, out);

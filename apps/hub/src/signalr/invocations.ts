@@ -49,6 +49,16 @@ function errorText(e: unknown): string {
   return typeof e === 'string' ? e : 'An unexpected error occurred on the server.';
 }
 
+/**
+ * Inbound backpressure: past this many invocations waiting for a slot, the connection stops reading
+ * from its client; it reads again once at most RESUME_AT wait. Small, because one message may be a
+ * large batch: what waits has been decoded already and holds memory. Never while the server waits
+ * for something only the client's next messages bring (a client result, items of a client stream):
+ * those must stay readable, so such a connection queues up to maxQueuedMessages as before.
+ */
+export const PAUSE_AT = 4;
+export const RESUME_AT = 1;
+
 export class Invocations {
   /** The context of plain invocations and lifecycle hooks; its signal aborts when the connection ends. */
   readonly context: HubInvocationContext;
@@ -129,6 +139,7 @@ export class Invocations {
       );
     } else {
       this.waiting.push(start);
+      if (this.waiting.length >= PAUSE_AT && this.pending.size === 0 && this.clientStreams.size === 0) this.conn.pauseInbound();
     }
   }
 
@@ -138,6 +149,7 @@ export class Invocations {
       this.running--;
       return;
     }
+    if (this.waiting.length <= RESUME_AT) this.conn.resumeInbound();
     // The next queued invocation starts on a later turn of the event loop, after the I/O that is
     // waiting: one client pipelining heavy calls never holds the loop for the others for long. The
     // slot stays taken meanwhile, so a later arrival cannot overtake the queued one.
@@ -205,6 +217,8 @@ export class Invocations {
 
   private openStreams(ids: string[] | undefined): ClientStream[] | undefined {
     if (!ids) return undefined;
+    // Its items come in from the client (see PAUSE_AT).
+    this.conn.resumeInbound();
     const max = this.env.options.maxQueuedMessages;
     return ids.map((id) => {
       const s = new ClientStream(
@@ -310,6 +324,8 @@ export class Invocations {
         reject(new Error(`The client did not answer '${method}' within ${ms} ms.`));
       }, ms);
       this.pending.set(id, { resolve, reject, timer });
+      // The answer comes in from the client: read again if the queue had paused reading.
+      this.conn.resumeInbound();
       this.conn.enqueue(new Outbound({ type: MessageType.Invocation, invocationId: id, target: method, arguments: args }));
     });
   }

@@ -27,7 +27,7 @@ function message(method: string, args: unknown[], options: SendOptions | undefin
     throw new TypeError('send: method must be a non-empty string.');
   }
   if (!Array.isArray(args)) throw new TypeError(`send('${method}'): args must be an array.`);
-  return new Outbound({ type: MessageType.Invocation, target: method, arguments: args }, options?.coalesceKey);
+  return new Outbound({ type: MessageType.Invocation, target: method, arguments: args }, options?.coalesceKey, options?.settled);
 }
 
 class TargetProxy implements ClientProxy {

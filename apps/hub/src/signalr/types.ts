@@ -28,6 +28,13 @@ export interface SendOptions {
    * value, never a backlog).
    */
   coalesceKey?: string;
+  /**
+   * Sends to one connection only: told once whether the message was handed to the transport (true)
+   * or dropped (false: the connection closed, or no connection has that id), so a sender can keep
+   * what it has for a slow receiver and send the newest when the previous message left. A message
+   * for a connection on another process counts as handed on once published to the backplane.
+   */
+  settled?: (sent: boolean) => void;
 }
 
 /** A target of sends. `send` never waits for a slow receiver: it enqueues and returns. */

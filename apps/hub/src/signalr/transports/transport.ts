@@ -36,6 +36,13 @@ export interface Transport {
   idleSince?(): number | undefined;
   /** Drops the transport at once, without a clean close (used to replace a stale stateful socket). */
   terminate(): void;
+  /**
+   * Inbound backpressure: stop reading from the client until resumeReading(), so what it sends
+   * waits in its own socket buffers rather than in the server's memory. Transports that cannot
+   * (HTTP sends) leave these out.
+   */
+  pauseReading?(): void;
+  resumeReading?(): void;
 }
 
 /** Callbacks a transport makes into its connection. */

@@ -174,6 +174,14 @@ export class WebSocketTransport implements Transport {
     this.clock.setTimeout(() => this.ws.terminate(), CLOSE_TIMEOUT_MS);
   }
 
+  pauseReading(): void {
+    if (this.ws.readyState === WebSocket.OPEN) this.ws.pause();
+  }
+
+  resumeReading(): void {
+    if (this.ws.readyState === WebSocket.OPEN) this.ws.resume();
+  }
+
   terminate(): void {
     this.ws.removeAllListeners('close');
     this.ws.removeAllListeners('message');

@@ -1,12 +1,14 @@
 import { afterEach, describe, expect, it } from 'vitest';
 import { rng } from '@cam/testing';
 import { REGION_CELL_M, REGION_LAYER_M, StateFrameDecoder, type AgentState, type Region, type WorldSnapshot } from '@cam/protocol';
+import { FLUSH_MS } from '../../../src/cam/region-delivery';
 import { CamTestHub, announcement, type CamTestClient } from './support/cam-hub';
 
 // Interest management and compact frames on the in-memory hub with a ManualClock: a region
 // subscriber gets every state inside its region and none beyond the one-cell margin, at full rate
 // near its focus and 1 Hz beyond; moving the region brings the agents that came into it at once;
-// whole-world JSON subscribers get what they always got.
+// whole-world JSON subscribers get what they always got; a slow region subscriber gets the newest
+// state of each agent, never a backlog.
 
 const hubs: CamTestHub[] = [];
 afterEach(async () => {
@@ -78,9 +80,12 @@ async function world(): Promise<World> {
           states.push({ id, seq, t: seq * 0.1, position: [p[0], p[1], p[2]], velocity: [20, 0, 0], attitude: [0, 0, 0], mode: 'hold' });
         }
         published.push(...states);
-        pub.send('PublishStates', { states });
         await hub.advance(100);
+        pub.send('PublishStates', { states });
+        await hub.advance(0);
       }
+      // Region messages leave within FLUSH_MS of hub time.
+      await hub.advance(FLUSH_MS);
     },
   };
 }
@@ -171,6 +176,32 @@ describe('region subscriptions (compact frames)', () => {
     await sub.call('UpdateRegion', {});
     const all = framesOf(sub, snapshot);
     for (const [id, p] of w.positions) if (p[0] < 3_000) expect(all.get(id), id).toEqual([5]);
+  });
+
+  it('keep only the newest state of each agent for a region subscriber that does not read, and send those when it reads again', async () => {
+    const w = await world();
+    const box = { min: [-8_000, -8_000, 0], max: [8_000, 8_000, 600] };
+    const slow = await w.hub.connect('slow', 'external');
+    const snapshot = await slow.call('Subscribe', { topics: ['AgentAnnouncement', 'AgentState'], encoding: 'compact', region: { kind: 'box', min: box.min as never, max: box.max as never } });
+    await w.publish(1);
+    slow.link.block();
+    await w.publish(20);
+    const frames = slow.received('AgentStateFrame').length;
+    slow.clearReceived();
+    slow.link.unblock();
+    await w.hub.advance(FLUSH_MS);
+    await w.hub.advance(FLUSH_MS);
+    // What had left before the block, then one message of the newest states: no backlog of 20 rounds.
+    expect(frames).toBeGreaterThanOrEqual(1);
+    const got = framesOf(slow, snapshot);
+    const inside = [...w.positions].filter(([, p]) => outside(p, box)[0] === 0 && outside(p, box)[1] === 0);
+    expect(inside.length).toBeGreaterThan(20);
+    for (const [id] of inside) {
+      const seqs = got.get(id) ?? [];
+      // The newest (21) arrives; of the 20 rounds behind it, at most the one queued when the link blocked.
+      expect(seqs, id).toContain(21);
+      expect(seqs.length, id).toBeLessThanOrEqual(2);
+    }
   });
 
   it('refuses a region with agentIds, a region too large, and UpdateRegion without a state subscription', async () => {
