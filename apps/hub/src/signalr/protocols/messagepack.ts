@@ -37,12 +37,20 @@ function expectLength(a: unknown[], min: number, name: string): void {
   }
 }
 
-/** True when arrays/maps nest deeper than `limit` (recurses at most limit + 1 levels). */
+/** True when arrays/maps nest deeper than `limit` (recurses at most limit + 1 levels; allocates nothing). */
 function deeperThan(value: unknown, limit: number): boolean {
   if (typeof value !== 'object' || value === null || ArrayBuffer.isView(value)) return false;
   if (limit === 0) return true;
-  const children = Array.isArray(value) ? value : value instanceof Map ? [...value.values()] : Object.values(value);
-  for (const child of children) if (deeperThan(child, limit - 1)) return true;
+  if (Array.isArray(value)) {
+    for (let i = 0; i < value.length; i++) if (deeperThan(value[i], limit - 1)) return true;
+    return false;
+  }
+  if (value instanceof Map) {
+    for (const child of value.values()) if (deeperThan(child, limit - 1)) return true;
+    return false;
+  }
+  // Decoded maps are plain objects: their keys are their own.
+  for (const key in value) if (deeperThan((value as Record<string, unknown>)[key], limit - 1)) return true;
   return false;
 }
 
