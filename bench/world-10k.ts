@@ -12,7 +12,8 @@
 // publish at 10 Hz in PublishStates batches of 1,000. By default they speak MessagePack and rewrite
 // pre-encoded batches in place on a fixed-rate schedule that catches up after a late turn (see
 // lib/msgpack-publisher.ts), and hold a tick back while their socket has more than 2 MB queued
-// (BENCH_MAX_QUEUED_MB), so a slow hub sees fresh states rather than a backlog; each reports what it handed to its socket, so "sent/offered" (publisher)
+// (BENCH_MAX_QUEUED_MB) or while two ticks wait for the fence that confirms them (BENCH_TICKS_IN_FLIGHT,
+// as @cam/client does), so a slow hub sees fresh states rather than a backlog; each reports what it handed to its socket, so "sent/offered" (publisher)
 // and "hub took in/offered" (the hub's cam_messages_in_total) tell a slow publisher from a slow hub.
 // Variant "compact regions": 20 subscribers (official client over MessagePack, encoding 'compact'),
 // each with a 10 x 10 km box (a quarter of the world) at a seeded place, one compact subscriber of the
@@ -114,6 +115,13 @@ const MAX_CATCH_UP = 3;
  * behind it, as a real publisher should (BENCH_MAX_QUEUED_MB; 0 turns it off).
  */
 const MAX_QUEUED_BYTES = Number(process.env.BENCH_MAX_QUEUED_MB ?? 2) * 1e6;
+/**
+ * Flow control as @cam/client does it: after each tick a publisher sends a fence (Time), which the
+ * hub answers once it has taken in every batch before it; a tick is held back while this many ticks
+ * are unconfirmed (BENCH_TICKS_IN_FLIGHT; 0 turns it off). A hub that falls behind then gets fresh
+ * states a little less often, rather than a backlog in the kernel's socket buffers.
+ */
+const TICKS_IN_FLIGHT = Number(process.env.BENCH_TICKS_IN_FLIGHT ?? 2);
 
 interface PublisherLink {
   invoke(target: string, args: unknown[]): Promise<unknown>;
@@ -175,14 +183,20 @@ async function publisher(url: string, p: number, count: number): Promise<void> {
   let seq = 0;
   let timer: NodeJS.Timeout | undefined;
   const sent = { states: 0, ticks: 0, skipped: 0, heldBack: 0, cpu0: process.cpuUsage(), t0: 0 };
+  let inFlight = 0;
   const send = () => {
     seq++;
-    if (PUBLISHER === 'prebuilt' && MAX_QUEUED_BYTES > 0 && c.buffered() > MAX_QUEUED_BYTES) {
+    if ((TICKS_IN_FLIGHT > 0 && inFlight >= TICKS_IN_FLIGHT) || (PUBLISHER === 'prebuilt' && MAX_QUEUED_BYTES > 0 && c.buffered() > MAX_QUEUED_BYTES)) {
       sent.heldBack++;
       return;
     }
     sent.ticks++;
     sent.states += c.tick(seq);
+    if (TICKS_IN_FLIGHT > 0) {
+      inFlight++;
+      const confirmed = () => void inFlight--;
+      c.invoke('Time', []).then(confirmed, confirmed);
+    }
   };
   // Fixed rate: tick k is due at start + k * period; a late turn sends the ticks it owes (up to MAX_CATCH_UP).
   let start = 0;
@@ -499,11 +513,11 @@ async function main(): Promise<void> {
       `  ${r.name.padEnd(30)} [${r.ratios.map((x) => x.toFixed(2)).join(" ")}] delivered/expected median ${median(r.ratios).toFixed(3)} (min ${Math.min(...r.ratios).toFixed(3)})  ` +
         `${Math.round(r.deliveredPerSec).toLocaleString('en-US')} states/s  p50 ${r.p50.toFixed(1)} ms  p99 ${r.p99.toFixed(1)} ms  ` +
         `hub CPU ${(r.hubCpu * 100).toFixed(0)}% (${(r.hubCpu / base.hubCpu).toFixed(2)}x)  RSS ${r.rssMb.toFixed(0)} MB  ` +
-        `hub took in/offered ${r.publishedRatio.toFixed(2)}  subscribers closed for queued bytes ${r.closed}`,
+        `hub took in/offered ${r.publishedRatio.toFixed(2)}  hub CPU per state taken in ${((r.hubCpu * 1e6) / (r.publishedRatio * AGENTS * HZ)).toFixed(1)} us  subscribers closed for queued bytes ${r.closed}`,
     );
     console.log(
       `  ${''.padEnd(30)} publishers sent/offered ${r.pubs.map((p) => (p.statesPerSecond / ((AGENTS / PUBLISHERS) * HZ)).toFixed(2)).join(' ')}  ` +
-        `ticks/s ${r.pubs.map((p) => p.ticksPerSecond.toFixed(1)).join(' ')} (skipped late ${r.pubs.map((p) => p.skipped).join(' ')}, held back for a full socket ${r.pubs.map((p) => p.heldBack).join(' ')})  CPU ${r.pubs.map((p) => `${(p.cpu * 100).toFixed(0)}%`).join(' ')}  ` +
+        `ticks/s ${r.pubs.map((p) => p.ticksPerSecond.toFixed(1)).join(' ')} (skipped late ${r.pubs.map((p) => p.skipped).join(' ')}, held back (hub behind) ${r.pubs.map((p) => p.heldBack).join(' ')})  CPU ${r.pubs.map((p) => `${(p.cpu * 100).toFixed(0)}%`).join(' ')}  ` +
         `left in socket ${r.pubs.map((p) => `${p.bufferedMb.toFixed(1)} MB`).join(' ')}`,
     );
     if (r.tab) printTab(r.tab);

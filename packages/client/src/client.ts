@@ -38,7 +38,7 @@ import {
   type WorldSnapshot,
 } from '@cam/protocol';
 import type { z } from 'zod';
-import { StateBatcher } from './batcher';
+import { MAX_BATCH, StateBatcher } from './batcher';
 import { StateFrames, type StateFrame } from './frames';
 import { measureClock, type ClockEstimate } from './clock';
 import type { CamClientOptions, CamLogLevel, CamStatus } from './options';
@@ -123,6 +123,9 @@ export class CamClient {
       // A send, not an invocation: the hub answers nothing, and refusals come back as StatesRefused.
       (states) => this.sendNow('PublishStates', { states }),
       () => this.connection.state === HubConnectionState.Connected && this.currentStatus === 'connected',
+      MAX_BATCH,
+      // Time is answered after the batches sent before it: at most a few batches are ever in flight.
+      { confirm: () => this.connection.invoke('Time') },
     );
   }
 
@@ -279,7 +282,7 @@ export class CamClient {
    */
   async call<M extends HubMethodName>(method: M, ...args: HubMethodArgs<M>): Promise<HubMethodResult<M>> {
     // States published before this call go first: the hub sees one sender's messages in order.
-    this.batcher.flush();
+    this.batcher.flush(true);
     try {
       return (await this.connection.invoke(method, ...args)) as HubMethodResult<M>;
     } catch (error) {
@@ -292,7 +295,7 @@ export class CamClient {
    * Pending states go first. A refusal arrives later as StatesRefused, reported to onError.
    */
   send<M extends HubSendMethodName>(method: M, ...args: HubMethodArgs<M>): void {
-    this.batcher.flush();
+    this.batcher.flush(true);
     this.sendNow(method, ...args);
   }
 
@@ -310,7 +313,7 @@ export class CamClient {
   /** Sends pending states, then closes. */
   async close(): Promise<void> {
     this.closing = true;
-    this.batcher.flush();
+    this.batcher.flush(true);
     this.batcher.clear();
     await this.connection.stop();
     this.setStatus('disconnected');
