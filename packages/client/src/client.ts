@@ -124,8 +124,8 @@ export class CamClient {
       (states) => this.sendNow('PublishStates', { states }),
       () => this.connection.state === HubConnectionState.Connected && this.currentStatus === 'connected',
       MAX_BATCH,
-      // Time is answered after the batches sent before it: at most a few batches are ever in flight.
-      { confirm: () => this.connection.invoke('Time') },
+      // Time is answered after the batches sent before it (the hub runs a connection's calls in order).
+      options.statesInFlight ? { confirm: () => this.connection.invoke('Time'), window: options.statesInFlight } : undefined,
     );
   }
 

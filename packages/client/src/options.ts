@@ -38,4 +38,11 @@ export interface CamClientOptions {
   clockSamples?: number;
   /** Delays between reconnect attempts, ms; the last repeats forever. Default [0, 250, 1000, 2000, 5000]. */
   retryDelaysMs?: number[];
+  /**
+   * Live publishers: at most this many PublishStates batches unconfirmed by the hub (a Time call
+   * after them is the fence); while that many are in flight, newer states replace waiting ones, so
+   * a hub that falls behind gets the newest states rather than a backlog. Default 0: no limit, every
+   * state published is sent (a replay wants every one).
+   */
+  statesInFlight?: number;
 }

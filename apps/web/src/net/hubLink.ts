@@ -40,6 +40,11 @@ export class HubLink {
   private timer: ReturnType<typeof setTimeout> | undefined;
   /** States come as compact frames of the region the camera looks at (`?region=off`: the whole world). */
   private readonly followView = typeof location === 'undefined' || new URLSearchParams(location.search).get('region') !== 'off';
+  /**
+   * MessagePack by default: compact frames arrive as binary (no base64 text to decode) and the rest
+   * decodes cheaper than JSON on the main thread; `?protocol=json` speaks JSON.
+   */
+  private readonly protocol: 'json' | 'messagepack' = typeof location !== 'undefined' && new URLSearchParams(location.search).get('protocol') === 'json' ? 'json' : 'messagepack';
   private readonly region = new ViewRegion((r) => this.require().updateRegion(r));
   private lastView: { target: Vec; eye: Vec } | undefined;
 
@@ -77,6 +82,7 @@ export class HubLink {
         ownerId,
         ownerKind: 'tab',
         name: this.options.name,
+        protocol: this.protocol,
         ...(ownerToken !== undefined ? { ownerToken } : {}),
         onOwnerToken: (token) => keepOwnerToken(ownerId, token),
         ...(accessToken ? { accessToken } : {}),

@@ -1,5 +1,5 @@
 import { hostname } from 'node:os';
-import { AgentLink, CamClient, hostWind, type CamProtocol } from '@cam/client';
+import { AgentLink, CamClient, MAX_UNCONFIRMED, hostWind, type CamProtocol } from '@cam/client';
 import { AgentHost } from '@cam/sim';
 import { catchUp, MAX_CATCH_UP_S } from './catchup';
 
@@ -110,6 +110,8 @@ export class HeadlessWorker {
       capacity: this.capacity,
       statefulReconnect: false,
       logLevel: 'error',
+      // Live agents: the newest states matter, a backlog behind a slow hub does not.
+      statesInFlight: MAX_UNCONFIRMED,
       ...(o.protocol ? { protocol: o.protocol } : {}),
       ...(o.accessToken ? { accessToken: () => o.accessToken ?? '' } : {}),
     });
