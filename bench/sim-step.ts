@@ -1,6 +1,7 @@
 // Convoy step cost: the N-convoy model over N agents with its neighbour list (pairs within sigma + skin, reused across steps; see packages/sim/README.md),
 // next to the same pair maths over all pairs i < j, in the same run. Also
-// AgentHost.step with full vehicle models. Prints medians (ms/step, wall and CPU of this process),
+// AgentHost.step with full vehicle models (1,000 agents, a 200-taxi convoy, and 10,000 mixed agents
+// with publication). Prints medians (ms/step, wall and CPU of this process),
 // the ratio naive/hash and the per-agent CPU cost against N = 100 (1.0 = linear in N).
 // Run: node --import tsx bench/sim-step.ts
 import { mkdirSync, writeFileSync } from 'node:fs';
@@ -126,5 +127,55 @@ const convoyHostMs = timeSteps(() => convoyHost.step(), 200, 50).wall;
 console.log(`AgentHost.step, 1,000 agents (hold / waypoints / velocity): ${hostMs.toFixed(3)} ms/step median (${((hostMs * 1000) / 1000).toFixed(2)} us/agent)`);
 console.log(`AgentHost.step, one 200-taxi convoy:                         ${convoyHostMs.toFixed(3)} ms/step median (${((convoyHostMs * 1000) / 200).toFixed(2)} us/agent)`);
 
+// AgentHost with the full vehicle models at 10,000 mixed agents over a 20 km square: half VTOL air
+// taxis, half quadrotors; 2,000 each holding, flying a waypoint loop, flying a velocity, climbing
+// (take-off to 150 m from the ground), and 2,000 VTOLs in 20 convoys of 100; published at 10 Hz.
+// One step is host.step() then host.takeDue() (what a worker does per tick), timed after a
+// warm-up that takes every agent through its first mode changes.
+const mixed = new AgentHost();
+const mixedRng = new Rng(5);
+const MIXED_N = 10_000;
+const CONVOYS = 20;
+const CONVOY_SIZE = 100;
+const free = MIXED_N - CONVOYS * CONVOY_SIZE;
+for (let i = 0; i < free; i++) {
+  const id = `m${i}`;
+  const kind = i % 4;
+  const type = i % 2 ? 'vtol' : 'quadrotor';
+  const position: [number, number, number] = [mixedRng.range(-10_000, 10_000), mixedRng.range(-10_000, 10_000), kind === 3 ? 0 : mixedRng.range(50, 300)];
+  mixed.spawn({ id, type, position });
+  if (kind === 1) mixed.command(id, { kind: 'waypoints', waypoints: [[mixedRng.range(-10_000, 10_000), mixedRng.range(-10_000, 10_000), 200], [position[0], position[1], 150]], loop: true });
+  if (kind === 2) mixed.command(id, { kind: 'velocity', velocity: [mixedRng.range(-10, 10), mixedRng.range(-10, 10), 0] });
+  if (kind === 3) mixed.command(id, { kind: 'takeoff', altitude: 150 });
+}
+for (let c = 0; c < CONVOYS; c++) {
+  const ids: string[] = [];
+  const x0 = mixedRng.range(-8_000, 8_000);
+  const y0 = mixedRng.range(-8_000, 8_000);
+  for (let k = 0; k < CONVOY_SIZE; k++) {
+    const id = `c${c}-${k}`;
+    ids.push(id);
+    mixed.spawn({ id, type: 'vtol', position: [x0 + (k % 10) * 80, y0 + Math.floor(k / 10) * 80, 150] });
+  }
+  const heading = mixedRng.range(0, 2 * Math.PI);
+  const path: [number, number, number][] = [[x0, y0, 150], [x0 + 1e5 * Math.cos(heading), y0 + 1e5 * Math.sin(heading), 150]];
+  mixed.setConvoy({ id: `c${c}`, leaderId: ids[0], members: ids, nominalRoute: path, route: path, revision: 0, params: { ...DEFAULT_CONVOY_PARAMS }, speed: 40, status: 'enroute' });
+  for (const id of ids) mixed.command(id, { kind: 'convoy', convoyId: `c${c}` });
+}
+let mixedPublished = 0;
+const mixedTimes = timeSteps(
+  () => {
+    mixed.step();
+    mixedPublished += mixed.takeDue().length;
+  },
+  200,
+  50,
+);
+const mixedPerStep = mixedPublished / 250;
+const agentsPerMs = MIXED_N / mixedTimes.wall;
+console.log(
+  `AgentHost step + takeDue, ${MIXED_N.toLocaleString('en')} mixed agents (VTOL / quadrotor; hold, waypoints, velocity, take-off, 20 convoys of 100): ${mixedTimes.wall.toFixed(2)} ms/step median (cpu ${mixedTimes.cpu.toFixed(2)}), ${agentsPerMs.toFixed(0)} agents/ms (cpu ${(MIXED_N / mixedTimes.cpu).toFixed(0)}), ${mixedPerStep.toFixed(0)} states published per step`,
+);
+
 mkdirSync('bench/results', { recursive: true });
-writeFileSync('bench/results/sim-step.json', `${JSON.stringify({ dt: DT, convoy: rows, swarm100LinksMs: linkedMs.wall, swarm100SharedMs: sharedMs.wall, agentHost1000Ms: hostMs, agentHostConvoy200Ms: convoyHostMs }, null, 2)}\n`);
+writeFileSync('bench/results/sim-step.json', `${JSON.stringify({ dt: DT, convoy: rows, swarm100LinksMs: linkedMs.wall, swarm100SharedMs: sharedMs.wall, agentHost1000Ms: hostMs, agentHostConvoy200Ms: convoyHostMs, agentHostMixed10k: { n: MIXED_N, stepMs: mixedTimes.wall, stepCpuMs: mixedTimes.cpu, agentsPerMs, statesPerStep: mixedPerStep } }, null, 2)}\n`);
