@@ -4,6 +4,7 @@ import { convoyGraphProblem, fillZeta } from './convoyGraph';
 import { NeighbourList } from './neighbourList';
 import { ConvoyLinks, type LinkStats, type ResolvedComms, resolveComms } from './comms';
 import { type ConvoyGains, ConvoyRole, DEFAULT_CONVOY_GAINS, SUM_STRIDE, cohesionRadius, finishAcceleration } from './convoy';
+import { type LanePlan, gatherSpill, laneBounds, planSpill, reduceSpill, spillBound } from './listLanes';
 import { type FinishConstants, RECORD, finishAndIntegrate, gatherRecords, partnerOffsets, scatterSums, sweepList } from './listSweep';
 import { type PairConstants, type PairFrame, addLink, addOneSided, pairConstants, sweepPairs } from './pairSweep';
 import { type RouteProgress, routeVelocity } from './route';
@@ -53,7 +54,16 @@ export interface ConvoySwarmOptions {
    * sigma + skin and is reused until some pair may have closed in by the skin. 0 rebuilds every step.
    */
   skin?: number;
+  /**
+   * Lanes of the list sweep (listLanes.ts, default 1): contiguous slot ranges swept independently,
+   * so that ThreadedConvoySwarm can run them on worker threads. The result depends on the lane
+   * count (the order in which terms are summed), never on the threads that run the lanes.
+   */
+  lanes?: number;
 }
+
+/** Most lanes a ConvoySwarm may be cut into. */
+export const MAX_LANES = 64;
 
 const CommsOptions = z.object({ comms: ConvoyComms, staleAfter: z.number().positive().max(3600), type: VehicleType });
 
@@ -61,25 +71,34 @@ export class ConvoySwarm {
   readonly n: number;
   readonly pos: Float64Array;
   readonly vel: Float64Array;
-  private readonly acc: Float64Array;
+  protected readonly acc: Float64Array;
   private readonly sums: Float64Array;
   private readonly ref = new Float64Array(6);
   private readonly rv = new Float64Array(3);
   private readonly lead = new Float64Array(3);
   private readonly list: NeighbourList;
-  /** Slot records of the list sweep (listSweep.ts) and its scratch. */
-  private readonly records: Float64Array;
-  private offsets: Int32Array = new Int32Array(0);
+  /** Slot records of the list sweep (listSweep.ts), then the lanes' spill records (listLanes.ts). */
+  protected records: Float64Array;
+  /** The list's partners as record offsets (a partner past its lane's end: its spill record). */
+  protected offsets: Int32Array;
+  /** The list's slot order and CSR starts as of its last build (copies the lanes share). */
+  protected readonly order: Int32Array;
+  protected readonly slotStart: Int32Array;
+  protected readonly lanes: number;
+  protected readonly plan: LanePlan;
+  protected spillCount = 0;
+  private readonly mark: Int32Array;
+  private readonly spillOf: Int32Array;
   private readonly frame: PairFrame;
   private readonly progress: RouteProgress = { segment: 0 };
   private readonly gains: ConvoyGains;
   /** Constants of the pair terms (params and gains are fixed at construction). */
-  private readonly k: PairConstants;
+  protected readonly k: PairConstants;
   private readonly cohesion: number;
   /** Constants of finishAndIntegrate (the list path without a graph). */
-  private readonly fk: FinishConstants;
+  protected readonly fk: FinishConstants;
   /** Leader position and velocity, route velocity: the reference of finishAndIntegrate. */
-  private readonly lref = new Float64Array(9);
+  protected readonly lref: Float64Array;
   private readonly names: string[] | null = null;
   private readonly zeta: Uint8Array | null = null;
   /** The communication model (null: perfect links, the shared-pair path). */
@@ -96,15 +115,25 @@ export class ConvoySwarm {
     const n = options.n;
     if (!Number.isInteger(n) || n < 1) throw new Error(`ConvoySwarm: n must be a positive integer, got ${n}`);
     this.n = n;
-    this.pos = new Float64Array(3 * n);
-    this.vel = new Float64Array(3 * n);
-    this.acc = new Float64Array(3 * n);
+    const lanes = options.lanes ?? 1;
+    if (!Number.isInteger(lanes) || lanes < 1 || lanes > MAX_LANES) throw new Error(`ConvoySwarm: lanes must be an integer from 1 to ${MAX_LANES}, got ${lanes}`);
+    this.lanes = lanes;
+    this.pos = this.float64(3 * n);
+    this.vel = this.float64(3 * n);
+    this.acc = this.float64(3 * n);
+    this.lref = this.float64(9);
+    this.order = this.int32(n);
+    this.slotStart = this.int32(n + 1);
+    this.plan = { laneStart: this.int32(lanes + 1), spillStart: this.int32(lanes + 1), spillTarget: this.int32(0) };
+    this.offsets = this.int32(0);
+    this.mark = new Int32Array(lanes > 1 ? n : 0);
+    this.spillOf = new Int32Array(lanes > 1 ? n : 0);
     this.sums = new Float64Array(SUM_STRIDE * n);
     const sigma = options.params.sigma;
     const skin = options.skin ?? sigma / 20;
     if (!(skin >= 0 && skin <= sigma)) throw new Error(`ConvoySwarm: skin must be between 0 and sigma (${sigma}) m, got ${skin}`);
     this.list = new NeighbourList(sigma, skin);
-    this.records = new Float64Array(RECORD * n);
+    this.records = this.float64(RECORD * n);
     this.frame = {
       x: new Float64Array(n),
       y: new Float64Array(n),
@@ -155,6 +184,15 @@ export class ConvoySwarm {
         this.vSeen = new Int32Array(n);
       }
     }
+  }
+
+  /** Arrays the lanes work on (ThreadedConvoySwarm puts them in shared memory). */
+  protected float64(length: number): Float64Array {
+    return new Float64Array(length);
+  }
+
+  protected int32(length: number): Int32Array {
+    return new Int32Array(length);
   }
 
   /** What the links did so far (undefined: perfect links, nothing simulated). */
@@ -230,19 +268,61 @@ export class ConvoySwarm {
 
   /** Pair sums over the neighbour list (rebuilt when it may miss a pair), back in agent order. */
   private listSums(): void {
-    const { n, k, list, records } = this;
-    if (list.update(this.pos, n)) this.offsets = partnerOffsets(list.partner, list.pairs, this.offsets);
-    gatherRecords(this.pos, this.vel, list.order, n, records);
-    sweepList(records, k, this.offsets, list.start, n);
-    scatterSums(records, list.order, n, this.sums);
+    this.listSweep();
+    scatterSums(this.records, this.order, this.n, this.sums);
   }
 
   /** The list path's pair sums, left in the slot records. */
   private listSweep(): void {
-    const { n, k, list, records } = this;
-    if (list.update(this.pos, n)) this.offsets = partnerOffsets(list.partner, list.pairs, this.offsets);
-    gatherRecords(this.pos, this.vel, list.order, n, records);
-    sweepList(records, k, this.offsets, list.start, n);
+    if (this.list.update(this.pos, this.n)) this.replan();
+    this.sweepLanes();
+    if (this.spillCount > 0) reduceSpill(this.records, this.plan.spillTarget, this.spillCount, this.n);
+  }
+
+  /** After a build of the list: its order and starts, the lanes, the partners as record offsets. */
+  protected replan(): void {
+    const { n, list, lanes, plan } = this;
+    this.order.set(list.order.subarray(0, n));
+    this.slotStart.set(list.start.subarray(0, n + 1));
+    const pairs = list.pairs;
+    if (this.offsets.length < pairs) this.offsets = this.int32(pairs + (pairs >> 2));
+    laneBounds(this.slotStart, n, lanes, plan.laneStart);
+    if (lanes === 1) {
+      this.offsets = partnerOffsets(list.partner, pairs, this.offsets);
+      plan.spillStart[0] = 0;
+      plan.spillStart[1] = 0;
+      this.spillCount = 0;
+      return;
+    }
+    const bound = spillBound(plan.laneStart, lanes, n);
+    if (plan.spillTarget.length < bound) plan.spillTarget = this.int32(bound + (bound >> 2));
+    if (this.records.length < RECORD * (n + bound)) this.records = this.float64(RECORD * (n + bound + (bound >> 2)));
+    this.spillCount = planSpill(list.partner, this.slotStart, n, lanes, plan, this.offsets, this.mark, this.spillOf);
+  }
+
+  /** Every lane's gather and sweep (here in lane order; ThreadedConvoySwarm spreads them over threads). */
+  protected sweepLanes(): void {
+    for (let l = 0; l < this.lanes; l++) this.sweepLane(l);
+  }
+
+  /** Lane l: its slot and spill records from the agents, then the pair terms of its slots. */
+  protected sweepLane(l: number): void {
+    const { pos, vel, order, records, plan, n } = this;
+    const s0 = plan.laneStart[l];
+    const s1 = plan.laneStart[l + 1];
+    gatherRecords(pos, vel, order, s0, s1, records);
+    gatherSpill(pos, vel, order, plan.spillTarget, plan.spillStart[l], plan.spillStart[l + 1], n, records);
+    sweepList(records, this.k, this.offsets, this.slotStart, s0, s1);
+  }
+
+  /** Every lane's finishAndIntegrate. */
+  protected finishLanes(dt: number): void {
+    for (let l = 0; l < this.lanes; l++) this.finishLane(l, dt);
+  }
+
+  protected finishLane(l: number, dt: number): void {
+    const { laneStart } = this.plan;
+    finishAndIntegrate(this.records, this.order, laneStart[l], laneStart[l + 1], this.fk, this.lref, dt, this.pos, this.vel, this.acc);
   }
 
   /** Accelerations and the step from the slot records (the leader's state as it was before the step). */
@@ -255,7 +335,7 @@ export class ConvoySwarm {
       lref[3 + d] = vel[d];
       lref[6 + d] = rv[d];
     }
-    finishAndIntegrate(this.records, this.list.order, this.n, this.fk, lref, dt, pos, vel, this.acc);
+    this.finishLanes(dt);
   }
 
   /** Links of the graph: consensus, spacing and n_i from each link alone (repulsion stays from the sweep). */

@@ -22,13 +22,17 @@ import { PHI_CLAMPED, PHI_CLAMPED_BIAS, PHI_CLAMPED_LAST, PHI_TABLE_SCALE, phi }
 
 /** Numbers per slot record: x y z vx vy vz, n_i, index | consensus xyz, spacing xy, repulsion xyz. */
 export const RECORD = 16;
-const N = 6;
-const ID = 7;
-const SUMS = 8;
+/** Offsets inside a record: n_i, the agent's index, the first of the 8 sums. */
+export const REC_N = 6;
+export const REC_ID = 7;
+export const REC_SUMS = 8;
+const N = REC_N;
+const ID = REC_ID;
+const SUMS = REC_SUMS;
 
-/** Copies agents into records in `order` (slot s holds agent order[s]) and clears the sums. */
-export function gatherRecords(pos: Float64Array, vel: Float64Array, order: Int32Array, n: number, rec: Float64Array): void {
-  for (let s = 0; s < n; s++) {
+/** Copies the agents of slots [s0, s1) into their records (slot s holds agent order[s]) and clears the sums. */
+export function gatherRecords(pos: Float64Array, vel: Float64Array, order: Int32Array, s0: number, s1: number, rec: Float64Array): void {
+  for (let s = s0; s < s1; s++) {
     const i = order[s];
     const o = RECORD * s;
     const a = 3 * i;
@@ -62,11 +66,12 @@ export function partnerOffsets(partner: Int32Array, count: number, out: Int32Arr
 }
 
 /**
- * sweepSlot for every slot (a loop of its own: see ConvoySwarm.step). `offsets`: the list's partners
- * as record offsets (partnerOffsets: no multiply per pair).
+ * sweepSlot for the slots [s0, s1) (a loop of its own: see ConvoySwarm.step). `offsets`: the list's
+ * partners as record offsets (partnerOffsets: no multiply per pair; listLanes.ts may point some at
+ * spill records).
  */
-export function sweepList(rec: Float64Array, k: PairConstants, offsets: Int32Array, start: Int32Array, n: number): void {
-  for (let s = 0; s < n; s++) sweepSlot(rec, k, s, offsets, start[s], start[s + 1]);
+export function sweepList(rec: Float64Array, k: PairConstants, offsets: Int32Array, start: Int32Array, s0: number, s1: number): void {
+  for (let s = s0; s < s1; s++) sweepSlot(rec, k, s, offsets, start[s], start[s + 1]);
 }
 
 /** The pair terms of slot i with its listed partners (record offsets offsets[p0 .. p1)); those at or beyond sigma add exact zeros. */
@@ -191,7 +196,7 @@ export interface FinishConstants {
  * three over agent-order arrays. `ref`: [leader position, leader velocity, route velocity], as
  * they were before the step (the followers' reference).
  */
-export function finishAndIntegrate(rec: Float64Array, order: Int32Array, n: number, f: FinishConstants, ref: Float64Array, dt: number, pos: Float64Array, vel: Float64Array, acc: Float64Array): void {
+export function finishAndIntegrate(rec: Float64Array, order: Int32Array, s0: number, s1: number, f: FinishConstants, ref: Float64Array, dt: number, pos: Float64Array, vel: Float64Array, acc: Float64Array): void {
   const { beta, mean, kLeader, kFollow, kSpacing, kAltitude, kCohesion, cohesion, maxAccel, maxSpeed } = f;
   const lx = ref[0];
   const ly = ref[1];
@@ -199,7 +204,7 @@ export function finishAndIntegrate(rec: Float64Array, order: Int32Array, n: numb
   const lvx = ref[3];
   const lvy = ref[4];
   const lvz = ref[5];
-  for (let s = 0; s < n; s++) {
+  for (let s = s0; s < s1; s++) {
     const o = RECORD * s;
     const i = order[s];
     const a = 3 * i;
