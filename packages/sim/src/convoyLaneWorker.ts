@@ -2,25 +2,24 @@ import { type MessagePort, receiveMessageOnPort, workerData } from 'node:worker_
 import { gatherSpill } from './listLanes';
 import { type FinishConstants, finishAndIntegrate, gatherRecords, sweepList } from './listSweep';
 import type { PairConstants } from './pairSweep';
-import { CONTROL, type LaneBuffers, PARAM, PHASE_SWEEP } from './convoyThreadsShared';
+import { type LaneBuffers, PARAM, PHASE_SWEEP, WORK, claimLane } from './convoyThreadsShared';
 
-// One worker thread of ThreadedConvoySwarm (convoyThreads.ts): it runs its lanes of each phase when
-// the control word's sequence moves on, and reports the sequence back. It blocks in Atomics.wait
-// between phases and never returns to its event loop; buffers arrive on its port and are read
-// synchronously (receiveMessageOnPort) when it wakes. The main thread unrefs it, so a process whose
-// swarm is never closed still exits.
+// One worker thread of ThreadedConvoySwarm (convoyThreads.ts). Woken through WORK.seq, it claims
+// lanes of the current phase until none is left (claimLane), runs each, and counts it in WORK.done.
+// It blocks in Atomics.wait between phases and never returns to its event loop; buffers arrive on
+// its port and are read synchronously (receiveMessageOnPort) before each lane. The caller unrefs it,
+// so a process whose swarm is never closed still exits.
 
 interface Init {
-  control: Int32Array;
+  work: Int32Array;
   params: Float64Array;
   port: MessagePort;
   k: PairConstants;
   fk: FinishConstants;
-  /** The lanes this thread runs. */
-  lanes: number[];
+  lanes: number;
 }
 
-const { control, params, port, k, fk, lanes } = workerData as Init;
+const { work, params, port, k, fk, lanes } = workerData as Init;
 let buffers: LaneBuffers | null = null;
 
 function sweep(b: LaneBuffers, l: number): void {
@@ -37,23 +36,31 @@ function finish(b: LaneBuffers, l: number): void {
   finishAndIntegrate(b.records, b.order, b.laneStart[l], b.laneStart[l + 1], fk, b.lref, params[PARAM.dt], b.pos, b.vel, b.acc);
 }
 
+function run(kind: number, lane: number): void {
+  // The buffers of this phase were posted before it began, so they are here by now.
+  for (let m = receiveMessageOnPort(port); m !== undefined; m = receiveMessageOnPort(port)) buffers = m.message as LaneBuffers;
+  if (buffers === null) throw new Error('no buffers before the first phase');
+  if (kind === PHASE_SWEEP) sweep(buffers, lane);
+  else finish(buffers, lane);
+}
+
 let seen = 0;
 for (;;) {
-  Atomics.wait(control, CONTROL.seq, seen);
-  seen = Atomics.load(control, CONTROL.seq);
-  if (Atomics.load(control, CONTROL.stop) !== 0) break;
-  try {
-    for (let m = receiveMessageOnPort(port); m !== undefined; m = receiveMessageOnPort(port)) buffers = m.message as LaneBuffers;
-    if (buffers === null) throw new Error('no buffers before the first phase');
-    const phase = Atomics.load(control, CONTROL.phase);
-    for (const l of lanes) {
-      if (phase === PHASE_SWEEP) sweep(buffers, l);
-      else finish(buffers, l);
+  Atomics.wait(work, WORK.seq, seen);
+  seen = Atomics.load(work, WORK.seq);
+  if (Atomics.load(work, WORK.stop) !== 0) break;
+  const id = Atomics.load(work, WORK.phaseId);
+  const kind = Atomics.load(work, WORK.kind);
+  // A phase read late (a newer one began meanwhile) fails every claim: nothing runs on a stale kind.
+  for (let lane = claimLane(work, id, lanes); lane >= 0; lane = claimLane(work, id, lanes)) {
+    try {
+      run(kind, lane);
+    } catch (error) {
+      port.postMessage(error instanceof Error ? (error.stack ?? error.message) : String(error));
+      Atomics.store(work, WORK.failed, 1);
     }
-  } catch (error) {
-    port.postMessage(error instanceof Error ? (error.stack ?? error.message) : String(error));
-    Atomics.store(control, CONTROL.failed, 1);
+    Atomics.add(work, WORK.byWorkers, 1);
+    Atomics.add(work, WORK.done, 1);
+    Atomics.notify(work, WORK.done);
   }
-  Atomics.store(control, CONTROL.done, seen);
-  Atomics.notify(control, CONTROL.done);
 }

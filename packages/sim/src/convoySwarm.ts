@@ -218,6 +218,11 @@ export class ConvoySwarm {
     }
   }
 
+  /** Lanes of the list sweep (the `lanes` option). */
+  get laneCount(): number {
+    return this.lanes;
+  }
+
   /** Builds of the neighbour list so far (a step that reused it built none). */
   get listBuilds(): number {
     return this.list.builds;

@@ -1,21 +1,22 @@
 import { createRequire } from 'node:module';
 import { pathToFileURL } from 'node:url';
 import { MessageChannel, type MessagePort, Worker, receiveMessageOnPort } from 'node:worker_threads';
-import { ConvoySwarm, type ConvoySwarmOptions } from './convoySwarm';
-import { CONTROL, type LaneBuffers, PARAM, PHASE_FINISH, PHASE_SWEEP } from './convoyThreadsShared';
+import { ConvoySwarm, type ConvoySwarmOptions, MAX_LANES } from './convoySwarm';
+import { type LaneBuffers, PARAM, PHASE_FINISH, PHASE_ID_MASK, PHASE_SWEEP, WORK, claimLane } from './convoyThreadsShared';
 
 // ConvoySwarm with its lanes (listLanes.ts) spread over worker threads (Node only: import it from
 // '@cam/sim/threads'; the package's main entry stays free of Node modules for the browser). The
-// agents, the slot records and the list live in SharedArrayBuffers. A step has two phases, each
-// run by every thread on its own lanes: gather and sweep, then (after the main thread has added the
-// spill records into their slots) finish and integrate. Lane l runs on thread l mod (workers + 1),
-// thread 0 being the caller's. The numbers depend on the lane count only, so a ThreadedConvoySwarm
-// gives bit for bit what a ConvoySwarm with the same `lanes` gives in one thread
-// (test/convoyThreads.test.ts).
+// agents, the slot records and the list live in SharedArrayBuffers. A step has two phases: gather
+// and sweep, then (after the caller has added the spill records into their slots) finish and
+// integrate. In each phase the caller and the workers claim lanes one at a time from a shared
+// counter until none is left, so a worker the machine does not schedule leaves its lanes to the
+// others instead of holding the step up. The numbers depend on the lane count only, never on who
+// ran which lane: a ThreadedConvoySwarm gives bit for bit what a ConvoySwarm with the same `lanes`
+// gives in one thread (test/convoyThreads.test.ts).
 //
-// The caller waits in Atomics.wait for the workers (a step is synchronous, as ConvoySwarm's). The
-// workers are unref'd: a process that never calls close() still exits. A worker that fails makes
-// the step throw with its error; one that does not answer within WAIT_LIMIT_MS makes it throw too.
+// The caller waits in Atomics.wait (a step is synchronous, as ConvoySwarm's). The workers are
+// unref'd: a process that never calls close() still exits. A worker that fails makes the step throw
+// with its error; lanes not finished within WAIT_LIMIT_MS make it throw too.
 
 export interface ThreadedConvoySwarmOptions extends ConvoySwarmOptions {
   /** Worker threads besides the caller's (1 to MAX_WORKERS). */
@@ -23,15 +24,11 @@ export interface ThreadedConvoySwarmOptions extends ConvoySwarmOptions {
 }
 
 export const MAX_WORKERS = 15;
-/** How long a step waits for a worker before it fails (the first step includes the worker's start). */
+/** Lanes per thread by default: small enough pieces that a descheduled thread holds little up. */
+export const LANES_PER_THREAD = 4;
+/** How long a step waits for its lanes before it fails (the first step includes the workers' start). */
 const WAIT_LIMIT_MS = 60_000;
 const WAIT_SLICE_MS = 100;
-
-interface Lane {
-  worker: Worker;
-  control: Int32Array;
-  port: MessagePort;
-}
 
 /**
  * The worker's module. Run from TypeScript sources (through tsx), a worker does not inherit the
@@ -46,34 +43,33 @@ function workerEntry(): URL {
 }
 
 export class ThreadedConvoySwarm extends ConvoySwarm {
-  private readonly threads: Lane[] = [];
+  private readonly workers: Worker[] = [];
+  private readonly ports: MessagePort[] = [];
+  private readonly work = new Int32Array(new SharedArrayBuffer(4 * WORK.size));
   private readonly params = new Float64Array(new SharedArrayBuffer(8 * PARAM.size));
-  private readonly threadCount: number;
+  private phaseId = 0;
   private closed = false;
 
   constructor(options: ThreadedConvoySwarmOptions) {
     const workers = options.workers;
     if (!Number.isInteger(workers) || workers < 1 || workers > MAX_WORKERS) throw new Error(`ThreadedConvoySwarm: workers must be an integer from 1 to ${MAX_WORKERS}, got ${workers}`);
-    const lanes = options.lanes ?? workers + 1;
+    const lanes = options.lanes ?? Math.min(MAX_LANES, LANES_PER_THREAD * (workers + 1));
     if (!(lanes >= workers + 1)) throw new Error(`ThreadedConvoySwarm: lanes must be at least workers + 1 (${workers + 1}), got ${lanes}`);
     super({ ...options, lanes });
-    this.threadCount = workers + 1;
     const url = workerEntry();
-    for (let t = 1; t <= workers; t++) {
-      const control = new Int32Array(new SharedArrayBuffer(4 * CONTROL.size));
+    for (let t = 0; t < workers; t++) {
       const channel = new MessageChannel();
-      const mine: number[] = [];
-      for (let l = t; l < lanes; l += this.threadCount) mine.push(l);
       const worker = new Worker(url, {
-        workerData: { control, params: this.params, port: channel.port2, k: this.k, fk: { ...this.fk }, lanes: mine },
+        workerData: { work: this.work, params: this.params, port: channel.port2, k: this.k, fk: { ...this.fk }, lanes },
         transferList: [channel.port2],
       });
       worker.unref();
       channel.port1.unref();
-      // A worker that fails while the caller waits reports through its control word; this keeps
-      // an 'error' event between steps from being unhandled.
+      // A worker that fails while the caller waits reports through the work words; this keeps an
+      // 'error' event between steps from being unhandled.
       worker.on('error', () => {});
-      this.threads.push({ worker, control, port: channel.port1 });
+      this.workers.push(worker);
+      this.ports.push(channel.port1);
     }
   }
 
@@ -101,12 +97,15 @@ export class ThreadedConvoySwarm extends ConvoySwarm {
       spillStart: this.plan.spillStart,
       spillTarget: this.plan.spillTarget,
     };
-    for (const t of this.threads) t.port.postMessage(buffers);
+    for (const port of this.ports) port.postMessage(buffers);
   }
 
   protected override sweepLanes(): void {
-    this.start(PHASE_SWEEP);
-    for (let l = 0; l < this.lanes; l += this.threadCount) this.sweepLane(l);
+    const id = this.begin(PHASE_SWEEP);
+    for (let l = claimLane(this.work, id, this.lanes); l >= 0; l = claimLane(this.work, id, this.lanes)) {
+      this.sweepLane(l);
+      Atomics.add(this.work, WORK.done, 1);
+    }
     this.join();
   }
 
@@ -114,48 +113,61 @@ export class ThreadedConvoySwarm extends ConvoySwarm {
     this.params[PARAM.dt] = dt;
     this.params[PARAM.maxAccel] = this.fk.maxAccel;
     this.params[PARAM.maxSpeed] = this.fk.maxSpeed;
-    this.start(PHASE_FINISH);
-    for (let l = 0; l < this.lanes; l += this.threadCount) this.finishLane(l, dt);
+    const id = this.begin(PHASE_FINISH);
+    for (let l = claimLane(this.work, id, this.lanes); l >= 0; l = claimLane(this.work, id, this.lanes)) {
+      this.finishLane(l, dt);
+      Atomics.add(this.work, WORK.done, 1);
+    }
     this.join();
+  }
+
+  /** Lanes the worker threads ran so far (the caller ran the rest). */
+  get lanesByWorkers(): number {
+    return Atomics.load(this.work, WORK.byWorkers);
   }
 
   /** Stops the worker threads; the swarm cannot step after this. */
   async close(): Promise<void> {
     if (this.closed) return;
     this.closed = true;
-    for (const t of this.threads) {
-      Atomics.store(t.control, CONTROL.stop, 1);
-      Atomics.add(t.control, CONTROL.seq, 1);
-      Atomics.notify(t.control, CONTROL.seq);
-    }
-    await Promise.all(this.threads.map((t) => t.worker.terminate()));
+    Atomics.store(this.work, WORK.stop, 1);
+    Atomics.add(this.work, WORK.seq, 1);
+    Atomics.notify(this.work, WORK.seq);
+    await Promise.all(this.workers.map((w) => w.terminate()));
   }
 
-  private start(phase: number): void {
+  /** Opens a phase: its id and kind, no lane claimed or done yet; wakes the workers. */
+  private begin(kind: number): number {
     if (this.closed) throw new Error('ThreadedConvoySwarm: step after close()');
-    for (const t of this.threads) {
-      Atomics.store(t.control, CONTROL.phase, phase);
-      Atomics.add(t.control, CONTROL.seq, 1);
-      Atomics.notify(t.control, CONTROL.seq);
-    }
+    const work = this.work;
+    const id = (this.phaseId = (this.phaseId + 1) & PHASE_ID_MASK);
+    Atomics.store(work, WORK.kind, kind);
+    Atomics.store(work, WORK.phaseId, id);
+    Atomics.store(work, WORK.done, 0);
+    Atomics.store(work, WORK.next, id << 8);
+    Atomics.add(work, WORK.seq, 1);
+    Atomics.notify(work, WORK.seq);
+    return id;
   }
 
-  /** Waits until every worker has reported the current sequence. */
+  /** Waits until every lane of the phase is done (the caller ran what the workers did not claim). */
   private join(): void {
-    for (const t of this.threads) {
-      const seq = Atomics.load(t.control, CONTROL.seq);
-      let waited = 0;
-      for (;;) {
-        const done = Atomics.load(t.control, CONTROL.done);
-        if (done === seq) break;
-        if (Atomics.wait(t.control, CONTROL.done, done, WAIT_SLICE_MS) === 'timed-out' && (waited += WAIT_SLICE_MS) >= WAIT_LIMIT_MS) {
-          throw new Error(`ThreadedConvoySwarm: a worker thread did not answer within ${WAIT_LIMIT_MS} ms`);
-        }
+    const work = this.work;
+    let waited = 0;
+    for (;;) {
+      const done = Atomics.load(work, WORK.done);
+      if (done === this.lanes) break;
+      if (Atomics.wait(work, WORK.done, done, WAIT_SLICE_MS) === 'timed-out' && (waited += WAIT_SLICE_MS) >= WAIT_LIMIT_MS) {
+        throw new Error(`ThreadedConvoySwarm: worker threads did not finish their lanes within ${WAIT_LIMIT_MS} ms`);
       }
-      if (Atomics.load(t.control, CONTROL.failed) !== 0) {
-        const report = receiveMessageOnPort(t.port);
-        throw new Error(`ThreadedConvoySwarm: a worker thread failed: ${report ? String(report.message) : 'no report'}`);
+    }
+    if (Atomics.load(work, WORK.failed) !== 0) {
+      let report = 'no report';
+      for (const port of this.ports) {
+        const m = receiveMessageOnPort(port);
+        if (m !== undefined) report = String(m.message);
       }
+      throw new Error(`ThreadedConvoySwarm: a worker thread failed: ${report}`);
     }
   }
 }

@@ -60,9 +60,9 @@ afterAll(async () => {
 });
 
 describe('ConvoySwarm lanes', () => {
-  it('agree with the all-pairs step to rounding every step, for 2 and 5 lanes', () => {
+  it('agree with the all-pairs step to rounding every step, for 2, 5 and 8 lanes', () => {
     const naive = crossing(new ConvoySwarm(base(240)));
-    const laned = [2, 5].map((lanes) => crossing(new ConvoySwarm({ ...base(240), lanes })));
+    const laned = [2, 5, 8].map((lanes) => crossing(new ConvoySwarm({ ...base(240), lanes })));
     let worst = 0;
     for (let t = 0; t < 200; t++) {
       naive.step(0.02, true);
@@ -89,17 +89,20 @@ describe('ConvoySwarm lanes', () => {
 
 describe('ThreadedConvoySwarm', () => {
   it('gives bit for bit what one thread gives with the same lanes, while the list is reused and rebuilt', () => {
-    const one = crossing(new ConvoySwarm({ ...base(240), lanes: 2 }));
-    const two = crossing(threaded({ ...base(240), workers: 1 }));
+    // one worker: by default 4 lanes per thread, so 8
+    // 1,200 agents: steps long enough that the worker wakes before the caller has claimed every lane
+    const one = crossing(new ConvoySwarm({ ...base(1200), lanes: 8 }));
+    const two = crossing(threaded({ ...base(1200), workers: 1 }));
     let worst = 0;
-    for (let t = 0; t < 200; t++) {
+    for (let t = 0; t < 80; t++) {
       one.step(0.02);
       two.step(0.02);
       worst = Math.max(worst, differing(one, two));
     }
     expect(worst).toBe(0);
+    expect(two.lanesByWorkers).toBeGreaterThan(0); // the worker did take part
     expect(two.listBuilds).toBe(one.listBuilds);
-    expect(two.listBuilds).toBeGreaterThan(3);
+    expect(two.listBuilds).toBeGreaterThan(2);
   });
 
   it('two workers over five lanes on a 3,000-agent grid match one thread with five lanes', () => {
@@ -110,13 +113,14 @@ describe('ThreadedConvoySwarm', () => {
       three.step(0.02);
     }
     expect(differing(one, three)).toBe(0);
+    expect(three.lanesByWorkers).toBeGreaterThan(0);
     // and it did fly: the convoy moved east by about 60 steps x 0.02 s x 30 m/s
     expect(three.pos[0]).toBeGreaterThan(20);
   });
 
   it('catches agents moved between steps, as the single-threaded swarm does', () => {
     const one = crossing(new ConvoySwarm({ ...base(240), lanes: 2 }));
-    const two = crossing(threaded({ ...base(240), workers: 1 }));
+    const two = crossing(threaded({ ...base(240), workers: 1, lanes: 2 }));
     for (let t = 0; t < 60; t++) {
       if (t % 20 === 10) {
         for (const s of [one, two]) {
