@@ -1,9 +1,11 @@
 // The convoy step at scale: variants of ConvoySwarm on the same agents, interleaved step by step in
 // one process so that all see the same machine load (the machine is shared: read the ratios, not
-// the milliseconds). The reference is today's default step, `list` (neighbour list with a skin of
-// sigma / 20, slot records, one lane); next to it: the step before the neighbour list (`previous`, a
-// cell list rebuilt every step, bench/lib/convoy-swarm-previous.ts), other skins, the sweep cut into
-// lanes in one thread, and ThreadedConvoySwarm (lanes on worker threads). Prints per variant the
+// the milliseconds). The reference, `list`, is the step as it was before the lanes and the smaller
+// default skin (neighbour list with a skin of 12.5 m = sigma / 20, slot records, one lane: the same
+// code as ConvoySwarm with `skin: 12.5`, bit for bit); next to it: the step before the neighbour list
+// (`previous`, a cell list rebuilt every step, bench/lib/convoy-swarm-previous.ts), other skins
+// (6.25 m = sigma / 40 is today's default), the sweep cut into lanes in one thread, and
+// ThreadedConvoySwarm (lanes on worker threads). Prints per variant the
 // median and the mean ms per step (the mean carries the list rebuilds), the median CPU ms of the
 // process (every thread), list / variant (above 1: the variant is faster), builds, and the largest
 // difference from `list` (rounding), whether the threads gave the one-thread numbers bit for bit, and before
@@ -57,15 +59,15 @@ interface Variant {
   make(n: number): Swarm;
 }
 
-const LIST: Variant = { name: 'list (skin 12.5 m, 1 lane)', make: (n) => new ConvoySwarm(options(n)) };
+const LIST: Variant = { name: 'list (skin 12.5 m, 1 lane)', make: (n) => new ConvoySwarm({ ...options(n), skin: 12.5 }) };
 const VARIANTS: Variant[] = [
   LIST,
   { name: 'previous (cell list every step)', make: (n) => new PreviousConvoySwarm(options(n)) },
   { name: 'skin 3 m', make: (n) => new ConvoySwarm({ ...options(n), skin: 3 }) },
-  { name: 'skin 6 m', make: (n) => new ConvoySwarm({ ...options(n), skin: 6 }) },
+  { name: 'skin 6.25 m (the default)', make: (n) => new ConvoySwarm(options(n)) },
   { name: 'skin 25 m', make: (n) => new ConvoySwarm({ ...options(n), skin: 25 }) },
-  { name: '8 lanes, one thread', make: (n) => new ConvoySwarm({ ...options(n), lanes: 8 }) },
-  { name: 'threads: 1 worker, 8 lanes', make: (n) => new ThreadedConvoySwarm({ ...options(n), workers: 1 }) },
+  { name: '8 lanes, one thread, skin 6.25 m', make: (n) => new ConvoySwarm({ ...options(n), lanes: 8 }) },
+  { name: 'threads: 1 worker, 8 lanes, 6.25 m', make: (n) => new ThreadedConvoySwarm({ ...options(n), workers: 1 }) },
 ];
 const THREADS = VARIANTS[VARIANTS.length - 1];
 
@@ -170,13 +172,13 @@ async function parallelismProbe(): Promise<number> {
 
 const load0 = loadavg()[0];
 const probeBefore = await parallelismProbe();
-const rows = [...compare(1_000, 400, [LIST, VARIANTS[1], THREADS]), ...compare(10_000, 200, VARIANTS)];
+const rows = [...compare(1_000, 400, [LIST, VARIANTS[1], VARIANTS[3], THREADS]), ...compare(10_000, 200, VARIANTS)];
 const probeAfter = await parallelismProbe();
 console.log(`ConvoySwarm step variants, interleaved, ${DT} s steps; load average ${load0.toFixed(1)} -> ${loadavg()[0].toFixed(1)} on ${cpus().length} CPUs; two busy threads ran ${probeBefore.toFixed(2)} x / ${probeAfter.toFixed(2)} x as fast as one (before / after)`);
-console.log('       N  variant                            median ms  mean ms  cpu ms (all threads)  list/variant  builds  max |difference| from list');
+console.log('       N  variant                               median ms  mean ms  cpu ms (all threads)  list/variant  builds  max |difference| from list');
 for (const r of rows) {
   console.log(
-    `${String(r.n).padStart(8)}  ${r.variant.padEnd(33)}  ${r.medianMs.toFixed(3).padStart(9)}  ${r.meanMs.toFixed(3).padStart(7)}  ${r.cpuMs.toFixed(3).padStart(20)}  ${r.ratio.toFixed(2).padStart(12)}  ${String(r.builds).padStart(6)}  ${r.worstDifference.toExponential(1).padStart(26)}${r.workerShare === undefined ? '' : `  (worker ran ${(100 * r.workerShare).toFixed(0)} % of the lanes)`}`,
+    `${String(r.n).padStart(8)}  ${r.variant.padEnd(36)}  ${r.medianMs.toFixed(3).padStart(9)}  ${r.meanMs.toFixed(3).padStart(7)}  ${r.cpuMs.toFixed(3).padStart(20)}  ${r.ratio.toFixed(2).padStart(12)}  ${String(r.builds).padStart(6)}  ${r.worstDifference.toExponential(1).padStart(26)}${r.workerShare === undefined ? '' : `  (worker ran ${(100 * r.workerShare).toFixed(0)} % of the lanes)`}`,
   );
 }
 const allocation = await allocationDuringSteps();

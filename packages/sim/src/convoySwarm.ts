@@ -50,7 +50,7 @@ export interface ConvoySwarmOptions {
   /** Received states older than this are not used, seconds (default 5, as AgentHost's `staleAfter`). */
   staleAfter?: number;
   /**
-   * Skin of the neighbour list, metres (default sigma / 20): the list holds the pairs within
+   * Skin of the neighbour list, metres (default sigma / 40): the list holds the pairs within
    * sigma + skin and is reused until some pair may have closed in by the skin. 0 rebuilds every step.
    */
   skin?: number;
@@ -130,7 +130,7 @@ export class ConvoySwarm {
     this.spillOf = new Int32Array(lanes > 1 ? n : 0);
     this.sums = new Float64Array(SUM_STRIDE * n);
     const sigma = options.params.sigma;
-    const skin = options.skin ?? sigma / 20;
+    const skin = options.skin ?? sigma / 40;
     if (!(skin >= 0 && skin <= sigma)) throw new Error(`ConvoySwarm: skin must be between 0 and sigma (${sigma}) m, got ${skin}`);
     this.list = new NeighbourList(sigma, skin);
     this.records = this.float64(RECORD * n);
