@@ -18,7 +18,9 @@ import { check } from './validation';
 // Each pair within sigma is evaluated once and credited to both agents (the pair terms are
 // antisymmetric). Pairs come from a neighbour list (neighbourList.ts: the pairs within sigma + skin,
 // from a cell list with cell sigma + skin, reused across steps until some pair may have closed in by
-// the skin), swept over cell-sorted slot records (listSweep.ts); naive, from all i < j.
+// the skin), swept over cell-sorted slot records (listSweep.ts), optionally cut into lanes
+// (listLanes.ts) that ThreadedConvoySwarm (convoyThreads.ts) runs on worker threads; naive, from
+// all i < j.
 //
 // With a communication model (`comms`, non-zero) no pair term is shared: each receiver sees each
 // neighbour through its own link (comms.ts), delayed, lost, rate-limited, noisy or out of range, so
