@@ -45,7 +45,8 @@ export function rssMbOf(pid: number): number {
 export async function startHubProcess(env: NodeJS.ProcessEnv = {}): Promise<HubProcess> {
   const port = await freePort();
   const profile = process.env.BENCH_HUB_PROFILE ? ['--cpu-prof', `--cpu-prof-dir=${process.env.BENCH_HUB_PROFILE}`] : [];
-  const ready = await spawnReady(process.execPath, [...profile, '--import', 'tsx', 'apps/hub/src/main.ts'], {
+  // The young generation as `npm start` sizes it (scripts/start.sh says why).
+  const ready = await spawnReady(process.execPath, [...profile, '--max-semi-space-size=64', '--import', 'tsx', 'apps/hub/src/main.ts'], {
     cwd: ROOT,
     env: { ...process.env, HOST: '127.0.0.1', PORT: String(port), CAM_WORKERS: '0', CAM_SERVICES: '0', ...env },
     ready: /CAM hub listening on (\S+)/,

@@ -155,7 +155,8 @@ once the front answers /healthz. deploy/README.md explains the parts and the sti
             // of a service would all act on the shared world.
             ...(i === 0 ? { CAM_SERVICES: process.env.CAM_SERVICES ?? '1' } : { CAM_WORKERS: '0', CAM_SERVICES: '0' }),
           };
-          return launch(h.name, process.execPath, ['--import', 'tsx', HUB_MAIN], env, /CAM hub listening on/, o.quiet);
+          // The young generation as `npm start` sizes it (scripts/start.sh says why).
+          return launch(h.name, process.execPath, ['--max-semi-space-size=64', '--import', 'tsx', HUB_MAIN], env, /CAM hub listening on/, o.quiet);
         }),
       );
       children.push(...started);
