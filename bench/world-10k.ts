@@ -6,8 +6,8 @@
 //   BENCH_SECONDS=5 BENCH_WARMUP=2 BENCH_AGENTS=10000 BENCH_SUBSCRIBERS=20 BENCH_BATCH=1000 to change the shape;
 //   BENCH_VARIANTS=compact|json runs one variant; BENCH_TAB=0 leaves the tab out, BENCH_SKIP_BUILD=1 the
 //   web build; BENCH_PUBLISHER=objects uses the first publishers (JSON objects on setInterval);
-//   BENCH_HUB_NODE_OPTIONS=... gives the hub process NODE_OPTIONS (say --max-semi-space-size=16 to
-//   compare with Node's default young generation; the hub runs with 64 MB as `npm start` does);
+//   BENCH_HUB_NODE_OPTIONS=... gives the hub process NODE_OPTIONS (say --max-semi-space-size=8 to
+//   compare another young generation with the 64 MB semi-spaces the hub runs with, as `npm start`);
 //   BENCH_HUB_PROFILE=DIR writes the hub's CPU profile there.
 //
 // Two synthetic publisher processes (5,000 agents each, hovering in 30 m circles over a 20 x 20 km
