@@ -10,6 +10,8 @@ import type { RedisCommands } from './redis/runner';
 // one tick, `<p>to:<process>` what one connection on that process must get (a command to its owner,
 // AdoptAgents). Every process delivers to its own connections through a LocalFanout (composed, not
 // copied): what this process publishes is delivered here at once and ignored when it comes back.
+// Each message is `<origin process id>\n<JSON>`, received as bytes: a process drops its own messages
+// by their first bytes, without decoding or parsing them.
 //
 // Pub/sub drops what is published while a subscriber is away. Every message carries its process's
 // sequence number per channel, so a receiver counts what it missed (`missed`); the records in the
@@ -27,17 +29,18 @@ export interface RedisFanoutOptions {
   /** The world as the store has it (resync). */
   contents(): Promise<WorldContents>;
   /**
-   * How long states wait to be published together, ms (default 5). At 1,000 agents at 10 Hz that is
-   * about 20 messages a second per process instead of one per PublishStates call, for at most 5 ms
-   * more latency to the other processes.
+   * At most one states message per this many ms (default 5). States that arrive a tick or more after
+   * the last message go out at once (before this process delivers them to its own subscribers);
+   * states that arrive within a tick of it wait for the tick's end and go together. So a burst costs
+   * one message a tick, and states after a pause reach the other processes without waiting.
    */
   stateTickMs?: number;
   log?: (message: string) => void;
 }
 
+// The origin process is the frame's header (see `frame`), not a field of these.
 interface EventMessage {
-  /** Origin process and its sequence number on this channel. */
-  p: string;
+  /** The origin process's sequence number on this channel. */
   q: number;
   topic: EventTopic;
   payload: unknown;
@@ -46,14 +49,12 @@ interface EventMessage {
 }
 
 interface StatesMessage {
-  p: string;
   q: number;
   /** [sender connection, its states] per publisher batch. */
   b: [string, AgentState[]][];
 }
 
 interface DirectMessage {
-  p: string;
   q: number;
   to: string;
   method: ClientMethodName;
@@ -97,6 +98,10 @@ export class RedisFanout implements Fanout {
   private batches: [string, AgentState[]][] = [];
   private buffered = 0;
   private timer: ReturnType<typeof setTimeout> | undefined;
+  /** When the last states message went out (performance.now()). */
+  private lastFlush = Number.NEGATIVE_INFINITY;
+  /** `<processId>\n`: the header of this process's frames. */
+  private readonly header: Buffer;
   /** connectionId -> process, for sends to remote connections (a connection never changes process). */
   private readonly processes = new Map<string, string>();
   private direct: Promise<void> = Promise.resolve();
@@ -109,10 +114,11 @@ export class RedisFanout implements Fanout {
     this.processId = options.processId;
     this.stateTickMs = options.stateTickMs ?? DEFAULT_STATE_TICK_MS;
     this.log = options.log ?? (() => {});
+    this.header = Buffer.from(`${this.processId}\n`, 'utf8');
   }
 
-  /** The channels this process listens on, with their handler: give them to the subscriber connection. */
-  channels(): Record<string, (message: string) => void> {
+  /** The channels this process listens on, with their handler: subscribe them in buffer mode. */
+  channels(): Record<string, (message: Buffer) => void> {
     const { keys } = this.options;
     return {
       [keys.eventsChannel]: (m) => this.receive('events', m),
@@ -141,17 +147,18 @@ export class RedisFanout implements Fanout {
 
   publishEvent<T extends EventTopic>(topic: T, payload: TopicPayload<T>, options: EventOptions = {}): void {
     this.deliver(topic, payload, options);
-    const message: EventMessage = { p: this.processId, q: ++this.seq.events, topic, payload, ...options };
+    const message: EventMessage = { q: ++this.seq.events, topic, payload, ...options };
     this.publish('events', this.options.keys.eventsChannel, message);
   }
 
   publishStates(states: readonly AgentState[], sender: string): void {
     if (states.length === 0) return;
-    this.local.publishStates(states, sender);
     this.batches.push([sender, states as AgentState[]]);
     this.buffered += states.length;
-    if (this.buffered >= MAX_STATES_PER_MESSAGE) this.flushStates();
-    else this.timer ??= setTimeout(() => this.flushStates(), this.stateTickMs);
+    // Out to the other processes first: the local delivery below takes a while, and they wait.
+    if (this.buffered >= MAX_STATES_PER_MESSAGE || (!this.timer && performance.now() - this.lastFlush >= this.stateTickMs)) this.flushStates();
+    else this.timer ??= setTimeout(() => this.flushStates(), Math.max(0, this.lastFlush + this.stateTickMs - performance.now()));
+    this.local.publishStates(states, sender);
   }
 
   sendTo<M extends ClientMethodName>(connectionId: string, method: M, payload: ClientMethodArg<M>): void {
@@ -171,7 +178,7 @@ export class RedisFanout implements Fanout {
         if (this.processes.size > 10_000) this.processes.clear();
         this.processes.set(connectionId, process);
       }
-      const message: DirectMessage = { p: this.processId, q: ++this.seq.direct, to: connectionId, method, payload };
+      const message: DirectMessage = { q: ++this.seq.direct, to: connectionId, method, payload };
       this.publish('direct', this.options.keys.toProcessChannel(process), message);
     });
   }
@@ -181,7 +188,8 @@ export class RedisFanout implements Fanout {
     if (this.timer) clearTimeout(this.timer);
     this.timer = undefined;
     if (this.batches.length === 0) return;
-    const message: StatesMessage = { p: this.processId, q: ++this.seq.states, b: this.batches };
+    this.lastFlush = performance.now();
+    const message: StatesMessage = { q: ++this.seq.states, b: this.batches };
     this.batches = [];
     this.buffered = 0;
     this.publish('states', this.options.keys.statesChannel, message);
@@ -224,25 +232,30 @@ export class RedisFanout implements Fanout {
 
   private publish(channel: Channel, name: string, message: object): void {
     this.counts.published[channel]++;
-    this.options.publisher.sendCommand(['PUBLISH', name, JSON.stringify(message)]).catch((error: Error) => {
+    this.options.publisher.sendCommand(['PUBLISH', name, `${this.processId}\n${JSON.stringify(message)}`]).catch((error: Error) => {
       this.counts.publishFailures++;
       this.log(`publish on ${name} failed: ${error.message}`);
     });
   }
 
-  private receive(channel: Channel, raw: string): void {
+  private receive(channel: Channel, frame: Buffer): void {
+    // Own messages (delivered here when published) are dropped before anything is decoded.
+    if (frame.length > this.header.length && frame.compare(this.header, 0, this.header.length, 0, this.header.length) === 0) return;
+    const end = frame.indexOf(0x0a);
     let message: EventMessage | StatesMessage | DirectMessage;
+    let origin: string;
     try {
-      message = JSON.parse(raw) as EventMessage | StatesMessage | DirectMessage;
+      if (end <= 0) throw new Error('no origin');
+      origin = frame.toString('utf8', 0, end);
+      message = JSON.parse(frame.toString('utf8', end + 1)) as EventMessage | StatesMessage | DirectMessage;
     } catch {
       this.log(`unreadable message on ${channel}`);
       return;
     }
-    if (message.p === this.processId) return;
     this.counts.received[channel]++;
-    const last = this.seen[channel].get(message.p);
+    const last = this.seen[channel].get(origin);
     if (last !== undefined && message.q > last + 1) this.counts.missed[channel] += message.q - last - 1;
-    this.seen[channel].set(message.p, message.q);
+    this.seen[channel].set(origin, message.q);
     if (channel === 'events') {
       const m = message as EventMessage;
       this.deliver(m.topic, m.payload as TopicPayload<EventTopic>, {

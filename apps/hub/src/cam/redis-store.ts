@@ -33,8 +33,11 @@ import { sameOwnerToken } from './owner-token';
 import { keysFor, type Keys } from './redis/keys';
 import { fieldsOf, recordOf } from './redis/record';
 import { ScriptRunner, type RedisCommands, type Reply } from './redis/runner';
+import { OwnerCache, type OwnerFields } from './redis-owner-cache';
 import {
   ACQUIRE_LEASE,
+  KINDS_OF,
+  PROBE_OWNERS,
   RELEASE_LEASE,
   CLAIM_AGENT,
   CLAIM_OWNER,
@@ -49,9 +52,11 @@ import {
 
 // The registry in Redis, shared by every hub process of one world. Each check-and-change is one Lua
 // script (redis/scripts.ts), so it is atomic across processes. States are the hot path: a batch is
-// checked against the owner fields in one script call, and the accepted states are kept here, newest
-// per agent, and written every `stateWriteMs` in one script call per process (guarded by the
-// connection and epoch they were accepted under). Reads of this process see its unwritten states.
+// checked against this process's cache of owner fields (redis-owner-cache.ts, kept by the changes the
+// scripts publish), or, when the cache cannot answer, in one script call that also fills it; the
+// accepted states are kept here, newest per agent, and written every `stateWriteMs` in one script
+// call per process (guarded by the connection and epoch they were accepted under). Reads of this
+// process see its unwritten states.
 
 export interface RedisStoreOptions {
   /** Key prefix (default `cam:`): several worlds may share one server. */
@@ -68,6 +73,14 @@ export interface RedisStoreOptions {
   stateWriteMs?: number;
   /** How long a process counts as alive after its last heartbeat, ms (default 5000; renewed every third). */
   processTtlMs?: number;
+  /**
+   * The owner cache's bound, ms (default 500): states are checked against it only while a probe sent
+   * less than this long ago came back through the owners channel, so a change of owner goes unseen
+   * for at most this long. `startOwnerCache()` turns the cache on (once the channel is subscribed).
+   */
+  ownerCacheMaxAgeMs?: number;
+  /** How often the owners channel is probed, ms (default 100). */
+  ownerProbeMs?: number;
 }
 
 interface PendingState {
@@ -84,6 +97,8 @@ export interface StoredSession extends Session {
 
 export const DEFAULT_STATE_WRITE_MS = 250;
 export const DEFAULT_PROCESS_TTL_MS = 5_000;
+/** Agents per KINDS_OF call (/metrics). */
+const KINDS_PER_CALL = 1_000;
 
 export class RedisWorldStore implements WorldStore {
   readonly keys: Keys;
@@ -92,6 +107,8 @@ export class RedisWorldStore implements WorldStore {
   readonly processTtlMs: number;
   private readonly scripts: ScriptRunner;
   private readonly clock: Clock;
+  /** Owner fields of agents, kept by the changes published on the owners channel. */
+  readonly owners: OwnerCache;
   private pending = new Map<string, PendingState>();
   private writing: Promise<void> = Promise.resolve();
   private readonly writer: ReturnType<typeof setInterval>;
@@ -102,6 +119,8 @@ export class RedisWorldStore implements WorldStore {
   /** States written, and write calls that failed (Redis away): the metrics read them. */
   statesWritten = 0;
   stateWriteFailures = 0;
+  /** State batches whose owner fields were read from Redis (the owner cache could not answer). */
+  ownerReads = 0;
 
   constructor(
     readonly world: WorldDescription,
@@ -115,6 +134,13 @@ export class RedisWorldStore implements WorldStore {
     if (!Number.isFinite(this.stateWriteMs) || this.stateWriteMs <= 0) throw new RangeError(`stateWriteMs must be a number > 0, got ${this.stateWriteMs}`);
     this.processTtlMs = options.processTtlMs ?? DEFAULT_PROCESS_TTL_MS;
     this.scripts = new ScriptRunner(redis);
+    this.owners = new OwnerCache(this.processId, {
+      probe: (token) => this.scripts.run(PROBE_OWNERS, [this.keys.prefix, token]),
+      // Real time, whatever the hub's clock: the bound is about pub/sub deliveries.
+      now: () => performance.now(),
+      ...(options.ownerProbeMs !== undefined ? { probeMs: options.ownerProbeMs } : {}),
+      ...(options.ownerCacheMaxAgeMs !== undefined ? { maxAgeMs: options.ownerCacheMaxAgeMs } : {}),
+    });
     this.writer = setInterval(() => void this.flushStates().catch(() => {}), this.stateWriteMs);
     this.writer.unref();
     this.heartbeat = setInterval(() => void this.beat().catch(() => {}), Math.max(1, Math.floor(this.processTtlMs / 3)));
@@ -147,12 +173,18 @@ export class RedisWorldStore implements WorldStore {
     return run;
   }
 
+  /** Turns the owner cache on: call once `keys.ownersChannel` is subscribed, with `owners.receive` as its handler. */
+  startOwnerCache(): void {
+    this.owners.start();
+  }
+
   /** Stops the timers and writes what is left. */
   async close(): Promise<void> {
     if (this.closed) return;
     this.closed = true;
     clearInterval(this.writer);
     clearInterval(this.heartbeat);
+    this.owners.stop();
     await this.flushStates().catch(() => {});
   }
 
@@ -173,6 +205,8 @@ export class RedisWorldStore implements WorldStore {
     // The announced state replaces an unwritten older one.
     this.pending.delete(announcement.id);
     const epoch = Number(reply[2]);
+    const change = Number(reply[3]);
+    if (change > 0) this.owners.changed(announcement.id, { ownerId: owner.ownerId, connectionId: owner.connectionId, epoch }, change);
     const record: AgentRecord = {
       announcement: { ...announcement, ownerId: owner.ownerId, ownerKind: owner.ownerKind, epoch },
       state: announcement.state,
@@ -188,24 +222,36 @@ export class RedisWorldStore implements WorldStore {
 
   async applyStates(states: readonly AgentState[], owner: OwnerRef): Promise<ApplyStatesResult> {
     if (states.length === 0) return { accepted: [], refused: [] };
-    const args: string[] = [this.keys.prefix];
-    for (const state of states) args.push(state.id);
-    const owners = (await this.scripts.run(OWNERS_OF, args)) as string[];
+    const ids = states.map((state) => state.id);
+    const owners = this.owners.lookup(ids) ?? (await this.readOwners(ids));
     const stateAt = this.clock.now();
     const accepted: AgentState[] = [];
     let refused: StateRefusal[] | undefined;
     for (let index = 0; index < states.length; index++) {
       const state = states[index];
-      const [ownerId, connectionId, epoch] = [owners[3 * index], owners[3 * index + 1], owners[3 * index + 2]];
-      const violation = stateViolation(ownerId === '' ? undefined : ownerFields(state.id, ownerId, connectionId, Number(epoch)), state, owner);
+      const fields = owners[index];
+      const violation = stateViolation(fields ? ownerFields(state.id, fields) : undefined, state, owner);
       if (violation) {
         (refused ??= []).push({ index, reason: violation.reason, message: violation.detail });
         continue;
       }
-      this.pending.set(state.id, { connectionId, epoch: Number(epoch), state, stateAt });
+      this.pending.set(state.id, { connectionId: fields!.connectionId, epoch: fields!.epoch, state, stateAt });
       accepted.push(state);
     }
     return { accepted, refused: refused ?? [] };
+  }
+
+  /** The owner fields of some agents from Redis (one script call), filling the owner cache. */
+  private async readOwners(ids: readonly string[]): Promise<(OwnerFields | undefined)[]> {
+    this.ownerReads++;
+    const reply = (await this.scripts.run(OWNERS_OF, [this.keys.prefix, ...ids])) as string[];
+    const out: (OwnerFields | undefined)[] = new Array(ids.length);
+    for (let i = 0; i < ids.length; i++) {
+      const ownerId = reply[1 + 3 * i];
+      out[i] = ownerId === '' ? undefined : { ownerId, connectionId: reply[2 + 3 * i], epoch: Number(reply[3 + 3 * i]) };
+    }
+    this.owners.fill(Number(reply[0]), ids, out);
+    return out;
   }
 
   async setCommand(agentId: string, command: Command): Promise<AgentRecord | undefined> {
@@ -222,6 +268,7 @@ export class RedisWorldStore implements WorldStore {
       return { ok: false, reason: violation.reason, message: violation.detail };
     }
     this.pending.delete(agentId);
+    this.owners.changed(agentId, undefined, Number(reply[2]));
     return { ok: true, record };
   }
 
@@ -241,6 +288,7 @@ export class RedisWorldStore implements WorldStore {
     const previous = this.withPending(recordOf(reply[1]))!;
     this.pending.delete(agentId);
     const epoch = Number(reply[2]);
+    this.owners.changed(agentId, { ownerId: to.ownerId, connectionId: to.connectionId, epoch }, Number(reply[3]));
     return {
       ...previous,
       announcement: { ...previous.announcement, ownerId: to.ownerId, ownerKind: to.ownerKind, epoch },
@@ -265,9 +313,11 @@ export class RedisWorldStore implements WorldStore {
 
   async countAgentsByOwnerKind(): Promise<Partial<Record<OwnerKind, number>>> {
     const ids = (await this.redis.sendCommand(['SMEMBERS', this.keys.agents])) as string[];
-    const kinds = await Promise.all(ids.map((id) => this.redis.sendCommand(['HGET', this.keys.agent(id), 'k']) as Promise<string | null>));
+    // One script call per 1,000 agents (not one HGET each), so a scrape stays a few calls.
+    const chunks: Promise<Reply>[] = [];
+    for (let start = 0; start < ids.length; start += KINDS_PER_CALL) chunks.push(this.scripts.run(KINDS_OF, [this.keys.prefix, ...ids.slice(start, start + KINDS_PER_CALL)]));
     const counts: Partial<Record<OwnerKind, number>> = {};
-    for (const kind of kinds) if (kind) counts[kind as OwnerKind] = (counts[kind as OwnerKind] ?? 0) + 1;
+    for (const kinds of await Promise.all(chunks)) for (const kind of kinds as string[]) if (kind) counts[kind as OwnerKind] = (counts[kind as OwnerKind] ?? 0) + 1;
     return counts;
   }
 
@@ -431,6 +481,6 @@ export class RedisWorldStore implements WorldStore {
 }
 
 /** Just the owner fields of a record: what the state rules read. */
-function ownerFields(id: string, ownerId: string, connectionId: string, epoch: number): AgentRecord {
-  return { announcement: { id } as AgentAnnouncement, state: undefined as unknown as AgentState, ownerId, ownerKind: 'tab', connectionId, epoch };
+function ownerFields(id: string, f: OwnerFields): AgentRecord {
+  return { announcement: { id } as AgentAnnouncement, state: undefined as unknown as AgentState, ownerId: f.ownerId, ownerKind: 'tab', connectionId: f.connectionId, epoch: f.epoch };
 }

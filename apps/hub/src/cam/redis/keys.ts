@@ -1,5 +1,5 @@
 // The key layout of the Redis store under one prefix (default `cam:`), so several worlds can share a
-// server. docs/scale-out.md shows it as a table.
+// server. docs/world-in-redis.md shows it as a table.
 
 export interface Keys {
   readonly prefix: string;
@@ -25,10 +25,14 @@ export interface Keys {
   process(processId: string): string;
   /** A service lease (SAR operation, convoy). */
   lease(kind: string, id: string): string;
+  /** Counter of owner changes (the scripts number each one). */
+  readonly ownerSeq: string;
   /** Pub/sub channels. */
   readonly eventsChannel: string;
   readonly statesChannel: string;
   toProcessChannel(processId: string): string;
+  /** Each owner change, numbered, published by the script that makes it (and the probes). */
+  readonly ownersChannel: string;
 }
 
 export function keysFor(prefix = 'cam:'): Keys {
@@ -49,8 +53,10 @@ export function keysFor(prefix = 'cam:'): Keys {
     held: `${prefix}held`,
     process: (processId) => `${prefix}process:${processId}`,
     lease: (kind, id) => `${prefix}lease:${kind}:${id}`,
+    ownerSeq: `${prefix}owner-seq`,
     eventsChannel: `${prefix}events`,
     statesChannel: `${prefix}states`,
     toProcessChannel: (processId) => `${prefix}to:${processId}`,
+    ownersChannel: `${prefix}owners`,
   };
 }

@@ -29,6 +29,7 @@ export class RedisLink {
   private down = new Map<string, string>();
   private everReady = false;
   private readonly restored: (() => void)[] = [];
+  private readonly lost: (() => void)[] = [];
   private readonly log: (message: string) => void;
   private closing = false;
 
@@ -67,6 +68,11 @@ export class RedisLink {
     return this.healthy() ? { ok: true } : { ok: false, reason: `Redis at ${redacted(this.url)} unreachable: ${this.reason()}` };
   }
 
+  /** Runs whenever either connection reports an error (it may have lost messages). */
+  onLost(listener: () => void): void {
+    this.lost.push(listener);
+  }
+
   /** Runs after every return of Redis (both connections ready again after an outage). */
   onRestored(listener: () => void): void {
     this.restored.push(listener);
@@ -89,6 +95,7 @@ export class RedisLink {
     // An 'error' listener is required: without one an unreachable Redis would end the process.
     client.on('error', (error: Error) => {
       if (this.closing) return;
+      for (const listener of this.lost) listener();
       const first = this.down.size === 0;
       this.down.set(which, error.message || error.name);
       if (first && this.everReady) {

@@ -8,24 +8,47 @@
 // k = ownerKind, n = connectionId, e = epoch, h = home (the owner an adopted agent goes back to).
 // `<p>agents` is the set of ids, `<p>conn:<connectionId>` the ids a connection holds.
 
+// Every script that changes an agent's owner fields (claim, transfer, removal) numbers the change and
+// publishes it on `<p>owners` in the same atomic call (OWNER_CHANGED below): every hub process keeps a
+// cache of owner fields from them (redis-owner-cache.ts) and checks states against it.
+
 export interface ScriptSource {
   readonly name: string;
   readonly lua: string;
 }
 
-/** claimAgent. ARGV: p, id, ownerId, ownerKind, conn, announcement, state, stateAt. Returns {0, prev} | {1, prev, epoch}. */
+/**
+ * Numbers an owner change (INCR `<p>owner-seq`) and publishes it on `<p>owners`: {s, i, o, n, e} for a
+ * new owner, {s, i, r = 1} for a removal. Returns the change number. Prepended to the scripts below.
+ */
+const OWNER_CHANGED = `
+local function ownerChanged(p, id, o, n, e)
+  local s = redis.call('INCR', p .. 'owner-seq')
+  local m
+  if o then m = cjson.encode({s = s, i = id, o = o, n = n, e = tonumber(e)}) else m = cjson.encode({s = s, i = id, r = 1}) end
+  redis.call('PUBLISH', p .. 'owners', m)
+  return s
+end
+`;
+
+/**
+ * claimAgent. ARGV: p, id, ownerId, ownerKind, conn, announcement, state, stateAt.
+ * Returns {0, prev} | {1, prev, epoch, change number (0: the owner fields did not change)}.
+ */
 export const CLAIM_AGENT: ScriptSource = {
   name: 'claimAgent',
-  lua: `
+  lua: `${OWNER_CHANGED}
 local p, id = ARGV[1], ARGV[2]
 local key = p .. 'agent:' .. id
 local prev = redis.call('HGETALL', key)
 local cur = redis.call('HMGET', key, 'o', 'n', 'e')
 if cur[1] and cur[1] ~= ARGV[3] then return {0, prev} end
 local epoch = 1
+local change = true
 if cur[1] then
   epoch = tonumber(cur[3])
-  if cur[2] ~= ARGV[5] then
+  change = cur[2] ~= ARGV[5]
+  if change then
     epoch = epoch + 1
     redis.call('SREM', p .. 'conn:' .. cur[2], id)
   end
@@ -33,16 +56,21 @@ end
 redis.call('HSET', key, 'a', ARGV[6], 's', ARGV[7], 't', ARGV[8], 'o', ARGV[3], 'k', ARGV[4], 'n', ARGV[5], 'e', epoch)
 redis.call('SADD', p .. 'agents', id)
 redis.call('SADD', p .. 'conn:' .. ARGV[5], id)
-return {1, prev, epoch}
+local s = 0
+if change then s = ownerChanged(p, id, ARGV[3], ARGV[5], epoch) end
+return {1, prev, epoch, s}
 `,
 };
 
-/** The owner fields of some agents, for the state check. ARGV: p, id... Returns o, n, e per id ('' when absent). */
+/**
+ * The owner fields of some agents, for the state check. ARGV: p, id... Returns the change number it
+ * read at (`<p>owner-seq`), then o, n, e per id ('' when absent).
+ */
 export const OWNERS_OF: ScriptSource = {
   name: 'ownersOf',
   lua: `
 local p = ARGV[1]
-local out = {}
+local out = {redis.call('GET', p .. 'owner-seq') or '0'}
 for i = 2, #ARGV do
   local cur = redis.call('HMGET', p .. 'agent:' .. ARGV[i], 'o', 'n', 'e')
   out[#out + 1] = cur[1] or ''
@@ -75,6 +103,31 @@ return written
 `,
 };
 
+/**
+ * A probe of the owners channel: publishes {s = the current change number, probe = token} on
+ * `<p>owners`, in order with the changes. ARGV: p, token.
+ */
+export const PROBE_OWNERS: ScriptSource = {
+  name: 'probeOwners',
+  lua: `
+local p = ARGV[1]
+local s = tonumber(redis.call('GET', p .. 'owner-seq') or '0')
+redis.call('PUBLISH', p .. 'owners', cjson.encode({s = s, probe = ARGV[2]}))
+return s
+`,
+};
+
+/** The owner kind of some agents (for /metrics). ARGV: p, id... Returns k per id ('' when absent). */
+export const KINDS_OF: ScriptSource = {
+  name: 'kindsOf',
+  lua: `
+local p = ARGV[1]
+local out = {}
+for i = 2, #ARGV do out[#out + 1] = redis.call('HGET', p .. 'agent:' .. ARGV[i], 'k') or '' end
+return out
+`,
+};
+
 /** setCommand. ARGV: p, id, command. Returns the record after the change, or nil for an unknown agent. */
 export const SET_COMMAND: ScriptSource = {
   name: 'setCommand',
@@ -86,10 +139,10 @@ return redis.call('HGETALL', key)
 `,
 };
 
-/** removeAgent. ARGV: p, id, ownerId ('' = the hub removes it), conn. Returns {0} | {2, rec} (not the owner) | {1, rec}. */
+/** removeAgent. ARGV: p, id, ownerId ('' = the hub removes it), conn. Returns {0} | {2, rec} (not the owner) | {1, rec, change number}. */
 export const REMOVE_AGENT: ScriptSource = {
   name: 'removeAgent',
-  lua: `
+  lua: `${OWNER_CHANGED}
 local p, id = ARGV[1], ARGV[2]
 local key = p .. 'agent:' .. id
 local rec = redis.call('HGETALL', key)
@@ -100,17 +153,17 @@ redis.call('DEL', key)
 redis.call('SREM', p .. 'agents', id)
 redis.call('SREM', p .. 'conn:' .. cur[2], id)
 redis.call('HDEL', p .. 'held', id)
-return {1, rec}
+return {1, rec, ownerChanged(p, id)}
 `,
 };
 
 /**
  * transferAgent. ARGV: p, id, ownerId, ownerKind, conn, expected conn, expected epoch ('' '' = any).
- * Returns {0} (unknown) | {2, rec} (no longer as expected) | {1, prev, epoch}.
+ * Returns {0} (unknown) | {2, rec} (no longer as expected) | {1, prev, epoch, change number}.
  */
 export const TRANSFER_AGENT: ScriptSource = {
   name: 'transferAgent',
-  lua: `
+  lua: `${OWNER_CHANGED}
 local p, id = ARGV[1], ARGV[2]
 local key = p .. 'agent:' .. id
 local rec = redis.call('HGETALL', key)
@@ -121,7 +174,7 @@ local epoch = tonumber(cur[2]) + 1
 redis.call('HSET', key, 'o', ARGV[3], 'k', ARGV[4], 'n', ARGV[5], 'e', epoch)
 redis.call('SREM', p .. 'conn:' .. cur[1], id)
 redis.call('SADD', p .. 'conn:' .. ARGV[5], id)
-return {1, rec, epoch}
+return {1, rec, epoch, ownerChanged(p, id, ARGV[3], ARGV[5], epoch)}
 `,
 };
 
@@ -203,4 +256,4 @@ return 0
 `,
 };
 
-export const SCRIPTS = [SET_HOME, CLAIM_AGENT, OWNERS_OF, WRITE_STATES, SET_COMMAND, REMOVE_AGENT, TRANSFER_AGENT, PUT_ISSUED, CLAIM_OWNER, ACQUIRE_LEASE, RELEASE_LEASE];
+export const SCRIPTS = [SET_HOME, CLAIM_AGENT, OWNERS_OF, PROBE_OWNERS, KINDS_OF, WRITE_STATES, SET_COMMAND, REMOVE_AGENT, TRANSFER_AGENT, PUT_ISSUED, CLAIM_OWNER, ACQUIRE_LEASE, RELEASE_LEASE];

@@ -85,11 +85,19 @@ export class RedisWorld {
     return this.fanout;
   }
 
-  /** Subscribes the fan-out's channels; after every outage, resubscribed by the client, it resynchronises. */
+  /**
+   * Subscribes the fan-out's channels and the owners channel (then the store checks states against its
+   * owner cache); after every outage, resubscribed by the client, it resynchronises.
+   */
   async listen(): Promise<void> {
     const fanout = this.fanout;
     if (!fanout) throw new Error('RedisWorld.listen before makeFanout');
-    for (const [channel, handler] of Object.entries(fanout.channels())) await this.link.subscriber.subscribe(channel, handler);
+    for (const [channel, handler] of Object.entries(fanout.channels())) await this.link.subscriber.subscribe(channel, handler, true);
+    const owners = this.store.owners;
+    await this.link.subscriber.subscribe(this.store.keys.ownersChannel, (message) => owners.receive(message));
+    // A lost connection may have lost changes: the cache is emptied at once, and used again once a probe comes back.
+    this.link.onLost(() => owners.reset());
+    this.store.startOwnerCache();
     this.link.onRestored(() => {
       void this.store.beat().catch(() => {});
       fanout.resync().catch((error: Error) => this.options.log?.(`resync failed: ${error.message}`));
@@ -145,6 +153,8 @@ export class RedisWorld {
     counter(registry, 'cam_redis_outages_total', 'Times Redis became unreachable for this hub process', () => self.link.outages);
     counter(registry, 'cam_redis_state_writes_total', 'Coalesced agent states written to Redis', () => self.store.statesWritten);
     counter(registry, 'cam_redis_state_write_failures_total', 'Coalesced state writes that failed (kept for the next write)', () => self.store.stateWriteFailures);
+    counter(registry, 'cam_redis_owner_cache_resets_total', 'Times the owner cache was emptied (a lost connection, a gap in the owner changes, no probe back in time)', () => self.store.owners.resets);
+    counter(registry, 'cam_redis_owner_reads_total', 'State batches whose owner fields were read from Redis (the owner cache could not answer)', () => self.store.ownerReads);
     const channels = ['events', 'states', 'direct'] as const;
     const fan = () => self.fanout?.counts;
     for (const direction of ['published', 'received'] as const) {
