@@ -121,6 +121,8 @@ export class RedisWorldStore implements WorldStore {
   stateWriteFailures = 0;
   /** State batches whose owner fields were read from Redis (the owner cache could not answer). */
   ownerReads = 0;
+  /** States dropped because their owners could not be read (Redis away): neither stored nor fanned out. */
+  statesDroppedUnreachable = 0;
 
   constructor(
     readonly world: WorldDescription,
@@ -223,7 +225,15 @@ export class RedisWorldStore implements WorldStore {
   async applyStates(states: readonly AgentState[], owner: OwnerRef): Promise<ApplyStatesResult> {
     if (states.length === 0) return { accepted: [], refused: [] };
     const ids = states.map((state) => state.id);
-    const owners = this.owners.lookup(ids) ?? (await this.readOwners(ids));
+    let owners: readonly (OwnerFields | undefined)[] | undefined = this.owners.lookup(ids);
+    if (!owners) {
+      try {
+        owners = await this.readOwners(ids);
+      } catch (error) {
+        this.statesDroppedUnreachable += states.length;
+        throw error;
+      }
+    }
     const stateAt = this.clock.now();
     const accepted: AgentState[] = [];
     let refused: StateRefusal[] | undefined;

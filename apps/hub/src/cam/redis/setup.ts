@@ -154,6 +154,7 @@ export class RedisWorld {
     counter(registry, 'cam_redis_state_writes_total', 'Coalesced agent states written to Redis', () => self.store.statesWritten);
     counter(registry, 'cam_redis_state_write_failures_total', 'Coalesced state writes that failed (kept for the next write)', () => self.store.stateWriteFailures);
     counter(registry, 'cam_redis_owner_cache_resets_total', 'Times the owner cache was emptied (a lost connection, a gap in the owner changes, no probe back in time)', () => self.store.owners.resets);
+    counter(registry, 'cam_redis_states_dropped_total', 'States dropped because Redis was unreachable when they arrived (neither stored nor fanned out)', () => self.store.statesDroppedUnreachable);
     counter(registry, 'cam_redis_owner_reads_total', 'State batches whose owner fields were read from Redis (the owner cache could not answer)', () => self.store.ownerReads);
     const channels = ['events', 'states', 'direct'] as const;
     const fan = () => self.fanout?.counts;

@@ -123,5 +123,7 @@ describe('two hubs over Redis', () => {
     expect(metrics).toMatch(/cam_redis_outages_total [1-9]/);
     expect(metrics).toMatch(/cam_backplane_missed_total\{channel="events"\} [1-9]/);
     expect(metrics).toMatch(/cam_backplane_resyncs_total [1-9]/);
+    // The states the owner streamed into A while Redis was away were dropped, and counted.
+    expect(await (await fetch(`${a.url}/metrics`)).text()).toMatch(/cam_redis_states_dropped_total [1-9]/);
   });
 });
