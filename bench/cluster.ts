@@ -534,6 +534,13 @@ async function main(): Promise<void> {
     print(names[1], cluster, single);
     const missed = await Promise.all(setups[1].hubs.map((h) => metric(h, 'cam_backplane_missed_total')));
     console.log(`  backplane messages missed (sequence gaps, /metrics cam_backplane_missed_total, whole run): ${missed.map((k, i) => `hub ${i + 1} ${k}`).join(', ')}`);
+    const batches = await Promise.all(setups[1].hubs.map((h) => metric(h, 'cam_messages_in_total{topic="AgentStateBatch"}')));
+    const reads = await Promise.all(setups[1].hubs.map((h) => metric(h, 'cam_redis_owner_reads_total')));
+    const resets = await Promise.all(setups[1].hubs.map((h) => metric(h, 'cam_redis_owner_cache_resets_total')));
+    console.log(
+      `  state batches checked against Redis, not the owner cache (whole run, with the announcements' first batches): ` +
+        setups[1].hubs.map((_, i) => `hub ${i + 1} ${n(reads[i])} of ${n(batches[i])} (cache emptied ${n(resets[i])} times)`).join(', '),
+    );
     const p99Ratio = median(rounds.map(([s, c]) => c.p99 / s.p99));
     const missing = rounds.reduce((k, [s, c]) => k + (s.sent * SUBSCRIBERS - s.delivered) + (c.sent * SUBSCRIBERS - c.delivered), 0);
     const missingCluster = rounds.reduce((k, [, c]) => k + (c.sent * SUBSCRIBERS - c.delivered), 0);
