@@ -162,14 +162,14 @@ export class OwnerCache {
       return;
     }
     if (typeof m.s !== 'number') return;
-    const probe = 'probe' in m;
     // The numbers must follow on from the last one heard (a probe repeats it): otherwise a change was
     // lost (or Redis lost its data), and nothing held can be vouched for. The first message after a
     // reset cannot be checked either.
-    const expected = probe ? this.heard : this.heard + 1;
+    const expected = 'probe' in m ? this.heard : this.heard + 1;
     if (this.heard < 0 || m.s !== expected) {
       this.clear();
-      this.known = m.s;
+      // Numbers that went back (Redis lost its data) start the count again.
+      if (m.s < this.heard) this.known = m.s;
     }
     this.heard = m.s;
     if (m.s > this.known) this.known = m.s;
