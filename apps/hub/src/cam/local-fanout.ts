@@ -1,7 +1,6 @@
 import {
   TOPICS,
-  assembleFrame,
-  encodeBlock,
+  encodeStateFrameWithHandles,
   type AgentAnnouncement,
   type AgentState,
   type ClientMethodArg,
@@ -42,8 +41,8 @@ export class LocalFanout implements Fanout {
   readonly table = new SubscriptionTable();
   /** Region subscriptions, by grid cell. */
   readonly interest = new InterestTable();
-  /** Every agent's cell and latest state. */
-  readonly index = new SpatialIndex();
+  /** Every agent's cell, handle and latest state. */
+  readonly index: SpatialIndex;
   readonly handles: AgentHandles;
   private readonly clock: Clock;
   private readonly regions: RegionDelivery;
@@ -59,6 +58,7 @@ export class LocalFanout implements Fanout {
     this.clock = options.clock ?? systemClock;
     this.handles = options.handles ?? new AgentHandles();
     this.handleOf = (id) => this.handles.of(id);
+    this.index = new SpatialIndex(this.handleOf);
     this.regions = new RegionDelivery(hub, metrics, this.interest, this.handleOf, this.handles.space, this.clock);
   }
 
@@ -132,8 +132,7 @@ export class LocalFanout implements Fanout {
       // Every announcement names the agent's handle (for compact frames) and places it in the grid.
       const a = payload as AgentAnnouncement;
       payload = { ...a, handle: this.handles.of(a.id) } as TopicPayload<T>;
-      const far = { far: false };
-      this.index.update(a.state, '', this.clock.now(), far);
+      this.index.update(a.state, '', this.clock.now(), { far: false, handle: 0 });
     } else if (topic === 'AgentRemoved') {
       const id = (payload as TopicPayload<'AgentRemoved'>).id;
       this.index.remove(id);
@@ -157,16 +156,18 @@ export class LocalFanout implements Fanout {
     // The grid follows every state (UpdateRegion sends the latest ones), regions or not.
     const cells = new Float64Array(states.length);
     const far = new Uint8Array(states.length);
+    const handles = new Uint32Array(states.length);
     const now = this.clock.now();
-    const flag = { far: false };
+    const out = { far: false, handle: 0 };
     for (let i = 0; i < states.length; i++) {
-      cells[i] = this.index.update(states[i], sender, now, flag);
-      far[i] = flag.far ? 1 : 0;
+      cells[i] = this.index.update(states[i], sender, now, out);
+      far[i] = out.far ? 1 : 0;
+      handles[i] = out.handle;
     }
     this.single(states, sender);
     this.batched(states, sender);
-    this.frames(states, sender);
-    if (this.interest.size > 0) this.regions.deliver(states, sender, cells, far);
+    this.frames(states, sender, handles);
+    if (this.interest.size > 0) this.regions.deliver(states, sender, cells, far, handles);
   }
 
   sendTo<M extends ClientMethodName>(connectionId: string, method: M, payload: ClientMethodArg<M>): void {
@@ -235,10 +236,10 @@ export class LocalFanout implements Fanout {
   }
 
   /** One AgentStateFrame per publisher batch, encoded once, to every compact subscriber of the whole world but the publisher. */
-  private frames(states: readonly AgentState[], sender: string): void {
+  private frames(states: readonly AgentState[], sender: string, handles: Uint32Array): void {
     const receivers = this.table.everyone('AgentStateFrame').length - (this.table.getsAll('AgentStateFrame', sender) ? 1 : 0);
     if (receivers <= 0) return;
-    const frame = assembleFrame([encodeBlock(states, this.handleOf)], this.handles.space, this.clock.now());
+    const frame = encodeStateFrameWithHandles(states, handles, this.handles.space, this.clock.now());
     const key = `AgentStateFrame:${sender}:${states[0].id}:${states.length}`;
     sendClientMethod(this.groupProxyExcept('AgentStateFrame', sender), 'AgentStateFrame', { frame }, { coalesceKey: key });
     this.metrics.out('AgentStateFrame', receivers);

@@ -52,8 +52,8 @@ export class RegionDelivery {
     private readonly clock: Clock,
   ) {}
 
-  /** `cells[i]` is the cell of `states[i]`; `far[i]` is 1 when it also goes out at the far rate. */
-  deliver(states: readonly AgentState[], sender: string, cells: Float64Array, far: Uint8Array): void {
+  /** `cells[i]` and `handles[i]` are the cell and handle of `states[i]`; `far[i]` is 1 when it also goes out at the far rate. */
+  deliver(states: readonly AgentState[], sender: string, cells: Float64Array, far: Uint8Array, handles: Uint32Array): void {
     if (this.cachedVersion !== this.interest.version) {
       this.targets.clear();
       this.cachedVersion = this.interest.version;
@@ -63,7 +63,7 @@ export class RegionDelivery {
       const targets = this.targetsAt(cells[i]);
       if (targets.length === 0) continue;
       const state = states[i];
-      const handle = this.handleOf(state.id);
+      const handle = handles[i];
       const farState = far[i] === 1;
       for (let k = 0; k < targets.length; k++) {
         const target = targets[k];

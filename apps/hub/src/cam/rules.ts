@@ -26,14 +26,15 @@ export function stateViolation(record: AgentRecord | undefined, state: AgentStat
 
 /** Why `owner` may not act as the owner of `record` (undefined: it may). */
 export function ownerViolation(record: AgentRecord, owner: OwnerRef): RuleViolation | undefined {
-  const id = record.announcement.id;
+  // The announcement is read only to word a refusal: on the hot path (every state) it would be one
+  // more object fetched from memory per state.
   if (record.ownerId !== owner.ownerId) {
-    return { reason: 'not-owner', detail: `id: agent '${id}' is owned by '${record.ownerId}', not by '${owner.ownerId}'` };
+    return { reason: 'not-owner', detail: `id: agent '${record.announcement.id}' is owned by '${record.ownerId}', not by '${owner.ownerId}'` };
   }
   if (record.connectionId !== owner.connectionId) {
     return {
       reason: 'not-owner',
-      detail: `id: agent '${id}' is held by another connection of '${owner.ownerId}'; announce it again to reclaim it`,
+      detail: `id: agent '${record.announcement.id}' is held by another connection of '${owner.ownerId}'; announce it again to reclaim it`,
     };
   }
   return undefined;

@@ -30,26 +30,35 @@ interface Placed {
   sender: string;
   /** The far-rate slot of the last state let through at the far rate. */
   farSlot: number;
+  /** The agent's compact-frame handle, found once (not per state). */
+  readonly handle: number;
 }
 
 export class SpatialIndex {
   private readonly agents = new Map<string, Placed>();
   private readonly cells = new Map<number, Set<string>>();
 
+  /** `handleOf` names agents in compact frames (handles.ts); asked once per agent. */
+  constructor(private readonly handleOf: (id: string) => number = () => 0) {}
+
   /**
    * Records a state; returns the agent's cell. `far` tells whether this state also goes to far
-   * subscribers: the agent's first state in each 1/FAR_RATE_HZ s of hub time (`now`, ms).
+   * subscribers: the agent's first state in each 1/FAR_RATE_HZ s of hub time (`now`, ms); `handle`
+   * is the agent's handle.
    */
-  update(state: AgentState, sender: string, now: number, out: { far: boolean }): number {
+  update(state: AgentState, sender: string, now: number, out: { far: boolean; handle: number }): number {
     const cell = cellOf(state.position);
     const slot = Math.floor((now * FAR_RATE_HZ) / 1000);
     const placed = this.agents.get(state.id);
     if (!placed) {
-      this.agents.set(state.id, { cell, state, sender, farSlot: slot });
+      const handle = this.handleOf(state.id);
+      this.agents.set(state.id, { cell, state, sender, farSlot: slot, handle });
       this.join(cell, state.id);
       out.far = true;
+      out.handle = handle;
       return cell;
     }
+    out.handle = placed.handle;
     if (placed.cell !== cell) {
       this.leave(placed.cell, state.id);
       this.join(cell, state.id);
