@@ -641,7 +641,7 @@ class StatesRefused(TypedDict):
     #: the hub method that carried the states
     method: Literal["PublishState", "PublishStates"]
     #: why the (first) refused state was refused
-    reason: Literal["invalid", "no-hello", "protocol-version", "not-owner", "stale-epoch", "unknown-agent", "conflict", "quota", "forbidden", "owner-token"]
+    reason: Literal["invalid", "no-hello", "protocol-version", "not-owner", "stale-epoch", "unknown-agent", "conflict", "quota", "forbidden", "owner-token", "unavailable"]
     #: the refusal as an invocation would have failed with it: `<Topic>: <field path>: <problem>`
     message: str
     #: agents whose states were refused, when the hub could tell (ownership and epoch refusals)

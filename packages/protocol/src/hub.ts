@@ -145,8 +145,8 @@ export type AnnounceResult = z.infer<typeof AnnounceResult>;
 
 /** Why the hub refused a message: the label of the `cam_rejected_messages_total` metric. */
 export const RefusalReason = z
-  .enum(['invalid', 'no-hello', 'protocol-version', 'not-owner', 'stale-epoch', 'unknown-agent', 'conflict', 'quota', 'forbidden', 'owner-token'])
-  .describe('invalid = failed the schema; no-hello = sent before Hello; protocol-version = another protocol version; not-owner = not the caller\'s agent; stale-epoch = an older ownership epoch; unknown-agent = no such agent; conflict = clashes with the connection\'s Hello; quota = past a limit of the hub (the message names it); forbidden = the caller\'s roles do not allow it; owner-token = Hello claimed a known ownerId without its ownerToken');
+  .enum(['invalid', 'no-hello', 'protocol-version', 'not-owner', 'stale-epoch', 'unknown-agent', 'conflict', 'quota', 'forbidden', 'owner-token', 'unavailable'])
+  .describe('invalid = failed the schema; no-hello = sent before Hello; protocol-version = another protocol version; not-owner = not the caller\'s agent; stale-epoch = an older ownership epoch; unknown-agent = no such agent; conflict = clashes with the connection\'s Hello; quota = past a limit of the hub (the message names it); forbidden = the caller\'s roles do not allow it; owner-token = Hello claimed a known ownerId without its ownerToken; unavailable = the hub\'s registry (Redis) is unreachable: nothing was stored, try again once /healthz is 200');
 export type RefusalReason = z.infer<typeof RefusalReason>;
 
 /** Client method StatesRefused (hub to a state publisher): some states it sent were refused. */

@@ -1,5 +1,6 @@
 import { createClient } from 'redis';
 import type { RedisCommands } from './runner';
+import { CamError } from '../errors';
 
 // The hub process's two connections to Redis: one for commands and publishing, one for pub/sub
 // (a subscribed connection takes no other commands). Both reconnect on their own; while either is
@@ -51,7 +52,8 @@ export class RedisLink {
         try {
           return await client.sendCommand(args);
         } catch (error) {
-          if (!this.healthy()) throw new Error(`registry unavailable: Redis at ${redacted(this.url)} is unreachable (${this.reason()}); try again shortly`);
+          // A refusal with its reason: counted, and a state publisher is told (StatesRefused).
+          if (!this.healthy()) throw new CamError('unavailable', `registry unavailable: Redis at ${redacted(this.url)} is unreachable (${this.reason()}); try again shortly`);
           throw error;
         }
       },

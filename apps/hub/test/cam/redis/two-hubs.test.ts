@@ -86,6 +86,8 @@ describe('two hubs over Redis', () => {
 
   it('Redis restarts under load: /healthz says 503 with the reason, calls fail with a clear error, the hubs stay up; on return they resync, stream on and count the gap', async () => {
     const owner = await open(a, 'tab-outage');
+    const refusals: { reason: string; message: string }[] = [];
+    owner.onStatesRefused((r) => refusals.push(r));
     const watcher = await open(b, 'watch-outage', 'external');
     await watcher.subscribe({ topics: ['AgentAnnouncement', 'AgentState', 'AgentRemoved'] });
     await owner.announce(announcement('out-1', 'tab-outage'));
@@ -100,6 +102,9 @@ describe('two hubs over Redis', () => {
     expect(health.status).toBe('degraded');
     expect(health.reason).toMatch(/Redis at redis:\/\/127\.0\.0\.1:\d+\/? unreachable/);
     await expect(owner.announce(announcement('out-2', 'tab-outage'))).rejects.toThrow(/registry unavailable/);
+    // The states streamed meanwhile are refused as such, and the publisher is told why.
+    await until(() => refusals.some((r) => r.reason === 'unavailable'), 5_000, 'StatesRefused with reason unavailable');
+    expect(refusals.find((r) => r.reason === 'unavailable')!.message).toMatch(/^registry unavailable: Redis at .* is unreachable/);
     // An advisory is relayed, not stored: A counts it published, but it never reaches B.
     const advisory = { issuedBy: 'svc', t: Date.now(), rpz: 50, hpz: 15, lookahead: 30, conflicts: [], resolutions: [], resuming: [] };
     const service = await open(a, 'svc-outage', 'service').catch(() => undefined);
@@ -124,6 +129,8 @@ describe('two hubs over Redis', () => {
     expect(metrics).toMatch(/cam_backplane_missed_total\{channel="events"\} [1-9]/);
     expect(metrics).toMatch(/cam_backplane_resyncs_total [1-9]/);
     // The states the owner streamed into A while Redis was away were dropped, and counted.
-    expect(await (await fetch(`${a.url}/metrics`)).text()).toMatch(/cam_redis_states_dropped_total [1-9]/);
+    const metricsA = await (await fetch(`${a.url}/metrics`)).text();
+    expect(metricsA).toMatch(/cam_redis_states_dropped_total [1-9]/);
+    expect(metricsA).toMatch(/cam_rejected_messages_total\{reason="unavailable"\} [1-9]/);
   });
 });
