@@ -165,11 +165,14 @@ export class RegionDelivery {
   private send(connectionId: string, topics: ReadonlySet<StateTopic>, states: AgentState[], handles: ArrayLike<number>, settled?: (sent: boolean) => void): void {
     const client = this.hub().clients.client(connectionId);
     const forms = (topics.has('AgentStateFrame') ? 1 : 0) + (topics.has('AgentStateBatch') ? 1 : 0) + (topics.has('AgentState') ? 1 : 0);
+    // Told once: false as soon as one form is dropped, true when every form has left.
     let waiting = forms;
     const receipt = settled && ((ok: boolean) => {
-      if (!ok) waiting = -1;
-      if (waiting < 0) return settled(false);
-      if (--waiting === 0) settled(true);
+      if (waiting <= 0) return;
+      if (!ok) {
+        waiting = 0;
+        settled(false);
+      } else if (--waiting === 0) settled(true);
     });
     if (forms === 0) {
       settled?.(true);
