@@ -44,6 +44,8 @@ export interface ScenarioRunsOptions {
   token?: (sub: string) => Promise<string>;
   /** Runs at a time (default 4). */
   maxRunning?: number;
+  /** Ended runs kept in the list, newest first (default 20); older ones are forgotten. */
+  keepEnded?: number;
   log?: (message: string) => void;
 }
 
@@ -122,10 +124,19 @@ export class ScenarioRuns {
       if (run.status === 'failed') run.error = tail.slice(-5).join('\n');
       this.options.log?.(`scenario ${run.name} (${id}) ${run.status}${code !== null ? ` (exit ${code})` : ''}`);
       void rm(tmp, { recursive: true, force: true });
+      this.forgetOldEnded();
     });
     this.runs.set(id, { run, child, tmp });
     this.options.log?.(`scenario ${run.name} (${id}) started from ${source === 'upload' ? 'an upload' : file}${this.options.externalServices ? ', with the embedded services' : ''}`);
     return { ...run };
+  }
+
+  /** The list stays bounded: past `keepEnded` ended runs, the oldest ended ones go (running ones stay). */
+  private forgetOldEnded(): void {
+    const keep = this.options.keepEnded ?? 20;
+    const ended = [...this.runs.entries()].filter(([, r]) => r.run.status !== 'running');
+    // Map order is start order: the first ones are the oldest.
+    for (const [id] of ended.slice(0, Math.max(0, ended.length - keep))) this.runs.delete(id);
   }
 
   /** Stops every running scenario (hub shutdown): the runners remove their agents as they go. */
