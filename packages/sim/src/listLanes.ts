@@ -1,4 +1,4 @@
-import { RECORD, REC_ID, REC_N, REC_SUMS } from './listSweep';
+import { RECORD, REC_N, REC_SUMS, writeRecord } from './listSweep';
 
 // The list sweep cut into lanes: contiguous ranges of slots that can be swept at the same time
 // (ConvoySwarm's `lanes`; ThreadedConvoySwarm runs them on worker threads). A slot's listed partners
@@ -73,20 +73,7 @@ export function planSpill(partner: Int32Array, start: Int32Array, n: number, lan
 
 /** Copies the state of spill records [k0, k1) from their slots' agents and clears their sums (records after the n slots). */
 export function gatherSpill(pos: Float64Array, vel: Float64Array, order: Int32Array, spillTarget: Int32Array, k0: number, k1: number, n: number, rec: Float64Array): void {
-  for (let k = k0; k < k1; k++) {
-    const i = order[spillTarget[k]];
-    const o = RECORD * (n + k);
-    const a = 3 * i;
-    rec[o] = pos[a];
-    rec[o + 1] = pos[a + 1];
-    rec[o + 2] = pos[a + 2];
-    rec[o + 3] = vel[a];
-    rec[o + 4] = vel[a + 1];
-    rec[o + 5] = vel[a + 2];
-    rec[o + REC_N] = 0;
-    rec[o + REC_ID] = i;
-    for (let m = REC_SUMS; m < RECORD; m++) rec[o + m] = 0;
-  }
+  for (let k = k0; k < k1; k++) writeRecord(pos, vel, order[spillTarget[k]], rec, RECORD * (n + k));
 }
 
 /** Adds every spill record's sums and n_i into its slot's record, in spill order. */

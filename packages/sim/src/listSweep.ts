@@ -30,22 +30,23 @@ const N = REC_N;
 const ID = REC_ID;
 const SUMS = REC_SUMS;
 
+/** Writes agent i's position and velocity into the record at offset o, with its id, and clears its sums. */
+export function writeRecord(pos: Float64Array, vel: Float64Array, i: number, rec: Float64Array, o: number): void {
+  const a = 3 * i;
+  rec[o] = pos[a];
+  rec[o + 1] = pos[a + 1];
+  rec[o + 2] = pos[a + 2];
+  rec[o + 3] = vel[a];
+  rec[o + 4] = vel[a + 1];
+  rec[o + 5] = vel[a + 2];
+  rec[o + N] = 0;
+  rec[o + ID] = i;
+  for (let m = SUMS; m < RECORD; m++) rec[o + m] = 0;
+}
+
 /** Copies the agents of slots [s0, s1) into their records (slot s holds agent order[s]) and clears the sums. */
 export function gatherRecords(pos: Float64Array, vel: Float64Array, order: Int32Array, s0: number, s1: number, rec: Float64Array): void {
-  for (let s = s0; s < s1; s++) {
-    const i = order[s];
-    const o = RECORD * s;
-    const a = 3 * i;
-    rec[o] = pos[a];
-    rec[o + 1] = pos[a + 1];
-    rec[o + 2] = pos[a + 2];
-    rec[o + 3] = vel[a];
-    rec[o + 4] = vel[a + 1];
-    rec[o + 5] = vel[a + 2];
-    rec[o + N] = 0;
-    rec[o + ID] = i;
-    for (let m = SUMS; m < RECORD; m++) rec[o + m] = 0;
-  }
+  for (let s = s0; s < s1; s++) writeRecord(pos, vel, order[s], rec, RECORD * s);
 }
 
 /** The records' sums back to agent order, in addPair's layout (stride SUM_STRIDE, n_i last). */

@@ -96,18 +96,17 @@ export class RegionDelivery {
     const states: AgentState[] = [];
     for (const cell of cells) index.statesIn(cell, connectionId, states);
     if (states.length === 0) return;
+    const handles = states.map((s) => this.handleOf(s.id));
     // Pending older states of these agents must not follow their latest ones.
     const pending = this.subscribers.get(connectionId)?.pending;
     if (pending) {
-      for (const s of states) {
-        const handle = this.handleOf(s.id);
-        const older = pending.get(handle);
-        if (older && older.seq <= s.seq) pending.delete(handle);
+      for (let i = 0; i < states.length; i++) {
+        const older = pending.get(handles[i]);
+        if (older && older.seq <= states[i].seq) pending.delete(handles[i]);
       }
     }
     for (let i = 0; i < states.length; i += MAX_STATES_PER_MESSAGE) {
-      const part = states.slice(i, i + MAX_STATES_PER_MESSAGE);
-      this.send(connectionId, topics, part, part.map((s) => this.handleOf(s.id)));
+      this.send(connectionId, topics, states.slice(i, i + MAX_STATES_PER_MESSAGE), handles.slice(i, i + MAX_STATES_PER_MESSAGE));
     }
   }
 
