@@ -197,7 +197,7 @@ class AgentStateBatch(TypedDict):
 
 
 #: a compact state frame (layout in docs/protocol.md): base64 text in JSON, bin in MessagePack
-FrameBytes = str
+FrameBytes = Union[str, bytes]
 
 
 class AgentStateFrame(TypedDict):

@@ -108,3 +108,12 @@ def test_the_generator_handles_a_topic_it_has_never_seen(tmp_path: Path) -> None
 
     asyncio.run(module.HubMethods(invoke).publish_skyport({"id": "v1", "pads": []}))
     assert sent == [("PublishSkyport", {"id": "v1", "pads": []})]
+
+
+def test_frame_bytes_are_text_or_bytes() -> None:
+    # base64 text over JSON, bin (bytes) over MessagePack: the generated type names both.
+    frame_schema = schema("AgentStateFrame")
+    ref = frame_schema["properties"]["frame"]["$ref"].split("/")[-1]
+    assert frame_schema["$defs"][ref]["contentEncoding"] == "base64"
+    assert set(typing.get_args(models.FrameBytes)) == {str, bytes}
+    assert typing.get_type_hints(models.AgentStateFrame)["frame"] == models.FrameBytes

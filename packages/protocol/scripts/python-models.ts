@@ -150,6 +150,8 @@ class FileConverter {
     if (Array.isArray(type)) return { k: 'union', items: type.map((t) => this.convert({ ...schema, type: t }, hint)) };
     switch (type) {
       case 'string':
+        // Base64 text in JSON is bin over MessagePack (compact frames): either may arrive.
+        if (schema.contentEncoding === 'base64') return { k: 'union', items: [{ k: 'prim', py: 'str' }, { k: 'prim', py: 'bytes' }] };
         return { k: 'prim', py: 'str' };
       case 'number':
         return { k: 'prim', py: 'float' };
