@@ -399,6 +399,8 @@ interface Outcome {
   p50: number;
   p99: number;
   hubCpu: number;
+  /** CPU (cores) of the subscribers' process (all of them decode in one) in the measured window. */
+  subsCpu: number;
   rssMb: number;
   deliveredPerSec: number;
 }
@@ -419,6 +421,7 @@ async function variant(name: string, role: string): Promise<Outcome> {
     await new Promise((r) => setTimeout(r, WARMUP * 1000));
     const in0 = await metric(hub.url, 'cam_messages_in_total', 'topic="AgentState"');
     const cpu0 = cpuMs(hub.pid);
+    const subsCpu0 = cpuMs(subs.pid!);
     const t0 = Date.now();
     for (const c of [subs, ...pubs]) c.send({ type: 'measure' } satisfies Control);
     // Settled at once, so that a failure surfaces after the wait below, not as an unhandled rejection.
@@ -430,6 +433,7 @@ async function variant(name: string, role: string): Promise<Outcome> {
     const [got, ...pubReports] = await Promise.all([report(subs, 'subs'), ...pubs.map((p) => report(p, 'pub'))]);
     const elapsed = (Date.now() - t0) / 1000;
     const hubCpu = (cpuMs(hub.pid) - cpu0) / (elapsed * 1000);
+    const subsCpu = (cpuMs(subs.pid!) - subsCpu0) / (elapsed * 1000);
     const rssMb = hub.rssMb();
     const publishedRatio = (await metric(hub.url, 'cam_messages_in_total', 'topic="AgentState"') - in0) / elapsed / (AGENTS * HZ);
     const closed = await metric(hub.url, 'cam_quota_refusals_total', 'maxQueuedBytes');
@@ -445,6 +449,7 @@ async function variant(name: string, role: string): Promise<Outcome> {
       p50: quantile(all, 0.5),
       p99: quantile(all, 0.99),
       hubCpu,
+      subsCpu,
       rssMb,
       deliveredPerSec: got.reduce((n, s) => n + s.inside, 0) / elapsed,
     };
@@ -521,7 +526,7 @@ async function main(): Promise<void> {
     console.log(
       `  ${''.padEnd(30)} publishers sent/offered ${r.pubs.map((p) => (p.statesPerSecond / ((AGENTS / PUBLISHERS) * HZ)).toFixed(2)).join(' ')}  ` +
         `ticks/s ${r.pubs.map((p) => p.ticksPerSecond.toFixed(1)).join(' ')} (skipped late ${r.pubs.map((p) => p.skipped).join(' ')}, held back (hub behind) ${r.pubs.map((p) => p.heldBack).join(' ')})  CPU ${r.pubs.map((p) => `${(p.cpu * 100).toFixed(0)}%`).join(' ')}  ` +
-        `left in socket ${r.pubs.map((p) => `${p.bufferedMb.toFixed(1)} MB`).join(' ')}`,
+        `left in socket ${r.pubs.map((p) => `${p.bufferedMb.toFixed(1)} MB`).join(' ')}  subscribers' process CPU ${(r.subsCpu * 100).toFixed(0)}%`,
     );
     if (r.tab) printTab(r.tab);
   }
