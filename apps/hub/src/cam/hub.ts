@@ -277,8 +277,9 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
     },
 
     // Transient: relayed, never stored (a snapshot holds no advisory; the next cycle brings a fresh one).
-    async PublishConflictAdvisory(_call, advisory) {
+    async PublishConflictAdvisory({ session }, advisory) {
       metrics.in('ConflictAdvisory');
+      quotas.relay(session.connectionId, 'PublishConflictAdvisory');
       fanout.publishEvent('ConflictAdvisory', advisory);
     },
 
@@ -286,11 +287,13 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
     // service publishes each vertiport again every few seconds, so a late subscriber soon has them all.
     async PublishVertiport({ session }, vertiport) {
       metrics.in('Vertiport');
+      quotas.relay(session.connectionId, 'PublishVertiport');
       fanout.publishEvent('Vertiport', { ...vertiport, issuedBy: session.ownerId });
     },
 
     async RequestVertiportSlot({ invocation, session }, sent) {
       metrics.in('VertiportSlotRequest');
+      quotas.relay(session.connectionId, 'RequestVertiportSlot');
       const request = { ...sent, issuedBy: session.ownerId };
       const callerRoles = roles(invocation);
       if (!has(callerRoles, 'operator') && !has(callerRoles, 'service')) {
@@ -305,6 +308,7 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
 
     async PublishVertiportSlot({ session }, slot) {
       metrics.in('VertiportSlot');
+      quotas.relay(session.connectionId, 'PublishVertiportSlot');
       fanout.publishEvent('VertiportSlot', { ...slot, issuedBy: session.ownerId });
     },
 

@@ -30,6 +30,12 @@ export interface QuotaLimits {
    * `quota`), never coalesced: the publisher learns it, and no sim needs more than 1 kHz per agent.
    */
   statesPerAgentPerSecond: number;
+  /**
+   * Relayed messages (conflict advisories, vertiports, vertiport slots and slot requests) per second
+   * per connection, bursts of twice that: each is sent on to every subscriber, so a flood would fill
+   * their queues (and close the slow ones) for the cost of one connection.
+   */
+  relaysPerSecond: number;
 }
 
 export type QuotaName = keyof QuotaLimits;
@@ -44,6 +50,7 @@ export const QUOTA_ENV: Readonly<Record<QuotaName, string>> = {
   subscribedAgentsPerConnection: 'CAM_MAX_SUBSCRIBED_AGENTS',
   commandsPerSecond: 'CAM_MAX_COMMANDS_PER_SECOND',
   statesPerAgentPerSecond: 'CAM_MAX_STATES_PER_AGENT_PER_SECOND',
+  relaysPerSecond: 'CAM_MAX_RELAYS_PER_SECOND',
 };
 
 export const QUOTA_NAMES = Object.keys(QUOTA_ENV) as QuotaName[];
@@ -57,6 +64,7 @@ export const DEFAULT_QUOTAS: Readonly<QuotaLimits> = Object.freeze({
   subscribedAgentsPerConnection: 50_000,
   commandsPerSecond: 200,
   statesPerAgentPerSecond: 1_000,
+  relaysPerSecond: 500,
 });
 
 /** The limits from the environment (each a positive integer), the defaults for those unset. */
@@ -138,6 +146,7 @@ interface ConnectionUse {
   readonly principal: string;
   subscribed?: Set<string>;
   commands?: TokenBucket;
+  relays?: TokenBucket;
   states?: Map<string, TokenBucket>;
 }
 
@@ -226,6 +235,17 @@ export class Quotas {
     const bucket = (use.commands ??= new TokenBucket(this.limits.commandsPerSecond, this.clock.now()));
     if (!bucket.take(this.clock.now())) {
       this.refuse('commandsPerSecond', 'SendCommand', `more than ${this.limits.commandsPerSecond} commands per second on this connection`);
+    }
+  }
+
+  /** One relayed message (`method` names it) from the connection: refused past the rate. */
+  relay(connectionId: string, method: string): void {
+    const use = this.use(connectionId);
+    const now = this.clock.now();
+    const rate = this.limits.relaysPerSecond;
+    const bucket = (use.relays ??= new TokenBucket(rate, now, 2 * rate));
+    if (!bucket.take(now)) {
+      this.refuse('relaysPerSecond', method, `more than ${rate} relayed messages (advisories, vertiports, slots, slot requests) per second on this connection`);
     }
   }
 

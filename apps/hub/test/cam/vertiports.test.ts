@@ -87,4 +87,46 @@ describe('vertiport topics', () => {
     await expect(owner.call('RequestVertiportSlot', { ...request, agentId: 'nobody' })).rejects.toThrow("VertiportSlotRequest: agentId: no agent 'nobody'");
     await expect(owner.call('RequestVertiportSlot', { ...request, operation: 'taxi' as 'landing' })).rejects.toThrow('VertiportSlotRequest: operation');
   });
+
+  it('refuses relays past CAM_MAX_RELAYS_PER_SECOND on one connection; another connection still gets through', async () => {
+    const limited = await startCamHub({ auth: { secret: randomBytes(32), anonymousRoles: ['pilot'] }, cam: { quotas: { relaysPerSecond: 50 } } });
+    const opened: CamClient[] = [];
+    try {
+      const svc = async (ownerId: string) => {
+        const token = await limited.mintToken(ownerId, ['service'], 600);
+        const c = await connect(limited, ownerId, 'service', { accessToken: () => token });
+        opened.push(c);
+        return c;
+      };
+      const flooder = await svc('vp-flooder');
+      const other = await svc('vp-other');
+      const watcher = await connect(limited, 'vp-flood-watcher', 'tab');
+      opened.push(watcher);
+      await watcher.subscribe({ topics: ['Vertiport'] });
+      let flooded = 0;
+      watcher.on('Vertiport', (v) => {
+        if (v.id.startsWith('vp-flood-')) flooded++;
+      });
+      // 400 at once: the bucket holds 100 (twice the rate) and refills at 50/s while they are handled.
+      const results = await Promise.allSettled(Array.from({ length: 400 }, (_, i) => flooder.call('PublishVertiport', { ...vertiport, id: `vp-flood-${i}` })));
+      const refused = results.filter((r): r is PromiseRejectedResult => r.status === 'rejected').map((r) => String(r.reason));
+      const accepted = results.length - refused.length;
+      expect(accepted).toBeGreaterThanOrEqual(100);
+      expect(refused.length).toBeGreaterThan(200);
+      expect(refused[0]).toContain(
+        'PublishVertiport: quota: more than 50 relayed messages (advisories, vertiports, slots, slot requests) per second on this connection (limit CAM_MAX_RELAYS_PER_SECOND=50)',
+      );
+      const metrics = await (await fetch(`${limited.url}/metrics`)).text();
+      const line = metrics.split('\n').find((l) => l.startsWith('cam_quota_refusals_total{limit="CAM_MAX_RELAYS_PER_SECOND"}'));
+      expect(Number(line?.split(' ').pop())).toBe(refused.length);
+      // Another connection's relay is judged on its own rate, and reaches the watcher after the accepted flood.
+      const got = nextEvent(watcher, 'Vertiport', (v) => v.id === 'vp-not-flooded');
+      await other.call('PublishVertiport', { ...vertiport, id: 'vp-not-flooded' });
+      expect((await got).issuedBy).toBe('vp-other');
+      expect(flooded).toBe(accepted);
+    } finally {
+      await Promise.all(opened.map((c) => c.close()));
+      await limited.close();
+    }
+  });
 });
