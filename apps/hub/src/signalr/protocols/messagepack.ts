@@ -23,6 +23,7 @@ import {
 } from './protocol';
 import { MAX_JSON_DEPTH } from './json';
 import { PreEncoded } from '../pre-encoded';
+import { NOT_TAKEN, decodeMessagePack } from './messagepack-decode';
 
 const encoder = new Encoder({ ignoreUndefined: false });
 const decoder = new Decoder();
@@ -54,7 +55,11 @@ function deeperThan(value: unknown, limit: number): boolean {
   return false;
 }
 
-export function parseMessagePackMessage(bytes: Uint8Array): HubMessage | undefined {
+/**
+ * The reference decoding: @msgpack/msgpack's Decoder, then a walk for the depth limit. It runs on
+ * whatever the fast decoder does not take, so it is what states every problem of a refused message.
+ */
+export function decodeMessagePackReference(bytes: Uint8Array): unknown {
   let value: unknown;
   try {
     value = decoder.decode(bytes);
@@ -65,6 +70,21 @@ export function parseMessagePackMessage(bytes: Uint8Array): HubMessage | undefin
   if (deeperThan(value, MAX_JSON_DEPTH)) {
     throw new ProtocolError(`Invalid MessagePack message: nested deeper than ${MAX_JSON_DEPTH} levels of arrays and maps (MAX_JSON_DEPTH).`);
   }
+  return value;
+}
+
+/** The value of one message: the fast decoder's, else the reference decoder's (or its ProtocolError). */
+export function decodeMessagePackValue(bytes: Uint8Array): unknown {
+  const value = decodeMessagePack(bytes, MAX_JSON_DEPTH);
+  return value === NOT_TAKEN ? decodeMessagePackReference(bytes) : value;
+}
+
+export function parseMessagePackMessage(bytes: Uint8Array): HubMessage | undefined {
+  return messageOf(decodeMessagePackValue(bytes));
+}
+
+/** The HubMessage of a decoded message, or undefined for a newer message type (ignored). */
+export function messageOf(value: unknown): HubMessage | undefined {
   if (!Array.isArray(value) || value.length === 0) {
     throw new ProtocolError(`Invalid MessagePack message: expected a non-empty array, got ${describe(value)}.`);
   }
