@@ -7,9 +7,27 @@ import { FlightMode, MAX_ALTITUDE_M, MAX_HORIZONTAL_M, MAX_SPEED_MPS, MIN_ALTITU
 // named field or strips it. So the check may be stricter than the schema, never looser (a test
 // holds the two together).
 
-const ID = /^[A-Za-z0-9._:@-]+$/;
 const MODES: ReadonlySet<unknown> = new Set(FlightMode.options);
-const KNOWN_KEYS: ReadonlySet<string> = new Set(Object.keys(AgentState.shape));
+const KNOWN_KEYS: readonly string[] = Object.keys(AgentState.shape);
+
+/** The characters of an Id (the schema's /^[A-Za-z0-9._:@-]+$/), by char code: a table, not a regex call per state. */
+const ID_CHAR = new Uint8Array(128);
+for (const c of 'ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789._:@-') ID_CHAR[c.charCodeAt(0)] = 1;
+
+function isId(v: unknown): boolean {
+  if (typeof v !== 'string' || v.length === 0 || v.length > 128) return false;
+  for (let i = 0; i < v.length; i++) {
+    const c = v.charCodeAt(i);
+    if (c >= 128 || ID_CHAR[c] === 0) return false;
+  }
+  return true;
+}
+
+/** A key of AgentState: compared with each, as few as they are (a Set lookup costs more). */
+function isKnownKey(key: string): boolean {
+  for (let i = 0; i < KNOWN_KEYS.length; i++) if (KNOWN_KEYS[i] === key) return true;
+  return false;
+}
 
 function isVec3(v: unknown): boolean {
   return (
@@ -57,8 +75,7 @@ function isCount(v: unknown): boolean {
 export function isPlainAgentState(value: unknown): value is AgentState {
   if (typeof value !== 'object' || value === null || Array.isArray(value)) return false;
   const s = value as Record<string, unknown>;
-  const id = s.id;
-  if (typeof id !== 'string' || id.length === 0 || id.length > 128 || !ID.test(id)) return false;
+  if (!isId(s.id)) return false;
   if (!isCount(s.seq)) return false;
   const t = s.t;
   if (typeof t !== 'number' || !Number.isFinite(t) || t < 0) return false;
@@ -67,7 +84,7 @@ export function isPlainAgentState(value: unknown): value is AgentState {
   if (s.epoch !== undefined && !isCount(s.epoch)) return false;
   let keys = 0;
   for (const key in s) {
-    if (!KNOWN_KEYS.has(key)) return false;
+    if (!isKnownKey(key)) return false;
     keys++;
   }
   return keys >= 7;

@@ -58,6 +58,18 @@ describe('isPlainAgentState', () => {
     expect(accepted).toBeGreaterThan(100);
   });
 
+  it('agrees with the schema on every character of an id (its table against the schema regex)', () => {
+    for (let c = 0; c < 0x3000; c++) {
+      const id = `a${String.fromCharCode(c)}b`;
+      const value = { ...base(), id };
+      expect(isPlainAgentState(value), `char ${c}`).toBe(AgentState.safeParse(value).success);
+    }
+    expect(isPlainAgentState({ ...base(), id: 'x'.repeat(128) })).toBe(true);
+    expect(isPlainAgentState({ ...base(), id: 'x'.repeat(129) })).toBe(false);
+    expect(isPlainAgentState({ ...base(), id: '' })).toBe(false);
+    expect(isPlainAgentState({ ...base(), id: 'a\u{1F681}' })).toBe(false);
+  });
+
   it('checks batch bounds', () => {
     expect(isPlainAgentStateList([])).toBe(false);
     expect(isPlainAgentStateList([base()])).toBe(true);

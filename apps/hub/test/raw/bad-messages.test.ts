@@ -130,6 +130,36 @@ describe('MessagePack protocol errors', () => {
     await bothWitnessesServe();
   });
 
+  // What the hub's decoder leaves to the reference decoder, each over a socket: a Close naming the problem.
+  const refusals: [string, Buffer, RegExp][] = [
+    ['nesting past the limit', Buffer.from([0x96, 0x01, 0x80, 0xc0, 0xa4, ...Buffer.from('Echo'), ...Array<number>(64).fill(0x91), 0x90, 0x90]), /nested deeper than 64 levels.*MAX_JSON_DEPTH/],
+    ['an array declaring 2^32 - 1 elements', Buffer.from([0x96, 0x01, 0x80, 0xc0, 0xa4, ...Buffer.from('Echo'), 0xdd, 0xff, 0xff, 0xff, 0xff, 0x01]), /Invalid MessagePack message: (Insufficient data|Offset is outside)/],
+    ['a map key that is not a string or number', Buffer.from([0x96, 0x01, 0x80, 0xc0, 0xa4, ...Buffer.from('Echo'), 0x91, 0x81, 0xc0, 0x01, 0x90]), /The type of key must be string or number/],
+    ['a __proto__ key', Buffer.from([0x96, 0x01, 0x80, 0xc0, 0xa4, ...Buffer.from('Echo'), 0x91, 0x81, 0xa9, ...Buffer.from('__proto__'), 0x01, 0x90]), /The key __proto__ is not allowed/],
+    ['bytes after the message', Buffer.from([...encode([6]), 0x01]), /Extra 1 of 3 byte\(s\)/],
+    ['a timestamp of a wrong size', Buffer.from([0x96, 0x01, 0x80, 0xc0, 0xa4, ...Buffer.from('Echo'), 0x91, 0xd5, 0xff, 0x00, 0x00, 0x90]), /Unrecognized data size for timestamp/],
+  ];
+  for (const [what, body, error] of refusals) {
+    it(`${what}: a Close naming it, the others go on`, async () => {
+      const c = await RawClient.connect(hub.url, 'messagepack');
+      c.send(lengthPrefixed(body), true);
+      const { close } = await c.expectClose();
+      expect(close.error).toMatch(error);
+      await bothWitnessesServe();
+    });
+  }
+
+  it('64 levels of nesting are taken and echoed', async () => {
+    const c = await RawClient.connect(hub.url, 'messagepack');
+    // [1, {}, "1", "Echo", [x]] with x 62 levels deep: the message itself is 64 levels.
+    let x: unknown = [];
+    for (let i = 0; i < 61; i++) x = [x];
+    c.send(msgpackMessage([1, {}, '1', 'Echo', [x]]), true);
+    const done = await c.next((m) => m.type === 3);
+    expect(done.result).toEqual(x);
+    await c.close();
+  });
+
   it('a length prefix announcing more than the maximum message size names the limit', async () => {
     const c = await RawClient.connect(hub.url, 'messagepack');
     c.send(Buffer.concat([varInt(MAX_MESSAGE * 10), Buffer.alloc(16)]), true);

@@ -148,6 +148,34 @@ describe('MessagePack decoder: edges', () => {
     }
   });
 
+  it('repeated layouts (shapes with builders) give what the keyed stores give, and any change of layout too', () => {
+    const state = (i: number) => ({ id: `a-${i}`, seq: i, t: i / 10, position: [i, 2.5, 3], velocity: [0, 0, 0], attitude: [0, 0, 1], mode: 'hold' });
+    const variants: unknown[] = [
+      { ...state(1), extra: 1 },
+      { seq: 1, id: 'a-1', t: 0, position: [], velocity: [], attitude: [], mode: 'x' }, // same keys, other order
+      { id: 'a-1', seq: 1, t: 0, position: [], velocity: [], attitude: [], mode2: 'x' }, // one key differs
+      { id: 'a-1', seq: 1, t: 0, position: [], velocity: [], attitude: [], 'mödé': 'x' }, // non-ASCII key
+      { 1: 'a', id: 'b', 0: 'c', seq: 1, t: 0, position: [], velocity: [] },
+      { id: { id: { id: 1 } }, seq: 1, t: 0, position: [], velocity: [], attitude: [], mode: null },
+    ];
+    for (let round = 0; round < 3; round++) {
+      const batch: unknown[] = Array.from({ length: 300 }, (_, i) => state(i));
+      batch.splice(150 + round, 0, ...variants);
+      const bytes = Buffer.from(encode([1, {}, null, 'PublishStates', [{ states: batch }], []]));
+      expect(decodeMessagePack(bytes, MAX_JSON_DEPTH)).not.toBe(NOT_TAKEN);
+      expectSameAsReference(bytes);
+    }
+    // Duplicate keys (the last value wins, at the first key's place) and a key written as str8.
+    const dup = (k: number) => Buffer.from([0x83, 0xa1, 0x61, k, 0xa1, 0x62, 0x02, 0xa1, 0x61, 0x03]);
+    const many = Buffer.concat([Buffer.from([0xdc, 0x01, 0x00]), ...Array.from({ length: 256 }, (_, i) => dup(i & 0x7f))]);
+    expectSameAsReference(many);
+    const str8 = Buffer.concat([Buffer.from([0xdc, 0x00, 0x90]), ...Array.from({ length: 144 }, (_, i) => Buffer.from(i % 2 ? [0x81, 0xa1, 0x6b, 0x01] : [0x81, 0xd9, 0x01, 0x6b, 0x02]))]);
+    expectSameAsReference(str8);
+    // A one-byte key that is not UTF-8 where an ASCII key was expected.
+    const notUtf8 = Buffer.concat([Buffer.from([0xdc, 0x00, 0x81]), ...Array.from({ length: 128 }, () => Buffer.from([0x81, 0xa1, 0x6b, 0x01])), Buffer.from([0x81, 0xa1, 0xe9, 0x01])]);
+    expectSameAsReference(notUtf8);
+  });
+
   it('a refused message leaves the decoder working for the next one', () => {
     expect(() => parseMessagePackMessage(b(0x96, 0x01, 0x80, 0xc1))).toThrow(ProtocolError);
     expect(parseMessagePackMessage(Buffer.from(encode([6])))).toEqual({ type: 6 });

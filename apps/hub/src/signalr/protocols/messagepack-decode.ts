@@ -103,6 +103,7 @@ export function decodeMessagePack(message: Uint8Array, maxDepth: number): unknow
   view = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
   pos = 0;
   end = bytes.length;
+  top = 0;
   try {
     const value = read(maxDepth);
     return pos === end ? value : NOT_TAKEN;
@@ -111,8 +112,10 @@ export function decodeMessagePack(message: Uint8Array, maxDepth: number): unknow
     // codec (a timestamp of a wrong size): the reference decoder says what is wrong.
     return NOT_TAKEN;
   } finally {
-    bytes = EMPTY; // hold no message after its decoding
+    bytes = EMPTY; // hold no message after its decoding, nor any of its values
     view = EMPTY_VIEW;
+    valueStack.fill(undefined, 0, topMax);
+    topMax = 0;
   }
 }
 
@@ -247,13 +250,83 @@ function readArray(n: number, depth: number): unknown[] {
   return a;
 }
 
+// Shapes. Maps come in a few layouts that repeat thousands of times (every state of a batch has the
+// same keys in the same order). For each entry count (up to SHAPED_MAX_KEYS) and depth, the keys of
+// the last map seen there are kept: a key that is the expected one is checked byte by byte against
+// it, with no hashing, and a layout met SHAPE_COMPILE_AFTER times in a row gets a builder, a function
+// that creates the object as one literal (one allocation of the final layout, instead of a property
+// added by name per key). Nothing else changes: the builder makes what the keyed stores would.
+
+const SHAPED_MAX_KEYS = 16;
+const SHAPE_DEPTHS = 64;
+/** A builder costs a compilation, so a layout earns it by repeating (no churn from varied maps). */
+const SHAPE_COMPILE_AFTER = 64;
+
+type Builder = (values: unknown[], at: number) => Record<string, unknown>;
+
+interface Shape {
+  readonly keys: readonly string[];
+  seen: number;
+  build: Builder | undefined;
+}
+
+const shapes: (Shape | undefined)[] = new Array<Shape | undefined>((SHAPED_MAX_KEYS + 1) * SHAPE_DEPTHS).fill(undefined);
+
+/** Keys and values of the maps being decoded, innermost last (a map takes its n slots from `top`). */
+const keyStack: (string | number)[] = [];
+const valueStack: unknown[] = [];
+let top = 0;
+let topMax = 0;
+
+/** Keys are strings the decoder made: never `__proto__` (refused), quoted by JSON, which JavaScript reads. */
+function compile(keys: readonly string[]): Builder {
+  const fields = keys.map((k, i) => `${JSON.stringify(k)}: v[at + ${i}]`).join(', ');
+  return new Function('v', 'at', `return { ${fields} };`) as Builder;
+}
+
+/** Whether the next key is `expected`, ASCII as a fixstr (what encoders write for short keys); if so, it is read. */
+function isNextKey(expected: string): boolean {
+  const n = expected.length;
+  if (n > 31 || bytes[pos] !== (0xa0 | n) || pos + 1 + n > end) return false;
+  const start = pos + 1;
+  for (let i = 0; i < n; i++) {
+    const c = expected.charCodeAt(i);
+    if (c >= 0x80 || bytes[start + i] !== c) return false; // ASCII only: one byte per character
+  }
+  pos = start + n;
+  return true;
+}
+
 function readMap(n: number, depth: number): Record<string, unknown> {
   if (depth === 0 || n * 2 > end - pos) throw NOT_TAKEN_SIGNAL;
-  const o: Record<string, unknown> = {};
+  if (n === 0) return {};
+  const slot = n <= SHAPED_MAX_KEYS ? n * SHAPE_DEPTHS + (depth % SHAPE_DEPTHS) : -1;
+  const shape = slot < 0 ? undefined : shapes[slot];
+  const at = top;
+  top += n;
+  if (top > topMax) topMax = top;
+  let same = shape !== undefined;
+  let stringKeys = true;
   for (let i = 0; i < n; i++) {
-    const key = readKey();
-    o[key] = read(depth - 1);
+    let key: string | number;
+    if (same && isNextKey(shape!.keys[i])) key = shape!.keys[i];
+    else {
+      same = false;
+      key = readKey();
+      if (typeof key !== 'string') stringKeys = false;
+    }
+    keyStack[at + i] = key;
+    valueStack[at + i] = read(depth - 1);
   }
+  top = at;
+  if (same) {
+    if (shape!.build === undefined && ++shape!.seen >= SHAPE_COMPILE_AFTER) shape!.build = compile(shape!.keys);
+    if (shape!.build !== undefined) return shape!.build(valueStack, at);
+  } else if (slot >= 0 && stringKeys) {
+    shapes[slot] = { keys: keyStack.slice(at, at + n) as string[], seen: 0, build: undefined };
+  }
+  const o: Record<string, unknown> = {};
+  for (let i = at; i < at + n; i++) o[keyStack[i]] = valueStack[i];
   return o;
 }
 
