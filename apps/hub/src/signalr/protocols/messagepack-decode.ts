@@ -278,10 +278,19 @@ const valueStack: unknown[] = [];
 let top = 0;
 let topMax = 0;
 
+/** False once the runtime refused to compile (code generation from strings disallowed): keyed stores then. */
+let canCompile = true;
+
 /** Keys are strings the decoder made: never `__proto__` (refused), quoted by JSON, which JavaScript reads. */
-function compile(keys: readonly string[]): Builder {
+function compile(keys: readonly string[]): Builder | undefined {
+  if (!canCompile) return undefined;
   const fields = keys.map((k, i) => `${JSON.stringify(k)}: v[at + ${i}]`).join(', ');
-  return new Function('v', 'at', `return { ${fields} };`) as Builder;
+  try {
+    return new Function('v', 'at', `return { ${fields} };`) as Builder;
+  } catch {
+    canCompile = false;
+    return undefined;
+  }
 }
 
 /** Whether the next key is `expected`, ASCII as a fixstr (what encoders write for short keys); if so, it is read. */
