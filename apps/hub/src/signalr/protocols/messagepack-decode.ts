@@ -5,13 +5,14 @@
 // while it decodes, so no second walk is needed for the depth limit.
 //
 // It takes only what it can decode exactly: whatever it does not take (malformed bytes, nesting past
-// the limit, a `__proto__` key, a string that is not plain valid UTF-8, a key that is not a string
-// or a number) makes `decodeMessagePack` return NOT_TAKEN, and the caller runs the reference decoder,
+// the limit, a `__proto__` key, a string that is not strictly valid UTF-8 or begins with a byte order
+// mark, a key that is not a string or a number) makes `decodeMessagePack` return NOT_TAKEN, and the caller runs the reference decoder,
 // which either states the problem in its own words or gives the value. So a refused message is
 // refused with the same error as before, and the fast path never needs error texts of its own.
 //
-// Short ASCII strings (agent ids, modes, keys: the same few thousand every batch) come from a cache
-// keyed by their bytes, so a batch of states allocates no string it has seen before.
+// Short ASCII strings (agent ids, modes, keys: the same few thousand every batch) come from caches
+// keyed by their bytes, so a batch of states allocates no string it has seen before; maps of a
+// layout that repeats are checked against it and built in one piece (see "Shapes" below).
 import { ExtensionCodec } from '@msgpack/msgpack';
 
 /** What decodeMessagePack returns for bytes it leaves to the reference decoder. */
@@ -306,6 +307,16 @@ function isNextKey(expected: string): boolean {
   return true;
 }
 
+/**
+ * A key a shape may hold: what isNextKey can match (ASCII, at most 31 characters), so that a shape
+ * never holds more than a few hundred bytes whatever keys arrive.
+ */
+function isShapeKey(key: string | number): boolean {
+  if (typeof key !== 'string' || key.length > 31) return false;
+  for (let i = 0; i < key.length; i++) if (key.charCodeAt(i) >= 0x80) return false;
+  return true;
+}
+
 function readMap(n: number, depth: number): Record<string, unknown> {
   if (depth === 0 || n * 2 > end - pos) throw NOT_TAKEN_SIGNAL;
   if (n === 0) return {};
@@ -315,14 +326,14 @@ function readMap(n: number, depth: number): Record<string, unknown> {
   top += n;
   if (top > topMax) topMax = top;
   let same = shape !== undefined;
-  let stringKeys = true;
+  let shapeable = slot >= 0;
   for (let i = 0; i < n; i++) {
     let key: string | number;
     if (same && isNextKey(shape!.keys[i])) key = shape!.keys[i];
     else {
       same = false;
       key = readKey();
-      if (typeof key !== 'string') stringKeys = false;
+      if (shapeable && !isShapeKey(key)) shapeable = false;
     }
     keyStack[at + i] = key;
     valueStack[at + i] = read(depth - 1);
@@ -331,7 +342,7 @@ function readMap(n: number, depth: number): Record<string, unknown> {
   if (same) {
     if (shape!.build === undefined && ++shape!.seen >= SHAPE_COMPILE_AFTER) shape!.build = compile(shape!.keys);
     if (shape!.build !== undefined) return shape!.build(valueStack, at);
-  } else if (slot >= 0 && stringKeys) {
+  } else if (shapeable) {
     shapes[slot] = { keys: keyStack.slice(at, at + n) as string[], seen: 0, build: undefined };
   }
   const o: Record<string, unknown> = {};
