@@ -2,10 +2,10 @@ import { z } from 'zod';
 import { FlightMode } from './primitives';
 
 // Compact state frames: states as columns of typed arrays in one binary blob, for subscribers that
-// ask for `encoding: 'compact'`. A frame is built on the hub once per publisher batch (once per batch
-// and grid cell for region subscribers, see interest.ts) and decoded by a subscriber into typed
-// arrays it reuses, without one object per state. Agents are named by numeric handles that the hub
-// gives in announcements and snapshots.
+// ask for `encoding: 'compact'`. A frame is built on the hub once per publisher batch for whole-world
+// subscribers, and per region subscriber from the hub's columns of newest states (StateColumns), and
+// decoded by a subscriber into typed arrays it reuses, without one object per state. Agents are named
+// by numeric handles that the hub gives in announcements and snapshots.
 //
 // Layout (little-endian; every offset is from the start of the frame):
 //   header, 24 bytes: u8 version (1) | u8 flags (0) | u16 header bytes (24) | u32 states (all blocks)
@@ -209,6 +209,131 @@ export function encodeStateFrameWithHandles(states: readonly FrameState[], handl
   writeHeader(out, states.length, handleSpace, 1, hubTime);
   writeBlock(out.buffer as ArrayBuffer, FRAME_HEADER_BYTES, states, (i) => handles[i]);
   return out;
+}
+
+/**
+ * The fields a frame carries, in its column types, by handle (entry h is agent h's): the hub keeps the
+ * newest state of each agent here as it arrives and gathers frames from it by handle list
+ * (`encodeStateFrameFromColumns`), so a state read from its object once is encoded for any number of
+ * subscribers by copying numbers. Grown by doubling; vectors are interleaved, 3 entries per handle.
+ */
+export class StateColumns {
+  /** Handles 0..capacity-1 fit. */
+  capacity = 0;
+  t = new Float64Array(0);
+  position = new Float32Array(0);
+  velocity = new Float32Array(0);
+  attitude = new Float32Array(0);
+  seq = new Uint32Array(0);
+  epoch = new Uint32Array(0);
+  mode = new Uint8Array(0);
+
+  constructor(capacity = 1024) {
+    this.resize(Math.max(1, capacity));
+  }
+
+  /** Makes room for `handle` (the arrays are replaced: read them after this, not before). */
+  reserve(handle: number): void {
+    if (handle < this.capacity) return;
+    let cap = this.capacity;
+    while (cap <= handle) cap *= 2;
+    this.resize(cap);
+  }
+
+  /** Writes state `s` as entry `handle` (which must fit: `reserve` first), as a frame encodes it. */
+  write(handle: number, s: FrameState): void {
+    const k = 3 * handle;
+    this.t[handle] = s.t;
+    const sp = s.position, sv = s.velocity, sa = s.attitude;
+    const p = this.position, v = this.velocity, a = this.attitude;
+    p[k] = sp[0];
+    p[k + 1] = sp[1];
+    p[k + 2] = sp[2];
+    v[k] = sv[0];
+    v[k + 1] = sv[1];
+    v[k + 2] = sv[2];
+    a[k] = sa[0];
+    a[k + 1] = sa[1];
+    a[k + 2] = sa[2];
+    this.seq[handle] = s.seq >>> 0;
+    this.epoch[handle] = s.epoch === undefined ? NO_EPOCH : s.epoch >>> 0;
+    this.mode[handle] = MODE_INDEX.get(s.mode) ?? 0;
+  }
+
+  private resize(cap: number): void {
+    const grow = <T extends Float64Array | Float32Array | Uint32Array | Uint8Array>(old: T, make: (n: number) => T, n: number): T => {
+      const next = make(n);
+      next.set(old);
+      return next;
+    };
+    this.t = grow(this.t, (n) => new Float64Array(n), cap);
+    this.position = grow(this.position, (n) => new Float32Array(n), 3 * cap);
+    this.velocity = grow(this.velocity, (n) => new Float32Array(n), 3 * cap);
+    this.attitude = grow(this.attitude, (n) => new Float32Array(n), 3 * cap);
+    this.seq = grow(this.seq, (n) => new Uint32Array(n), cap);
+    this.epoch = grow(this.epoch, (n) => new Uint32Array(n), cap);
+    this.mode = grow(this.mode, (n) => new Uint8Array(n), cap);
+    this.capacity = cap;
+  }
+}
+
+/**
+ * Encodes, as a frame of one block, the states of `columns` at `handles[0..count-1]` (in that order):
+ * the same bytes as `encodeStateFrameWithHandles` writes for the states the columns were written from.
+ */
+export function encodeStateFrameFromColumns(columns: StateColumns, handles: Uint32Array, count: number, handleSpace: number, hubTime: number): FrameBuffer {
+  if (count > handles.length) throw new RangeError(`encodeStateFrameFromColumns: count ${count} is more than the ${handles.length} handles given`);
+  const out = new FrameBuffer(FRAME_HEADER_BYTES + blockBytes(count));
+  writeHeader(out, count, handleSpace, 1, hubTime);
+  gatherBlock(out.buffer as ArrayBuffer, FRAME_HEADER_BYTES, columns, handles, count);
+  return out;
+}
+
+// The gathering loop is a function of its own, apart from the FrameBuffer construction: V8 gave up
+// optimizing a function that both constructs the Uint8Array subclass and loops (its compilation was
+// aborted again and again on a dependency change), and the loop then ran ten times slower.
+/** Writes one block of the states of `columns` at `handles[0..n-1]` at `offset` of `buffer` (a multiple of 8). */
+function gatherBlock(buffer: ArrayBuffer, offset: number, columns: StateColumns, handles: Uint32Array, n: number): void {
+  new Uint32Array(buffer, offset, 2)[0] = n;
+  let at = offset + BLOCK_HEADER_BYTES;
+  const t = new Float64Array(buffer, at, n);
+  at += 8 * n;
+  const p = new Float32Array(buffer, at, 3 * n);
+  at += 12 * n;
+  const v = new Float32Array(buffer, at, 3 * n);
+  at += 12 * n;
+  const a = new Float32Array(buffer, at, 3 * n);
+  at += 12 * n;
+  const h = new Uint32Array(buffer, at, n);
+  at += 4 * n;
+  const seq = new Uint32Array(buffer, at, n);
+  at += 4 * n;
+  const epoch = new Uint32Array(buffer, at, n);
+  at += 4 * n;
+  const mode = new Uint8Array(buffer, at, n);
+  const T = columns.t, P = columns.position, V = columns.velocity, A = columns.attitude;
+  const S = columns.seq, E = columns.epoch, M = columns.mode;
+  const cap = columns.capacity;
+  for (let i = 0; i < n; i++) {
+    const handle = handles[i];
+    if (handle >= cap) throw new RangeError(`encodeStateFrameFromColumns: handle ${handle} is past the columns' capacity ${cap}`);
+    const j = 3 * handle;
+    const k = 3 * i;
+    t[i] = T[handle];
+    p[k] = P[j];
+    p[k + 1] = P[j + 1];
+    p[k + 2] = P[j + 2];
+    v[k] = V[j];
+    v[k + 1] = V[j + 1];
+    v[k + 2] = V[j + 2];
+    a[k] = A[j];
+    a[k + 1] = A[j + 1];
+    a[k + 2] = A[j + 2];
+    h[i] = handle;
+    seq[i] = S[handle];
+    epoch[i] = E[handle];
+    mode[i] = M[handle];
+  }
 }
 
 /**

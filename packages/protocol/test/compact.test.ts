@@ -1,6 +1,18 @@
 import { describe, expect, it } from 'vitest';
 import { rng } from '@cam/testing';
-import { FLIGHT_MODES, FrameBuffer, NO_EPOCH, StateFrameDecoder, assembleFrame, encodeBlock, encodeStateFrame, encodeStateFrameWithHandles, type AgentState } from '../src/index';
+import {
+  FLIGHT_MODES,
+  FrameBuffer,
+  NO_EPOCH,
+  StateColumns,
+  StateFrameDecoder,
+  assembleFrame,
+  encodeBlock,
+  encodeStateFrame,
+  encodeStateFrameFromColumns,
+  encodeStateFrameWithHandles,
+  type AgentState,
+} from '../src/index';
 
 // Compact frames: what the hub encodes, a subscriber decodes to the same states (float32 where the
 // layout says so), from bin bytes and from base64 text alike; malformed frames fail with a clear error.
@@ -49,6 +61,37 @@ describe('compact state frames', () => {
     expect(Buffer.from(encodeStateFrameWithHandles(list, list.map((s) => h(s.id)), 9, 123.5))).toEqual(Buffer.from(direct));
     expect(Buffer.from(assembleFrame([encodeBlock(list, h)], 9, 123.5))).toEqual(Buffer.from(direct));
     expect(() => encodeStateFrameWithHandles(list, [1, 2], 9, 0)).toThrow('2 handles for 33 states');
+  });
+
+  it('writes the same bytes from columns by handle list as from the states, past the columns\' first capacity', () => {
+    const list = states(300, 9).map((s, i) => (i % 7 === 0 ? { ...s, seq: 2 ** 40 + i, epoch: 2 ** 33 + i } : s));
+    const h = handles(list);
+    const columns = new StateColumns(2);
+    // Written in another order than they are encoded, each handle once, the arrays growing on the way.
+    for (let i = list.length - 1; i >= 0; i--) {
+      columns.reserve(h(list[i].id));
+      columns.write(h(list[i].id), list[i]);
+    }
+    expect(columns.capacity).toBeGreaterThan(300);
+    // Any order, any subset: the frame holds those states in that order.
+    const order = list.map((_, i) => i).filter((i) => i % 5 !== 3).sort((a, b) => ((a * 37) % 101) - ((b * 37) % 101));
+    const picked = order.map((i) => list[i]);
+    const ids = Uint32Array.from(picked.map((s) => h(s.id)));
+    const expected = encodeStateFrameWithHandles(picked, ids, 0xfeedf00d, 42.25);
+    // `count` may be less than the handles given (a reused scratch array).
+    const scratch = new Uint32Array(ids.length + 10);
+    scratch.set(ids);
+    const fromColumns = encodeStateFrameFromColumns(columns, scratch, ids.length, 0xfeedf00d, 42.25);
+    expect(fromColumns).toBeInstanceOf(FrameBuffer);
+    expect(Buffer.from(fromColumns)).toEqual(Buffer.from(expected));
+    expect(JSON.stringify({ frame: fromColumns })).toBe(JSON.stringify({ frame: expected }));
+    // A newer state of one agent replaces its entry.
+    const newer = { ...picked[0], seq: 5, position: [1, 2, 3] as [number, number, number], mode: 'land' as const, epoch: undefined };
+    columns.write(ids[0], newer);
+    expect(Buffer.from(encodeStateFrameFromColumns(columns, ids, 1, 1, 0))).toEqual(Buffer.from(encodeStateFrameWithHandles([newer], [ids[0]], 1, 0)));
+    expect(encodeStateFrameFromColumns(columns, ids, 0, 1, 0).byteLength).toBe(24 + 8);
+    expect(() => encodeStateFrameFromColumns(columns, ids, ids.length + 1, 1, 0)).toThrow(`count ${ids.length + 1} is more than the ${ids.length} handles given`);
+    expect(() => encodeStateFrameFromColumns(columns, Uint32Array.of(columns.capacity), 1, 1, 0)).toThrow(`past the columns' capacity ${columns.capacity}`);
   });
 
   it('round-trips a batch through bin bytes and through base64 text', () => {
