@@ -23,6 +23,16 @@ export class AgentHandles {
     return handle;
   }
 
+  /** The handle of an agent id, if it has one (none is given). */
+  get(id: string): number | undefined {
+    return this.byId.get(id);
+  }
+
+  /** One more than the highest handle given: every handle is below it. */
+  get end(): number {
+    return this.next;
+  }
+
   /** How many ids have a handle. */
   get size(): number {
     return this.byId.size;

@@ -1,5 +1,6 @@
 import {
   TOPICS,
+  encodeStateFrameFromColumns,
   encodeStateFrameWithHandles,
   type AgentAnnouncement,
   type AgentState,
@@ -41,14 +42,13 @@ export class LocalFanout implements Fanout {
   readonly table = new SubscriptionTable();
   /** Region subscriptions, by grid cell. */
   readonly interest = new InterestTable();
-  /** Every agent's cell, handle and latest state. */
+  /** Every agent's cell, handle and newest state (in the columns frames are gathered from, and as the object). */
   readonly index: SpatialIndex;
   readonly handles: AgentHandles;
   private readonly clock: Clock;
   private readonly regions: RegionDelivery;
   /** connectionId -> topics whose group it is in. */
   private readonly joined = new Map<string, Set<TopicName>>();
-  private readonly handleOf: (id: string) => number;
 
   constructor(
     private readonly hub: () => HubContext,
@@ -57,9 +57,8 @@ export class LocalFanout implements Fanout {
   ) {
     this.clock = options.clock ?? systemClock;
     this.handles = options.handles ?? new AgentHandles();
-    this.handleOf = (id) => this.handles.of(id);
-    this.index = new SpatialIndex(this.handleOf);
-    this.regions = new RegionDelivery(hub, metrics, this.interest, this.handleOf, this.handles.space, this.clock);
+    this.index = new SpatialIndex(this.handles);
+    this.regions = new RegionDelivery(hub, metrics, this.interest, this.index, this.handles.space, this.clock);
   }
 
   subscribe(connectionId: string, subscription: Subscription): void {
@@ -106,7 +105,7 @@ export class LocalFanout implements Fanout {
       this.syncGroups(connectionId);
       const cells: number[] = [];
       for (const cell of this.index.occupied()) if (!seen.has(cell)) cells.push(cell);
-      this.regions.sendLatest(connectionId, new Set(topics), cells, this.index);
+      this.regions.sendLatest(connectionId, new Set(topics), cells);
       return;
     }
     const cells = regionCells(region, 'RegionUpdate');
@@ -116,13 +115,14 @@ export class LocalFanout implements Fanout {
     }
     const entered = this.interest.set(connectionId, whole, region, cells);
     // A connection that had the whole world has every agent already.
-    if (interest) this.regions.sendLatest(connectionId, this.interest.get(connectionId)!.topics, entered, this.index);
+    if (interest) this.regions.sendLatest(connectionId, this.interest.get(connectionId)!.topics, entered);
   }
 
   dropConnection(connectionId: string): void {
     this.table.drop(connectionId);
     this.interest.drop(connectionId);
     this.regions.drop(connectionId);
+    this.index.dropSender(connectionId);
     // The SignalR layer already took a closed connection out of its groups.
     this.joined.delete(connectionId);
   }
@@ -153,21 +153,16 @@ export class LocalFanout implements Fanout {
 
   publishStates(states: readonly AgentState[], sender: string): void {
     if (states.length === 0) return;
-    // The grid follows every state (UpdateRegion sends the latest ones), regions or not.
-    const cells = new Float64Array(states.length);
-    const far = new Uint8Array(states.length);
-    const handles = new Uint32Array(states.length);
-    const now = this.clock.now();
-    const out = { far: false, handle: 0 };
-    for (let i = 0; i < states.length; i++) {
-      cells[i] = this.index.update(states[i], sender, now, out);
-      far[i] = out.far ? 1 : 0;
-      handles[i] = out.handle;
-    }
+    // The grid follows every state (UpdateRegion sends the latest ones), regions or not; its columns
+    // take each state's fields once, and every frame is gathered from them.
+    const n = states.length;
+    const far = new Uint8Array(n);
+    const handles = new Uint32Array(n);
+    const repeats = this.index.updateBatch(states, sender, this.clock.now(), handles, far);
     this.single(states, sender);
     this.batched(states, sender);
-    this.frames(states, sender, handles);
-    if (this.interest.size > 0) this.regions.deliver(states, sender, cells, far, handles);
+    this.frames(states, sender, handles, repeats);
+    if (this.interest.size > 0) this.regions.deliver(sender, handles, far, n);
   }
 
   sendTo<M extends ClientMethodName>(connectionId: string, method: M, payload: ClientMethodArg<M>): void {
@@ -235,11 +230,17 @@ export class LocalFanout implements Fanout {
     this.metrics.out('AgentStateBatch', messages);
   }
 
-  /** One AgentStateFrame per publisher batch, encoded once, to every compact subscriber of the whole world but the publisher. */
-  private frames(states: readonly AgentState[], sender: string, handles: Uint32Array): void {
+  /**
+   * One AgentStateFrame per publisher batch, encoded once, to every compact subscriber of the whole
+   * world but the publisher: gathered from the index's columns, which hold exactly the batch's states
+   * unless an agent is in it twice (`repeats`: then encoded from the states themselves).
+   */
+  private frames(states: readonly AgentState[], sender: string, handles: Uint32Array, repeats: boolean): void {
     const receivers = this.table.everyone('AgentStateFrame').length - (this.table.getsAll('AgentStateFrame', sender) ? 1 : 0);
     if (receivers <= 0) return;
-    const frame = encodeStateFrameWithHandles(states, handles, this.handles.space, this.clock.now());
+    const space = this.handles.space;
+    const now = this.clock.now();
+    const frame = repeats ? encodeStateFrameWithHandles(states, handles, space, now) : encodeStateFrameFromColumns(this.index.columns, handles, handles.length, space, now);
     const key = `AgentStateFrame:${sender}:${states[0].id}:${states.length}`;
     sendClientMethod(this.groupProxyExcept('AgentStateFrame', sender), 'AgentStateFrame', { frame }, { coalesceKey: key });
     this.metrics.out('AgentStateFrame', receivers);
