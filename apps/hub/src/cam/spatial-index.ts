@@ -31,6 +31,8 @@ export function cellOf(position: readonly number[]): number {
 
 /** Handles first held before the arrays grow (by doubling). */
 const INITIAL_CAPACITY = 1024;
+/** Numbered senders kept before any is let go. */
+const MIN_PRUNE_AT = 1024;
 
 export class SpatialIndex {
   /** The newest state of each agent by handle, as frames encode it (its arrays are replaced as it grows). */
@@ -58,6 +60,8 @@ export class SpatialIndex {
   /** Connection -> its number in `sender` (numbers compare cheaper than ids, and are never reused). */
   private readonly senderNumbers = new Map<string, number>();
   private nextSender = 1;
+  /** Past this many numbered senders, those no agent's newest state names any more are let go. */
+  private pruneAt = MIN_PRUNE_AT;
   /** Whether the last state placed goes out at the far rate too (set by `place`). */
   private lastFar = false;
 
@@ -209,8 +213,23 @@ export class SpatialIndex {
   private numberOf(connectionId: string): number {
     if (connectionId === '') return 0;
     let n = this.senderNumbers.get(connectionId);
-    if (n === undefined) this.senderNumbers.set(connectionId, (n = this.nextSender++));
+    if (n === undefined) {
+      if (this.senderNumbers.size >= this.pruneAt) this.pruneSenders();
+      this.senderNumbers.set(connectionId, (n = this.nextSender++));
+    }
     return n;
+  }
+
+  /**
+   * Lets go of the senders that no agent's newest state names (connections of other processes are
+   * never dropped here): the map stays within twice the senders in use, at a cost amortized over
+   * the senders added since the last pruning.
+   */
+  private pruneSenders(): void {
+    const live = new Set<number>();
+    for (let h = 0; h < this.states.length; h++) if (this.states[h] !== undefined) live.add(this.sender[h]);
+    for (const [id, n] of this.senderNumbers) if (!live.has(n)) this.senderNumbers.delete(id);
+    this.pruneAt = Math.max(MIN_PRUNE_AT, 2 * this.senderNumbers.size);
   }
 
   private join(cell: number, handle: number): void {
