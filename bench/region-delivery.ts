@@ -15,7 +15,9 @@
 // between batches (the rate at which batches arrive at 100,000 states/s), so each batch is flushed
 // before the next. Both implementations get the same state objects and must send the same number of
 // states, or the run stops. Each round times BENCH_TICKS ticks of each, alternating; figures are
-// medians of BENCH_ROUNDS rounds of process CPU time (user + system: the machine is shared).
+// medians of BENCH_ROUNDS rounds of process CPU time (user + system: the machine is shared). Each
+// implementation also runs with no subscriber (the spatial index and publishStates alone): the
+// difference, round by round, is the delivery's own cost, printed per state taken in and per state sent.
 import { cpus, loadavg } from 'node:os';
 import { StateFrameDecoder, type AgentState, type Region, type Subscription } from '@cam/protocol';
 import { rng } from '@cam/testing';

@@ -18,7 +18,8 @@ import type { SpatialIndex } from './spatial-index';
 // What a mark stands for is "this agent's newest state", checked at the flush against what changed
 // since: an agent removed is not sent (its marks are also cleared on removal); an agent whose newest
 // state is now the subscriber's own is not sent; an agent that moved to a cell outside the region is
-// not sent (checked only for agents that changed cells since the subscriber's previous message). A far-only mark sends the newest state, which is at most one state per far slot too.
+// not sent (checked only for agents that changed cells since the subscriber's previous message). A
+// far-only mark sends the newest state, which is at most one state per far slot too.
 //
 // A slow subscriber never builds a backlog: while its previous message has not left for its
 // transport (the send's receipt), its marks stay, one per agent, and the next message carries the
