@@ -267,6 +267,7 @@ export class App {
         { p: [data[o], data[o + 1], data[o + 2]], v: [data[o + 3], data[o + 4], data[o + 5]], a: [data[o + 6], data[o + 7], data[o + 8]], t: data[o + 9] },
         now,
       );
+      this.store.touch(record, now);
       const mode = MODES[modes[i]];
       if (mode && record.mode !== mode) {
         record.mode = mode;

@@ -58,7 +58,8 @@ export interface CamHook extends CockpitHook, ConvoyHook, ScenarioHook {
   agents(): CamAgentInfo[];
   spawn(req: { type: VehicleType; position?: [number, number, number]; name?: string }): Promise<string>;
   command(agentId: string, command: Command): Promise<void>;
-  stats(): { fps: number; agentsDrawn: number; drawCalls: number; updateMs: number; updateMedianMs: number; frames: number };
+  /** `agentsLive`: of the agents drawn, those with a state in the last few seconds (the others are drawn dimmed at their last pose). */
+  stats(): { fps: number; agentsDrawn: number; agentsLive: number; drawCalls: number; updateMs: number; updateMedianMs: number; frames: number };
   /** Compact state frames received since the page loaded: count, states, main-thread ms spent applying them to the store. */
   stateFrames(): { frames: number; states: number; applyMs: number };
   ownerId(): string;
@@ -75,15 +76,19 @@ export interface CamHook extends CockpitHook, ConvoyHook, ScenarioHook {
   /** Moves the camera (ENU metres). */
   view(position: [number, number, number], target: [number, number, number]): void;
   /** Benchmarks: records every frame for `durationMs`, then reports frame rate and scene-update times. */
-  profile(durationMs: number): Promise<{ frames: number; fps: number; updateMedianMs: number; updateP95Ms: number; renderMedianMs: number; drawCalls: number; agentsDrawn: number }>;
+  profile(durationMs: number): Promise<{ frames: number; fps: number; updateMedianMs: number; updateP95Ms: number; renderMedianMs: number; drawCalls: number; agentsDrawn: number; agentsLive: number }>;
   /**
    * Benchmarks: runs the scene update alone (no drawing) in `batches` batches of 10 calls, one
-   * simulated frame apart; returns ms per call, one value per batch (batching beats the browser's
-   * coarse performance.now()).
+   * simulated frame apart; returns ms per call, one value per batch. Synthetic agents
+   * (injectRemote) are fed at 10 Hz of the simulated time between calls, outside the timing.
    */
   timeUpdates(batches: number): number[];
-  /** Benchmarks: adds `count` synthetic remote agents that circle the ballpark, fed at 10 Hz without a hub. */
-  injectRemote(count: number): void;
+  /**
+   * Benchmarks: adds `count` synthetic remote agents, fed at 10 Hz without a hub. `live` of them
+   * (default all) circle the ballpark; the others are announced only, spread over a 20 x 20 km
+   * world, as agents outside the region the tab asks states for.
+   */
+  injectRemote(count: number, options?: { live?: number }): void;
   /**
    * Announces a SAR operation over a circle (centre `{lat, lon}` or ENU `position` [east, north]),
    * `radius` metres, a window of `minutes` from now; resolves to its id once the hub accepted it.
@@ -125,20 +130,30 @@ declare global {
 
 const v = new THREE.Vector3();
 
-function injectRemote(app: App, count: number): void {
+/** Feeds of the synthetic agents: called with a local time (ms), they publish the states due by then. */
+const syntheticFeeds: ((nowMs: number) => void)[] = [];
+
+function injectRemote(app: App, count: number, live = count): void {
+  if (!Number.isInteger(count) || count < 0) throw new Error(`injectRemote: count: must be a whole number >= 0, got ${count}`);
+  if (!Number.isInteger(live) || live < 0 || live > count) throw new Error(`injectRemote: live: must be a whole number from 0 to count (${count}), got ${live}`);
   const t0 = performance.now();
   const ids: string[] = [];
   const base = app.store.size;
+  let seed = 0x2545f491 ^ base;
+  const random = () => ((seed = (Math.imul(seed, 1664525) + 1013904223) >>> 0) / 2 ** 32);
   for (let i = 0; i < count; i++) {
     const id = `synthetic.${base + i}`;
-    ids.push(id);
+    if (i < live) ids.push(id);
     const type: VehicleType = i % 3 === 0 ? 'vtol' : 'quadrotor';
-    const state = { id, seq: 0, t: 0, position: [0, 0, 100] as [number, number, number], velocity: [0, 0, 0] as [number, number, number], attitude: [0, 0, 0] as [number, number, number], mode: 'waypoint' as FlightMode };
+    const position: [number, number, number] = i < live ? [0, 0, 100] : [(random() * 2 - 1) * 10_000, (random() * 2 - 1) * 10_000, 40 + random() * 400];
+    const state = { id, seq: 0, t: 0, position, velocity: [0, 0, 0] as [number, number, number], attitude: [0, 0, random() * 6.28] as [number, number, number], mode: 'waypoint' as FlightMode };
     app.store.announce({ id, type, ownerId: 'synthetic', ownerKind: 'external', name: `Synthetic ${base + i}`, state }, 1, t0).local = true;
   }
   let seq = 0;
-  const feed = () => {
-    const now = performance.now();
+  let fedUntil = -Infinity;
+  const feed = (now: number) => {
+    if (now - fedUntil < 100) return;
+    fedUntil = now;
     const t = (now - t0) / 1000;
     seq++;
     ids.forEach((id, i) => {
@@ -153,8 +168,9 @@ function injectRemote(app: App, count: number): void {
       );
     });
   };
-  feed();
-  setInterval(feed, 100);
+  syntheticFeeds.push(feed);
+  feed(t0);
+  setInterval(() => feed(performance.now()), 100);
 }
 
 function replayHook(replay: ReplayController): CamReplayHook {
@@ -207,7 +223,7 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
     command: (agentId, command) => app.command(agentId, command),
     stats: () => {
       const s = renderer.stats;
-      return { fps: s.fps, agentsDrawn: s.agentsDrawn, drawCalls: s.drawCalls, updateMs: s.updateMs, updateMedianMs: s.updateMedianMs, frames: s.frames };
+      return { fps: s.fps, agentsDrawn: s.agentsDrawn, agentsLive: s.agentsLive, drawCalls: s.drawCalls, updateMs: s.updateMs, updateMedianMs: s.updateMedianMs, frames: s.frames };
     },
     stateFrames: () => ({ ...app.stateFrames }),
     ownerId: () => app.ownerId,
@@ -223,14 +239,12 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
     },
     selected: () => [...renderer.selected],
     screenPosition: (agentId) => {
-      let found: [number, number] | undefined;
       const canvas = renderer.stage.renderer.domElement;
-      renderer.fleet.forEachDrawn((r, x, y, z) => {
-        if (r.id !== agentId) return;
-        v.set(x, y, z).project(renderer.stage.camera);
-        if (Math.abs(v.x) <= 1 && Math.abs(v.y) <= 1 && v.z <= 1) found = [((v.x + 1) / 2) * canvas.clientWidth, ((1 - v.y) / 2) * canvas.clientHeight];
-      });
-      return found;
+      const at: [number, number, number] = [0, 0, 0];
+      if (!renderer.fleet.positionOf(agentId, at)) return undefined;
+      v.set(...at).project(renderer.stage.camera);
+      if (Math.abs(v.x) <= 1 && Math.abs(v.y) <= 1 && v.z <= 1) return [((v.x + 1) / 2) * canvas.clientWidth, ((1 - v.y) / 2) * canvas.clientHeight];
+      return undefined;
     },
     view: (position, target) => {
       const { camera, controls } = renderer.stage;
@@ -239,7 +253,7 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
       controls.update();
       camera.updateMatrixWorld(); // so that project() and screenPosition() see the new view before the next frame
     },
-    injectRemote: (count) => injectRemote(app, count),
+    injectRemote: (count, options) => injectRemote(app, count, options?.live ?? count),
     announceSar: (req) => announceSar(app, req),
     endSar: (id) => endSar(app, id),
     searchTracks: () => searchTracks(app).map((t) => ({ ...t, waypoints: t.waypoints.map((p) => [p[0], p[1], p[2]]) })),
@@ -269,9 +283,15 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
       const out: number[] = [];
       let now = performance.now();
       for (let b = 0; b < batches; b++) {
-        const t0 = performance.now();
-        for (let i = 0; i < 10; i++) renderer.updateScene((now += 1000 / 60));
-        out.push((performance.now() - t0) / 10);
+        let ms = 0;
+        for (let i = 0; i < 10; i++) {
+          now += 1000 / 60;
+          for (const feed of syntheticFeeds) feed(now); // the states a real tab would have taken in by then
+          const t0 = performance.now();
+          renderer.updateScene(now);
+          ms += performance.now() - t0;
+        }
+        out.push(ms / 10);
       }
       return out;
     },
@@ -306,6 +326,7 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
             renderMedianMs: med(renders),
             drawCalls: renderer.stats.drawCalls,
             agentsDrawn: renderer.stats.agentsDrawn,
+            agentsLive: renderer.stats.agentsLive,
           });
         }, durationMs);
       }),

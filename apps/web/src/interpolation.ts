@@ -27,6 +27,8 @@ export class Track {
   private readonly samples: Sample[] = [];
   private offsetMs = Number.NaN;
   private lastArrival = 0;
+  /** Bumped whenever a state is taken in (or the track restarts): a drawer compares it to skip unchanged agents. */
+  revision = 0;
 
   constructor(
     readonly delayMs: number,
@@ -75,8 +77,20 @@ export class Track {
       this.offsetMs = Math.min(relaxed, offset);
     }
     this.lastArrival = arrivalMs;
+    this.revision++;
     this.samples.push(sample);
     if (this.samples.length > CAPACITY) this.samples.shift();
+  }
+
+  /**
+   * True when the pose drawn at `nowMs` stays the same until the next state arrives: a single state,
+   * or extrapolation already at its limit. A drawer need not sample the track again until then.
+   */
+  settled(nowMs: number): boolean {
+    const n = this.samples.length;
+    if (n <= 1) return true;
+    const t = (nowMs - this.offsetMs - this.delayMs) / 1000;
+    return t >= this.samples[n - 1].t + this.maxExtrapolateMs / 1000;
   }
 
   /** Writes the pose to draw at local time `nowMs` into `out`; false if there is no state yet. */

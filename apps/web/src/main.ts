@@ -25,7 +25,7 @@ async function boot(): Promise<void> {
   const app = new App(identity, hubUrl);
   const canvas = document.getElementById('view') as HTMLCanvasElement;
   const ratio = Number(params.get('pixelRatio'));
-  const renderer = new Renderer(canvas, document.getElementById('labels')!, app, { pixelRatio: ratio > 0 && ratio <= 4 ? ratio : undefined, naiveFleet: params.get('fleet') === 'naive' });
+  const renderer = new Renderer(canvas, document.getElementById('labels')!, app, { pixelRatio: ratio > 0 && ratio <= 4 ? ratio : undefined, fleet: fleetParam(params.get('fleet')) });
   const input = new Input(canvas, renderer);
   const panels = new Panels(app, renderer, input);
   input.handlers = {
@@ -70,3 +70,8 @@ boot().catch((err: unknown) => {
   }
   console.error(err);
 });
+
+/** `?fleet=naive` (a Mesh per agent) or `?fleet=full` (every instance rewritten every frame): the benchmarks' baselines. */
+function fleetParam(value: string | null): 'naive' | 'full' | undefined {
+  return value === 'naive' || value === 'full' ? value : undefined;
+}

@@ -1,6 +1,7 @@
 import * as THREE from 'three';
 import type { App } from './app';
 import { Fleet, type FleetLike } from './scene/fleet';
+import { FullFleet } from './scene/fullFleet';
 import { NaiveFleet } from './scene/naiveFleet';
 import { Labels, type LabelSpec } from './scene/labels';
 import { Overlays } from './scene/overlays';
@@ -18,13 +19,16 @@ export interface FrameSource {
   tick(nowMs: number): void;
 }
 
-// The render loop: samples every agent's pose, writes the instance buffers, trails and labels,
-// then draws. The scene update is timed on its own (performance.now()) so that its cost can be
-// told apart from the GPU's, which under software rendering dominates the frame.
+// The render loop: takes in the store's changes, rewrites the instances of agents that moved
+// (scene/fleet.ts), trails of the live ones, labels of the selected and hovered ones, then draws.
+// The scene update is timed on its own (performance.now()) so that its cost can be told apart from
+// the GPU's, which under software rendering dominates the frame.
 
 export interface RenderStats {
   fps: number;
   agentsDrawn: number;
+  /** Of which live: a state within the store's stale time (the others are drawn dimmed at their last pose). */
+  agentsLive: number;
   drawCalls: number;
   /** Main-thread milliseconds spent updating the scene in the last frame, and the median of the last 120. */
   updateMs: number;
@@ -55,7 +59,7 @@ export class Renderer {
   private frameTimes: number[] = [];
   private updateTimes: number[] = [];
   private worldVersion = -1;
-  readonly stats: RenderStats = { fps: 0, agentsDrawn: 0, drawCalls: 0, updateMs: 0, updateMedianMs: 0, renderMs: 0, frames: 0 };
+  readonly stats: RenderStats = { fps: 0, agentsDrawn: 0, agentsLive: 0, drawCalls: 0, updateMs: 0, updateMedianMs: 0, renderMs: 0, frames: 0 };
   private running = false;
   private readonly scaleBar: HTMLElement | null;
   private readonly scaleText: HTMLElement | null;
@@ -67,10 +71,10 @@ export class Renderer {
     canvas: HTMLCanvasElement,
     labelRoot: HTMLElement,
     private readonly app: App,
-    options: StageOptions & { naiveFleet?: boolean } = {},
+    options: StageOptions & { fleet?: 'naive' | 'full' } = {},
   ) {
     this.stage = createStage(canvas, options);
-    this.fleet = options.naiveFleet ? new NaiveFleet() : new Fleet();
+    this.fleet = options.fleet === 'naive' ? new NaiveFleet() : options.fleet === 'full' ? new FullFleet() : new Fleet();
     this.overlays = new Overlays(app.toEnu);
     this.labels = new Labels(labelRoot);
     this.weather = new WeatherOverlay(app.toEnu);
@@ -141,46 +145,50 @@ export class Renderer {
     this.weather.setZones(w.zones.values());
   }
 
-  /** Samples every agent and writes the GPU buffers; returns the milliseconds it took. */
+  /** Takes in what changed, rewrites the instances, trails and labels that need it; returns the milliseconds it took. */
   updateScene(now: number): number {
     const t0 = performance.now();
     const { camera, renderer } = this.stage;
     const height = renderer.domElement.clientHeight || window.innerHeight;
     const width = renderer.domElement.clientWidth || window.innerWidth;
     const store = this.source.store;
-    this.fleet.sync(store.all(), store.membership + this.sourceBase);
+    this.fleet.sync(store, store.membership + this.sourceBase);
     this.fleet.update(now, camera, height, this.selected, this.hovered);
-    this.trails.update(now, (fn) => this.fleet.forEachDrawn(fn), this.fleet.drawnCount());
+    this.trails.update(now, (fn) => this.fleet.forEachLive(fn), this.fleet.liveCount());
     this.updateConflictsAndWeather(now);
-    if (this.labelsEnabled) {
-      const specs: LabelSpec[] = [];
-      const wanted = new Set(this.selected);
-      if (this.hovered) wanted.add(this.hovered);
-      if (wanted.size > 0 && wanted.size <= 50) {
-        this.fleet.forEachDrawn((r, x, y, z) => {
-          if (!wanted.has(r.id)) return;
-          const v = r.state.velocity;
-          const speed = Math.hypot(v[0], v[1], v[2]);
-          const owner = r.owned ? 'this tab' : r.ownerId;
-          specs.push({ id: r.id, x, y, z, text: `${r.name} · ${r.type} · ${owner} · ${r.mode} · ${speed.toFixed(1)} m/s · ${Math.round(z)} m` });
-        });
-      }
-      this.labels.update(specs, camera, width, height);
-    } else {
-      this.labels.update([], camera, width, height);
+    const specs: LabelSpec[] = [];
+    if (this.labelsEnabled && this.selected.size + (this.hovered ? 1 : 0) <= 50) {
+      for (const id of this.selected) this.labelSpec(id, store, specs);
+      if (this.hovered && !this.selected.has(this.hovered)) this.labelSpec(this.hovered, store, specs);
     }
+    this.labels.update(specs, camera, width, height);
     // World matrices are part of the update (a Mesh per agent pays here); render() then skips them.
     this.stage.scene.updateMatrixWorld();
     return performance.now() - t0;
   }
 
+  private readonly at: [number, number, number] = [0, 0, 0];
+
+  private labelSpec(id: string, store: AgentStore, specs: LabelSpec[]): void {
+    const r = store.get(id);
+    if (!r || !this.fleet.positionOf(id, this.at)) return;
+    const [x, y, z] = this.at;
+    const v = r.state.velocity;
+    const speed = Math.hypot(v[0], v[1], v[2]);
+    const owner = r.owned ? 'this tab' : r.ownerId;
+    specs.push({ id: r.id, x, y, z, text: `${r.name} · ${r.type} · ${owner} · ${r.mode} · ${speed.toFixed(1)} m/s · ${Math.round(z)} m` });
+  }
+
   /** Conflict lines between the vehicles where they are drawn; wind arrows and moving cells. */
   private updateConflictsAndWeather(now: number): void {
     const advisory = this.app.advisories.current(now);
-    const wanted = new Set<string>();
-    for (const c of advisory?.conflicts ?? []) wanted.add(c.a).add(c.b);
     const at = new Map<string, [number, number, number]>();
-    if (wanted.size > 0) this.fleet.forEachDrawn((r, x, y, z) => wanted.has(r.id) && at.set(r.id, [x, y, z]));
+    for (const c of advisory?.conflicts ?? []) {
+      for (const id of [c.a, c.b]) {
+        const p: [number, number, number] = [0, 0, 0];
+        if (!at.has(id) && this.fleet.positionOf(id, p)) at.set(id, p);
+      }
+    }
     this.conflictLines.update(advisory, (id) => at.get(id));
     this.weather.setWind(this.app.worldDescription.wind);
     this.weather.update(this.app.hubNow(), now);
@@ -207,6 +215,7 @@ export class Renderer {
     while (this.frameTimes.length > 0 && now - this.frameTimes[0] > 1000) this.frameTimes.shift();
     this.stats.fps = this.frameTimes.length;
     this.stats.agentsDrawn = this.fleet.drawnCount();
+    this.stats.agentsLive = this.fleet.liveCount();
     this.stats.drawCalls = renderer.info.render.calls;
     if (this.stats.frames % 30 === 0) this.stats.updateMedianMs = median(this.updateTimes);
     this.updateScaleBar(controls.target);

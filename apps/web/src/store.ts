@@ -9,6 +9,12 @@ import { Track, type Sample } from './interpolation';
 export const REMOTE_DELAY_MS = 120;
 /** Own agents come from the worker at ~30 Hz over postMessage. */
 export const OWN_DELAY_MS = 50;
+/**
+ * An agent with no state for this long is no longer live: it is outside the region this tab asks
+ * states for (inside it, states come at 10 Hz near the focus and at least 1 Hz beyond), or the hub
+ * is away. Three far-ring periods, so a late 1 Hz state does not make an agent flicker.
+ */
+export const STALE_MS = 3_000;
 
 export interface AgentRecord {
   id: string;
@@ -27,6 +33,8 @@ export interface AgentRecord {
   local?: boolean;
   /** Bumped when anything drawn from the record other than its pose changes (owner, selection). */
   version: number;
+  /** Local time (ms) this tab last took in a state or announcement of the agent. */
+  receivedAt: number;
 }
 
 export type StoreEvent =
@@ -50,8 +58,30 @@ export class AgentStore {
   private readonly ownStates = new WeakSet<AgentState>();
   /** Bumped on add, remove and owner change: lets views rebuild lists only when needed. */
   membership = 0;
+  /** Records whose state, track or drawn attributes changed since the drawer last drained them. */
+  private readonly touched = new Set<AgentRecord>();
 
-  constructor(readonly ownerId: string) {}
+  /** `staleAfterMs`: how long without a state before an agent is drawn as not live (Infinity: never, as in a replay). */
+  constructor(
+    readonly ownerId: string,
+    readonly staleAfterMs = STALE_MS,
+  ) {}
+
+  /**
+   * Notes that a record changed at local time `nowMs` (a state, a new track, its owner): the drawer
+   * rewrites only touched agents and those still interpolating. The store's own methods call it;
+   * code that pushes to a record's track directly (the worker's frames, the replay) must too.
+   */
+  touch(record: AgentRecord, nowMs: number): void {
+    record.receivedAt = nowMs;
+    this.touched.add(record);
+  }
+
+  /** Hands every record touched since the last call to `fn` (once each), then forgets them. */
+  drainTouched(fn: (record: AgentRecord) => void): void {
+    for (const r of this.touched) fn(r);
+    this.touched.clear();
+  }
 
   on(listener: (e: StoreEvent) => void): () => void {
     this.listeners.add(listener);
@@ -85,6 +115,7 @@ export class AgentStore {
       if (command) existing.command = command;
       if (!owned) this.applyState(state, nowMs);
       existing.version++;
+      this.touch(existing, nowMs);
       if (ownerChanged) {
         this.membership++;
         this.emit({ kind: 'owner', record: existing, previousOwnerId: previous, reason: 'announced' });
@@ -105,9 +136,11 @@ export class AgentStore {
       command,
       track: new Track(owned ? OWN_DELAY_MS : REMOTE_DELAY_MS),
       version: 0,
+      receivedAt: nowMs,
     };
     record.track.push(sampleOf(state), nowMs);
     this.records.set(a.id, record);
+    this.touched.add(record);
     this.membership++;
     this.emit({ kind: 'added', record });
     return record;
@@ -124,6 +157,7 @@ export class AgentStore {
       record.version++;
     }
     record.track.push(sampleOf(state), nowMs);
+    this.touch(record, nowMs);
     return record;
   }
 
@@ -159,6 +193,7 @@ export class AgentStore {
       record.version++;
     }
     record.track.pushColumns(t, frame.position, frame.velocity, frame.attitude, i, nowMs);
+    this.touch(record, nowMs);
     return record;
   }
 
@@ -172,8 +207,10 @@ export class AgentStore {
     Object.assign(record, { ownerId, ownerKind, owned, epoch });
     record.announcement = { ...record.announcement, ownerId, ownerKind, epoch };
     if (owned !== wasOwned) record.track = new Track(owned ? OWN_DELAY_MS : REMOTE_DELAY_MS);
-    record.track.push(sampleOf(record.state), performance.now());
+    const now = performance.now();
+    record.track.push(sampleOf(record.state), now);
     record.version++;
+    this.touch(record, now);
     this.membership++;
     this.emit({ kind: 'owner', record, previousOwnerId: previous, reason });
     return record;
@@ -183,6 +220,7 @@ export class AgentStore {
     const record = this.records.get(id);
     if (!record) return undefined;
     this.records.delete(id);
+    this.touched.delete(record);
     this.membership++;
     this.emit({ kind: 'removed', record, reason });
     return record;
@@ -194,6 +232,7 @@ export class AgentStore {
     for (const r of this.records.values()) {
       if (!keep(r)) {
         this.records.delete(r.id);
+        this.touched.delete(r);
         dropped.push(r);
       }
     }

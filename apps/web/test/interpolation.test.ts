@@ -62,4 +62,19 @@ describe('lerpAngle', () => {
     expect(lerpAngle(-3.0, 3.0, 0.5)).toBeCloseTo(-Math.PI, 2);
     expect(lerpAngle(0, 1, 0.25)).toBeCloseTo(0.25, 9);
   });
+
+  it('says when its pose stays put until the next state (one state, or extrapolation at its limit) and counts states taken in', () => {
+    const track = new Track(100, 300);
+    expect(track.settled(0)).toBe(true);
+    track.push(at(0, 0), 1000);
+    expect(track.settled(1000)).toBe(true); // a single state is drawn as is
+    const r = track.revision;
+    track.push(at(0.1, 1), 1100);
+    expect(track.revision).toBe(r + 1);
+    expect(track.settled(1150)).toBe(false); // between the two states
+    expect(track.settled(1100 + 100 + 299)).toBe(false); // still extrapolating
+    expect(track.settled(1100 + 100 + 300)).toBe(true);
+    track.push(at(0.05, 0.5), 1200); // out of order: dropped, nothing to redraw
+    expect(track.revision).toBe(r + 1);
+  });
 });

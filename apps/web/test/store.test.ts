@@ -72,4 +72,28 @@ describe('compact frames into the store', () => {
     expect(a.state.position).toEqual([0, 0, 0]); // the announcement's state is left alone
     expect(store.get('r-1')!.track.size).toBeLessThanOrEqual(8);
   });
+
+  it('hands each touched record to the drawer once, with when it last took in a state; never a removed one', () => {
+    const store = new AgentStore('tab-me');
+    store.announce(ann('a', 'tab-other'), 1, 10);
+    store.announce(ann('b', 'tab-other'), 1, 10);
+    store.announce(ann('c', 'tab-other'), 1, 10);
+    const drained = () => {
+      const ids: string[] = [];
+      store.drainTouched((r) => ids.push(r.id));
+      return ids.sort();
+    };
+    expect(drained()).toEqual(['a', 'b', 'c']);
+    expect(drained()).toEqual([]);
+    store.applyState(state('a', 1), 100);
+    store.applyState(state('a', 2), 200);
+    store.applyState(state('b', 1), 150);
+    store.remove('b', 'gone');
+    store.setOwner('c', 'worker-1', 'worker', 2, 'owner-left');
+    expect(drained()).toEqual(['a', 'c']);
+    expect(store.get('a')!.receivedAt).toBe(200);
+    store.applyState(state('a', 1), 300); // a stale duplicate is not news
+    expect(drained()).toEqual([]);
+    expect(store.get('a')!.receivedAt).toBe(200);
+  });
 });

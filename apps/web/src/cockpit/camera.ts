@@ -37,11 +37,8 @@ export class CameraRig {
 
   /** Where an agent is drawn now (ENU), or undefined when it is not drawn. */
   drawnPosition(id: string): THREE.Vector3 | undefined {
-    let found: THREE.Vector3 | undefined;
-    this.renderer.fleet.forEachDrawn((r, x, y, z) => {
-      if (r.id === id) found = new THREE.Vector3(x, y, z);
-    });
-    if (found) return found;
+    const at: [number, number, number] = [0, 0, 0];
+    if (this.renderer.fleet.positionOf(id, at)) return new THREE.Vector3(...at);
     const r = this.renderer.drawing.store.get(id);
     return r ? new THREE.Vector3(...r.state.position) : undefined;
   }
@@ -54,10 +51,9 @@ export class CameraRig {
   /** Frames the agents (all drawn ones when `ids` is empty): centre on them, distance to fit them in view. */
   frame(ids: readonly string[]): boolean {
     const points: THREE.Vector3[] = [];
-    const wanted = new Set(ids);
-    this.renderer.fleet.forEachDrawn((r, x, y, z) => {
-      if (wanted.size === 0 || wanted.has(r.id)) points.push(new THREE.Vector3(x, y, z));
-    });
+    if (ids.length === 0) this.renderer.fleet.forEachDrawn((_r, x, y, z) => void points.push(new THREE.Vector3(x, y, z)));
+    const at: [number, number, number] = [0, 0, 0];
+    for (const id of new Set(ids)) if (this.renderer.fleet.positionOf(id, at)) points.push(new THREE.Vector3(...at));
     if (points.length === 0) return false;
     const box = new THREE.Box3().setFromPoints(points);
     const sphere = box.getBoundingSphere(new THREE.Sphere());

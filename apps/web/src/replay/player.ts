@@ -15,7 +15,7 @@ export const REPLAY_OWNER = 'replay-viewer';
 export const SPEED_LIMITS = { min: 0.1, max: 64 } as const;
 
 export class ReplayPlayer {
-  readonly store = new AgentStore(REPLAY_OWNER);
+  readonly store = new AgentStore(REPLAY_OWNER, Infinity); // a paused recording is not a lost feed: never drawn as stale
   readonly world = new WorldState();
   /** The convoy and SAR figures over the whole recording, sampled on its own state grid. */
   readonly metrics: MetricsSeries;
@@ -119,6 +119,7 @@ export class ReplayPlayer {
       const r = this.store.get(id)!;
       r.track = new Track(0, 0);
       r.track.push(sampleOf(s), nowMs);
+      this.store.touch(r, nowMs);
     }
     const count = indexAt(this.worldTimes, t) + 1;
     if (count !== this.worldCount) {

@@ -1,17 +1,27 @@
 import * as THREE from 'three';
 import type { VehicleType } from '@cam/protocol';
-import { newPose, type Pose } from '../interpolation';
-import type { AgentRecord } from '../store';
+import { newPose, type Track } from '../interpolation';
+import { STALE_MS, type AgentRecord, type AgentStore } from '../store';
 import { quadrotorGeometry, vtolGeometry } from './vehicleGeometry';
 
-// Draws every agent: one InstancedMesh per vehicle type (one draw call each, whatever the count).
-// Matrices are written straight into the instance buffer from the interpolated pose; colours are
-// rewritten only for instances whose owner or selection changed.
+// Draws every agent the tab knows: one InstancedMesh per vehicle type (one draw call each, whatever
+// the count). The per-frame work follows what changed, not the world's size:
+// - an instance is rewritten only while its agent interpolates: after a new state, until the track
+//   settles (a single state, or extrapolation at its limit); a settled agent costs nothing;
+// - live agents (a state within the store's stale time) sit in a prefix of each layer's instances,
+//   so the GPU upload is one range over that prefix; agents whose states stopped (outside the
+//   region the tab asks states for, or the hub away) move behind it, drawn dimmed and still at their
+//   last drawn pose, and are never touched again until a state arrives;
+// - the minimum on-screen size is applied in the vertex shader from the camera distance, so a
+//   camera move rewrites nothing;
+// - colours change only for agents whose owner, liveness, selection or hover changed.
+// Agents join and leave by swapping instances (no re-sort); a membership change costs one pass over
+// the store's records, without rewriting instances.
 
 export const VEHICLE_TYPES: readonly VehicleType[] = ['vtol', 'quadrotor'];
 
 /** Characteristic size (m) of each type, used for the minimum on-screen size. */
-const SIZE: Record<VehicleType, number> = { vtol: 11.5, quadrotor: 0.75 };
+export const SIZE: Record<VehicleType, number> = { vtol: 11.5, quadrotor: 0.75 };
 
 export const OWNER_COLORS = {
   own: new THREE.Color(0xff8a3d),
@@ -25,115 +35,48 @@ export const OWNER_COLORS = {
   hovered: new THREE.Color(0xffffff),
 } as const;
 
+type OwnerColorKey = Exclude<keyof typeof OWNER_COLORS, 'selected' | 'hovered'>;
+
+/** Not live: the owner's colour most of the way to a slate grey, so it reads as "last known". */
+const DIMMED = Object.fromEntries(
+  (Object.keys(OWNER_COLORS) as (keyof typeof OWNER_COLORS)[]).map((k) => [k, OWNER_COLORS[k].clone().lerp(new THREE.Color(0x4a5058), 0.7)]),
+) as Record<keyof typeof OWNER_COLORS, THREE.Color>;
+
+function ownerKey(r: AgentRecord): OwnerColorKey {
+  return r.owned ? 'own' : r.ownerKind;
+}
+
 export function ownerColor(r: AgentRecord): THREE.Color {
-  return r.owned ? OWNER_COLORS.own : OWNER_COLORS[r.ownerKind];
+  return OWNER_COLORS[ownerKey(r)];
 }
 
-export interface FleetView {
-  /** Ids drawn, in instance order, per type. */
-  ids: string[];
-  /** Drawn positions (x, y, z per instance), for picking, labels and trails. */
-  positions: Float32Array;
-  count: number;
+/** The colour an instance is drawn in: selection over hover over owner; dimmed when not live. */
+export function drawnColor(r: AgentRecord, live: boolean, selected: boolean, hovered: boolean): THREE.Color {
+  if (selected) return OWNER_COLORS.selected;
+  if (hovered) return OWNER_COLORS.hovered;
+  return live ? ownerColor(r) : DIMMED[ownerKey(r)];
 }
 
-class TypeLayer {
-  mesh: THREE.InstancedMesh;
-  records: AgentRecord[] = [];
-  positions = new Float32Array(0);
-  private colorKeys = new Int32Array(0);
-
-  constructor(
-    readonly type: VehicleType,
-    private readonly geometry: THREE.BufferGeometry,
-    private readonly material: THREE.Material,
-    private readonly parent: THREE.Object3D,
-  ) {
-    this.mesh = this.create(256);
-  }
-
-  private create(capacity: number): THREE.InstancedMesh {
-    const mesh = new THREE.InstancedMesh(this.geometry, this.material, capacity);
-    mesh.name = `fleet-${this.type}`;
-    mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
-    mesh.instanceColor = new THREE.InstancedBufferAttribute(new Float32Array(capacity * 3), 3);
-    mesh.instanceColor.setUsage(THREE.DynamicDrawUsage);
-    mesh.frustumCulled = false; // instances move; the mesh's bounding sphere would not follow them
-    mesh.count = 0;
-    this.parent.add(mesh);
-    this.positions = new Float32Array(capacity * 3);
-    this.colorKeys = new Int32Array(capacity).fill(-1);
-    return mesh;
-  }
-
-  ensureCapacity(n: number): void {
-    const capacity = this.mesh.instanceMatrix.count;
-    if (n <= capacity) return;
-    let next = capacity;
-    while (next < n) next *= 2;
-    this.parent.remove(this.mesh);
-    this.mesh.dispose();
-    this.mesh = this.create(next);
-  }
-
-  update(nowMs: number, camera: THREE.Vector3, pxFactor: number, selected: ReadonlySet<string>, hovered: string | undefined, pose: Pose): void {
-    const n = this.records.length;
-    this.ensureCapacity(n);
-    const m = this.mesh.instanceMatrix.array as Float32Array;
-    const colors = this.mesh.instanceColor!.array as Float32Array;
-    const pos = this.positions;
-    const size = SIZE[this.type];
-    let colorsChanged = false;
-    for (let i = 0; i < n; i++) {
-      const r = this.records[i];
-      if (!r.track.sample(nowMs, pose)) {
-        const s = r.state;
-        pose.p[0] = s.position[0];
-        pose.p[1] = s.position[1];
-        pose.p[2] = s.position[2];
-        pose.a[0] = s.attitude[0];
-        pose.a[1] = s.attitude[1];
-        pose.a[2] = s.attitude[2];
-      }
-      const x = pose.p[0];
-      const y = pose.p[1];
-      const z = pose.p[2];
-      pos[i * 3] = x;
-      pos[i * 3 + 1] = y;
-      pos[i * 3 + 2] = z;
-      // Never smaller than a few pixels: scale up with distance past the true size.
-      const dx = x - camera.x;
-      const dy = y - camera.y;
-      const dz = z - camera.z;
-      const dist = Math.sqrt(dx * dx + dy * dy + dz * dz); // Math.hypot is several times slower
-      const k = Math.max(1, (pxFactor * dist) / size);
-      writeMatrix(m, i * 16, x, y, z, pose.a[0], pose.a[1], pose.a[2], k);
-      const isSel = selected.has(r.id);
-      const key = (r.version << 2) | (isSel ? 2 : 0) | (hovered === r.id ? 1 : 0);
-      if (this.colorKeys[i] !== key) {
-        this.colorKeys[i] = key;
-        const c = isSel ? OWNER_COLORS.selected : hovered === r.id ? OWNER_COLORS.hovered : ownerColor(r);
-        colors[i * 3] = c.r;
-        colors[i * 3 + 1] = c.g;
-        colors[i * 3 + 2] = c.b;
-        colorsChanged = true;
-      }
-    }
-    this.mesh.count = n;
-    this.mesh.instanceMatrix.clearUpdateRanges();
-    this.mesh.instanceMatrix.addUpdateRange(0, n * 16);
-    this.mesh.instanceMatrix.needsUpdate = true;
-    if (colorsChanged) this.mesh.instanceColor!.needsUpdate = true;
-  }
-
-  /** Forces colours to be rewritten (instance order changed). */
-  resetColors(): void {
-    this.colorKeys.fill(-1);
-  }
+/** What the renderer needs of a fleet drawer (this one, the kept full-rewrite one, the naive one). */
+export interface FleetLike {
+  readonly group: THREE.Group;
+  /** Minimum on-screen size of a vehicle in pixels; 0 draws true size. */
+  minPixels: number;
+  /** Takes in the store's changes: its membership when `membership` differs from the last call, then the touched records. */
+  sync(store: AgentStore, membership: number): void;
+  update(nowMs: number, camera: THREE.PerspectiveCamera, viewportHeight: number, selected: ReadonlySet<string>, hovered?: string): void;
+  /** Every drawn agent with its drawn position (picking, framing). */
+  forEachDrawn(fn: (r: AgentRecord, x: number, y: number, z: number) => void): void;
+  /** The live agents only (trails). */
+  forEachLive(fn: (r: AgentRecord, x: number, y: number, z: number) => void): void;
+  /** Writes where an agent is drawn into `out`; false when it is not drawn. */
+  positionOf(id: string, out: [number, number, number]): boolean;
+  drawnCount(): number;
+  liveCount(): number;
 }
 
 /** Rotation Rz(yaw) * Ry(-pitch) * Rx(roll), uniform scale k, translation; column-major like three. */
-function writeMatrix(te: Float32Array, o: number, x: number, y: number, z: number, roll: number, pitch: number, yaw: number, k: number): void {
+export function writeMatrix(te: Float32Array, o: number, x: number, y: number, z: number, roll: number, pitch: number, yaw: number, k: number): void {
   const cr = Math.cos(roll);
   const sr = Math.sin(roll);
   const cp = Math.cos(pitch);
@@ -158,64 +101,414 @@ function writeMatrix(te: Float32Array, o: number, x: number, y: number, z: numbe
   te[o + 15] = 1;
 }
 
-/** What the renderer needs of a fleet drawer (the instanced one, or the benchmark's naive one). */
-export interface FleetLike {
-  readonly group: THREE.Group;
-  minPixels: number;
-  sync(records: Iterable<AgentRecord>, membership: number): void;
-  update(nowMs: number, camera: THREE.PerspectiveCamera, viewportHeight: number, selected: ReadonlySet<string>, hovered?: string): void;
-  forEachDrawn(fn: (r: AgentRecord, x: number, y: number, z: number) => void): void;
-  drawnCount(): number;
+/**
+ * Lambert with the minimum on-screen size in the vertex shader: each instance is scaled by
+ * max(1, pxFactor * distance to the camera / size), as the matrices used to be on the CPU.
+ */
+function minSizeMaterial(size: number, pxFactor: { value: number }): THREE.MeshLambertMaterial {
+  const material = new THREE.MeshLambertMaterial({ color: 0xffffff, vertexColors: true });
+  material.onBeforeCompile = (shader) => {
+    shader.uniforms.camPxFactor = pxFactor;
+    shader.uniforms.camSize = { value: size };
+    shader.vertexShader = shader.vertexShader
+      .replace('#include <common>', '#include <common>\nuniform float camPxFactor;\nuniform float camSize;')
+      .replace(
+        '#include <begin_vertex>',
+        `#include <begin_vertex>
+#ifdef USE_INSTANCING
+  vec3 camInstanceAt = (modelMatrix * instanceMatrix * vec4(0.0, 0.0, 0.0, 1.0)).xyz;
+  transformed *= max(1.0, camPxFactor * distance(camInstanceAt, cameraPosition) / camSize);
+#endif`,
+      );
+  };
+  material.customProgramCacheKey = () => 'cam-fleet-min-size';
+  return material;
+}
+
+interface Slot {
+  record: AgentRecord;
+  layer: TypeLayer;
+  /** Instance index in its layer. */
+  index: number;
+  /** In the layer's live prefix. */
+  live: boolean;
+  /** The track and its revision last drawn: a new state or a replaced track forces a sample. */
+  track: Track | undefined;
+  revision: number;
+  /** The drawn pose stays as it is until the next state (see Track.settled). */
+  settled: boolean;
+  colorKey: number;
+  /** Membership pass that last saw the record. */
+  seen: number;
+}
+
+/** Extends an attribute's pending upload range (kept until the renderer uploads and clears it) by items [first, last]. */
+function markUpload(attr: THREE.BufferAttribute, first: number, last: number): void {
+  if (last < first) return;
+  const size = attr.itemSize;
+  let start = first * size;
+  let end = (last + 1) * size;
+  const pending = attr.updateRanges[0];
+  if (pending) {
+    start = Math.min(start, pending.start);
+    end = Math.max(end, pending.start + pending.count);
+  }
+  attr.clearUpdateRanges();
+  attr.addUpdateRange(start, end - start);
+  attr.needsUpdate = true;
+}
+
+class TypeLayer {
+  mesh: THREE.InstancedMesh;
+  readonly slots: Slot[] = [];
+  /** Slots [0, live) are live. */
+  live = 0;
+  positions = new Float32Array(0);
+  private matFirst = Infinity;
+  private matLast = -1;
+  private colFirst = Infinity;
+  private colLast = -1;
+
+  constructor(
+    readonly type: VehicleType,
+    private readonly geometry: THREE.BufferGeometry,
+    readonly material: THREE.Material,
+    private readonly parent: THREE.Object3D,
+  ) {
+    this.mesh = this.create(256);
+  }
+
+  private create(capacity: number): THREE.InstancedMesh {
+    const mesh = new THREE.InstancedMesh(this.geometry, this.material, capacity);
+    mesh.name = `fleet-${this.type}`;
+    mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
+    mesh.instanceColor = new THREE.InstancedBufferAttribute(new Float32Array(capacity * 3), 3);
+    mesh.instanceColor.setUsage(THREE.DynamicDrawUsage);
+    mesh.frustumCulled = false; // instances move; the mesh's bounding sphere would not follow them
+    mesh.count = 0;
+    this.parent.add(mesh);
+    return mesh;
+  }
+
+  get count(): number {
+    return this.slots.length;
+  }
+
+  /** Room for n instances; a bigger mesh takes the drawn instances over as they are. */
+  ensureCapacity(n: number): void {
+    const capacity = this.mesh.instanceMatrix.count;
+    if (n <= capacity && this.positions.length >= capacity * 3) return;
+    let next = Math.max(capacity, 1);
+    while (next < n) next *= 2;
+    const old = this.mesh;
+    const oldPositions = this.positions;
+    if (next > capacity) {
+      this.mesh = this.create(next);
+      (this.mesh.instanceMatrix.array as Float32Array).set(old.instanceMatrix.array);
+      (this.mesh.instanceColor!.array as Float32Array).set(old.instanceColor!.array);
+      this.mesh.count = old.count;
+      this.parent.remove(old);
+      old.dispose();
+    }
+    this.positions = new Float32Array(next * 3);
+    this.positions.set(oldPositions.subarray(0, Math.min(oldPositions.length, this.positions.length)));
+  }
+
+  private markMatrix(i: number): void {
+    if (i < this.matFirst) this.matFirst = i;
+    if (i > this.matLast) this.matLast = i;
+  }
+
+  private markColor(i: number): void {
+    if (i < this.colFirst) this.colFirst = i;
+    if (i > this.colLast) this.colLast = i;
+  }
+
+  append(slot: Slot): void {
+    this.ensureCapacity(this.slots.length + 1);
+    slot.layer = this;
+    slot.index = this.slots.length;
+    slot.live = false;
+    this.slots.push(slot);
+  }
+
+  /** Moves instance `from` (data and slot) into index `to`, whose slot is gone or moved. */
+  private move(from: number, to: number): void {
+    if (from === to) return;
+    const m = this.mesh.instanceMatrix.array as Float32Array;
+    const c = this.mesh.instanceColor!.array as Float32Array;
+    m.copyWithin(to * 16, from * 16, from * 16 + 16);
+    c.copyWithin(to * 3, from * 3, from * 3 + 3);
+    this.positions.copyWithin(to * 3, from * 3, from * 3 + 3);
+    const s = this.slots[from];
+    this.slots[to] = s;
+    s.index = to;
+    this.markMatrix(to);
+    this.markColor(to);
+  }
+
+  private swap(i: number, j: number): void {
+    if (i === j) return;
+    const m = this.mesh.instanceMatrix.array as Float32Array;
+    const c = this.mesh.instanceColor!.array as Float32Array;
+    swapRange(m, i * 16, j * 16, 16);
+    swapRange(c, i * 3, j * 3, 3);
+    swapRange(this.positions, i * 3, j * 3, 3);
+    const a = this.slots[i];
+    const b = this.slots[j];
+    this.slots[i] = b;
+    this.slots[j] = a;
+    a.index = j;
+    b.index = i;
+    this.markMatrix(i);
+    this.markMatrix(j);
+    this.markColor(i);
+    this.markColor(j);
+  }
+
+  setLive(slot: Slot, live: boolean): void {
+    if (slot.live === live) return;
+    if (live) {
+      this.swap(slot.index, this.live);
+      this.live++;
+    } else {
+      this.swap(slot.index, this.live - 1);
+      this.live--;
+    }
+    slot.live = live;
+  }
+
+  remove(slot: Slot): void {
+    let hole = slot.index;
+    if (slot.live) {
+      this.move(this.live - 1, hole);
+      this.live--;
+      hole = this.live;
+    }
+    this.move(this.slots.length - 1, hole);
+    this.slots.pop();
+  }
+
+  writePose(slot: Slot, x: number, y: number, z: number, roll: number, pitch: number, yaw: number): void {
+    const i = slot.index;
+    writeMatrix(this.mesh.instanceMatrix.array as Float32Array, i * 16, x, y, z, roll, pitch, yaw, 1);
+    this.positions[i * 3] = x;
+    this.positions[i * 3 + 1] = y;
+    this.positions[i * 3 + 2] = z;
+    this.markMatrix(i);
+  }
+
+  writeColor(slot: Slot, color: THREE.Color): void {
+    const c = this.mesh.instanceColor!.array as Float32Array;
+    const i = slot.index;
+    c[i * 3] = color.r;
+    c[i * 3 + 1] = color.g;
+    c[i * 3 + 2] = color.b;
+    this.markColor(i);
+  }
+
+  /** Sets the drawn count and hands what was written this frame to the renderer as one range per buffer. */
+  flush(): void {
+    this.mesh.count = this.slots.length;
+    markUpload(this.mesh.instanceMatrix, this.matFirst, this.matLast);
+    markUpload(this.mesh.instanceColor!, this.colFirst, this.colLast);
+    this.matFirst = this.colFirst = Infinity;
+    this.matLast = this.colLast = -1;
+  }
+}
+
+function swapRange(a: Float32Array, i: number, j: number, n: number): void {
+  for (let k = 0; k < n; k++) {
+    const t = a[i + k];
+    a[i + k] = a[j + k];
+    a[j + k] = t;
+  }
 }
 
 export class Fleet implements FleetLike {
   readonly group = new THREE.Group();
   private readonly layers: Record<VehicleType, TypeLayer>;
+  private readonly slots = new Map<string, Slot>();
   private readonly pose = newPose();
   private membership = -1;
-  private readonly camPos = new THREE.Vector3();
-  /** Minimum on-screen size of a vehicle in pixels; 0 draws true size. */
+  private pass = 0;
+  private staleAfterMs = STALE_MS;
+  /** Ids drawn highlighted (bit 2 selected, bit 1 hovered) as of the last update. */
+  private readonly highlighted = new Map<string, number>();
+  private selected: ReadonlySet<string> = new Set();
+  private hovered: string | undefined;
+  private readonly pxFactor = { value: 0 };
   minPixels = 14;
+  /** Instance poses written by the last update (agents that moved, joined or went stale). */
+  written = 0;
 
   constructor() {
     this.group.name = 'fleet';
-    const material = new THREE.MeshLambertMaterial({ color: 0xffffff, vertexColors: true });
     this.layers = {
-      vtol: new TypeLayer('vtol', vtolGeometry(), material, this.group),
-      quadrotor: new TypeLayer('quadrotor', quadrotorGeometry(), material, this.group),
+      vtol: new TypeLayer('vtol', vtolGeometry(), minSizeMaterial(SIZE.vtol, this.pxFactor), this.group),
+      quadrotor: new TypeLayer('quadrotor', quadrotorGeometry(), minSizeMaterial(SIZE.quadrotor, this.pxFactor), this.group),
     };
   }
 
-  /** Re-sorts agents into layers when the store's membership changed. */
-  sync(records: Iterable<AgentRecord>, membership: number): void {
-    if (membership === this.membership) return;
-    this.membership = membership;
-    for (const t of VEHICLE_TYPES) this.layers[t].records = [];
-    for (const r of records) this.layers[r.type].records.push(r);
-    for (const t of VEHICLE_TYPES) this.layers[t].resetColors();
+  sync(store: AgentStore, membership: number): void {
+    this.staleAfterMs = store.staleAfterMs;
+    if (membership !== this.membership) {
+      this.membership = membership;
+      this.resync(store);
+    }
+    store.drainTouched(this.onTouched);
+  }
+
+  private readonly onTouched = (r: AgentRecord): void => {
+    const slot = this.slots.get(r.id);
+    if (!slot || slot.record !== r) return; // joined after the last membership pass: the next one adds it
+    slot.settled = false;
+    slot.colorKey = -1;
+    slot.layer.setLive(slot, true);
+  };
+
+  /** One pass over the store: adds new agents, drops gone ones, moves one whose type changed. */
+  private resync(store: AgentStore): void {
+    const pass = ++this.pass;
+    for (const r of store.all()) {
+      let slot = this.slots.get(r.id);
+      if (slot && (slot.record !== r || slot.layer.type !== r.type)) {
+        slot.layer.remove(slot);
+        slot = undefined;
+      }
+      if (!slot) {
+        slot = { record: r, layer: this.layers[r.type], index: 0, live: false, track: undefined, revision: -1, settled: false, colorKey: -1, seen: pass };
+        this.slots.set(r.id, slot);
+        this.layers[r.type].append(slot);
+        // Drawn once from its track by the next update, which also decides whether it is live.
+        slot.layer.setLive(slot, true);
+      }
+      slot.seen = pass;
+      this.refreshColor(slot); // owner changes come with a membership change
+    }
+    for (const [id, slot] of this.slots) {
+      if (slot.seen === pass) continue;
+      slot.layer.remove(slot);
+      this.slots.delete(id);
+    }
+  }
+
+  private refreshColor(slot: Slot): void {
+    const r = slot.record;
+    const sel = this.selected.has(r.id);
+    const hov = this.hovered === r.id;
+    // The record's version changes with its owner (and mode); the low bits with selection, hover, liveness.
+    const key = r.version * 8 + (sel ? 4 : 0) + (hov ? 2 : 0) + (slot.live ? 1 : 0);
+    if (slot.colorKey === key) return;
+    slot.colorKey = key;
+    slot.layer.writeColor(slot, drawnColor(r, slot.live, sel, hov));
+  }
+
+  /** Samples the agent's track (its state when the track is empty) and writes the instance. */
+  private draw(slot: Slot, nowMs: number): void {
+    const r = slot.record;
+    const pose = this.pose;
+    if (!r.track.sample(nowMs, pose)) {
+      const s = r.state;
+      for (let k = 0; k < 3; k++) {
+        pose.p[k] = s.position[k];
+        pose.a[k] = s.attitude[k];
+      }
+    }
+    slot.layer.writePose(slot, pose.p[0], pose.p[1], pose.p[2], pose.a[0], pose.a[1], pose.a[2]);
+    slot.track = r.track;
+    slot.revision = r.track.revision;
+    slot.settled = r.track.settled(nowMs);
+    this.written++;
+  }
+
+  private updateHighlights(selected: ReadonlySet<string>, hovered: string | undefined): void {
+    this.selected = selected;
+    this.hovered = hovered;
+    const recolor = (id: string) => {
+      const slot = this.slots.get(id);
+      if (slot) this.refreshColor(slot);
+    };
+    for (const [id, bits] of this.highlighted) {
+      const now = (selected.has(id) ? 2 : 0) | (hovered === id ? 1 : 0);
+      if (now === bits) continue;
+      if (now === 0) this.highlighted.delete(id);
+      else this.highlighted.set(id, now);
+      recolor(id);
+    }
+    for (const id of selected) {
+      if (this.highlighted.has(id)) continue;
+      this.highlighted.set(id, 2 | (hovered === id ? 1 : 0));
+      recolor(id);
+    }
+    if (hovered !== undefined && !this.highlighted.has(hovered)) {
+      this.highlighted.set(hovered, 1);
+      recolor(hovered);
+    }
   }
 
   update(nowMs: number, camera: THREE.PerspectiveCamera, viewportHeight: number, selected: ReadonlySet<string>, hovered?: string): void {
-    camera.getWorldPosition(this.camPos);
-    const pxFactor = this.minPixels > 0 ? (this.minPixels * 2 * Math.tan(THREE.MathUtils.degToRad(camera.fov) / 2)) / Math.max(1, viewportHeight) : 0;
-    for (const t of VEHICLE_TYPES) this.layers[t].update(nowMs, this.camPos, pxFactor, selected, hovered, this.pose);
+    this.pxFactor.value = this.minPixels > 0 ? (this.minPixels * 2 * Math.tan(THREE.MathUtils.degToRad(camera.fov) / 2)) / Math.max(1, viewportHeight) : 0;
+    this.written = 0;
+    this.updateHighlights(selected, hovered);
+    for (const t of VEHICLE_TYPES) {
+      const layer = this.layers[t];
+      // Backwards: an agent going stale swaps with the last live one, which was already done.
+      for (let i = layer.live - 1; i >= 0; i--) {
+        const slot = layer.slots[i];
+        const r = slot.record;
+        const changed = slot.track !== r.track || slot.revision !== r.track.revision || !slot.settled;
+        if (changed) this.draw(slot, nowMs);
+        if (nowMs - r.receivedAt > this.staleAfterMs) layer.setLive(slot, false);
+        if (changed || !slot.live) this.refreshColor(slot);
+      }
+      layer.flush();
+    }
   }
 
-  view(type: VehicleType): FleetView {
-    const l = this.layers[type];
-    return { ids: l.records.map((r) => r.id), positions: l.positions, count: l.records.length };
-  }
-
-  /** Iterates drawn agents with their drawn position. */
   forEachDrawn(fn: (r: AgentRecord, x: number, y: number, z: number) => void): void {
     for (const t of VEHICLE_TYPES) {
       const l = this.layers[t];
       const p = l.positions;
-      for (let i = 0; i < l.records.length; i++) fn(l.records[i], p[i * 3], p[i * 3 + 1], p[i * 3 + 2]);
+      for (let i = 0; i < l.slots.length; i++) fn(l.slots[i].record, p[i * 3], p[i * 3 + 1], p[i * 3 + 2]);
     }
   }
 
+  forEachLive(fn: (r: AgentRecord, x: number, y: number, z: number) => void): void {
+    for (const t of VEHICLE_TYPES) {
+      const l = this.layers[t];
+      const p = l.positions;
+      for (let i = 0; i < l.live; i++) fn(l.slots[i].record, p[i * 3], p[i * 3 + 1], p[i * 3 + 2]);
+    }
+  }
+
+  positionOf(id: string, out: [number, number, number]): boolean {
+    const slot = this.slots.get(id);
+    if (!slot) return false;
+    const p = slot.layer.positions;
+    const i = slot.index;
+    out[0] = p[i * 3];
+    out[1] = p[i * 3 + 1];
+    out[2] = p[i * 3 + 2];
+    return true;
+  }
+
+  /** Whether an agent is drawn live (false: dimmed at its last pose, or not drawn). */
+  isLive(id: string): boolean {
+    return this.slots.get(id)?.live ?? false;
+  }
+
+  /** The instance an agent is drawn as, for tests and diagnostics. */
+  instanceOf(id: string): { mesh: THREE.InstancedMesh; index: number } | undefined {
+    const slot = this.slots.get(id);
+    return slot ? { mesh: slot.layer.mesh, index: slot.index } : undefined;
+  }
+
   drawnCount(): number {
-    return this.layers.vtol.records.length + this.layers.quadrotor.records.length;
+    return this.layers.vtol.count + this.layers.quadrotor.count;
+  }
+
+  liveCount(): number {
+    return this.layers.vtol.live + this.layers.quadrotor.live;
   }
 }

@@ -1,7 +1,7 @@
 import * as THREE from 'three';
 import type { VehicleType } from '@cam/protocol';
 import { newPose } from '../interpolation';
-import type { AgentRecord } from '../store';
+import type { AgentRecord, AgentStore } from '../store';
 import { ownerColor, OWNER_COLORS, VEHICLE_TYPES, type FleetLike } from './fleet';
 import { quadrotorGeometry, vtolGeometry } from './vehicleGeometry';
 
@@ -22,12 +22,16 @@ export class NaiveFleet implements FleetLike {
   private readonly camPos = new THREE.Vector3();
   minPixels = 14;
 
-  sync(records: Iterable<AgentRecord>, membership: number): void {
+  private index = new Map<string, number>();
+
+  sync(store: AgentStore, membership: number): void {
+    store.drainTouched(() => undefined); // every mesh is posed every frame anyway
     if (membership === this.membership) return;
     this.membership = membership;
     const byType: AgentRecord[][] = VEHICLE_TYPES.map(() => []);
-    for (const r of records) byType[VEHICLE_TYPES.indexOf(r.type)].push(r);
+    for (const r of store.all()) byType[VEHICLE_TYPES.indexOf(r.type)].push(r);
     this.records = byType.flat();
+    this.index = new Map(this.records.map((r, i) => [r.id, i]));
     const live = new Set(this.records.map((r) => r.id));
     for (const [id, mesh] of this.meshes) {
       if (live.has(id)) continue;
@@ -68,7 +72,24 @@ export class NaiveFleet implements FleetLike {
     this.records.forEach((r, i) => fn(r, p[i * 3], p[i * 3 + 1], p[i * 3 + 2]));
   }
 
+  forEachLive(fn: (r: AgentRecord, x: number, y: number, z: number) => void): void {
+    this.forEachDrawn(fn);
+  }
+
+  positionOf(id: string, out: [number, number, number]): boolean {
+    const i = this.index.get(id);
+    if (i === undefined) return false;
+    out[0] = this.positions[i * 3];
+    out[1] = this.positions[i * 3 + 1];
+    out[2] = this.positions[i * 3 + 2];
+    return true;
+  }
+
   drawnCount(): number {
+    return this.records.length;
+  }
+
+  liveCount(): number {
     return this.records.length;
   }
 }

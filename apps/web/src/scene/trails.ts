@@ -2,9 +2,10 @@ import * as THREE from 'three';
 import type { AgentRecord } from '../store';
 import { ownerColor } from './fleet';
 
-// Short trails behind every agent, all in one LineSegments buffer (one draw call). Each agent
-// keeps a ring of its last POINTS positions, sampled at SAMPLE_HZ; the buffer is rewritten only
-// when a sample is taken, so the GPU upload happens a few times a second, not every frame.
+// Short trails behind every live agent (one with states coming in: a stale agent does not move, so
+// it has no trail), all in one LineSegments buffer (one draw call). Each agent keeps a ring of its
+// last POINTS positions, sampled at SAMPLE_HZ; the buffer is rewritten only when a sample is taken,
+// so the GPU upload happens a few times a second, not every frame.
 
 const POINTS = 13;
 const SEGMENTS = POINTS - 1;
@@ -14,6 +15,8 @@ interface Ring {
   xyz: Float32Array;
   head: number;
   n: number;
+  /** The sample that last saw the agent: rings of agents no longer passed in are dropped. */
+  seen: number;
 }
 
 export class Trails {
@@ -21,6 +24,7 @@ export class Trails {
   private readonly rings = new Map<string, Ring>();
   private capacity = 0;
   private lastSample = 0;
+  private samples = 0;
   private readonly geometry = new THREE.BufferGeometry();
   enabled = true;
 
@@ -41,7 +45,12 @@ export class Trails {
     this.geometry.setDrawRange(0, 0);
   }
 
-  /** Call once per frame with the drawn agents; samples and rewrites at SAMPLE_HZ. */
+  /** Agents with a trail now. */
+  get count(): number {
+    return this.rings.size;
+  }
+
+  /** Call once per frame with the agents to trail; samples and rewrites at SAMPLE_HZ. */
   update(nowMs: number, each: (fn: (r: AgentRecord, x: number, y: number, z: number) => void) => void, count: number): void {
     this.lines.visible = this.enabled;
     if (!this.enabled || nowMs - this.lastSample < 1000 / SAMPLE_HZ) return;
@@ -53,15 +62,15 @@ export class Trails {
     }
     const pos = this.geometry.getAttribute('position').array as Float32Array;
     const col = this.geometry.getAttribute('color').array as Float32Array;
-    const seen = new Set<string>();
+    const sample = ++this.samples;
     let v = 0; // vertex index
     each((r, x, y, z) => {
-      seen.add(r.id);
       let ring = this.rings.get(r.id);
       if (!ring) {
-        ring = { xyz: new Float32Array(POINTS * 3), head: 0, n: 0 };
+        ring = { xyz: new Float32Array(POINTS * 3), head: 0, n: 0, seen: sample };
         this.rings.set(r.id, ring);
       }
+      ring.seen = sample;
       ring.xyz[ring.head * 3] = x;
       ring.xyz[ring.head * 3 + 1] = y;
       ring.xyz[ring.head * 3 + 2] = z;
@@ -77,7 +86,7 @@ export class Trails {
         v = put(pos, col, v, ring.xyz, b, fade, c);
       }
     });
-    for (const id of this.rings.keys()) if (!seen.has(id)) this.rings.delete(id);
+    for (const [id, ring] of this.rings) if (ring.seen !== sample) this.rings.delete(id);
     this.geometry.setDrawRange(0, v);
     const pa = this.geometry.getAttribute('position') as THREE.BufferAttribute;
     const ca = this.geometry.getAttribute('color') as THREE.BufferAttribute;

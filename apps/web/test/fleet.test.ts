@@ -1,0 +1,229 @@
+import { describe, expect, it } from 'vitest';
+import * as THREE from 'three';
+import type { AgentAnnouncement, AgentState, VehicleType } from '@cam/protocol';
+import { drawnColor, Fleet, OWNER_COLORS } from '../src/scene/fleet';
+import { AgentStore, STALE_MS } from '../src/store';
+
+// The instanced fleet drawer without a GPU: what it writes into the instance buffers, and when.
+
+const state = (id: string, seq: number, x: number, y = 0): AgentState => ({ id, seq, t: seq * 0.1, position: [x, y, 100], velocity: [10, 0, 0], attitude: [0, 0, 0.5], mode: 'waypoint' });
+const ann = (id: string, x: number, type: VehicleType = 'vtol'): AgentAnnouncement => ({ id, type, ownerId: 'tab-other', ownerKind: 'tab', name: id, state: state(id, 0, x) });
+
+const camera = new THREE.PerspectiveCamera(50, 1.6, 1, 50_000);
+camera.position.set(0, -2000, 1000);
+camera.lookAt(0, 0, 0);
+camera.updateMatrixWorld();
+
+function setup(ids: string[], nowMs = 1000) {
+  const store = new AgentStore('tab-me');
+  ids.forEach((id, i) => store.announce(ann(id, i * 100), 1, nowMs));
+  const fleet = new Fleet();
+  const selected = new Set<string>();
+  let hovered: string | undefined;
+  const frame = (now: number) => {
+    fleet.sync(store, store.membership);
+    fleet.update(now, camera, 800, selected, hovered);
+  };
+  return { store, fleet, selected, frame, hover: (id: string | undefined) => (hovered = id) };
+}
+
+/** The 16 matrix floats, the 3 colour floats and the drawn position of an agent's instance. */
+function instance(fleet: Fleet, id: string) {
+  const at = fleet.instanceOf(id)!;
+  const m = Array.from((at.mesh.instanceMatrix.array as Float32Array).subarray(at.index * 16, at.index * 16 + 16));
+  const c = Array.from((at.mesh.instanceColor!.array as Float32Array).subarray(at.index * 3, at.index * 3 + 3));
+  const p: [number, number, number] = [0, 0, 0];
+  fleet.positionOf(id, p);
+  return { ...at, m, c, p };
+}
+
+const rgb = (c: THREE.Color) => [c.r, c.g, c.b].map((v) => Math.fround(v));
+
+describe('Fleet', () => {
+  it('rewrites an instance only when its agent has a new state or still interpolates', () => {
+    const { store, fleet, frame } = setup(['a', 'b', 'c']);
+    frame(1016);
+    expect(fleet.written).toBe(3); // each drawn once from its announcement
+    frame(1033);
+    expect(fleet.written).toBe(0); // one state each: settled
+    // Mark b's instance: a rewrite would overwrite it.
+    const b = fleet.instanceOf('b')!;
+    (b.mesh.instanceMatrix.array as Float32Array)[b.index * 16 + 3] = 42;
+    store.applyState(state('a', 1, 10), 1100);
+    frame(1116);
+    expect(fleet.written).toBe(1);
+    expect(instance(fleet, 'b').m[3]).toBe(42);
+    // a interpolates and then extrapolates (for at most 500 ms) towards its newest state, then settles.
+    const written: number[] = [];
+    for (let t = 1133; t <= 2000; t += 50) {
+      frame(t);
+      written.push(fleet.written);
+    }
+    expect(written.slice(0, 3)).toEqual([1, 1, 1]);
+    expect(written.slice(-3)).toEqual([0, 0, 0]);
+    expect(instance(fleet, 'a').p[0]).toBeCloseTo(10 + 10 * 0.5, 4); // its newest state, extrapolated 500 ms at 10 m/s
+  });
+
+  it('moving the camera rewrites nothing: the minimum on-screen size is applied on the GPU', () => {
+    const { fleet, frame } = setup(['a', 'b']);
+    frame(1016);
+    frame(1033);
+    const before = instance(fleet, 'a').m;
+    camera.position.set(500, -800, 300);
+    camera.updateMatrixWorld();
+    frame(1050);
+    expect(fleet.written).toBe(0);
+    expect(instance(fleet, 'a').m).toEqual(before);
+    expect(before[0] ** 2 + before[1] ** 2 + before[2] ** 2).toBeCloseTo(1, 5); // unit scale in the matrix
+  });
+
+  it('keeps an agent whose states stopped drawn at its last pose, dimmed, until a state comes again', () => {
+    const { store, fleet, frame } = setup(['a', 'b']);
+    let now = 1000;
+    for (let seq = 1; seq <= 5; seq++) {
+      now = 1000 + seq * 100;
+      store.applyState(state('a', seq, seq), now);
+      store.applyState(state('b', seq, 100 + seq), now);
+      frame(now + 16);
+    }
+    // b's states stop (it left the region); a's go on.
+    for (let seq = 6; now < 1500 + STALE_MS + 500; seq++) {
+      now = 1000 + seq * 100;
+      store.applyState(state('a', seq, seq), now);
+      frame(now + 16);
+    }
+    expect(fleet.drawnCount()).toBe(2);
+    expect(fleet.liveCount()).toBe(1);
+    expect(fleet.isLive('a')).toBe(true);
+    expect(fleet.isLive('b')).toBe(false);
+    const b = instance(fleet, 'b');
+    expect(b.c).toEqual(rgb(drawnColor(store.get('b')!, false, false, false)));
+    expect(b.c).not.toEqual(rgb(OWNER_COLORS.tab));
+    // Last pose: its newest state (x = 105), extrapolated for at most 500 ms at 10 m/s.
+    expect(b.p[0]).toBeGreaterThanOrEqual(105);
+    expect(b.p[0]).toBeLessThanOrEqual(110.001);
+    const frozen = b.m;
+    frame(now + 500);
+    expect(instance(fleet, 'b').m).toEqual(frozen);
+    // Live again with its first new state, in its owner's colour.
+    store.applyState(state('b', 200, 300), now + 600);
+    frame(now + 616);
+    expect(fleet.isLive('b')).toBe(true);
+    expect(instance(fleet, 'b').c).toEqual(rgb(OWNER_COLORS.tab));
+    expect(instance(fleet, 'b').p[0]).toBeCloseTo(300, 3);
+  });
+
+  it('uploads one range over the live instances, not the whole buffer', () => {
+    const ids = Array.from({ length: 200 }, (_, i) => `x${i}`);
+    const { store, fleet, frame } = setup(ids);
+    frame(1016);
+    frame(1000 + STALE_MS + 100); // all stale now
+    expect(fleet.liveCount()).toBe(0);
+    const mesh = fleet.instanceOf('x0')!.mesh;
+    mesh.instanceMatrix.clearUpdateRanges(); // as the renderer does once it uploaded them
+    for (const id of ['x150', 'x7', 'x99']) store.applyState(state(id, 1, 5), 1000 + STALE_MS + 150);
+    frame(1000 + STALE_MS + 166);
+    expect(fleet.liveCount()).toBe(3);
+    expect(['x150', 'x7', 'x99'].map((id) => fleet.instanceOf(id)!.index).sort()).toEqual([0, 1, 2]);
+    // Swapping them to the front wrote the stale ones they displaced too, but nothing past index 2 beyond those.
+    const range = mesh.instanceMatrix.updateRanges;
+    expect(range).toHaveLength(1);
+    expect(range[0].start).toBe(0);
+    expect(range[0].count).toBeLessThanOrEqual(151 * 16);
+    mesh.instanceMatrix.clearUpdateRanges();
+    store.applyState(state('x7', 2, 6), 1000 + STALE_MS + 250);
+    frame(1000 + STALE_MS + 266);
+    expect(mesh.instanceMatrix.updateRanges[0].start + mesh.instanceMatrix.updateRanges[0].count).toBeLessThanOrEqual(3 * 16);
+    expect(fleet.drawnCount()).toBe(200);
+  });
+
+  it('keeps counts, positions and colours right after removals (instances swapped into the holes)', () => {
+    const { store, fleet, frame } = setup(['a', 'b', 'c', 'd', 'e']);
+    store.announce(ann('q', 900, 'quadrotor'), 1, 1000);
+    frame(1016);
+    frame(1000 + STALE_MS + 100); // all stale
+    store.applyState(state('b', 1, 111), 1000 + STALE_MS + 150);
+    store.applyState(state('d', 1, 333), 1000 + STALE_MS + 150);
+    frame(1000 + STALE_MS + 166);
+    const before = Object.fromEntries(['a', 'c', 'd', 'e', 'q'].map((id) => [id, instance(fleet, id)]));
+    store.remove('b', 'left');
+    store.remove('a', 'left');
+    frame(1000 + STALE_MS + 183);
+    expect(fleet.drawnCount()).toBe(4);
+    expect(fleet.liveCount()).toBe(1);
+    expect(fleet.instanceOf('a')).toBeUndefined();
+    expect(fleet.positionOf('b', [0, 0, 0])).toBe(false);
+    const vtol = fleet.instanceOf('c')!.mesh;
+    expect(vtol.count).toBe(3);
+    for (const id of ['c', 'd', 'e', 'q']) {
+      const now = instance(fleet, id);
+      expect(now.index).toBeLessThan(now.mesh.count);
+      expect(now.m).toEqual(before[id].m);
+      expect(now.c).toEqual(before[id].c);
+      expect(now.p).toEqual(before[id].p);
+    }
+    expect(fleet.instanceOf('d')!.index).toBe(0); // the live one leads
+    const seen: string[] = [];
+    fleet.forEachDrawn((r) => seen.push(r.id));
+    expect(seen.sort()).toEqual(['c', 'd', 'e', 'q']);
+    const live: string[] = [];
+    fleet.forEachLive((r) => live.push(r.id));
+    expect(live).toEqual(['d']);
+  });
+
+  it('draws an agent removed and announced again (same id) from its new record', () => {
+    const { store, fleet, frame } = setup(['a']);
+    frame(1016);
+    store.remove('a', 'gone');
+    store.announce(ann('a', 777, 'quadrotor'), 1, 1100);
+    frame(1116);
+    expect(fleet.drawnCount()).toBe(1);
+    expect(instance(fleet, 'a').p[0]).toBe(777);
+    expect(instance(fleet, 'a').mesh.name).toBe('fleet-quadrotor');
+  });
+
+  it('recolours only the agents whose selection or hover changed, live or not', () => {
+    const { store, fleet, selected, frame, hover } = setup(['a', 'b', 'c']);
+    frame(1016);
+    frame(1000 + STALE_MS + 100);
+    const dim = rgb(drawnColor(store.get('a')!, false, false, false));
+    selected.add('b');
+    hover('c');
+    frame(1000 + STALE_MS + 116);
+    expect(fleet.written).toBe(0); // no pose rewritten for a colour change
+    expect(instance(fleet, 'a').c).toEqual(dim);
+    expect(instance(fleet, 'b').c).toEqual(rgb(OWNER_COLORS.selected));
+    expect(instance(fleet, 'c').c).toEqual(rgb(OWNER_COLORS.hovered));
+    hover('b'); // selected wins over hovered
+    selected.delete('b');
+    frame(1000 + STALE_MS + 133);
+    expect(instance(fleet, 'b').c).toEqual(rgb(OWNER_COLORS.hovered));
+    expect(instance(fleet, 'c').c).toEqual(dim);
+    hover(undefined);
+    frame(1000 + STALE_MS + 150);
+    expect(instance(fleet, 'b').c).toEqual(dim);
+  });
+
+  it('follows an owner change with its colour', () => {
+    const { store, fleet, frame } = setup(['a']);
+    frame(1016);
+    store.setOwner('a', 'worker-1', 'worker', 2, 'owner-left');
+    frame(1033);
+    expect(instance(fleet, 'a').c).toEqual(rgb(OWNER_COLORS.worker));
+  });
+
+  it('grows past its first capacity keeping what is drawn', () => {
+    const ids = Array.from({ length: 300 }, (_, i) => `g${i}`);
+    const { fleet, frame, store } = setup(ids.slice(0, 10));
+    frame(1016);
+    const first = instance(fleet, 'g3');
+    for (const id of ids.slice(10)) store.announce(ann(id, 5), 1, 1020);
+    frame(1033);
+    expect(fleet.drawnCount()).toBe(300);
+    const now = instance(fleet, 'g3');
+    expect(now.mesh).not.toBe(first.mesh);
+    expect(now.m).toEqual(first.m);
+    expect(now.p).toEqual(first.p);
+    expect(now.mesh.count).toBe(300);
+  });
+});
