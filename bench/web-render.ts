@@ -2,9 +2,13 @@
 // For 1,000 and 5,000 moving agents (synthetic remote agents fed at 10 Hz inside the tab, so no
 // network noise), measures the scene update per frame (interpolation, instance matrices, colours,
 // trails: timed with performance.now() around the update, not the GPU) and the frame rate, and
-// compares with a naive baseline in the same run: one Mesh per agent, for 1,000.
-// Run: node --import tsx bench/web-render.ts [--rounds 3] [--seconds 6] [--skip-build]
+// compares with a naive baseline in the same run: one Mesh per agent, for 1,000. The world cases
+// draw 10,000 agents of which 2,500 circle the ballpark in view and get states, the others are only
+// announced (agents outside the tab's region): the fleet that rewrites only what changed against
+// the one that rewrote every instance every frame (?fleet=full), in the same run.
+// Run: node --import tsx bench/web-render.ts [--rounds 3] [--seconds 6] [--skip-build] [--only world|small]
 import { spawnSync } from 'node:child_process';
+import { cpus, loadavg } from 'node:os';
 import { fileURLToPath } from 'node:url';
 import { chromium, type Browser } from 'playwright-core';
 import { CHROMIUM_ARGS } from '../e2e/playwright.config';
@@ -19,16 +23,25 @@ const arg = (name: string, fallback: number): number => {
 const ROUNDS = arg('rounds', 3);
 const SECONDS = arg('seconds', 6);
 
+const ONLY = process.argv.includes('--only') ? process.argv[process.argv.indexOf('--only') + 1] : undefined;
+
 interface Case {
   label: string;
-  fleet: 'instanced' | 'naive';
+  fleet: 'instanced' | 'naive' | 'full';
   agents: number;
+  /** Of which fed with states (default all); the others are announced only. */
+  live?: number;
+  group: 'small' | 'world';
 }
-const CASES: Case[] = [
-  { label: 'instanced 1000', fleet: 'instanced', agents: 1000 },
-  { label: 'naive 1000 (Mesh per agent)', fleet: 'naive', agents: 1000 },
-  { label: 'instanced 5000', fleet: 'instanced', agents: 5000 },
+const ALL_CASES: Case[] = [
+  { label: 'instanced 1000', fleet: 'instanced', agents: 1000, group: 'small' },
+  { label: 'naive 1000 (Mesh per agent)', fleet: 'naive', agents: 1000, group: 'small' },
+  { label: 'instanced 5000', fleet: 'instanced', agents: 5000, group: 'small' },
+  { label: 'world 10000/2500 live: changes', fleet: 'instanced', agents: 10_000, live: 2_500, group: 'world' },
+  { label: 'world 10000/2500 live: full', fleet: 'full', agents: 10_000, live: 2_500, group: 'world' },
 ];
+const CASES = ALL_CASES.filter((c) => !ONLY || c.group === ONLY);
+if (CASES.length === 0) throw new Error(`--only: must be 'world' or 'small', got '${ONLY}'`);
 
 interface Sample {
   /** Scene update called back to back (no drawing in between): robust even when frames are slow. */
@@ -39,25 +52,31 @@ interface Sample {
   fps: number;
   drawCalls: number;
   agentsDrawn: number;
+  agentsLive: number;
   frames: number;
 }
 
 async function measure(browser: Browser, url: string, c: Case): Promise<Sample> {
   const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
   const page = await context.newPage();
-  await page.goto(`${url}/?pixelRatio=0.5${c.fleet === 'naive' ? '&fleet=naive' : ''}`);
+  await page.goto(`${url}/?pixelRatio=0.5${c.fleet !== 'instanced' ? `&fleet=${c.fleet}` : ''}`);
   // Connected first: the hub's world snapshot would otherwise arrive after the synthetic agents.
   await page.waitForFunction(() => window.__cam?.connected() === true, undefined, { polling: 50, timeout: 60_000 });
-  await page.evaluate((n) => {
-    window.__cam.injectRemote(n);
+  await page.evaluate(([n, live]) => {
+    window.__cam.injectRemote(n, { live });
     window.__cam.view([-1400, -1600, 1300], [0, 0, 100]);
-  }, c.agents);
+  }, [c.agents, c.live ?? c.agents]);
+  const live = c.fleet === 'instanced' ? (c.live ?? c.agents) : c.agents; // the baselines count every agent as live
+  // Agents without states turn stale 3 s after their announcement, at the first frame after that
+  // (frames can be seconds apart on a loaded machine with software WebGL).
+  await page.waitForFunction((n) => window.__cam.stats().agentsLive === n, live, { polling: 200, timeout: 60_000 });
   await page.evaluate(() => window.__cam.profile(2_000)); // warm-up: shaders, buffers, JIT
   const s = await page.evaluate((ms) => window.__cam.profile(ms), SECONDS * 1000);
   const isolated = await page.evaluate(() => window.__cam.timeUpdates(30));
   if (process.env.BENCH_DEBUG) console.log(c.label, s);
   await context.close();
   if (s.agentsDrawn !== c.agents) throw new Error(`${c.label}: ${s.agentsDrawn} agents drawn, expected ${c.agents}`);
+  if (s.agentsLive !== live) throw new Error(`${c.label}: ${s.agentsLive} agents live, expected ${live}`);
   return { ...s, isolatedMedianMs: median(isolated) };
 }
 
@@ -96,21 +115,34 @@ async function main(): Promise<void> {
       renderMedianMs: median(s.map((x) => x.renderMedianMs)),
       fps: median(s.map((x) => x.fps)),
       drawCalls: median(s.map((x) => x.drawCalls)),
+      live: c.live ?? c.agents,
       frames: s.reduce((a, x) => a + x.frames, 0),
     };
   });
   console.log(`web-render: headless Chromium, software WebGL, 1280x800 at pixel ratio 0.5; ${ROUNDS} rounds of ${SECONDS} s; medians over rounds`);
   console.log('update ms: the scene update per frame (poses, instance buffers, trails, world matrices); "isolated" = 300 updates');
   console.log('back to back (30 batches of 10), "in loop" = during real frames; render ms = main-thread time of renderer.render()');
-  console.log('case                          agents  isolated ms  in-loop ms  in-loop p95  render ms  fps    draw calls  frames');
+  console.log(`load average ${loadavg().map((l) => l.toFixed(1)).join(' ')} on ${cpus().length} cores (at the end of the run)`);
+  console.log('case                             agents   live  isolated ms  in-loop ms  in-loop p95  render ms  fps    draw calls  frames');
   for (const s of summary) {
     console.log(
-      `${s.case.padEnd(30)}${String(s.agents).padStart(6)}  ${s.isolatedMedianMs.toFixed(3).padStart(11)}  ${s.updateMedianMs.toFixed(3).padStart(10)}  ${s.updateP95Ms.toFixed(3).padStart(11)}  ${s.renderMedianMs.toFixed(3).padStart(9)}  ${s.fps.toFixed(1).padStart(5)}  ${String(s.drawCalls).padStart(10)}  ${String(s.frames).padStart(6)}`,
+      `${s.case.padEnd(32)}${String(s.agents).padStart(7)}  ${String(s.live).padStart(5)}  ${s.isolatedMedianMs.toFixed(3).padStart(11)}  ${s.updateMedianMs.toFixed(3).padStart(10)}  ${s.updateP95Ms.toFixed(3).padStart(11)}  ${s.renderMedianMs.toFixed(3).padStart(9)}  ${s.fps.toFixed(1).padStart(5)}  ${String(s.drawCalls).padStart(10)}  ${String(s.frames).padStart(6)}`,
     );
   }
-  const [inst1k, naive1k, inst5k] = summary;
-  console.log(`ratio naive/instanced at 1000: update ${(naive1k.isolatedMedianMs / inst1k.isolatedMedianMs).toFixed(2)}x slower (isolated), ${(naive1k.updateMedianMs / inst1k.updateMedianMs).toFixed(2)}x (in loop); render call ${(naive1k.renderMedianMs / inst1k.renderMedianMs).toFixed(2)}x; fps ${(inst1k.fps / naive1k.fps).toFixed(2)}x in favour of instanced; draw calls ${naive1k.drawCalls} vs ${inst1k.drawCalls}`);
-  console.log(`ratio instanced 5000/1000: update ${(inst5k.isolatedMedianMs / inst1k.isolatedMedianMs).toFixed(2)}x (isolated) for 5x the agents`);
+  const row = (label: string) => summary.find((x) => x.case === label);
+  const [inst1k, naive1k, inst5k] = [row('instanced 1000'), row('naive 1000 (Mesh per agent)'), row('instanced 5000')];
+  if (inst1k && naive1k && inst5k) {
+    console.log(`ratio naive/instanced at 1000: update ${(naive1k.isolatedMedianMs / inst1k.isolatedMedianMs).toFixed(2)}x slower (isolated), ${(naive1k.updateMedianMs / inst1k.updateMedianMs).toFixed(2)}x (in loop); render call ${(naive1k.renderMedianMs / inst1k.renderMedianMs).toFixed(2)}x; fps ${(inst1k.fps / naive1k.fps).toFixed(2)}x in favour of instanced; draw calls ${naive1k.drawCalls} vs ${inst1k.drawCalls}`);
+    console.log(`ratio instanced 5000/1000: update ${(inst5k.isolatedMedianMs / inst1k.isolatedMedianMs).toFixed(2)}x (isolated) for 5x the agents`);
+  }
+  const [changes, full] = [row('world 10000/2500 live: changes'), row('world 10000/2500 live: full')];
+  if (changes && full) {
+    console.log(
+      `world of 10000, 2500 live: the full rewrite takes ${(full.isolatedMedianMs / changes.isolatedMedianMs).toFixed(2)}x the update of the changes-only fleet (isolated, ` +
+        `${full.isolatedMedianMs.toFixed(3)} vs ${changes.isolatedMedianMs.toFixed(3)} ms), ${(full.updateMedianMs / changes.updateMedianMs).toFixed(2)}x in the loop ` +
+        `(${full.updateMedianMs.toFixed(3)} vs ${changes.updateMedianMs.toFixed(3)} ms); render call ${(full.renderMedianMs / changes.renderMedianMs).toFixed(2)}x`,
+    );
+  }
 }
 
 main().catch((err: unknown) => {
