@@ -77,7 +77,7 @@ describe('Fleet', () => {
     expect(before[0] ** 2 + before[1] ** 2 + before[2] ** 2).toBeCloseTo(1, 5); // unit scale in the matrix
   });
 
-  it('keeps an agent whose states stopped drawn at its last pose, dimmed, until a state comes again', () => {
+  it('keeps an agent whose states stopped drawn at its last pose, as a dimmed marker, until a state comes again', () => {
     const { store, fleet, frame } = setup(['a', 'b']);
     let now = 1000;
     for (let seq = 1; seq <= 5; seq++) {
@@ -97,6 +97,7 @@ describe('Fleet', () => {
     expect(fleet.isLive('a')).toBe(true);
     expect(fleet.isLive('b')).toBe(false);
     const b = instance(fleet, 'b');
+    expect(b.mesh.name).toBe('fleet-vtol-stale');
     expect(b.c).toEqual(rgb(drawnColor(store.get('b')!, false, false, false)));
     expect(b.c).not.toEqual(rgb(OWNER_COLORS.tab));
     // Last pose: its newest state (x = 105), extrapolated for at most 500 ms at 10 m/s.
@@ -113,31 +114,40 @@ describe('Fleet', () => {
     expect(instance(fleet, 'b').p[0]).toBeCloseTo(300, 3);
   });
 
-  it('uploads one range over the live instances, not the whole buffer', () => {
+  it('moves agents between the live and the stale layer as single instances, uploading only what moved', () => {
     const ids = Array.from({ length: 200 }, (_, i) => `x${i}`);
     const { store, fleet, frame } = setup(ids);
     frame(1016);
     frame(1000 + STALE_MS + 100); // all stale now
     expect(fleet.liveCount()).toBe(0);
-    const mesh = fleet.instanceOf('x0')!.mesh;
-    mesh.instanceMatrix.clearUpdateRanges(); // as the renderer does once it uploaded them
+    const stale = fleet.instanceOf('x0')!.mesh;
+    expect(stale.name).toBe('fleet-vtol-stale');
+    expect(stale.count).toBe(200);
+    stale.instanceMatrix.clearUpdateRanges(); // as the renderer does once it uploaded them
+    const holes = ['x150', 'x7', 'x99'].map((id) => fleet.instanceOf(id)!.index);
     for (const id of ['x150', 'x7', 'x99']) store.applyState(state(id, 1, 5), 1000 + STALE_MS + 150);
     frame(1000 + STALE_MS + 166);
     expect(fleet.liveCount()).toBe(3);
+    const live = fleet.instanceOf('x7')!.mesh;
+    expect(live.name).toBe('fleet-vtol');
     expect(['x150', 'x7', 'x99'].map((id) => fleet.instanceOf(id)!.index).sort()).toEqual([0, 1, 2]);
-    // Swapping them to the front wrote the stale ones they displaced too, but nothing past index 2 beyond those.
-    const range = mesh.instanceMatrix.updateRanges;
+    expect(stale.count).toBe(197);
+    // The stale layer filled the three holes from its end: one range over the holes, nothing else.
+    const range = stale.instanceMatrix.updateRanges;
     expect(range).toHaveLength(1);
-    expect(range[0].start).toBe(0);
-    expect(range[0].count).toBeLessThanOrEqual(151 * 16);
-    mesh.instanceMatrix.clearUpdateRanges();
+    expect(range[0].start).toBe(Math.min(...holes) * 16);
+    expect(range[0].start + range[0].count).toBe((Math.max(...holes) + 1) * 16);
+    live.instanceMatrix.clearUpdateRanges();
+    stale.instanceMatrix.clearUpdateRanges();
     store.applyState(state('x7', 2, 6), 1000 + STALE_MS + 250);
     frame(1000 + STALE_MS + 266);
-    expect(mesh.instanceMatrix.updateRanges[0].start + mesh.instanceMatrix.updateRanges[0].count).toBeLessThanOrEqual(3 * 16);
+    expect(stale.instanceMatrix.updateRanges).toHaveLength(0);
+    const r = live.instanceMatrix.updateRanges[0];
+    expect(r.start + r.count).toBeLessThanOrEqual(3 * 16);
     expect(fleet.drawnCount()).toBe(200);
   });
 
-  it('keeps counts, positions and colours right after removals (instances swapped into the holes)', () => {
+  it('keeps counts, positions and colours right after removals (instances moved into the holes)', () => {
     const { store, fleet, frame } = setup(['a', 'b', 'c', 'd', 'e']);
     store.announce(ann('q', 900, 'quadrotor'), 1, 1000);
     frame(1016);
@@ -153,8 +163,9 @@ describe('Fleet', () => {
     expect(fleet.liveCount()).toBe(1);
     expect(fleet.instanceOf('a')).toBeUndefined();
     expect(fleet.positionOf('b', [0, 0, 0])).toBe(false);
-    const vtol = fleet.instanceOf('c')!.mesh;
-    expect(vtol.count).toBe(3);
+    expect(fleet.instanceOf('d')!.mesh.count).toBe(1); // live vtol: d
+    expect(fleet.instanceOf('c')!.mesh.count).toBe(2); // stale vtol: c, e
+    expect(fleet.instanceOf('q')!.mesh.count).toBe(1); // stale quadrotor: q
     for (const id of ['c', 'd', 'e', 'q']) {
       const now = instance(fleet, id);
       expect(now.index).toBeLessThan(now.mesh.count);
@@ -162,7 +173,6 @@ describe('Fleet', () => {
       expect(now.c).toEqual(before[id].c);
       expect(now.p).toEqual(before[id].p);
     }
-    expect(fleet.instanceOf('d')!.index).toBe(0); // the live one leads
     const seen: string[] = [];
     fleet.forEachDrawn((r) => seen.push(r.id));
     expect(seen.sort()).toEqual(['c', 'd', 'e', 'q']);

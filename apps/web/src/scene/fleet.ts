@@ -4,19 +4,20 @@ import { newPose, type Track } from '../interpolation';
 import { STALE_MS, type AgentRecord, type AgentStore } from '../store';
 import { quadrotorGeometry, vtolGeometry } from './vehicleGeometry';
 
-// Draws every agent the tab knows: one InstancedMesh per vehicle type (one draw call each, whatever
-// the count). The per-frame work follows what changed, not the world's size:
+// Draws every agent the tab knows: per vehicle type, one InstancedMesh for the live agents (the full
+// model) and one for the stale ones (a low-poly marker): four draw calls whatever the count. The
+// per-frame work follows what changed, not the world's size:
 // - an instance is rewritten only while its agent interpolates: after a new state, until the track
 //   settles (a single state, or extrapolation at its limit); a settled agent costs nothing;
-// - live agents (a state within the store's stale time) sit in a prefix of each layer's instances,
-//   so the GPU upload is one range over that prefix; agents whose states stopped (outside the
-//   region the tab asks states for, or the hub away) move behind it, drawn dimmed and still at their
-//   last drawn pose, and are never touched again until a state arrives;
+// - an agent whose states stopped (none for the store's stale time: outside the region the tab asks
+//   states for, or the hub away) moves to the stale layer, drawn dimmed as a marker at its last
+//   drawn pose, and is not touched again until a state arrives; the GPU then draws 24 vertices for
+//   it instead of about a thousand;
 // - the minimum on-screen size is applied in the vertex shader from the camera distance, so a
 //   camera move rewrites nothing;
 // - colours change only for agents whose owner, liveness, selection or hover changed.
-// Agents join and leave by swapping instances (no re-sort); a membership change costs one pass over
-// the store's records, without rewriting instances.
+// Agents join, leave and change layers by moving single instances (no re-sort); a membership change
+// costs one pass over the store's records, without rewriting instances.
 
 export const VEHICLE_TYPES: readonly VehicleType[] = ['vtol', 'quadrotor'];
 
@@ -105,8 +106,8 @@ export function writeMatrix(te: Float32Array, o: number, x: number, y: number, z
  * Lambert with the minimum on-screen size in the vertex shader: each instance is scaled by
  * max(1, pxFactor * distance to the camera / size), as the matrices used to be on the CPU.
  */
-function minSizeMaterial(size: number, pxFactor: { value: number }): THREE.MeshLambertMaterial {
-  const material = new THREE.MeshLambertMaterial({ color: 0xffffff, vertexColors: true });
+function minSizeMaterial(size: number, pxFactor: { value: number }, vertexColors: boolean): THREE.MeshLambertMaterial {
+  const material = new THREE.MeshLambertMaterial({ color: 0xffffff, vertexColors });
   material.onBeforeCompile = (shader) => {
     shader.uniforms.camPxFactor = pxFactor;
     shader.uniforms.camSize = { value: size };
@@ -125,12 +126,17 @@ function minSizeMaterial(size: number, pxFactor: { value: number }): THREE.MeshL
   return material;
 }
 
+/** The stale marker: an elongated octahedron along the body's x axis, `length` metres long (24 vertices). */
+function staleGeometry(length: number): THREE.BufferGeometry {
+  return new THREE.OctahedronGeometry(0.5, 0).scale(length, length * 0.55, length * 0.3);
+}
+
 interface Slot {
   record: AgentRecord;
   layer: TypeLayer;
   /** Instance index in its layer. */
   index: number;
-  /** In the layer's live prefix. */
+  /** In a live layer (false: the stale one). */
   live: boolean;
   /** The track and its revision last drawn: a new state or a replaced track forces a sample. */
   track: Track | undefined;
@@ -158,11 +164,10 @@ function markUpload(attr: THREE.BufferAttribute, first: number, last: number): v
   attr.needsUpdate = true;
 }
 
+/** The instances of one vehicle type, live or stale, with their drawn positions. */
 class TypeLayer {
   mesh: THREE.InstancedMesh;
   readonly slots: Slot[] = [];
-  /** Slots [0, live) are live. */
-  live = 0;
   positions = new Float32Array(0);
   private matFirst = Infinity;
   private matLast = -1;
@@ -171,16 +176,18 @@ class TypeLayer {
 
   constructor(
     readonly type: VehicleType,
+    readonly live: boolean,
     private readonly geometry: THREE.BufferGeometry,
     readonly material: THREE.Material,
     private readonly parent: THREE.Object3D,
   ) {
     this.mesh = this.create(256);
+    this.positions = new Float32Array(256 * 3);
   }
 
   private create(capacity: number): THREE.InstancedMesh {
     const mesh = new THREE.InstancedMesh(this.geometry, this.material, capacity);
-    mesh.name = `fleet-${this.type}`;
+    mesh.name = this.live ? `fleet-${this.type}` : `fleet-${this.type}-stale`;
     mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
     mesh.instanceColor = new THREE.InstancedBufferAttribute(new Float32Array(capacity * 3), 3);
     mesh.instanceColor.setUsage(THREE.DynamicDrawUsage);
@@ -195,23 +202,21 @@ class TypeLayer {
   }
 
   /** Room for n instances; a bigger mesh takes the drawn instances over as they are. */
-  ensureCapacity(n: number): void {
+  private ensureCapacity(n: number): void {
     const capacity = this.mesh.instanceMatrix.count;
-    if (n <= capacity && this.positions.length >= capacity * 3) return;
-    let next = Math.max(capacity, 1);
+    if (n <= capacity) return;
+    let next = capacity;
     while (next < n) next *= 2;
     const old = this.mesh;
-    const oldPositions = this.positions;
-    if (next > capacity) {
-      this.mesh = this.create(next);
-      (this.mesh.instanceMatrix.array as Float32Array).set(old.instanceMatrix.array);
-      (this.mesh.instanceColor!.array as Float32Array).set(old.instanceColor!.array);
-      this.mesh.count = old.count;
-      this.parent.remove(old);
-      old.dispose();
-    }
-    this.positions = new Float32Array(next * 3);
-    this.positions.set(oldPositions.subarray(0, Math.min(oldPositions.length, this.positions.length)));
+    this.mesh = this.create(next);
+    (this.mesh.instanceMatrix.array as Float32Array).set(old.instanceMatrix.array);
+    (this.mesh.instanceColor!.array as Float32Array).set(old.instanceColor!.array);
+    this.mesh.count = old.count;
+    this.parent.remove(old);
+    old.dispose();
+    const positions = new Float32Array(next * 3);
+    positions.set(this.positions);
+    this.positions = positions;
   }
 
   private markMatrix(i: number): void {
@@ -228,65 +233,43 @@ class TypeLayer {
     this.ensureCapacity(this.slots.length + 1);
     slot.layer = this;
     slot.index = this.slots.length;
-    slot.live = false;
+    slot.live = this.live;
     this.slots.push(slot);
   }
 
-  /** Moves instance `from` (data and slot) into index `to`, whose slot is gone or moved. */
-  private move(from: number, to: number): void {
-    if (from === to) return;
-    const m = this.mesh.instanceMatrix.array as Float32Array;
-    const c = this.mesh.instanceColor!.array as Float32Array;
-    m.copyWithin(to * 16, from * 16, from * 16 + 16);
-    c.copyWithin(to * 3, from * 3, from * 3 + 3);
-    this.positions.copyWithin(to * 3, from * 3, from * 3 + 3);
-    const s = this.slots[from];
-    this.slots[to] = s;
-    s.index = to;
-    this.markMatrix(to);
-    this.markColor(to);
-  }
-
-  private swap(i: number, j: number): void {
-    if (i === j) return;
-    const m = this.mesh.instanceMatrix.array as Float32Array;
-    const c = this.mesh.instanceColor!.array as Float32Array;
-    swapRange(m, i * 16, j * 16, 16);
-    swapRange(c, i * 3, j * 3, 3);
-    swapRange(this.positions, i * 3, j * 3, 3);
-    const a = this.slots[i];
-    const b = this.slots[j];
-    this.slots[i] = b;
-    this.slots[j] = a;
-    a.index = j;
-    b.index = i;
-    this.markMatrix(i);
-    this.markMatrix(j);
-    this.markColor(i);
-    this.markColor(j);
-  }
-
-  setLive(slot: Slot, live: boolean): void {
-    if (slot.live === live) return;
-    if (live) {
-      this.swap(slot.index, this.live);
-      this.live++;
-    } else {
-      this.swap(slot.index, this.live - 1);
-      this.live--;
+  /** Removes the instance at `i`: the last one moves into the hole (data and slot). */
+  private removeAt(i: number): void {
+    const last = this.slots.length - 1;
+    if (i !== last) {
+      const m = this.mesh.instanceMatrix.array as Float32Array;
+      const c = this.mesh.instanceColor!.array as Float32Array;
+      m.copyWithin(i * 16, last * 16, last * 16 + 16);
+      c.copyWithin(i * 3, last * 3, last * 3 + 3);
+      this.positions.copyWithin(i * 3, last * 3, last * 3 + 3);
+      const moved = this.slots[last];
+      this.slots[i] = moved;
+      moved.index = i;
+      this.markMatrix(i);
+      this.markColor(i);
     }
-    slot.live = live;
+    this.slots.pop();
   }
 
   remove(slot: Slot): void {
-    let hole = slot.index;
-    if (slot.live) {
-      this.move(this.live - 1, hole);
-      this.live--;
-      hole = this.live;
-    }
-    this.move(this.slots.length - 1, hole);
-    this.slots.pop();
+    this.removeAt(slot.index);
+  }
+
+  /** Moves an agent's instance, as drawn, to another layer of its type (live to stale or back). */
+  transfer(slot: Slot, to: TypeLayer): void {
+    const i = slot.index;
+    to.append(slot);
+    const j = slot.index;
+    (to.mesh.instanceMatrix.array as Float32Array).set((this.mesh.instanceMatrix.array as Float32Array).subarray(i * 16, i * 16 + 16), j * 16);
+    (to.mesh.instanceColor!.array as Float32Array).set((this.mesh.instanceColor!.array as Float32Array).subarray(i * 3, i * 3 + 3), j * 3);
+    to.positions.set(this.positions.subarray(i * 3, i * 3 + 3), j * 3);
+    to.markMatrix(j);
+    to.markColor(j);
+    this.removeAt(i);
   }
 
   writePose(slot: Slot, x: number, y: number, z: number, roll: number, pitch: number, yaw: number): void {
@@ -315,19 +298,18 @@ class TypeLayer {
     this.matFirst = this.colFirst = Infinity;
     this.matLast = this.colLast = -1;
   }
-}
 
-function swapRange(a: Float32Array, i: number, j: number, n: number): void {
-  for (let k = 0; k < n; k++) {
-    const t = a[i + k];
-    a[i + k] = a[j + k];
-    a[j + k] = t;
+  forEach(fn: (r: AgentRecord, x: number, y: number, z: number) => void): void {
+    const p = this.positions;
+    for (let i = 0; i < this.slots.length; i++) fn(this.slots[i].record, p[i * 3], p[i * 3 + 1], p[i * 3 + 2]);
   }
 }
 
 export class Fleet implements FleetLike {
   readonly group = new THREE.Group();
   private readonly layers: Record<VehicleType, TypeLayer>;
+  private readonly stale: Record<VehicleType, TypeLayer>;
+  private readonly all: TypeLayer[];
   private readonly slots = new Map<string, Slot>();
   private readonly pose = newPose();
   private membership = -1;
@@ -339,15 +321,15 @@ export class Fleet implements FleetLike {
   private hovered: string | undefined;
   private readonly pxFactor = { value: 0 };
   minPixels = 14;
-  /** Instance poses written by the last update (agents that moved, joined or went stale). */
+  /** Instance poses written by the last update (agents that moved or joined). */
   written = 0;
 
   constructor() {
     this.group.name = 'fleet';
-    this.layers = {
-      vtol: new TypeLayer('vtol', vtolGeometry(), minSizeMaterial(SIZE.vtol, this.pxFactor), this.group),
-      quadrotor: new TypeLayer('quadrotor', quadrotorGeometry(), minSizeMaterial(SIZE.quadrotor, this.pxFactor), this.group),
-    };
+    const layer = (type: VehicleType, live: boolean, geometry: THREE.BufferGeometry) => new TypeLayer(type, live, geometry, minSizeMaterial(SIZE[type], this.pxFactor, live), this.group);
+    this.layers = { vtol: layer('vtol', true, vtolGeometry()), quadrotor: layer('quadrotor', true, quadrotorGeometry()) };
+    this.stale = { vtol: layer('vtol', false, staleGeometry(SIZE.vtol)), quadrotor: layer('quadrotor', false, staleGeometry(SIZE.quadrotor)) };
+    this.all = [this.layers.vtol, this.layers.quadrotor, this.stale.vtol, this.stale.quadrotor];
   }
 
   sync(store: AgentStore, membership: number): void {
@@ -363,8 +345,7 @@ export class Fleet implements FleetLike {
     const slot = this.slots.get(r.id);
     if (!slot || slot.record !== r) return; // joined after the last membership pass: the next one adds it
     slot.settled = false;
-    slot.colorKey = -1;
-    slot.layer.setLive(slot, true);
+    if (!slot.live) slot.layer.transfer(slot, this.layers[r.type]);
   };
 
   /** One pass over the store: adds new agents, drops gone ones, moves one whose type changed. */
@@ -377,11 +358,10 @@ export class Fleet implements FleetLike {
         slot = undefined;
       }
       if (!slot) {
-        slot = { record: r, layer: this.layers[r.type], index: 0, live: false, track: undefined, revision: -1, settled: false, colorKey: -1, seen: pass };
+        slot = { record: r, layer: this.layers[r.type], index: 0, live: true, track: undefined, revision: -1, settled: false, colorKey: -1, seen: pass };
         this.slots.set(r.id, slot);
-        this.layers[r.type].append(slot);
         // Drawn once from its track by the next update, which also decides whether it is live.
-        slot.layer.setLive(slot, true);
+        this.layers[r.type].append(slot);
       }
       slot.seen = pass;
       this.refreshColor(slot); // owner changes come with a membership change
@@ -453,33 +433,25 @@ export class Fleet implements FleetLike {
     this.updateHighlights(selected, hovered);
     for (const t of VEHICLE_TYPES) {
       const layer = this.layers[t];
-      // Backwards: an agent going stale swaps with the last live one, which was already done.
-      for (let i = layer.live - 1; i >= 0; i--) {
+      // Backwards: an agent going stale leaves its place to the last one, which was already done.
+      for (let i = layer.count - 1; i >= 0; i--) {
         const slot = layer.slots[i];
         const r = slot.record;
         const changed = slot.track !== r.track || slot.revision !== r.track.revision || !slot.settled;
         if (changed) this.draw(slot, nowMs);
-        if (nowMs - r.receivedAt > this.staleAfterMs) layer.setLive(slot, false);
+        if (nowMs - r.receivedAt > this.staleAfterMs) layer.transfer(slot, this.stale[t]);
         if (changed || !slot.live) this.refreshColor(slot);
       }
-      layer.flush();
     }
+    for (const layer of this.all) layer.flush();
   }
 
   forEachDrawn(fn: (r: AgentRecord, x: number, y: number, z: number) => void): void {
-    for (const t of VEHICLE_TYPES) {
-      const l = this.layers[t];
-      const p = l.positions;
-      for (let i = 0; i < l.slots.length; i++) fn(l.slots[i].record, p[i * 3], p[i * 3 + 1], p[i * 3 + 2]);
-    }
+    for (const l of this.all) l.forEach(fn);
   }
 
   forEachLive(fn: (r: AgentRecord, x: number, y: number, z: number) => void): void {
-    for (const t of VEHICLE_TYPES) {
-      const l = this.layers[t];
-      const p = l.positions;
-      for (let i = 0; i < l.live; i++) fn(l.slots[i].record, p[i * 3], p[i * 3 + 1], p[i * 3 + 2]);
-    }
+    for (const t of VEHICLE_TYPES) this.layers[t].forEach(fn);
   }
 
   positionOf(id: string, out: [number, number, number]): boolean {
@@ -493,7 +465,7 @@ export class Fleet implements FleetLike {
     return true;
   }
 
-  /** Whether an agent is drawn live (false: dimmed at its last pose, or not drawn). */
+  /** Whether an agent is drawn live (false: a dimmed marker at its last pose, or not drawn). */
   isLive(id: string): boolean {
     return this.slots.get(id)?.live ?? false;
   }
@@ -505,10 +477,10 @@ export class Fleet implements FleetLike {
   }
 
   drawnCount(): number {
-    return this.layers.vtol.count + this.layers.quadrotor.count;
+    return this.all.reduce((n, l) => n + l.count, 0);
   }
 
   liveCount(): number {
-    return this.layers.vtol.live + this.layers.quadrotor.live;
+    return this.layers.vtol.count + this.layers.quadrotor.count;
   }
 }
