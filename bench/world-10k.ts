@@ -480,7 +480,7 @@ function printTab(t: TabFigures): void {
   const promise = tabPromise();
   console.log(
     `  headless Chromium tab (camera region ${promise.near} agents near + ${promise.far} far, about ${promise.perSecond.toLocaleString('en-US')} states/s promised): ` +
-      `${Math.round(t.statesPerSecond).toLocaleString('en-US')} states/s in ${t.framesPerSecond.toFixed(0)} frames/s (${(t.statesPerSecond / promise.perSecond).toFixed(2)} of promised, margin cells included); ${t.agentsDrawn} agents drawn`,
+      `${Math.round(t.statesPerSecond).toLocaleString('en-US')} states/s in ${t.framesPerSecond.toFixed(0)} frames/s (${(t.statesPerSecond / promise.perSecond).toFixed(2)} of promised, margin cells included); ${t.agentsDrawn} agents drawn, ${t.agentsLive} of them live`,
   );
   console.log(
     `    frame interval p50 ${t.frameP50Ms.toFixed(1)} ms p99 ${t.frameP99Ms.toFixed(1)} ms (${t.fps.toFixed(1)} fps, ${t.frames} frames); scene update median ${t.updateMedianMs.toFixed(2)} ms p95 ${t.updateP95Ms.toFixed(2)} ms; render call median ${t.renderMedianMs.toFixed(2)} ms`,

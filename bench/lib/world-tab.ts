@@ -16,6 +16,8 @@ export interface TabFigures {
   updateP95Ms: number;
   renderMedianMs: number;
   agentsDrawn: number;
+  /** Of which live (a state in the last 3 s); the others are drawn as dimmed markers. */
+  agentsLive: number;
   /** Main-thread ms per second in the socket's message handler (parse + decode + store update). */
   messageMsPerSecond: number;
   /** Of which: applying decoded frames to the store. */
@@ -76,7 +78,7 @@ const MEASURE = `(async (duration) => {
   const states = f1.states - f0.states;
   return {
     frames: p.frames, fps: p.fps, frameP50Ms: q(0.5), frameP99Ms: q(0.99),
-    updateMedianMs: p.updateMedianMs, updateP95Ms: p.updateP95Ms, renderMedianMs: p.renderMedianMs, agentsDrawn: p.agentsDrawn,
+    updateMedianMs: p.updateMedianMs, updateP95Ms: p.updateP95Ms, renderMedianMs: p.renderMedianMs, agentsDrawn: p.agentsDrawn, agentsLive: p.agentsLive,
     messageMsPerSecond: messageMs / seconds, applyMsPerSecond: applyMs / seconds,
     decodeMsPerSecond: (messageMs - applyMs) / seconds,
     decodeNsPerState: states > 0 ? ((messageMs - applyMs) * 1e6) / states : NaN,
