@@ -50,6 +50,8 @@ export interface CamAgentInfo {
   position: [number, number, number];
   velocity: [number, number, number];
   mode: FlightMode;
+  /** A state came in the last few seconds (false: outside the region this tab asks states for, or the hub away; drawn as a dimmed marker). */
+  live: boolean;
 }
 
 /** The rest of the hook comes from the cockpit and the panels that add to it (see README.md). */
@@ -204,8 +206,9 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
       return metrics.plotted();
     },
     connected: () => app.link.connected(),
-    agents: () =>
-      [...app.store.all()].map((r) => {
+    agents: () => {
+      const now = performance.now();
+      return [...app.store.all()].map((r) => {
         const s = r.track.latest();
         return {
           id: r.id,
@@ -217,8 +220,10 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
           position: s ? [s.p[0], s.p[1], s.p[2]] : [...r.state.position],
           velocity: s ? [s.v[0], s.v[1], s.v[2]] : [...r.state.velocity],
           mode: r.mode,
+          live: now - r.receivedAt <= app.store.staleAfterMs,
         };
-      }),
+      });
+    },
     spawn: (req) => app.spawn(req),
     command: (agentId, command) => app.command(agentId, command),
     stats: () => {
