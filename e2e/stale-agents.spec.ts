@@ -21,6 +21,9 @@ test('an agent outside the region is listed, drawn as not live and pickable; it 
   await b.page.waitForFunction(() => window.__cam.stats().agentsLive === window.__cam.stats().agentsDrawn - 1, undefined, { ...POLL, timeout: 10_000 });
   expect((await b.page.evaluate(() => window.__cam.stats())).agentsDrawn).toBe(2);
 
+  // In A, which simulates both, both are live wherever its camera looks.
+  expect((await a.page.evaluate(() => window.__cam.agents())).map((x) => x.live)).toEqual([true, true]);
+
   // Selectable from the list (the hook), and inspectable, though no state comes for it.
   await b.page.evaluate((id) => window.__cam.select([id]), far);
   expect(await b.page.evaluate(() => window.__cam.selected())).toEqual([far]);
