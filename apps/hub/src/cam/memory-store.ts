@@ -34,6 +34,18 @@ import { LeaseTable } from './leases';
 
 // The registry of one hub process. Promises resolve at once; each method runs without yielding,
 // so a check and the change it guards cannot interleave with another caller.
+//
+// A stored state changes its agent's record in place (state and stateAt, together): a copy of the
+// record per state was most of the hub's cost per state taken in. Every other change (owner, epoch,
+// command, home) replaces the record with a new object, so a record that left the map (removed,
+// transferred, re-announced) never changes again, and a changed owner or command is a new identity
+// for the snapshot cache (snapshots.ts), which checks the state itself for the rest.
+
+/** A stored record: what the store may change in place. Readers see AgentRecord (readonly). */
+type LiveRecord = { -readonly [K in keyof AgentRecord]: AgentRecord[K] };
+
+/** The refusals of a batch with none (shared: callers only read it). */
+const NONE_REFUSED: readonly StateRefusal[] = Object.freeze([]);
 
 export class MemoryWorldStore implements WorldStore {
   private readonly agents = new Map<string, AgentRecord>();
@@ -81,7 +93,9 @@ export class MemoryWorldStore implements WorldStore {
   }
 
   async applyStates(states: readonly AgentState[], owner: OwnerRef): Promise<ApplyStatesResult> {
-    const accepted: AgentState[] = [];
+    // The hot path (every state the hub takes in): one lookup per state, the record's state changed in
+    // place (no copy of the record), and the batch itself returned when every state is accepted.
+    let accepted: AgentState[] | undefined;
     let refused: StateRefusal[] | undefined;
     const stateAt = this.clock.now();
     for (let index = 0; index < states.length; index++) {
@@ -89,13 +103,16 @@ export class MemoryWorldStore implements WorldStore {
       const record = this.agents.get(state.id);
       const violation = stateViolation(record, state, owner);
       if (violation) {
+        accepted ??= states.slice(0, index);
         (refused ??= []).push({ index, reason: violation.reason, message: violation.detail });
         continue;
       }
-      this.agents.set(state.id, { ...record!, state, stateAt });
-      accepted.push(state);
+      const live = record as LiveRecord;
+      live.state = state;
+      live.stateAt = stateAt;
+      accepted?.push(state);
     }
-    return { accepted, refused: refused ?? [] };
+    return { accepted: accepted ?? states, refused: refused ?? NONE_REFUSED };
   }
 
   async setCommand(agentId: string, command: Command): Promise<AgentRecord | undefined> {

@@ -1,4 +1,4 @@
-import type { WorldSnapshot } from '@cam/protocol';
+import type { AgentAnnouncement, AgentSnapshot, AgentState, WorldSnapshot } from '@cam/protocol';
 import type { Clock, Timer } from '../signalr/clock';
 import { PreEncoded } from '../signalr/pre-encoded';
 import { snapshotOf } from './agent-snapshot';
@@ -43,23 +43,30 @@ export type SharedSnapshot = PreEncoded & { readonly decodesTo?: WorldSnapshot }
 
 /**
  * Builds snapshots (agents restricted to `agentIds` when given) at hub time `now()`. Each agent's
- * entry is encoded once per protocol for as long as its record is unchanged: the memory store keeps
- * a record object until the agent changes, so a snapshot of a world where most agents stand still
- * re-encodes only the ones that moved (a store that reads fresh objects each time encodes them all).
+ * entry is encoded once per protocol for as long as the agent is unchanged: kept per record (the
+ * memory store keeps a record object until the agent's owner, command or home changes, and a new
+ * state changes the record's `state` in place), and used again only while the record still holds the
+ * state and state time it was built from. So a snapshot of a world where most agents stand still
+ * re-encodes only the ones that moved, and never shows an older state than the store has (a store
+ * that reads fresh objects each time encodes them all).
  */
 export function snapshotBuilder(store: WorldStore, now: () => number, handles?: AgentHandles): (agentIds?: readonly string[]) => Promise<SharedSnapshot> {
-  const entries = new WeakMap<AgentRecord, PreEncoded>();
-  // An agent's handle never changes while the process runs, so it is part of the kept encoding.
-  const valueOf = (record: AgentRecord) => {
-    const entry = { ...snapshotOf(record), epoch: record.epoch };
-    if (!handles) return entry;
-    const handle = handles.of(record.announcement.id);
-    return { ...entry, announcement: { ...entry.announcement, handle }, handle };
-  };
+  const entries = new WeakMap<AgentRecord, KeptEntry>();
   const entryOf = (record: AgentRecord): PreEncoded => {
-    let entry = entries.get(record);
-    if (!entry) entries.set(record, (entry = new PreEncoded(valueOf(record))));
-    return entry;
+    let kept = entries.get(record);
+    if (kept === undefined) {
+      // An agent's handle never changes while the process runs, so it is part of the kept announcement.
+      const handle = handles?.of(record.announcement.id);
+      const announcement = handle === undefined ? record.announcement : { ...record.announcement, handle };
+      kept = { state: record.state, stateAt: record.stateAt, announcement, handle, entry: new PreEncoded(entryValue(record, announcement, handle)) };
+      entries.set(record, kept);
+    } else if (kept.state !== record.state || kept.stateAt !== record.stateAt) {
+      // A newer state in the same record (nothing else of a record changes).
+      kept.state = record.state;
+      kept.stateAt = record.stateAt;
+      kept.entry = new PreEncoded(entryValue(record, kept.announcement, kept.handle));
+    }
+    return kept.entry;
   };
   return async (agentIds) => {
     const contents = await store.contents(agentIds ? new Set(agentIds) : undefined);
@@ -73,6 +80,25 @@ export function snapshotBuilder(store: WorldStore, now: () => number, handles?: 
       operations: contents.operations,
     }) as SharedSnapshot;
   };
+}
+
+/** One agent's encoded entry, with the state it was built from. */
+interface KeptEntry {
+  state: AgentState;
+  stateAt: number | undefined;
+  readonly announcement: AgentAnnouncement;
+  readonly handle: number | undefined;
+  entry: PreEncoded;
+}
+
+/** An agent's snapshot entry: snapshotOf(record) with the epoch, and with handles the handle (in the announcement too). */
+function entryValue(record: AgentRecord, announcement: AgentAnnouncement, handle: number | undefined): AgentSnapshot & { epoch: number; handle?: number } {
+  // snapshotOf gives a new object: completed here rather than copied (key order as before: epoch, then handle).
+  const value = snapshotOf(record) as AgentSnapshot & { epoch: number; handle?: number };
+  value.announcement = announcement;
+  value.epoch = record.epoch;
+  if (handle !== undefined) value.handle = handle;
+  return value;
 }
 
 interface Waiting {

@@ -24,7 +24,15 @@ export interface OwnerRef {
   readonly connectionId: string;
 }
 
-/** Everything the hub keeps about one agent (also what a new owner needs to take it over). */
+/**
+ * Everything the hub keeps about one agent (also what a new owner needs to take it over).
+ *
+ * Every field but `state` and `stateAt` is fixed for the life of a record object: a change of owner,
+ * epoch, command or home gives the agent a new record. A new state does not: the memory store writes
+ * `state` and `stateAt` into the record it holds (both in one call), so a reader that keeps a record
+ * sees the agent's newest state for as long as the record is the agent's current one, and the last
+ * state it had once it was replaced or removed. (The Redis store reads a fresh object each time.)
+ */
 export interface AgentRecord {
   readonly announcement: AgentAnnouncement;
   readonly state: AgentState;
@@ -59,8 +67,9 @@ export interface StateRefusal {
 }
 
 export interface ApplyStatesResult {
-  readonly accepted: AgentState[];
-  readonly refused: StateRefusal[];
+  /** The stored states in batch order: the batch itself when all were (callers only read it). */
+  readonly accepted: readonly AgentState[];
+  readonly refused: readonly StateRefusal[];
 }
 
 export type RemoveResult =
