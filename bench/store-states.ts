@@ -10,8 +10,9 @@
 //   npm run bench -- store-states
 //   BENCH_ROUNDS=9 BENCH_TICKS=50 to change the shape
 //
-// Prints per variant the median CPU ns per state (process CPU, user + system, over a round), the
-// median wall ns per state of each part, and previous / today (above 1: today is faster).
+// Prints per variant the median CPU ns per state (process CPU, user + system, over a round: GC threads
+// included), the median wall ns per state of the quota + store part and of the snapshot builds (their
+// share per state), and previous / today (above 1: today is faster).
 import { cpus, loadavg } from 'node:os';
 import type { AgentAnnouncement, AgentState } from '@cam/protocol';
 import { DEFAULT_WORLD } from '@cam/protocol';
@@ -77,8 +78,8 @@ const announcementOf = (i: number): AgentAnnouncement => ({
 interface Variant {
   readonly name: string;
   readonly clock: ManualClock;
-  admit(connectionId: string, states: readonly AgentState[]): readonly AgentState[];
-  apply(states: readonly AgentState[], owner: OwnerRef): Promise<number>;
+  /** What PublishStates does with a decoded batch before the fan-out: the rate quota and the store; resolves to the states stored. */
+  publish(states: readonly AgentState[], owner: OwnerRef): Promise<number>;
   build(): Promise<unknown>;
 }
 
@@ -91,8 +92,12 @@ async function today(): Promise<Variant> {
   return {
     name: 'today',
     clock,
-    admit: (connectionId, states) => quotas.admitStates(connectionId, states).admitted,
-    apply: async (states, owner) => (await store.applyStates(states, owner)).accepted.length,
+    // The rate is taken by the store as it finds each agent (hub.ts publishStates).
+    publish: async (states, owner) => {
+      const rate = quotas.stateRate(owner.connectionId);
+      const result = await store.applyStates(states, owner, rate);
+      return rate.over.length === 0 ? result.accepted.length : -1;
+    },
     build: () => build(),
   };
 }
@@ -121,23 +126,24 @@ async function previous(): Promise<Variant> {
   return {
     name: 'previous',
     clock,
-    admit: (connectionId, states) => quotas.admitStates(connectionId, states).admitted,
-    apply: async (states, owner) => (await store.applyStates(states, owner)).accepted.length,
+    publish: async (states, owner) => {
+      const { admitted, over } = quotas.admitStates(owner.connectionId, states);
+      const result = await store.applyStates(admitted, owner);
+      return over.length === 0 ? result.accepted.length : -1;
+    },
     build: async () => build(),
   };
 }
 
 interface Round {
   cpuNs: number;
-  admitNs: number;
-  applyNs: number;
+  publishNs: number;
   buildNs: number;
 }
 
 let tickOf = 0;
 async function round(v: Variant): Promise<Round> {
-  let admitNs = 0;
-  let applyNs = 0;
+  let publishNs = 0;
   let buildNs = 0;
   let stored = 0;
   const c0 = process.cpuUsage();
@@ -148,12 +154,8 @@ async function round(v: Variant): Promise<Round> {
       v.clock.advance(1000 / HZ / batches.length);
       const states = batches[b];
       const t0 = process.hrtime.bigint();
-      const admitted = v.admit(ownerOfAgent(b * BATCH).connectionId, states);
-      const t1 = process.hrtime.bigint();
-      stored += await v.apply(admitted, ownerOfAgent(b * BATCH));
-      const t2 = process.hrtime.bigint();
-      admitNs += Number(t1 - t0);
-      applyNs += Number(t2 - t1);
+      stored += await v.publish(states, ownerOfAgent(b * BATCH));
+      publishNs += Number(process.hrtime.bigint() - t0);
     }
     if ((tick * 1000) / HZ % SNAPSHOT_MS === 0) {
       const t0 = process.hrtime.bigint();
@@ -164,7 +166,7 @@ async function round(v: Variant): Promise<Round> {
   const c = process.cpuUsage(c0);
   const states = TICKS * AGENTS;
   if (stored !== states) throw new Error(`${v.name}: stored ${stored} of ${states} states`);
-  return { cpuNs: ((c.user + c.system) * 1000) / states, admitNs: admitNs / states, applyNs: applyNs / states, buildNs: buildNs / states };
+  return { cpuNs: ((c.user + c.system) * 1000) / states, publishNs: publishNs / states, buildNs: buildNs / states };
 }
 
 const variants = [await previous(), await today()];
@@ -177,10 +179,10 @@ for (let i = 0; i < ROUNDS; i++) {
 
 const med = (name: string, key: keyof Round) => median(results.get(name)!.map((x) => x[key]));
 console.log(`store-states: ${AGENTS} agents at ${HZ} Hz in batches of ${BATCH}, snapshot every ${SNAPSHOT_MS} ms; ${ROUNDS} rounds of ${TICKS * AGENTS} states; node ${process.version}, ${cpus().length} cores, load ${loadavg().map((l) => l.toFixed(2)).join(' ')}`);
-console.log('variant    cpu ns/state   admitStates   applyStates   snapshot build (ns per state, medians)');
+console.log('variant    cpu ns/state   quota + store   snapshot build   (medians; cpu: the process, every thread; parts: wall time per state)');
 for (const v of variants) {
-  const f = (key: keyof Round) => med(v.name, key).toFixed(1).padStart(12);
-  console.log(`${v.name.padEnd(10)} ${f('cpuNs')}  ${f('admitNs')}  ${f('applyNs')}  ${f('buildNs')}`);
+  const f = (key: keyof Round, width: number) => med(v.name, key).toFixed(1).padStart(width);
+  console.log(`${v.name.padEnd(10)} ${f('cpuNs', 12)}  ${f('publishNs', 14)}  ${f('buildNs', 15)}`);
 }
 const ratio = (key: keyof Round) => (med('previous', key) / med('today', key)).toFixed(2);
-console.log(`previous / today: cpu ${ratio('cpuNs')} x, admitStates ${ratio('admitNs')} x, applyStates ${ratio('applyNs')} x, build ${ratio('buildNs')} x, admit + apply ${((med('previous', 'admitNs') + med('previous', 'applyNs')) / (med('today', 'admitNs') + med('today', 'applyNs'))).toFixed(2)} x`);
+console.log(`previous / today: cpu ${ratio('cpuNs')} x, quota + store ${ratio('publishNs')} x, snapshot build ${ratio('buildNs')} x`);

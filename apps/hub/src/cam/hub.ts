@@ -91,9 +91,11 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
 
   async function publishStates(session: Session, states: AgentStateBatchType['states'], topic: 'AgentState' | 'AgentStateBatch') {
     metrics.in('AgentState', states.length);
-    const { admitted, over } = quotas.admitStates(session.connectionId, states);
+    // The rate is taken by the store as it finds each agent (one lookup per state for both).
+    const rate = quotas.stateRate(session.connectionId);
+    const result = await store.applyStates(states, ownerOf(session), rate);
+    const over = rate.over;
     if (over.length > 0) for (let i = 0; i < over.length; i++) metrics.reject('quota');
-    const result = await store.applyStates(admitted, ownerOf(session));
     fanout.publishStates(result.accepted, session.connectionId);
     if (result.refused.length === 0) {
       if (over.length === 0) return;

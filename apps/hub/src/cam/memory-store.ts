@@ -22,7 +22,9 @@ import type {
   OwnerRecord,
   OwnerRef,
   PutResult,
+  RateCell,
   RemoveResult,
+  StateRate,
   StateRefusal,
   TransferExpectation,
   WorldContents,
@@ -44,11 +46,21 @@ import { LeaseTable } from './leases';
 /** A stored record: what the store may change in place. Readers see AgentRecord (readonly). */
 type LiveRecord = { -readonly [K in keyof AgentRecord]: AgentRecord[K] };
 
+/** What the store keeps per agent: the current record, and the agent's state-rate bucket (StateRate). */
+class AgentSlot implements RateCell {
+  rateOf: string | undefined = undefined;
+  tokens = 0;
+  at = 0;
+
+  constructor(public record: LiveRecord) {}
+}
+
 /** The refusals of a batch with none (shared: callers only read it). */
 const NONE_REFUSED: readonly StateRefusal[] = Object.freeze([]);
 
 export class MemoryWorldStore implements WorldStore {
-  private readonly agents = new Map<string, AgentRecord>();
+  /** agentId -> the agent's slot: its current record and the rate cell kept beside it. */
+  private readonly agents = new Map<string, AgentSlot>();
   /** connectionId -> ids of the agents it holds. */
   private readonly byConnection = new Map<string, Set<string>>();
   private readonly zones = new Map<string, NoFlyZone>();
@@ -73,7 +85,7 @@ export class MemoryWorldStore implements WorldStore {
   }
 
   async claimAgent(announcement: AgentAnnouncement, owner: OwnerRef): Promise<ClaimResult> {
-    const previous = this.agents.get(announcement.id);
+    const previous = this.agents.get(announcement.id)?.record;
     if (previous && previous.ownerId !== owner.ownerId) return { ok: false, current: previous };
     let epoch = 1;
     if (previous) epoch = previous.connectionId === owner.connectionId ? previous.epoch : previous.epoch + 1;
@@ -92,39 +104,47 @@ export class MemoryWorldStore implements WorldStore {
     return { ok: true, record, created: !previous, previous };
   }
 
-  async applyStates(states: readonly AgentState[], owner: OwnerRef): Promise<ApplyStatesResult> {
-    // The hot path (every state the hub takes in): one lookup per state, the record's state changed in
-    // place (no copy of the record), and the batch itself returned when every state is accepted.
+  async applyStates(states: readonly AgentState[], owner: OwnerRef, rate?: StateRate): Promise<ApplyStatesResult> {
+    // The hot path (every state the hub takes in): one lookup per state finds the record and the rate
+    // cell, the record's state is changed in place (no copy of the record), and the batch itself is
+    // returned when every state is stored.
     let accepted: AgentState[] | undefined;
     let refused: StateRefusal[] | undefined;
     const stateAt = this.clock.now();
     for (let index = 0; index < states.length; index++) {
       const state = states[index];
-      const record = this.agents.get(state.id);
+      const slot = this.agents.get(state.id);
+      if (rate !== undefined) {
+        const admitted = slot !== undefined && slot.record.connectionId === owner.connectionId ? rate.takeIn(slot, state.id) : rate.take(state.id);
+        if (!admitted) {
+          accepted ??= states.slice(0, index);
+          continue;
+        }
+      }
+      const record = slot?.record;
       const violation = stateViolation(record, state, owner);
       if (violation) {
         accepted ??= states.slice(0, index);
         (refused ??= []).push({ index, reason: violation.reason, message: violation.detail });
         continue;
       }
-      const live = record as LiveRecord;
-      live.state = state;
-      live.stateAt = stateAt;
+      record!.state = state;
+      record!.stateAt = stateAt;
       accepted?.push(state);
     }
     return { accepted: accepted ?? states, refused: refused ?? NONE_REFUSED };
   }
 
   async setCommand(agentId: string, command: Command): Promise<AgentRecord | undefined> {
-    const record = this.agents.get(agentId);
-    if (!record) return undefined;
-    const next = { ...record, command };
-    this.agents.set(agentId, next);
+    const slot = this.agents.get(agentId);
+    if (!slot) return undefined;
+    const next = { ...slot.record, command };
+    slot.record = next;
     return next;
   }
 
   async removeAgent(agentId: string, owner: OwnerRef | null): Promise<RemoveResult> {
-    const record = this.agents.get(agentId);
+    const record = this.agents.get(agentId)?.record;
     if (!record) return { ok: false, reason: 'unknown-agent', message: `id: no agent '${agentId}'` };
     if (owner) {
       const violation = ownerViolation(record, owner);
@@ -137,7 +157,7 @@ export class MemoryWorldStore implements WorldStore {
   }
 
   async transferAgent(agentId: string, to: OwnerRef, expected?: TransferExpectation): Promise<AgentRecord | undefined> {
-    const previous = this.agents.get(agentId);
+    const previous = this.agents.get(agentId)?.record;
     if (!previous) return undefined;
     if (expected && (previous.connectionId !== expected.connectionId || previous.epoch !== expected.epoch)) return undefined;
     const epoch = previous.epoch + 1;
@@ -154,18 +174,18 @@ export class MemoryWorldStore implements WorldStore {
   }
 
   async getAgent(agentId: string): Promise<AgentRecord | undefined> {
-    return this.agents.get(agentId);
+    return this.agents.get(agentId)?.record;
   }
 
   async agentsOfConnection(connectionId: string): Promise<AgentRecord[]> {
     const ids = this.byConnection.get(connectionId);
     if (!ids) return [];
-    return [...ids].map((id) => this.agents.get(id)!);
+    return [...ids].map((id) => this.agents.get(id)!.record);
   }
 
   async countAgentsByOwnerKind(): Promise<Partial<Record<OwnerKind, number>>> {
     const counts: Partial<Record<OwnerKind, number>> = {};
-    for (const record of this.agents.values()) counts[record.ownerKind] = (counts[record.ownerKind] ?? 0) + 1;
+    for (const { record } of this.agents.values()) counts[record.ownerKind] = (counts[record.ownerKind] ?? 0) + 1;
     return counts;
   }
 
@@ -209,11 +229,12 @@ export class MemoryWorldStore implements WorldStore {
     if (agentIds) {
       agents = [];
       for (const id of agentIds) {
-        const record = this.agents.get(id);
-        if (record) agents.push(record);
+        const slot = this.agents.get(id);
+        if (slot) agents.push(slot.record);
       }
     } else {
-      agents = [...this.agents.values()];
+      agents = [];
+      for (const slot of this.agents.values()) agents.push(slot.record);
     }
     return {
       agents,
@@ -242,10 +263,10 @@ export class MemoryWorldStore implements WorldStore {
   }
 
   async setHome(agentId: string, ownerId: string | undefined): Promise<void> {
-    const record = this.agents.get(agentId);
-    if (!record) return;
-    const { home: _old, ...rest } = record;
-    this.agents.set(agentId, ownerId === undefined ? rest : { ...rest, home: ownerId });
+    const slot = this.agents.get(agentId);
+    if (!slot) return;
+    const { home: _old, ...rest } = slot.record;
+    slot.record = ownerId === undefined ? rest : { ...rest, home: ownerId };
   }
 
   async heldAgents(): Promise<Map<string, number>> {
@@ -280,9 +301,11 @@ export class MemoryWorldStore implements WorldStore {
     return [...this.sessions.values()];
   }
 
-  private put(record: AgentRecord, previous: AgentRecord | undefined): void {
+  private put(record: LiveRecord, previous: AgentRecord | undefined): void {
     if (previous && previous.connectionId !== record.connectionId) this.unindex(previous);
-    this.agents.set(record.announcement.id, record);
+    const slot = this.agents.get(record.announcement.id);
+    if (slot) slot.record = record;
+    else this.agents.set(record.announcement.id, new AgentSlot(record));
     let ids = this.byConnection.get(record.connectionId);
     if (!ids) this.byConnection.set(record.connectionId, (ids = new Set()));
     ids.add(record.announcement.id);

@@ -4,7 +4,7 @@ import type { Clock } from '../signalr/clock';
 import type { HubCallerContext } from '../signalr/types';
 import { CamError } from './errors';
 import type { Session } from './session';
-import type { WorldStore } from './store';
+import type { RateCell, StateRate, WorldStore } from './store';
 
 // How much of the hub one owner, principal or connection may use. Every limit has a default, an
 // environment variable (quotaLimitsFromEnv) and a name that its refusal carries, so a client that hits
@@ -111,8 +111,8 @@ export interface QuotaCounter {
 
 /** A token bucket on the hub's Clock: `rate` tokens per second, holding at most `burst` (full at first). */
 export class TokenBucket {
-  private tokens: number;
-  private at: number;
+  tokens: number;
+  at: number;
 
   constructor(
     private readonly rate: number,
@@ -124,13 +124,53 @@ export class TokenBucket {
   }
 
   take(now: number): boolean {
-    if (now > this.at) {
-      this.tokens = Math.min(this.burst, this.tokens + ((now - this.at) * this.rate) / 1000);
-      this.at = now;
+    return takeToken(this, now, this.rate, this.burst);
+  }
+}
+
+/** Takes one token from a bucket's fields at `now` (ms): refilled at `rate` per second up to `burst`. */
+function takeToken(bucket: { tokens: number; at: number }, now: number, rate: number, burst: number): boolean {
+  if (now > bucket.at) {
+    bucket.tokens = Math.min(burst, bucket.tokens + ((now - bucket.at) * rate) / 1000);
+    bucket.at = now;
+  }
+  if (bucket.tokens < 1) return false;
+  bucket.tokens--;
+  return true;
+}
+
+/** One batch's StateRate: a bucket per agent of `rate` states per second, bursts of twice that, at one time `now`. */
+class BatchRate implements StateRate {
+  readonly over: string[] = [];
+  private readonly burst: number;
+
+  constructor(
+    private readonly connectionId: string,
+    private readonly table: Map<string, TokenBucket>,
+    private readonly rate: number,
+    private readonly now: number,
+  ) {
+    this.burst = 2 * rate;
+  }
+
+  takeIn(cell: RateCell, agentId: string): boolean {
+    if (cell.rateOf !== this.connectionId) {
+      // A bucket of another connection (or none yet): this one's starts full.
+      cell.rateOf = this.connectionId;
+      cell.tokens = this.burst;
+      cell.at = this.now;
     }
-    if (this.tokens < 1) return false;
-    this.tokens--;
-    return true;
+    if (takeToken(cell, this.now, this.rate, this.burst)) return true;
+    this.over.push(agentId);
+    return false;
+  }
+
+  take(agentId: string): boolean {
+    let bucket = this.table.get(agentId);
+    if (!bucket) this.table.set(agentId, (bucket = new TokenBucket(this.rate, this.now, this.burst)));
+    if (bucket.take(this.now)) return true;
+    this.over.push(agentId);
+    return false;
   }
 }
 
@@ -230,30 +270,28 @@ export class Quotas {
   }
 
   /**
-   * The states within each agent's rate, and the ids of agents whose states were over it. The buckets
-   * live with the connection, so they are bounded by what the connection may own.
+   * The per-agent state rate of one connection for one batch, taken by the store as it finds each
+   * state's agent (WorldStore.applyStates): an agent the connection holds keeps its bucket in the
+   * store's cell beside it (no lookup of its own), any other id in a table of the connection's.
    */
-  admitStates(connectionId: string, states: readonly AgentState[]): { admitted: readonly AgentState[]; over: string[] } {
+  stateRate(connectionId: string): StateRate {
     const use = this.use(connectionId);
     const buckets = (use.states ??= new Map());
-    // States for ids the connection does not own are refused later, but still get a bucket here: past
-    // what any owner may hold, start afresh rather than grow (memory stays bounded; rates reset).
+    // States for ids the connection does not hold are refused by the store, but still get a bucket here:
+    // past what any owner may hold, start afresh rather than grow (memory stays bounded; rates reset).
     if (buckets.size > this.limits.agentsPerServiceOwner) buckets.clear();
-    const now = this.clock.now();
-    let over: string[] | undefined;
+    return new BatchRate(connectionId, buckets, this.limits.statesPerAgentPerSecond, this.clock.now());
+  }
+
+  /** The states within each agent's rate, and the ids of agents whose states were over it (no store: every id by the connection's table). */
+  admitStates(connectionId: string, states: readonly AgentState[]): { admitted: readonly AgentState[]; over: readonly string[] } {
+    const rate = this.stateRate(connectionId);
     let admitted: AgentState[] | undefined;
     for (let i = 0; i < states.length; i++) {
-      const id = states[i].id;
-      let bucket = buckets.get(id);
-      if (!bucket) buckets.set(id, (bucket = new TokenBucket(this.limits.statesPerAgentPerSecond, now, 2 * this.limits.statesPerAgentPerSecond)));
-      if (bucket.take(now)) {
-        admitted?.push(states[i]);
-      } else {
-        if (!admitted) admitted = states.slice(0, i);
-        (over ??= []).push(id);
-      }
+      if (rate.take(states[i].id)) admitted?.push(states[i]);
+      else admitted ??= states.slice(0, i);
     }
-    return { admitted: admitted ?? states, over: over ?? [] };
+    return { admitted: admitted ?? states, over: rate.over };
   }
 
   /** The refusal of states that were over their rate (the admitted ones went through), counted once. */

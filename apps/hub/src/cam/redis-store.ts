@@ -23,6 +23,7 @@ import type {
   OwnerRef,
   PutResult,
   RemoveResult,
+  StateRate,
   StateRefusal,
   TransferExpectation,
   WorldContents,
@@ -83,12 +84,16 @@ export interface RedisStoreOptions {
   ownerProbeMs?: number;
 }
 
+/** An accepted state waiting for the next write (changed in place by a newer one of the same agent). */
 interface PendingState {
-  readonly connectionId: string;
-  readonly epoch: number;
-  readonly state: AgentState;
-  readonly stateAt: number;
+  connectionId: string;
+  epoch: number;
+  state: AgentState;
+  stateAt: number;
 }
+
+/** The refusals of a batch with none (shared: callers only read it). */
+const NONE_REFUSED: readonly StateRefusal[] = Object.freeze([]);
 
 /** A session as stored: which process holds its connection. */
 export interface StoredSession extends Session {
@@ -222,8 +227,8 @@ export class RedisWorldStore implements WorldStore {
     return { ok: true, record, created: !previous, previous };
   }
 
-  async applyStates(states: readonly AgentState[], owner: OwnerRef): Promise<ApplyStatesResult> {
-    if (states.length === 0) return { accepted: [], refused: [] };
+  async applyStates(states: readonly AgentState[], owner: OwnerRef, rate?: StateRate): Promise<ApplyStatesResult> {
+    if (states.length === 0) return { accepted: states, refused: NONE_REFUSED };
     const ids = states.map((state) => state.id);
     let owners: readonly (OwnerFields | undefined)[] | undefined = this.owners.lookup(ids);
     if (!owners) {
@@ -235,20 +240,36 @@ export class RedisWorldStore implements WorldStore {
       }
     }
     const stateAt = this.clock.now();
-    const accepted: AgentState[] = [];
+    const probe = new OwnerProbe();
+    let accepted: AgentState[] | undefined;
     let refused: StateRefusal[] | undefined;
     for (let index = 0; index < states.length; index++) {
       const state = states[index];
+      // No cell kept beside the agent here: every id by the connection's own table.
+      if (rate !== undefined && !rate.take(state.id)) {
+        accepted ??= states.slice(0, index);
+        continue;
+      }
       const fields = owners[index];
-      const violation = stateViolation(fields ? ownerFields(state.id, fields) : undefined, state, owner);
+      const violation = stateViolation(fields ? probe.of(state.id, fields) : undefined, state, owner);
       if (violation) {
+        accepted ??= states.slice(0, index);
         (refused ??= []).push({ index, reason: violation.reason, message: violation.detail });
         continue;
       }
-      this.pending.set(state.id, { connectionId: fields!.connectionId, epoch: fields!.epoch, state, stateAt });
-      accepted.push(state);
+      // The newest per agent, kept until the next write: an entry already waiting is changed in place.
+      const waiting = this.pending.get(state.id);
+      if (waiting === undefined) {
+        this.pending.set(state.id, { connectionId: fields!.connectionId, epoch: fields!.epoch, state, stateAt });
+      } else {
+        waiting.connectionId = fields!.connectionId;
+        waiting.epoch = fields!.epoch;
+        waiting.state = state;
+        waiting.stateAt = stateAt;
+      }
+      accepted?.push(state);
     }
-    return { accepted, refused: refused ?? [] };
+    return { accepted: accepted ?? states, refused: refused ?? NONE_REFUSED };
   }
 
   /** The owner fields of some agents from Redis (one script call), filling the owner cache. */
@@ -490,7 +511,23 @@ export class RedisWorldStore implements WorldStore {
   }
 }
 
-/** Just the owner fields of a record: what the state rules read. */
-function ownerFields(id: string, f: OwnerFields): AgentRecord {
-  return { announcement: { id } as AgentAnnouncement, state: undefined as unknown as AgentState, ownerId: f.ownerId, ownerKind: 'tab', connectionId: f.connectionId, epoch: f.epoch };
+/**
+ * Just the owner fields of a record, what the state rules read, in one object per batch: the rules
+ * read it at once and keep nothing of it (a refusal's text is a new string).
+ */
+class OwnerProbe implements AgentRecord {
+  readonly announcement = { id: '' } as { id: string } & AgentAnnouncement;
+  readonly state = undefined as unknown as AgentState;
+  ownerId = '';
+  readonly ownerKind: OwnerKind = 'tab';
+  connectionId = '';
+  epoch = 0;
+
+  of(id: string, f: OwnerFields): AgentRecord {
+    this.announcement.id = id;
+    this.ownerId = f.ownerId;
+    this.connectionId = f.connectionId;
+    this.epoch = f.epoch;
+    return this;
+  }
 }

@@ -72,6 +72,28 @@ export interface ApplyStatesResult {
   readonly refused: readonly StateRefusal[];
 }
 
+/**
+ * A token bucket's fields kept by a store beside an agent it holds, so that the per-agent state rate
+ * (quotas.ts) costs no lookup of its own: the store finds them with the agent, the rate reads and
+ * writes them, the store only keeps them (for as long as it holds the agent, whatever its record).
+ */
+export interface RateCell {
+  /** The connection whose bucket these fields are (the bucket starts full for another one). */
+  rateOf: string | undefined;
+  tokens: number;
+  at: number;
+}
+
+/** One connection's per-agent state rate over one batch (Quotas.stateRate). */
+export interface StateRate {
+  /** Takes one state of an agent the connection holds from the bucket in `cell`; false: over the rate. */
+  takeIn(cell: RateCell, agentId: string): boolean;
+  /** Takes one state of an agent the store keeps no cell for on this connection (unknown, or held by another). */
+  take(agentId: string): boolean;
+  /** The ids of the states that were over the rate, in batch order. */
+  readonly over: readonly string[];
+}
+
 export type RemoveResult =
   | { ok: true; record: AgentRecord }
   | { ok: false; reason: RejectReason; message: string };
@@ -127,8 +149,12 @@ export interface WorldStore {
    * the epoch grows). Another owner's agent is not touched: `{ ok: false, current }`.
    */
   claimAgent(announcement: AgentAnnouncement, owner: OwnerRef): Promise<ClaimResult>;
-  /** Stores each state whose agent `owner` holds on its current connection and epoch; refuses the others. */
-  applyStates(states: readonly AgentState[], owner: OwnerRef): Promise<ApplyStatesResult>;
+  /**
+   * Stores each state whose agent `owner` holds on its current connection and epoch; refuses the others.
+   * With `rate`, every state is first taken from its agent's rate: one over it is neither stored nor
+   * refused (it is in `rate.over`), as though it had not been in the batch; refusal indices stay those of `states`.
+   */
+  applyStates(states: readonly AgentState[], owner: OwnerRef, rate?: StateRate): Promise<ApplyStatesResult>;
   /** Records the agent's active command; undefined when the agent does not exist. */
   setCommand(agentId: string, command: Command): Promise<AgentRecord | undefined>;
   /** Removes the agent; with an owner, only when that owner holds it (null: the hub itself removes it). */

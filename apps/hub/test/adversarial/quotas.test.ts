@@ -115,6 +115,19 @@ describe('quotas against a real hub', () => {
     }
   });
 
+  it('a batch with states over the rate and a refused state names the refused one at its place in the batch', async () => {
+    const attacker = await connect(hub, 'mixed');
+    try {
+      await attacker.announce(announcement('mixed-1', 'mixed'));
+      // 2,000 pass (the burst), 100 are over the rate, then one for an agent that does not exist.
+      const states = [...Array.from({ length: 2_100 }, (_, i) => state('mixed-1', i + 1)), state('nobody-1', 1)];
+      await expect(attacker.call('PublishStates', { states })).rejects.toThrow("AgentStateBatch: states.2100.id: no agent 'nobody-1'; announce it first");
+      expect((await hub.cam.store.getAgent('mixed-1'))!.state.seq).toBe(2_000);
+    } finally {
+      await attacker.close();
+    }
+  });
+
   it('refuses connections past CAM_MAX_CONNECTIONS_PER_PRINCIPAL (anonymous: per address)', async () => {
     const opened: CamClient[] = [];
     const errors: string[] = [];

@@ -6,6 +6,7 @@ import { DEFAULT_WORLD, type AgentState } from '@cam/protocol';
 import { MemoryWorldStore } from '../../../src/cam/memory-store';
 import { snapshotBuilder } from '../../../src/cam/snapshots';
 import { AgentHandles } from '../../../src/cam/handles';
+import { DEFAULT_QUOTAS, Quotas } from '../../../src/cam/quotas';
 import type { PreEncoded } from '../../../src/signalr/pre-encoded';
 import type { OwnerRef } from '../../../src/cam/store';
 import { ManualClock } from '../../../src/signalr/clock';
@@ -140,5 +141,52 @@ describe('memory store: states in place', () => {
     ]);
     // A refused state left the record as it was.
     expect((await store.getAgent('a2'))!.state.seq).toBe(3);
+  });
+
+  describe('the state rate kept beside the agent', () => {
+    const limited = () => new Quotas({ ...DEFAULT_QUOTAS, statesPerAgentPerSecond: 2 }, clock, { quotaRefused() {} });
+    const burst = (id: string, n: number, epoch?: number) => Array.from({ length: n }, (_, i) => state(id, i + 1, epoch === undefined ? {} : { epoch }));
+
+    it('a command, a re-announce on the same connection or a new home does not refill the bucket', async () => {
+      const quotas = limited();
+      let rate = quotas.stateRate('c1');
+      await store.applyStates(burst('a1', 4), tabA, rate);
+      expect(rate.over).toEqual([]);
+      await store.setCommand('a1', { kind: 'hold' });
+      await store.setHome('a1', 'tab-a');
+      await store.claimAgent(announcement('a1', 'tab-a'), tabA);
+      rate = quotas.stateRate('c1');
+      expect((await store.applyStates(burst('a1', 1), tabA, rate)).accepted).toEqual([]);
+      expect(rate.over).toEqual(['a1']);
+    });
+
+    it("a new owner's connection starts with a full bucket; the former one is refused as not the owner", async () => {
+      const quotas = limited();
+      await store.applyStates(burst('a1', 4), tabA, quotas.stateRate('c1'));
+      await store.transferAgent('a1', worker);
+      const workerRate = quotas.stateRate('cw');
+      expect((await store.applyStates(burst('a1', 4, 2), worker, workerRate)).accepted).toHaveLength(4);
+      expect(workerRate.over).toEqual([]);
+      const formerRate = quotas.stateRate('c1');
+      const former = await store.applyStates(burst('a1', 1), tabA, formerRate);
+      expect([former.refused[0]?.reason, formerRate.over]).toEqual(['not-owner', []]);
+    });
+
+    it('keeps the refusal of over-rate states as it was worded', () => {
+      const quotas = limited();
+      expect(quotas.statesRefusal(['a1', 'a1', 'a2'], 'AgentStateBatch')).toEqual({
+        message: "AgentStateBatch: quota: more than 2 states per second for agent 'a1' (3 states refused) (limit CAM_MAX_STATES_PER_AGENT_PER_SECOND=2)",
+        agentIds: ['a1', 'a2'],
+      });
+      expect(quotas.statesRefusal(['a1'], 'AgentState').message).toBe("AgentState: quota: more than 2 states per second for agent 'a1' (limit CAM_MAX_STATES_PER_AGENT_PER_SECOND=2)");
+    });
+
+    it('admitStates (no store) refuses an over-rate agent by the connection table alone', () => {
+      const quotas = limited();
+      const batch = [...burst('a1', 5), state('a2', 1)];
+      const { admitted, over } = quotas.admitStates('c1', batch);
+      expect(admitted.map((s) => `${s.id}:${s.seq}`)).toEqual(['a1:1', 'a1:2', 'a1:3', 'a1:4', 'a2:1']);
+      expect(over).toEqual(['a1']);
+    });
   });
 });

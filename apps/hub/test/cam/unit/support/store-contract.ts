@@ -5,6 +5,7 @@ import type { ConvoyPlan, NoFlyZone, SarOperation } from '@cam/protocol';
 import type { Session } from '../../../../src/cam/session';
 import type { OwnerRef, WorldStore } from '../../../../src/cam/store';
 import { ManualClock } from '../../../../src/signalr/clock';
+import { DEFAULT_QUOTAS, Quotas } from '../../../../src/cam/quotas';
 import { until } from '@cam/testing';
 import { announcement, state } from './samples';
 
@@ -90,6 +91,28 @@ export function worldStoreContract(make: (clock: ManualClock) => Promise<MadeSto
       const result = await store.applyStates([state('a1', 1)], tabA);
       expect(result.accepted).toEqual([]);
       expect(result.refused).toEqual([{ index: 0, reason: 'not-owner', message: "id: agent 'a1' is held by another connection of 'tab-a'; announce it again to reclaim it" }]);
+    });
+
+    it('with a state rate, takes every state from its agent\'s rate first: one over it is neither stored nor refused, refusal indices stay the batch\'s', async () => {
+      const quotas = new Quotas({ ...DEFAULT_QUOTAS, statesPerAgentPerSecond: 1 }, clock, { quotaRefused() {} });
+      await store.claimAgent(announcement('a1', 'tab-a'), tabA);
+      await store.claimAgent(announcement('b1', 'tab-b'), tabB);
+      // Bursts of twice the rate: two states of a1 pass, the third is over.
+      const rate = quotas.stateRate('c1');
+      const result = await store.applyStates([state('a1', 1), state('a1', 2), state('a1', 3), state('zz', 1), state('b1', 1)], tabA, rate);
+      expect(result.accepted.map((s) => `${s.id}:${s.seq}`)).toEqual(['a1:1', 'a1:2']);
+      expect(result.refused.map((r) => [r.index, r.reason])).toEqual([
+        [3, 'unknown-agent'],
+        [4, 'not-owner'],
+      ]);
+      expect(rate.over).toEqual(['a1']);
+      expect((await store.getAgent('a1'))!.state.seq).toBe(2);
+      // A second later one more state fits.
+      clock.advance(1_000);
+      const later = quotas.stateRate('c1');
+      expect((await store.applyStates([state('a1', 4), state('a1', 5)], tabA, later)).accepted.map((s) => s.seq)).toEqual([4]);
+      expect(later.over).toEqual(['a1']);
+      expect((await store.getAgent('a1'))!.state.seq).toBe(4);
     });
 
     it('an empty batch changes nothing', async () => {
