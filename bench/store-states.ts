@@ -2,10 +2,10 @@
 // two owner connections, published in batches of 1,000 through the rate quota and into the memory
 // store (what PublishStates does after decoding), with a full-world snapshot built every 200 ms (the
 // hub's default pacing under load: CAM_SNAPSHOT_INTERVAL_MS). The same states go through today's
-// code (Quotas.admitStates + MemoryWorldStore.applyStates + snapshotBuilder) and through the previous
-// code (bench/lib/store-states-previous.ts), interleaved round by round so both see the same machine
-// load. The snapshot is built, not encoded (its encoding is the same work in both; the build decides
-// which entries are encoded again).
+// code (Quotas.stateRate taken by MemoryWorldStore.applyStates, as hub.ts does, + snapshotBuilder) and
+// through the previous code (Quotas.admitStates then applyStates, bench/lib/store-states-previous.ts),
+// interleaved round by round so both see the same machine load. The snapshot is built, not encoded
+// (its encoding is the same work in both; the build decides which entries are encoded again).
 //
 //   npm run bench -- store-states
 //   BENCH_ROUNDS=9 BENCH_TICKS=50 to change the shape
