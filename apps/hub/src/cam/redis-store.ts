@@ -84,16 +84,12 @@ export interface RedisStoreOptions {
   ownerProbeMs?: number;
 }
 
-/** An accepted state waiting for the next write (changed in place by a newer one of the same agent). */
 interface PendingState {
-  connectionId: string;
-  epoch: number;
-  state: AgentState;
-  stateAt: number;
+  readonly connectionId: string;
+  readonly epoch: number;
+  readonly state: AgentState;
+  readonly stateAt: number;
 }
-
-/** The refusals of a batch with none (shared: callers only read it). */
-const NONE_REFUSED: readonly StateRefusal[] = Object.freeze([]);
 
 /** A session as stored: which process holds its connection. */
 export interface StoredSession extends Session {
@@ -228,7 +224,7 @@ export class RedisWorldStore implements WorldStore {
   }
 
   async applyStates(states: readonly AgentState[], owner: OwnerRef, rate?: StateRate): Promise<ApplyStatesResult> {
-    if (states.length === 0) return { accepted: states, refused: NONE_REFUSED };
+    if (states.length === 0) return { accepted: [], refused: [] };
     const ids = states.map((state) => state.id);
     let owners: readonly (OwnerFields | undefined)[] | undefined = this.owners.lookup(ids);
     if (!owners) {
@@ -240,36 +236,22 @@ export class RedisWorldStore implements WorldStore {
       }
     }
     const stateAt = this.clock.now();
-    const probe = new OwnerProbe();
-    let accepted: AgentState[] | undefined;
+    const accepted: AgentState[] = [];
     let refused: StateRefusal[] | undefined;
     for (let index = 0; index < states.length; index++) {
       const state = states[index];
       // No cell kept beside the agent here: every id by the connection's own table.
-      if (rate !== undefined && !rate.take(state.id)) {
-        accepted ??= states.slice(0, index);
-        continue;
-      }
+      if (rate !== undefined && !rate.take(state.id)) continue;
       const fields = owners[index];
-      const violation = stateViolation(fields ? probe.of(state.id, fields) : undefined, state, owner);
+      const violation = stateViolation(fields ? ownerFields(state.id, fields) : undefined, state, owner);
       if (violation) {
-        accepted ??= states.slice(0, index);
         (refused ??= []).push({ index, reason: violation.reason, message: violation.detail });
         continue;
       }
-      // The newest per agent, kept until the next write: an entry already waiting is changed in place.
-      const waiting = this.pending.get(state.id);
-      if (waiting === undefined) {
-        this.pending.set(state.id, { connectionId: fields!.connectionId, epoch: fields!.epoch, state, stateAt });
-      } else {
-        waiting.connectionId = fields!.connectionId;
-        waiting.epoch = fields!.epoch;
-        waiting.state = state;
-        waiting.stateAt = stateAt;
-      }
-      accepted?.push(state);
+      this.pending.set(state.id, { connectionId: fields!.connectionId, epoch: fields!.epoch, state, stateAt });
+      accepted.push(state);
     }
-    return { accepted: accepted ?? states, refused: refused ?? NONE_REFUSED };
+    return { accepted, refused: refused ?? [] };
   }
 
   /** The owner fields of some agents from Redis (one script call), filling the owner cache. */
@@ -511,23 +493,7 @@ export class RedisWorldStore implements WorldStore {
   }
 }
 
-/**
- * Just the owner fields of a record, what the state rules read, in one object per batch: the rules
- * read it at once and keep nothing of it (a refusal's text is a new string).
- */
-class OwnerProbe implements AgentRecord {
-  readonly announcement = { id: '' } as { id: string } & AgentAnnouncement;
-  readonly state = undefined as unknown as AgentState;
-  ownerId = '';
-  readonly ownerKind: OwnerKind = 'tab';
-  connectionId = '';
-  epoch = 0;
-
-  of(id: string, f: OwnerFields): AgentRecord {
-    this.announcement.id = id;
-    this.ownerId = f.ownerId;
-    this.connectionId = f.connectionId;
-    this.epoch = f.epoch;
-    return this;
-  }
+/** Just the owner fields of a record: what the state rules read. */
+function ownerFields(id: string, f: OwnerFields): AgentRecord {
+  return { announcement: { id } as AgentAnnouncement, state: undefined as unknown as AgentState, ownerId: f.ownerId, ownerKind: 'tab', connectionId: f.connectionId, epoch: f.epoch };
 }
