@@ -23,6 +23,7 @@ import type {
   OwnerRef,
   PutResult,
   RemoveResult,
+  StateRate,
   StateRefusal,
   TransferExpectation,
   WorldContents,
@@ -222,7 +223,7 @@ export class RedisWorldStore implements WorldStore {
     return { ok: true, record, created: !previous, previous };
   }
 
-  async applyStates(states: readonly AgentState[], owner: OwnerRef): Promise<ApplyStatesResult> {
+  async applyStates(states: readonly AgentState[], owner: OwnerRef, rate?: StateRate): Promise<ApplyStatesResult> {
     if (states.length === 0) return { accepted: [], refused: [] };
     const ids = states.map((state) => state.id);
     let owners: readonly (OwnerFields | undefined)[] | undefined = this.owners.lookup(ids);
@@ -239,6 +240,8 @@ export class RedisWorldStore implements WorldStore {
     let refused: StateRefusal[] | undefined;
     for (let index = 0; index < states.length; index++) {
       const state = states[index];
+      // No cell kept beside the agent here: every id by the connection's own table.
+      if (rate !== undefined && !rate.take(state.id)) continue;
       const fields = owners[index];
       const violation = stateViolation(fields ? ownerFields(state.id, fields) : undefined, state, owner);
       if (violation) {

@@ -24,7 +24,15 @@ export interface OwnerRef {
   readonly connectionId: string;
 }
 
-/** Everything the hub keeps about one agent (also what a new owner needs to take it over). */
+/**
+ * Everything the hub keeps about one agent (also what a new owner needs to take it over).
+ *
+ * Every field but `state` and `stateAt` is fixed for the life of a record object: a change of owner,
+ * epoch, command or home gives the agent a new record. A new state does not: the memory store writes
+ * `state` and `stateAt` into the record it holds (both in one call), so a reader that keeps a record
+ * sees the agent's newest state for as long as the record is the agent's current one, and the last
+ * state it had once it was replaced or removed. (The Redis store reads a fresh object each time.)
+ */
 export interface AgentRecord {
   readonly announcement: AgentAnnouncement;
   readonly state: AgentState;
@@ -59,8 +67,31 @@ export interface StateRefusal {
 }
 
 export interface ApplyStatesResult {
-  readonly accepted: AgentState[];
-  readonly refused: StateRefusal[];
+  /** The stored states in batch order: the batch itself when all were (callers only read it). */
+  readonly accepted: readonly AgentState[];
+  readonly refused: readonly StateRefusal[];
+}
+
+/**
+ * A token bucket's fields kept by a store beside an agent it holds, so that the per-agent state rate
+ * (quotas.ts) costs no lookup of its own: the store finds them with the agent, the rate reads and
+ * writes them, the store only keeps them (for as long as it holds the agent, whatever its record).
+ */
+export interface RateCell {
+  /** The connection whose bucket these fields are (the bucket starts full for another one). */
+  rateOf: string | undefined;
+  tokens: number;
+  at: number;
+}
+
+/** One connection's per-agent state rate over one batch (Quotas.stateRate). */
+export interface StateRate {
+  /** Takes one state of an agent the connection holds from the bucket in `cell`; false: over the rate. */
+  takeIn(cell: RateCell, agentId: string): boolean;
+  /** Takes one state of an agent the store keeps no cell for on this connection (unknown, or held by another). */
+  take(agentId: string): boolean;
+  /** The ids of the states that were over the rate, in batch order. */
+  readonly over: readonly string[];
 }
 
 export type RemoveResult =
@@ -118,8 +149,12 @@ export interface WorldStore {
    * the epoch grows). Another owner's agent is not touched: `{ ok: false, current }`.
    */
   claimAgent(announcement: AgentAnnouncement, owner: OwnerRef): Promise<ClaimResult>;
-  /** Stores each state whose agent `owner` holds on its current connection and epoch; refuses the others. */
-  applyStates(states: readonly AgentState[], owner: OwnerRef): Promise<ApplyStatesResult>;
+  /**
+   * Stores each state whose agent `owner` holds on its current connection and epoch; refuses the others.
+   * With `rate`, every state is first taken from its agent's rate: one over it is neither stored nor
+   * refused (it is in `rate.over`), as though it had not been in the batch; refusal indices stay those of `states`.
+   */
+  applyStates(states: readonly AgentState[], owner: OwnerRef, rate?: StateRate): Promise<ApplyStatesResult>;
   /** Records the agent's active command; undefined when the agent does not exist. */
   setCommand(agentId: string, command: Command): Promise<AgentRecord | undefined>;
   /** Removes the agent; with an owner, only when that owner holds it (null: the hub itself removes it). */
