@@ -58,7 +58,8 @@ const TAB_TARGET: [number, number, number] = [2_000, 2_000, 100];
 const now = () => performance.timeOrigin + performance.now();
 
 type Control = { type: 'go' } | { type: 'measure' } | { type: 'report' } | { type: 'stop' };
-interface SubReport { inside: number; expectedPerSecond: number; latencies: number[] }
+/** `seconds`: the window the subscribers' process counted in, on its own clock (a busy process reads 'measure' late). */
+interface SubReport { inside: number; expectedPerSecond: number; latencies: number[]; seconds: number }
 /** What a publisher sent while measured: states/s handed to its socket, ticks/s, CPU (cores), bytes still queued. */
 interface PubReport { statesPerSecond: number; ticksPerSecond: number; skipped: number; heldBack: number; cpu: number; bufferedMb: number }
 
@@ -252,9 +253,11 @@ class Recorder {
 }
 
 function answer(recorders: Recorder[]): void {
+  let from = 0;
   process.on('message', (m: Control) => {
     if (m.type === 'measure') {
       measuring = true;
+      from = performance.now();
       for (const r of recorders) {
         r.inside = 0;
         r.latencies = [];
@@ -262,7 +265,8 @@ function answer(recorders: Recorder[]): void {
     }
     if (m.type === 'report') {
       measuring = false;
-      process.send!({ type: 'report', subs: recorders.map((r) => ({ inside: r.inside, expectedPerSecond: r.expectedPerSecond, latencies: r.latencies })) });
+      const seconds = (performance.now() - from) / 1000;
+      process.send!({ type: 'report', subs: recorders.map((r) => ({ inside: r.inside, expectedPerSecond: r.expectedPerSecond, latencies: r.latencies, seconds })) });
     }
   });
 }
@@ -394,6 +398,8 @@ interface Outcome {
   pubs: PubReport[];
   publishedRatio: number;
   closed: number;
+  /** Whole-world frames replaced in a slow subscriber's queue by a newer one of the same batch (cam_queue_drops_total coalesced), per second measured. */
+  coalescedPerSecond: number;
   name: string;
   ratios: number[];
   p50: number;
@@ -403,6 +409,8 @@ interface Outcome {
   subsCpu: number;
   rssMb: number;
   deliveredPerSec: number;
+  /** The subscribers' counting window and the lead's, in seconds. */
+  windows: [number, number];
 }
 
 async function variant(name: string, role: string): Promise<Outcome> {
@@ -420,6 +428,7 @@ async function variant(name: string, role: string): Promise<Outcome> {
     for (const p of pubs) p.send({ type: 'go' } satisfies Control);
     await new Promise((r) => setTimeout(r, WARMUP * 1000));
     const in0 = await metric(hub.url, 'cam_messages_in_total', 'topic="AgentState"');
+    const coalesced0 = await metric(hub.url, 'cam_queue_drops_total', 'kind="coalesced"');
     const cpu0 = cpuMs(hub.pid);
     const subsCpu0 = cpuMs(subs.pid!);
     const t0 = Date.now();
@@ -437,6 +446,7 @@ async function variant(name: string, role: string): Promise<Outcome> {
     const rssMb = hub.rssMb();
     const publishedRatio = (await metric(hub.url, 'cam_messages_in_total', 'topic="AgentState"') - in0) / elapsed / (AGENTS * HZ);
     const closed = await metric(hub.url, 'cam_quota_refusals_total', 'maxQueuedBytes');
+    const coalescedPerSecond = ((await metric(hub.url, 'cam_queue_drops_total', 'kind="coalesced"')) - coalesced0) / elapsed;
     for (const p of pubs) p.send({ type: 'stop' } satisfies Control);
     const all = got.flatMap((s) => s.latencies).sort((a, b) => a - b);
     return {
@@ -445,13 +455,15 @@ async function variant(name: string, role: string): Promise<Outcome> {
       pubs: pubReports,
       publishedRatio,
       closed,
-      ratios: got.map((s) => s.inside / elapsed / s.expectedPerSecond),
+      coalescedPerSecond,
+      ratios: got.map((s) => s.inside / s.seconds / s.expectedPerSecond),
       p50: quantile(all, 0.5),
       p99: quantile(all, 0.99),
       hubCpu,
       subsCpu,
       rssMb,
-      deliveredPerSec: got.reduce((n, s) => n + s.inside, 0) / elapsed,
+      deliveredPerSec: got.reduce((n, s) => n + s.inside / s.seconds, 0),
+      windows: [got[0]?.seconds ?? 0, elapsed],
     };
   } catch (error) {
     if (!hub.alive()) console.error(`the hub process ended: ${hub.ready.child.exitCode ?? hub.ready.child.signalCode}`);
@@ -521,12 +533,12 @@ async function main(): Promise<void> {
       `  ${r.name.padEnd(30)} [${r.ratios.map((x) => x.toFixed(2)).join(" ")}] delivered/expected median ${median(r.ratios).toFixed(3)} (min ${Math.min(...r.ratios).toFixed(3)})  ` +
         `${Math.round(r.deliveredPerSec).toLocaleString('en-US')} states/s  p50 ${r.p50.toFixed(1)} ms  p99 ${r.p99.toFixed(1)} ms  ` +
         `hub CPU ${(r.hubCpu * 100).toFixed(0)}% (${(r.hubCpu / base.hubCpu).toFixed(2)}x)  RSS ${r.rssMb.toFixed(0)} MB  ` +
-        `hub took in/offered ${r.publishedRatio.toFixed(2)}  hub CPU per state taken in ${((r.hubCpu * 1e6) / (r.publishedRatio * AGENTS * HZ)).toFixed(1)} us  subscribers closed for queued bytes ${r.closed}`,
+        `hub took in/offered ${r.publishedRatio.toFixed(2)}  hub CPU per state taken in ${((r.hubCpu * 1e6) / (r.publishedRatio * AGENTS * HZ)).toFixed(1)} us  subscribers closed for queued bytes ${r.closed}  messages coalesced away ${r.coalescedPerSecond.toFixed(1)}/s`,
     );
     console.log(
       `  ${''.padEnd(30)} publishers sent/offered ${r.pubs.map((p) => (p.statesPerSecond / ((AGENTS / PUBLISHERS) * HZ)).toFixed(2)).join(' ')}  ` +
         `ticks/s ${r.pubs.map((p) => p.ticksPerSecond.toFixed(1)).join(' ')} (skipped late ${r.pubs.map((p) => p.skipped).join(' ')}, held back (hub behind) ${r.pubs.map((p) => p.heldBack).join(' ')})  CPU ${r.pubs.map((p) => `${(p.cpu * 100).toFixed(0)}%`).join(' ')}  ` +
-        `left in socket ${r.pubs.map((p) => `${p.bufferedMb.toFixed(1)} MB`).join(' ')}  subscribers' process CPU ${(r.subsCpu * 100).toFixed(0)}%`,
+        `left in socket ${r.pubs.map((p) => `${p.bufferedMb.toFixed(1)} MB`).join(' ')}  subscribers' process CPU ${(r.subsCpu * 100).toFixed(0)}%, counted for ${r.windows[0].toFixed(2)} s of the ${r.windows[1].toFixed(2)} s measured`,
     );
     if (r.tab) printTab(r.tab);
   }
