@@ -113,11 +113,9 @@ export function blockBytes(n: number): number {
   return pad8(BLOCK_HEADER_BYTES + FRAME_BYTES_PER_STATE * n);
 }
 
-/** Writes one block of `states` at `offset` of `buffer` (a multiple of 8); `handleAt(i)` names state i. */
-function writeBlock(buffer: ArrayBuffer, offset: number, states: readonly FrameState[], handleAt: (i: number) => number): void {
-  const n = states.length;
-  const head = new Uint32Array(buffer, offset, 2);
-  head[0] = n;
+/** Writes the header of a block of `n` states at `offset` of `buffer` (a multiple of 8) and returns views of its columns, in the layout's order. */
+function blockViews(buffer: ArrayBuffer, offset: number, n: number) {
+  new Uint32Array(buffer, offset, 2)[0] = n;
   let at = offset + BLOCK_HEADER_BYTES;
   const t = new Float64Array(buffer, at, n);
   at += 8 * n;
@@ -134,6 +132,13 @@ function writeBlock(buffer: ArrayBuffer, offset: number, states: readonly FrameS
   const epoch = new Uint32Array(buffer, at, n);
   at += 4 * n;
   const mode = new Uint8Array(buffer, at, n);
+  return { t, p, v, a, h, seq, epoch, mode };
+}
+
+/** Writes one block of `states` at `offset` of `buffer` (a multiple of 8); `handleAt(i)` names state i. */
+function writeBlock(buffer: ArrayBuffer, offset: number, states: readonly FrameState[], handleAt: (i: number) => number): void {
+  const n = states.length;
+  const { t, p, v, a, h, seq, epoch, mode } = blockViews(buffer, offset, n);
   for (let i = 0; i < n; i++) {
     const s = states[i];
     const k = 3 * i;
@@ -294,23 +299,7 @@ export function encodeStateFrameFromColumns(columns: StateColumns, handles: Uint
 // aborted again and again on a dependency change), and the loop then ran ten times slower.
 /** Writes one block of the states of `columns` at `handles[0..n-1]` at `offset` of `buffer` (a multiple of 8). */
 function gatherBlock(buffer: ArrayBuffer, offset: number, columns: StateColumns, handles: Uint32Array, n: number): void {
-  new Uint32Array(buffer, offset, 2)[0] = n;
-  let at = offset + BLOCK_HEADER_BYTES;
-  const t = new Float64Array(buffer, at, n);
-  at += 8 * n;
-  const p = new Float32Array(buffer, at, 3 * n);
-  at += 12 * n;
-  const v = new Float32Array(buffer, at, 3 * n);
-  at += 12 * n;
-  const a = new Float32Array(buffer, at, 3 * n);
-  at += 12 * n;
-  const h = new Uint32Array(buffer, at, n);
-  at += 4 * n;
-  const seq = new Uint32Array(buffer, at, n);
-  at += 4 * n;
-  const epoch = new Uint32Array(buffer, at, n);
-  at += 4 * n;
-  const mode = new Uint8Array(buffer, at, n);
+  const { t, p, v, a, h, seq, epoch, mode } = blockViews(buffer, offset, n);
   const T = columns.t, P = columns.position, V = columns.velocity, A = columns.attitude;
   const S = columns.seq, E = columns.epoch, M = columns.mode;
   const cap = columns.capacity;
