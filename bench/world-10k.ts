@@ -4,7 +4,7 @@
 //
 //   node --import tsx bench/world-10k.ts          (or: npm run bench -- world-10k)
 //   BENCH_SECONDS=5 BENCH_WARMUP=2 BENCH_AGENTS=10000 BENCH_SUBSCRIBERS=20 BENCH_BATCH=1000 to change the shape;
-//   BENCH_VARIANTS=compact|json runs one variant; BENCH_TAB=0 leaves the tab out, BENCH_SKIP_BUILD=1 the
+//   BENCH_VARIANTS=compact,burst,json (a comma list) picks variants; BENCH_TAB=0 leaves the tab out, BENCH_SKIP_BUILD=1 the
 //   web build; BENCH_PUBLISHER=objects uses the first publishers (JSON objects on setInterval);
 //   BENCH_HUB_NODE_OPTIONS=... gives the hub process NODE_OPTIONS (say --max-semi-space-size=8 to
 //   compare another young generation with the 64 MB semi-spaces the hub runs with, as `npm start`);
@@ -12,7 +12,8 @@
 //
 // Two synthetic publisher processes (5,000 agents each, hovering in 30 m circles over a 20 x 20 km
 // world: no vehicle model is flown, so the figures are the hub's and the subscribers', not the sim's)
-// publish at 10 Hz in PublishStates batches of 1,000. By default they speak MessagePack and rewrite
+// publish at 10 Hz in PublishStates batches of 1,000, one batch every 20 ms: as AgentHost publishes
+// (each agent on its own phase of the 50 Hz steps). By default they speak MessagePack and rewrite
 // pre-encoded batches in place on a fixed-rate schedule that catches up after a late turn (see
 // lib/msgpack-publisher.ts), and hold a tick back while their socket has more than 2 MB queued
 // (BENCH_MAX_QUEUED_MB) or while two ticks wait for the fence that confirms them (BENCH_TICKS_IN_FLIGHT,
@@ -20,7 +21,9 @@
 // and "hub took in/offered" (the hub's cam_messages_in_total) tell a slow publisher from a slow hub.
 // Variant "compact regions": 20 subscribers (official client over MessagePack, encoding 'compact'),
 // each with a 10 x 10 km box (a quarter of the world) at a seeded place, one compact subscriber of the
-// whole world, and the tab (lib/world-tab.ts) with its camera-driven region. Variant "JSON whole
+// whole world, and the tab (lib/world-tab.ts) with its camera-driven region. Variant "compact, whole
+// ticks at once": the same without the tab, each publisher sending all its 5,000 agents at one instant
+// every 100 ms (how publishers sent before AgentHost spread its agents' phases). Variant "JSON whole
 // world" (today): 21 subscribers of AgentStateBatch for every agent, on bare SignalR JSON sockets that
 // count states without parsing them (a lighter load generator than the compact subscribers, which
 // decode every frame). Each variant has its own hub process, sampled through /proc for CPU and RSS.
@@ -126,11 +129,18 @@ const MAX_QUEUED_BYTES = Number(process.env.BENCH_MAX_QUEUED_MB ?? 2) * 1e6;
  * states a little less often, rather than a backlog in the kernel's socket buffers.
  */
 const TICKS_IN_FLIGHT = Number(process.env.BENCH_TICKS_IN_FLIGHT ?? 2);
+/**
+ * Slices a prebuilt publisher cuts each 100 ms period into: slice j sends the batches b with
+ * b % slices === j, one slice every period / slices. AgentHost publishes so (each agent at 10 Hz on
+ * its own phase of the 50 Hz steps: a fifth of them every step), so 5 is the default; the variant
+ * 'burst' sends every agent at one instant, as the publishers did before AgentHost spread them.
+ */
+const SLICES = 5;
 
 interface PublisherLink {
   invoke(target: string, args: unknown[]): Promise<unknown>;
-  /** Sends tick `seq` of every agent; returns the states sent. */
-  tick(seq: number): number;
+  /** Sends tick `seq` of the agents of slice `slice` (of the publisher's slices); returns the states sent. */
+  tick(seq: number, slice: number): number;
   buffered(): number;
 }
 
@@ -148,54 +158,58 @@ async function objectsLink(url: string, ids: string[], homes: [number, number, n
   };
 }
 
-async function prebuiltLink(url: string, ids: string[], homes: [number, number, number][]): Promise<PublisherLink> {
+async function prebuiltLink(url: string, ids: string[], homes: [number, number, number][], slices: number): Promise<PublisherLink> {
   const c = await MsgpackClient.connect(url);
   const batches: StateBatchTemplate[] = [];
   for (let start = 0; start < ids.length; start += BATCH) batches.push(new StateBatchTemplate(ids.slice(start, start + BATCH), 'hold'));
   const pose = new Float64Array(9);
   return {
     invoke: (target, args) => c.invoke(target, args),
-    tick: (seq) => {
-      let k = 0;
-      for (const b of batches) {
+    tick: (seq, slice) => {
+      let sent = 0;
+      for (let n = slice; n < batches.length; n += slices) {
+        const b = batches[n];
         const t = now() / 1000;
-        for (let i = 0; i < b.count; i++, k++) {
+        for (let i = 0, k = n * BATCH; i < b.count; i++, k++) {
           poseOf(homes[k], seq, pose);
           b.set(i, seq, t, pose);
         }
         c.sendFrame(b.bytes); // ws copies the bytes as it masks them, so the next tick may rewrite the template
+        sent += b.count;
       }
-      return k;
+      return sent;
     },
     buffered: () => c.sendBuffered,
   };
 }
 
 /** A synthetic publisher (agents hover on circles; no vehicle model): `count` agents at HZ. */
-async function publisher(url: string, p: number, count: number): Promise<void> {
+async function publisher(url: string, p: number, count: number, spread: number): Promise<void> {
   const ownerId = `world-pub-${p}`;
   const ids = Array.from({ length: count }, (_, i) => `w${p}-${i}`);
   const homes = ids.map((_, i) => home(p, i));
-  const c = await (PUBLISHER === 'objects' ? objectsLink : prebuiltLink)(url, ids, homes);
+  const SPREAD = PUBLISHER === 'objects' ? 1 : spread;
+  const c = await (PUBLISHER === 'objects' ? objectsLink(url, ids, homes) : prebuiltLink(url, ids, homes, SPREAD));
   await c.invoke('Hello', [{ protocolVersion: PROTOCOL_VERSION, ownerId, ownerKind: 'external' }]);
   for (let start = 0; start < count; start += 500) {
     await Promise.all(ids.slice(start, start + 500).map((id, j) => c.invoke('Announce', [{ id, type: 'vtol', ownerId, ownerKind: 'external', name: id, state: stateOf(id, homes[start + j], 0) }])));
   }
   // Traffic the hub sees while the subscribers set up: without it, the hub's client timeout closes us.
   setInterval(() => void c.invoke('Time', []).catch(() => undefined), 5_000).unref();
-  const period = 1000 / HZ;
-  let seq = 0;
+  const period = 1000 / (HZ * SPREAD);
+  let step = 0; // slices sent or skipped; the agents' seq counts whole periods
   let timer: NodeJS.Timeout | undefined;
   const sent = { states: 0, ticks: 0, skipped: 0, heldBack: 0, cpu0: process.cpuUsage(), t0: 0 };
   let inFlight = 0;
   const send = () => {
-    seq++;
-    if ((TICKS_IN_FLIGHT > 0 && inFlight >= TICKS_IN_FLIGHT) || (PUBLISHER === 'prebuilt' && MAX_QUEUED_BYTES > 0 && c.buffered() > MAX_QUEUED_BYTES)) {
+    const slice = step % SPREAD;
+    const seq = Math.floor(step++ / SPREAD) + 1;
+    if ((TICKS_IN_FLIGHT > 0 && inFlight >= TICKS_IN_FLIGHT * SPREAD) || (PUBLISHER === 'prebuilt' && MAX_QUEUED_BYTES > 0 && c.buffered() > MAX_QUEUED_BYTES)) {
       sent.heldBack++;
       return;
     }
-    sent.ticks++;
-    sent.states += c.tick(seq);
+    sent.ticks += 1 / SPREAD;
+    sent.states += c.tick(seq, slice);
     if (TICKS_IN_FLIGHT > 0) {
       inFlight++;
       const confirmed = () => void inFlight--;
@@ -214,7 +228,7 @@ async function publisher(url: string, p: number, count: number): Promise<void> {
     }
     if (due < owed) {
       sent.skipped += owed - due;
-      seq += owed - due;
+      step += owed - due;
       due = owed;
     }
     timer = setTimeout(fixedRate, Math.max(0, start + due * period - performance.now()));
@@ -413,18 +427,18 @@ interface Outcome {
   windows: [number, number];
 }
 
-async function variant(name: string, role: string): Promise<Outcome> {
+async function variant(name: string, role: string, slices: number, withTab = false): Promise<Outcome> {
   const hub = await startHubProcess({ CAM_MAX_AGENTS_PER_OWNER: String(AGENTS), ...(process.env.BENCH_HUB_NODE_OPTIONS ? { NODE_OPTIONS: process.env.BENCH_HUB_NODE_OPTIONS } : {}) });
   const url = `${hub.url}/hub`;
   const children: ChildProcess[] = [];
   let tab: WorldTab | undefined;
   try {
-    const pubs = await Promise.all(Array.from({ length: PUBLISHERS }, (_, p) => forkRole(['publisher', url, String(p), String(AGENTS / PUBLISHERS)])));
+    const pubs = await Promise.all(Array.from({ length: PUBLISHERS }, (_, p) => forkRole(['publisher', url, String(p), String(AGENTS / PUBLISHERS), String(slices)])));
     children.push(...pubs);
     const subs = await forkRole([role, url]);
     children.push(subs);
     // The tab loads before the states flow: a hub busy with 100,000 states/s serves its files slowly.
-    if (role === 'compact' && TAB) tab = await WorldTab.open(hub.url, TAB_EYE, TAB_TARGET);
+    if (withTab && TAB) tab = await WorldTab.open(hub.url, TAB_EYE, TAB_TARGET);
     for (const p of pubs) p.send({ type: 'go' } satisfies Control);
     await new Promise((r) => setTimeout(r, WARMUP * 1000));
     const in0 = await metric(hub.url, 'cam_messages_in_total', 'topic="AgentState"');
@@ -512,7 +526,7 @@ async function main(): Promise<void> {
   const [role, ...args] = process.argv.slice(2);
   // A child role ends with the run that forked it, even when that run crashed.
   if (role) process.on('disconnect', () => process.exit(0));
-  if (role === 'publisher') return publisher(args[0], Number(args[1]), Number(args[2]));
+  if (role === 'publisher') return publisher(args[0], Number(args[1]), Number(args[2]), Number(args[3]));
   if (role === 'compact') return compactSubscribers(args[0]);
   if (role === 'json') return jsonSubscribers(args[0]);
   console.log(`load average ${loadavg().map((l) => l.toFixed(1)).join(' ')} on ${cpus().length} cores`);
@@ -522,10 +536,12 @@ async function main(): Promise<void> {
     const build = spawnSync('npm', ['run', 'build', '-w', '@cam/web'], { cwd: fileURLToPath(new URL('..', import.meta.url)), stdio: 'ignore' });
     if (build.status !== 0) throw new Error('building the web app failed (npm run build)');
   }
-  const only = process.env.BENCH_VARIANTS; // 'compact' or 'json' runs one (for quick checks); both by default
+  // BENCH_VARIANTS: a comma list of 'compact', 'burst' and 'json' (for quick checks); all three by default.
+  const only = new Set((process.env.BENCH_VARIANTS ?? 'compact,burst,json').split(','));
   const results: Outcome[] = [];
-  if (only !== 'json') results.push(await variant('compact regions (MessagePack)', 'compact'));
-  if (only !== 'compact') results.push(await variant('JSON whole world (today)', 'json'));
+  if (only.has('compact')) results.push(await variant('compact regions (MessagePack)', 'compact', SLICES, true));
+  if (only.has('burst')) results.push(await variant('compact, whole ticks at once', 'compact', 1));
+  if (only.has('json')) results.push(await variant('JSON whole world (today)', 'json', SLICES));
   const base = results[results.length - 1];
   console.log('results (delivered/expected per subscriber, the last one the whole world; latency publish-to-receipt on one clock):');
   for (const r of results) {

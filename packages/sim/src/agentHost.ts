@@ -104,6 +104,8 @@ export class AgentHost {
   private accTicks = 0;
   private readonly maxElapsed: number;
   private readonly publishEvery: number;
+  /** Agents created so far: the next one's publication phase is this modulo publishEvery. */
+  private created = 0;
   private readonly gains: ConvoyGains;
   private readonly maxExtrapolationTicks: number;
   private readonly staleTicks: number;
@@ -168,8 +170,8 @@ export class AgentHost {
       attitude: [0, 0, s.yaw ?? 0],
     });
     this.enterMode(agent, mode);
-    // The initial state goes out with the announcement; the next publication is one interval later.
-    agent.lastPublishTick = this.tickCount;
+    // The initial state goes out with the announcement; the next publication comes on the agent's
+    // phase (create), at most one interval later.
     agent.dueNow = false;
     return this.stateOf(agent);
   }
@@ -339,13 +341,18 @@ export class AgentHost {
     return command ? { state, command } : { state };
   }
 
-  /** States due for publication: each agent at publishHz, at once after spawn, adoption, a command or a mode change. */
+  /**
+   * States due for publication: each agent at publishHz on its own phase (agents created one after
+   * the other take the ticks of an interval in turn), and at once after adoption, a command or a
+   * mode change.
+   */
   takeDue(): AgentState[] {
     const out: AgentState[] = [];
     for (const agent of this.agents.values()) {
       if (!agent.dueNow && this.tickCount - agent.lastPublishTick < this.publishEvery) continue;
       agent.seq++;
-      agent.lastPublishTick = this.tickCount;
+      // A publication out of turn (a command, a mode change) keeps the agent's phase.
+      if (this.tickCount - agent.lastPublishTick >= this.publishEvery) agent.lastPublishTick = this.tickCount;
       agent.dueNow = false;
       out.push(this.stateOf(agent));
     }
@@ -375,7 +382,9 @@ export class AgentHost {
       routeKey: '',
       seq: 0,
       epoch: undefined,
-      lastPublishTick: this.tickCount,
+      // Phases spread round robin over the ticks of an interval: a host that spawns or adopts many
+      // agents at once publishes a share of them every tick, not all of them on one.
+      lastPublishTick: this.tickCount - (this.created++ % this.publishEvery),
       dueNow: false,
       out: newControlOutput(),
       convoyAccel: [0, 0, 0],

@@ -52,6 +52,45 @@ describe('AgentHost: agents and publication', () => {
     expect(host.states().map((s) => s.id)).toEqual(['a']);
   });
 
+  it('spreads the publications of agents spawned or adopted at once over the ticks of an interval, and keeps each agent phase through a command', () => {
+    const host = new AgentHost({ dt: 0.02, publishHz: 10 }); // an interval is 5 ticks
+    for (let i = 0; i < 20; i++) host.spawn({ id: `s${i}`, type: 'quadrotor', position: [i * 10, 0, 20] });
+    const perTick = (n: number): number[][] => {
+      const out: number[][] = [];
+      for (let t = 0; t < n; t++) {
+        host.step();
+        out.push(host.takeDue().map((s) => Number(s.id.slice(1))));
+      }
+      return out;
+    };
+    const first = perTick(10);
+    expect(first.map((ids) => ids.length)).toEqual([4, 4, 4, 4, 4, 4, 4, 4, 4, 4]);
+    // Every agent published once in each interval, exactly one interval apart.
+    for (let i = 0; i < 20; i++) {
+      const ticks = first.flatMap((ids, t) => (ids.includes(i) ? [t] : []));
+      expect(ticks).toHaveLength(2);
+      expect(ticks[1] - ticks[0]).toBe(5);
+    }
+    // A command publishes the agent at once; its next periodic state still comes on its own tick.
+    const before = first.findIndex((ids) => ids.includes(7)) % 5;
+    host.command('s7', { kind: 'hold' });
+    expect(host.takeDue().map((s) => s.id)).toEqual(['s7']);
+    const after = perTick(5);
+    expect(after.map((ids) => ids.length)).toEqual([4, 4, 4, 4, 4]);
+    expect(after.findIndex((ids) => ids.includes(7))).toBe(before);
+
+    // An adopter of many agents spreads them too (each goes out once at adoption, then on its phase).
+    const adopter = new AgentHost({ dt: 0.02, publishHz: 10 });
+    for (const id of host.ids()) adopter.adopt({ announcement: announce(host.state(id)!, 'quadrotor'), state: host.state(id)! });
+    expect(adopter.takeDue()).toHaveLength(20);
+    const adopted: number[] = [];
+    for (let t = 0; t < 5; t++) {
+      adopter.step();
+      adopted.push(adopter.takeDue().length);
+    }
+    expect(adopted).toEqual([4, 4, 4, 4, 4]);
+  });
+
   it('hands out states at publishHz, seq growing by one per published state', () => {
     const host = new AgentHost({ dt: 0.02, publishHz: 10 });
     host.spawn({ id: 'a', type: 'quadrotor', position: [0, 0, 10] });
