@@ -4,6 +4,7 @@ import type { DrawnConflict } from './conflicts/conflictLines';
 import type { DrawnCell } from './weather/weatherOverlay';
 import type { App } from './app';
 import type { Renderer } from './render';
+import { Fleet } from './scene/fleet';
 import { announceSar, endSar, searchTracks, type SarRequest, type SearchTrack } from './sar';
 import type { WorldEvent } from './worldEvents';
 import type { ReplayController } from './replay/controller';
@@ -61,7 +62,9 @@ export interface CamHook extends CockpitHook, ConvoyHook, ScenarioHook {
   spawn(req: { type: VehicleType; position?: [number, number, number]; name?: string }): Promise<string>;
   command(agentId: string, command: Command): Promise<void>;
   /** `agentsLive`: of the agents drawn, those with a state in the last few seconds (the others are drawn dimmed at their last pose). */
-  stats(): { fps: number; agentsDrawn: number; agentsLive: number; drawCalls: number; updateMs: number; updateMedianMs: number; frames: number };
+  stats(): { fps: number; agentsDrawn: number; agentsLive: number; agentsFull: number; drawCalls: number; updateMs: number; updateMedianMs: number; frames: number };
+  /** Level of detail of live agents (far ones drawn with a low-poly model): sets it when given (false: every live agent with its full model, the benchmarks' baseline); returns whether it is on. */
+  lod(on?: boolean): boolean;
   /** Compact state frames received since the page loaded: count, states, main-thread ms spent applying them to the store. */
   stateFrames(): { frames: number; states: number; applyMs: number };
   ownerId(): string;
@@ -78,7 +81,7 @@ export interface CamHook extends CockpitHook, ConvoyHook, ScenarioHook {
   /** Moves the camera (ENU metres). */
   view(position: [number, number, number], target: [number, number, number]): void;
   /** Benchmarks: records every frame for `durationMs`, then reports frame rate and scene-update times. */
-  profile(durationMs: number): Promise<{ frames: number; fps: number; updateMedianMs: number; updateP95Ms: number; renderMedianMs: number; drawCalls: number; agentsDrawn: number; agentsLive: number }>;
+  profile(durationMs: number): Promise<{ frames: number; fps: number; updateMedianMs: number; updateP95Ms: number; renderMedianMs: number; drawCalls: number; agentsDrawn: number; agentsLive: number; agentsFull: number }>;
   /**
    * Benchmarks: runs the scene update alone (no drawing) in `batches` batches of 10 calls, one
    * simulated frame apart; returns ms per call, one value per batch. Synthetic agents
@@ -228,7 +231,16 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
     command: (agentId, command) => app.command(agentId, command),
     stats: () => {
       const s = renderer.stats;
-      return { fps: s.fps, agentsDrawn: s.agentsDrawn, agentsLive: s.agentsLive, drawCalls: s.drawCalls, updateMs: s.updateMs, updateMedianMs: s.updateMedianMs, frames: s.frames };
+      return { fps: s.fps, agentsDrawn: s.agentsDrawn, agentsLive: s.agentsLive, agentsFull: s.agentsFull, drawCalls: s.drawCalls, updateMs: s.updateMs, updateMedianMs: s.updateMedianMs, frames: s.frames };
+    },
+    lod: (on) => {
+      const fleet = renderer.fleet;
+      if (!(fleet instanceof Fleet)) return false; // the baselines draw every agent with its full model
+      if (on !== undefined) {
+        if (typeof on !== 'boolean') throw new Error(`lod: on: must be true or false, got ${String(on)}`);
+        fleet.lod = on;
+      }
+      return fleet.lod;
     },
     stateFrames: () => ({ ...app.stateFrames }),
     ownerId: () => app.ownerId,
@@ -332,6 +344,7 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
             drawCalls: renderer.stats.drawCalls,
             agentsDrawn: renderer.stats.agentsDrawn,
             agentsLive: renderer.stats.agentsLive,
+            agentsFull: renderer.stats.agentsFull,
           });
         }, durationMs);
       }),

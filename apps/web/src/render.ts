@@ -29,6 +29,8 @@ export interface RenderStats {
   agentsDrawn: number;
   /** Of which live: a state within the store's stale time (the others are drawn dimmed at their last pose). */
   agentsLive: number;
+  /** Of the live ones, drawn with their full model (the others, drawn small, with the far model). */
+  agentsFull: number;
   drawCalls: number;
   /** Main-thread milliseconds spent updating the scene in the last frame, and the median of the last 120. */
   updateMs: number;
@@ -59,7 +61,7 @@ export class Renderer {
   private frameTimes: number[] = [];
   private updateTimes: number[] = [];
   private worldVersion = -1;
-  readonly stats: RenderStats = { fps: 0, agentsDrawn: 0, agentsLive: 0, drawCalls: 0, updateMs: 0, updateMedianMs: 0, renderMs: 0, frames: 0 };
+  readonly stats: RenderStats = { fps: 0, agentsDrawn: 0, agentsLive: 0, agentsFull: 0, drawCalls: 0, updateMs: 0, updateMedianMs: 0, renderMs: 0, frames: 0 };
   private running = false;
   private readonly scaleBar: HTMLElement | null;
   private readonly scaleText: HTMLElement | null;
@@ -71,10 +73,11 @@ export class Renderer {
     canvas: HTMLCanvasElement,
     labelRoot: HTMLElement,
     private readonly app: App,
-    options: StageOptions & { fleet?: 'naive' | 'full' } = {},
+    options: StageOptions & { fleet?: 'naive' | 'full'; lod?: boolean } = {},
   ) {
     this.stage = createStage(canvas, options);
     this.fleet = options.fleet === 'naive' ? new NaiveFleet() : options.fleet === 'full' ? new FullFleet() : new Fleet();
+    if (this.fleet instanceof Fleet && options.lod === false) this.fleet.lod = false;
     this.overlays = new Overlays(app.toEnu);
     this.labels = new Labels(labelRoot);
     this.weather = new WeatherOverlay(app.toEnu);
@@ -216,6 +219,7 @@ export class Renderer {
     this.stats.fps = this.frameTimes.length;
     this.stats.agentsDrawn = this.fleet.drawnCount();
     this.stats.agentsLive = this.fleet.liveCount();
+    this.stats.agentsFull = this.fleet.fullCount();
     this.stats.drawCalls = renderer.info.render.calls;
     if (this.stats.frames % 30 === 0) this.stats.updateMedianMs = median(this.updateTimes);
     this.updateScaleBar(controls.target);

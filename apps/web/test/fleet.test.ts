@@ -1,7 +1,8 @@
 import { describe, expect, it } from 'vitest';
 import * as THREE from 'three';
 import type { AgentAnnouncement, AgentState, VehicleType } from '@cam/protocol';
-import { drawnColor, Fleet, OWNER_COLORS } from '../src/scene/fleet';
+import { drawnColor, Fleet, FULL_MODEL_LEAVE_PX, FULL_MODEL_PX, OWNER_COLORS, SIZE } from '../src/scene/fleet';
+import { pickAgent } from '../src/scene/picking';
 import { AgentStore, STALE_MS } from '../src/store';
 
 // The instanced fleet drawer without a GPU: what it writes into the instance buffers, and when.
@@ -129,7 +130,7 @@ describe('Fleet', () => {
     frame(1000 + STALE_MS + 166);
     expect(fleet.liveCount()).toBe(3);
     const live = fleet.instanceOf('x7')!.mesh;
-    expect(live.name).toBe('fleet-vtol');
+    expect(live.name).toBe('fleet-vtol-far'); // 2 km from the camera: the far model
     expect(['x150', 'x7', 'x99'].map((id) => fleet.instanceOf(id)!.index).sort()).toEqual([0, 1, 2]);
     expect(stale.count).toBe(197);
     // The stale layer filled the three holes from its end: one range over the holes, nothing else.
@@ -189,7 +190,7 @@ describe('Fleet', () => {
     frame(1116);
     expect(fleet.drawnCount()).toBe(1);
     expect(instance(fleet, 'a').p[0]).toBe(777);
-    expect(instance(fleet, 'a').mesh.name).toBe('fleet-quadrotor');
+    expect(instance(fleet, 'a').mesh.name).toBe('fleet-quadrotor-far');
   });
 
   it('recolours only the agents whose selection or hover changed, live or not', () => {
@@ -235,5 +236,132 @@ describe('Fleet', () => {
     expect(now.m).toEqual(first.m);
     expect(now.p).toEqual(first.p);
     expect(now.mesh.count).toBe(300);
+  });
+});
+
+describe('Fleet level of detail', () => {
+  const H = 800;
+  const W = 1280;
+  /** Distance at which a VTOL is drawn `px` pixels large (true size) by a 50° camera on an 800 px viewport. */
+  const distanceFor = (px: number) => (SIZE.vtol * H) / (2 * Math.tan((25 * Math.PI) / 180) * px);
+
+  function world(agents: [string, number, number][], type: VehicleType = 'vtol') {
+    const store = new AgentStore('tab-me');
+    for (const [id, x, y] of agents) store.announce({ ...ann(id, x, type), state: state(id, 0, x, y) }, 1, 1000);
+    const fleet = new Fleet();
+    const cam = new THREE.PerspectiveCamera(50, W / H, 1, 50_000);
+    cam.up.set(0, 0, 1);
+    const look = (from: [number, number, number], at: [number, number, number]) => {
+      cam.position.set(...from);
+      cam.lookAt(...at);
+      cam.updateMatrixWorld();
+    };
+    const frame = (now: number) => {
+      fleet.sync(store, store.membership);
+      fleet.update(now, cam, H, new Set(), undefined);
+    };
+    /** Picks where the agent is drawn on screen. */
+    const pickAt = (id: string) => {
+      const p: [number, number, number] = [0, 0, 0];
+      fleet.positionOf(id, p);
+      const v = new THREE.Vector3(...p).project(cam);
+      return pickAgent(fleet, cam, ((v.x + 1) / 2) * W, ((1 - v.y) / 2) * H, W, H);
+    };
+    return { store, fleet, look, frame, pickAt };
+  }
+
+  it('draws a far agent with the far model and a near one with the full model, and swaps them when the camera moves, rewriting no pose', () => {
+    const { fleet, look, frame, pickAt } = world([['near', 0, 0], ['far', 5000, 0]]);
+    look([0, -100, 100], [0, 0, 100]); // near is 100 m away (about 98 px), far 5 km (2 px: drawn at the 14 px minimum)
+    frame(1016);
+    expect(fleet.detailOf('near')).toBe('full');
+    expect(fleet.detailOf('far')).toBe('far');
+    expect(fleet.instanceOf('near')!.mesh.name).toBe('fleet-vtol');
+    expect(fleet.instanceOf('far')!.mesh.name).toBe('fleet-vtol-far');
+    expect(fleet.liveCount()).toBe(2);
+    expect(fleet.fullCount()).toBe(1);
+    expect(pickAt('near')).toBe('near');
+    const before = { near: instance(fleet, 'near'), far: instance(fleet, 'far') };
+    frame(1033);
+    expect(fleet.written).toBe(0);
+    look([5000, -100, 100], [5000, 0, 100]);
+    frame(1050);
+    expect(fleet.written).toBe(0); // moved between layers as drawn, not sampled again
+    expect(fleet.rebinned).toBe(2);
+    expect(fleet.detailOf('near')).toBe('far');
+    expect(fleet.detailOf('far')).toBe('full');
+    for (const id of ['near', 'far'] as const) {
+      const now = instance(fleet, id);
+      expect(now.m).toEqual(before[id].m);
+      expect(now.c).toEqual(before[id].c);
+      expect(now.p).toEqual(before[id].p);
+      expect(fleet.isLive(id)).toBe(true);
+    }
+    expect(pickAt('far')).toBe('far');
+    expect(pickAt('near')).toBe('near'); // 5 km away and drawn with the far model: still pickable
+  });
+
+  it('chooses the detail of an agent with a new state at once, and moves at most rebinPerFrame still ones a frame', () => {
+    const ids = Array.from({ length: 10 }, (_, i) => `s${i}`);
+    const { store, fleet, look, frame } = world(ids.map((id, i) => [id, i * 20, 0]));
+    fleet.rebinPerFrame = 3;
+    look([90, -5000, 100], [90, 0, 100]);
+    frame(1016);
+    expect(fleet.fullCount()).toBe(0);
+    frame(1033); // settled
+    look([90, -60, 100], [90, 0, 100]); // every agent within about 110 m: full size
+    frame(1050);
+    expect(fleet.fullCount()).toBe(3);
+    expect(fleet.detailOf('s0')).toBe('far'); // the layer is walked from its end: s0 comes last
+    store.applyState(state('s0', 1, 0), 1060); // a new state: its detail is chosen when it is drawn, outside the budget
+    frame(1066);
+    expect(fleet.detailOf('s0')).toBe('full');
+    expect(fleet.fullCount()).toBe(7);
+    frame(1083);
+    frame(1100);
+    expect(fleet.fullCount()).toBe(10);
+    expect(fleet.liveCount()).toBe(10);
+  });
+
+  it('keeps the detail it has between the two thresholds (no flicker), and caps the full models of a type', () => {
+    expect(FULL_MODEL_LEAVE_PX).toBeLessThan(FULL_MODEL_PX);
+    const between = distanceFor((FULL_MODEL_PX + FULL_MODEL_LEAVE_PX) / 2);
+    const { fleet, look, frame } = world([['a', 0, 0]]);
+    look([0, -between, 100], [0, 0, 100]);
+    frame(1016);
+    expect(fleet.detailOf('a')).toBe('far'); // from the far layer it takes FULL_MODEL_PX
+    look([0, -distanceFor(FULL_MODEL_PX + 4), 100], [0, 0, 100]);
+    frame(1033);
+    expect(fleet.detailOf('a')).toBe('full');
+    look([0, -between, 100], [0, 0, 100]);
+    frame(1050);
+    expect(fleet.detailOf('a')).toBe('full'); // and keeps it down to FULL_MODEL_LEAVE_PX
+    look([0, -distanceFor(FULL_MODEL_LEAVE_PX - 4), 100], [0, 0, 100]);
+    frame(1066);
+    expect(fleet.detailOf('a')).toBe('far');
+
+    const many = world(Array.from({ length: 6 }, (_, i) => [`c${i}`, i * 5, 0] as [string, number, number]), 'quadrotor');
+    many.fleet.maxFull = 2;
+    many.look([12, -3, 100], [12, 0, 100]); // quadrotors a few metres away: all large
+    many.frame(1016);
+    expect(many.fleet.fullCount()).toBe(2);
+    expect(many.fleet.liveCount()).toBe(6);
+    expect(many.fleet.drawnCount()).toBe(6);
+  });
+
+  it('with lod off draws every live agent with its full model, and re-bins them all at once when it changes', () => {
+    const ids = Array.from({ length: 600 }, (_, i) => `l${i}`);
+    const { fleet, look, frame } = world(ids.map((id, i) => [id, (i % 30) * 50, Math.floor(i / 30) * 50]));
+    look([700, -3000, 800], [700, 500, 100]);
+    frame(1016);
+    expect(fleet.fullCount()).toBe(0);
+    frame(1033);
+    fleet.lod = false;
+    frame(1050);
+    expect(fleet.fullCount()).toBe(600); // past the per-frame budget and the cap: it is the baseline
+    fleet.lod = true;
+    frame(1066);
+    expect(fleet.fullCount()).toBe(0);
+    expect(fleet.liveCount()).toBe(600);
   });
 });

@@ -2,11 +2,12 @@ import * as THREE from 'three';
 import type { VehicleType } from '@cam/protocol';
 import { newPose, type Track } from '../interpolation';
 import { STALE_MS, type AgentRecord, type AgentStore } from '../store';
-import { quadrotorGeometry, vtolGeometry } from './vehicleGeometry';
+import { quadrotorFarGeometry, quadrotorGeometry, vtolFarGeometry, vtolGeometry } from './vehicleGeometry';
 
-// Draws every agent the tab knows: per vehicle type, one InstancedMesh for the live agents (the full
-// model) and one for the stale ones (a low-poly marker): four draw calls whatever the count. The
-// per-frame work follows what changed, not the world's size:
+// Draws every agent the tab knows: per vehicle type, one InstancedMesh for the live agents drawn
+// large enough to show their full model, one for the live agents drawn small (a 48-vertex far model)
+// and one for the stale ones (a 24-vertex marker): six draw calls whatever the count. The per-frame
+// work follows what changed, not the world's size:
 // - an instance is rewritten only while its agent interpolates: after a new state, until the track
 //   settles (a single state, or extrapolation at its limit); a settled agent costs nothing;
 // - an agent whose states stopped (none for the store's stale time: outside the region the tab asks
@@ -15,7 +16,13 @@ import { quadrotorGeometry, vtolGeometry } from './vehicleGeometry';
 //   it instead of about a thousand;
 // - the minimum on-screen size is applied in the vertex shader from the camera distance, so a
 //   camera move rewrites nothing;
-// - colours change only for agents whose owner, liveness, selection or hover changed.
+// - colours change only for agents whose owner, liveness, selection or hover changed;
+// - level of detail: a live agent is drawn with its full model (about a thousand vertices) only while
+//   it is drawn at least FULL_MODEL_PX large (the camera is near), with at most MAX_FULL_MODELS of a
+//   type; the others get the far model, so that a software rasteriser is not fed millions of vertices
+//   for vehicles a few pixels across. The choice is made when an instance is rewritten anyway, and
+//   for agents that do not move (the camera did) by moving at most REBIN_PER_FRAME instances a frame
+//   between the two layers: a camera move rewrites no pose.
 // Agents join, leave and change layers by moving single instances (no re-sort); a membership change
 // costs one pass over the store's records, without rewriting instances.
 
@@ -23,6 +30,17 @@ export const VEHICLE_TYPES: readonly VehicleType[] = ['vtol', 'quadrotor'];
 
 /** Characteristic size (m) of each type, used for the minimum on-screen size. */
 export const SIZE: Record<VehicleType, number> = { vtol: 11.5, quadrotor: 0.75 };
+
+/** A live agent drawn at least this large (CSS px, its size after the minimum on-screen size) gets its full model. */
+export const FULL_MODEL_PX = 32;
+/** ...and keeps it until drawn smaller than this (hysteresis: no flicker at the threshold). */
+export const FULL_MODEL_LEAVE_PX = 26;
+/** Full models of one type at most (about 330,000 vertices for VTOLs); beyond, the far model. */
+export const MAX_FULL_MODELS = 250;
+/** Agents that did not move change detail layer at most this many per frame (after a camera move). */
+export const REBIN_PER_FRAME = 400;
+
+export type Detail = 'full' | 'far' | 'stale';
 
 export const OWNER_COLORS = {
   own: new THREE.Color(0xff8a3d),
@@ -74,6 +92,8 @@ export interface FleetLike {
   positionOf(id: string, out: [number, number, number]): boolean;
   drawnCount(): number;
   liveCount(): number;
+  /** Of the live ones, those drawn with their full model (the others with the far model). */
+  fullCount(): number;
 }
 
 /** Rotation Rz(yaw) * Ry(-pitch) * Rx(roll), uniform scale k, translation; column-major like three. */
@@ -136,8 +156,10 @@ interface Slot {
   layer: TypeLayer;
   /** Instance index in its layer. */
   index: number;
-  /** In a live layer (false: the stale one). */
+  /** In a live layer, full or far (false: the stale one). */
   live: boolean;
+  /** The update that last visited it (an instance moved to a layer not yet visited is not visited twice). */
+  visited: number;
   /** The track and its revision last drawn: a new state or a replaced track forces a sample. */
   track: Track | undefined;
   revision: number;
@@ -174,20 +196,23 @@ class TypeLayer {
   private colFirst = Infinity;
   private colLast = -1;
 
+  readonly live: boolean;
+
   constructor(
     readonly type: VehicleType,
-    readonly live: boolean,
+    readonly detail: Detail,
     private readonly geometry: THREE.BufferGeometry,
     readonly material: THREE.Material,
     private readonly parent: THREE.Object3D,
   ) {
+    this.live = detail !== 'stale';
     this.mesh = this.create(256);
     this.positions = new Float32Array(256 * 3);
   }
 
   private create(capacity: number): THREE.InstancedMesh {
     const mesh = new THREE.InstancedMesh(this.geometry, this.material, capacity);
-    mesh.name = this.live ? `fleet-${this.type}` : `fleet-${this.type}-stale`;
+    mesh.name = this.detail === 'full' ? `fleet-${this.type}` : `fleet-${this.type}-${this.detail}`;
     mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
     mesh.instanceColor = new THREE.InstancedBufferAttribute(new Float32Array(capacity * 3), 3);
     mesh.instanceColor.setUsage(THREE.DynamicDrawUsage);
@@ -307,7 +332,9 @@ class TypeLayer {
 
 export class Fleet implements FleetLike {
   readonly group = new THREE.Group();
+  /** Live agents drawn with the full model, with the far model; stale markers. */
   private readonly layers: Record<VehicleType, TypeLayer>;
+  private readonly far: Record<VehicleType, TypeLayer>;
   private readonly stale: Record<VehicleType, TypeLayer>;
   private readonly all: TypeLayer[];
   private readonly slots = new Map<string, Slot>();
@@ -323,13 +350,39 @@ export class Fleet implements FleetLike {
   minPixels = 14;
   /** Instance poses written by the last update (agents that moved or joined). */
   written = 0;
+  /** Instances the last update moved between the full and the far layer. */
+  rebinned = 0;
+  /** Full models of a type at most, and how many not-moving agents change layer per frame. */
+  maxFull = MAX_FULL_MODELS;
+  rebinPerFrame = REBIN_PER_FRAME;
+  private lodOn = true;
+  private rebinAll = false;
+  private updates = 0;
 
   constructor() {
     this.group.name = 'fleet';
-    const layer = (type: VehicleType, live: boolean, geometry: THREE.BufferGeometry) => new TypeLayer(type, live, geometry, minSizeMaterial(SIZE[type], this.pxFactor, live), this.group);
-    this.layers = { vtol: layer('vtol', true, vtolGeometry()), quadrotor: layer('quadrotor', true, quadrotorGeometry()) };
-    this.stale = { vtol: layer('vtol', false, staleGeometry(SIZE.vtol)), quadrotor: layer('quadrotor', false, staleGeometry(SIZE.quadrotor)) };
-    this.all = [this.layers.vtol, this.layers.quadrotor, this.stale.vtol, this.stale.quadrotor];
+    const layer = (type: VehicleType, detail: Detail, geometry: THREE.BufferGeometry) =>
+      new TypeLayer(type, detail, geometry, minSizeMaterial(SIZE[type], this.pxFactor, detail === 'full'), this.group);
+    this.layers = { vtol: layer('vtol', 'full', vtolGeometry()), quadrotor: layer('quadrotor', 'full', quadrotorGeometry()) };
+    this.far = { vtol: layer('vtol', 'far', vtolFarGeometry()), quadrotor: layer('quadrotor', 'far', quadrotorFarGeometry()) };
+    this.stale = { vtol: layer('vtol', 'stale', staleGeometry(SIZE.vtol)), quadrotor: layer('quadrotor', 'stale', staleGeometry(SIZE.quadrotor)) };
+    this.all = [this.layers.vtol, this.layers.quadrotor, this.far.vtol, this.far.quadrotor, this.stale.vtol, this.stale.quadrotor];
+  }
+
+  /** Level of detail on (default) or off (every live agent drawn with its full model: the benchmark's baseline); all agents are re-binned by the next update. */
+  get lod(): boolean {
+    return this.lodOn;
+  }
+
+  set lod(on: boolean) {
+    if (on === this.lodOn) return;
+    this.lodOn = on;
+    this.rebinAll = true;
+  }
+
+  /** The live layer a joining or reviving agent starts in, until its first update picks its detail. */
+  private entry(type: VehicleType): TypeLayer {
+    return this.lodOn ? this.far[type] : this.layers[type];
   }
 
   sync(store: AgentStore, membership: number): void {
@@ -345,7 +398,7 @@ export class Fleet implements FleetLike {
     const slot = this.slots.get(r.id);
     if (!slot || slot.record !== r) return; // joined after the last membership pass: the next one adds it
     slot.settled = false;
-    if (!slot.live) slot.layer.transfer(slot, this.layers[r.type]);
+    if (!slot.live) slot.layer.transfer(slot, this.entry(r.type));
   };
 
   /** One pass over the store: adds new agents, drops gone ones, moves one whose type changed. */
@@ -358,10 +411,11 @@ export class Fleet implements FleetLike {
         slot = undefined;
       }
       if (!slot) {
-        slot = { record: r, layer: this.layers[r.type], index: 0, live: true, track: undefined, revision: -1, settled: false, colorKey: -1, seen: pass };
+        const layer = this.entry(r.type);
+        slot = { record: r, layer, index: 0, live: true, visited: -1, track: undefined, revision: -1, settled: false, colorKey: -1, seen: pass };
         this.slots.set(r.id, slot);
-        // Drawn once from its track by the next update, which also decides whether it is live.
-        this.layers[r.type].append(slot);
+        // Drawn once from its track by the next update, which also decides whether it is live and its detail.
+        layer.append(slot);
       }
       slot.seen = pass;
       this.refreshColor(slot); // owner changes come with a membership change
@@ -428,22 +482,57 @@ export class Fleet implements FleetLike {
   }
 
   update(nowMs: number, camera: THREE.PerspectiveCamera, viewportHeight: number, selected: ReadonlySet<string>, hovered?: string): void {
-    this.pxFactor.value = this.minPixels > 0 ? (this.minPixels * 2 * Math.tan(THREE.MathUtils.degToRad(camera.fov) / 2)) / Math.max(1, viewportHeight) : 0;
+    const tanHalf = Math.tan(THREE.MathUtils.degToRad(camera.fov) / 2);
+    this.pxFactor.value = this.minPixels > 0 ? (this.minPixels * 2 * tanHalf) / Math.max(1, viewportHeight) : 0;
     this.written = 0;
+    this.rebinned = 0;
+    const visit = ++this.updates;
+    // Pixels one metre spans at one metre from the camera: an agent's true drawn size is SIZE * k / distance.
+    const k = Math.max(1, viewportHeight) / (2 * tanHalf);
+    const cam = camera.position;
+    let budget = this.rebinAll ? Infinity : this.rebinPerFrame;
+    this.rebinAll = false;
     this.updateHighlights(selected, hovered);
     for (const t of VEHICLE_TYPES) {
-      const layer = this.layers[t];
-      // Backwards: an agent going stale leaves its place to the last one, which was already done.
-      for (let i = layer.count - 1; i >= 0; i--) {
-        const slot = layer.slots[i];
-        const r = slot.record;
-        const changed = slot.track !== r.track || slot.revision !== r.track.revision || !slot.settled;
-        if (changed) this.draw(slot, nowMs);
-        if (nowMs - r.receivedAt > this.staleAfterMs) layer.transfer(slot, this.stale[t]);
-        if (changed || !slot.live) this.refreshColor(slot);
+      const full = this.layers[t];
+      const far = this.far[t];
+      const size = SIZE[t];
+      for (const layer of [full, far]) {
+        // Backwards: an agent leaving the layer leaves its place to the last one, which was already done.
+        for (let i = layer.count - 1; i >= 0; i--) {
+          const slot = layer.slots[i];
+          if (slot.visited === visit) continue;
+          slot.visited = visit;
+          const r = slot.record;
+          const changed = slot.track !== r.track || slot.revision !== r.track.revision || !slot.settled;
+          if (changed) this.draw(slot, nowMs);
+          if (nowMs - r.receivedAt > this.staleAfterMs) {
+            layer.transfer(slot, this.stale[t]);
+            this.refreshColor(slot);
+            continue;
+          }
+          if (changed || budget > 0) {
+            const want = this.wantsFull(layer === full, layer.positions, slot.index, size, k, cam);
+            const to = want && full.count < (this.lodOn ? this.maxFull : Infinity) ? full : !want ? far : layer;
+            if (to !== layer) {
+              layer.transfer(slot, to);
+              this.rebinned++;
+              if (!changed) budget--;
+            }
+          }
+          if (changed) this.refreshColor(slot);
+        }
       }
     }
     for (const layer of this.all) layer.flush();
+  }
+
+  /** Whether the live agent drawn at instance i of a layer should have its full model (drawn size, hysteresis). */
+  private wantsFull(inFull: boolean, p: Float32Array, i: number, size: number, k: number, cam: THREE.Vector3): boolean {
+    if (!this.lodOn) return true;
+    const d = Math.hypot(p[i * 3] - cam.x, p[i * 3 + 1] - cam.y, p[i * 3 + 2] - cam.z);
+    const px = Math.max(this.minPixels, (size * k) / Math.max(d, 1e-6));
+    return px >= (inFull ? FULL_MODEL_LEAVE_PX : FULL_MODEL_PX);
   }
 
   forEachDrawn(fn: (r: AgentRecord, x: number, y: number, z: number) => void): void {
@@ -451,7 +540,10 @@ export class Fleet implements FleetLike {
   }
 
   forEachLive(fn: (r: AgentRecord, x: number, y: number, z: number) => void): void {
-    for (const t of VEHICLE_TYPES) this.layers[t].forEach(fn);
+    for (const t of VEHICLE_TYPES) {
+      this.layers[t].forEach(fn);
+      this.far[t].forEach(fn);
+    }
   }
 
   positionOf(id: string, out: [number, number, number]): boolean {
@@ -470,6 +562,11 @@ export class Fleet implements FleetLike {
     return this.slots.get(id)?.live ?? false;
   }
 
+  /** How an agent is drawn: its full model, the far model, a stale marker; undefined when not drawn. */
+  detailOf(id: string): Detail | undefined {
+    return this.slots.get(id)?.layer.detail;
+  }
+
   /** The instance an agent is drawn as, for tests and diagnostics. */
   instanceOf(id: string): { mesh: THREE.InstancedMesh; index: number } | undefined {
     const slot = this.slots.get(id);
@@ -481,6 +578,11 @@ export class Fleet implements FleetLike {
   }
 
   liveCount(): number {
+    return this.layers.vtol.count + this.layers.quadrotor.count + this.far.vtol.count + this.far.quadrotor.count;
+  }
+
+  /** Live agents drawn with their full model. */
+  fullCount(): number {
     return this.layers.vtol.count + this.layers.quadrotor.count;
   }
 }

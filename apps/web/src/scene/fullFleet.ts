@@ -167,6 +167,10 @@ export class FullFleet implements FleetLike {
     return this.layers.vtol.records.length + this.layers.quadrotor.records.length;
   }
 
+  fullCount(): number {
+    return this.liveCount(); // no level of detail: every agent has its full model
+  }
+
   liveCount(): number {
     return this.drawnCount();
   }

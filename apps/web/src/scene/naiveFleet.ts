@@ -89,6 +89,10 @@ export class NaiveFleet implements FleetLike {
     return this.records.length;
   }
 
+  fullCount(): number {
+    return this.liveCount(); // no level of detail: every agent has its full model
+  }
+
   liveCount(): number {
     return this.records.length;
   }

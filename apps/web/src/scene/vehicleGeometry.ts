@@ -53,3 +53,23 @@ export function quadrotorGeometry(): THREE.BufferGeometry {
   }
   return mergeGeometries(parts);
 }
+
+/** An octahedron stretched to `x` x `y` x `z` metres (24 vertices, flat normals). */
+function octahedron(x: number, y: number, z: number): THREE.BufferGeometry {
+  const g = new THREE.OctahedronGeometry(0.5, 0).scale(x, y, z);
+  g.deleteAttribute('uv');
+  return g;
+}
+
+// Far models: what a vehicle a few pixels large still shows (its outline and heading) in 48 vertices
+// instead of about a thousand. No vertex colours: the instance colour tints the whole model.
+
+/** VTOL far model: the fuselage and the wing, each an octahedron (48 vertices). */
+export function vtolFarGeometry(): THREE.BufferGeometry {
+  return mergeGeometries([octahedron(7, 1.7, 1.5), octahedron(1.6, 11.5, 0.3).translate(0.4, 0, 0.55)]);
+}
+
+/** Quadrotor far model: the X frame as two crossed flat octahedra (48 vertices). */
+export function quadrotorFarGeometry(): THREE.BufferGeometry {
+  return mergeGeometries([octahedron(0.75, 0.14, 0.1).rotateZ(Math.PI / 4), octahedron(0.75, 0.14, 0.1).rotateZ(-Math.PI / 4)]);
+}
