@@ -5,7 +5,9 @@
 // compares with a naive baseline in the same run: one Mesh per agent, for 1,000. The world cases
 // draw 10,000 agents of which 2,500 circle the ballpark in view and get states, the others are only
 // announced (agents outside the tab's region): the fleet that rewrites only what changed against
-// the one that rewrote every instance every frame (?fleet=full), in the same run.
+// the one that rewrote every instance every frame (?fleet=full), in the same run; and the level of
+// detail (live agents drawn small get a 48-vertex far model) against the same fleet with it off
+// (?lod=off: every live agent with its full model), where the GPU (SwiftShader) sets the frame rate.
 // Run: node --import tsx bench/web-render.ts [--rounds 3] [--seconds 6] [--skip-build] [--only world|small]
 import { spawnSync } from 'node:child_process';
 import { cpus, loadavg } from 'node:os';
@@ -31,6 +33,8 @@ interface Case {
   agents: number;
   /** Of which fed with states (default all); the others are announced only. */
   live?: number;
+  /** Level of detail off (?lod=off): every live agent drawn with its full model. */
+  lodOff?: boolean;
   group: 'small' | 'world';
 }
 const ALL_CASES: Case[] = [
@@ -39,6 +43,7 @@ const ALL_CASES: Case[] = [
   { label: 'instanced 5000', fleet: 'instanced', agents: 5000, group: 'small' },
   { label: 'world 10000/2500 live: changes', fleet: 'instanced', agents: 10_000, live: 2_500, group: 'world' },
   { label: 'world 10000/2500 live: full', fleet: 'full', agents: 10_000, live: 2_500, group: 'world' },
+  { label: 'world 10000/2500 live: lod off', fleet: 'instanced', agents: 10_000, live: 2_500, lodOff: true, group: 'world' },
 ];
 const CASES = ALL_CASES.filter((c) => !ONLY || c.group === ONLY);
 if (CASES.length === 0) throw new Error(`--only: must be 'world' or 'small', got '${ONLY}'`);
@@ -53,13 +58,14 @@ interface Sample {
   drawCalls: number;
   agentsDrawn: number;
   agentsLive: number;
+  agentsFull: number;
   frames: number;
 }
 
 async function measure(browser: Browser, url: string, c: Case): Promise<Sample> {
   const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
   const page = await context.newPage();
-  await page.goto(`${url}/?pixelRatio=0.5${c.fleet !== 'instanced' ? `&fleet=${c.fleet}` : ''}`);
+  await page.goto(`${url}/?pixelRatio=0.5${c.fleet !== 'instanced' ? `&fleet=${c.fleet}` : ''}${c.lodOff ? '&lod=off' : ''}`);
   // Connected first: the hub's world snapshot would otherwise arrive after the synthetic agents.
   await page.waitForFunction(() => window.__cam?.connected() === true, undefined, { polling: 50, timeout: 60_000 });
   await page.evaluate(([n, live]) => {
@@ -116,6 +122,7 @@ async function main(): Promise<void> {
       fps: median(s.map((x) => x.fps)),
       drawCalls: median(s.map((x) => x.drawCalls)),
       live: c.live ?? c.agents,
+      full: median(s.map((x) => x.agentsFull)),
       frames: s.reduce((a, x) => a + x.frames, 0),
     };
   });
@@ -123,10 +130,10 @@ async function main(): Promise<void> {
   console.log('update ms: the scene update per frame (poses, instance buffers, trails, world matrices); "isolated" = 300 updates');
   console.log('back to back (30 batches of 10), "in loop" = during real frames; render ms = main-thread time of renderer.render()');
   console.log(`load average ${loadavg().map((l) => l.toFixed(1)).join(' ')} on ${cpus().length} cores (at the end of the run)`);
-  console.log('case                             agents   live  isolated ms  in-loop ms  in-loop p95  render ms  fps    draw calls  frames');
+  console.log('case                             agents   live   full  isolated ms  in-loop ms  in-loop p95  render ms  fps    draw calls  frames');
   for (const s of summary) {
     console.log(
-      `${s.case.padEnd(32)}${String(s.agents).padStart(7)}  ${String(s.live).padStart(5)}  ${s.isolatedMedianMs.toFixed(3).padStart(11)}  ${s.updateMedianMs.toFixed(3).padStart(10)}  ${s.updateP95Ms.toFixed(3).padStart(11)}  ${s.renderMedianMs.toFixed(3).padStart(9)}  ${s.fps.toFixed(1).padStart(5)}  ${String(s.drawCalls).padStart(10)}  ${String(s.frames).padStart(6)}`,
+      `${s.case.padEnd(32)}${String(s.agents).padStart(7)}  ${String(s.live).padStart(5)}  ${String(s.full).padStart(5)}  ${s.isolatedMedianMs.toFixed(3).padStart(11)}  ${s.updateMedianMs.toFixed(3).padStart(10)}  ${s.updateP95Ms.toFixed(3).padStart(11)}  ${s.renderMedianMs.toFixed(3).padStart(9)}  ${s.fps.toFixed(1).padStart(5)}  ${String(s.drawCalls).padStart(10)}  ${String(s.frames).padStart(6)}`,
     );
   }
   const row = (label: string) => summary.find((x) => x.case === label);
@@ -141,6 +148,13 @@ async function main(): Promise<void> {
       `world of 10000, 2500 live: the full rewrite takes ${(full.isolatedMedianMs / changes.isolatedMedianMs).toFixed(2)}x the update of the changes-only fleet (isolated, ` +
         `${full.isolatedMedianMs.toFixed(3)} vs ${changes.isolatedMedianMs.toFixed(3)} ms), ${(full.updateMedianMs / changes.updateMedianMs).toFixed(2)}x in the loop ` +
         `(${full.updateMedianMs.toFixed(3)} vs ${changes.updateMedianMs.toFixed(3)} ms); render call ${(full.renderMedianMs / changes.renderMedianMs).toFixed(2)}x`,
+    );
+  }
+  const lodOff = row('world 10000/2500 live: lod off');
+  if (changes && lodOff) {
+    console.log(
+      `world of 10000, 2500 live: level of detail ${changes.fps.toFixed(2)} fps (${changes.full} full models) against ${lodOff.fps.toFixed(2)} fps with it off (${lodOff.full}): ` +
+        `${(changes.fps / lodOff.fps).toFixed(2)}x; update ${changes.isolatedMedianMs.toFixed(3)} vs ${lodOff.isolatedMedianMs.toFixed(3)} ms (isolated)`,
     );
   }
 }

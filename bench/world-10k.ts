@@ -499,13 +499,22 @@ function printTab(t: TabFigures): void {
     `  headless Chromium tab (camera region ${promise.near} agents near + ${promise.far} far, about ${promise.perSecond.toLocaleString('en-US')} states/s promised): ` +
       `${Math.round(t.statesPerSecond).toLocaleString('en-US')} states/s in ${t.framesPerSecond.toFixed(0)} frames/s (${(t.statesPerSecond / promise.perSecond).toFixed(2)} of promised, margin cells included); ${t.agentsDrawn} agents drawn, ${t.agentsLive} of them live`,
   );
-  console.log(
-    `    frame interval p50 ${t.frameP50Ms.toFixed(1)} ms p99 ${t.frameP99Ms.toFixed(1)} ms (${t.fps.toFixed(1)} fps, ${t.frames} frames); scene update median ${t.updateMedianMs.toFixed(2)} ms p95 ${t.updateP95Ms.toFixed(2)} ms; render call median ${t.renderMedianMs.toFixed(2)} ms`,
-  );
-  console.log(
-    `    main thread on hub messages ${t.messageMsPerSecond.toFixed(1)} ms/s: decoding (SignalR parse + frame decode) ${t.decodeMsPerSecond.toFixed(1)} ms/s = ${t.decodeNsPerState.toFixed(0)} ns/state, ` +
-      `store update ${t.applyMsPerSecond.toFixed(1)} ms/s; longest message ${t.longestMessageMs.toFixed(1)} ms`,
-  );
+  // The tab as it runs (level of detail on), then the same tab with every live agent drawn with its full model (lib/world-tab.ts).
+  for (const f of [t, t.baseline]) {
+    if (!f) continue;
+    console.log(
+      `    ${f.lod ? 'level of detail on ' : 'full models (lod off)'}: ${f.agentsFull} full models; frame interval p50 ${f.frameP50Ms.toFixed(1)} ms p99 ${f.frameP99Ms.toFixed(1)} ms (${f.fps.toFixed(1)} fps, ${f.frames} frames); ` +
+        `scene update median ${f.updateMedianMs.toFixed(2)} ms p95 ${f.updateP95Ms.toFixed(2)} ms; render call median ${f.renderMedianMs.toFixed(2)} ms`,
+    );
+    console.log(
+      `      main thread on hub messages ${f.messageMsPerSecond.toFixed(1)} ms/s: decoding (SignalR parse + frame decode) ${f.decodeMsPerSecond.toFixed(1)} ms/s = ${f.decodeNsPerState.toFixed(0)} ns/state, ` +
+        `store update ${f.applyMsPerSecond.toFixed(1)} ms/s; longest message ${f.longestMessageMs.toFixed(1)} ms (since the page loaded ${f.longestMessageSinceLoadMs.toFixed(1)} ms)`,
+    );
+  }
+  if (t.baseline) {
+    const b = t.baseline;
+    console.log(`    ratio full models / level of detail: frame interval p50 ${(b.frameP50Ms / t.frameP50Ms).toFixed(2)}x, p99 ${(b.frameP99Ms / t.frameP99Ms).toFixed(2)}x; fps ${(t.fps / b.fps).toFixed(2)}x in favour of level of detail`);
+  }
 }
 
 async function main(): Promise<void> {

@@ -3,7 +3,9 @@
 // main-thread time spent on hub messages. The latter is timed around the WebSocket's onmessage
 // handler (installed before the app loads), which runs the SignalR parse, the frame decode and the
 // store update in one synchronous call; __cam.stateFrames() gives the store-update part, so decoding
-// is the difference.
+// is the difference. After that window, by default (BENCH_TAB_BASELINE=0 leaves it out), the same tab
+// measures again with its level of detail off (window.__cam.lod(false): every live agent drawn with
+// its full model, as the tab drew before it had one): the baseline, in the same world and run.
 import { chromium, type Browser, type Page } from 'playwright-core';
 import { CHROMIUM_ARGS } from '../../e2e/playwright.config';
 
@@ -18,6 +20,10 @@ export interface TabFigures {
   agentsDrawn: number;
   /** Of which live (a state in the last 3 s); the others are drawn as dimmed markers. */
   agentsLive: number;
+  /** Of the live ones, drawn with their full model (the others with the far model). */
+  agentsFull: number;
+  /** Level of detail on while measured. */
+  lod: boolean;
   /** Main-thread ms per second in the socket's message handler (parse + decode + store update). */
   messageMsPerSecond: number;
   /** Of which: applying decoded frames to the store. */
@@ -27,7 +33,11 @@ export interface TabFigures {
   decodeNsPerState: number;
   statesPerSecond: number;
   framesPerSecond: number;
+  /** Longest single message handler call in the window, and since the page loaded (the world snapshot included). */
   longestMessageMs: number;
+  longestMessageSinceLoadMs: number;
+  /** The same tab measured right after with its level of detail off (undefined when left out). */
+  baseline?: TabFigures;
 }
 
 // Page scripts are plain text: a TypeScript function passed to the page would carry the bundler's
@@ -58,6 +68,8 @@ const TIME_SOCKET_HANDLERS = `(() => {
 /** Measures for DURATION ms while the tab runs (frame intervals, __cam.profile, message handler time). */
 const MEASURE = `(async (duration) => {
   const c0 = { ...window.__camSocketCost };
+  const sinceLoad = window.__camSocketCost.max;
+  window.__camSocketCost.max = 0;
   const f0 = window.__cam.stateFrames();
   const intervals = [];
   let last = performance.now();
@@ -78,11 +90,11 @@ const MEASURE = `(async (duration) => {
   const states = f1.states - f0.states;
   return {
     frames: p.frames, fps: p.fps, frameP50Ms: q(0.5), frameP99Ms: q(0.99),
-    updateMedianMs: p.updateMedianMs, updateP95Ms: p.updateP95Ms, renderMedianMs: p.renderMedianMs, agentsDrawn: p.agentsDrawn, agentsLive: p.agentsLive,
+    updateMedianMs: p.updateMedianMs, updateP95Ms: p.updateP95Ms, renderMedianMs: p.renderMedianMs, agentsDrawn: p.agentsDrawn, agentsLive: p.agentsLive, agentsFull: p.agentsFull, lod: window.__cam.lod(),
     messageMsPerSecond: messageMs / seconds, applyMsPerSecond: applyMs / seconds,
     decodeMsPerSecond: (messageMs - applyMs) / seconds,
     decodeNsPerState: states > 0 ? ((messageMs - applyMs) * 1e6) / states : NaN,
-    statesPerSecond: states / seconds, framesPerSecond: (f1.frames - f0.frames) / seconds, longestMessageMs: c1.max,
+    statesPerSecond: states / seconds, framesPerSecond: (f1.frames - f0.frames) / seconds, longestMessageMs: c1.max, longestMessageSinceLoadMs: Math.max(sinceLoad, c1.max),
   };
 })`;
 
@@ -111,9 +123,18 @@ export class WorldTab {
     }
   }
 
-  /** Measures for `ms`. */
+  /** Measures for `ms`, then (unless BENCH_TAB_BASELINE=0) for `ms` again with the level of detail off. */
   async measure(ms: number): Promise<TabFigures> {
-    return (await this.page.evaluate(`${MEASURE}(${Number(ms)})`)) as TabFigures;
+    const figures = (await this.page.evaluate(`${MEASURE}(${Number(ms)})`)) as TabFigures;
+    if (process.env.BENCH_TAB_BASELINE === '0' || !figures.lod) return figures;
+    await this.page.evaluate('window.__cam.lod(false)');
+    // Every live agent moves to its full model with the next frame; wait for it (bounded), then one more frame.
+    await this.page.waitForFunction(() => window.__cam.stats().agentsFull === window.__cam.stats().agentsLive, undefined, { polling: 100, timeout: 30_000 });
+    const frames = (await this.page.evaluate('window.__cam.stats().frames')) as number;
+    await this.page.waitForFunction((f) => window.__cam.stats().frames > f, frames, { polling: 100, timeout: 30_000 });
+    figures.baseline = (await this.page.evaluate(`${MEASURE}(${Number(ms)})`)) as TabFigures;
+    await this.page.evaluate('window.__cam.lod(true)');
+    return figures;
   }
 
   async close(): Promise<void> {

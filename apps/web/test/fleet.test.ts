@@ -365,3 +365,29 @@ describe('Fleet level of detail', () => {
     expect(fleet.liveCount()).toBe(600);
   });
 });
+
+describe('far and stale models', () => {
+  it('are a dozen shared vertices at most, against about a thousand for the full models; the octahedron is wound outwards', async () => {
+    const g = await import('../src/scene/vehicleGeometry');
+    for (const far of [g.vtolFarGeometry(), g.quadrotorFarGeometry()]) {
+      expect(far.getAttribute('position').count).toBeLessThanOrEqual(12);
+      expect(far.index!.count).toBe(48); // 16 faces
+    }
+    expect(g.vtolGeometry().getAttribute('position').count).toBeGreaterThan(1000);
+    expect(g.quadrotorGeometry().getAttribute('position').count).toBeGreaterThan(700);
+    // Front faces (counter-clockwise from outside) face away from the centre, so none is culled from outside.
+    const o = g.octahedron(2, 1, 0.5);
+    const pos = o.getAttribute('position');
+    const idx = o.index!;
+    expect(pos.count).toBe(6);
+    const [a, b, c] = [new THREE.Vector3(), new THREE.Vector3(), new THREE.Vector3()];
+    for (let f = 0; f < idx.count; f += 3) {
+      a.fromBufferAttribute(pos, idx.getX(f));
+      b.fromBufferAttribute(pos, idx.getX(f + 1));
+      c.fromBufferAttribute(pos, idx.getX(f + 2));
+      const normal = new THREE.Vector3().subVectors(b, a).cross(new THREE.Vector3().subVectors(c, a));
+      const centroid = new THREE.Vector3().addVectors(a, b).add(c);
+      expect(normal.dot(centroid)).toBeGreaterThan(0);
+    }
+  });
+});

@@ -2,17 +2,17 @@ import * as THREE from 'three';
 import type { VehicleType } from '@cam/protocol';
 import { newPose, type Track } from '../interpolation';
 import { STALE_MS, type AgentRecord, type AgentStore } from '../store';
-import { quadrotorFarGeometry, quadrotorGeometry, vtolFarGeometry, vtolGeometry } from './vehicleGeometry';
+import { octahedron, quadrotorFarGeometry, quadrotorGeometry, vtolFarGeometry, vtolGeometry } from './vehicleGeometry';
 
 // Draws every agent the tab knows: per vehicle type, one InstancedMesh for the live agents drawn
-// large enough to show their full model, one for the live agents drawn small (a 48-vertex far model)
-// and one for the stale ones (a 24-vertex marker): six draw calls whatever the count. The per-frame
+// large enough to show their full model, one for the live agents drawn small (a 12-vertex far model)
+// and one for the stale ones (a 6-vertex marker): six draw calls whatever the count. The per-frame
 // work follows what changed, not the world's size:
 // - an instance is rewritten only while its agent interpolates: after a new state, until the track
 //   settles (a single state, or extrapolation at its limit); a settled agent costs nothing;
 // - an agent whose states stopped (none for the store's stale time: outside the region the tab asks
 //   states for, or the hub away) moves to the stale layer, drawn dimmed as a marker at its last
-//   drawn pose, and is not touched again until a state arrives; the GPU then draws 24 vertices for
+//   drawn pose, and is not touched again until a state arrives; the GPU then draws 6 vertices for
 //   it instead of about a thousand;
 // - the minimum on-screen size is applied in the vertex shader from the camera distance, so a
 //   camera move rewrites nothing;
@@ -126,8 +126,9 @@ export function writeMatrix(te: Float32Array, o: number, x: number, y: number, z
  * Lambert with the minimum on-screen size in the vertex shader: each instance is scaled by
  * max(1, pxFactor * distance to the camera / size), as the matrices used to be on the CPU.
  */
-function minSizeMaterial(size: number, pxFactor: { value: number }, vertexColors: boolean): THREE.MeshLambertMaterial {
-  const material = new THREE.MeshLambertMaterial({ color: 0xffffff, vertexColors });
+function minSizeMaterial(size: number, pxFactor: { value: number }, vertexColors: boolean, flatShading = false): THREE.MeshLambertMaterial {
+  // flatShading: the low-poly models share their vertices between faces (indexed), normals come from derivatives.
+  const material = new THREE.MeshLambertMaterial({ color: 0xffffff, vertexColors, flatShading });
   material.onBeforeCompile = (shader) => {
     shader.uniforms.camPxFactor = pxFactor;
     shader.uniforms.camSize = { value: size };
@@ -146,9 +147,9 @@ function minSizeMaterial(size: number, pxFactor: { value: number }, vertexColors
   return material;
 }
 
-/** The stale marker: an elongated octahedron along the body's x axis, `length` metres long (24 vertices). */
+/** The stale marker: an elongated octahedron along the body's x axis, `length` metres long (6 vertices). */
 function staleGeometry(length: number): THREE.BufferGeometry {
-  return new THREE.OctahedronGeometry(0.5, 0).scale(length, length * 0.55, length * 0.3);
+  return octahedron(length, length * 0.55, length * 0.3);
 }
 
 interface Slot {
@@ -362,7 +363,7 @@ export class Fleet implements FleetLike {
   constructor() {
     this.group.name = 'fleet';
     const layer = (type: VehicleType, detail: Detail, geometry: THREE.BufferGeometry) =>
-      new TypeLayer(type, detail, geometry, minSizeMaterial(SIZE[type], this.pxFactor, detail === 'full'), this.group);
+      new TypeLayer(type, detail, geometry, minSizeMaterial(SIZE[type], this.pxFactor, detail === 'full', detail !== 'full'), this.group);
     this.layers = { vtol: layer('vtol', 'full', vtolGeometry()), quadrotor: layer('quadrotor', 'full', quadrotorGeometry()) };
     this.far = { vtol: layer('vtol', 'far', vtolFarGeometry()), quadrotor: layer('quadrotor', 'far', quadrotorFarGeometry()) };
     this.stale = { vtol: layer('vtol', 'stale', staleGeometry(SIZE.vtol)), quadrotor: layer('quadrotor', 'stale', staleGeometry(SIZE.quadrotor)) };
@@ -530,9 +531,14 @@ export class Fleet implements FleetLike {
   /** Whether the live agent drawn at instance i of a layer should have its full model (drawn size, hysteresis). */
   private wantsFull(inFull: boolean, p: Float32Array, i: number, size: number, k: number, cam: THREE.Vector3): boolean {
     if (!this.lodOn) return true;
-    const d = Math.hypot(p[i * 3] - cam.x, p[i * 3 + 1] - cam.y, p[i * 3 + 2] - cam.z);
-    const px = Math.max(this.minPixels, (size * k) / Math.max(d, 1e-6));
-    return px >= (inFull ? FULL_MODEL_LEAVE_PX : FULL_MODEL_PX);
+    const px = inFull ? FULL_MODEL_LEAVE_PX : FULL_MODEL_PX;
+    if (this.minPixels >= px) return true; // drawn at least that large wherever it is
+    // True size size * k / d >= px, compared squared (no square root per agent and frame).
+    const dx = p[i * 3] - cam.x;
+    const dy = p[i * 3 + 1] - cam.y;
+    const dz = p[i * 3 + 2] - cam.z;
+    const within = (size * k) / px;
+    return dx * dx + dy * dy + dz * dz <= within * within;
   }
 
   forEachDrawn(fn: (r: AgentRecord, x: number, y: number, z: number) => void): void {

@@ -54,22 +54,30 @@ export function quadrotorGeometry(): THREE.BufferGeometry {
   return mergeGeometries(parts);
 }
 
-/** An octahedron stretched to `x` x `y` x `z` metres (24 vertices, flat normals). */
-function octahedron(x: number, y: number, z: number): THREE.BufferGeometry {
-  const g = new THREE.OctahedronGeometry(0.5, 0).scale(x, y, z);
-  g.deleteAttribute('uv');
+/**
+ * An octahedron stretched to `x` x `y` x `z` metres, indexed: 6 vertices shared by its 8 faces (the
+ * material shades it flat from screen-space derivatives), so a rasteriser on the CPU transforms 6
+ * vertices per instance instead of 24.
+ */
+export function octahedron(x: number, y: number, z: number): THREE.BufferGeometry {
+  const g = new THREE.BufferGeometry();
+  const [a, b, c] = [x / 2, y / 2, z / 2];
+  g.setAttribute('position', new THREE.Float32BufferAttribute([a, 0, 0, -a, 0, 0, 0, b, 0, 0, -b, 0, 0, 0, c, 0, 0, -c], 3));
+  // Counter-clockwise seen from outside: +x +y +z, then round the other seven octants.
+  g.setIndex([0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5]);
+  g.computeVertexNormals();
   return g;
 }
 
-// Far models: what a vehicle a few pixels large still shows (its outline and heading) in 48 vertices
-// instead of about a thousand. No vertex colours: the instance colour tints the whole model.
+// Far models: what a vehicle a few pixels large still shows (its outline and heading) in 12 shared
+// vertices instead of about a thousand. No vertex colours: the instance colour tints the whole model.
 
-/** VTOL far model: the fuselage and the wing, each an octahedron (48 vertices). */
+/** VTOL far model: the fuselage and the wing, each an octahedron (12 vertices, 16 faces). */
 export function vtolFarGeometry(): THREE.BufferGeometry {
   return mergeGeometries([octahedron(7, 1.7, 1.5), octahedron(1.6, 11.5, 0.3).translate(0.4, 0, 0.55)]);
 }
 
-/** Quadrotor far model: the X frame as two crossed flat octahedra (48 vertices). */
+/** Quadrotor far model: the X frame as two crossed flat octahedra (12 vertices, 16 faces). */
 export function quadrotorFarGeometry(): THREE.BufferGeometry {
   return mergeGeometries([octahedron(0.75, 0.14, 0.1).rotateZ(Math.PI / 4), octahedron(0.75, 0.14, 0.1).rotateZ(-Math.PI / 4)]);
 }
