@@ -3,6 +3,7 @@ import * as THREE from 'three';
 import type { AgentAnnouncement, AgentState, VehicleType } from '@cam/protocol';
 import { drawnColor, Fleet, FULL_MODEL_LEAVE_PX, FULL_MODEL_PX, OWNER_COLORS, SIZE } from '../src/scene/fleet';
 import { pickAgent } from '../src/scene/picking';
+import type { MergedLayer } from '../src/scene/fleetLayers';
 import { AgentStore, STALE_MS } from '../src/store';
 
 // The instanced fleet drawer without a GPU: what it writes into the instance buffers, and when.
@@ -31,8 +32,8 @@ function setup(ids: string[], nowMs = 1000) {
 /** The 16 matrix floats, the 3 colour floats and the drawn position of an agent's instance. */
 function instance(fleet: Fleet, id: string) {
   const at = fleet.instanceOf(id)!;
-  const m = Array.from((at.mesh.instanceMatrix.array as Float32Array).subarray(at.index * 16, at.index * 16 + 16));
-  const c = Array.from((at.mesh.instanceColor!.array as Float32Array).subarray(at.index * 3, at.index * 3 + 3));
+  const m = Array.from(at.matrix);
+  const c = Array.from(at.color);
   const p: [number, number, number] = [0, 0, 0];
   fleet.positionOf(id, p);
   return { ...at, m, c, p };
@@ -48,8 +49,7 @@ describe('Fleet', () => {
     frame(1033);
     expect(fleet.written).toBe(0); // one state each: settled
     // Mark b's instance: a rewrite would overwrite it.
-    const b = fleet.instanceOf('b')!;
-    (b.mesh.instanceMatrix.array as Float32Array)[b.index * 16 + 3] = 42;
+    fleet.instanceOf('b')!.matrix[3] = 42;
     store.applyState(state('a', 1, 10), 1100);
     frame(1116);
     expect(fleet.written).toBe(1);
@@ -121,31 +121,38 @@ describe('Fleet', () => {
     frame(1016);
     frame(1000 + STALE_MS + 100); // all stale now
     expect(fleet.liveCount()).toBe(0);
-    const stale = fleet.instanceOf('x0')!.mesh;
-    expect(stale.name).toBe('fleet-vtol-stale');
+    const stale = fleet.instanceOf('x0')!.layer as MergedLayer;
+    expect(stale.mesh.name).toBe('fleet-vtol-stale');
     expect(stale.count).toBe(200);
-    stale.instanceMatrix.clearUpdateRanges(); // as the renderer does once it uploaded them
+    const k = stale.verticesPerAgent;
+    expect(k).toBe(6);
+    const vertices = (l: MergedLayer) => l.attribute('position');
+    vertices(stale).clearUpdateRanges(); // as the renderer does once it uploaded them
     const holes = ['x150', 'x7', 'x99'].map((id) => fleet.instanceOf(id)!.index);
     for (const id of ['x150', 'x7', 'x99']) store.applyState(state(id, 1, 5), 1000 + STALE_MS + 150);
     frame(1000 + STALE_MS + 166);
     expect(fleet.liveCount()).toBe(3);
-    const live = fleet.instanceOf('x7')!.mesh;
-    expect(live.name).toBe('fleet-vtol-far'); // 2 km from the camera: the far model
+    const live = fleet.instanceOf('x7')!.layer as MergedLayer;
+    expect(live.mesh.name).toBe('fleet-vtol-far'); // 2 km from the camera: the far model
     expect(['x150', 'x7', 'x99'].map((id) => fleet.instanceOf(id)!.index).sort()).toEqual([0, 1, 2]);
     expect(stale.count).toBe(197);
-    // The stale layer filled the three holes from its end: one range over the holes, nothing else.
-    const range = stale.instanceMatrix.updateRanges;
+    // The stale layer filled the three holes from its end: one range over the holes' vertices, nothing else.
+    const range = vertices(stale).updateRanges;
     expect(range).toHaveLength(1);
-    expect(range[0].start).toBe(Math.min(...holes) * 16);
-    expect(range[0].start + range[0].count).toBe((Math.max(...holes) + 1) * 16);
-    live.instanceMatrix.clearUpdateRanges();
-    stale.instanceMatrix.clearUpdateRanges();
+    expect(range[0].start).toBe(Math.min(...holes) * k * 3);
+    expect(range[0].start + range[0].count).toBe((Math.max(...holes) + 1) * k * 3);
+    vertices(live).clearUpdateRanges();
+    vertices(stale).clearUpdateRanges();
     store.applyState(state('x7', 2, 6), 1000 + STALE_MS + 250);
     frame(1000 + STALE_MS + 266);
-    expect(stale.instanceMatrix.updateRanges).toHaveLength(0);
-    const r = live.instanceMatrix.updateRanges[0];
-    expect(r.start + r.count).toBeLessThanOrEqual(3 * 16);
+    expect(vertices(stale).updateRanges).toHaveLength(0);
+    const r = vertices(live).updateRanges[0];
+    expect(r.start + r.count).toBeLessThanOrEqual(3 * live.verticesPerAgent * 3);
     expect(fleet.drawnCount()).toBe(200);
+    // Drawn where its matrix says: each vertex is the centre plus the rotated model offset.
+    const at = fleet.instanceOf('x7')!;
+    const centre = live.attribute('camCenter');
+    expect([centre.getX(at.index * live.verticesPerAgent), centre.getY(at.index * live.verticesPerAgent)]).toEqual([at.matrix[12], at.matrix[13]]);
   });
 
   it('keeps counts, positions and colours right after removals (instances moved into the holes)', () => {
@@ -164,12 +171,12 @@ describe('Fleet', () => {
     expect(fleet.liveCount()).toBe(1);
     expect(fleet.instanceOf('a')).toBeUndefined();
     expect(fleet.positionOf('b', [0, 0, 0])).toBe(false);
-    expect(fleet.instanceOf('d')!.mesh.count).toBe(1); // live vtol: d
-    expect(fleet.instanceOf('c')!.mesh.count).toBe(2); // stale vtol: c, e
-    expect(fleet.instanceOf('q')!.mesh.count).toBe(1); // stale quadrotor: q
+    expect(fleet.instanceOf('d')!.layer.count).toBe(1); // live vtol: d
+    expect(fleet.instanceOf('c')!.layer.count).toBe(2); // stale vtol: c, e
+    expect(fleet.instanceOf('q')!.layer.count).toBe(1); // stale quadrotor: q
     for (const id of ['c', 'd', 'e', 'q']) {
       const now = instance(fleet, id);
-      expect(now.index).toBeLessThan(now.mesh.count);
+      expect(now.index).toBeLessThan(now.layer.count);
       expect(now.m).toEqual(before[id].m);
       expect(now.c).toEqual(before[id].c);
       expect(now.p).toEqual(before[id].p);
@@ -232,10 +239,13 @@ describe('Fleet', () => {
     frame(1033);
     expect(fleet.drawnCount()).toBe(300);
     const now = instance(fleet, 'g3');
-    expect(now.mesh).not.toBe(first.mesh);
     expect(now.m).toEqual(first.m);
     expect(now.p).toEqual(first.p);
-    expect(now.mesh.count).toBe(300);
+    expect(now.layer.count).toBe(300);
+    // The merged buffers grew with it: g3's vertices still sit around its centre.
+    const layer = now.layer as MergedLayer;
+    expect(layer.attribute('camCenter').count).toBeGreaterThanOrEqual(300 * layer.verticesPerAgent);
+    expect(layer.attribute('camCenter').getX(now.index * layer.verticesPerAgent)).toBe(now.m[12]);
   });
 });
 

@@ -1,8 +1,11 @@
 import * as THREE from 'three';
 import type { VehicleType } from '@cam/protocol';
-import { newPose, type Track } from '../interpolation';
+import { newPose } from '../interpolation';
 import { STALE_MS, type AgentRecord, type AgentStore } from '../store';
+import { InstancedLayer, MergedLayer, type Detail, type Layer, type Slot } from './fleetLayers';
 import { octahedron, quadrotorFarGeometry, quadrotorGeometry, vtolFarGeometry, vtolGeometry } from './vehicleGeometry';
+
+export { writeMatrix, type Detail } from './fleetLayers';
 
 // Draws every agent the tab knows: per vehicle type, one InstancedMesh for the live agents drawn
 // large enough to show their full model, one for the live agents drawn small (a 12-vertex far model)
@@ -40,7 +43,6 @@ export const MAX_FULL_MODELS = 250;
 /** Agents that did not move change detail layer at most this many per frame (after a camera move). */
 export const REBIN_PER_FRAME = 400;
 
-export type Detail = 'full' | 'far' | 'stale';
 
 export const OWNER_COLORS = {
   own: new THREE.Color(0xff8a3d),
@@ -96,32 +98,6 @@ export interface FleetLike {
   fullCount(): number;
 }
 
-/** Rotation Rz(yaw) * Ry(-pitch) * Rx(roll), uniform scale k, translation; column-major like three. */
-export function writeMatrix(te: Float32Array, o: number, x: number, y: number, z: number, roll: number, pitch: number, yaw: number, k: number): void {
-  const cr = Math.cos(roll);
-  const sr = Math.sin(roll);
-  const cp = Math.cos(pitch);
-  const sp = -Math.sin(pitch); // pitch > 0 is nose up: a negative rotation about the body's left (y) axis
-  const cy = Math.cos(yaw);
-  const sy = Math.sin(yaw);
-  te[o] = cy * cp * k;
-  te[o + 1] = sy * cp * k;
-  te[o + 2] = -sp * k;
-  te[o + 3] = 0;
-  te[o + 4] = (cy * sp * sr - sy * cr) * k;
-  te[o + 5] = (sy * sp * sr + cy * cr) * k;
-  te[o + 6] = cp * sr * k;
-  te[o + 7] = 0;
-  te[o + 8] = (cy * sp * cr + sy * sr) * k;
-  te[o + 9] = (sy * sp * cr - cy * sr) * k;
-  te[o + 10] = cp * cr * k;
-  te[o + 11] = 0;
-  te[o + 12] = x;
-  te[o + 13] = y;
-  te[o + 14] = z;
-  te[o + 15] = 1;
-}
-
 /**
  * Lambert with the minimum on-screen size in the vertex shader: each instance is scaled by
  * max(1, pxFactor * distance to the camera / size), as the matrices used to be on the CPU.
@@ -147,197 +123,40 @@ function minSizeMaterial(size: number, pxFactor: { value: number }, vertexColors
   return material;
 }
 
+/**
+ * The same for a merged layer (fleetLayers.ts): each vertex is the agent's centre plus its rotated
+ * model offset, and the offset is scaled by max(1, pxFactor * distance to the camera / size).
+ */
+function mergedMaterial(size: number, pxFactor: { value: number }): THREE.MeshLambertMaterial {
+  // flatShading: the low-poly models share their vertices between faces (indexed), normals come from derivatives.
+  const material = new THREE.MeshLambertMaterial({ color: 0xffffff, vertexColors: true, flatShading: true });
+  material.onBeforeCompile = (shader) => {
+    shader.uniforms.camPxFactor = pxFactor;
+    shader.uniforms.camSize = { value: size };
+    shader.vertexShader = shader.vertexShader
+      .replace('#include <common>', '#include <common>\nuniform float camPxFactor;\nuniform float camSize;\nattribute vec3 camCenter;')
+      .replace(
+        '#include <begin_vertex>',
+        `#include <begin_vertex>
+  transformed = camCenter + position * max(1.0, camPxFactor * distance(camCenter, cameraPosition) / camSize);`,
+      );
+  };
+  material.customProgramCacheKey = () => 'cam-fleet-merged-min-size';
+  return material;
+}
+
 /** The stale marker: an elongated octahedron along the body's x axis, `length` metres long (6 vertices). */
 function staleGeometry(length: number): THREE.BufferGeometry {
   return octahedron(length, length * 0.55, length * 0.3);
 }
 
-interface Slot {
-  record: AgentRecord;
-  layer: TypeLayer;
-  /** Instance index in its layer. */
-  index: number;
-  /** In a live layer, full or far (false: the stale one). */
-  live: boolean;
-  /** The update that last visited it (an instance moved to a layer not yet visited is not visited twice). */
-  visited: number;
-  /** The track and its revision last drawn: a new state or a replaced track forces a sample. */
-  track: Track | undefined;
-  revision: number;
-  /** The drawn pose stays as it is until the next state (see Track.settled). */
-  settled: boolean;
-  colorKey: number;
-  /** Membership pass that last saw the record. */
-  seen: number;
-}
-
-/** Extends an attribute's pending upload range (kept until the renderer uploads and clears it) by items [first, last]. */
-function markUpload(attr: THREE.BufferAttribute, first: number, last: number): void {
-  if (last < first) return;
-  const size = attr.itemSize;
-  let start = first * size;
-  let end = (last + 1) * size;
-  const pending = attr.updateRanges[0];
-  if (pending) {
-    start = Math.min(start, pending.start);
-    end = Math.max(end, pending.start + pending.count);
-  }
-  attr.clearUpdateRanges();
-  attr.addUpdateRange(start, end - start);
-  attr.needsUpdate = true;
-}
-
-/** The instances of one vehicle type, live or stale, with their drawn positions. */
-class TypeLayer {
-  mesh: THREE.InstancedMesh;
-  readonly slots: Slot[] = [];
-  positions = new Float32Array(0);
-  private matFirst = Infinity;
-  private matLast = -1;
-  private colFirst = Infinity;
-  private colLast = -1;
-
-  readonly live: boolean;
-
-  constructor(
-    readonly type: VehicleType,
-    readonly detail: Detail,
-    private readonly geometry: THREE.BufferGeometry,
-    readonly material: THREE.Material,
-    private readonly parent: THREE.Object3D,
-  ) {
-    this.live = detail !== 'stale';
-    this.mesh = this.create(256);
-    this.positions = new Float32Array(256 * 3);
-  }
-
-  private create(capacity: number): THREE.InstancedMesh {
-    const mesh = new THREE.InstancedMesh(this.geometry, this.material, capacity);
-    mesh.name = this.detail === 'full' ? `fleet-${this.type}` : `fleet-${this.type}-${this.detail}`;
-    mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
-    mesh.instanceColor = new THREE.InstancedBufferAttribute(new Float32Array(capacity * 3), 3);
-    mesh.instanceColor.setUsage(THREE.DynamicDrawUsage);
-    mesh.frustumCulled = false; // instances move; the mesh's bounding sphere would not follow them
-    mesh.count = 0;
-    this.parent.add(mesh);
-    return mesh;
-  }
-
-  get count(): number {
-    return this.slots.length;
-  }
-
-  /** Room for n instances; a bigger mesh takes the drawn instances over as they are. */
-  private ensureCapacity(n: number): void {
-    const capacity = this.mesh.instanceMatrix.count;
-    if (n <= capacity) return;
-    let next = capacity;
-    while (next < n) next *= 2;
-    const old = this.mesh;
-    this.mesh = this.create(next);
-    (this.mesh.instanceMatrix.array as Float32Array).set(old.instanceMatrix.array);
-    (this.mesh.instanceColor!.array as Float32Array).set(old.instanceColor!.array);
-    this.mesh.count = old.count;
-    this.parent.remove(old);
-    old.dispose();
-    const positions = new Float32Array(next * 3);
-    positions.set(this.positions);
-    this.positions = positions;
-  }
-
-  private markMatrix(i: number): void {
-    if (i < this.matFirst) this.matFirst = i;
-    if (i > this.matLast) this.matLast = i;
-  }
-
-  private markColor(i: number): void {
-    if (i < this.colFirst) this.colFirst = i;
-    if (i > this.colLast) this.colLast = i;
-  }
-
-  append(slot: Slot): void {
-    this.ensureCapacity(this.slots.length + 1);
-    slot.layer = this;
-    slot.index = this.slots.length;
-    slot.live = this.live;
-    this.slots.push(slot);
-  }
-
-  /** Removes the instance at `i`: the last one moves into the hole (data and slot). */
-  private removeAt(i: number): void {
-    const last = this.slots.length - 1;
-    if (i !== last) {
-      const m = this.mesh.instanceMatrix.array as Float32Array;
-      const c = this.mesh.instanceColor!.array as Float32Array;
-      m.copyWithin(i * 16, last * 16, last * 16 + 16);
-      c.copyWithin(i * 3, last * 3, last * 3 + 3);
-      this.positions.copyWithin(i * 3, last * 3, last * 3 + 3);
-      const moved = this.slots[last];
-      this.slots[i] = moved;
-      moved.index = i;
-      this.markMatrix(i);
-      this.markColor(i);
-    }
-    this.slots.pop();
-  }
-
-  remove(slot: Slot): void {
-    this.removeAt(slot.index);
-  }
-
-  /** Moves an agent's instance, as drawn, to another layer of its type (live to stale or back). */
-  transfer(slot: Slot, to: TypeLayer): void {
-    const i = slot.index;
-    to.append(slot);
-    const j = slot.index;
-    (to.mesh.instanceMatrix.array as Float32Array).set((this.mesh.instanceMatrix.array as Float32Array).subarray(i * 16, i * 16 + 16), j * 16);
-    (to.mesh.instanceColor!.array as Float32Array).set((this.mesh.instanceColor!.array as Float32Array).subarray(i * 3, i * 3 + 3), j * 3);
-    to.positions.set(this.positions.subarray(i * 3, i * 3 + 3), j * 3);
-    to.markMatrix(j);
-    to.markColor(j);
-    this.removeAt(i);
-  }
-
-  writePose(slot: Slot, x: number, y: number, z: number, roll: number, pitch: number, yaw: number): void {
-    const i = slot.index;
-    writeMatrix(this.mesh.instanceMatrix.array as Float32Array, i * 16, x, y, z, roll, pitch, yaw, 1);
-    this.positions[i * 3] = x;
-    this.positions[i * 3 + 1] = y;
-    this.positions[i * 3 + 2] = z;
-    this.markMatrix(i);
-  }
-
-  writeColor(slot: Slot, color: THREE.Color): void {
-    const c = this.mesh.instanceColor!.array as Float32Array;
-    const i = slot.index;
-    c[i * 3] = color.r;
-    c[i * 3 + 1] = color.g;
-    c[i * 3 + 2] = color.b;
-    this.markColor(i);
-  }
-
-  /** Sets the drawn count and hands what was written this frame to the renderer as one range per buffer. */
-  flush(): void {
-    this.mesh.count = this.slots.length;
-    markUpload(this.mesh.instanceMatrix, this.matFirst, this.matLast);
-    markUpload(this.mesh.instanceColor!, this.colFirst, this.colLast);
-    this.matFirst = this.colFirst = Infinity;
-    this.matLast = this.colLast = -1;
-  }
-
-  forEach(fn: (r: AgentRecord, x: number, y: number, z: number) => void): void {
-    const p = this.positions;
-    for (let i = 0; i < this.slots.length; i++) fn(this.slots[i].record, p[i * 3], p[i * 3 + 1], p[i * 3 + 2]);
-  }
-}
-
 export class Fleet implements FleetLike {
   readonly group = new THREE.Group();
   /** Live agents drawn with the full model, with the far model; stale markers. */
-  private readonly layers: Record<VehicleType, TypeLayer>;
-  private readonly far: Record<VehicleType, TypeLayer>;
-  private readonly stale: Record<VehicleType, TypeLayer>;
-  private readonly all: TypeLayer[];
+  private readonly layers: Record<VehicleType, InstancedLayer>;
+  private readonly far: Record<VehicleType, MergedLayer>;
+  private readonly stale: Record<VehicleType, MergedLayer>;
+  private readonly all: Layer[];
   private readonly slots = new Map<string, Slot>();
   private readonly pose = newPose();
   private membership = -1;
@@ -362,11 +181,11 @@ export class Fleet implements FleetLike {
 
   constructor() {
     this.group.name = 'fleet';
-    const layer = (type: VehicleType, detail: Detail, geometry: THREE.BufferGeometry) =>
-      new TypeLayer(type, detail, geometry, minSizeMaterial(SIZE[type], this.pxFactor, detail === 'full', detail !== 'full'), this.group);
-    this.layers = { vtol: layer('vtol', 'full', vtolGeometry()), quadrotor: layer('quadrotor', 'full', quadrotorGeometry()) };
-    this.far = { vtol: layer('vtol', 'far', vtolFarGeometry()), quadrotor: layer('quadrotor', 'far', quadrotorFarGeometry()) };
-    this.stale = { vtol: layer('vtol', 'stale', staleGeometry(SIZE.vtol)), quadrotor: layer('quadrotor', 'stale', staleGeometry(SIZE.quadrotor)) };
+    const full = (type: VehicleType, geometry: THREE.BufferGeometry) => new InstancedLayer(type, 'full', geometry, minSizeMaterial(SIZE[type], this.pxFactor, true), this.group);
+    const merged = (type: VehicleType, detail: Detail, geometry: THREE.BufferGeometry) => new MergedLayer(type, detail, geometry, mergedMaterial(SIZE[type], this.pxFactor), this.group);
+    this.layers = { vtol: full('vtol', vtolGeometry()), quadrotor: full('quadrotor', quadrotorGeometry()) };
+    this.far = { vtol: merged('vtol', 'far', vtolFarGeometry()), quadrotor: merged('quadrotor', 'far', quadrotorFarGeometry()) };
+    this.stale = { vtol: merged('vtol', 'stale', staleGeometry(SIZE.vtol)), quadrotor: merged('quadrotor', 'stale', staleGeometry(SIZE.quadrotor)) };
     this.all = [this.layers.vtol, this.layers.quadrotor, this.far.vtol, this.far.quadrotor, this.stale.vtol, this.stale.quadrotor];
   }
 
@@ -382,7 +201,7 @@ export class Fleet implements FleetLike {
   }
 
   /** The live layer a joining or reviving agent starts in, until its first update picks its detail. */
-  private entry(type: VehicleType): TypeLayer {
+  private entry(type: VehicleType): Layer {
     return this.lodOn ? this.far[type] : this.layers[type];
   }
 
@@ -498,7 +317,7 @@ export class Fleet implements FleetLike {
       const full = this.layers[t];
       const far = this.far[t];
       const size = SIZE[t];
-      for (const layer of [full, far]) {
+      for (const layer of [full, far] as Layer[]) {
         // Backwards: an agent leaving the layer leaves its place to the last one, which was already done.
         for (let i = layer.count - 1; i >= 0; i--) {
           const slot = layer.slots[i];
@@ -573,10 +392,12 @@ export class Fleet implements FleetLike {
     return this.slots.get(id)?.layer.detail;
   }
 
-  /** The instance an agent is drawn as, for tests and diagnostics. */
-  instanceOf(id: string): { mesh: THREE.InstancedMesh; index: number } | undefined {
+  /** The instance an agent is drawn as, for tests and diagnostics: its mesh and index there, its matrix (16 floats) and colour as drawn. */
+  instanceOf(id: string): { mesh: THREE.Mesh; layer: Layer; index: number; matrix: Float32Array; color: Float32Array } | undefined {
     const slot = this.slots.get(id);
-    return slot ? { mesh: slot.layer.mesh, index: slot.index } : undefined;
+    if (!slot) return undefined;
+    const i = slot.index;
+    return { mesh: slot.layer.mesh, layer: slot.layer, index: i, matrix: slot.layer.matrices().subarray(i * 16, i * 16 + 16), color: slot.layer.colors().subarray(i * 3, i * 3 + 3) };
   }
 
   drawnCount(): number {
