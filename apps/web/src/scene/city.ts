@@ -2,8 +2,10 @@ import * as THREE from 'three';
 import { BALLPARK, BRIDGE, ISLANDS, LAND, PIERS, isLand, type Pt } from './geography';
 import { mulberry32 } from './rng';
 
-// Ground, bay, piers and procedural city blocks. Buildings are one InstancedMesh of unit boxes
-// (one draw call for the whole city); the layout is seeded so every tab sees the same city.
+// Ground, bay, piers and procedural city blocks. Buildings are one merged Mesh of boxes (one draw
+// call for the whole city, built once: a software rasteriser runs an instanced draw as one draw per
+// instance, which for 2,000 boxes cost more than their vertices); the layout is seeded so every tab
+// sees the same city.
 
 const CITY_SEED = 0x5f3759df;
 
@@ -151,22 +153,44 @@ function layoutBlocks(): Box[] {
   return boxes;
 }
 
-export function buildCity(): THREE.InstancedMesh {
+export function buildCity(): THREE.Mesh {
   const boxes = layoutBlocks();
-  const geometry = new THREE.BoxGeometry(1, 1, 1);
-  geometry.translate(0, 0, 0.5); // boxes stand on the ground
-  const material = new THREE.MeshLambertMaterial({ color: 0xffffff });
-  const mesh = new THREE.InstancedMesh(geometry, material, boxes.length);
-  mesh.name = 'city';
-  const m = new THREE.Matrix4();
-  const q = new THREE.Quaternion();
-  const axis = new THREE.Vector3(0, 0, 1);
+  const unit = new THREE.BoxGeometry(1, 1, 1).translate(0, 0, 0.5); // boxes stand on the ground
+  const up = unit.getAttribute('position');
+  const un = unit.getAttribute('normal');
+  const ui = unit.index!;
+  const n = up.count;
+  const position = new Float32Array(boxes.length * n * 3);
+  const normal = new Float32Array(boxes.length * n * 3);
+  const color = new Float32Array(boxes.length * n * 3);
+  const index = new Uint32Array(boxes.length * ui.count);
   boxes.forEach((b, i) => {
-    q.setFromAxisAngle(axis, b.angle);
-    m.compose(new THREE.Vector3(b.x, b.y, 0), q, new THREE.Vector3(b.w, b.d, b.h));
-    mesh.setMatrixAt(i, m);
-    mesh.setColorAt(i, b.color);
+    const c = Math.cos(b.angle);
+    const s = Math.sin(b.angle);
+    for (let v = 0; v < n; v++) {
+      const o = (i * n + v) * 3;
+      const x = up.getX(v) * b.w;
+      const y = up.getY(v) * b.d;
+      position[o] = b.x + x * c - y * s;
+      position[o + 1] = b.y + x * s + y * c;
+      position[o + 2] = up.getZ(v) * b.h;
+      // Scaling along the box's own axes keeps its face normals; only the rotation turns them.
+      normal[o] = un.getX(v) * c - un.getY(v) * s;
+      normal[o + 1] = un.getX(v) * s + un.getY(v) * c;
+      normal[o + 2] = un.getZ(v);
+      color[o] = b.color.r;
+      color[o + 1] = b.color.g;
+      color[o + 2] = b.color.b;
+    }
+    for (let k = 0; k < ui.count; k++) index[i * ui.count + k] = i * n + ui.getX(k);
   });
-  mesh.computeBoundingSphere();
+  const geometry = new THREE.BufferGeometry();
+  geometry.setAttribute('position', new THREE.BufferAttribute(position, 3));
+  geometry.setAttribute('normal', new THREE.BufferAttribute(normal, 3));
+  geometry.setAttribute('color', new THREE.BufferAttribute(color, 3));
+  geometry.setIndex(new THREE.BufferAttribute(index, 1));
+  geometry.computeBoundingSphere();
+  const mesh = new THREE.Mesh(geometry, new THREE.MeshLambertMaterial({ color: 0xffffff, vertexColors: true }));
+  mesh.name = 'city';
   return mesh;
 }

@@ -282,6 +282,10 @@ export class MergedLayer extends Layer {
   private cap = 0;
   private cpuMatrices = new Float32Array(0);
   private cpuColors = new Float32Array(0);
+  /** The GPU attributes' arrays (replaced when the layer grows). */
+  private pos: Float32Array = new Float32Array(0);
+  private cen: Float32Array = new Float32Array(0);
+  private col: Float32Array = new Float32Array(0);
 
   constructor(type: VehicleType, detail: Detail, model: THREE.BufferGeometry, material: THREE.Material, parent: THREE.Object3D) {
     super(type, detail);
@@ -332,6 +336,9 @@ export class MergedLayer extends Layer {
     this.geometry.setAttribute('color', dynamic(color));
     this.geometry.setIndex(new THREE.BufferAttribute(index, 1));
     this.geometry.setDrawRange(0, this.slots.length * this.modelIndex.length);
+    this.pos = position;
+    this.cen = center;
+    this.col = color;
     this.cpuMatrices = keep(this.cpuMatrices, new Float32Array(n * 16));
     this.cpuColors = keep(this.cpuColors, new Float32Array(n * 3));
     this.cap = n;
@@ -347,17 +354,18 @@ export class MergedLayer extends Layer {
   protected emitPose(i: number): void {
     const m = this.cpuMatrices;
     const o = i * 16;
-    const pos = this.geometry.getAttribute('position').array as Float32Array;
-    const cen = this.geometry.getAttribute('camCenter').array as Float32Array;
+    const pos = this.pos;
+    const cen = this.cen;
     const model = this.model;
-    const [x, y, z] = [m[o + 12], m[o + 13], m[o + 14]];
+    const m0 = m[o], m1 = m[o + 1], m2 = m[o + 2], m4 = m[o + 4], m5 = m[o + 5], m6 = m[o + 6], m8 = m[o + 8], m9 = m[o + 9], m10 = m[o + 10];
+    const x = m[o + 12], y = m[o + 13], z = m[o + 14];
     for (let v = 0, w = i * this.k * 3; v < model.length; v += 3, w += 3) {
       const a = model[v];
       const b = model[v + 1];
       const c = model[v + 2];
-      pos[w] = m[o] * a + m[o + 4] * b + m[o + 8] * c;
-      pos[w + 1] = m[o + 1] * a + m[o + 5] * b + m[o + 9] * c;
-      pos[w + 2] = m[o + 2] * a + m[o + 6] * b + m[o + 10] * c;
+      pos[w] = m0 * a + m4 * b + m8 * c;
+      pos[w + 1] = m1 * a + m5 * b + m9 * c;
+      pos[w + 2] = m2 * a + m6 * b + m10 * c;
       cen[w] = x;
       cen[w + 1] = y;
       cen[w + 2] = z;
@@ -366,20 +374,18 @@ export class MergedLayer extends Layer {
 
   protected emitColor(i: number): void {
     const c = this.cpuColors;
-    const col = this.geometry.getAttribute('color').array as Float32Array;
+    const col = this.col;
+    const r = c[i * 3], g = c[i * 3 + 1], b = c[i * 3 + 2];
     for (let v = 0, w = i * this.k * 3; v < this.k; v++, w += 3) {
-      col[w] = c[i * 3];
-      col[w + 1] = c[i * 3 + 1];
-      col[w + 2] = c[i * 3 + 2];
+      col[w] = r;
+      col[w + 1] = g;
+      col[w + 2] = b;
     }
   }
 
   protected move(from: number, to: number): void {
     const n = this.k * 3;
-    for (const name of ['position', 'camCenter', 'color']) {
-      const a = this.geometry.getAttribute(name).array as Float32Array;
-      a.copyWithin(to * n, from * n, from * n + n);
-    }
+    for (const a of [this.pos, this.cen, this.col]) a.copyWithin(to * n, from * n, from * n + n);
   }
 
   flush(): void {
