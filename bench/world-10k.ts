@@ -503,7 +503,7 @@ function printTab(t: TabFigures): void {
   for (const f of [t, t.baseline]) {
     if (!f) continue;
     console.log(
-      `    ${f.lod ? 'level of detail on ' : 'full models (lod off)'}: ${f.agentsFull} full models; frame interval p50 ${f.frameP50Ms.toFixed(1)} ms p99 ${f.frameP99Ms.toFixed(1)} ms (${f.fps.toFixed(1)} fps, ${f.frames} frames); ` +
+      `    ${f.lod ? 'level of detail on ' : 'full models (lod off)'}: ${f.agentsFull} full models; drawn frames ${f.fps.toFixed(1)} fps (${f.frames}), interval p50 ${f.drawnP50Ms.toFixed(1)} ms p99 ${f.drawnP99Ms.toFixed(1)} ms; animation frame interval p50 ${f.frameP50Ms.toFixed(1)} ms p99 ${f.frameP99Ms.toFixed(1)} ms; ` +
         `scene update median ${f.updateMedianMs.toFixed(2)} ms p95 ${f.updateP95Ms.toFixed(2)} ms; render call median ${f.renderMedianMs.toFixed(2)} ms`,
     );
     console.log(
@@ -513,7 +513,10 @@ function printTab(t: TabFigures): void {
   }
   if (t.baseline) {
     const b = t.baseline;
-    console.log(`    ratio full models / level of detail: frame interval p50 ${(b.frameP50Ms / t.frameP50Ms).toFixed(2)}x, p99 ${(b.frameP99Ms / t.frameP99Ms).toFixed(2)}x; fps ${(t.fps / b.fps).toFixed(2)}x in favour of level of detail`);
+    console.log(
+      `    ratio full models / level of detail: drawn frame interval p50 ${(b.drawnP50Ms / t.drawnP50Ms).toFixed(2)}x, p99 ${(b.drawnP99Ms / t.drawnP99Ms).toFixed(2)}x; ` +
+        `animation frame interval p99 ${(b.frameP99Ms / t.frameP99Ms).toFixed(2)}x; fps ${(t.fps / b.fps).toFixed(2)}x in favour of level of detail`,
+    );
   }
 }
 

@@ -6,12 +6,17 @@
 // is the difference. After that window, by default (BENCH_TAB_BASELINE=0 leaves it out), the same tab
 // measures again with its level of detail off (window.__cam.lod(false): every live agent drawn with
 // its full model, as the tab drew before it had one): the baseline, in the same world and run.
+import { writeFileSync } from 'node:fs';
 import { chromium, type Browser, type Page } from 'playwright-core';
 import { CHROMIUM_ARGS } from '../../e2e/playwright.config';
 
 export interface TabFigures {
+  /** Frames drawn, per second, and the interval between drawn frames (p50, p99). */
   frames: number;
   fps: number;
+  drawnP50Ms: number;
+  drawnP99Ms: number;
+  /** requestAnimationFrame intervals (the main thread's responsiveness; the loop draws on some of them only). */
   frameP50Ms: number;
   frameP99Ms: number;
   updateMedianMs: number;
@@ -89,7 +94,7 @@ const MEASURE = `(async (duration) => {
   const applyMs = f1.applyMs - f0.applyMs;
   const states = f1.states - f0.states;
   return {
-    frames: p.frames, fps: p.fps, frameP50Ms: q(0.5), frameP99Ms: q(0.99),
+    frames: p.frames, fps: p.fps, drawnP50Ms: p.intervalP50Ms, drawnP99Ms: p.intervalP99Ms, frameP50Ms: q(0.5), frameP99Ms: q(0.99),
     updateMedianMs: p.updateMedianMs, updateP95Ms: p.updateP95Ms, renderMedianMs: p.renderMedianMs, agentsDrawn: p.agentsDrawn, agentsLive: p.agentsLive, agentsFull: p.agentsFull, lod: window.__cam.lod(),
     messageMsPerSecond: messageMs / seconds, applyMsPerSecond: applyMs / seconds,
     decodeMsPerSecond: (messageMs - applyMs) / seconds,
@@ -125,7 +130,19 @@ export class WorldTab {
 
   /** Measures for `ms`, then (unless BENCH_TAB_BASELINE=0) for `ms` again with the level of detail off. */
   async measure(ms: number): Promise<TabFigures> {
+    // BENCH_TAB_PROFILE=FILE writes the page's main-thread CPU profile of the first window there (.cpuprofile, for DevTools).
+    const profilePath = process.env.BENCH_TAB_PROFILE;
+    const cdp = profilePath ? await this.page.context().newCDPSession(this.page) : undefined;
+    if (cdp) {
+      await cdp.send('Profiler.enable');
+      await cdp.send('Profiler.start');
+    }
     const figures = (await this.page.evaluate(`${MEASURE}(${Number(ms)})`)) as TabFigures;
+    if (cdp && profilePath) {
+      const { profile } = await cdp.send('Profiler.stop');
+      writeFileSync(profilePath, JSON.stringify(profile));
+      await cdp.detach();
+    }
     if (process.env.BENCH_TAB_BASELINE === '0' || !figures.lod) return figures;
     await this.page.evaluate('window.__cam.lod(false)');
     // Every live agent moves to its full model with the next frame; wait for it (bounded), then one more frame.

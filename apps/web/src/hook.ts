@@ -81,7 +81,7 @@ export interface CamHook extends CockpitHook, ConvoyHook, ScenarioHook {
   /** Moves the camera (ENU metres). */
   view(position: [number, number, number], target: [number, number, number]): void;
   /** Benchmarks: records every frame for `durationMs`, then reports frame rate and scene-update times. */
-  profile(durationMs: number): Promise<{ frames: number; fps: number; updateMedianMs: number; updateP95Ms: number; renderMedianMs: number; drawCalls: number; agentsDrawn: number; agentsLive: number; agentsFull: number }>;
+  profile(durationMs: number): Promise<{ frames: number; fps: number; intervalP50Ms: number; intervalP99Ms: number; updateMedianMs: number; updateP95Ms: number; renderMedianMs: number; drawCalls: number; agentsDrawn: number; agentsLive: number; agentsFull: number }>;
   /**
    * Benchmarks: runs the scene update alone (no drawing) in `batches` batches of 10 calls, one
    * simulated frame apart; returns ms per call, one value per batch. Synthetic agents
@@ -134,6 +134,13 @@ declare global {
 }
 
 const v = new THREE.Vector3();
+
+/** The q-quantile (nearest rank) of some values; NaN for none. */
+function quantile(values: readonly number[], q: number): number {
+  if (values.length === 0) return NaN;
+  const s = [...values].sort((a, b) => a - b);
+  return s[Math.min(s.length - 1, Math.max(0, Math.ceil(q * s.length) - 1))];
+}
 
 /** Feeds of the synthetic agents: called with a local time (ms), they publish the states due by then. */
 const syntheticFeeds: ((nowMs: number) => void)[] = [];
@@ -316,10 +323,12 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
       new Promise((resolve) => {
         const times: number[] = [];
         const renders: number[] = [];
+        const intervals: number[] = [];
         let first = 0;
         let last = 0;
         const listener = (ms: number, now: number) => {
           if (times.length === 0) first = now;
+          else intervals.push(now - last);
           last = now;
           times.push(ms);
           renders.push(renderer.stats.renderMs);
@@ -338,6 +347,9 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
           resolve({
             frames: times.length,
             fps: times.length > 1 ? ((times.length - 1) * 1000) / (last - first) : 0,
+            // Between drawn frames (the loop skips animation frames while a slow one's time is left free).
+            intervalP50Ms: quantile(intervals, 0.5),
+            intervalP99Ms: quantile(intervals, 0.99),
             updateMedianMs: median,
             updateP95Ms: q(0.95),
             renderMedianMs: med(renders),

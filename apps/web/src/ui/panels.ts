@@ -3,6 +3,7 @@ import type { App } from '../app';
 import type { LinkStatus } from '../net/hubLink';
 import type { Renderer } from '../render';
 import type { AgentRecord } from '../store';
+import { AgentOrder, speedOf, type SortKey } from './agentOrder';
 import { el, toast } from './dom';
 import type { Input } from './input';
 import { gateByRoles, SarPanel } from './sarPanel';
@@ -33,16 +34,10 @@ function ownerLabel(r: AgentRecord): string {
   }
 }
 
-type SortKey = 'name' | 'type' | 'owner' | 'mode' | 'speed';
 const AGENT_COLUMNS: [SortKey, string][] = [['name', 'Agent'], ['type', 'Type'], ['owner', 'Owner'], ['mode', 'Mode'], ['speed', 'm/s']];
 
-function sortText(r: AgentRecord, key: SortKey): string {
+function sortText(r: AgentRecord, key: Exclude<SortKey, 'speed'>): string {
   return key === 'owner' ? ownerLabel(r) : key === 'type' ? r.type : key === 'mode' ? r.mode : r.name;
-}
-
-function speedOf(r: AgentRecord): number {
-  const v = r.state.velocity;
-  return Math.hypot(v[0], v[1], v[2]);
 }
 
 function numberInput(name: string, value: string, attrs: Record<string, string> = {}): HTMLInputElement {
@@ -69,6 +64,7 @@ export class Panels {
   /** Buttons the hub's permission table gates: the roles that may use each, and what it does. */
   private readonly gated: { button: HTMLButtonElement; roles: readonly string[]; what: string }[] = [];
   private listVersion = '';
+  private readonly order = new AgentOrder(sortText);
   private worldVersion = -1;
   private eventsVersion = -1;
 
@@ -322,10 +318,11 @@ export class Panels {
     const words = this.filter.value.trim().toLowerCase().split(/\s+/).filter(Boolean);
     const records = all.filter((r) => (!this.onlyMine.checked || r.owned) && words.every((w) => `${r.name} ${r.id} ${ownerLabel(r)} ${r.type} ${r.mode}`.toLowerCase().includes(w)));
     const { key, dir } = this.sort;
-    records.sort((a, b) => dir * (key === 'speed' ? speedOf(a) - speedOf(b) : sortText(a, key).localeCompare(sortText(b, key), undefined, { numeric: true })));
+    // A word filter can match a mode, which changes without the membership: no reuse then ('').
+    const sorted = this.order.order(records, key, dir, words.length > 0 ? '' : `${this.app.store.membership}|${this.onlyMine.checked}`);
     this.agentCount.textContent = records.length === all.length ? `${all.length} agents` : `${records.length} of ${all.length} agents`;
     // Long lists: the first 300 rows in the chosen order (the filter finds the others).
-    const shown = records.slice(0, 300);
+    const shown = sorted.slice(0, 300);
     const version = `${key}${dir}|` + shown.map((r) => `${r.id}:${r.mode}:${r.ownerId}:${sel.has(r.id) ? 1 : 0}:${speedOf(r).toFixed(0)}`).join('|');
     if (version !== this.listVersion) {
       this.listVersion = version;
