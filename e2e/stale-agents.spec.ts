@@ -3,7 +3,8 @@ import { openTab, POLL, waitForAgents } from './helpers';
 
 // Agents a tab gets no states for (outside the region it asks states for) stay in its list, are
 // drawn as dimmed markers at their last pose and can still be picked and selected; when the camera
-// brings the region to them, their states flow and they are drawn live again.
+// brings the region to them, their states flow and they are drawn live again: with the full model
+// from near, with the far model (level of detail) from afar, pickable either way.
 
 const FAR: [number, number, number] = [14_000, 14_000, 120]; // well outside a region around the ballpark
 
@@ -41,6 +42,17 @@ test('an agent outside the region is listed, drawn as not live and pickable; it 
 
   // Its states follow the region to it: live again, and the one left behind is not.
   await expect.poll(liveness, { timeout: 20_000, intervals: [200] }).toEqual({ far: true, near: false });
+
+  // Level of detail: from about 230 m it is drawn large enough for its full model; from 3 km with the
+  // far model, still live, and still picked by a click where it is drawn.
+  await b.page.waitForFunction(() => window.__cam.stats().agentsFull === 1, undefined, { ...POLL, timeout: 10_000 });
+  await b.page.evaluate(() => window.__cam.select([]));
+  await b.page.evaluate((p) => window.__cam.view([p[0] - 600, p[1] - 2900, p[2] + 800], p), FAR);
+  await b.page.waitForFunction(() => window.__cam.stats().agentsFull === 0 && window.__cam.stats().agentsLive === 1, undefined, { ...POLL, timeout: 10_000 });
+  const small = await b.page.evaluate((id) => window.__cam.screenPosition(id), far);
+  expect(small, 'the far agent is drawn on screen from 3 km').toBeDefined();
+  await b.page.mouse.click(box.x + small![0], box.y + small![1]);
+  await b.page.waitForFunction((id) => window.__cam.selected().includes(id), far, { ...POLL, timeout: 10_000 });
   await a.context.close();
   await b.context.close();
 });
