@@ -112,21 +112,19 @@ export class Renderer {
     this.running = true;
     let last = 0;
     let cost = 0;
-    let rendered = false;
     const loop = () => {
       if (!this.running) return;
       const now = performance.now();
-      // How long the last drawn frame held the thread: until this callback could run.
-      if (rendered) cost = now - last;
-      rendered = false;
-      // A frame cap (maxFps) leaves CPU to other tabs; and when frames are slow (WebGL on the
-      // CPU of a busy machine) at least as much time again is left free after each one, so that
-      // messages, the simulation's hand-offs and the panels are never starved by drawing.
+      // A frame cap (maxFps) leaves CPU to other tabs; and when a frame held the main thread long
+      // (WebGL on the CPU of a busy machine: uploads and command submission) at least as much time
+      // again is left free after it, so that messages, the simulation's hand-offs and the panels are
+      // never starved by drawing. The time is the frame's own, not the wait for the next animation
+      // frame: while the GPU (or SwiftShader, in its own process) works, this thread is free.
       const gap = Math.max(this.maxFps > 0 ? 1000 / this.maxFps - 2 : 0, cost > 50 ? 2 * cost : 0);
       if (now - last >= gap) {
         last = now;
         this.frame(now);
-        rendered = true;
+        cost = performance.now() - now;
       }
       requestAnimationFrame(loop);
     };
