@@ -29,6 +29,8 @@ export interface RenderStats {
   agentsDrawn: number;
   /** Of which live: a state within the store's stale time (the others are drawn dimmed at their last pose). */
   agentsLive: number;
+  /** Of the live ones, drawn with their full model (the others, drawn small, with the far model). */
+  agentsFull: number;
   drawCalls: number;
   /** Main-thread milliseconds spent updating the scene in the last frame, and the median of the last 120. */
   updateMs: number;
@@ -59,7 +61,7 @@ export class Renderer {
   private frameTimes: number[] = [];
   private updateTimes: number[] = [];
   private worldVersion = -1;
-  readonly stats: RenderStats = { fps: 0, agentsDrawn: 0, agentsLive: 0, drawCalls: 0, updateMs: 0, updateMedianMs: 0, renderMs: 0, frames: 0 };
+  readonly stats: RenderStats = { fps: 0, agentsDrawn: 0, agentsLive: 0, agentsFull: 0, drawCalls: 0, updateMs: 0, updateMedianMs: 0, renderMs: 0, frames: 0 };
   private running = false;
   private readonly scaleBar: HTMLElement | null;
   private readonly scaleText: HTMLElement | null;
@@ -71,10 +73,11 @@ export class Renderer {
     canvas: HTMLCanvasElement,
     labelRoot: HTMLElement,
     private readonly app: App,
-    options: StageOptions & { fleet?: 'naive' | 'full' } = {},
+    options: StageOptions & { fleet?: 'naive' | 'full'; lod?: boolean } = {},
   ) {
     this.stage = createStage(canvas, options);
     this.fleet = options.fleet === 'naive' ? new NaiveFleet() : options.fleet === 'full' ? new FullFleet() : new Fleet();
+    if (this.fleet instanceof Fleet && options.lod === false) this.fleet.lod = false;
     this.overlays = new Overlays(app.toEnu);
     this.labels = new Labels(labelRoot);
     this.weather = new WeatherOverlay(app.toEnu);
@@ -109,21 +112,19 @@ export class Renderer {
     this.running = true;
     let last = 0;
     let cost = 0;
-    let rendered = false;
     const loop = () => {
       if (!this.running) return;
       const now = performance.now();
-      // How long the last drawn frame held the thread: until this callback could run.
-      if (rendered) cost = now - last;
-      rendered = false;
-      // A frame cap (maxFps) leaves CPU to other tabs; and when frames are slow (WebGL on the
-      // CPU of a busy machine) at least as much time again is left free after each one, so that
-      // messages, the simulation's hand-offs and the panels are never starved by drawing.
+      // A frame cap (maxFps) leaves CPU to other tabs; and when a frame held the main thread long
+      // (WebGL on the CPU of a busy machine: uploads and command submission) at least as much time
+      // again is left free after it, so that messages, the simulation's hand-offs and the panels are
+      // never starved by drawing. The time is the frame's own, not the wait for the next animation
+      // frame: while the GPU (or SwiftShader, in its own process) works, this thread is free.
       const gap = Math.max(this.maxFps > 0 ? 1000 / this.maxFps - 2 : 0, cost > 50 ? 2 * cost : 0);
       if (now - last >= gap) {
         last = now;
         this.frame(now);
-        rendered = true;
+        cost = performance.now() - now;
       }
       requestAnimationFrame(loop);
     };
@@ -216,6 +217,7 @@ export class Renderer {
     this.stats.fps = this.frameTimes.length;
     this.stats.agentsDrawn = this.fleet.drawnCount();
     this.stats.agentsLive = this.fleet.liveCount();
+    this.stats.agentsFull = this.fleet.fullCount();
     this.stats.drawCalls = renderer.info.render.calls;
     if (this.stats.frames % 30 === 0) this.stats.updateMedianMs = median(this.updateTimes);
     this.updateScaleBar(controls.target);

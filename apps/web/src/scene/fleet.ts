@@ -1,21 +1,31 @@
 import * as THREE from 'three';
 import type { VehicleType } from '@cam/protocol';
-import { newPose, type Track } from '../interpolation';
+import { newPose } from '../interpolation';
 import { STALE_MS, type AgentRecord, type AgentStore } from '../store';
-import { quadrotorGeometry, vtolGeometry } from './vehicleGeometry';
+import { InstancedLayer, MergedLayer, type Detail, type Layer, type Slot } from './fleetLayers';
+import { octahedron, quadrotorFarGeometry, quadrotorGeometry, vtolFarGeometry, vtolGeometry } from './vehicleGeometry';
 
-// Draws every agent the tab knows: per vehicle type, one InstancedMesh for the live agents (the full
-// model) and one for the stale ones (a low-poly marker): four draw calls whatever the count. The
-// per-frame work follows what changed, not the world's size:
+export { writeMatrix, type Detail } from './fleetLayers';
+
+// Draws every agent the tab knows: per vehicle type, one InstancedMesh for the live agents drawn
+// large enough to show their full model, one for the live agents drawn small (a 12-vertex far model)
+// and one for the stale ones (a 6-vertex marker): six draw calls whatever the count. The per-frame
+// work follows what changed, not the world's size:
 // - an instance is rewritten only while its agent interpolates: after a new state, until the track
 //   settles (a single state, or extrapolation at its limit); a settled agent costs nothing;
 // - an agent whose states stopped (none for the store's stale time: outside the region the tab asks
 //   states for, or the hub away) moves to the stale layer, drawn dimmed as a marker at its last
-//   drawn pose, and is not touched again until a state arrives; the GPU then draws 24 vertices for
+//   drawn pose, and is not touched again until a state arrives; the GPU then draws 6 vertices for
 //   it instead of about a thousand;
 // - the minimum on-screen size is applied in the vertex shader from the camera distance, so a
 //   camera move rewrites nothing;
-// - colours change only for agents whose owner, liveness, selection or hover changed.
+// - colours change only for agents whose owner, liveness, selection or hover changed;
+// - level of detail: a live agent is drawn with its full model (about a thousand vertices) only while
+//   it is drawn at least FULL_MODEL_PX large (the camera is near), with at most MAX_FULL_MODELS of a
+//   type; the others get the far model, so that a software rasteriser is not fed millions of vertices
+//   for vehicles a few pixels across. The choice is made when an instance is rewritten anyway, and
+//   for agents that do not move (the camera did) by moving at most REBIN_PER_FRAME instances a frame
+//   between the two layers: a camera move rewrites no pose.
 // Agents join, leave and change layers by moving single instances (no re-sort); a membership change
 // costs one pass over the store's records, without rewriting instances.
 
@@ -23,6 +33,16 @@ export const VEHICLE_TYPES: readonly VehicleType[] = ['vtol', 'quadrotor'];
 
 /** Characteristic size (m) of each type, used for the minimum on-screen size. */
 export const SIZE: Record<VehicleType, number> = { vtol: 11.5, quadrotor: 0.75 };
+
+/** A live agent drawn at least this large (CSS px, its size after the minimum on-screen size) gets its full model. */
+export const FULL_MODEL_PX = 32;
+/** ...and keeps it until drawn smaller than this (hysteresis: no flicker at the threshold). */
+export const FULL_MODEL_LEAVE_PX = 26;
+/** Full models of one type at most (about 330,000 vertices for VTOLs); beyond, the far model. */
+export const MAX_FULL_MODELS = 250;
+/** Agents that did not move change detail layer at most this many per frame (after a camera move). */
+export const REBIN_PER_FRAME = 400;
+
 
 export const OWNER_COLORS = {
   own: new THREE.Color(0xff8a3d),
@@ -74,40 +94,17 @@ export interface FleetLike {
   positionOf(id: string, out: [number, number, number]): boolean;
   drawnCount(): number;
   liveCount(): number;
-}
-
-/** Rotation Rz(yaw) * Ry(-pitch) * Rx(roll), uniform scale k, translation; column-major like three. */
-export function writeMatrix(te: Float32Array, o: number, x: number, y: number, z: number, roll: number, pitch: number, yaw: number, k: number): void {
-  const cr = Math.cos(roll);
-  const sr = Math.sin(roll);
-  const cp = Math.cos(pitch);
-  const sp = -Math.sin(pitch); // pitch > 0 is nose up: a negative rotation about the body's left (y) axis
-  const cy = Math.cos(yaw);
-  const sy = Math.sin(yaw);
-  te[o] = cy * cp * k;
-  te[o + 1] = sy * cp * k;
-  te[o + 2] = -sp * k;
-  te[o + 3] = 0;
-  te[o + 4] = (cy * sp * sr - sy * cr) * k;
-  te[o + 5] = (sy * sp * sr + cy * cr) * k;
-  te[o + 6] = cp * sr * k;
-  te[o + 7] = 0;
-  te[o + 8] = (cy * sp * cr + sy * sr) * k;
-  te[o + 9] = (sy * sp * cr - cy * sr) * k;
-  te[o + 10] = cp * cr * k;
-  te[o + 11] = 0;
-  te[o + 12] = x;
-  te[o + 13] = y;
-  te[o + 14] = z;
-  te[o + 15] = 1;
+  /** Of the live ones, those drawn with their full model (the others with the far model). */
+  fullCount(): number;
 }
 
 /**
  * Lambert with the minimum on-screen size in the vertex shader: each instance is scaled by
  * max(1, pxFactor * distance to the camera / size), as the matrices used to be on the CPU.
  */
-function minSizeMaterial(size: number, pxFactor: { value: number }, vertexColors: boolean): THREE.MeshLambertMaterial {
-  const material = new THREE.MeshLambertMaterial({ color: 0xffffff, vertexColors });
+function minSizeMaterial(size: number, pxFactor: { value: number }, vertexColors: boolean, flatShading = false): THREE.MeshLambertMaterial {
+  // flatShading: the low-poly models share their vertices between faces (indexed), normals come from derivatives.
+  const material = new THREE.MeshLambertMaterial({ color: 0xffffff, vertexColors, flatShading });
   material.onBeforeCompile = (shader) => {
     shader.uniforms.camPxFactor = pxFactor;
     shader.uniforms.camSize = { value: size };
@@ -126,190 +123,40 @@ function minSizeMaterial(size: number, pxFactor: { value: number }, vertexColors
   return material;
 }
 
-/** The stale marker: an elongated octahedron along the body's x axis, `length` metres long (24 vertices). */
+/**
+ * The same for a merged layer (fleetLayers.ts): each vertex is the agent's centre plus its rotated
+ * model offset, and the offset is scaled by max(1, pxFactor * distance to the camera / size).
+ */
+function mergedMaterial(size: number, pxFactor: { value: number }): THREE.MeshLambertMaterial {
+  // flatShading: the low-poly models share their vertices between faces (indexed), normals come from derivatives.
+  const material = new THREE.MeshLambertMaterial({ color: 0xffffff, vertexColors: true, flatShading: true });
+  material.onBeforeCompile = (shader) => {
+    shader.uniforms.camPxFactor = pxFactor;
+    shader.uniforms.camSize = { value: size };
+    shader.vertexShader = shader.vertexShader
+      .replace('#include <common>', '#include <common>\nuniform float camPxFactor;\nuniform float camSize;\nattribute vec3 camCenter;')
+      .replace(
+        '#include <begin_vertex>',
+        `#include <begin_vertex>
+  transformed = camCenter + position * max(1.0, camPxFactor * distance(camCenter, cameraPosition) / camSize);`,
+      );
+  };
+  material.customProgramCacheKey = () => 'cam-fleet-merged-min-size';
+  return material;
+}
+
+/** The stale marker: an elongated octahedron along the body's x axis, `length` metres long (6 vertices). */
 function staleGeometry(length: number): THREE.BufferGeometry {
-  return new THREE.OctahedronGeometry(0.5, 0).scale(length, length * 0.55, length * 0.3);
-}
-
-interface Slot {
-  record: AgentRecord;
-  layer: TypeLayer;
-  /** Instance index in its layer. */
-  index: number;
-  /** In a live layer (false: the stale one). */
-  live: boolean;
-  /** The track and its revision last drawn: a new state or a replaced track forces a sample. */
-  track: Track | undefined;
-  revision: number;
-  /** The drawn pose stays as it is until the next state (see Track.settled). */
-  settled: boolean;
-  colorKey: number;
-  /** Membership pass that last saw the record. */
-  seen: number;
-}
-
-/** Extends an attribute's pending upload range (kept until the renderer uploads and clears it) by items [first, last]. */
-function markUpload(attr: THREE.BufferAttribute, first: number, last: number): void {
-  if (last < first) return;
-  const size = attr.itemSize;
-  let start = first * size;
-  let end = (last + 1) * size;
-  const pending = attr.updateRanges[0];
-  if (pending) {
-    start = Math.min(start, pending.start);
-    end = Math.max(end, pending.start + pending.count);
-  }
-  attr.clearUpdateRanges();
-  attr.addUpdateRange(start, end - start);
-  attr.needsUpdate = true;
-}
-
-/** The instances of one vehicle type, live or stale, with their drawn positions. */
-class TypeLayer {
-  mesh: THREE.InstancedMesh;
-  readonly slots: Slot[] = [];
-  positions = new Float32Array(0);
-  private matFirst = Infinity;
-  private matLast = -1;
-  private colFirst = Infinity;
-  private colLast = -1;
-
-  constructor(
-    readonly type: VehicleType,
-    readonly live: boolean,
-    private readonly geometry: THREE.BufferGeometry,
-    readonly material: THREE.Material,
-    private readonly parent: THREE.Object3D,
-  ) {
-    this.mesh = this.create(256);
-    this.positions = new Float32Array(256 * 3);
-  }
-
-  private create(capacity: number): THREE.InstancedMesh {
-    const mesh = new THREE.InstancedMesh(this.geometry, this.material, capacity);
-    mesh.name = this.live ? `fleet-${this.type}` : `fleet-${this.type}-stale`;
-    mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
-    mesh.instanceColor = new THREE.InstancedBufferAttribute(new Float32Array(capacity * 3), 3);
-    mesh.instanceColor.setUsage(THREE.DynamicDrawUsage);
-    mesh.frustumCulled = false; // instances move; the mesh's bounding sphere would not follow them
-    mesh.count = 0;
-    this.parent.add(mesh);
-    return mesh;
-  }
-
-  get count(): number {
-    return this.slots.length;
-  }
-
-  /** Room for n instances; a bigger mesh takes the drawn instances over as they are. */
-  private ensureCapacity(n: number): void {
-    const capacity = this.mesh.instanceMatrix.count;
-    if (n <= capacity) return;
-    let next = capacity;
-    while (next < n) next *= 2;
-    const old = this.mesh;
-    this.mesh = this.create(next);
-    (this.mesh.instanceMatrix.array as Float32Array).set(old.instanceMatrix.array);
-    (this.mesh.instanceColor!.array as Float32Array).set(old.instanceColor!.array);
-    this.mesh.count = old.count;
-    this.parent.remove(old);
-    old.dispose();
-    const positions = new Float32Array(next * 3);
-    positions.set(this.positions);
-    this.positions = positions;
-  }
-
-  private markMatrix(i: number): void {
-    if (i < this.matFirst) this.matFirst = i;
-    if (i > this.matLast) this.matLast = i;
-  }
-
-  private markColor(i: number): void {
-    if (i < this.colFirst) this.colFirst = i;
-    if (i > this.colLast) this.colLast = i;
-  }
-
-  append(slot: Slot): void {
-    this.ensureCapacity(this.slots.length + 1);
-    slot.layer = this;
-    slot.index = this.slots.length;
-    slot.live = this.live;
-    this.slots.push(slot);
-  }
-
-  /** Removes the instance at `i`: the last one moves into the hole (data and slot). */
-  private removeAt(i: number): void {
-    const last = this.slots.length - 1;
-    if (i !== last) {
-      const m = this.mesh.instanceMatrix.array as Float32Array;
-      const c = this.mesh.instanceColor!.array as Float32Array;
-      m.copyWithin(i * 16, last * 16, last * 16 + 16);
-      c.copyWithin(i * 3, last * 3, last * 3 + 3);
-      this.positions.copyWithin(i * 3, last * 3, last * 3 + 3);
-      const moved = this.slots[last];
-      this.slots[i] = moved;
-      moved.index = i;
-      this.markMatrix(i);
-      this.markColor(i);
-    }
-    this.slots.pop();
-  }
-
-  remove(slot: Slot): void {
-    this.removeAt(slot.index);
-  }
-
-  /** Moves an agent's instance, as drawn, to another layer of its type (live to stale or back). */
-  transfer(slot: Slot, to: TypeLayer): void {
-    const i = slot.index;
-    to.append(slot);
-    const j = slot.index;
-    (to.mesh.instanceMatrix.array as Float32Array).set((this.mesh.instanceMatrix.array as Float32Array).subarray(i * 16, i * 16 + 16), j * 16);
-    (to.mesh.instanceColor!.array as Float32Array).set((this.mesh.instanceColor!.array as Float32Array).subarray(i * 3, i * 3 + 3), j * 3);
-    to.positions.set(this.positions.subarray(i * 3, i * 3 + 3), j * 3);
-    to.markMatrix(j);
-    to.markColor(j);
-    this.removeAt(i);
-  }
-
-  writePose(slot: Slot, x: number, y: number, z: number, roll: number, pitch: number, yaw: number): void {
-    const i = slot.index;
-    writeMatrix(this.mesh.instanceMatrix.array as Float32Array, i * 16, x, y, z, roll, pitch, yaw, 1);
-    this.positions[i * 3] = x;
-    this.positions[i * 3 + 1] = y;
-    this.positions[i * 3 + 2] = z;
-    this.markMatrix(i);
-  }
-
-  writeColor(slot: Slot, color: THREE.Color): void {
-    const c = this.mesh.instanceColor!.array as Float32Array;
-    const i = slot.index;
-    c[i * 3] = color.r;
-    c[i * 3 + 1] = color.g;
-    c[i * 3 + 2] = color.b;
-    this.markColor(i);
-  }
-
-  /** Sets the drawn count and hands what was written this frame to the renderer as one range per buffer. */
-  flush(): void {
-    this.mesh.count = this.slots.length;
-    markUpload(this.mesh.instanceMatrix, this.matFirst, this.matLast);
-    markUpload(this.mesh.instanceColor!, this.colFirst, this.colLast);
-    this.matFirst = this.colFirst = Infinity;
-    this.matLast = this.colLast = -1;
-  }
-
-  forEach(fn: (r: AgentRecord, x: number, y: number, z: number) => void): void {
-    const p = this.positions;
-    for (let i = 0; i < this.slots.length; i++) fn(this.slots[i].record, p[i * 3], p[i * 3 + 1], p[i * 3 + 2]);
-  }
+  return octahedron(length, length * 0.55, length * 0.3);
 }
 
 export class Fleet implements FleetLike {
   readonly group = new THREE.Group();
-  private readonly layers: Record<VehicleType, TypeLayer>;
-  private readonly stale: Record<VehicleType, TypeLayer>;
-  private readonly all: TypeLayer[];
+  /** Live agents drawn with the full model, with the far model; stale markers. */
+  private readonly layers: Record<VehicleType, InstancedLayer>;
+  private readonly far: Record<VehicleType, MergedLayer>;
+  private readonly stale: Record<VehicleType, MergedLayer>;
+  private readonly all: Layer[];
   private readonly slots = new Map<string, Slot>();
   private readonly pose = newPose();
   private membership = -1;
@@ -323,13 +170,39 @@ export class Fleet implements FleetLike {
   minPixels = 14;
   /** Instance poses written by the last update (agents that moved or joined). */
   written = 0;
+  /** Instances the last update moved between the full and the far layer. */
+  rebinned = 0;
+  /** Full models of a type at most, and how many not-moving agents change layer per frame. */
+  maxFull = MAX_FULL_MODELS;
+  rebinPerFrame = REBIN_PER_FRAME;
+  private lodOn = true;
+  private rebinAll = false;
+  private updates = 0;
 
   constructor() {
     this.group.name = 'fleet';
-    const layer = (type: VehicleType, live: boolean, geometry: THREE.BufferGeometry) => new TypeLayer(type, live, geometry, minSizeMaterial(SIZE[type], this.pxFactor, live), this.group);
-    this.layers = { vtol: layer('vtol', true, vtolGeometry()), quadrotor: layer('quadrotor', true, quadrotorGeometry()) };
-    this.stale = { vtol: layer('vtol', false, staleGeometry(SIZE.vtol)), quadrotor: layer('quadrotor', false, staleGeometry(SIZE.quadrotor)) };
-    this.all = [this.layers.vtol, this.layers.quadrotor, this.stale.vtol, this.stale.quadrotor];
+    const full = (type: VehicleType, geometry: THREE.BufferGeometry) => new InstancedLayer(type, 'full', geometry, minSizeMaterial(SIZE[type], this.pxFactor, true), this.group);
+    const merged = (type: VehicleType, detail: Detail, geometry: THREE.BufferGeometry) => new MergedLayer(type, detail, geometry, mergedMaterial(SIZE[type], this.pxFactor), this.group);
+    this.layers = { vtol: full('vtol', vtolGeometry()), quadrotor: full('quadrotor', quadrotorGeometry()) };
+    this.far = { vtol: merged('vtol', 'far', vtolFarGeometry()), quadrotor: merged('quadrotor', 'far', quadrotorFarGeometry()) };
+    this.stale = { vtol: merged('vtol', 'stale', staleGeometry(SIZE.vtol)), quadrotor: merged('quadrotor', 'stale', staleGeometry(SIZE.quadrotor)) };
+    this.all = [this.layers.vtol, this.layers.quadrotor, this.far.vtol, this.far.quadrotor, this.stale.vtol, this.stale.quadrotor];
+  }
+
+  /** Level of detail on (default) or off (every live agent drawn with its full model: the benchmark's baseline); all agents are re-binned by the next update. */
+  get lod(): boolean {
+    return this.lodOn;
+  }
+
+  set lod(on: boolean) {
+    if (on === this.lodOn) return;
+    this.lodOn = on;
+    this.rebinAll = true;
+  }
+
+  /** The live layer a joining or reviving agent starts in, until its first update picks its detail. */
+  private entry(type: VehicleType): Layer {
+    return this.lodOn ? this.far[type] : this.layers[type];
   }
 
   sync(store: AgentStore, membership: number): void {
@@ -345,7 +218,7 @@ export class Fleet implements FleetLike {
     const slot = this.slots.get(r.id);
     if (!slot || slot.record !== r) return; // joined after the last membership pass: the next one adds it
     slot.settled = false;
-    if (!slot.live) slot.layer.transfer(slot, this.layers[r.type]);
+    if (!slot.live) slot.layer.transfer(slot, this.entry(r.type));
   };
 
   /** One pass over the store: adds new agents, drops gone ones, moves one whose type changed. */
@@ -358,10 +231,11 @@ export class Fleet implements FleetLike {
         slot = undefined;
       }
       if (!slot) {
-        slot = { record: r, layer: this.layers[r.type], index: 0, live: true, track: undefined, revision: -1, settled: false, colorKey: -1, seen: pass };
+        const layer = this.entry(r.type);
+        slot = { record: r, layer, index: 0, live: true, visited: -1, track: undefined, revision: -1, settled: false, colorKey: -1, seen: pass };
         this.slots.set(r.id, slot);
-        // Drawn once from its track by the next update, which also decides whether it is live.
-        this.layers[r.type].append(slot);
+        // Drawn once from its track by the next update, which also decides whether it is live and its detail.
+        layer.append(slot);
       }
       slot.seen = pass;
       this.refreshColor(slot); // owner changes come with a membership change
@@ -428,22 +302,62 @@ export class Fleet implements FleetLike {
   }
 
   update(nowMs: number, camera: THREE.PerspectiveCamera, viewportHeight: number, selected: ReadonlySet<string>, hovered?: string): void {
-    this.pxFactor.value = this.minPixels > 0 ? (this.minPixels * 2 * Math.tan(THREE.MathUtils.degToRad(camera.fov) / 2)) / Math.max(1, viewportHeight) : 0;
+    const tanHalf = Math.tan(THREE.MathUtils.degToRad(camera.fov) / 2);
+    this.pxFactor.value = this.minPixels > 0 ? (this.minPixels * 2 * tanHalf) / Math.max(1, viewportHeight) : 0;
     this.written = 0;
+    this.rebinned = 0;
+    const visit = ++this.updates;
+    // Pixels one metre spans at one metre from the camera: an agent's true drawn size is SIZE * k / distance.
+    const k = Math.max(1, viewportHeight) / (2 * tanHalf);
+    const cam = camera.position;
+    let budget = this.rebinAll ? Infinity : this.rebinPerFrame;
+    this.rebinAll = false;
     this.updateHighlights(selected, hovered);
     for (const t of VEHICLE_TYPES) {
-      const layer = this.layers[t];
-      // Backwards: an agent going stale leaves its place to the last one, which was already done.
-      for (let i = layer.count - 1; i >= 0; i--) {
-        const slot = layer.slots[i];
-        const r = slot.record;
-        const changed = slot.track !== r.track || slot.revision !== r.track.revision || !slot.settled;
-        if (changed) this.draw(slot, nowMs);
-        if (nowMs - r.receivedAt > this.staleAfterMs) layer.transfer(slot, this.stale[t]);
-        if (changed || !slot.live) this.refreshColor(slot);
+      const full = this.layers[t];
+      const far = this.far[t];
+      const size = SIZE[t];
+      for (const layer of [full, far] as Layer[]) {
+        // Backwards: an agent leaving the layer leaves its place to the last one, which was already done.
+        for (let i = layer.count - 1; i >= 0; i--) {
+          const slot = layer.slots[i];
+          if (slot.visited === visit) continue;
+          slot.visited = visit;
+          const r = slot.record;
+          const changed = slot.track !== r.track || slot.revision !== r.track.revision || !slot.settled;
+          if (changed) this.draw(slot, nowMs);
+          if (nowMs - r.receivedAt > this.staleAfterMs) {
+            layer.transfer(slot, this.stale[t]);
+            this.refreshColor(slot);
+            continue;
+          }
+          if (changed || budget > 0) {
+            const want = this.wantsFull(layer === full, layer.positions, slot.index, size, k, cam);
+            const to = want && full.count < (this.lodOn ? this.maxFull : Infinity) ? full : !want ? far : layer;
+            if (to !== layer) {
+              layer.transfer(slot, to);
+              this.rebinned++;
+              if (!changed) budget--;
+            }
+          }
+          if (changed) this.refreshColor(slot);
+        }
       }
     }
     for (const layer of this.all) layer.flush();
+  }
+
+  /** Whether the live agent drawn at instance i of a layer should have its full model (drawn size, hysteresis). */
+  private wantsFull(inFull: boolean, p: Float32Array, i: number, size: number, k: number, cam: THREE.Vector3): boolean {
+    if (!this.lodOn) return true;
+    const px = inFull ? FULL_MODEL_LEAVE_PX : FULL_MODEL_PX;
+    if (this.minPixels >= px) return true; // drawn at least that large wherever it is
+    // True size size * k / d >= px, compared squared (no square root per agent and frame).
+    const dx = p[i * 3] - cam.x;
+    const dy = p[i * 3 + 1] - cam.y;
+    const dz = p[i * 3 + 2] - cam.z;
+    const within = (size * k) / px;
+    return dx * dx + dy * dy + dz * dz <= within * within;
   }
 
   forEachDrawn(fn: (r: AgentRecord, x: number, y: number, z: number) => void): void {
@@ -451,7 +365,10 @@ export class Fleet implements FleetLike {
   }
 
   forEachLive(fn: (r: AgentRecord, x: number, y: number, z: number) => void): void {
-    for (const t of VEHICLE_TYPES) this.layers[t].forEach(fn);
+    for (const t of VEHICLE_TYPES) {
+      this.layers[t].forEach(fn);
+      this.far[t].forEach(fn);
+    }
   }
 
   positionOf(id: string, out: [number, number, number]): boolean {
@@ -470,10 +387,17 @@ export class Fleet implements FleetLike {
     return this.slots.get(id)?.live ?? false;
   }
 
-  /** The instance an agent is drawn as, for tests and diagnostics. */
-  instanceOf(id: string): { mesh: THREE.InstancedMesh; index: number } | undefined {
+  /** How an agent is drawn: its full model, the far model, a stale marker; undefined when not drawn. */
+  detailOf(id: string): Detail | undefined {
+    return this.slots.get(id)?.layer.detail;
+  }
+
+  /** The instance an agent is drawn as, for tests and diagnostics: its mesh and index there, its matrix (16 floats) and colour as drawn. */
+  instanceOf(id: string): { mesh: THREE.Mesh; layer: Layer; index: number; matrix: Float32Array; color: Float32Array } | undefined {
     const slot = this.slots.get(id);
-    return slot ? { mesh: slot.layer.mesh, index: slot.index } : undefined;
+    if (!slot) return undefined;
+    const i = slot.index;
+    return { mesh: slot.layer.mesh, layer: slot.layer, index: i, matrix: slot.layer.matrices().subarray(i * 16, i * 16 + 16), color: slot.layer.colors().subarray(i * 3, i * 3 + 3) };
   }
 
   drawnCount(): number {
@@ -481,6 +405,11 @@ export class Fleet implements FleetLike {
   }
 
   liveCount(): number {
+    return this.layers.vtol.count + this.layers.quadrotor.count + this.far.vtol.count + this.far.quadrotor.count;
+  }
+
+  /** Live agents drawn with their full model. */
+  fullCount(): number {
     return this.layers.vtol.count + this.layers.quadrotor.count;
   }
 }
