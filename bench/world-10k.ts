@@ -461,6 +461,8 @@ async function variant(name: string, role: string, slices: number, withTab = fal
     const publishedRatio = (await metric(hub.url, 'cam_messages_in_total', 'topic="AgentState"') - in0) / elapsed / (AGENTS * HZ);
     const closed = await metric(hub.url, 'cam_quota_refusals_total', 'maxQueuedBytes');
     const coalescedPerSecond = ((await metric(hub.url, 'cam_queue_drops_total', 'kind="coalesced"')) - coalesced0) / elapsed;
+    // The tab's baseline (full models) after the window: it takes the cores the hub and the subscribers measured above had.
+    if (tab && tabResult) tabResult.baseline = await tab.measureBaseline(SECONDS * 1000);
     for (const p of pubs) p.send({ type: 'stop' } satisfies Control);
     const all = got.flatMap((s) => s.latencies).sort((a, b) => a - b);
     return {

@@ -128,9 +128,9 @@ export class WorldTab {
     }
   }
 
-  /** Measures for `ms`, then (unless BENCH_TAB_BASELINE=0) for `ms` again with the level of detail off. */
+  /** Measures for `ms` as the tab runs (level of detail on). */
   async measure(ms: number): Promise<TabFigures> {
-    // BENCH_TAB_PROFILE=FILE writes the page's main-thread CPU profile of the first window there (.cpuprofile, for DevTools).
+    // BENCH_TAB_PROFILE=FILE writes the page's main-thread CPU profile of the window there (.cpuprofile, for DevTools).
     const profilePath = process.env.BENCH_TAB_PROFILE;
     const cdp = profilePath ? await this.page.context().newCDPSession(this.page) : undefined;
     if (cdp) {
@@ -143,15 +143,24 @@ export class WorldTab {
       writeFileSync(profilePath, JSON.stringify(profile));
       await cdp.detach();
     }
-    if (process.env.BENCH_TAB_BASELINE === '0' || !figures.lod) return figures;
+    return figures;
+  }
+
+  /**
+   * Measures for `ms` again with the level of detail off (every live agent with its full model), and
+   * turns it back on; undefined when BENCH_TAB_BASELINE=0 or the tab has no level of detail. The
+   * caller runs it after its own measured window: the full models take the machine's cores.
+   */
+  async measureBaseline(ms: number): Promise<TabFigures | undefined> {
+    if (process.env.BENCH_TAB_BASELINE === '0' || !(await this.page.evaluate('typeof window.__cam.lod === "function" && window.__cam.lod()'))) return undefined;
     await this.page.evaluate('window.__cam.lod(false)');
     // Every live agent moves to its full model with the next frame; wait for it (bounded), then one more frame.
     await this.page.waitForFunction(() => window.__cam.stats().agentsFull === window.__cam.stats().agentsLive, undefined, { polling: 100, timeout: 30_000 });
     const frames = (await this.page.evaluate('window.__cam.stats().frames')) as number;
     await this.page.waitForFunction((f) => window.__cam.stats().frames > f, frames, { polling: 100, timeout: 30_000 });
-    figures.baseline = (await this.page.evaluate(`${MEASURE}(${Number(ms)})`)) as TabFigures;
+    const baseline = (await this.page.evaluate(`${MEASURE}(${Number(ms)})`)) as TabFigures;
     await this.page.evaluate('window.__cam.lod(true)');
-    return figures;
+    return baseline;
   }
 
   async close(): Promise<void> {
