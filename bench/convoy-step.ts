@@ -67,6 +67,8 @@ const VARIANTS: Variant[] = [
   { name: 'skin 6.25 m (the default)', make: (n) => new ConvoySwarm(options(n)) },
   { name: 'skin 25 m', make: (n) => new ConvoySwarm({ ...options(n), skin: 25 }) },
   { name: '8 lanes, one thread, skin 6.25 m', make: (n) => new ConvoySwarm({ ...options(n), lanes: 8 }) },
+  { name: '16 lanes, one thread, skin 6.25 m', make: (n) => new ConvoySwarm({ ...options(n), lanes: 16 }) },
+  { name: 'threads: 1 worker, 16 lanes, 6.25 m', make: (n) => new ThreadedConvoySwarm({ ...options(n), workers: 1, lanes: 16 }) },
   { name: 'threads: 1 worker, 8 lanes, 6.25 m', make: (n) => new ThreadedConvoySwarm({ ...options(n), workers: 1 }) },
 ];
 const THREADS = VARIANTS[VARIANTS.length - 1];
@@ -110,7 +112,7 @@ function compare(n: number, steps: number, variants: Variant[]): Row[] {
     let worst = 0;
     for (let k = 0; k < 3 * n; k++) worst = Math.max(worst, Math.abs(s.pos[k] - reference.pos[k]), Math.abs(s.vel[k] - reference.vel[k]));
     const medianMs = median(wall[w]);
-    const workerShare = s instanceof ThreadedConvoySwarm ? s.lanesByWorkers / (2 * s.laneCount * (WARMUP + steps)) : undefined;
+    const workerShare = s instanceof ThreadedConvoySwarm ? s.workerShare : undefined;
     return { n, variant: variants[w].name, steps, medianMs, meanMs: wall[w].reduce((a, b) => a + b, 0) / steps, cpuMs: median(cpu[w]), ratio: listMedian / medianMs, builds: s.listBuilds ?? WARMUP + steps, worstDifference: worst, workerShare };
   });
   // the same lanes in one thread and on threads must give the same numbers bit for bit
@@ -178,7 +180,7 @@ console.log(`ConvoySwarm step variants, interleaved, ${DT} s steps; load average
 console.log('       N  variant                               median ms  mean ms  cpu ms (all threads)  list/variant  builds  max |difference| from list');
 for (const r of rows) {
   console.log(
-    `${String(r.n).padStart(8)}  ${r.variant.padEnd(36)}  ${r.medianMs.toFixed(3).padStart(9)}  ${r.meanMs.toFixed(3).padStart(7)}  ${r.cpuMs.toFixed(3).padStart(20)}  ${r.ratio.toFixed(2).padStart(12)}  ${String(r.builds).padStart(6)}  ${r.worstDifference.toExponential(1).padStart(26)}${r.workerShare === undefined ? '' : `  (worker ran ${(100 * r.workerShare).toFixed(0)} % of the lanes)`}`,
+    `${String(r.n).padStart(8)}  ${r.variant.padEnd(36)}  ${r.medianMs.toFixed(3).padStart(9)}  ${r.meanMs.toFixed(3).padStart(7)}  ${r.cpuMs.toFixed(3).padStart(20)}  ${r.ratio.toFixed(2).padStart(12)}  ${String(r.builds).padStart(6)}  ${r.worstDifference.toExponential(1).padStart(26)}${r.workerShare === undefined ? '' : `  (worker ran ${(100 * r.workerShare).toFixed(0)} % of the lane tasks)`}`,
   );
 }
 const allocation = await allocationDuringSteps();

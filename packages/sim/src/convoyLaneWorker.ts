@@ -1,17 +1,20 @@
 import { type MessagePort, receiveMessageOnPort, workerData } from 'node:worker_threads';
-import { gatherSpill } from './listLanes';
-import { type FinishConstants, finishAndIntegrate, gatherRecords, sweepList } from './listSweep';
+import { gatherSpill, reduceSpillInto } from './listLanes';
+import { type FinishConstants, finishAndIntegrate, gatherChecked, sweepList } from './listSweep';
+import { DISPLACEMENT_BOX } from './neighbourList';
 import type { PairConstants } from './pairSweep';
-import { type LaneBuffers, PARAM, PHASE_SWEEP, WORK, claimLane } from './convoyThreadsShared';
+import { type LaneBuffers, PARAM, PHASE_GATHER, WORK, awaitSwept, claimLane, markSwept, phaseTasks } from './convoyThreadsShared';
 
 // One worker thread of ThreadedConvoySwarm (convoyThreads.ts). Woken through WORK.seq, it claims
-// lanes of the current phase until none is left (claimLane), runs each, and counts it in WORK.done.
+// tasks of the current phase until none is left (claimLane), runs each, and counts it in WORK.done.
 // It blocks in Atomics.wait between phases and never returns to its event loop; buffers arrive on
-// its port and are read synchronously (receiveMessageOnPort) before each lane. The caller unrefs it,
-// so a process whose swarm is never closed still exits.
+// its port and are read synchronously (receiveMessageOnPort) before each task. The caller unrefs it,
+// so a process whose swarm is never closed still exits. The lane functions are ConvoySwarm's
+// gatherLane, sweepLane and finishLane on the shared buffers.
 
 interface Init {
   work: Int32Array;
+  swept: Int32Array;
   params: Float64Array;
   port: MessagePort;
   k: PairConstants;
@@ -19,29 +22,36 @@ interface Init {
   lanes: number;
 }
 
-const { work, params, port, k, fk, lanes } = workerData as Init;
+const { work, swept, params, port, k, fk, lanes } = workerData as Init;
 let buffers: LaneBuffers | null = null;
 
-function sweep(b: LaneBuffers, l: number): void {
-  const s0 = b.laneStart[l];
-  const s1 = b.laneStart[l + 1];
-  gatherRecords(b.pos, b.vel, b.order, s0, s1, b.records);
+function gather(b: LaneBuffers, l: number): void {
+  gatherChecked(b.pos, b.vel, b.buildPos, b.order, b.laneStart[l], b.laneStart[l + 1], b.records, b.boxes, DISPLACEMENT_BOX * l);
   gatherSpill(b.pos, b.vel, b.order, b.spillTarget, b.spillStart[l], b.spillStart[l + 1], b.n, b.records);
-  sweepList(b.records, k, b.offsets, b.slotStart, s0, s1);
+}
+
+function sweep(b: LaneBuffers, l: number): void {
+  sweepList(b.records, k, b.offsets, b.slotStart, b.laneStart[l], b.laneStart[l + 1]);
 }
 
 function finish(b: LaneBuffers, l: number): void {
   fk.maxAccel = params[PARAM.maxAccel];
   fk.maxSpeed = params[PARAM.maxSpeed];
-  finishAndIntegrate(b.records, b.order, b.laneStart[l], b.laneStart[l + 1], fk, b.lref, params[PARAM.dt], b.pos, b.vel, b.acc);
+  const s0 = b.laneStart[l];
+  const s1 = b.laneStart[l + 1];
+  if (l > 0) reduceSpillInto(b.records, b.spillTarget, b.spillStart[l], b.n, s0, s1);
+  finishAndIntegrate(b.records, b.order, s0, s1, fk, b.lref, params[PARAM.dt], b.pos, b.vel, b.acc);
 }
 
-function run(kind: number, lane: number): void {
+function run(kind: number, task: number, id: number): void {
   // The buffers of this phase were posted before it began, so they are here by now.
   for (let m = receiveMessageOnPort(port); m !== undefined; m = receiveMessageOnPort(port)) buffers = m.message as LaneBuffers;
   if (buffers === null) throw new Error('no buffers before the first phase');
-  if (kind === PHASE_SWEEP) sweep(buffers, lane);
-  else finish(buffers, lane);
+  if (kind === PHASE_GATHER) gather(buffers, task);
+  else if (task < lanes) {
+    sweep(buffers, task);
+    markSwept(swept, task, id);
+  } else if (awaitSwept(swept, work, task - lanes, id)) finish(buffers, task - lanes);
 }
 
 let seen = 0;
@@ -51,13 +61,15 @@ for (;;) {
   if (Atomics.load(work, WORK.stop) !== 0) break;
   const id = Atomics.load(work, WORK.phaseId);
   const kind = Atomics.load(work, WORK.kind);
+  const tasks = phaseTasks(kind, lanes);
   // A phase read late (a newer one began meanwhile) fails every claim: nothing runs on a stale kind.
-  for (let lane = claimLane(work, id, lanes); lane >= 0; lane = claimLane(work, id, lanes)) {
+  for (let task = claimLane(work, id, tasks); task >= 0; task = claimLane(work, id, tasks)) {
     try {
-      run(kind, lane);
+      run(kind, task, id);
     } catch (error) {
       port.postMessage(error instanceof Error ? (error.stack ?? error.message) : String(error));
       Atomics.store(work, WORK.failed, 1);
+      for (let l = 0; l < lanes; l++) Atomics.notify(swept, l); // whoever waits for a lane sees the failure
     }
     Atomics.add(work, WORK.byWorkers, 1);
     Atomics.add(work, WORK.done, 1);

@@ -1,11 +1,11 @@
 import { z } from 'zod';
 import { type ConvoyParams, ConvoyComms, type Vec3, VehicleType } from '@cam/protocol';
 import { convoyGraphProblem, fillZeta } from './convoyGraph';
-import { NeighbourList } from './neighbourList';
+import { DISPLACEMENT_BOX, NeighbourList, mergeBoxes } from './neighbourList';
 import { ConvoyLinks, type LinkStats, type ResolvedComms, resolveComms } from './comms';
 import { type ConvoyGains, ConvoyRole, DEFAULT_CONVOY_GAINS, SUM_STRIDE, cohesionRadius, finishAcceleration } from './convoy';
-import { type LanePlan, gatherSpill, laneBounds, planSpill, reduceSpill, spillBound } from './listLanes';
-import { type FinishConstants, RECORD, finishAndIntegrate, gatherRecords, partnerOffsets, scatterSums, sweepList } from './listSweep';
+import { type LanePlan, gatherSpill, laneBounds, planSpill, reduceSpill, reduceSpillInto, spillBound } from './listLanes';
+import { type FinishConstants, RECORD, finishAndIntegrate, gatherChecked, partnerOffsets, scatterSums, sweepList } from './listSweep';
 import { type PairConstants, type PairFrame, addLink, addOneSided, pairConstants, sweepPairs } from './pairSweep';
 import { type RouteProgress, routeVelocity } from './route';
 import { check } from './validation';
@@ -89,6 +89,10 @@ export class ConvoySwarm {
   protected readonly lanes: number;
   protected readonly plan: LanePlan;
   protected spillCount = 0;
+  /** Positions as of the list's last build (agent order), and each lane's box of the displacements since. */
+  protected readonly buildPos: Float64Array;
+  protected readonly boxes: Float64Array;
+  private readonly box = new Float64Array(DISPLACEMENT_BOX);
   private readonly mark: Int32Array;
   private readonly spillOf: Int32Array;
   private readonly frame: PairFrame;
@@ -124,6 +128,8 @@ export class ConvoySwarm {
     this.vel = this.float64(3 * n);
     this.acc = this.float64(3 * n);
     this.lref = this.float64(9);
+    this.buildPos = this.float64(3 * n);
+    this.boxes = this.float64(DISPLACEMENT_BOX * lanes);
     this.order = this.int32(n);
     this.slotStart = this.int32(n + 1);
     this.plan = { laneStart: this.int32(lanes + 1), spillStart: this.int32(lanes + 1), spillTarget: this.int32(0) };
@@ -252,8 +258,8 @@ export class ConvoySwarm {
     // loop inside step made it run from on-stack-replaced code that deoptimised on every call).
     if (this.comms) this.throughLinks(dt, this.k);
     else if (!naive && !this.zeta) {
-      // the common path: sums, accelerations and the step in slot order, one pass each
-      this.listSweep();
+      // the common path: records, sums, accelerations and the step in slot order, one pass each
+      this.prepareList();
       this.finishList(dt);
       return;
     } else {
@@ -281,14 +287,31 @@ export class ConvoySwarm {
 
   /** The list path's pair sums, left in the slot records. */
   private listSweep(): void {
-    if (this.list.update(this.pos, this.n)) this.replan();
-    this.sweepLanes();
+    this.prepareList();
+    for (let l = 0; l < this.lanes; l++) this.sweepLane(l);
     if (this.spillCount > 0) reduceSpill(this.records, this.plan.spillTarget, this.spillCount, this.n);
+  }
+
+  /**
+   * Every lane's slot and spill records, copied from the agents, with the list valid for them: the
+   * copy also takes each lane's box of the displacements since the build, and when the merged box
+   * says some pair may have closed in by the skin (or on the first step), the list is rebuilt and
+   * the records copied again in its new order.
+   */
+  private prepareList(): void {
+    const { pos, n, box } = this;
+    this.gatherLanes();
+    mergeBoxes(this.boxes, this.lanes, box);
+    if (this.list.reusable(pos, n, box)) return;
+    this.list.rebuild(pos, n);
+    this.replan();
+    this.gatherLanes();
   }
 
   /** After a build of the list: its order and starts, the lanes, the partners as record offsets. */
   protected replan(): void {
     const { n, list, lanes, plan } = this;
+    this.buildPos.set(this.pos.subarray(0, 3 * n)); // what the build saw
     this.order.set(list.order.subarray(0, n));
     this.slotStart.set(list.start.subarray(0, n + 1));
     const pairs = list.pairs;
@@ -307,29 +330,41 @@ export class ConvoySwarm {
     this.spillCount = planSpill(list.partner, this.slotStart, n, lanes, plan, this.offsets, this.mark, this.spillOf);
   }
 
-  /** Every lane's gather and sweep (here in lane order; ThreadedConvoySwarm spreads them over threads). */
-  protected sweepLanes(): void {
-    for (let l = 0; l < this.lanes; l++) this.sweepLane(l);
+  /** Every lane's gather (here in lane order; ThreadedConvoySwarm spreads the lanes over threads). */
+  protected gatherLanes(): void {
+    for (let l = 0; l < this.lanes; l++) this.gatherLane(l);
   }
 
-  /** Lane l: its slot and spill records from the agents, then the pair terms of its slots. */
-  protected sweepLane(l: number): void {
+  /** Lane l: its slot and spill records from the agents, and its displacement box. */
+  protected gatherLane(l: number): void {
     const { pos, vel, order, records, plan, n } = this;
-    const s0 = plan.laneStart[l];
-    const s1 = plan.laneStart[l + 1];
-    gatherRecords(pos, vel, order, s0, s1, records);
+    gatherChecked(pos, vel, this.buildPos, order, plan.laneStart[l], plan.laneStart[l + 1], records, this.boxes, DISPLACEMENT_BOX * l);
     gatherSpill(pos, vel, order, plan.spillTarget, plan.spillStart[l], plan.spillStart[l + 1], n, records);
-    sweepList(records, this.k, this.offsets, this.slotStart, s0, s1);
   }
 
-  /** Every lane's finishAndIntegrate. */
-  protected finishLanes(dt: number): void {
+  /** Lane l: the pair terms of its slots (into its slot and spill records). */
+  protected sweepLane(l: number): void {
+    const { laneStart } = this.plan;
+    sweepList(this.records, this.k, this.offsets, this.slotStart, laneStart[l], laneStart[l + 1]);
+  }
+
+  /**
+   * Every lane's sweep, then every lane's finish. Lane l can be finished once lanes 0 .. l have
+   * swept (only they credit its slots): ThreadedConvoySwarm finishes early lanes while late ones
+   * still sweep.
+   */
+  protected sweepAndFinishLanes(dt: number): void {
+    for (let l = 0; l < this.lanes; l++) this.sweepLane(l);
     for (let l = 0; l < this.lanes; l++) this.finishLane(l, dt);
   }
 
+  /** Lane l: the spill records of earlier lanes into its slots, then finishAndIntegrate. */
   protected finishLane(l: number, dt: number): void {
-    const { laneStart } = this.plan;
-    finishAndIntegrate(this.records, this.order, laneStart[l], laneStart[l + 1], this.fk, this.lref, dt, this.pos, this.vel, this.acc);
+    const { laneStart, spillStart, spillTarget } = this.plan;
+    const s0 = laneStart[l];
+    const s1 = laneStart[l + 1];
+    if (l > 0) reduceSpillInto(this.records, spillTarget, spillStart[l], this.n, s0, s1);
+    finishAndIntegrate(this.records, this.order, s0, s1, this.fk, this.lref, dt, this.pos, this.vel, this.acc);
   }
 
   /** Accelerations and the step from the slot records (the leader's state as it was before the step). */
@@ -342,7 +377,7 @@ export class ConvoySwarm {
       lref[3 + d] = vel[d];
       lref[6 + d] = rv[d];
     }
-    this.finishLanes(dt);
+    this.sweepAndFinishLanes(dt);
   }
 
   /** Links of the graph: consensus, spacing and n_i from each link alone (repulsion stays from the sweep). */

@@ -2,15 +2,18 @@ import { createRequire } from 'node:module';
 import { pathToFileURL } from 'node:url';
 import { MessageChannel, type MessagePort, Worker, receiveMessageOnPort } from 'node:worker_threads';
 import { ConvoySwarm, type ConvoySwarmOptions, MAX_LANES } from './convoySwarm';
-import { type LaneBuffers, PARAM, PHASE_FINISH, PHASE_ID_MASK, PHASE_SWEEP, WORK, claimLane } from './convoyThreadsShared';
+import { type LaneBuffers, PARAM, PHASE_GATHER, PHASE_ID_MASK, PHASE_STEP, WAIT_LIMIT_MS, WAIT_SLICE_MS, WORK, awaitSwept, claimLane, markSwept, phaseTasks } from './convoyThreadsShared';
 
 // ConvoySwarm with its lanes (listLanes.ts) spread over worker threads (Node only: import it from
 // '@cam/sim/threads'; the package's main entry stays free of Node modules for the browser). The
-// agents, the slot records and the list live in SharedArrayBuffers. A step has two phases: gather
-// and sweep, then (after the caller has added the spill records into their slots) finish and
-// integrate. In each phase the caller and the workers claim lanes one at a time from a shared
-// counter until none is left, so a worker the machine does not schedule leaves its lanes to the
-// others instead of holding the step up. The numbers depend on the lane count only, never on who
+// agents, the slot records and the list live in SharedArrayBuffers. A step has two phases: the
+// lanes' gather (with the displacement boxes the list's validity test reads; after a rebuild, the
+// gather again), then every lane's sweep followed by every lane's finish and integration. In each
+// phase the caller and the workers claim tasks one at a time, in order, from a shared counter until
+// none is left, so a worker the machine does not schedule leaves its lanes to the others instead
+// of holding the step up. A lane's finish waits only for the sweeps of the lanes up to it (the
+// only ones that credit its slots; it adds their spill records itself), so early lanes finish
+// while late ones still sweep and the phase has no barrier in its middle. The numbers depend on the lane count only, never on who
 // ran which lane: a ThreadedConvoySwarm gives bit for bit what a ConvoySwarm with the same `lanes`
 // gives in one thread (test/convoyThreads.test.ts).
 //
@@ -26,9 +29,6 @@ export interface ThreadedConvoySwarmOptions extends ConvoySwarmOptions {
 export const MAX_WORKERS = 15;
 /** Lanes per thread by default: small enough pieces that a descheduled thread holds little up. */
 export const LANES_PER_THREAD = 4;
-/** How long a step waits for its lanes before it fails (the first step includes the workers' start). */
-const WAIT_LIMIT_MS = 60_000;
-const WAIT_SLICE_MS = 100;
 
 /**
  * The worker's module. Run from TypeScript sources (through tsx), a worker does not inherit the
@@ -46,6 +46,9 @@ export class ThreadedConvoySwarm extends ConvoySwarm {
   private readonly workers: Worker[] = [];
   private readonly ports: MessagePort[] = [];
   private readonly work = new Int32Array(new SharedArrayBuffer(4 * WORK.size));
+  /** Per lane: the id of the last phase in which it swept. */
+  private readonly swept = new Int32Array(new SharedArrayBuffer(4 * MAX_LANES));
+  private tasksRun = 0;
   private readonly params = new Float64Array(new SharedArrayBuffer(8 * PARAM.size));
   private phaseId = 0;
   private closed = false;
@@ -60,7 +63,7 @@ export class ThreadedConvoySwarm extends ConvoySwarm {
     for (let t = 0; t < workers; t++) {
       const channel = new MessageChannel();
       const worker = new Worker(url, {
-        workerData: { work: this.work, params: this.params, port: channel.port2, k: this.k, fk: { ...this.fk }, lanes },
+        workerData: { work: this.work, swept: this.swept, params: this.params, port: channel.port2, k: this.k, fk: { ...this.fk }, lanes },
         transferList: [channel.port2],
       });
       worker.unref();
@@ -87,6 +90,8 @@ export class ThreadedConvoySwarm extends ConvoySwarm {
       n: this.n,
       pos: this.pos,
       vel: this.vel,
+      buildPos: this.buildPos,
+      boxes: this.boxes,
       acc: this.acc,
       lref: this.lref,
       records: this.records,
@@ -100,30 +105,42 @@ export class ThreadedConvoySwarm extends ConvoySwarm {
     for (const port of this.ports) port.postMessage(buffers);
   }
 
-  protected override sweepLanes(): void {
-    const id = this.begin(PHASE_SWEEP);
-    for (let l = claimLane(this.work, id, this.lanes); l >= 0; l = claimLane(this.work, id, this.lanes)) {
-      this.sweepLane(l);
-      Atomics.add(this.work, WORK.done, 1);
-    }
-    this.join();
+  protected override gatherLanes(): void {
+    this.phase(PHASE_GATHER, 0);
   }
 
-  protected override finishLanes(dt: number): void {
+  protected override sweepAndFinishLanes(dt: number): void {
     this.params[PARAM.dt] = dt;
     this.params[PARAM.maxAccel] = this.fk.maxAccel;
     this.params[PARAM.maxSpeed] = this.fk.maxSpeed;
-    const id = this.begin(PHASE_FINISH);
-    for (let l = claimLane(this.work, id, this.lanes); l >= 0; l = claimLane(this.work, id, this.lanes)) {
-      this.finishLane(l, dt);
-      Atomics.add(this.work, WORK.done, 1);
-    }
-    this.join();
+    this.phase(PHASE_STEP, dt);
   }
 
-  /** Lanes the worker threads ran so far (the caller ran the rest). */
+  /** Runs a phase: the caller claims tasks as the workers do, then waits for the rest. */
+  private phase(kind: number, dt: number): void {
+    const tasks = phaseTasks(kind, this.lanes);
+    const id = this.begin(kind);
+    const { work, lanes } = this;
+    for (let t = claimLane(work, id, tasks); t >= 0; t = claimLane(work, id, tasks)) {
+      if (kind === PHASE_GATHER) this.gatherLane(t);
+      else if (t < lanes) {
+        this.sweepLane(t);
+        markSwept(this.swept, t, id);
+      } else if (awaitSwept(this.swept, work, t - lanes, id)) this.finishLane(t - lanes, dt);
+      Atomics.add(work, WORK.done, 1);
+    }
+    this.join(tasks);
+    this.tasksRun += tasks;
+  }
+
+  /** Lane tasks (a lane's gather, sweep or finish) the worker threads ran so far (the caller ran the rest). */
   get lanesByWorkers(): number {
     return Atomics.load(this.work, WORK.byWorkers);
+  }
+
+  /** The share of all lane tasks so far that the worker threads ran. */
+  get workerShare(): number {
+    return this.tasksRun === 0 ? 0 : this.lanesByWorkers / this.tasksRun;
   }
 
   /** Stops the worker threads; the swarm cannot step after this. */
@@ -150,13 +167,13 @@ export class ThreadedConvoySwarm extends ConvoySwarm {
     return id;
   }
 
-  /** Waits until every lane of the phase is done (the caller ran what the workers did not claim). */
-  private join(): void {
+  /** Waits until every task of the phase is done (the caller ran what the workers did not claim). */
+  private join(tasks: number): void {
     const work = this.work;
     let waited = 0;
     for (;;) {
       const done = Atomics.load(work, WORK.done);
-      if (done === this.lanes) break;
+      if (done === tasks) break;
       if (Atomics.wait(work, WORK.done, done, WAIT_SLICE_MS) === 'timed-out' && (waited += WAIT_SLICE_MS) >= WAIT_LIMIT_MS) {
         throw new Error(`ThreadedConvoySwarm: worker threads did not finish their lanes within ${WAIT_LIMIT_MS} ms`);
       }

@@ -85,3 +85,21 @@ export function reduceSpill(rec: Float64Array, spillTarget: Int32Array, count: n
     for (let m = REC_SUMS; m < RECORD; m++) rec[t + m] += rec[o + m];
   }
 }
+
+/**
+ * reduceSpill for the slots [t0, t1) alone: adds the spill records [0, k1) that stand for one of
+ * them, in spill order. With k1 the spill start of the lane holding [t0, t1) (only earlier lanes
+ * credit a lane's slots), each slot gets the same additions in the same order as from reduceSpill,
+ * so the sums are the same bit for bit; a lane can then be finished as soon as it and the lanes
+ * before it have swept, without waiting for the rest.
+ */
+export function reduceSpillInto(rec: Float64Array, spillTarget: Int32Array, k1: number, n: number, t0: number, t1: number): void {
+  for (let k = 0; k < k1; k++) {
+    const j = spillTarget[k];
+    if (j < t0 || j >= t1) continue;
+    const t = RECORD * j;
+    const o = RECORD * (n + k);
+    rec[t + REC_N] += rec[o + REC_N];
+    for (let m = REC_SUMS; m < RECORD; m++) rec[t + m] += rec[o + m];
+  }
+}

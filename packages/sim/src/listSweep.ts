@@ -1,5 +1,6 @@
 import { SUM_STRIDE } from './convoy';
 import type { PairConstants } from './pairSweep';
+import { clearBox } from './neighbourList';
 import { PHI_CLAMPED, PHI_CLAMPED_BIAS, PHI_CLAMPED_LAST, PHI_TABLE_SCALE, phi } from './phi';
 
 // The pair terms of the N-convoy model over a neighbour list (neighbourList.ts): the same terms as
@@ -47,6 +48,58 @@ export function writeRecord(pos: Float64Array, vel: Float64Array, i: number, rec
 /** Copies the agents of slots [s0, s1) into their records (slot s holds agent order[s]) and clears the sums. */
 export function gatherRecords(pos: Float64Array, vel: Float64Array, order: Int32Array, s0: number, s1: number, rec: Float64Array): void {
   for (let s = s0; s < s1; s++) writeRecord(pos, vel, order[s], rec, RECORD * s);
+}
+
+/**
+ * gatherRecords that also takes the box of the agents' displacements since the list's build (`ref`:
+ * their positions then, agent order) into box[b .. b + DISPLACEMENT_BOX), for the list's validity
+ * test (neighbourList.ts): the copy reads every position anyway, so the test costs no pass of its
+ * own, and each lane takes its own part.
+ */
+export function gatherChecked(pos: Float64Array, vel: Float64Array, ref: Float64Array, order: Int32Array, s0: number, s1: number, rec: Float64Array, box: Float64Array, b: number): void {
+  clearBox(box, b);
+  let loX = Infinity;
+  let loY = Infinity;
+  let loZ = Infinity;
+  let hiX = -Infinity;
+  let hiY = -Infinity;
+  let hiZ = -Infinity;
+  let total = 0;
+  for (let s = s0; s < s1; s++) {
+    const i = order[s];
+    const a = 3 * i;
+    const o = RECORD * s;
+    const px = pos[a];
+    const py = pos[a + 1];
+    const pz = pos[a + 2];
+    rec[o] = px;
+    rec[o + 1] = py;
+    rec[o + 2] = pz;
+    rec[o + 3] = vel[a];
+    rec[o + 4] = vel[a + 1];
+    rec[o + 5] = vel[a + 2];
+    rec[o + N] = 0;
+    rec[o + ID] = i;
+    for (let m = SUMS; m < RECORD; m++) rec[o + m] = 0;
+    const ux = px - ref[a];
+    const uy = py - ref[a + 1];
+    const uz = pz - ref[a + 2];
+    total += ux + uy + uz;
+    if (ux < loX) loX = ux;
+    if (ux > hiX) hiX = ux;
+    if (uy < loY) loY = uy;
+    if (uy > hiY) hiY = uy;
+    if (uz < loZ) loZ = uz;
+    if (uz > hiZ) hiZ = uz;
+    // stored on every pass, not once after the loop (see ConvoySwarm.step)
+    box[b] = loX;
+    box[b + 1] = loY;
+    box[b + 2] = loZ;
+    box[b + 3] = hiX;
+    box[b + 4] = hiY;
+    box[b + 5] = hiZ;
+    box[b + 6] = total;
+  }
 }
 
 /** The records' sums back to agent order, in addPair's layout (stride SUM_STRIDE, n_i last). */

@@ -18,6 +18,37 @@ import { CellList } from './cellList';
 
 const MARGIN = 1e-3;
 
+/**
+ * Numbers per displacement box: lowest x y z, highest x y z of the displacements since the build,
+ * then their sum (x + y + z over every point: not finite when a coordinate is not), one spare.
+ */
+export const DISPLACEMENT_BOX = 8;
+
+/** An empty displacement box at offset b (what a lane without slots reports). */
+export function clearBox(box: Float64Array, b: number): void {
+  box[b] = Infinity;
+  box[b + 1] = Infinity;
+  box[b + 2] = Infinity;
+  box[b + 3] = -Infinity;
+  box[b + 4] = -Infinity;
+  box[b + 5] = -Infinity;
+  box[b + 6] = 0;
+  box[b + 7] = 0;
+}
+
+/** The box of `count` boxes (one per lane, DISPLACEMENT_BOX numbers each) into `out`: the same whatever the lanes. */
+export function mergeBoxes(boxes: Float64Array, count: number, out: Float64Array): void {
+  clearBox(out, 0);
+  for (let l = 0; l < count; l++) {
+    const b = DISPLACEMENT_BOX * l;
+    for (let d = 0; d < 3; d++) {
+      out[d] = Math.min(out[d], boxes[b + d]);
+      out[3 + d] = Math.max(out[3 + d], boxes[b + 3 + d]);
+    }
+    out[6] += boxes[b + 6];
+  }
+}
+
 export class NeighbourList {
   readonly cutoff: number;
   readonly skin: number;
@@ -31,7 +62,7 @@ export class NeighbourList {
   private sx = new Float64Array(0);
   private sy = new Float64Array(0);
   private sz = new Float64Array(0);
-  private readonly box = new Float64Array(6);
+  private readonly box = new Float64Array(DISPLACEMENT_BOX);
   private count_ = -1;
   private builds_ = 0;
 
@@ -60,12 +91,38 @@ export class NeighbourList {
     return true;
   }
 
+  /**
+   * Whether the list still holds for the first `count` points of `positions`, given the bounding box
+   * of their displacements since the build (DISPLACEMENT_BOX layout, as the lanes of ConvoySwarm
+   * gather it while they copy the agents: see mergeBoxes). False when the count changed or the list
+   * was never built; then call rebuild.
+   */
+  reusable(positions: Float64Array, count: number, box: Float64Array): boolean {
+    return count === this.count_ && this.holds(positions, count, box);
+  }
+
+  /** Builds the list for the first `count` points of `positions`. */
+  rebuild(positions: Float64Array, count: number): void {
+    this.build(positions, count);
+  }
+
   /** 2 max |u_k - c| + margin < skin (see the header). */
   private stillValid(positions: Float64Array, count: number): boolean {
     const box = this.box;
     displacementBox(positions, this.ref, count, box);
+    return this.holds(positions, count, box);
+  }
+
+  private holds(positions: Float64Array, count: number, box: Float64Array): boolean {
+    const ex = box[3] - box[0];
+    const ey = box[4] - box[1];
+    const ez = box[5] - box[2];
     // Not finite (a NaN or an infinite coordinate): rebuild, and let the CellList name the point.
-    if (!(box[3] - box[0] < Infinity && box[4] - box[1] < Infinity && box[5] - box[2] < Infinity)) return false;
+    // The sum catches a NaN, which escapes every comparison of the box.
+    if (!(ex < Infinity && ey < Infinity && ez < Infinity && Math.abs(box[6]) < Infinity)) return false;
+    // Every |u_i - u_j| is at most the box's diagonal, which is at least 2 max |u_k - c|: while it
+    // is inside the skin, the second pass is not needed (the same answer, sooner).
+    if (Math.sqrt(ex * ex + ey * ey + ez * ez) + MARGIN < this.skin) return true;
     const worst = largestDeviation(positions, this.ref, count, 0.5 * (box[0] + box[3]), 0.5 * (box[1] + box[4]), 0.5 * (box[2] + box[5]));
     return 2 * Math.sqrt(worst) + MARGIN < this.skin; // false for NaN: rebuild
   }
@@ -141,18 +198,22 @@ function scan(x: Float64Array, y: Float64Array, z: Float64Array, reach2: number,
 
 // The two passes of the validity test, each a loop with nothing after it (see ConvoySwarm.step).
 
-/** Bounding box [lo x, lo y, lo z, hi x, hi y, hi z] of the displacements positions - ref. */
+/** Displacement box (DISPLACEMENT_BOX layout) of positions - ref. */
 function displacementBox(positions: Float64Array, ref: Float64Array, count: number, box: Float64Array): void {
+  clearBox(box, 0);
   let loX = Infinity;
   let loY = Infinity;
   let loZ = Infinity;
   let hiX = -Infinity;
   let hiY = -Infinity;
   let hiZ = -Infinity;
+  let total = 0;
+  box[6] = 0;
   for (let o = 0; o < 3 * count; o += 3) {
     const ux = positions[o] - ref[o];
     const uy = positions[o + 1] - ref[o + 1];
     const uz = positions[o + 2] - ref[o + 2];
+    total += ux + uy + uz;
     if (ux < loX) loX = ux;
     if (ux > hiX) hiX = ux;
     if (uy < loY) loY = uy;
@@ -167,6 +228,7 @@ function displacementBox(positions: Float64Array, ref: Float64Array, count: numb
     box[3] = hiX;
     box[4] = hiY;
     box[5] = hiZ;
+    box[6] = total;
   }
 }
 
