@@ -1,9 +1,9 @@
 import { type MessagePort, receiveMessageOnPort, workerData } from 'node:worker_threads';
-import { gatherSpill, reduceSpillInto } from './listLanes';
+import { type LanePlan, gatherSpill, planLaneSpill, reduceSpillInto } from './listLanes';
 import { type FinishConstants, finishAndIntegrate, gatherChecked, sweepList } from './listSweep';
-import { DISPLACEMENT_BOX } from './neighbourList';
+import { DISPLACEMENT_BOX, type ScanBuffers, scanChunk } from './neighbourList';
 import type { PairConstants } from './pairSweep';
-import { type LaneBuffers, PARAM, PHASE_GATHER, WORK, awaitSwept, claimLane, markSwept, phaseTasks } from './convoyThreadsShared';
+import { type LaneBuffers, PARAM, PHASE_GATHER, PHASE_PLAN, PHASE_SCAN, WORK, type WorkerMessage, awaitSwept, claimLane, markSwept, phaseTasks } from './convoyThreadsShared';
 
 // One worker thread of ThreadedConvoySwarm (convoyThreads.ts). Woken through WORK.seq, it claims
 // tasks of the current phase until none is left (claimLane), runs each, and counts it in WORK.done.
@@ -24,10 +24,11 @@ interface Init {
 
 const { work, swept, params, port, k, fk, lanes } = workerData as Init;
 let buffers: LaneBuffers | null = null;
+let scan: ScanBuffers | null = null;
 
 function gather(b: LaneBuffers, l: number): void {
   gatherChecked(b.pos, b.vel, b.buildPos, b.order, b.laneStart[l], b.laneStart[l + 1], b.records, b.boxes, DISPLACEMENT_BOX * l);
-  gatherSpill(b.pos, b.vel, b.order, b.spillTarget, b.spillStart[l], b.spillStart[l + 1], b.n, b.records);
+  gatherSpill(b.pos, b.vel, b.order, b.spillTarget, b.spillStart[l], b.spillEnd[l], b.n, b.records);
 }
 
 function sweep(b: LaneBuffers, l: number): void {
@@ -39,15 +40,39 @@ function finish(b: LaneBuffers, l: number): void {
   fk.maxSpeed = params[PARAM.maxSpeed];
   const s0 = b.laneStart[l];
   const s1 = b.laneStart[l + 1];
-  if (l > 0) reduceSpillInto(b.records, b.spillTarget, b.spillStart[l], b.n, s0, s1);
+  if (l > 0) reduceSpillInto(b.records, b, l, b.n, s0, s1);
   finishAndIntegrate(b.records, b.order, s0, s1, fk, b.lref, params[PARAM.dt], b.pos, b.vel, b.acc);
+}
+
+/** This thread's scratch for planLaneSpill (n entries each). */
+let mark = new Int32Array(0);
+let spillOf = new Int32Array(0);
+
+function plan(b: LaneBuffers, l: number): void {
+  if (scan === null) throw new Error('no scan buffers before a plan');
+  if (mark.length < b.n) {
+    mark = new Int32Array(b.n);
+    spillOf = new Int32Array(b.n);
+  }
+  const lanePlan: LanePlan = b;
+  planLaneSpill(scan.partner, b.slotStart, b.n, lanePlan, l, b.offsets, mark, spillOf);
 }
 
 function run(kind: number, task: number, id: number): void {
   // The buffers of this phase were posted before it began, so they are here by now.
-  for (let m = receiveMessageOnPort(port); m !== undefined; m = receiveMessageOnPort(port)) buffers = m.message as LaneBuffers;
+  for (let m = receiveMessageOnPort(port); m !== undefined; m = receiveMessageOnPort(port)) {
+    const message = m.message as WorkerMessage;
+    if ('lanes' in message) buffers = message.lanes;
+    else scan = message.scan;
+  }
+  if (kind === PHASE_SCAN) {
+    if (scan === null) throw new Error('no scan buffers before a build');
+    scanChunk(scan, task);
+    return;
+  }
   if (buffers === null) throw new Error('no buffers before the first phase');
-  if (kind === PHASE_GATHER) gather(buffers, task);
+  if (kind === PHASE_PLAN) plan(buffers, task);
+  else if (kind === PHASE_GATHER) gather(buffers, task);
   else if (task < lanes) {
     sweep(buffers, task);
     markSwept(swept, task, id);

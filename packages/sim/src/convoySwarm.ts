@@ -1,10 +1,10 @@
 import { z } from 'zod';
 import { type ConvoyParams, ConvoyComms, type Vec3, VehicleType } from '@cam/protocol';
 import { convoyGraphProblem, fillZeta } from './convoyGraph';
-import { DISPLACEMENT_BOX, NeighbourList, mergeBoxes } from './neighbourList';
+import { DISPLACEMENT_BOX, NeighbourList, type ScanBuffers, mergeBoxes, scanChunk } from './neighbourList';
 import { ConvoyLinks, type LinkStats, type ResolvedComms, resolveComms } from './comms';
 import { type ConvoyGains, ConvoyRole, DEFAULT_CONVOY_GAINS, SUM_STRIDE, cohesionRadius, finishAcceleration } from './convoy';
-import { type LanePlan, gatherSpill, laneBounds, planSpill, reduceSpill, reduceSpillInto, spillBound } from './listLanes';
+import { type LanePlan, gatherSpill, laneBounds, planSpill, reduceSpill, reduceSpillInto, spillRegions } from './listLanes';
 import { type FinishConstants, RECORD, finishAndIntegrate, gatherChecked, partnerOffsets, scatterSums, sweepList } from './listSweep';
 import { type PairConstants, type PairFrame, addLink, addOneSided, pairConstants, sweepPairs } from './pairSweep';
 import { type RouteProgress, routeVelocity } from './route';
@@ -88,13 +88,13 @@ export class ConvoySwarm {
   protected readonly slotStart: Int32Array;
   protected readonly lanes: number;
   protected readonly plan: LanePlan;
-  protected spillCount = 0;
   /** Positions as of the list's last build (agent order), and each lane's box of the displacements since. */
   protected readonly buildPos: Float64Array;
   protected readonly boxes: Float64Array;
   private readonly box = new Float64Array(DISPLACEMENT_BOX);
-  private readonly mark: Int32Array;
-  private readonly spillOf: Int32Array;
+  /** Scratch of planLaneSpill on the caller's thread. */
+  protected readonly mark: Int32Array;
+  protected readonly spillOf: Int32Array;
   private readonly frame: PairFrame;
   private readonly progress: RouteProgress = { segment: 0 };
   private readonly gains: ConvoyGains;
@@ -132,7 +132,7 @@ export class ConvoySwarm {
     this.boxes = this.float64(DISPLACEMENT_BOX * lanes);
     this.order = this.int32(n);
     this.slotStart = this.int32(n + 1);
-    this.plan = { laneStart: this.int32(lanes + 1), spillStart: this.int32(lanes + 1), spillTarget: this.int32(0) };
+    this.plan = { laneStart: this.int32(lanes + 1), spillStart: this.int32(lanes + 1), spillEnd: this.int32(lanes), spillTarget: this.int32(0) };
     this.offsets = this.int32(0);
     this.mark = new Int32Array(lanes > 1 ? n : 0);
     this.spillOf = new Int32Array(lanes > 1 ? n : 0);
@@ -140,7 +140,7 @@ export class ConvoySwarm {
     const sigma = options.params.sigma;
     const skin = options.skin ?? sigma / 40;
     if (!(skin >= 0 && skin <= sigma)) throw new Error(`ConvoySwarm: skin must be between 0 and sigma (${sigma}) m, got ${skin}`);
-    this.list = new NeighbourList(sigma, skin);
+    this.list = new NeighbourList(sigma, skin, { float64: (length) => this.float64(length), int32: (length) => this.int32(length) });
     this.records = this.float64(RECORD * n);
     this.frame = {
       x: new Float64Array(n),
@@ -289,7 +289,7 @@ export class ConvoySwarm {
   private listSweep(): void {
     this.prepareList();
     for (let l = 0; l < this.lanes; l++) this.sweepLane(l);
-    if (this.spillCount > 0) reduceSpill(this.records, this.plan.spillTarget, this.spillCount, this.n);
+    if (this.lanes > 1) reduceSpill(this.records, this.plan, this.lanes, this.n);
   }
 
   /**
@@ -303,13 +303,16 @@ export class ConvoySwarm {
     this.gatherLanes();
     mergeBoxes(this.boxes, this.lanes, box);
     if (this.list.reusable(pos, n, box)) return;
-    this.list.rebuild(pos, n);
-    this.replan();
+    const chunks = this.buildChunks();
+    const scan = this.list.beginBuild(pos, n, chunks);
+    this.scanList(scan, chunks);
+    this.list.endBuild();
+    this.replan(scan);
     this.gatherLanes();
   }
 
   /** After a build of the list: its order and starts, the lanes, the partners as record offsets. */
-  protected replan(): void {
+  protected replan(scan: ScanBuffers): void {
     const { n, list, lanes, plan } = this;
     this.buildPos.set(this.pos.subarray(0, 3 * n)); // what the build saw
     this.order.set(list.order.subarray(0, n));
@@ -321,13 +324,28 @@ export class ConvoySwarm {
       this.offsets = partnerOffsets(list.partner, pairs, this.offsets);
       plan.spillStart[0] = 0;
       plan.spillStart[1] = 0;
-      this.spillCount = 0;
+      plan.spillEnd[0] = 0;
       return;
     }
-    const bound = spillBound(plan.laneStart, lanes, n);
-    if (plan.spillTarget.length < bound) plan.spillTarget = this.int32(bound + (bound >> 2));
-    if (this.records.length < RECORD * (n + bound)) this.records = this.float64(RECORD * (n + bound + (bound >> 2)));
-    this.spillCount = planSpill(list.partner, this.slotStart, n, lanes, plan, this.offsets, this.mark, this.spillOf);
+    const room = spillRegions(scan.runStart, scan.eastEnd, scan.northEnd, scan.runs, plan.laneStart, lanes, plan.spillStart);
+    if (plan.spillTarget.length < room) plan.spillTarget = this.int32(room + (room >> 2));
+    if (this.records.length < RECORD * (n + room)) this.records = this.float64(RECORD * (n + room + (room >> 2)));
+    this.planLanes();
+  }
+
+  /** Every lane's partner offsets and spill records (planLaneSpill; ThreadedConvoySwarm plans the lanes on its threads). */
+  protected planLanes(): void {
+    planSpill(this.list.partner, this.slotStart, this.n, this.lanes, this.plan, this.offsets, this.mark, this.spillOf);
+  }
+
+  /** Chunks of a build's scan (ThreadedConvoySwarm: one per lane, so that its threads share a build). */
+  protected buildChunks(): number {
+    return 1;
+  }
+
+  /** The chunks of a build's scan (here in order; ThreadedConvoySwarm spreads them over threads). */
+  protected scanList(scan: ScanBuffers, chunks: number): void {
+    for (let c = 0; c < chunks; c++) scanChunk(scan, c);
   }
 
   /** Every lane's gather (here in lane order; ThreadedConvoySwarm spreads the lanes over threads). */
@@ -339,7 +357,7 @@ export class ConvoySwarm {
   protected gatherLane(l: number): void {
     const { pos, vel, order, records, plan, n } = this;
     gatherChecked(pos, vel, this.buildPos, order, plan.laneStart[l], plan.laneStart[l + 1], records, this.boxes, DISPLACEMENT_BOX * l);
-    gatherSpill(pos, vel, order, plan.spillTarget, plan.spillStart[l], plan.spillStart[l + 1], n, records);
+    gatherSpill(pos, vel, order, plan.spillTarget, plan.spillStart[l], plan.spillEnd[l], n, records);
   }
 
   /** Lane l: the pair terms of its slots (into its slot and spill records). */
@@ -360,10 +378,10 @@ export class ConvoySwarm {
 
   /** Lane l: the spill records of earlier lanes into its slots, then finishAndIntegrate. */
   protected finishLane(l: number, dt: number): void {
-    const { laneStart, spillStart, spillTarget } = this.plan;
+    const { laneStart } = this.plan;
     const s0 = laneStart[l];
     const s1 = laneStart[l + 1];
-    if (l > 0) reduceSpillInto(this.records, spillTarget, spillStart[l], this.n, s0, s1);
+    if (l > 0) reduceSpillInto(this.records, this.plan, l, this.n, s0, s1);
     finishAndIntegrate(this.records, this.order, s0, s1, this.fk, this.lref, dt, this.pos, this.vel, this.acc);
   }
 

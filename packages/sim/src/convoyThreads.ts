@@ -2,7 +2,9 @@ import { createRequire } from 'node:module';
 import { pathToFileURL } from 'node:url';
 import { MessageChannel, type MessagePort, Worker, receiveMessageOnPort } from 'node:worker_threads';
 import { ConvoySwarm, type ConvoySwarmOptions, MAX_LANES } from './convoySwarm';
-import { type LaneBuffers, PARAM, PHASE_GATHER, PHASE_ID_MASK, PHASE_STEP, WAIT_LIMIT_MS, WAIT_SLICE_MS, WORK, awaitSwept, claimLane, markSwept, phaseTasks } from './convoyThreadsShared';
+import { planLaneSpill } from './listLanes';
+import { type ScanBuffers, scanChunk } from './neighbourList';
+import { type LaneBuffers, PARAM, PHASE_GATHER, PHASE_ID_MASK, PHASE_PLAN, PHASE_SCAN, PHASE_STEP, type WorkerMessage, WAIT_LIMIT_MS, WAIT_SLICE_MS, WORK, awaitSwept, claimLane, markSwept, phaseTasks } from './convoyThreadsShared';
 
 // ConvoySwarm with its lanes (listLanes.ts) spread over worker threads (Node only: import it from
 // '@cam/sim/threads'; the package's main entry stays free of Node modules for the browser). The
@@ -49,6 +51,8 @@ export class ThreadedConvoySwarm extends ConvoySwarm {
   /** Per lane: the id of the last phase in which it swept. */
   private readonly swept = new Int32Array(new SharedArrayBuffer(4 * MAX_LANES));
   private tasksRun = 0;
+  private scan: ScanBuffers | null = null;
+  private planned = false;
   private readonly params = new Float64Array(new SharedArrayBuffer(8 * PARAM.size));
   private phaseId = 0;
   private closed = false;
@@ -84,8 +88,13 @@ export class ThreadedConvoySwarm extends ConvoySwarm {
     return new Int32Array(new SharedArrayBuffer(4 * length));
   }
 
-  protected override replan(): void {
-    super.replan();
+  protected override replan(scan: ScanBuffers): void {
+    super.replan(scan);
+    this.planned = true;
+  }
+
+  /** After a build: the lanes' buffers (new arrays, some of them) to the workers, then the lanes planned on every thread. */
+  protected override planLanes(): void {
     const buffers: LaneBuffers = {
       n: this.n,
       pos: this.pos,
@@ -100,13 +109,29 @@ export class ThreadedConvoySwarm extends ConvoySwarm {
       slotStart: this.slotStart,
       laneStart: this.plan.laneStart,
       spillStart: this.plan.spillStart,
+      spillEnd: this.plan.spillEnd,
       spillTarget: this.plan.spillTarget,
     };
-    for (const port of this.ports) port.postMessage(buffers);
+    const message: WorkerMessage = { lanes: buffers };
+    for (const port of this.ports) port.postMessage(message);
+    this.phase(PHASE_PLAN, 0);
+  }
+
+  protected override buildChunks(): number {
+    return this.lanes;
+  }
+
+  protected override scanList(scan: ScanBuffers): void {
+    this.scan = scan;
+    const message: WorkerMessage = { scan };
+    for (const port of this.ports) port.postMessage(message);
+    this.phase(PHASE_SCAN, 0);
   }
 
   protected override gatherLanes(): void {
-    this.phase(PHASE_GATHER, 0);
+    // before the first build every lane is empty, and the workers have no buffers yet
+    if (!this.planned) super.gatherLanes();
+    else this.phase(PHASE_GATHER, 0);
   }
 
   protected override sweepAndFinishLanes(dt: number): void {
@@ -123,6 +148,8 @@ export class ThreadedConvoySwarm extends ConvoySwarm {
     const { work, lanes } = this;
     for (let t = claimLane(work, id, tasks); t >= 0; t = claimLane(work, id, tasks)) {
       if (kind === PHASE_GATHER) this.gatherLane(t);
+      else if (kind === PHASE_SCAN) scanChunk(this.scan!, t);
+      else if (kind === PHASE_PLAN) planLaneSpill(this.scan!.partner, this.slotStart, this.n, this.plan, t, this.offsets, this.mark, this.spillOf);
       else if (t < lanes) {
         this.sweepLane(t);
         markSwept(this.swept, t, id);

@@ -1,3 +1,5 @@
+import type { ScanBuffers } from './neighbourList';
+
 // What ThreadedConvoySwarm (convoyThreads.ts) and its worker threads (convoyLaneWorker.ts) share:
 // the layout of the work words and parameters, the lane-claiming protocol, and the buffers a
 // worker sweeps.
@@ -16,11 +18,18 @@ export const PARAM = { dt: 0, maxAccel: 1, maxSpeed: 2, size: 3 } as const;
 /** Phase kinds: the lanes' gather (tasks 0 .. lanes - 1: lane t); their sweep and finish (tasks 0 .. 2 lanes - 1: sweep lane t, then finish lane t - lanes). */
 export const PHASE_GATHER = 0;
 export const PHASE_STEP = 1;
+/** A build of the neighbour list: tasks 0 .. lanes - 1, chunk t of its scan (NeighbourList.beginBuild). */
+export const PHASE_SCAN = 2;
+/** After a build: tasks 0 .. lanes - 1, lane t's partner offsets and spill records (planLaneSpill). */
+export const PHASE_PLAN = 3;
 
 /** Tasks of a phase of that kind. */
 export function phaseTasks(kind: number, lanes: number): number {
-  return kind === PHASE_GATHER ? lanes : 2 * lanes;
+  return kind === PHASE_STEP ? 2 * lanes : lanes;
 }
+
+/** What the caller posts to a worker before a phase that needs it: the lanes' buffers after a replan, a build's scan buffers. */
+export type WorkerMessage = { lanes: LaneBuffers } | { scan: ScanBuffers };
 
 /** How long a thread waits for a lane's sweep before it gives up (the first step includes the workers' start). */
 export const WAIT_LIMIT_MS = 60_000;
@@ -86,5 +95,6 @@ export interface LaneBuffers {
   slotStart: Int32Array;
   laneStart: Int32Array;
   spillStart: Int32Array;
+  spillEnd: Int32Array;
   spillTarget: Int32Array;
 }

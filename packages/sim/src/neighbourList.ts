@@ -55,23 +55,49 @@ export class NeighbourList {
   private readonly cells: CellList;
   /** order[s]: the point in slot s, as of the last build. */
   order = new Int32Array(0);
-  /** Partners of slot s: partner[start[s] .. start[s + 1]), slots within cutoff + skin at the build. */
-  start = new Int32Array(1);
-  partner = new Int32Array(0);
   private ref = new Float64Array(0);
-  private sx = new Float64Array(0);
-  private sy = new Float64Array(0);
-  private sz = new Float64Array(0);
+  private readonly alloc: ArrayAllocator;
+  private readonly scanBuffers: ScanBuffers;
+  private chunks = 1;
   private readonly box = new Float64Array(DISPLACEMENT_BOX);
   private count_ = -1;
   private builds_ = 0;
 
-  constructor(cutoff: number, skin: number) {
+  /** `alloc`: how the arrays a scan shares are allocated (plain arrays by default). */
+  constructor(cutoff: number, skin: number, alloc: ArrayAllocator = PLAIN) {
     if (!(cutoff > 0) || !Number.isFinite(cutoff)) throw new Error(`NeighbourList: cutoff must be a positive finite number, got ${cutoff}`);
     if (!(skin >= 0) || !Number.isFinite(skin)) throw new Error(`NeighbourList: skin must be a finite number >= 0, got ${skin}`);
     this.cutoff = cutoff;
     this.skin = skin;
     this.cells = new CellList(cutoff + skin);
+    this.alloc = alloc;
+    const none = new Int32Array(0);
+    const reach = cutoff + skin;
+    this.scanBuffers = {
+      reach2: reach * reach,
+      runs: 0,
+      sx: new Float64Array(0),
+      sy: new Float64Array(0),
+      sz: new Float64Array(0),
+      runStart: none,
+      eastEnd: none,
+      northStart: none,
+      northEnd: none,
+      chunkRun: none,
+      chunkBase: none,
+      chunkEnd: none,
+      start: new Int32Array(1),
+      partner: none,
+    };
+  }
+
+  /** Partners of slot s: partner[start[s] .. start[s + 1]), slots within cutoff + skin at the build. */
+  get start(): Int32Array {
+    return this.scanBuffers.start;
+  }
+
+  get partner(): Int32Array {
+    return this.scanBuffers.partner;
   }
 
   /** Builds so far (a step that reused the list did not build). */
@@ -128,46 +154,156 @@ export class NeighbourList {
   }
 
   private build(positions: Float64Array, count: number): void {
+    const b = this.beginBuild(positions, count, 1);
+    scanChunk(b, 0);
+    this.endBuild();
+  }
+
+  /**
+   * The first part of a build, for callers that scan in parallel: sorts the points by cell and
+   * cuts the runs (cells) into `chunks` parts of about equal candidates. Then call scanChunk for
+   * every chunk (in any order, on any thread: each writes its own range of `partner` and its own
+   * slots' starts), then endBuild. rebuild does the three in one thread; the list is the same bit
+   * for bit whatever the chunks.
+   */
+  beginBuild(positions: Float64Array, count: number, chunks: number): ScanBuffers {
+    if (!(Number.isInteger(chunks) && chunks >= 1)) throw new Error(`NeighbourList: chunks must be a positive integer, got ${chunks}`);
     const cells = this.cells;
     cells.build(positions, count);
+    const b = this.scanBuffers;
+    const { alloc } = this;
     if (this.order.length < count) {
       this.order = new Int32Array(count);
-      this.start = new Int32Array(count + 1);
       this.ref = new Float64Array(3 * count);
-      this.sx = new Float64Array(count);
-      this.sy = new Float64Array(count);
-      this.sz = new Float64Array(count);
+      b.start = alloc.int32(count + 1);
+      b.sx = alloc.float64(count);
+      b.sy = alloc.float64(count);
+      b.sz = alloc.float64(count);
     }
-    const { order, start, sx, sy, sz } = this;
+    const runs = cells.runs;
+    b.runs = runs;
+    if (b.eastEnd.length < runs) {
+      const cap = runs + (runs >> 1);
+      b.runStart = alloc.int32(cap + 1);
+      b.eastEnd = alloc.int32(cap);
+      b.northStart = alloc.int32(cap);
+      b.northEnd = alloc.int32(cap);
+    }
+    if (b.chunkRun.length < chunks + 1) {
+      b.chunkRun = alloc.int32(chunks + 1);
+      b.chunkBase = alloc.int32(chunks + 1);
+      b.chunkEnd = alloc.int32(chunks);
+    }
+    this.chunks = chunks;
+    const order = this.order;
     order.set(cells.order.subarray(0, count));
     this.ref.set(positions.subarray(0, 3 * count));
-    this.count_ = count;
-    this.builds_++;
-    gatherPositions(positions, order, count, sx, sy, sz);
-    const reach = this.cutoff + this.skin;
-    const reach2 = reach * reach;
-    const { runStart, eastEnd, northStart, northEnd } = cells;
-    let m = 0;
-    start[0] = 0;
-    for (let r = 0, runs = cells.runs; r < runs; r++) {
-      const end = runStart[r + 1];
-      const east = eastEnd[r];
-      const n0 = northStart[r];
-      const n1 = northEnd[r];
-      for (let i = runStart[r]; i < end; i++) {
-        // Room for every candidate: the scan writes each one and advances past those within reach.
-        const need = m + (east - i - 1) + (n1 - n0);
-        if (need > this.partner.length) {
-          const grown = new Int32Array(Math.max(need, 2 * this.partner.length, 1024));
-          grown.set(this.partner.subarray(0, m));
-          this.partner = grown;
-        }
-        m = scan(sx, sy, sz, reach2, i, i + 1, east, this.partner, m);
-        m = scan(sx, sy, sz, reach2, i, n0, n1, this.partner, m);
-        start[i + 1] = m;
+    gatherPositions(positions, order, count, b.sx, b.sy, b.sz);
+    b.runStart.set(cells.runStart.subarray(0, runs + 1));
+    b.eastEnd.set(cells.eastEnd.subarray(0, runs));
+    b.northStart.set(cells.northStart.subarray(0, runs));
+    b.northEnd.set(cells.northEnd.subarray(0, runs));
+    const total = chunkRuns(b, runs, chunks);
+    // room for every candidate: a chunk writes each one and advances past those within reach
+    if (b.partner.length < total) b.partner = alloc.int32(Math.max(1024, total + (total >> 2)));
+    b.start[0] = 0;
+    return b;
+  }
+
+  /** The last part of a build: the chunks' partners moved together into one CSR list. */
+  endBuild(): void {
+    const b = this.scanBuffers;
+    const { partner, start, runStart, chunkRun, chunkBase, chunkEnd } = b;
+    let m = chunkEnd[0];
+    for (let c = 1; c < this.chunks; c++) {
+      const base = chunkBase[c];
+      const shift = base - m;
+      if (shift > 0) {
+        partner.copyWithin(m, base, chunkEnd[c]);
+        for (let i = runStart[chunkRun[c]], end = runStart[chunkRun[c + 1]]; i < end; i++) start[i + 1] -= shift;
       }
+      m += chunkEnd[c] - base;
+    }
+    this.count_ = this.cells.size;
+    this.builds_++;
+  }
+}
+
+/** What a build's scan reads and writes: the arrays a NeighbourList's allocator gave (shared memory, for scans on worker threads). */
+export interface ScanBuffers {
+  /** (cutoff + skin)^2. */
+  reach2: number;
+  /** Positions in slot order. */
+  sx: Float64Array;
+  sy: Float64Array;
+  sz: Float64Array;
+  /** Occupied cells (runs) of the build. */
+  runs: number;
+  /** Per run (cell, sorted): its slots [runStart[r], runStart[r + 1]); [slot + 1, eastEnd[r]) and [northStart[r], northEnd[r]): its candidates (CellList). */
+  runStart: Int32Array;
+  eastEnd: Int32Array;
+  northStart: Int32Array;
+  northEnd: Int32Array;
+  /** Chunk c: runs [chunkRun[c], chunkRun[c + 1]), partners written from chunkBase[c] up to chunkEnd[c]. */
+  chunkRun: Int32Array;
+  chunkBase: Int32Array;
+  chunkEnd: Int32Array;
+  /** The list (CSR): slot s's partners are partner[start[s] .. start[s + 1]). */
+  start: Int32Array;
+  partner: Int32Array;
+}
+
+/** Allocates the arrays a parallel scan shares (ConvoySwarm's lanes: SharedArrayBuffers on threads). */
+export interface ArrayAllocator {
+  float64(length: number): Float64Array;
+  int32(length: number): Int32Array;
+}
+
+const PLAIN: ArrayAllocator = { float64: (length) => new Float64Array(length), int32: (length) => new Int32Array(length) };
+
+/** Cuts runs [0, runs) into chunks of about equal candidates (fills chunkRun, chunkBase); returns the candidates in all. */
+function chunkRuns(b: ScanBuffers, runs: number, chunks: number): number {
+  const { runStart, eastEnd, northStart, northEnd, chunkRun, chunkBase } = b;
+  let total = 0;
+  for (let r = 0; r < runs; r++) total += runCandidates(runStart[r], runStart[r + 1], eastEnd[r], northEnd[r] - northStart[r]);
+  chunkRun[0] = 0;
+  chunkBase[0] = 0;
+  let r = 0;
+  let before = 0;
+  for (let c = 1; c < chunks; c++) {
+    const target = (total * c) / chunks;
+    for (; r < runs && before < target; r++) before += runCandidates(runStart[r], runStart[r + 1], eastEnd[r], northEnd[r] - northStart[r]);
+    chunkRun[c] = r;
+    chunkBase[c] = before;
+  }
+  chunkRun[chunks] = runs;
+  chunkBase[chunks] = total;
+  return total;
+}
+
+/** Candidates of a run of slots [s0, s1): the rest of its own slice up to east, and the north slice, for each slot. */
+function runCandidates(s0: number, s1: number, east: number, north: number): number {
+  const z = s1 - s0;
+  // sum over i in [s0, s1) of (east - i - 1) + north
+  return z * (east - 1 + north) - (z * (s0 + s1 - 1)) / 2;
+}
+
+/** One chunk of a build's scan (see NeighbourList.beginBuild): the partners of its runs' slots, and their starts. */
+export function scanChunk(b: ScanBuffers, c: number): void {
+  const { sx, sy, sz, reach2, runStart, eastEnd, northStart, northEnd, start, partner } = b;
+  let m = b.chunkBase[c];
+  for (let r = b.chunkRun[c], r1 = b.chunkRun[c + 1]; r < r1; r++) {
+    const end = runStart[r + 1];
+    const east = eastEnd[r];
+    const n0 = northStart[r];
+    const n1 = northEnd[r];
+    for (let i = runStart[r]; i < end; i++) {
+      m = scan(sx, sy, sz, reach2, i, i + 1, east, partner, m);
+      m = scan(sx, sy, sz, reach2, i, n0, n1, partner, m);
+      start[i + 1] = m;
     }
   }
+  b.chunkEnd[c] = m;
 }
 
 /** Positions in slot order. */

@@ -1,8 +1,8 @@
 import { describe, expect, it } from 'vitest';
 import { DEFAULT_CONVOY_GAINS, DEFAULT_CONVOY_PARAMS } from '../src/convoy';
-import { type LanePlan, gatherSpill, laneBounds, planSpill, reduceSpill, reduceSpillInto, spillBound } from '../src/listLanes';
+import { type LanePlan, gatherSpill, laneBounds, planLaneSpill, planSpill, reduceSpill, reduceSpillInto, spillRegions } from '../src/listLanes';
 import { RECORD, gatherChecked, gatherRecords, sweepList } from '../src/listSweep';
-import { DISPLACEMENT_BOX, NeighbourList, mergeBoxes } from '../src/neighbourList';
+import { DISPLACEMENT_BOX, NeighbourList, mergeBoxes, scanChunk } from '../src/neighbourList';
 import { pairConstants } from '../src/pairSweep';
 import { Rng } from '../src/rng';
 
@@ -28,27 +28,42 @@ describe('list lanes', () => {
     const n = 1500;
     const { pos, vel } = scatter(rng, n, 1500);
     const list = new NeighbourList(250, 6.25);
-    list.rebuild(pos, n);
+    const scan = list.beginBuild(pos, n, 1);
+    scanChunk(scan, 0);
+    list.endBuild();
     const k = pairConstants(DEFAULT_CONVOY_PARAMS, DEFAULT_CONVOY_GAINS, false);
     for (const lanes of [2, 5, 9]) {
-      const plan: LanePlan = { laneStart: new Int32Array(lanes + 1), spillStart: new Int32Array(lanes + 1), spillTarget: new Int32Array(0) };
+      const plan: LanePlan = { laneStart: new Int32Array(lanes + 1), spillStart: new Int32Array(lanes + 1), spillEnd: new Int32Array(lanes), spillTarget: new Int32Array(0) };
       laneBounds(list.start, n, lanes, plan.laneStart);
-      const bound = spillBound(plan.laneStart, lanes, n);
-      plan.spillTarget = new Int32Array(bound);
+      const room = spillRegions(scan.runStart, scan.eastEnd, scan.northEnd, scan.runs, plan.laneStart, lanes, plan.spillStart);
+      plan.spillTarget = new Int32Array(room);
       const offsets = new Int32Array(list.pairs);
-      const count = planSpill(list.partner, list.start, n, lanes, plan, offsets, new Int32Array(n), new Int32Array(n));
+      planSpill(list.partner, list.start, n, lanes, plan, offsets, new Int32Array(n), new Int32Array(n));
+      // lanes planned on their own, in reverse order, with scratch left over from the others: the same plan
+      const again = new Int32Array(list.pairs);
+      const planAgain: LanePlan = { ...plan, spillEnd: new Int32Array(lanes), spillTarget: new Int32Array(room) };
+      const mark = new Int32Array(n).fill(3);
+      const spillOf = new Int32Array(n);
+      for (let l = lanes - 1; l >= 0; l--) planLaneSpill(list.partner, list.start, n, planAgain, l, again, mark, spillOf);
+      expect(Array.from(again)).toEqual(Array.from(offsets));
+      expect(Array.from(planAgain.spillEnd)).toEqual(Array.from(plan.spillEnd));
+      let count = 0;
+      for (let l = 0; l < lanes; l++) {
+        expect(plan.spillEnd[l]).toBeLessThanOrEqual(plan.spillStart[l + 1]); // within the lane's region
+        count += plan.spillEnd[l] - plan.spillStart[l];
+      }
       expect(count).toBeGreaterThan(0);
-      const rec = new Float64Array(RECORD * (n + count));
+      const rec = new Float64Array(RECORD * (n + room));
       for (let l = 0; l < lanes; l++) {
         gatherRecords(pos, vel, list.order, plan.laneStart[l], plan.laneStart[l + 1], rec);
-        gatherSpill(pos, vel, list.order, plan.spillTarget, plan.spillStart[l], plan.spillStart[l + 1], n, rec);
+        gatherSpill(pos, vel, list.order, plan.spillTarget, plan.spillStart[l], plan.spillEnd[l], n, rec);
         sweepList(rec, k, offsets, list.start, plan.laneStart[l], plan.laneStart[l + 1]);
       }
       const whole = Float64Array.from(rec);
-      reduceSpill(whole, plan.spillTarget, count, n);
+      reduceSpill(whole, plan, lanes, n);
       // lanes in reverse order: each lane's additions depend on nothing but the spill records
       const byLane = Float64Array.from(rec);
-      for (let l = lanes - 1; l > 0; l--) reduceSpillInto(byLane, plan.spillTarget, plan.spillStart[l], n, plan.laneStart[l], plan.laneStart[l + 1]);
+      for (let l = lanes - 1; l > 0; l--) reduceSpillInto(byLane, plan, l, n, plan.laneStart[l], plan.laneStart[l + 1]);
       let differing = 0;
       for (let m = 0; m < RECORD * n; m++) if (!Object.is(whole[m], byLane[m])) differing++;
       expect(differing).toBe(0);

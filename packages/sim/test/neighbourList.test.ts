@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { NeighbourList } from '../src/neighbourList';
+import { NeighbourList, scanChunk } from '../src/neighbourList';
 import { Rng } from '../src/rng';
 
 /** How often each pair (lo * count + hi, point indices) is listed. */
@@ -110,6 +110,27 @@ describe('NeighbourList', () => {
     const tight = new NeighbourList(250, 0);
     tight.update(pos, n);
     expect(tight.update(pos, n)).toBe(true);
+  });
+
+  it('a build scanned in chunks, in any order, gives the list of a build in one piece', () => {
+    const rng = new Rng(44);
+    for (const [n, extent] of [[3000, 3000], [40, 50], [700, 40_000]] as const) {
+      const pos = scatter(rng, n, extent);
+      const whole = new NeighbourList(250, 6.25);
+      whole.rebuild(pos, n);
+      for (const chunks of [1, 2, 7, 16]) {
+        const parts = new NeighbourList(250, 6.25);
+        const scan = parts.beginBuild(pos, n, chunks);
+        for (let c = chunks - 1; c >= 0; c--) scanChunk(scan, c);
+        parts.endBuild();
+        expect(parts.builds).toBe(1);
+        expect(parts.pairs).toBe(whole.pairs);
+        expect(Array.from(parts.order.subarray(0, n))).toEqual(Array.from(whole.order.subarray(0, n)));
+        expect(Array.from(parts.start.subarray(0, n + 1))).toEqual(Array.from(whole.start.subarray(0, n + 1)));
+        expect(Array.from(parts.partner.subarray(0, whole.pairs))).toEqual(Array.from(whole.partner.subarray(0, whole.pairs)));
+      }
+    }
+    expect(() => new NeighbourList(250, 6.25).beginBuild(new Float64Array(3), 1, 0)).toThrow(/chunks must be a positive integer, got 0/);
   });
 
   it('names the problem of bad input', () => {
