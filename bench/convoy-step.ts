@@ -5,7 +5,9 @@
 // code as ConvoySwarm with `skin: 12.5`, bit for bit); next to it: the step before the neighbour list
 // (`previous`, a cell list rebuilt every step, bench/lib/convoy-swarm-previous.ts), other skins
 // (6.25 m = sigma / 40 is today's default), the sweep cut into lanes in one thread, and
-// ThreadedConvoySwarm (lanes on worker threads). Prints per variant the
+// ThreadedConvoySwarm (lanes on worker threads: 8 lanes at skins 6.25 m and 12.5 m, 16 lanes). The
+// `list` variant runs today's code (its sweep and validity test got faster with it); `previous`
+// is a fixed reference. Prints per variant the
 // median and the mean ms per step (the mean carries the list rebuilds), the median CPU ms of the
 // process (every thread), list / variant (above 1: the variant is faster), builds, and the largest
 // difference from `list` (rounding), whether the threads gave the one-thread numbers bit for bit, and before
@@ -67,8 +69,8 @@ const VARIANTS: Variant[] = [
   { name: 'skin 6.25 m (the default)', make: (n) => new ConvoySwarm(options(n)) },
   { name: 'skin 25 m', make: (n) => new ConvoySwarm({ ...options(n), skin: 25 }) },
   { name: '8 lanes, one thread, skin 6.25 m', make: (n) => new ConvoySwarm({ ...options(n), lanes: 8 }) },
-  { name: '16 lanes, one thread, skin 6.25 m', make: (n) => new ConvoySwarm({ ...options(n), lanes: 16 }) },
   { name: 'threads: 1 worker, 16 lanes, 6.25 m', make: (n) => new ThreadedConvoySwarm({ ...options(n), workers: 1, lanes: 16 }) },
+  { name: 'threads: 1 worker, 8 lanes, 12.5 m', make: (n) => new ThreadedConvoySwarm({ ...options(n), workers: 1, skin: 12.5 }) },
   { name: 'threads: 1 worker, 8 lanes, 6.25 m', make: (n) => new ThreadedConvoySwarm({ ...options(n), workers: 1 }) },
 ];
 const THREADS = VARIANTS[VARIANTS.length - 1];
@@ -118,7 +120,7 @@ function compare(n: number, steps: number, variants: Variant[]): Row[] {
   // the same lanes in one thread and on threads must give the same numbers bit for bit
   for (const t of swarms) {
     if (!(t instanceof ThreadedConvoySwarm)) continue;
-    const one = swarms.find((s) => s instanceof ConvoySwarm && !(s instanceof ThreadedConvoySwarm) && s.laneCount === t.laneCount);
+    const one = swarms.find((s) => s instanceof ConvoySwarm && !(s instanceof ThreadedConvoySwarm) && s.laneCount === t.laneCount && s.options.skin === t.options.skin);
     if (!one) continue;
     let differing = 0;
     for (let k = 0; k < 3 * n; k++) if (!Object.is(one.pos[k], t.pos[k]) || !Object.is(one.vel[k], t.vel[k])) differing++;

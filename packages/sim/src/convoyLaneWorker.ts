@@ -3,7 +3,7 @@ import { type LanePlan, gatherSpill, planLaneSpill, reduceSpillInto } from './li
 import { type FinishConstants, finishAndIntegrate, gatherChecked, sweepList } from './listSweep';
 import { DISPLACEMENT_BOX, type ScanBuffers, scanChunk } from './neighbourList';
 import type { PairConstants } from './pairSweep';
-import { type LaneBuffers, PARAM, PHASE_GATHER, PHASE_PLAN, PHASE_SCAN, WORK, type WorkerMessage, awaitSwept, claimLane, markSwept, phaseTasks } from './convoyThreadsShared';
+import { type LaneBuffers, PARAM, PHASE_GATHER, PHASE_PLAN, PHASE_SCAN, WORK, type WorkerMessage, awaitSwept, claimLane, markSwept, phaseTasks, spinWhile } from './convoyThreadsShared';
 
 // One worker thread of ThreadedConvoySwarm (convoyThreads.ts). Woken through WORK.seq, it claims
 // tasks of the current phase until none is left (claimLane), runs each, and counts it in WORK.done.
@@ -25,6 +25,8 @@ interface Init {
 const { work, swept, params, port, k, fk, lanes } = workerData as Init;
 let buffers: LaneBuffers | null = null;
 let scan: ScanBuffers | null = null;
+/** WORK.posted when this thread last read its port. */
+let read = 0;
 
 function gather(b: LaneBuffers, l: number): void {
   gatherChecked(b.pos, b.vel, b.buildPos, b.order, b.laneStart[l], b.laneStart[l + 1], b.records, b.boxes, DISPLACEMENT_BOX * l);
@@ -60,11 +62,13 @@ function plan(b: LaneBuffers, l: number): void {
 
 function run(kind: number, task: number, id: number): void {
   // The buffers of this phase were posted before it began, so they are here by now.
-  for (let m = receiveMessageOnPort(port); m !== undefined; m = receiveMessageOnPort(port)) {
+  const posted = Atomics.load(work, WORK.posted);
+  for (let m = posted === read ? undefined : receiveMessageOnPort(port); m !== undefined; m = receiveMessageOnPort(port)) {
     const message = m.message as WorkerMessage;
     if ('lanes' in message) buffers = message.lanes;
     else scan = message.scan;
   }
+  read = posted;
   if (kind === PHASE_SCAN) {
     if (scan === null) throw new Error('no scan buffers before a build');
     scanChunk(scan, task);
@@ -81,7 +85,7 @@ function run(kind: number, task: number, id: number): void {
 
 let seen = 0;
 for (;;) {
-  Atomics.wait(work, WORK.seq, seen);
+  if (spinWhile(work, WORK.seq, seen) === seen) Atomics.wait(work, WORK.seq, seen);
   seen = Atomics.load(work, WORK.seq);
   if (Atomics.load(work, WORK.stop) !== 0) break;
   const id = Atomics.load(work, WORK.phaseId);

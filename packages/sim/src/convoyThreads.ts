@@ -4,7 +4,7 @@ import { MessageChannel, type MessagePort, Worker, receiveMessageOnPort } from '
 import { ConvoySwarm, type ConvoySwarmOptions, MAX_LANES } from './convoySwarm';
 import { planLaneSpill } from './listLanes';
 import { type ScanBuffers, scanChunk } from './neighbourList';
-import { type LaneBuffers, PARAM, PHASE_GATHER, PHASE_ID_MASK, PHASE_PLAN, PHASE_SCAN, PHASE_STEP, type WorkerMessage, WAIT_LIMIT_MS, WAIT_SLICE_MS, WORK, awaitSwept, claimLane, markSwept, phaseTasks } from './convoyThreadsShared';
+import { type LaneBuffers, PARAM, PHASE_GATHER, PHASE_ID_MASK, PHASE_PLAN, PHASE_SCAN, PHASE_STEP, type WorkerMessage, WAIT_LIMIT_MS, WAIT_SLICE_MS, WORK, awaitSwept, claimLane, markSwept, phaseTasks, spinWhile } from './convoyThreadsShared';
 
 // ConvoySwarm with its lanes (listLanes.ts) spread over worker threads (Node only: import it from
 // '@cam/sim/threads'; the package's main entry stays free of Node modules for the browser). The
@@ -114,6 +114,7 @@ export class ThreadedConvoySwarm extends ConvoySwarm {
     };
     const message: WorkerMessage = { lanes: buffers };
     for (const port of this.ports) port.postMessage(message);
+    Atomics.add(this.work, WORK.posted, 1);
     this.phase(PHASE_PLAN, 0);
   }
 
@@ -125,6 +126,7 @@ export class ThreadedConvoySwarm extends ConvoySwarm {
     this.scan = scan;
     const message: WorkerMessage = { scan };
     for (const port of this.ports) port.postMessage(message);
+    Atomics.add(this.work, WORK.posted, 1);
     this.phase(PHASE_SCAN, 0);
   }
 
@@ -201,6 +203,7 @@ export class ThreadedConvoySwarm extends ConvoySwarm {
     for (;;) {
       const done = Atomics.load(work, WORK.done);
       if (done === tasks) break;
+      if (spinWhile(work, WORK.done, done) !== done) continue;
       if (Atomics.wait(work, WORK.done, done, WAIT_SLICE_MS) === 'timed-out' && (waited += WAIT_SLICE_MS) >= WAIT_LIMIT_MS) {
         throw new Error(`ThreadedConvoySwarm: worker threads did not finish their lanes within ${WAIT_LIMIT_MS} ms`);
       }

@@ -101,6 +101,8 @@ describe('ThreadedConvoySwarm', () => {
     }
     expect(worst).toBe(0);
     expect(two.lanesByWorkers).toBeGreaterThan(0); // the worker did take part
+    expect(two.workerShare).toBeGreaterThan(0);
+    expect(two.workerShare).toBeLessThan(1);
     expect(two.listBuilds).toBe(one.listBuilds);
     expect(two.listBuilds).toBeGreaterThan(2);
   });
