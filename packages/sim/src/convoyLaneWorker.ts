@@ -3,7 +3,7 @@ import { type LanePlan, gatherSpill, planLaneSpill, reduceSpillInto } from './li
 import { type FinishConstants, finishAndIntegrate, gatherChecked, sweepList } from './listSweep';
 import { DISPLACEMENT_BOX, type ScanBuffers, scanChunk } from './neighbourList';
 import type { PairConstants } from './pairSweep';
-import { type LaneBuffers, PARAM, PHASE_GATHER, PHASE_PLAN, PHASE_SCAN, WORK, type WorkerMessage, awaitSwept, claimLane, markSwept, phaseTasks, spinWhile } from './convoyThreadsShared';
+import { type LaneBuffers, PARAM, PHASE_GATHER, PHASE_PLAN, PHASE_SCAN, WORK, type WorkerMessage, awaitSwept, claimLane, markSwept, phaseTasks } from './convoyThreadsShared';
 
 // One worker thread of ThreadedConvoySwarm (convoyThreads.ts). Woken through WORK.seq, it claims
 // tasks of the current phase until none is left (claimLane), runs each, and counts it in WORK.done.
@@ -85,7 +85,7 @@ function run(kind: number, task: number, id: number): void {
 
 let seen = 0;
 for (;;) {
-  if (spinWhile(work, WORK.seq, seen) === seen) Atomics.wait(work, WORK.seq, seen);
+  Atomics.wait(work, WORK.seq, seen);
   seen = Atomics.load(work, WORK.seq);
   if (Atomics.load(work, WORK.stop) !== 0) break;
   const id = Atomics.load(work, WORK.phaseId);

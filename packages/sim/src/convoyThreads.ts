@@ -4,7 +4,7 @@ import { MessageChannel, type MessagePort, Worker, receiveMessageOnPort } from '
 import { ConvoySwarm, type ConvoySwarmOptions, MAX_LANES } from './convoySwarm';
 import { planLaneSpill } from './listLanes';
 import { type ScanBuffers, scanChunk } from './neighbourList';
-import { type LaneBuffers, PARAM, PHASE_GATHER, PHASE_ID_MASK, PHASE_PLAN, PHASE_SCAN, PHASE_STEP, type WorkerMessage, WAIT_LIMIT_MS, WAIT_SLICE_MS, WORK, awaitSwept, claimLane, markSwept, phaseTasks, spinWhile } from './convoyThreadsShared';
+import { type LaneBuffers, PARAM, PHASE_GATHER, PHASE_ID_MASK, PHASE_PLAN, PHASE_SCAN, PHASE_STEP, type WorkerMessage, WAIT_LIMIT_MS, WAIT_SLICE_MS, WORK, awaitSwept, claimLane, markSwept, phaseTasks } from './convoyThreadsShared';
 
 // ConvoySwarm with its lanes (listLanes.ts) spread over worker threads (Node only: import it from
 // '@cam/sim/threads'; the package's main entry stays free of Node modules for the browser). The
@@ -203,7 +203,6 @@ export class ThreadedConvoySwarm extends ConvoySwarm {
     for (;;) {
       const done = Atomics.load(work, WORK.done);
       if (done === tasks) break;
-      if (spinWhile(work, WORK.done, done) !== done) continue;
       if (Atomics.wait(work, WORK.done, done, WAIT_SLICE_MS) === 'timed-out' && (waited += WAIT_SLICE_MS) >= WAIT_LIMIT_MS) {
         throw new Error(`ThreadedConvoySwarm: worker threads did not finish their lanes within ${WAIT_LIMIT_MS} ms`);
       }

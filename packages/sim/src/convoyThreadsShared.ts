@@ -36,23 +36,6 @@ export type WorkerMessage = { lanes: LaneBuffers } | { scan: ScanBuffers };
 export const WAIT_LIMIT_MS = 60_000;
 export const WAIT_SLICE_MS = 100;
 
-/** How long a thread polls a word before it sleeps on it: phases of a step follow each other within microseconds, and a wake from Atomics.wait takes tens of them. */
-export const SPIN_MS = 0.05;
-
-/**
- * Polls words[index] for up to SPIN_MS while it still equals `value`; returns its value then (the
- * caller sleeps in Atomics.wait only when it has not changed). performance.now is read once every
- * 64 polls.
- */
-export function spinWhile(words: Int32Array, index: number, value: number): number {
-  const until = performance.now() + SPIN_MS;
-  for (let k = 1; ; k++) {
-    const v = Atomics.load(words, index);
-    if (v !== value) return v;
-    if ((k & 63) === 0 && performance.now() > until) return v;
-  }
-}
-
 /** Records that lane `lane` has swept in phase `id` and wakes whoever waits for it. */
 export function markSwept(swept: Int32Array, lane: number, id: number): void {
   Atomics.store(swept, lane, id);
@@ -72,7 +55,6 @@ export function awaitSwept(swept: Int32Array, work: Int32Array, lane: number, id
       const v = Atomics.load(swept, m);
       if (v === id) break;
       if (Atomics.load(work, WORK.failed) !== 0) return false;
-      if (spinWhile(swept, m, v) !== v) continue;
       if (Atomics.wait(swept, m, v, WAIT_SLICE_MS) === 'timed-out' && (waited += WAIT_SLICE_MS) >= WAIT_LIMIT_MS) {
         throw new Error(`ThreadedConvoySwarm: lane ${m} did not sweep within ${WAIT_LIMIT_MS} ms`);
       }
