@@ -22,6 +22,8 @@ import { Worker } from 'node:worker_threads';
 import { AgentHost, ConvoySwarm, type ConvoySwarmOptions, DEFAULT_CONVOY_PARAMS, Rng } from '@cam/sim';
 import { ThreadedConvoySwarm } from '@cam/sim/threads';
 import { PreviousConvoySwarm } from './lib/convoy-swarm-previous';
+import { ConvoySwarm as ConvoySwarmBefore } from './lib/convoy-step-before/convoySwarm';
+import { ThreadedConvoySwarm as ThreadedBefore } from './lib/convoy-step-before/convoyThreads';
 import { median } from './lib/stats';
 
 const DT = 0.02;
@@ -69,6 +71,8 @@ const VARIANTS: Variant[] = [
   { name: 'skin 6.25 m (the default)', make: (n) => new ConvoySwarm(options(n)) },
   { name: 'skin 25 m', make: (n) => new ConvoySwarm({ ...options(n), skin: 25 }) },
   { name: '8 lanes, one thread, skin 6.25 m', make: (n) => new ConvoySwarm({ ...options(n), lanes: 8 }) },
+  { name: 'before: one thread, skin 6.25 m', make: (n) => new ConvoySwarmBefore(options(n)) },
+  { name: 'before: threads, 1 worker, 8 lanes', make: (n) => new ThreadedBefore({ ...options(n), workers: 1 }) },
   { name: 'threads: 1 worker, 16 lanes, 6.25 m', make: (n) => new ThreadedConvoySwarm({ ...options(n), workers: 1, lanes: 16 }) },
   { name: 'threads: 1 worker, 8 lanes, 12.5 m', make: (n) => new ThreadedConvoySwarm({ ...options(n), workers: 1, skin: 12.5 }) },
   { name: 'threads: 1 worker, 8 lanes, 6.25 m', make: (n) => new ThreadedConvoySwarm({ ...options(n), workers: 1 }) },
@@ -114,7 +118,7 @@ function compare(n: number, steps: number, variants: Variant[]): Row[] {
     let worst = 0;
     for (let k = 0; k < 3 * n; k++) worst = Math.max(worst, Math.abs(s.pos[k] - reference.pos[k]), Math.abs(s.vel[k] - reference.vel[k]));
     const medianMs = median(wall[w]);
-    const workerShare = s instanceof ThreadedConvoySwarm ? s.workerShare : undefined;
+    const workerShare = s instanceof ThreadedConvoySwarm ? s.workerShare : s instanceof ThreadedBefore ? s.lanesByWorkers / (2 * s.laneCount * (WARMUP + steps)) : undefined;
     return { n, variant: variants[w].name, steps, medianMs, meanMs: wall[w].reduce((a, b) => a + b, 0) / steps, cpuMs: median(cpu[w]), ratio: listMedian / medianMs, builds: s.listBuilds ?? WARMUP + steps, worstDifference: worst, workerShare };
   });
   // the same lanes in one thread and on threads must give the same numbers bit for bit
@@ -126,7 +130,15 @@ function compare(n: number, steps: number, variants: Variant[]): Row[] {
     for (let k = 0; k < 3 * n; k++) if (!Object.is(one.pos[k], t.pos[k]) || !Object.is(one.vel[k], t.vel[k])) differing++;
     console.log(`N = ${n}: ${t.laneCount} lanes on threads vs in one thread: ${differing} of ${6 * n} values differ`);
   }
-  for (const s of swarms) if (s instanceof ThreadedConvoySwarm) void s.close();
+  // and today's one-thread step gives what the step before this round gave, bit for bit
+  const before = swarms.find((s) => s instanceof ConvoySwarmBefore && !(s instanceof ThreadedBefore));
+  const today = swarms.find((s) => s instanceof ConvoySwarm && !(s instanceof ThreadedConvoySwarm) && s.laneCount === 1 && s.options.skin === undefined);
+  if (before && today) {
+    let differing = 0;
+    for (let k = 0; k < 3 * n; k++) if (!Object.is(before.pos[k], today.pos[k]) || !Object.is(before.vel[k], today.vel[k])) differing++;
+    console.log(`N = ${n}: one thread, today vs before this round: ${differing} of ${6 * n} values differ`);
+  }
+  for (const s of swarms) if (s instanceof ThreadedConvoySwarm || s instanceof ThreadedBefore) void s.close();
   return rows;
 }
 
