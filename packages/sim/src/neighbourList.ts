@@ -11,10 +11,15 @@ import { CellList } from './cellList';
 // and a pair within `cutoff` now was within cutoff + |u_i - u_j| at the build. So while
 // 2 max_k |u_k - c| < skin, every pair within cutoff is in the list; the caller still checks the
 // distance of each listed pair. A margin of 1 mm covers rounding at any coordinate a CellList takes.
-// `update` rebuilds when the test fails (or on the first call, or when the count changed).
+// The box's diagonal bounds every |u_i - u_j| too, and is at least 2 max_k |u_k - c|: while it is
+// inside the skin, the second pass over the points is skipped (the same answer). `update` rebuilds
+// when the test fails (or on the first call, or when the count changed); `reusable` takes the box
+// from the caller (ConvoySwarm's lanes take it while they copy the agents), and `rebuild` builds.
+// A build may also be scanned in chunks on several threads (beginBuild, scanChunk, endBuild): the
+// same list bit for bit.
 //
 // The slots keep the order of the last build; the caller copies its points into that order each
-// step (struct of arrays), so the listed partners of a slot are near it in memory.
+// step, so the listed partners of a slot are near it in memory.
 
 const MARGIN = 1e-3;
 
