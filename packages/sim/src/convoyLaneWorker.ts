@@ -8,7 +8,8 @@ import { type LaneBuffers, PARAM, PHASE_GATHER, PHASE_PLAN, PHASE_SCAN, WORK, ty
 // One worker thread of ThreadedConvoySwarm (convoyThreads.ts). Woken through WORK.seq, it claims
 // tasks of the current phase until none is left (claimLane), runs each, and counts it in WORK.done.
 // It blocks in Atomics.wait between phases and never returns to its event loop; buffers arrive on
-// its port and are read synchronously (receiveMessageOnPort) before each task. The caller unrefs it,
+// its port and are read synchronously (receiveMessageOnPort) before a task when WORK.posted says
+// something was posted since it last looked. The caller unrefs it,
 // so a process whose swarm is never closed still exits. The lane functions are ConvoySwarm's
 // gatherLane, sweepLane and finishLane on the shared buffers.
 
