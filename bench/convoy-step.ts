@@ -5,7 +5,9 @@
 // code as ConvoySwarm with `skin: 12.5`, bit for bit); next to it: the step before the neighbour list
 // (`previous`, a cell list rebuilt every step, bench/lib/convoy-swarm-previous.ts), other skins
 // (6.25 m = sigma / 40 is today's default), the sweep cut into lanes in one thread, and
-// ThreadedConvoySwarm (lanes on worker threads). Prints per variant the
+// ThreadedConvoySwarm (lanes on worker threads: 8 lanes at skins 6.25 m and 12.5 m, 16 lanes). The
+// `list` variant runs today's code (its sweep and validity test got faster with it); `previous`
+// is a fixed reference. Prints per variant the
 // median and the mean ms per step (the mean carries the list rebuilds), the median CPU ms of the
 // process (every thread), list / variant (above 1: the variant is faster), builds, and the largest
 // difference from `list` (rounding), whether the threads gave the one-thread numbers bit for bit, and before
@@ -20,6 +22,8 @@ import { Worker } from 'node:worker_threads';
 import { AgentHost, ConvoySwarm, type ConvoySwarmOptions, DEFAULT_CONVOY_PARAMS, Rng } from '@cam/sim';
 import { ThreadedConvoySwarm } from '@cam/sim/threads';
 import { PreviousConvoySwarm } from './lib/convoy-swarm-previous';
+import { ConvoySwarm as ConvoySwarmBefore } from './lib/convoy-step-before/convoySwarm';
+import { ThreadedConvoySwarm as ThreadedBefore } from './lib/convoy-step-before/convoyThreads';
 import { median } from './lib/stats';
 
 const DT = 0.02;
@@ -67,6 +71,10 @@ const VARIANTS: Variant[] = [
   { name: 'skin 6.25 m (the default)', make: (n) => new ConvoySwarm(options(n)) },
   { name: 'skin 25 m', make: (n) => new ConvoySwarm({ ...options(n), skin: 25 }) },
   { name: '8 lanes, one thread, skin 6.25 m', make: (n) => new ConvoySwarm({ ...options(n), lanes: 8 }) },
+  { name: 'before: one thread, skin 6.25 m', make: (n) => new ConvoySwarmBefore(options(n)) },
+  { name: 'before: threads, 1 worker, 8 lanes', make: (n) => new ThreadedBefore({ ...options(n), workers: 1 }) },
+  { name: 'threads: 1 worker, 16 lanes, 6.25 m', make: (n) => new ThreadedConvoySwarm({ ...options(n), workers: 1, lanes: 16 }) },
+  { name: 'threads: 1 worker, 8 lanes, 12.5 m', make: (n) => new ThreadedConvoySwarm({ ...options(n), workers: 1, skin: 12.5 }) },
   { name: 'threads: 1 worker, 8 lanes, 6.25 m', make: (n) => new ThreadedConvoySwarm({ ...options(n), workers: 1 }) },
 ];
 const THREADS = VARIANTS[VARIANTS.length - 1];
@@ -110,19 +118,27 @@ function compare(n: number, steps: number, variants: Variant[]): Row[] {
     let worst = 0;
     for (let k = 0; k < 3 * n; k++) worst = Math.max(worst, Math.abs(s.pos[k] - reference.pos[k]), Math.abs(s.vel[k] - reference.vel[k]));
     const medianMs = median(wall[w]);
-    const workerShare = s instanceof ThreadedConvoySwarm ? s.lanesByWorkers / (2 * s.laneCount * (WARMUP + steps)) : undefined;
+    const workerShare = s instanceof ThreadedConvoySwarm ? s.workerShare : s instanceof ThreadedBefore ? s.lanesByWorkers / (2 * s.laneCount * (WARMUP + steps)) : undefined;
     return { n, variant: variants[w].name, steps, medianMs, meanMs: wall[w].reduce((a, b) => a + b, 0) / steps, cpuMs: median(cpu[w]), ratio: listMedian / medianMs, builds: s.listBuilds ?? WARMUP + steps, worstDifference: worst, workerShare };
   });
   // the same lanes in one thread and on threads must give the same numbers bit for bit
   for (const t of swarms) {
     if (!(t instanceof ThreadedConvoySwarm)) continue;
-    const one = swarms.find((s) => s instanceof ConvoySwarm && !(s instanceof ThreadedConvoySwarm) && s.laneCount === t.laneCount);
+    const one = swarms.find((s) => s instanceof ConvoySwarm && !(s instanceof ThreadedConvoySwarm) && s.laneCount === t.laneCount && s.options.skin === t.options.skin);
     if (!one) continue;
     let differing = 0;
     for (let k = 0; k < 3 * n; k++) if (!Object.is(one.pos[k], t.pos[k]) || !Object.is(one.vel[k], t.vel[k])) differing++;
     console.log(`N = ${n}: ${t.laneCount} lanes on threads vs in one thread: ${differing} of ${6 * n} values differ`);
   }
-  for (const s of swarms) if (s instanceof ThreadedConvoySwarm) void s.close();
+  // and today's one-thread step gives what the step before this round gave, bit for bit
+  const before = swarms.find((s) => s instanceof ConvoySwarmBefore && !(s instanceof ThreadedBefore));
+  const today = swarms.find((s) => s instanceof ConvoySwarm && !(s instanceof ThreadedConvoySwarm) && s.laneCount === 1 && s.options.skin === undefined);
+  if (before && today) {
+    let differing = 0;
+    for (let k = 0; k < 3 * n; k++) if (!Object.is(before.pos[k], today.pos[k]) || !Object.is(before.vel[k], today.vel[k])) differing++;
+    console.log(`N = ${n}: one thread, today vs before this round: ${differing} of ${6 * n} values differ`);
+  }
+  for (const s of swarms) if (s instanceof ThreadedConvoySwarm || s instanceof ThreadedBefore) void s.close();
   return rows;
 }
 
@@ -178,7 +194,7 @@ console.log(`ConvoySwarm step variants, interleaved, ${DT} s steps; load average
 console.log('       N  variant                               median ms  mean ms  cpu ms (all threads)  list/variant  builds  max |difference| from list');
 for (const r of rows) {
   console.log(
-    `${String(r.n).padStart(8)}  ${r.variant.padEnd(36)}  ${r.medianMs.toFixed(3).padStart(9)}  ${r.meanMs.toFixed(3).padStart(7)}  ${r.cpuMs.toFixed(3).padStart(20)}  ${r.ratio.toFixed(2).padStart(12)}  ${String(r.builds).padStart(6)}  ${r.worstDifference.toExponential(1).padStart(26)}${r.workerShare === undefined ? '' : `  (worker ran ${(100 * r.workerShare).toFixed(0)} % of the lanes)`}`,
+    `${String(r.n).padStart(8)}  ${r.variant.padEnd(36)}  ${r.medianMs.toFixed(3).padStart(9)}  ${r.meanMs.toFixed(3).padStart(7)}  ${r.cpuMs.toFixed(3).padStart(20)}  ${r.ratio.toFixed(2).padStart(12)}  ${String(r.builds).padStart(6)}  ${r.worstDifference.toExponential(1).padStart(26)}${r.workerShare === undefined ? '' : `  (worker ran ${(100 * r.workerShare).toFixed(0)} % of the lane tasks)`}`,
   );
 }
 const allocation = await allocationDuringSteps();

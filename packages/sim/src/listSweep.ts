@@ -1,5 +1,6 @@
 import { SUM_STRIDE } from './convoy';
 import type { PairConstants } from './pairSweep';
+import { clearBox } from './neighbourList';
 import { PHI_CLAMPED, PHI_CLAMPED_BIAS, PHI_CLAMPED_LAST, PHI_TABLE_SCALE, phi } from './phi';
 
 // The pair terms of the N-convoy model over a neighbour list (neighbourList.ts): the same terms as
@@ -49,6 +50,58 @@ export function gatherRecords(pos: Float64Array, vel: Float64Array, order: Int32
   for (let s = s0; s < s1; s++) writeRecord(pos, vel, order[s], rec, RECORD * s);
 }
 
+/**
+ * gatherRecords that also takes the box of the agents' displacements since the list's build (`ref`:
+ * their positions then, agent order) into box[b .. b + DISPLACEMENT_BOX), for the list's validity
+ * test (neighbourList.ts): the copy reads every position anyway, so the test costs no pass of its
+ * own, and each lane takes its own part.
+ */
+export function gatherChecked(pos: Float64Array, vel: Float64Array, ref: Float64Array, order: Int32Array, s0: number, s1: number, rec: Float64Array, box: Float64Array, b: number): void {
+  clearBox(box, b);
+  let loX = Infinity;
+  let loY = Infinity;
+  let loZ = Infinity;
+  let hiX = -Infinity;
+  let hiY = -Infinity;
+  let hiZ = -Infinity;
+  let total = 0;
+  for (let s = s0; s < s1; s++) {
+    const i = order[s];
+    const a = 3 * i;
+    const o = RECORD * s;
+    const px = pos[a];
+    const py = pos[a + 1];
+    const pz = pos[a + 2];
+    rec[o] = px;
+    rec[o + 1] = py;
+    rec[o + 2] = pz;
+    rec[o + 3] = vel[a];
+    rec[o + 4] = vel[a + 1];
+    rec[o + 5] = vel[a + 2];
+    rec[o + N] = 0;
+    rec[o + ID] = i;
+    for (let m = SUMS; m < RECORD; m++) rec[o + m] = 0;
+    const ux = px - ref[a];
+    const uy = py - ref[a + 1];
+    const uz = pz - ref[a + 2];
+    total += ux + uy + uz;
+    if (ux < loX) loX = ux;
+    if (ux > hiX) hiX = ux;
+    if (uy < loY) loY = uy;
+    if (uy > hiY) hiY = uy;
+    if (uz < loZ) loZ = uz;
+    if (uz > hiZ) hiZ = uz;
+    // stored on every pass, not once after the loop (see ConvoySwarm.step)
+    box[b] = loX;
+    box[b + 1] = loY;
+    box[b + 2] = loZ;
+    box[b + 3] = hiX;
+    box[b + 4] = hiY;
+    box[b + 5] = hiZ;
+    box[b + 6] = total;
+  }
+}
+
 /** The records' sums back to agent order, in addPair's layout (stride SUM_STRIDE, n_i last). */
 export function scatterSums(rec: Float64Array, order: Int32Array, n: number, sums: Float64Array): void {
   for (let s = 0; s < n; s++) {
@@ -72,17 +125,32 @@ export function partnerOffsets(partner: Int32Array, count: number, out: Int32Arr
  * spill records).
  */
 export function sweepList(rec: Float64Array, k: PairConstants, offsets: Int32Array, start: Int32Array, s0: number, s1: number): void {
+  if (k.exact) sweepListExact(rec, k, offsets, start, s0, s1);
+  else sweepListTable(rec, k, offsets, start, s0, s1);
+}
+
+function sweepListTable(rec: Float64Array, k: PairConstants, offsets: Int32Array, start: Int32Array, s0: number, s1: number): void {
   for (let s = s0; s < s1; s++) sweepSlot(rec, k, s, offsets, start[s], start[s + 1]);
 }
 
-/** The pair terms of slot i with its listed partners (record offsets offsets[p0 .. p1)); those at or beyond sigma add exact zeros. */
+function sweepListExact(rec: Float64Array, k: PairConstants, offsets: Int32Array, start: Int32Array, s0: number, s1: number): void {
+  for (let s = s0; s < s1; s++) sweepSlotExact(rec, k, s, offsets, start[s], start[s + 1]);
+}
+
+/**
+ * The pair terms of slot i with its listed partners (record offsets offsets[p0 .. p1)), phi from
+ * the table. A partner at or beyond sigma (and beyond the repulsion range) is skipped: its terms
+ * would all be zeros, which leave every sum as it is (a sum starts at +0 and never becomes -0, so
+ * adding a zero of either sign changes no bit). The branch mispredicts for some of those partners
+ * (about 1 in 12 at the default skin, in no pattern), and still costs less than their terms.
+ */
 function sweepSlot(rec: Float64Array, k: PairConstants, i: number, offsets: Int32Array, p0: number, p1: number): void {
   if (p0 === p1) return;
   const oi = RECORD * i;
   const xi = rec[oi];
   const yi = rec[oi + 1];
   const zi = rec[oi + 2];
-  const { spacing, range, range2, kRepulsion, kClosing, exact, sigma, sigma2 } = k;
+  const { spacing, range, range2, kRepulsion, kClosing, sigma2 } = k;
   const tScale = k.invSigma2 * PHI_TABLE_SCALE;
   const table = PHI_CLAMPED;
   const vxi = rec[oi + 3];
@@ -104,17 +172,103 @@ function sweepSlot(rec: Float64Array, k: PairConstants, i: number, offsets: Int3
     const dz = rec[o + 2] - zi;
     const rh2 = dx * dx + dy * dy;
     const r2 = rh2 + dz * dz;
+    if (r2 >= sigma2 && r2 >= range2) continue;
     const inside = +(r2 < sigma2);
-    let w: number;
-    if (exact) w = inside * phi(Math.sqrt(r2), sigma);
-    else {
-      const t = r2 * tScale + PHI_CLAMPED_BIAS;
-      let kt = t | 0;
-      kt &= ~(kt >> 31); // max(kt, 0): below sigma/2 the first node, exactly 1
-      kt = Math.min(kt, PHI_CLAMPED_LAST); // beyond sigma: zeros
-      const e = kt << 1; // kt is small: a shift, where 2 * kt would check for overflow
-      w = table[e] + (t - kt) * table[e + 1];
+    const t = r2 * tScale + PHI_CLAMPED_BIAS;
+    let kt = t | 0;
+    kt &= ~(kt >> 31); // max(kt, 0): below sigma/2 the first node, exactly 1
+    kt = Math.min(kt, PHI_CLAMPED_LAST); // beyond sigma: zeros
+    const e = kt << 1; // kt is small: a shift, where 2 * kt would check for overflow
+    const w = table[e] + (t - kt) * table[e + 1];
+    const dvx = rec[o + 3] - vxi;
+    const dvy = rec[o + 4] - vyi;
+    const dvz = rec[o + 5] - vzi;
+    const cx = w * dvx;
+    const cy = w * dvy;
+    const cz = w * dvz;
+    let sx = 0;
+    let sy = 0;
+    const rh = Math.sqrt(rh2);
+    if (rh > 1e-9) {
+      const ks = (w * (rh - spacing)) / rh;
+      sx = ks * dx;
+      sy = ks * dy;
     }
+    m += inside;
+    c0 += cx;
+    c1 += cy;
+    c2 += cz;
+    s0 += sx;
+    s1 += sy;
+    rec[o + N] += inside;
+    rec[o + SUMS] -= cx;
+    rec[o + SUMS + 1] -= cy;
+    rec[o + SUMS + 2] -= cz;
+    rec[o + SUMS + 3] -= sx;
+    rec[o + SUMS + 4] -= sy;
+    if (r2 < range2) {
+      // rare (within repulsionRange * minSeparation): a branch costs less than the terms
+      let rx: number;
+      let ry = 0;
+      let rz = 0;
+      const r = Math.sqrt(r2);
+      if (r > 1e-6) {
+        const closing = -(dvx * dx + dvy * dy + dvz * dz) / r;
+        const kr = (kRepulsion * (range / r - 1) + (closing > 0 ? kClosing * closing : 0)) / r;
+        rx = -kr * dx;
+        ry = -kr * dy;
+        rz = -kr * dz;
+      } else {
+        rx = rec[oi + ID] < rec[o + ID] ? -kRepulsion : kRepulsion; // coincident: the lower index goes west
+      }
+      r0 += rx;
+      r1 += ry;
+      r2s += rz;
+      rec[o + SUMS + 5] -= rx;
+      rec[o + SUMS + 6] -= ry;
+      rec[o + SUMS + 7] -= rz;
+    }
+  }
+  rec[oi + N] += m;
+  rec[oi + SUMS] += c0;
+  rec[oi + SUMS + 1] += c1;
+  rec[oi + SUMS + 2] += c2;
+  rec[oi + SUMS + 3] += s0;
+  rec[oi + SUMS + 4] += s1;
+  rec[oi + SUMS + 5] += r0;
+  rec[oi + SUMS + 6] += r1;
+  rec[oi + SUMS + 7] += r2s;
+}
+
+/** sweepSlot with the exact phi (the `exactPhi` option: for checks against convoyRhs); partners at or beyond sigma add exact zeros. */
+function sweepSlotExact(rec: Float64Array, k: PairConstants, i: number, offsets: Int32Array, p0: number, p1: number): void {
+  if (p0 === p1) return;
+  const oi = RECORD * i;
+  const xi = rec[oi];
+  const yi = rec[oi + 1];
+  const zi = rec[oi + 2];
+  const { spacing, range, range2, kRepulsion, kClosing, sigma, sigma2 } = k;
+  const vxi = rec[oi + 3];
+  const vyi = rec[oi + 4];
+  const vzi = rec[oi + 5];
+  let m = 0;
+  let c0 = 0;
+  let c1 = 0;
+  let c2 = 0;
+  let s0 = 0;
+  let s1 = 0;
+  let r0 = 0;
+  let r1 = 0;
+  let r2s = 0;
+  for (let p = p0; p < p1; p++) {
+    const o = offsets[p];
+    const dx = rec[o] - xi;
+    const dy = rec[o + 1] - yi;
+    const dz = rec[o + 2] - zi;
+    const rh2 = dx * dx + dy * dy;
+    const r2 = rh2 + dz * dz;
+    const inside = +(r2 < sigma2);
+    const w = inside * phi(Math.sqrt(r2), sigma);
     const dvx = rec[o + 3] - vxi;
     const dvy = rec[o + 4] - vyi;
     const dvz = rec[o + 5] - vzi;
