@@ -130,13 +130,13 @@ function compare(n: number, steps: number, variants: Variant[]): Row[] {
     for (let k = 0; k < 3 * n; k++) if (!Object.is(one.pos[k], t.pos[k]) || !Object.is(one.vel[k], t.vel[k])) differing++;
     console.log(`N = ${n}: ${t.laneCount} lanes on threads vs in one thread: ${differing} of ${6 * n} values differ`);
   }
-  // and today's one-thread step gives what the step before this round gave, bit for bit
+  // and today's one-thread step gives what the step before the parallel rebuild gave, bit for bit
   const before = swarms.find((s) => s instanceof ConvoySwarmBefore && !(s instanceof ThreadedBefore));
   const today = swarms.find((s) => s instanceof ConvoySwarm && !(s instanceof ThreadedConvoySwarm) && s.laneCount === 1 && s.options.skin === undefined);
   if (before && today) {
     let differing = 0;
     for (let k = 0; k < 3 * n; k++) if (!Object.is(before.pos[k], today.pos[k]) || !Object.is(before.vel[k], today.vel[k])) differing++;
-    console.log(`N = ${n}: one thread, today vs before this round: ${differing} of ${6 * n} values differ`);
+    console.log(`N = ${n}: one thread, current vs before the parallel rebuild: ${differing} of ${6 * n} values differ`);
   }
   for (const s of swarms) if (s instanceof ThreadedConvoySwarm || s instanceof ThreadedBefore) void s.close();
   return rows;
