@@ -6,7 +6,7 @@
 // draw 10,000 agents of which 2,500 circle the ballpark in view and get states, the others are only
 // announced (agents outside the tab's region): the fleet that rewrites only what changed against
 // the one that rewrote every instance every frame (?fleet=full), in the same run; and the level of
-// detail (live agents drawn small get a 48-vertex far model) against the same fleet with it off
+// detail (live agents drawn small get a 12-vertex far model) against the same fleet with it off
 // (?lod=off: every live agent with its full model), where the GPU (SwiftShader) sets the frame rate.
 // Run: node --import tsx bench/web-render.ts [--rounds 3] [--seconds 6] [--skip-build] [--only world|small]
 import { spawnSync } from 'node:child_process';
