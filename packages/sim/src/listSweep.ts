@@ -125,21 +125,12 @@ export function partnerOffsets(partner: Int32Array, count: number, out: Int32Arr
  * spill records).
  */
 export function sweepList(rec: Float64Array, k: PairConstants, offsets: Int32Array, start: Int32Array, s0: number, s1: number): void {
-  if (k.exact) sweepListExact(rec, k, offsets, start, s0, s1);
-  else sweepListTable(rec, k, offsets, start, s0, s1);
-}
-
-function sweepListTable(rec: Float64Array, k: PairConstants, offsets: Int32Array, start: Int32Array, s0: number, s1: number): void {
   for (let s = s0; s < s1; s++) sweepSlot(rec, k, s, offsets, start[s], start[s + 1]);
-}
-
-function sweepListExact(rec: Float64Array, k: PairConstants, offsets: Int32Array, start: Int32Array, s0: number, s1: number): void {
-  for (let s = s0; s < s1; s++) sweepSlotExact(rec, k, s, offsets, start[s], start[s + 1]);
 }
 
 /**
  * The pair terms of slot i with its listed partners (record offsets offsets[p0 .. p1)), phi from
- * the table. A partner at or beyond sigma (and beyond the repulsion range) is skipped: its terms
+ * the table (the exact phi with `exactPhi`: for checks against convoyRhs). A partner at or beyond sigma (and beyond the repulsion range) is skipped: its terms
  * would all be zeros, which leave every sum as it is (a sum starts at +0 and never becomes -0, so
  * adding a zero of either sign changes no bit). The branch mispredicts for some of those partners
  * (about 1 in 12 at the default skin, in no pattern), and still costs less than their terms.
@@ -150,7 +141,7 @@ function sweepSlot(rec: Float64Array, k: PairConstants, i: number, offsets: Int3
   const xi = rec[oi];
   const yi = rec[oi + 1];
   const zi = rec[oi + 2];
-  const { spacing, range, range2, kRepulsion, kClosing, sigma2 } = k;
+  const { spacing, range, range2, kRepulsion, kClosing, exact, sigma, sigma2 } = k;
   const tScale = k.invSigma2 * PHI_TABLE_SCALE;
   const table = PHI_CLAMPED;
   const vxi = rec[oi + 3];
@@ -174,101 +165,16 @@ function sweepSlot(rec: Float64Array, k: PairConstants, i: number, offsets: Int3
     const r2 = rh2 + dz * dz;
     if (r2 >= sigma2 && r2 >= range2) continue;
     const inside = +(r2 < sigma2);
-    const t = r2 * tScale + PHI_CLAMPED_BIAS;
-    let kt = t | 0;
-    kt &= ~(kt >> 31); // max(kt, 0): below sigma/2 the first node, exactly 1
-    kt = Math.min(kt, PHI_CLAMPED_LAST); // beyond sigma: zeros
-    const e = kt << 1; // kt is small: a shift, where 2 * kt would check for overflow
-    const w = table[e] + (t - kt) * table[e + 1];
-    const dvx = rec[o + 3] - vxi;
-    const dvy = rec[o + 4] - vyi;
-    const dvz = rec[o + 5] - vzi;
-    const cx = w * dvx;
-    const cy = w * dvy;
-    const cz = w * dvz;
-    let sx = 0;
-    let sy = 0;
-    const rh = Math.sqrt(rh2);
-    if (rh > 1e-9) {
-      const ks = (w * (rh - spacing)) / rh;
-      sx = ks * dx;
-      sy = ks * dy;
+    let w: number;
+    if (exact) w = inside * phi(Math.sqrt(r2), sigma);
+    else {
+      const t = r2 * tScale + PHI_CLAMPED_BIAS;
+      let kt = t | 0;
+      kt &= ~(kt >> 31); // max(kt, 0): below sigma/2 the first node, exactly 1
+      kt = Math.min(kt, PHI_CLAMPED_LAST); // beyond sigma: zeros
+      const e = kt << 1; // kt is small: a shift, where 2 * kt would check for overflow
+      w = table[e] + (t - kt) * table[e + 1];
     }
-    m += inside;
-    c0 += cx;
-    c1 += cy;
-    c2 += cz;
-    s0 += sx;
-    s1 += sy;
-    rec[o + N] += inside;
-    rec[o + SUMS] -= cx;
-    rec[o + SUMS + 1] -= cy;
-    rec[o + SUMS + 2] -= cz;
-    rec[o + SUMS + 3] -= sx;
-    rec[o + SUMS + 4] -= sy;
-    if (r2 < range2) {
-      // rare (within repulsionRange * minSeparation): a branch costs less than the terms
-      let rx: number;
-      let ry = 0;
-      let rz = 0;
-      const r = Math.sqrt(r2);
-      if (r > 1e-6) {
-        const closing = -(dvx * dx + dvy * dy + dvz * dz) / r;
-        const kr = (kRepulsion * (range / r - 1) + (closing > 0 ? kClosing * closing : 0)) / r;
-        rx = -kr * dx;
-        ry = -kr * dy;
-        rz = -kr * dz;
-      } else {
-        rx = rec[oi + ID] < rec[o + ID] ? -kRepulsion : kRepulsion; // coincident: the lower index goes west
-      }
-      r0 += rx;
-      r1 += ry;
-      r2s += rz;
-      rec[o + SUMS + 5] -= rx;
-      rec[o + SUMS + 6] -= ry;
-      rec[o + SUMS + 7] -= rz;
-    }
-  }
-  rec[oi + N] += m;
-  rec[oi + SUMS] += c0;
-  rec[oi + SUMS + 1] += c1;
-  rec[oi + SUMS + 2] += c2;
-  rec[oi + SUMS + 3] += s0;
-  rec[oi + SUMS + 4] += s1;
-  rec[oi + SUMS + 5] += r0;
-  rec[oi + SUMS + 6] += r1;
-  rec[oi + SUMS + 7] += r2s;
-}
-
-/** sweepSlot with the exact phi (the `exactPhi` option: for checks against convoyRhs); partners at or beyond sigma add exact zeros. */
-function sweepSlotExact(rec: Float64Array, k: PairConstants, i: number, offsets: Int32Array, p0: number, p1: number): void {
-  if (p0 === p1) return;
-  const oi = RECORD * i;
-  const xi = rec[oi];
-  const yi = rec[oi + 1];
-  const zi = rec[oi + 2];
-  const { spacing, range, range2, kRepulsion, kClosing, sigma, sigma2 } = k;
-  const vxi = rec[oi + 3];
-  const vyi = rec[oi + 4];
-  const vzi = rec[oi + 5];
-  let m = 0;
-  let c0 = 0;
-  let c1 = 0;
-  let c2 = 0;
-  let s0 = 0;
-  let s1 = 0;
-  let r0 = 0;
-  let r1 = 0;
-  let r2s = 0;
-  for (let p = p0; p < p1; p++) {
-    const o = offsets[p];
-    const dx = rec[o] - xi;
-    const dy = rec[o + 1] - yi;
-    const dz = rec[o + 2] - zi;
-    const rh2 = dx * dx + dy * dy;
-    const r2 = rh2 + dz * dz;
-    const inside = +(r2 < sigma2);
-    const w = inside * phi(Math.sqrt(r2), sigma);
     const dvx = rec[o + 3] - vxi;
     const dvy = rec[o + 4] - vyi;
     const dvz = rec[o + 5] - vzi;
