@@ -99,50 +99,49 @@ export interface FleetLike {
 }
 
 /**
- * Lambert with the minimum on-screen size in the vertex shader: each instance is scaled by
- * max(1, pxFactor * distance to the camera / size), as the matrices used to be on the CPU.
+ * Lambert with the minimum on-screen size in the vertex shader: `declarations` join the shader's
+ * uniforms (camPxFactor and camSize are there), `vertex` runs after three's begin_vertex and scales
+ * the model by max(1, pxFactor * distance to the camera / size).
  */
-function minSizeMaterial(size: number, pxFactor: { value: number }, vertexColors: boolean, flatShading = false): THREE.MeshLambertMaterial {
-  // flatShading: the low-poly models share their vertices between faces (indexed), normals come from derivatives.
-  const material = new THREE.MeshLambertMaterial({ color: 0xffffff, vertexColors, flatShading });
+function sizedLambert(size: number, pxFactor: { value: number }, options: THREE.MeshLambertMaterialParameters, declarations: string, vertex: string, key: string): THREE.MeshLambertMaterial {
+  const material = new THREE.MeshLambertMaterial({ color: 0xffffff, ...options });
   material.onBeforeCompile = (shader) => {
     shader.uniforms.camPxFactor = pxFactor;
     shader.uniforms.camSize = { value: size };
     shader.vertexShader = shader.vertexShader
-      .replace('#include <common>', '#include <common>\nuniform float camPxFactor;\nuniform float camSize;')
-      .replace(
-        '#include <begin_vertex>',
-        `#include <begin_vertex>
-#ifdef USE_INSTANCING
-  vec3 camInstanceAt = (modelMatrix * instanceMatrix * vec4(0.0, 0.0, 0.0, 1.0)).xyz;
-  transformed *= max(1.0, camPxFactor * distance(camInstanceAt, cameraPosition) / camSize);
-#endif`,
-      );
+      .replace('#include <common>', `#include <common>\nuniform float camPxFactor;\nuniform float camSize;${declarations}`)
+      .replace('#include <begin_vertex>', `#include <begin_vertex>\n${vertex}`);
   };
-  material.customProgramCacheKey = () => 'cam-fleet-min-size';
+  material.customProgramCacheKey = () => key;
   return material;
 }
 
-/**
- * The same for a merged layer (fleetLayers.ts): each vertex is the agent's centre plus its rotated
- * model offset, and the offset is scaled by max(1, pxFactor * distance to the camera / size).
- */
-function mergedMaterial(size: number, pxFactor: { value: number }): THREE.MeshLambertMaterial {
+/** For an instanced layer: each instance is scaled about its origin, as the matrices used to be on the CPU. */
+function minSizeMaterial(size: number, pxFactor: { value: number }, vertexColors: boolean, flatShading = false): THREE.MeshLambertMaterial {
   // flatShading: the low-poly models share their vertices between faces (indexed), normals come from derivatives.
-  const material = new THREE.MeshLambertMaterial({ color: 0xffffff, vertexColors: true, flatShading: true });
-  material.onBeforeCompile = (shader) => {
-    shader.uniforms.camPxFactor = pxFactor;
-    shader.uniforms.camSize = { value: size };
-    shader.vertexShader = shader.vertexShader
-      .replace('#include <common>', '#include <common>\nuniform float camPxFactor;\nuniform float camSize;\nattribute vec3 camCenter;')
-      .replace(
-        '#include <begin_vertex>',
-        `#include <begin_vertex>
-  transformed = camCenter + position * max(1.0, camPxFactor * distance(camCenter, cameraPosition) / camSize);`,
-      );
-  };
-  material.customProgramCacheKey = () => 'cam-fleet-merged-min-size';
-  return material;
+  return sizedLambert(
+    size,
+    pxFactor,
+    { vertexColors, flatShading },
+    '',
+    `#ifdef USE_INSTANCING
+  vec3 camInstanceAt = (modelMatrix * instanceMatrix * vec4(0.0, 0.0, 0.0, 1.0)).xyz;
+  transformed *= max(1.0, camPxFactor * distance(camInstanceAt, cameraPosition) / camSize);
+#endif`,
+    'cam-fleet-min-size',
+  );
+}
+
+/** For a merged layer (fleetLayers.ts): each vertex is the agent's centre plus its rotated model offset, and the offset is scaled. */
+function mergedMaterial(size: number, pxFactor: { value: number }): THREE.MeshLambertMaterial {
+  return sizedLambert(
+    size,
+    pxFactor,
+    { vertexColors: true, flatShading: true },
+    '\nattribute vec3 camCenter;',
+    '  transformed = camCenter + position * max(1.0, camPxFactor * distance(camCenter, cameraPosition) / camSize);',
+    'cam-fleet-merged-min-size',
+  );
 }
 
 /** The stale marker: an elongated octahedron along the body's x axis, `length` metres long (6 vertices). */
