@@ -520,6 +520,7 @@ function printTab(t: TabFigures): void {
     if (!f) continue;
     console.log(
       `    ${f.lod ? 'level of detail on ' : 'full models (lod off)'}: ${f.agentsFull} full models; drawn frames ${f.fps.toFixed(1)} fps (${f.frames}), interval p50 ${f.drawnP50Ms.toFixed(1)} ms p99 ${f.drawnP99Ms.toFixed(1)} ms; animation frame interval p50 ${f.frameP50Ms.toFixed(1)} ms p99 ${f.frameP99Ms.toFixed(1)} ms; ` +
+        `publish-to-draw p50 ${f.drawAgeP50Ms.toFixed(1)} ms p99 ${f.drawAgeP99Ms.toFixed(1)} ms (${f.drawAgeStates.toLocaleString('en-US')} states); ` +
         `scene update median ${f.updateMedianMs.toFixed(2)} ms p95 ${f.updateP95Ms.toFixed(2)} ms; render call median ${f.renderMedianMs.toFixed(2)} ms`,
     );
     console.log(

@@ -1,5 +1,6 @@
 // One headless Chromium tab of the built web app in a running world, measured from outside: frame
-// intervals (requestAnimationFrame), the scene update and render call (window.__cam.profile), and the
+// intervals (requestAnimationFrame), the scene update and render call and publish-to-draw (the age of
+// each state when a frame showing it reached the display: window.__cam.profile), and the
 // main-thread time spent on hub messages. The latter is timed around the WebSocket's onmessage
 // handler (installed before the app loads), which runs the SignalR parse, the frame decode and the
 // store update in one synchronous call; __cam.stateFrames() gives the store-update part, so decoding
@@ -27,6 +28,10 @@ export interface TabFigures {
   agentsLive: number;
   /** Of the live ones, drawn with their full model (the others with the far model). */
   agentsFull: number;
+  /** Publish-to-draw: age (hub clock) of the states taken in, when the first frame showing them reached the display; and how many states. */
+  drawAgeP50Ms: number;
+  drawAgeP99Ms: number;
+  drawAgeStates: number;
   /** Level of detail on while measured. */
   lod: boolean;
   /** Main-thread ms per second in the socket's message handler (parse + decode + store update). */
@@ -95,7 +100,8 @@ const MEASURE = `(async (duration) => {
   const states = f1.states - f0.states;
   return {
     frames: p.frames, fps: p.fps, drawnP50Ms: p.intervalP50Ms, drawnP99Ms: p.intervalP99Ms, frameP50Ms: q(0.5), frameP99Ms: q(0.99),
-    updateMedianMs: p.updateMedianMs, updateP95Ms: p.updateP95Ms, renderMedianMs: p.renderMedianMs, agentsDrawn: p.agentsDrawn, agentsLive: p.agentsLive, agentsFull: p.agentsFull, lod: window.__cam.lod(),
+    updateMedianMs: p.updateMedianMs, updateP95Ms: p.updateP95Ms, renderMedianMs: p.renderMedianMs, agentsDrawn: p.agentsDrawn, agentsLive: p.agentsLive, agentsFull: p.agentsFull,
+    drawAgeP50Ms: p.drawAgeP50Ms, drawAgeP99Ms: p.drawAgeP99Ms, drawAgeStates: p.drawAgeStates, lod: window.__cam.lod(),
     messageMsPerSecond: messageMs / seconds, applyMsPerSecond: applyMs / seconds,
     decodeMsPerSecond: (messageMs - applyMs) / seconds,
     decodeNsPerState: states > 0 ? ((messageMs - applyMs) * 1e6) / states : NaN,

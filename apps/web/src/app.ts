@@ -23,6 +23,7 @@ import { HubLink, type LinkStatus } from './net/hubLink';
 import { FRAME_STRIDE, MODES } from './sim/messages';
 import { SimBridge } from './sim/simBridge';
 import { Advisories } from './conflicts/advisories';
+import { DrawAges } from './drawAge';
 import { AgentStore } from './store';
 import { EventLog, WorldState } from './worldEvents';
 
@@ -45,6 +46,8 @@ export class App {
   readonly store: AgentStore;
   /** Compact state frames received, their states, and main-thread ms spent applying them to the store (for __cam.stateFrames()). */
   readonly stateFrames = { frames: 0, states: 0, applyMs: 0 };
+  /** Publish-to-draw of remote states, recorded while a profile runs (drawAge.ts). */
+  readonly drawAges = new DrawAges();
   readonly bridge = new SimBridge();
   readonly link: HubLink;
   /** Binds the simulation worker's agents to the hub (the client of `link`). */
@@ -137,7 +140,9 @@ export class App {
     });
     client.onStateFrame((f) => {
       const now = performance.now();
-      for (let i = 0; i < f.count; i++) this.store.applyFrameState(f, i, now);
+      for (let i = 0; i < f.count; i++) {
+        if (this.store.applyFrameState(f, i, now)) this.drawAges.received(f.t[i]);
+      }
       const c = this.stateFrames;
       c.frames++;
       c.states += f.count;
@@ -165,6 +170,7 @@ export class App {
     const record = this.store.get(s.id);
     if (!record || record.owned) return;
     this.store.applyState(s, performance.now());
+    this.drawAges.received(s.t);
   }
 
   private onRemoved(r: AgentRemoved): void {

@@ -80,8 +80,12 @@ export interface CamHook extends CockpitHook, ConvoyHook, ScenarioHook {
   screenPosition(agentId: string): [number, number] | undefined;
   /** Moves the camera (ENU metres). */
   view(position: [number, number, number], target: [number, number, number]): void;
-  /** Benchmarks: records every frame for `durationMs`, then reports frame rate and scene-update times. */
-  profile(durationMs: number): Promise<{ frames: number; fps: number; intervalP50Ms: number; intervalP99Ms: number; updateMedianMs: number; updateP95Ms: number; renderMedianMs: number; drawCalls: number; agentsDrawn: number; agentsLive: number; agentsFull: number }>;
+  /**
+   * Benchmarks: records every frame for `durationMs`, then reports frame rate and scene-update times,
+   * and publish-to-draw (`drawAge*`: how old, on the hub clock, each remote state taken in was when the
+   * first frame showing it reached the display; `drawAgeDropped` counts states beyond its bounds).
+   */
+  profile(durationMs: number): Promise<{ frames: number; fps: number; intervalP50Ms: number; intervalP99Ms: number; updateMedianMs: number; updateP95Ms: number; renderMedianMs: number; drawCalls: number; agentsDrawn: number; agentsLive: number; agentsFull: number; drawAgeP50Ms: number; drawAgeP99Ms: number; drawAgeStates: number; drawAgeDropped: number }>;
   /**
    * Benchmarks: runs the scene update alone (no drawing) in `batches` batches of 10 calls, one
    * simulated frame apart; returns ms per call, one value per batch. Synthetic agents
@@ -334,8 +338,12 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
           renders.push(renderer.stats.renderMs);
         };
         renderer.frameListeners.add(listener);
+        app.drawAges.arm();
         setTimeout(() => {
           renderer.frameListeners.delete(listener);
+          const dropped = app.drawAges.dropped;
+          const ages = app.drawAges.disarm().sort();
+          const ageAt = (f: number) => (ages.length ? ages[Math.min(ages.length - 1, Math.max(0, Math.ceil(f * ages.length) - 1))] : NaN);
           const sorted = [...times].sort((a, b) => a - b);
           const q = (f: number) => (sorted.length ? sorted[Math.min(sorted.length - 1, Math.floor(f * sorted.length))] : 0);
           const med = (values: number[]) => {
@@ -357,6 +365,11 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
             agentsDrawn: renderer.stats.agentsDrawn,
             agentsLive: renderer.stats.agentsLive,
             agentsFull: renderer.stats.agentsFull,
+            // Publish-to-draw of the remote states taken in during the window (drawAge.ts).
+            drawAgeP50Ms: ageAt(0.5),
+            drawAgeP99Ms: ageAt(0.99),
+            drawAgeStates: ages.length,
+            drawAgeDropped: dropped,
           });
         }, durationMs);
       }),

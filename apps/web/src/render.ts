@@ -115,6 +115,7 @@ export class Renderer {
     const loop = () => {
       if (!this.running) return;
       const now = performance.now();
+      this.app.drawAges.presented(this.app.hubNow());
       // A frame cap (maxFps) leaves CPU to other tabs; and when a frame held the main thread long
       // (WebGL on the CPU of a busy machine: uploads and command submission) at least as much time
       // again is left free after it, so that messages, the simulation's hand-offs and the panels are
@@ -207,6 +208,7 @@ export class Renderer {
     const r0 = performance.now();
     renderer.render(scene, camera);
     this.stats.renderMs = performance.now() - r0;
+    if (this.source === this.app) this.app.drawAges.renderCalled();
 
     this.stats.frames++;
     this.stats.updateMs = ms;
