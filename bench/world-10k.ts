@@ -8,7 +8,11 @@
 //   web build; BENCH_PUBLISHER=objects uses the first publishers (JSON objects on setInterval);
 //   BENCH_HUB_NODE_OPTIONS=... gives the hub process NODE_OPTIONS (say --max-semi-space-size=8 to
 //   compare another young generation with the 64 MB semi-spaces the hub runs with, as `npm start`);
-//   BENCH_HUB_PROFILE=DIR writes the hub's CPU profile there.
+//   BENCH_HUB_PROFILE=DIR writes the hub's CPU profile there; BENCH_TAB_PROFILE=FILE the tab's main-thread CPU
+//   profile, BENCH_TAB_TRACE=FILE a Chromium trace of the tab's window (every thread's tasks: layout, GPU waits);
+//   BENCH_TAB_GPU=1 runs the tab's Chromium with GPU compositing on SwiftShader (as a browser with a GPU composites)
+//   instead of the software compositing of --disable-gpu, which the e2e tests use: that one reads every WebGL
+//   frame back on the tab's main thread.
 //
 // Two synthetic publisher processes (5,000 agents each, hovering in 30 m circles over a 20 x 20 km
 // world: no vehicle model is flown, so the figures are the hub's and the subscribers', not the sim's)
@@ -520,7 +524,7 @@ function printTab(t: TabFigures): void {
     if (!f) continue;
     console.log(
       `    ${f.lod ? 'level of detail on ' : 'full models (lod off)'}: ${f.agentsFull} full models; drawn frames ${f.fps.toFixed(1)} fps (${f.frames}), interval p50 ${f.drawnP50Ms.toFixed(1)} ms p99 ${f.drawnP99Ms.toFixed(1)} ms; animation frame interval p50 ${f.frameP50Ms.toFixed(1)} ms p99 ${f.frameP99Ms.toFixed(1)} ms; ` +
-        `publish-to-draw p50 ${f.drawAgeP50Ms.toFixed(1)} ms p99 ${f.drawAgeP99Ms.toFixed(1)} ms (${f.drawAgeStates.toLocaleString('en-US')} states); ` +
+        `publish-to-draw p50 ${f.drawAgeP50Ms.toFixed(1)} ms p99 ${f.drawAgeP99Ms.toFixed(1)} ms (${f.drawAgeStates.toLocaleString('en-US')} states; at receipt p50 ${f.receiptAgeP50Ms.toFixed(1)} ms p99 ${f.receiptAgeP99Ms.toFixed(1)} ms); ` +
         `scene update median ${f.updateMedianMs.toFixed(2)} ms p95 ${f.updateP95Ms.toFixed(2)} ms; render call median ${f.renderMedianMs.toFixed(2)} ms`,
     );
     console.log(

@@ -32,6 +32,9 @@ export interface TabFigures {
   drawAgeP50Ms: number;
   drawAgeP99Ms: number;
   drawAgeStates: number;
+  /** Publish-to-receipt of the same states (the hub's and the socket's share). */
+  receiptAgeP50Ms: number;
+  receiptAgeP99Ms: number;
   /** Level of detail on while measured. */
   lod: boolean;
   /** Main-thread ms per second in the socket's message handler (parse + decode + store update). */
@@ -101,7 +104,7 @@ const MEASURE = `(async (duration) => {
   return {
     frames: p.frames, fps: p.fps, drawnP50Ms: p.intervalP50Ms, drawnP99Ms: p.intervalP99Ms, frameP50Ms: q(0.5), frameP99Ms: q(0.99),
     updateMedianMs: p.updateMedianMs, updateP95Ms: p.updateP95Ms, renderMedianMs: p.renderMedianMs, agentsDrawn: p.agentsDrawn, agentsLive: p.agentsLive, agentsFull: p.agentsFull,
-    drawAgeP50Ms: p.drawAgeP50Ms, drawAgeP99Ms: p.drawAgeP99Ms, drawAgeStates: p.drawAgeStates, lod: window.__cam.lod(),
+    drawAgeP50Ms: p.drawAgeP50Ms, drawAgeP99Ms: p.drawAgeP99Ms, drawAgeStates: p.drawAgeStates, receiptAgeP50Ms: p.receiptAgeP50Ms, receiptAgeP99Ms: p.receiptAgeP99Ms, lod: window.__cam.lod(),
     messageMsPerSecond: messageMs / seconds, applyMsPerSecond: applyMs / seconds,
     decodeMsPerSecond: (messageMs - applyMs) / seconds,
     decodeNsPerState: states > 0 ? ((messageMs - applyMs) * 1e6) / states : NaN,
@@ -117,7 +120,8 @@ export class WorldTab {
 
   /** Opens the app, waits (bounded) until it is connected, and points the camera at `target` from `eye`. */
   static async open(hubUrl: string, eye: [number, number, number], target: [number, number, number]): Promise<WorldTab> {
-    const browser = await chromium.launch({ executablePath: process.env.CHROMIUM_PATH ?? '/usr/bin/chromium', args: CHROMIUM_ARGS });
+    const args = process.env.BENCH_TAB_GPU === '1' ? [...CHROMIUM_ARGS.filter((a) => a !== '--disable-gpu'), '--use-angle=swiftshader', '--ignore-gpu-blocklist'] : CHROMIUM_ARGS;
+    const browser = await chromium.launch({ executablePath: process.env.CHROMIUM_PATH ?? '/usr/bin/chromium', args });
     try {
       const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
       const page = await context.newPage();
@@ -143,7 +147,11 @@ export class WorldTab {
       await cdp.send('Profiler.enable');
       await cdp.send('Profiler.start');
     }
+    // BENCH_TAB_TRACE=FILE writes a Chromium trace of the window there (main-thread tasks: layout, paint, GPU waits).
+    const tracePath = process.env.BENCH_TAB_TRACE;
+    if (tracePath) await this.browser.startTracing(this.page, { path: tracePath, categories: ['devtools.timeline', 'disabled-by-default-devtools.timeline', 'toplevel', 'gpu', 'cc', 'viz', 'blink'] });
     const figures = (await this.page.evaluate(`${MEASURE}(${Number(ms)})`)) as TabFigures;
+    if (tracePath) await this.browser.stopTracing();
     if (cdp && profilePath) {
       const { profile } = await cdp.send('Profiler.stop');
       writeFileSync(profilePath, JSON.stringify(profile));

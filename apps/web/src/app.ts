@@ -140,8 +140,9 @@ export class App {
     });
     client.onStateFrame((f) => {
       const now = performance.now();
+      const hubNow = this.hubNow();
       for (let i = 0; i < f.count; i++) {
-        if (this.store.applyFrameState(f, i, now)) this.drawAges.received(f.t[i]);
+        if (this.store.applyFrameState(f, i, now)) this.drawAges.received(f.t[i], hubNow);
       }
       const c = this.stateFrames;
       c.frames++;
@@ -170,7 +171,7 @@ export class App {
     const record = this.store.get(s.id);
     if (!record || record.owned) return;
     this.store.applyState(s, performance.now());
-    this.drawAges.received(s.t);
+    this.drawAges.received(s.t, this.hubNow());
   }
 
   private onRemoved(r: AgentRemoved): void {

@@ -21,6 +21,9 @@ export class DrawAges {
   private renderedCount = 0;
   private ages = new Float32Array(MAX_AGES);
   private ageCount = 0;
+  /** Publish-to-receipt of the same states: tells the hub's and the socket's share from the drawing's. */
+  private receiptAges = new Float32Array(MAX_AGES);
+  private receiptCount = 0;
   /** States not recorded because a bound was reached (reported, so a truncated sample is visible). */
   dropped = 0;
 
@@ -30,18 +33,20 @@ export class DrawAges {
     this.pendingCount = 0;
     this.renderedCount = 0;
     this.ageCount = 0;
+    this.receiptCount = 0;
     this.dropped = 0;
   }
 
-  /** Stops recording; returns the ages (ms) recorded since arm(). */
-  disarm(): Float32Array {
+  /** Stops recording; returns the ages (ms) recorded since arm(): at draw, and at receipt. */
+  disarm(): { drawn: Float32Array; received: Float32Array } {
     this.armed = false;
-    return this.ages.slice(0, this.ageCount);
+    return { drawn: this.ages.slice(0, this.ageCount), received: this.receiptAges.slice(0, this.receiptCount) };
   }
 
-  /** A state published at `tSeconds` (hub clock) reached the store. */
-  received(tSeconds: number): void {
+  /** A state published at `tSeconds` (hub clock) reached the store at `hubNowMs`. */
+  received(tSeconds: number, hubNowMs: number): void {
     if (!this.armed) return;
+    if (this.receiptCount < MAX_AGES) this.receiptAges[this.receiptCount++] = hubNowMs - tSeconds * 1000;
     if (this.pendingCount === MAX_PENDING) {
       this.dropped++;
       return;

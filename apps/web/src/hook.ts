@@ -83,9 +83,10 @@ export interface CamHook extends CockpitHook, ConvoyHook, ScenarioHook {
   /**
    * Benchmarks: records every frame for `durationMs`, then reports frame rate and scene-update times,
    * and publish-to-draw (`drawAge*`: how old, on the hub clock, each remote state taken in was when the
-   * first frame showing it reached the display; `drawAgeDropped` counts states beyond its bounds).
+   * first frame showing it reached the display; `receiptAge*` the same at receipt; `drawAgeDropped`
+   * counts states beyond its bounds).
    */
-  profile(durationMs: number): Promise<{ frames: number; fps: number; intervalP50Ms: number; intervalP99Ms: number; updateMedianMs: number; updateP95Ms: number; renderMedianMs: number; drawCalls: number; agentsDrawn: number; agentsLive: number; agentsFull: number; drawAgeP50Ms: number; drawAgeP99Ms: number; drawAgeStates: number; drawAgeDropped: number }>;
+  profile(durationMs: number): Promise<{ frames: number; fps: number; intervalP50Ms: number; intervalP99Ms: number; updateMedianMs: number; updateP95Ms: number; renderMedianMs: number; drawCalls: number; agentsDrawn: number; agentsLive: number; agentsFull: number; drawAgeP50Ms: number; drawAgeP99Ms: number; receiptAgeP50Ms: number; receiptAgeP99Ms: number; drawAgeStates: number; drawAgeDropped: number }>;
   /**
    * Benchmarks: runs the scene update alone (no drawing) in `batches` batches of 10 calls, one
    * simulated frame apart; returns ms per call, one value per batch. Synthetic agents
@@ -342,8 +343,10 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
         setTimeout(() => {
           renderer.frameListeners.delete(listener);
           const dropped = app.drawAges.dropped;
-          const ages = app.drawAges.disarm().sort();
-          const ageAt = (f: number) => (ages.length ? ages[Math.min(ages.length - 1, Math.max(0, Math.ceil(f * ages.length) - 1))] : NaN);
+          const recorded = app.drawAges.disarm();
+          const ages = recorded.drawn.sort();
+          const receipts = recorded.received.sort();
+          const at = (v: Float32Array, f: number) => (v.length ? v[Math.min(v.length - 1, Math.max(0, Math.ceil(f * v.length) - 1))] : NaN);
           const sorted = [...times].sort((a, b) => a - b);
           const q = (f: number) => (sorted.length ? sorted[Math.min(sorted.length - 1, Math.floor(f * sorted.length))] : 0);
           const med = (values: number[]) => {
@@ -366,8 +369,10 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
             agentsLive: renderer.stats.agentsLive,
             agentsFull: renderer.stats.agentsFull,
             // Publish-to-draw of the remote states taken in during the window (drawAge.ts).
-            drawAgeP50Ms: ageAt(0.5),
-            drawAgeP99Ms: ageAt(0.99),
+            drawAgeP50Ms: at(ages, 0.5),
+            drawAgeP99Ms: at(ages, 0.99),
+            receiptAgeP50Ms: at(receipts, 0.5),
+            receiptAgeP99Ms: at(receipts, 0.99),
             drawAgeStates: ages.length,
             drawAgeDropped: dropped,
           });
