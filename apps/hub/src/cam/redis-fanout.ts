@@ -141,6 +141,10 @@ export class RedisFanout implements Fanout {
     this.local.updateRegion(connectionId, region);
   }
 
+  statesReceived(connectionId: string): void {
+    this.local.statesReceived(connectionId);
+  }
+
   dropConnection(connectionId: string): void {
     this.local.dropConnection(connectionId);
   }

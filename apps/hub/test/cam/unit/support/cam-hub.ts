@@ -64,6 +64,7 @@ export interface HubCalls {
   GetSnapshot: [undefined, WorldSnapshot];
   Time: [undefined, number];
   UpdateRegion: [RegionUpdate, void];
+  StatesReceived: [undefined, void];
   AcquireLease: [LeaseRequest, LeaseResult];
   ReleaseLease: [LeaseRelease, void];
 }
