@@ -4,6 +4,7 @@ import type { LinkStatus } from '../net/hubLink';
 import type { Renderer } from '../render';
 import type { AgentRecord } from '../store';
 import { AgentOrder, speedOf, type SortKey } from './agentOrder';
+import { AgentRows, filterWords, matchesFilter, ownerLabel, rowView } from './agentRows';
 import { el, toast } from './dom';
 import type { Input } from './input';
 import { gateByRoles, SarPanel } from './sarPanel';
@@ -20,20 +21,6 @@ const STATUS_TEXT: Record<LinkStatus, string> = {
   unreachable: 'Hub unreachable',
 };
 
-function ownerLabel(r: AgentRecord): string {
-  if (r.owned) return 'this tab';
-  switch (r.ownerKind) {
-    case 'tab':
-      return `tab ${r.ownerId}`;
-    case 'worker':
-      return `worker ${r.ownerId}`;
-    case 'service':
-      return `service ${r.ownerId}`;
-    default:
-      return `${r.ownerKind} ${r.ownerId}`;
-  }
-}
-
 const AGENT_COLUMNS: [SortKey, string][] = [['name', 'Agent'], ['type', 'Type'], ['owner', 'Owner'], ['mode', 'Mode'], ['speed', 'm/s']];
 
 function sortText(r: AgentRecord, key: Exclude<SortKey, 'speed'>): string {
@@ -49,7 +36,7 @@ export class Panels {
   private readonly banner: HTMLElement;
   private statusPill!: HTMLElement;
   private principalLine!: HTMLElement;
-  private agentRows!: HTMLTableSectionElement;
+  private agentRows!: AgentRows;
   private agentCount!: HTMLElement;
   private selectionInfo!: HTMLElement;
   private commandMessage!: HTMLElement;
@@ -174,7 +161,8 @@ export class Panels {
     this.agentCount = el('span', { class: 'small', 'data-testid': 'agent-count' });
     this.onlyMine = el('input', { type: 'checkbox' });
     this.onlyMine.addEventListener('change', () => this.refresh());
-    this.agentRows = el('tbody');
+    const agentBody = el('tbody');
+    this.agentRows = new AgentRows(agentBody);
     // Filter (name, id, owner, type or mode) and sort (click a heading; again: the other way).
     this.filter = el('input', { type: 'search', placeholder: 'filter: name, owner, mode…', 'aria-label': 'filter agents', 'data-testid': 'agent-filter' });
     this.filter.addEventListener('input', () => this.refresh());
@@ -189,8 +177,8 @@ export class Panels {
       th.addEventListener('keydown', (e) => (e.key === 'Enter' || e.key === ' ') && (e.preventDefault(), sortBy()));
       return th;
     });
-    const table = el('table', { class: 'agents', 'data-testid': 'agent-table' }, el('thead', {}, el('tr', {}, ...heads)), this.agentRows);
-    this.agentRows.addEventListener('click', (ev) => {
+    const table = el('table', { class: 'agents', 'data-testid': 'agent-table' }, el('thead', {}, el('tr', {}, ...heads)), agentBody);
+    agentBody.addEventListener('click', (ev) => {
       const row = (ev.target as HTMLElement).closest('tr');
       const id = row?.dataset.id;
       if (!id) return;
@@ -315,30 +303,19 @@ export class Panels {
     } else this.selectionInfo.textContent = `${sel.size} vehicles selected`;
 
     const all = [...this.app.store.all()];
-    const words = this.filter.value.trim().toLowerCase().split(/\s+/).filter(Boolean);
-    const records = all.filter((r) => (!this.onlyMine.checked || r.owned) && words.every((w) => `${r.name} ${r.id} ${ownerLabel(r)} ${r.type} ${r.mode}`.toLowerCase().includes(w)));
+    const words = filterWords(this.filter.value);
+    const records = all.filter((r) => (!this.onlyMine.checked || r.owned) && matchesFilter(r, words));
     const { key, dir } = this.sort;
     // A word filter can match a mode, which changes without the membership: no reuse then ('').
     const sorted = this.order.order(records, key, dir, words.length > 0 ? '' : `${this.app.store.membership}|${this.onlyMine.checked}`);
     this.agentCount.textContent = records.length === all.length ? `${all.length} agents` : `${records.length} of ${all.length} agents`;
     // Long lists: the first 300 rows in the chosen order (the filter finds the others).
-    const shown = sorted.slice(0, 300);
+    const shown = sorted.slice(0, this.agentRows.max);
     const version = `${key}${dir}|` + shown.map((r) => `${r.id}:${r.mode}:${r.ownerId}:${sel.has(r.id) ? 1 : 0}:${speedOf(r).toFixed(0)}`).join('|');
     if (version !== this.listVersion) {
       this.listVersion = version;
-      this.agentRows.replaceChildren(
-        ...shown.map((r) =>
-          el(
-            'tr',
-            { 'data-id': r.id, class: `${sel.has(r.id) ? 'selected' : ''} ${r.owned ? 'own' : ''}` },
-            el('td', { text: r.name, title: r.id }),
-            el('td', { text: r.type === 'vtol' ? 'VTOL' : 'quad' }),
-            el('td', { text: ownerLabel(r), class: 'owner', title: ownerLabel(r) }),
-            el('td', { text: r.mode }),
-            el('td', { text: speedOf(r).toFixed(1) }),
-          ),
-        ),
-      );
+      // Rows are reused in place; only the cells that differ are written.
+      this.agentRows.show(shown.map((r) => rowView(r, sel.has(r.id))));
     }
 
     const w = this.app.world;
