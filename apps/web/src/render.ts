@@ -150,9 +150,8 @@ export class Renderer {
   /** Takes in what changed, rewrites the instances, trails and labels that need it; returns the milliseconds it took. */
   updateScene(now: number): number {
     const t0 = performance.now();
-    const { camera, renderer } = this.stage;
-    const height = renderer.domElement.clientHeight || window.innerHeight;
-    const width = renderer.domElement.clientWidth || window.innerWidth;
+    const { camera } = this.stage;
+    const { width, height } = this.stage.size; // cached: reading the layout here would force it
     const store = this.source.store;
     this.fleet.sync(store, store.membership + this.sourceBase);
     this.fleet.update(now, camera, height, this.selected, this.hovered);
@@ -228,7 +227,7 @@ export class Renderer {
 
   private updateScaleBar(target: THREE.Vector3): void {
     if (!this.scaleBar || !this.scaleText) return;
-    const h = this.stage.renderer.domElement.clientHeight || window.innerHeight;
+    const h = this.stage.size.height;
     let px = pixelsPer100m(this.stage.camera, target, h);
     let metres = 100;
     // Keep the bar between 60 and 200 pixels: 10 m, 100 m, 1 km...

@@ -2,6 +2,7 @@ import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { buildBallpark } from './ballpark';
 import { buildCity, buildTerrain } from './city';
+import { ViewSize, type ViewSizeLike } from './viewSize';
 
 // The static stage: renderer, a z-up camera (the scene is in ENU metres: x east, y north, z up),
 // orbit/pan/zoom controls, sky, light, a 100 m grid and the waterfront.
@@ -12,6 +13,8 @@ export interface Stage {
   camera: THREE.PerspectiveCamera;
   controls: OrbitControls;
   grid: THREE.GridHelper;
+  /** The canvas's CSS size as of the last resize: what the render loop reads, instead of the layout. */
+  size: ViewSizeLike;
   resize(): void;
 }
 
@@ -96,16 +99,21 @@ export function createStage(canvas: HTMLCanvasElement, options: StageOptions = {
   grid.name = 'grid-100m';
   scene.add(grid);
 
-  const resize = () => {
-    const w = canvas.clientWidth || window.innerWidth;
-    const h = canvas.clientHeight || window.innerHeight;
-    renderer.setSize(w, h, false);
-    camera.aspect = w / h;
+  const size = new ViewSize(canvas);
+  const apply = () => {
+    renderer.setSize(size.width, size.height, false);
+    camera.aspect = size.width / size.height;
     camera.updateProjectionMatrix();
   };
-  resize();
+  const resize = () => {
+    size.measure();
+    apply();
+  };
+  apply();
   window.addEventListener('resize', resize);
-  return { renderer, scene, camera, controls, grid, resize };
+  // A change of the canvas's box without a window resize (CSS, a zoom) reaches the cache here.
+  size.observe(() => size.measure() && apply());
+  return { renderer, scene, camera, controls, grid, size, resize };
 }
 
 /** Pixels that 100 m span at the orbit target: drives the DOM scale bar. */

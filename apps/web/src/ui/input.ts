@@ -49,7 +49,7 @@ export class Input {
     // Hover picking once per frame at most.
     const hover = () => {
       if (this.pointer && !this.down) {
-        const { width, height } = this.size();
+        const { width, height } = this.renderer.stage.size; // every frame: the cached size, not the layout
         this.renderer.hovered = pickAgent(this.renderer.fleet, this.renderer.stage.camera, this.pointer.x, this.pointer.y, width, height);
       }
       requestAnimationFrame(hover);
