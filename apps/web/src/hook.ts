@@ -65,6 +65,18 @@ export interface CamHook extends CockpitHook, ConvoyHook, ScenarioHook {
   stats(): { fps: number; agentsDrawn: number; agentsLive: number; agentsFull: number; drawCalls: number; updateMs: number; updateMedianMs: number; frames: number };
   /** Level of detail of live agents (far ones drawn with a low-poly model): sets it when given (false: every live agent with its full model, the benchmarks' baseline); returns whether it is on. */
   lod(on?: boolean): boolean;
+  /**
+   * The static-layer cache (sky, terrain, city, ballpark, grid drawn once per still camera pose): sets
+   * it when given (false: every frame drawn directly, the benchmarks' baseline, as `?static=direct`);
+   * returns whether it is on, how the last frame was drawn and how often the cache was drawn.
+   */
+  staticCache(on?: boolean): { on: boolean; path: 'direct' | 'cached' | 'rebuilt'; rebuilds: number; frames: number };
+  /**
+   * Benchmarks: draws the scene as it stands `frames` times back to back, each followed by a
+   * 1-pixel readPixels (waits for the rasteriser); `path` forces the way (default 'direct');
+   * returns ms per frame.
+   */
+  timeDraw(frames: number, path?: 'direct' | 'cached' | 'rebuilt'): number[];
   /** Compact state frames received since the page loaded: count, states, main-thread ms spent applying them to the store. */
   stateFrames(): { frames: number; states: number; applyMs: number };
   ownerId(): string;
@@ -253,6 +265,19 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
         fleet.lod = on;
       }
       return fleet.lod;
+    },
+    staticCache: (on) => {
+      const layer = renderer.staticLayer;
+      if (on !== undefined) {
+        if (typeof on !== 'boolean') throw new Error(`staticCache: on: must be true or false, got ${String(on)}`);
+        layer.setEnabled(on);
+      }
+      return { on: layer.enabled, path: layer.path, rebuilds: layer.rebuilds, frames: renderer.stats.frames };
+    },
+    timeDraw: (frames, path = 'direct') => {
+      if (!Number.isInteger(frames) || frames < 1 || frames > 1000) throw new Error(`timeDraw: frames: must be a whole number from 1 to 1000, got ${String(frames)}`);
+      if (path !== 'direct' && path !== 'cached' && path !== 'rebuilt') throw new Error(`timeDraw: path: must be 'direct', 'cached' or 'rebuilt', got ${String(path)}`);
+      return renderer.timeDraw(frames, path);
     },
     stateFrames: () => ({ ...app.stateFrames }),
     ownerId: () => app.ownerId,

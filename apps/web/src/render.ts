@@ -9,6 +9,7 @@ import { ConflictLines } from './conflicts/conflictLines';
 import { WeatherOverlay } from './weather/weatherOverlay';
 import { Trails } from './scene/trails';
 import { createStage, pixelsPer100m, type Stage, type StageOptions } from './scene/view';
+import { StaticLayer, type StaticPath } from './scene/staticLayer';
 import type { AgentStore } from './store';
 import type { WorldState } from './worldEvents';
 
@@ -49,6 +50,8 @@ function median(values: number[]): number {
 
 export class Renderer {
   readonly stage: Stage;
+  /** Draws the static stage once per camera pose and reuses it while the camera is still. */
+  readonly staticLayer: StaticLayer;
   readonly fleet: FleetLike;
   readonly trails = new Trails();
   readonly overlays: Overlays;
@@ -73,9 +76,11 @@ export class Renderer {
     canvas: HTMLCanvasElement,
     labelRoot: HTMLElement,
     private readonly app: App,
-    options: StageOptions & { fleet?: 'naive' | 'full'; lod?: boolean } = {},
+    options: StageOptions & { fleet?: 'naive' | 'full'; lod?: boolean; staticCache?: boolean } = {},
   ) {
     this.stage = createStage(canvas, options);
+    this.staticLayer = new StaticLayer(this.stage.renderer, this.stage.scene, this.stage.camera);
+    if (options.staticCache === false) this.staticLayer.setEnabled(false);
     this.fleet = options.fleet === 'naive' ? new NaiveFleet() : options.fleet === 'full' ? new FullFleet() : new Fleet();
     if (this.fleet instanceof Fleet && options.lod === false) this.fleet.lod = false;
     this.overlays = new Overlays(app.toEnu);
@@ -197,7 +202,7 @@ export class Renderer {
   }
 
   private frame(now: number): void {
-    const { renderer, scene, camera, controls } = this.stage;
+    const { camera, controls } = this.stage;
     this.app.tick(now);
     if (this.source !== this.app) this.source.tick(now);
     this.syncWorld();
@@ -206,7 +211,7 @@ export class Renderer {
     this.app.link.view(controls.target, camera.position, now);
     const ms = this.updateScene(now);
     const r0 = performance.now();
-    renderer.render(scene, camera);
+    this.staticLayer.draw();
     this.stats.renderMs = performance.now() - r0;
     if (this.source === this.app) this.app.drawAges.renderCalled();
 
@@ -220,10 +225,28 @@ export class Renderer {
     this.stats.agentsDrawn = this.fleet.drawnCount();
     this.stats.agentsLive = this.fleet.liveCount();
     this.stats.agentsFull = this.fleet.fullCount();
-    this.stats.drawCalls = renderer.info.render.calls;
+    this.stats.drawCalls = this.staticLayer.drawCalls;
     if (this.stats.frames % 30 === 0) this.stats.updateMedianMs = median(this.updateTimes);
     this.updateScaleBar(controls.target);
     for (const l of this.frameListeners) l(ms, now);
+  }
+
+  /**
+   * Benchmarks: draws the scene as it is `frames` times back to back, each draw followed by a
+   * 1-pixel readPixels (which waits for the GPU, or SwiftShader, to finish it); ms per frame.
+   * `path` forces how: directly, from the cache, or rebuilding the cache every time.
+   */
+  timeDraw(frames: number, path: StaticPath): number[] {
+    const gl = this.stage.renderer.getContext();
+    const pixel = new Uint8Array(4);
+    const out: number[] = [];
+    for (let i = 0; i < frames; i++) {
+      const t0 = performance.now();
+      this.staticLayer.draw(path);
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
+      out.push(performance.now() - t0);
+    }
+    return out;
   }
 
   private updateScaleBar(target: THREE.Vector3): void {

@@ -2,6 +2,7 @@ import * as THREE from 'three';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
 import { buildBallpark } from './ballpark';
 import { buildCity, buildTerrain } from './city';
+import { markBothLayers, markStatic } from './staticLayer';
 
 // The static stage: renderer, a z-up camera (the scene is in ENU metres: x east, y north, z up),
 // orbit/pan/zoom controls, sky, light, a 100 m grid and the waterfront.
@@ -95,6 +96,13 @@ export function createStage(canvas: HTMLCanvasElement, options: StageOptions = {
   gm.depthWrite = false;
   grid.name = 'grid-100m';
   scene.add(grid);
+
+  // Everything above but the lights is the static layer (drawn once per camera pose: staticLayer.ts);
+  // the lights light both it and the dynamic objects added later.
+  for (const object of scene.children) {
+    if (object instanceof THREE.Light) markBothLayers(object);
+    else markStatic(object);
+  }
 
   const resize = () => {
     const w = canvas.clientWidth || window.innerWidth;

@@ -1,0 +1,185 @@
+import { expect, test, type Page } from '@playwright/test';
+import { BRIDGE } from '../apps/web/src/scene/geography';
+import { openTab, POLL } from './helpers';
+
+// The static-layer cache: with a still camera the tab draws the sky, terrain, city, ballpark and
+// grid once into a render target and puts them back every frame before drawing the agents. Here the
+// cached picture is compared with the directly drawn one (same camera, same agents: nearly the same
+// pixels), an agent in front of one of the Bay Bridge's towers must be drawn and one behind it must
+// be hidden (the cached depth is right), and after a camera move the cache is drawn again (the
+// picture changes and matches the direct one again). Pixels are read back from the WebGL canvas
+// (preserveDrawingBuffer) in the page and compared there.
+
+type Path = 'direct' | 'cached' | 'rebuilt';
+
+// The bridge's first tower (scene/city.ts: 8 m along the span, 26 m across, 160 m tall, at 12 %).
+const [x0, y0] = BRIDGE.from;
+const [x1, y1] = BRIDGE.to;
+const span = Math.hypot(x1 - x0, y1 - y0);
+const along: [number, number] = [(x1 - x0) / span, (y1 - y0) / span];
+const tower: [number, number] = [x0 + (x1 - x0) * 0.12, y0 + (y1 - y0) * 0.12];
+const onAxis = (metres: number, up: number): [number, number, number] => [tower[0] + along[0] * metres, tower[1] + along[1] * metres, up];
+
+/**
+ * Waits for the next frame drawn by `path` (after at least `after` frames from now), then keeps the
+ * canvas's pixels in the page under `name`; returns that frame's cache status.
+ */
+async function capture(page: Page, name: string, path: Path | 'cache', after = 1): Promise<{ path: Path; rebuilds: number; frames: number }> {
+  return page.evaluate(
+    ([key, want, skip]) =>
+      new Promise<{ path: Path; rebuilds: number; frames: number }>((resolve, reject) => {
+        const start = window.__cam.staticCache().frames;
+        const deadline = performance.now() + 30_000;
+        const check = () => {
+          const s = window.__cam.staticCache();
+          const ok = want === 'cache' ? s.path !== 'direct' : s.path === want;
+          if (s.frames >= start + skip && ok) {
+            const gl = document.getElementById('view') as HTMLCanvasElement;
+            const c = document.createElement('canvas');
+            c.width = gl.width;
+            c.height = gl.height;
+            const ctx = c.getContext('2d')!;
+            ctx.drawImage(gl, 0, 0);
+            const shots = ((window as unknown as { __shots?: Record<string, ImageData> }).__shots ??= {});
+            shots[key] = ctx.getImageData(0, 0, c.width, c.height);
+            resolve(s);
+          } else if (performance.now() > deadline) reject(new Error(`no frame drawn as '${want}' within 30 s (last: ${s.path})`));
+          else requestAnimationFrame(check);
+        };
+        requestAnimationFrame(check);
+      }),
+    [name, path, after] as const,
+  );
+}
+
+interface Diff {
+  /** Pixels compared, and those whose largest channel difference exceeds the threshold. */
+  pixels: number;
+  differing: number;
+  /** Largest channel difference, and the mean over all channels. */
+  max: number;
+  mean: number;
+}
+
+/** Compares two kept captures, the whole canvas or the square of `half` CSS pixels around a point. */
+async function diff(page: Page, a: string, b: string, around?: [number, number], half = 0, threshold = 24): Promise<Diff> {
+  return page.evaluate(
+    ([ka, kb, at, h, t]) => {
+      const shots = (window as unknown as { __shots: Record<string, ImageData> }).__shots;
+      const [A, B] = [shots[ka], shots[kb]];
+      const canvas = document.getElementById('view') as HTMLCanvasElement;
+      const scale = canvas.width / canvas.clientWidth;
+      let [xa, xb, ya, yb] = [0, A.width, 0, A.height];
+      if (at) {
+        xa = Math.max(0, Math.floor((at[0] - h) * scale));
+        xb = Math.min(A.width, Math.ceil((at[0] + h) * scale));
+        ya = Math.max(0, Math.floor((at[1] - h) * scale));
+        yb = Math.min(A.height, Math.ceil((at[1] + h) * scale));
+      }
+      let pixels = 0;
+      let differing = 0;
+      let max = 0;
+      let sum = 0;
+      for (let y = ya; y < yb; y++) {
+        for (let x = xa; x < xb; x++) {
+          const i = (y * A.width + x) * 4;
+          let m = 0;
+          for (let k = 0; k < 3; k++) {
+            const d = Math.abs(A.data[i + k] - B.data[i + k]);
+            sum += d;
+            m = Math.max(m, d);
+          }
+          max = Math.max(max, m);
+          pixels++;
+          if (m > t) differing++;
+        }
+      }
+      return { pixels, differing, max, mean: sum / (3 * Math.max(1, pixels)) };
+    },
+    [a, b, around ?? null, half, threshold] as const,
+  );
+}
+
+/** Nearly the same picture: at most 0.2 % of the pixels visibly different, a tiny mean difference. */
+function expectSame(d: Diff, what: string): void {
+  expect(d.differing / d.pixels, `${what}: share of differing pixels (${JSON.stringify(d)})`).toBeLessThan(0.002);
+  expect(d.mean, `${what}: mean channel difference`).toBeLessThan(0.5);
+}
+
+test('the cached static layer draws what the direct path draws, hides what is behind the city, and follows the camera', async ({ browser }, testInfo) => {
+  const { page, context } = await openTab(browser);
+  expect((await page.evaluate(() => window.__cam.staticCache())).on, 'the cache is on by default').toBe(true);
+
+  // Look along the bridge at its first tower from 150 m, 110 m up; nothing else drawn yet.
+  await page.evaluate(([eye, at]) => window.__cam.view(eye, at), [onAxis(-150, 110), onAxis(0, 110)] as const);
+  const first = await capture(page, 'static-cached', 'cached');
+  expect(first.rebuilds).toBeGreaterThanOrEqual(1);
+  await page.evaluate(() => window.__cam.staticCache(false));
+  await capture(page, 'static-direct', 'direct');
+  expectSame(await diff(page, 'static-cached', 'static-direct'), 'the static stage, cached against direct');
+
+  // An air taxi 60 m in front of the tower, one 40 m behind it, on the line of sight, hovering.
+  await page.evaluate(() => window.__cam.staticCache(true));
+  const front = await page.evaluate((p) => window.__cam.spawn({ type: 'vtol', position: p, name: 'in front' }), onAxis(-60, 110));
+  const behind = await page.evaluate((p) => window.__cam.spawn({ type: 'vtol', position: p, name: 'behind' }), onAxis(40, 110));
+  await page.waitForFunction(() => window.__cam.stats().agentsLive === 2, undefined, { ...POLL, timeout: 20_000 });
+  const atFront = (await page.evaluate((id) => window.__cam.screenPosition(id), front))!;
+  const atBehind = (await page.evaluate((id) => window.__cam.screenPosition(id), behind))!;
+  expect(atFront, 'the front agent projects on screen').toBeDefined();
+  expect(atBehind, 'the agent behind projects on screen').toBeDefined();
+
+  await capture(page, 'agents-cached', 'cached', 3);
+  await page.evaluate(() => window.__cam.staticCache(false));
+  await capture(page, 'agents-direct', 'direct');
+  await page.evaluate(() => window.__cam.staticCache(true));
+  expectSame(await diff(page, 'agents-cached', 'agents-direct'), 'agents over the cached stage against direct');
+
+  // The agent in front is drawn over the tower, the one behind is hidden by it, in both paths.
+  for (const shot of ['agents-cached', 'agents-direct']) {
+    const near = await diff(page, shot, 'static-cached', atFront, 5);
+    expect(near.differing, `${shot}: the agent in front of the tower is drawn (${JSON.stringify(near)})`).toBeGreaterThan(10);
+    const far = await diff(page, shot, 'static-cached', atBehind, 5);
+    expect(far.differing, `${shot}: the agent behind the tower is hidden (${JSON.stringify(far)})`).toBe(0);
+  }
+  const shot = testInfo.outputPath('static-layer-cached.png');
+  await page.locator('#view').screenshot({ path: shot });
+  await testInfo.attach('cached', { path: shot, contentType: 'image/png' });
+
+  // A camera move: drawn directly while the pose changes, then the cache is drawn again and used.
+  const before = await page.evaluate(() => window.__cam.staticCache());
+  const trace = page.evaluate(
+    () =>
+      new Promise<Path[]>((resolve) => {
+        const paths: Path[] = [];
+        let seen = window.__cam.staticCache().frames;
+        const deadline = performance.now() + 30_000;
+        const step = () => {
+          const s = window.__cam.staticCache();
+          if (s.frames !== seen) {
+            seen = s.frames;
+            paths.push(s.path);
+          }
+          if ((paths.includes('cached') && paths.length >= 2) || performance.now() > deadline) resolve(paths);
+          else requestAnimationFrame(step);
+        };
+        requestAnimationFrame(step);
+      }),
+  );
+  // To the overview of the ballpark: city, grid over the land, fog in the distance.
+  await page.evaluate(() => window.__cam.view([-420, -760, 420], [0, -100, 60]));
+  const paths = await trace;
+  expect(paths[0], `the first frame after the move is drawn directly (${paths.join(' ')})`).toBe('direct');
+  expect(paths.indexOf('rebuilt'), `the cache is redrawn once still (${paths.join(' ')})`).toBeGreaterThan(0);
+  expect(paths.at(-1)).toBe('cached');
+  const moved = await capture(page, 'moved-cached', 'cached');
+  expect(moved.rebuilds).toBeGreaterThan(before.rebuilds);
+  const change = await diff(page, 'moved-cached', 'agents-cached');
+  expect(change.differing / change.pixels, 'the picture changed with the camera').toBeGreaterThan(0.05);
+  await page.evaluate(() => window.__cam.staticCache(false));
+  await capture(page, 'moved-direct', 'direct');
+  expectSame(await diff(page, 'moved-cached', 'moved-direct'), 'after the move, cached against direct');
+
+  expect(await page.evaluate(() => window.__cam.timeDraw(2, 'cached').length)).toBe(2);
+  await expect(page.evaluate(() => window.__cam.staticCache('yes' as unknown as boolean))).rejects.toThrow("staticCache: on: must be true or false, got yes");
+  await context.close();
+});
