@@ -7,7 +7,11 @@
 // announced (agents outside the tab's region): the fleet that rewrites only what changed against
 // the one that rewrote every instance every frame (?fleet=full), in the same run; and the level of
 // detail (live agents drawn small get a 12-vertex far model) against the same fleet with it off
-// (?lod=off: every live agent with its full model), where the GPU (SwiftShader) sets the frame rate.
+// (?lod=off: every live agent with its full model), where the GPU (SwiftShader) sets the frame rate;
+// and the static-layer cache (sky, terrain, city, ballpark, grid drawn once while the camera is still)
+// against drawing everything every frame (?static=direct), with the frame rate, the interval between
+// drawn frames and, in the cached tab, a frame timed alone with renderer.render and a 1-pixel
+// readPixels (which waits for SwiftShader): cached, direct and cache rebuilt, in the same page.
 // Run: node --import tsx bench/web-render.ts [--rounds 3] [--seconds 6] [--skip-build] [--only world|small]
 import { spawnSync } from 'node:child_process';
 import { cpus, loadavg } from 'node:os';
@@ -35,6 +39,8 @@ interface Case {
   live?: number;
   /** Level of detail off (?lod=off): every live agent drawn with its full model. */
   lodOff?: boolean;
+  /** Static-layer cache off (?static=direct): the static stage drawn every frame. */
+  staticDirect?: boolean;
   group: 'small' | 'world';
 }
 const ALL_CASES: Case[] = [
@@ -44,9 +50,32 @@ const ALL_CASES: Case[] = [
   { label: 'world 10000/2500 live: changes', fleet: 'instanced', agents: 10_000, live: 2_500, group: 'world' },
   { label: 'world 10000/2500 live: full', fleet: 'full', agents: 10_000, live: 2_500, group: 'world' },
   { label: 'world 10000/2500 live: lod off', fleet: 'instanced', agents: 10_000, live: 2_500, lodOff: true, group: 'world' },
+  { label: 'world 10000/2500 live: static direct', fleet: 'instanced', agents: 10_000, live: 2_500, staticDirect: true, group: 'world' },
 ];
 const CASES = ALL_CASES.filter((c) => !ONLY || c.group === ONLY);
 if (CASES.length === 0) throw new Error(`--only: must be 'world' or 'small', got '${ONLY}'`);
+
+// In-page code as text: the bench's TypeScript loader would wrap named functions in a helper the page lacks.
+/** Counts, for MS ms, the drawn frames and those that drew the static layer from its cache; resolves to their share. */
+const COUNT_CACHED = `new Promise((resolve) => {
+  let seen = window.__cam.staticCache().frames, frames = 0, cached = 0;
+  const end = performance.now() + MS;
+  requestAnimationFrame(function step() {
+    const st = window.__cam.staticCache();
+    if (st.frames !== seen) { seen = st.frames; frames++; if (st.path !== 'direct') cached++; }
+    if (performance.now() < end) requestAnimationFrame(step);
+    else resolve(frames ? cached / frames : 0);
+  });
+})`;
+/** One frame drawn alone (render + 1-pixel readPixels) each way, interleaved 5 times so that drifting load hits all alike; medians. */
+const TIME_DRAWS = `(() => {
+  const med = (v) => [...v].sort((a, b) => a - b)[v.length >> 1];
+  window.__cam.timeDraw(2, 'direct');
+  window.__cam.timeDraw(2, 'cached');
+  const s = { cached: [], direct: [], rebuilt: [] };
+  for (let i = 0; i < 5; i++) for (const path of ['direct', 'cached', 'rebuilt']) s[path].push(...window.__cam.timeDraw(1, path));
+  return { cached: med(s.cached), direct: med(s.direct), rebuilt: med(s.rebuilt) };
+})()`;
 
 interface Sample {
   /** Scene update called back to back (no drawing in between): robust even when frames are slow. */
@@ -60,12 +89,18 @@ interface Sample {
   agentsLive: number;
   agentsFull: number;
   frames: number;
+  intervalP50Ms: number;
+  intervalP99Ms: number;
+  /** Frames that drew the static layer from its cache (or rebuilt it), of the profiled ones. */
+  cachedShare: number;
+  /** ms of one frame drawn alone with a 1-pixel readPixels (medians), in the cached tab only. */
+  draw?: { cached: number; direct: number; rebuilt: number };
 }
 
 async function measure(browser: Browser, url: string, c: Case): Promise<Sample> {
   const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
   const page = await context.newPage();
-  await page.goto(`${url}/?pixelRatio=0.5${c.fleet !== 'instanced' ? `&fleet=${c.fleet}` : ''}${c.lodOff ? '&lod=off' : ''}`);
+  await page.goto(`${url}/?pixelRatio=0.5${c.fleet !== 'instanced' ? `&fleet=${c.fleet}` : ''}${c.lodOff ? '&lod=off' : ''}${c.staticDirect ? '&static=direct' : ''}`);
   // Connected first: the hub's world snapshot would otherwise arrive after the synthetic agents.
   await page.waitForFunction(() => window.__cam?.connected() === true, undefined, { polling: 50, timeout: 60_000 });
   await page.evaluate(([n, live]) => {
@@ -77,13 +112,20 @@ async function measure(browser: Browser, url: string, c: Case): Promise<Sample> 
   // (frames can be seconds apart on a loaded machine with software WebGL).
   await page.waitForFunction((n) => window.__cam.stats().agentsLive === n, live, { polling: 200, timeout: 60_000 });
   await page.evaluate(() => window.__cam.profile(2_000)); // warm-up: shaders, buffers, JIT
+  // How the profiled frames drew the static layer (the camera stands still: from the cache, unless off).
+  const counted = page.evaluate<number>(COUNT_CACHED.replace('MS', String(SECONDS * 1000)));
   const s = await page.evaluate((ms) => window.__cam.profile(ms), SECONDS * 1000);
+  const cachedShare = await counted;
   const isolated = await page.evaluate(() => window.__cam.timeUpdates(30));
+  let draw: Sample['draw'];
+  if (c.group === 'world' && !c.staticDirect && !c.lodOff && c.fleet === 'instanced') {
+    draw = await page.evaluate<{ cached: number; direct: number; rebuilt: number }>(TIME_DRAWS);
+  }
   if (process.env.BENCH_DEBUG) console.log(c.label, s);
   await context.close();
   if (s.agentsDrawn !== c.agents) throw new Error(`${c.label}: ${s.agentsDrawn} agents drawn, expected ${c.agents}`);
   if (s.agentsLive !== live) throw new Error(`${c.label}: ${s.agentsLive} agents live, expected ${live}`);
-  return { ...s, isolatedMedianMs: median(isolated) };
+  return { ...s, isolatedMedianMs: median(isolated), cachedShare, draw };
 }
 
 async function main(): Promise<void> {
@@ -124,16 +166,21 @@ async function main(): Promise<void> {
       live: c.live ?? c.agents,
       full: median(s.map((x) => x.agentsFull)),
       frames: s.reduce((a, x) => a + x.frames, 0),
+      intervalP50Ms: median(s.map((x) => x.intervalP50Ms)),
+      intervalP99Ms: median(s.map((x) => x.intervalP99Ms)),
+      cachedShare: median(s.map((x) => x.cachedShare)),
+      draw: s[0].draw ? { cached: median(s.map((x) => x.draw!.cached)), direct: median(s.map((x) => x.draw!.direct)), rebuilt: median(s.map((x) => x.draw!.rebuilt)) } : undefined,
     };
   });
   console.log(`web-render: headless Chromium, software WebGL, 1280x800 at pixel ratio 0.5; ${ROUNDS} rounds of ${SECONDS} s; medians over rounds`);
   console.log('update ms: the scene update per frame (poses, instance buffers, trails, world matrices); "isolated" = 300 updates');
   console.log('back to back (30 batches of 10), "in loop" = during real frames; render ms = main-thread time of renderer.render()');
   console.log(`load average ${loadavg().map((l) => l.toFixed(1)).join(' ')} on ${cpus().length} cores (at the end of the run)`);
-  console.log('case                             agents   live   full  isolated ms  in-loop ms  in-loop p95  render ms  fps    draw calls  frames');
+  console.log('interval: ms between drawn frames (p50, p99); cached: share of frames drawing the static layer from its cache');
+  console.log('case                                   agents   live   full  isolated ms  in-loop ms  in-loop p95  render ms  fps    interval p50/p99  cached  draw calls  frames');
   for (const s of summary) {
     console.log(
-      `${s.case.padEnd(32)}${String(s.agents).padStart(7)}  ${String(s.live).padStart(5)}  ${String(s.full).padStart(5)}  ${s.isolatedMedianMs.toFixed(3).padStart(11)}  ${s.updateMedianMs.toFixed(3).padStart(10)}  ${s.updateP95Ms.toFixed(3).padStart(11)}  ${s.renderMedianMs.toFixed(3).padStart(9)}  ${s.fps.toFixed(1).padStart(5)}  ${String(s.drawCalls).padStart(10)}  ${String(s.frames).padStart(6)}`,
+      `${s.case.padEnd(38)}${String(s.agents).padStart(7)}  ${String(s.live).padStart(5)}  ${String(s.full).padStart(5)}  ${s.isolatedMedianMs.toFixed(3).padStart(11)}  ${s.updateMedianMs.toFixed(3).padStart(10)}  ${s.updateP95Ms.toFixed(3).padStart(11)}  ${s.renderMedianMs.toFixed(3).padStart(9)}  ${s.fps.toFixed(1).padStart(5)}  ${`${s.intervalP50Ms.toFixed(0)}/${s.intervalP99Ms.toFixed(0)}`.padStart(16)}  ${`${(s.cachedShare * 100).toFixed(0)}%`.padStart(6)}  ${String(s.drawCalls).padStart(10)}  ${String(s.frames).padStart(6)}`,
     );
   }
   const row = (label: string) => summary.find((x) => x.case === label);
@@ -155,6 +202,20 @@ async function main(): Promise<void> {
     console.log(
       `world of 10000, 2500 live: level of detail ${changes.fps.toFixed(2)} fps (${changes.full} full models) against ${lodOff.fps.toFixed(2)} fps with it off (${lodOff.full}): ` +
         `${(changes.fps / lodOff.fps).toFixed(2)}x; update ${changes.isolatedMedianMs.toFixed(3)} vs ${lodOff.isolatedMedianMs.toFixed(3)} ms (isolated)`,
+    );
+  }
+  const direct = row('world 10000/2500 live: static direct');
+  if (changes && direct) {
+    console.log(
+      `world of 10000, 2500 live, still camera: static-layer cache ${changes.fps.toFixed(2)} fps, frames ${changes.intervalP50Ms.toFixed(0)} ms apart (p99 ${changes.intervalP99Ms.toFixed(0)}) ` +
+        `against ${direct.fps.toFixed(2)} fps, ${direct.intervalP50Ms.toFixed(0)} ms (p99 ${direct.intervalP99Ms.toFixed(0)}) drawn directly (?static=direct): ${(changes.fps / direct.fps).toFixed(2)}x the frame rate`,
+    );
+  }
+  if (changes?.draw) {
+    const d = changes.draw;
+    console.log(
+      `one frame alone (renderer.render + 1-pixel readPixels, same page, medians of 5): cached ${d.cached.toFixed(1)} ms, direct ${d.direct.toFixed(1)} ms ` +
+        `(${(d.direct / d.cached).toFixed(2)}x), rebuilding the cache ${d.rebuilt.toFixed(1)} ms (${(d.rebuilt / d.direct).toFixed(2)}x direct: the first still frame after a move)`,
     );
   }
 }
