@@ -12,7 +12,7 @@
 // against drawing everything every frame (?static=direct), with the frame rate, the interval between
 // drawn frames and, in the cached tab, a frame timed alone with renderer.render and a 1-pixel
 // readPixels (which waits for SwiftShader): cached, direct and cache rebuilt, in the same page.
-// Run: node --import tsx bench/web-render.ts [--rounds 3] [--seconds 6] [--skip-build] [--only world|small]
+// Run: node --import tsx bench/web-render.ts [--rounds 3] [--seconds 6] [--skip-build] [--only world|small] [--case TEXT]
 import { spawnSync } from 'node:child_process';
 import { cpus, loadavg } from 'node:os';
 import { fileURLToPath } from 'node:url';
@@ -52,8 +52,10 @@ const ALL_CASES: Case[] = [
   { label: 'world 10000/2500 live: lod off', fleet: 'instanced', agents: 10_000, live: 2_500, lodOff: true, group: 'world' },
   { label: 'world 10000/2500 live: static direct', fleet: 'instanced', agents: 10_000, live: 2_500, staticDirect: true, group: 'world' },
 ];
-const CASES = ALL_CASES.filter((c) => !ONLY || c.group === ONLY);
-if (CASES.length === 0) throw new Error(`--only: must be 'world' or 'small', got '${ONLY}'`);
+// --case TEXT keeps the cases whose label contains TEXT (several --case flags: any of them).
+const PICK = process.argv.flatMap((a, i) => (a === '--case' ? [process.argv[i + 1]] : []));
+const CASES = ALL_CASES.filter((c) => (!ONLY || c.group === ONLY) && (PICK.length === 0 || PICK.some((p) => c.label.includes(p))));
+if (CASES.length === 0) throw new Error(`--only: must be 'world' or 'small', got '${ONLY}'; --case: must name part of a case's label`);
 
 // In-page code as text: the bench's TypeScript loader would wrap named functions in a helper the page lacks.
 /** Counts, for MS ms, the drawn frames and those that drew the static layer from its cache; resolves to their share. */
@@ -95,6 +97,8 @@ interface Sample {
   cachedShare: number;
   /** ms of one frame drawn alone with a 1-pixel readPixels (medians), in the cached tab only. */
   draw?: { cached: number; direct: number; rebuilt: number };
+  /** How the cache is put back: blitFramebuffer or the full-screen triangle. */
+  copy: string;
 }
 
 async function measure(browser: Browser, url: string, c: Case): Promise<Sample> {
@@ -116,6 +120,7 @@ async function measure(browser: Browser, url: string, c: Case): Promise<Sample> 
   const counted = page.evaluate<number>(COUNT_CACHED.replace('MS', String(SECONDS * 1000)));
   const s = await page.evaluate((ms) => window.__cam.profile(ms), SECONDS * 1000);
   const cachedShare = await counted;
+  const copy = await page.evaluate(() => window.__cam.staticCache().copy);
   const isolated = await page.evaluate(() => window.__cam.timeUpdates(30));
   let draw: Sample['draw'];
   if (c.group === 'world' && !c.staticDirect && !c.lodOff && c.fleet === 'instanced') {
@@ -125,7 +130,7 @@ async function measure(browser: Browser, url: string, c: Case): Promise<Sample> 
   await context.close();
   if (s.agentsDrawn !== c.agents) throw new Error(`${c.label}: ${s.agentsDrawn} agents drawn, expected ${c.agents}`);
   if (s.agentsLive !== live) throw new Error(`${c.label}: ${s.agentsLive} agents live, expected ${live}`);
-  return { ...s, isolatedMedianMs: median(isolated), cachedShare, draw };
+  return { ...s, isolatedMedianMs: median(isolated), cachedShare, draw, copy };
 }
 
 async function main(): Promise<void> {
@@ -214,7 +219,7 @@ async function main(): Promise<void> {
   if (changes?.draw) {
     const d = changes.draw;
     console.log(
-      `one frame alone (renderer.render + 1-pixel readPixels, same page, medians of 5): cached ${d.cached.toFixed(1)} ms, direct ${d.direct.toFixed(1)} ms ` +
+      `one frame alone (renderer.render + 1-pixel readPixels, same page, medians of 5; cache put back with ${results.get(changes.case)![0].copy}): cached ${d.cached.toFixed(1)} ms, direct ${d.direct.toFixed(1)} ms ` +
         `(${(d.direct / d.cached).toFixed(2)}x), rebuilding the cache ${d.rebuilt.toFixed(1)} ms (${(d.rebuilt / d.direct).toFixed(2)}x direct: the first still frame after a move)`,
     );
   }

@@ -24,10 +24,12 @@ const onAxis = (metres: number, up: number): [number, number, number] => [tower[
  * Waits for the next frame drawn by `path` (after at least `after` frames from now), then keeps the
  * canvas's pixels in the page under `name`; returns that frame's cache status.
  */
-async function capture(page: Page, name: string, path: Path | 'cache', after = 1): Promise<{ path: Path; rebuilds: number; frames: number }> {
+type Status = ReturnType<Window['__cam']['staticCache']>;
+
+async function capture(page: Page, name: string, path: Path | 'cache', after = 1): Promise<Status> {
   return page.evaluate(
     ([key, want, skip]) =>
-      new Promise<{ path: Path; rebuilds: number; frames: number }>((resolve, reject) => {
+      new Promise<Status>((resolve, reject) => {
         const start = window.__cam.staticCache().frames;
         const deadline = performance.now() + 30_000;
         const check = () => {
@@ -106,80 +108,87 @@ function expectSame(d: Diff, what: string): void {
   expect(d.mean, `${what}: mean channel difference`).toBeLessThan(0.5);
 }
 
-test('the cached static layer draws what the direct path draws, hides what is behind the city, and follows the camera', async ({ browser }, testInfo) => {
-  const { page, context } = await openTab(browser);
-  expect((await page.evaluate(() => window.__cam.staticCache())).on, 'the cache is on by default').toBe(true);
+// Put back with a blit where the canvas allows it (headless Chromium does), else with the triangle:
+// both are checked (?static=triangle forces the triangle).
+for (const copy of ['blit', 'triangle'] as const) {
+  test(`the cached static layer (put back with ${copy === 'blit' ? 'a blit' : 'the triangle'}) draws what the direct path draws, hides what is behind the city, and follows the camera`, async ({ browser }, testInfo) => {
+    const { page, context } = await openTab(browser, copy === 'triangle' ? '?maxFps=10&static=triangle' : '?maxFps=10');
+    const status = await page.evaluate(() => window.__cam.staticCache());
+    expect(status.on, 'the cache is on by default').toBe(true);
+    expect(status.copy).toBe(copy);
 
-  // Look along the bridge at its first tower from 150 m, 110 m up; nothing else drawn yet.
-  await page.evaluate(([eye, at]) => window.__cam.view(eye, at), [onAxis(-150, 110), onAxis(0, 110)] as const);
-  const first = await capture(page, 'static-cached', 'cached');
-  expect(first.rebuilds).toBeGreaterThanOrEqual(1);
-  await page.evaluate(() => window.__cam.staticCache(false));
-  await capture(page, 'static-direct', 'direct');
-  expectSame(await diff(page, 'static-cached', 'static-direct'), 'the static stage, cached against direct');
+    // Look along the bridge at its first tower from 150 m, 110 m up; nothing else drawn yet.
+    await page.evaluate(([eye, at]) => window.__cam.view(eye, at), [onAxis(-150, 110), onAxis(0, 110)] as const);
+    const first = await capture(page, 'static-cached', 'cached');
+    expect(first.rebuilds).toBeGreaterThanOrEqual(1);
+    await page.evaluate(() => window.__cam.staticCache(false));
+    await capture(page, 'static-direct', 'direct');
+    expectSame(await diff(page, 'static-cached', 'static-direct'), 'the static stage, cached against direct');
 
-  // An air taxi 60 m in front of the tower, one 40 m behind it, on the line of sight, hovering.
-  await page.evaluate(() => window.__cam.staticCache(true));
-  const front = await page.evaluate((p) => window.__cam.spawn({ type: 'vtol', position: p, name: 'in front' }), onAxis(-60, 110));
-  const behind = await page.evaluate((p) => window.__cam.spawn({ type: 'vtol', position: p, name: 'behind' }), onAxis(40, 110));
-  await page.waitForFunction(() => window.__cam.stats().agentsLive === 2, undefined, { ...POLL, timeout: 20_000 });
-  const atFront = (await page.evaluate((id) => window.__cam.screenPosition(id), front))!;
-  const atBehind = (await page.evaluate((id) => window.__cam.screenPosition(id), behind))!;
-  expect(atFront, 'the front agent projects on screen').toBeDefined();
-  expect(atBehind, 'the agent behind projects on screen').toBeDefined();
+    // An air taxi 60 m in front of the tower, one 40 m behind it, on the line of sight, hovering.
+    await page.evaluate(() => window.__cam.staticCache(true));
+    const front = await page.evaluate((p) => window.__cam.spawn({ type: 'vtol', position: p, name: 'in front' }), onAxis(-60, 110));
+    const behind = await page.evaluate((p) => window.__cam.spawn({ type: 'vtol', position: p, name: 'behind' }), onAxis(40, 110));
+    await page.waitForFunction(() => window.__cam.stats().agentsLive === 2, undefined, { ...POLL, timeout: 20_000 });
+    const atFront = (await page.evaluate((id) => window.__cam.screenPosition(id), front))!;
+    const atBehind = (await page.evaluate((id) => window.__cam.screenPosition(id), behind))!;
+    expect(atFront, 'the front agent projects on screen').toBeDefined();
+    expect(atBehind, 'the agent behind projects on screen').toBeDefined();
 
-  await capture(page, 'agents-cached', 'cached', 3);
-  await page.evaluate(() => window.__cam.staticCache(false));
-  await capture(page, 'agents-direct', 'direct');
-  await page.evaluate(() => window.__cam.staticCache(true));
-  expectSame(await diff(page, 'agents-cached', 'agents-direct'), 'agents over the cached stage against direct');
+    await capture(page, 'agents-cached', 'cached', 3);
+    await page.evaluate(() => window.__cam.staticCache(false));
+    await capture(page, 'agents-direct', 'direct');
+    await page.evaluate(() => window.__cam.staticCache(true));
+    expectSame(await diff(page, 'agents-cached', 'agents-direct'), 'agents over the cached stage against direct');
 
-  // The agent in front is drawn over the tower, the one behind is hidden by it, in both paths.
-  for (const shot of ['agents-cached', 'agents-direct']) {
-    const near = await diff(page, shot, 'static-cached', atFront, 5);
-    expect(near.differing, `${shot}: the agent in front of the tower is drawn (${JSON.stringify(near)})`).toBeGreaterThan(10);
-    const far = await diff(page, shot, 'static-cached', atBehind, 5);
-    expect(far.differing, `${shot}: the agent behind the tower is hidden (${JSON.stringify(far)})`).toBe(0);
-  }
-  const shot = testInfo.outputPath('static-layer-cached.png');
-  await page.locator('#view').screenshot({ path: shot });
-  await testInfo.attach('cached', { path: shot, contentType: 'image/png' });
+    // The agent in front is drawn over the tower, the one behind is hidden by it, in both paths.
+    for (const shot of ['agents-cached', 'agents-direct']) {
+      const near = await diff(page, shot, 'static-cached', atFront, 5);
+      expect(near.differing, `${shot}: the agent in front of the tower is drawn (${JSON.stringify(near)})`).toBeGreaterThan(10);
+      const far = await diff(page, shot, 'static-cached', atBehind, 5);
+      expect(far.differing, `${shot}: the agent behind the tower is hidden (${JSON.stringify(far)})`).toBe(0);
+    }
+    const shot = testInfo.outputPath(`static-layer-cached-${copy}.png`);
+    await page.locator('#view').screenshot({ path: shot });
+    await testInfo.attach('cached', { path: shot, contentType: 'image/png' });
 
-  // A camera move: drawn directly while the pose changes, then the cache is drawn again and used.
-  const before = await page.evaluate(() => window.__cam.staticCache());
-  const trace = page.evaluate(
-    () =>
-      new Promise<Path[]>((resolve) => {
-        const paths: Path[] = [];
-        let seen = window.__cam.staticCache().frames;
-        const deadline = performance.now() + 30_000;
-        const step = () => {
-          const s = window.__cam.staticCache();
-          if (s.frames !== seen) {
-            seen = s.frames;
-            paths.push(s.path);
-          }
-          if ((paths.includes('cached') && paths.length >= 2) || performance.now() > deadline) resolve(paths);
-          else requestAnimationFrame(step);
-        };
-        requestAnimationFrame(step);
-      }),
-  );
-  // To the overview of the ballpark: city, grid over the land, fog in the distance.
-  await page.evaluate(() => window.__cam.view([-420, -760, 420], [0, -100, 60]));
-  const paths = await trace;
-  expect(paths[0], `the first frame after the move is drawn directly (${paths.join(' ')})`).toBe('direct');
-  expect(paths.indexOf('rebuilt'), `the cache is redrawn once still (${paths.join(' ')})`).toBeGreaterThan(0);
-  expect(paths.at(-1)).toBe('cached');
-  const moved = await capture(page, 'moved-cached', 'cached');
-  expect(moved.rebuilds).toBeGreaterThan(before.rebuilds);
-  const change = await diff(page, 'moved-cached', 'agents-cached');
-  expect(change.differing / change.pixels, 'the picture changed with the camera').toBeGreaterThan(0.05);
-  await page.evaluate(() => window.__cam.staticCache(false));
-  await capture(page, 'moved-direct', 'direct');
-  expectSame(await diff(page, 'moved-cached', 'moved-direct'), 'after the move, cached against direct');
+    // A camera move: drawn directly while the pose changes, then the cache is drawn again and used.
+    const before = await page.evaluate(() => window.__cam.staticCache());
+    const trace = page.evaluate(
+      () =>
+        new Promise<Path[]>((resolve) => {
+          const paths: Path[] = [];
+          let seen = window.__cam.staticCache().frames;
+          const deadline = performance.now() + 30_000;
+          const step = () => {
+            const s = window.__cam.staticCache();
+            if (s.frames !== seen) {
+              seen = s.frames;
+              paths.push(s.path);
+            }
+            if ((paths.includes('cached') && paths.length >= 2) || performance.now() > deadline) resolve(paths);
+            else requestAnimationFrame(step);
+          };
+          requestAnimationFrame(step);
+        }),
+    );
+    // To the overview of the ballpark: city, grid over the land, fog in the distance.
+    await page.evaluate(() => window.__cam.view([-420, -760, 420], [0, -100, 60]));
+    const paths = await trace;
+    expect(paths[0], `the first frame after the move is drawn directly (${paths.join(' ')})`).toBe('direct');
+    expect(paths.indexOf('rebuilt'), `the cache is redrawn once still (${paths.join(' ')})`).toBeGreaterThan(0);
+    expect(paths.at(-1)).toBe('cached');
+    const moved = await capture(page, 'moved-cached', 'cached');
+    expect(moved.rebuilds).toBeGreaterThan(before.rebuilds);
+    const change = await diff(page, 'moved-cached', 'agents-cached');
+    expect(change.differing / change.pixels, 'the picture changed with the camera').toBeGreaterThan(0.05);
+    await page.evaluate(() => window.__cam.staticCache(false));
+    await capture(page, 'moved-direct', 'direct');
+    expectSame(await diff(page, 'moved-cached', 'moved-direct'), 'after the move, cached against direct');
 
-  expect(await page.evaluate(() => window.__cam.timeDraw(2, 'cached').length)).toBe(2);
-  await expect(page.evaluate(() => window.__cam.staticCache('yes' as unknown as boolean))).rejects.toThrow("staticCache: on: must be true or false, got yes");
-  await context.close();
-});
+    expect((await page.evaluate(() => window.__cam.staticCache())).copy, 'the copy mode held').toBe(copy);
+    expect(await page.evaluate(() => window.__cam.timeDraw(2, 'cached').length)).toBe(2);
+    await expect(page.evaluate(() => window.__cam.staticCache('yes' as unknown as boolean))).rejects.toThrow("staticCache: on: must be true or false, got yes");
+    await context.close();
+  });
+}

@@ -68,9 +68,10 @@ export interface CamHook extends CockpitHook, ConvoyHook, ScenarioHook {
   /**
    * The static-layer cache (sky, terrain, city, ballpark, grid drawn once per still camera pose): sets
    * it when given (false: every frame drawn directly, the benchmarks' baseline, as `?static=direct`);
-   * returns whether it is on, how the last frame was drawn and how often the cache was drawn.
+   * returns whether it is on, how the last frame was drawn, how often the cache was drawn, the frames
+   * drawn so far and how the cache is put back (`copy`: one blitFramebuffer, or a full-screen triangle).
    */
-  staticCache(on?: boolean): { on: boolean; path: 'direct' | 'cached' | 'rebuilt'; rebuilds: number; frames: number };
+  staticCache(on?: boolean): { on: boolean; path: 'direct' | 'cached' | 'rebuilt'; rebuilds: number; frames: number; copy: 'blit' | 'triangle' };
   /**
    * Benchmarks: draws the scene as it stands `frames` times back to back, each followed by a
    * 1-pixel readPixels (waits for the rasteriser); `path` forces the way (default 'direct');
@@ -272,7 +273,7 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
         if (typeof on !== 'boolean') throw new Error(`staticCache: on: must be true or false, got ${String(on)}`);
         layer.setEnabled(on);
       }
-      return { on: layer.enabled, path: layer.path, rebuilds: layer.rebuilds, frames: renderer.stats.frames };
+      return { on: layer.enabled, path: layer.path, rebuilds: layer.rebuilds, frames: renderer.stats.frames, copy: layer.copyMode };
     },
     timeDraw: (frames, path = 'direct') => {
       if (!Number.isInteger(frames) || frames < 1 || frames > 1000) throw new Error(`timeDraw: frames: must be a whole number from 1 to 1000, got ${String(frames)}`);

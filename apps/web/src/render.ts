@@ -9,7 +9,7 @@ import { ConflictLines } from './conflicts/conflictLines';
 import { WeatherOverlay } from './weather/weatherOverlay';
 import { Trails } from './scene/trails';
 import { createStage, pixelsPer100m, type Stage, type StageOptions } from './scene/view';
-import { StaticLayer, type StaticPath } from './scene/staticLayer';
+import { StaticLayer, type CopyMode, type StaticPath } from './scene/staticLayer';
 import type { AgentStore } from './store';
 import type { WorldState } from './worldEvents';
 
@@ -76,11 +76,12 @@ export class Renderer {
     canvas: HTMLCanvasElement,
     labelRoot: HTMLElement,
     private readonly app: App,
-    options: StageOptions & { fleet?: 'naive' | 'full'; lod?: boolean; staticCache?: boolean } = {},
+    options: StageOptions & { fleet?: 'naive' | 'full'; lod?: boolean; staticCache?: boolean; staticCopy?: CopyMode } = {},
   ) {
     this.stage = createStage(canvas, options);
     this.staticLayer = new StaticLayer(this.stage.renderer, this.stage.scene, this.stage.camera);
     if (options.staticCache === false) this.staticLayer.setEnabled(false);
+    if (options.staticCopy) this.staticLayer.copyMode = options.staticCopy;
     this.fleet = options.fleet === 'naive' ? new NaiveFleet() : options.fleet === 'full' ? new FullFleet() : new Fleet();
     if (this.fleet instanceof Fleet && options.lod === false) this.fleet.lod = false;
     this.overlays = new Overlays(app.toEnu);

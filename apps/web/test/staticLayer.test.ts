@@ -23,6 +23,11 @@ class RecordingRenderer {
   width = 640;
   height = 400;
   private target: THREE.WebGLRenderTarget | null = null;
+  properties = { get: () => ({}) };
+  /** A context without blitFramebuffer: the cache is put back with the full-screen triangle. */
+  getContext() {
+    return { getContextAttributes: () => ({ antialias: false }) };
+  }
   constructor(private readonly world: THREE.Scene) {}
   getDrawingBufferSize(v: THREE.Vector2): THREE.Vector2 {
     return v.set(this.width, this.height);

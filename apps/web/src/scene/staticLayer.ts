@@ -5,7 +5,9 @@ import { CameraPose } from './staticPose';
 // the camera moves them. Under software WebGL they are about half of a frame's rasterising, so while
 // the camera is still they are drawn once into a render target (colour and depth), and every frame
 // puts that picture back with a full-screen triangle that copies the colour and writes the depth
-// (gl_FragDepth), then draws the dynamic objects (fleet, trails, overlays...) over it, depth tested
+// (gl_FragDepth), or with one blitFramebuffer of colour and depth where the canvas's depth format
+// allows it (checked once; the triangle otherwise), then draws the dynamic objects (fleet, trails,
+// overlays...) over it, depth tested
 // against the city, without clearing. While the camera moves the scene is drawn directly as before:
 // there the cache would only add a pass.
 //
@@ -14,7 +16,8 @@ import { CameraPose } from './staticPose';
 // blended as such). Marked as an XR target, three writes the target's own colour space instead: with
 // colorSpace sRGB and an explicit RGBA8 format (no hardware encoding), the target holds exactly the
 // bytes the canvas would, blended the same way, and the copy is bit for bit. The depth target is
-// 24-bit like the canvas's depth buffer, so the depth written back is the depth the direct path has.
+// 24-bit depth with 8-bit stencil like the canvas's depth buffer (what a blit needs), so the depth
+// written back is the depth the direct path has.
 
 /** The three.js layer of static objects. The camera sees layer 0 (dynamic) and this one. */
 export const STATIC_LAYER = 1;
@@ -26,6 +29,9 @@ export const STILL_FRAMES = 3;
 
 /** How the last frame was drawn: directly; from the cache; from the cache, rebuilt first. */
 export type StaticPath = 'direct' | 'cached' | 'rebuilt';
+
+/** How the cache is put back: one blitFramebuffer, or the full-screen triangle. */
+export type CopyMode = 'blit' | 'triangle';
 
 /** Puts an object and everything under it in the static layer. */
 export function markStatic(object: THREE.Object3D): void {
@@ -66,6 +72,9 @@ export class StaticLayer {
   rebuilds = 0;
   /** Draw calls of the last frame, over all its passes. */
   drawCalls = 0;
+  /** How the cache is put back; 'blit' until a blit fails (then the triangle for good). */
+  copyMode: CopyMode = 'blit';
+  private blitChecked = false;
   private stillFrames = 0;
   private dirty = true;
   private readonly previous = new CameraPose();
@@ -190,7 +199,7 @@ export class StaticLayer {
     const mask = camera.layers.mask;
     renderer.autoClear = false;
     try {
-      renderer.render(this.copyScene, this.copyCamera);
+      if (this.copyMode !== 'blit' || !this.blit(target)) renderer.render(this.copyScene, this.copyCamera);
       // A colour background clears even without autoClear: the cached picture already has it.
       scene.background = null;
       camera.layers.disable(STATIC_LAYER);
@@ -202,8 +211,40 @@ export class StaticLayer {
     }
   }
 
+  /**
+   * Colour and depth of the cache into the canvas in one blit. It needs the canvas's depth format to
+   * be the cache's (and a canvas without multisampling): checked on the first blit with getError
+   * (which waits for the GPU process, so only once); false, and the triangle from then on, if not.
+   */
+  private blit(target: THREE.WebGLRenderTarget): boolean {
+    const renderer = this.renderer;
+    const gl = renderer.getContext() as WebGL2RenderingContext;
+    if (typeof gl.blitFramebuffer !== 'function') {
+      this.copyMode = 'triangle';
+      return false;
+    }
+    const framebuffer = (renderer.properties.get(target) as { __webglFramebuffer?: WebGLFramebuffer }).__webglFramebuffer;
+    if (!framebuffer) {
+      this.copyMode = 'triangle';
+      return false;
+    }
+    if (!this.blitChecked) while (gl.getError() !== gl.NO_ERROR); // earlier errors are not the blit's
+    gl.bindFramebuffer(gl.READ_FRAMEBUFFER, framebuffer);
+    gl.bindFramebuffer(gl.DRAW_FRAMEBUFFER, null);
+    gl.blitFramebuffer(0, 0, target.width, target.height, 0, 0, target.width, target.height, gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT, gl.NEAREST);
+    renderer.resetState(); // three's record of the bound framebuffers is stale now
+    if (!this.blitChecked) {
+      this.blitChecked = true;
+      if (gl.getError() !== gl.NO_ERROR) {
+        this.copyMode = 'triangle';
+        return false;
+      }
+    }
+    return true;
+  }
+
   private createTarget(w: number, h: number): THREE.WebGLRenderTarget {
-    const depthTexture = new THREE.DepthTexture(w, h, THREE.UnsignedIntType);
+    const depthTexture = new THREE.DepthTexture(w, h, THREE.UnsignedInt248Type, undefined, undefined, undefined, undefined, undefined, undefined, THREE.DepthStencilFormat);
     const target = new THREE.WebGLRenderTarget(w, h, {
       format: THREE.RGBAFormat,
       type: THREE.UnsignedByteType,
@@ -213,6 +254,8 @@ export class StaticLayer {
       generateMipmaps: false,
       depthBuffer: true,
       depthTexture,
+      // An antialiased canvas (a GPU) gets an antialiased cache (resolved into the textures).
+      samples: this.renderer.getContext().getContextAttributes()?.antialias ? 4 : 0,
     });
     target.texture.internalFormat = 'RGBA8';
     // See the header: three writes this target's colour space (sRGB), as it does for the canvas.
