@@ -41,6 +41,8 @@ interface Case {
   lodOff?: boolean;
   /** Static-layer cache off (?static=direct): the static stage drawn every frame. */
   staticDirect?: boolean;
+  /** The cache put back with a blit instead of the full-screen triangle (?static=blit). */
+  staticBlit?: boolean;
   group: 'small' | 'world';
 }
 const ALL_CASES: Case[] = [
@@ -51,6 +53,7 @@ const ALL_CASES: Case[] = [
   { label: 'world 10000/2500 live: full', fleet: 'full', agents: 10_000, live: 2_500, group: 'world' },
   { label: 'world 10000/2500 live: lod off', fleet: 'instanced', agents: 10_000, live: 2_500, lodOff: true, group: 'world' },
   { label: 'world 10000/2500 live: static direct', fleet: 'instanced', agents: 10_000, live: 2_500, staticDirect: true, group: 'world' },
+  { label: 'world 10000/2500 live: cache, blit', fleet: 'instanced', agents: 10_000, live: 2_500, staticBlit: true, group: 'world' },
 ];
 // --case TEXT keeps the cases whose label contains TEXT (several --case flags: any of them).
 const PICK = process.argv.flatMap((a, i) => (a === '--case' ? [process.argv[i + 1]] : []));
@@ -104,7 +107,7 @@ interface Sample {
 async function measure(browser: Browser, url: string, c: Case): Promise<Sample> {
   const context = await browser.newContext({ viewport: { width: 1280, height: 800 } });
   const page = await context.newPage();
-  await page.goto(`${url}/?pixelRatio=0.5${c.fleet !== 'instanced' ? `&fleet=${c.fleet}` : ''}${c.lodOff ? '&lod=off' : ''}${c.staticDirect ? '&static=direct' : ''}`);
+  await page.goto(`${url}/?pixelRatio=0.5${c.fleet !== 'instanced' ? `&fleet=${c.fleet}` : ''}${c.lodOff ? '&lod=off' : ''}${c.staticDirect ? '&static=direct' : ''}${c.staticBlit ? '&static=blit' : ''}`);
   // Connected first: the hub's world snapshot would otherwise arrive after the synthetic agents.
   await page.waitForFunction(() => window.__cam?.connected() === true, undefined, { polling: 50, timeout: 60_000 });
   await page.evaluate(([n, live]) => {
@@ -210,16 +213,21 @@ async function main(): Promise<void> {
     );
   }
   const direct = row('world 10000/2500 live: static direct');
+  const blit = row('world 10000/2500 live: cache, blit');
   if (changes && direct) {
     console.log(
       `world of 10000, 2500 live, still camera: static-layer cache ${changes.fps.toFixed(2)} fps, frames ${changes.intervalP50Ms.toFixed(0)} ms apart (p99 ${changes.intervalP99Ms.toFixed(0)}) ` +
         `against ${direct.fps.toFixed(2)} fps, ${direct.intervalP50Ms.toFixed(0)} ms (p99 ${direct.intervalP99Ms.toFixed(0)}) drawn directly (?static=direct): ${(changes.fps / direct.fps).toFixed(2)}x the frame rate`,
     );
   }
-  if (changes?.draw) {
-    const d = changes.draw;
+  if (blit && direct) {
+    console.log(`the same with the cache put back by a blit: ${blit.fps.toFixed(2)} fps, frames ${blit.intervalP50Ms.toFixed(0)} ms apart (p99 ${blit.intervalP99Ms.toFixed(0)}): ${(blit.fps / direct.fps).toFixed(2)}x direct`);
+  }
+  for (const r of [changes, blit]) {
+    if (!r?.draw) continue;
+    const d = r.draw;
     console.log(
-      `one frame alone (renderer.render + 1-pixel readPixels, same page, medians of 5; cache put back with ${results.get(changes.case)![0].copy}): cached ${d.cached.toFixed(1)} ms, direct ${d.direct.toFixed(1)} ms ` +
+      `one frame alone (renderer.render + 1-pixel readPixels, same page, medians of 5; cache put back with ${results.get(r.case)![0].copy}): cached ${d.cached.toFixed(1)} ms, direct ${d.direct.toFixed(1)} ms ` +
         `(${(d.direct / d.cached).toFixed(2)}x), rebuilding the cache ${d.rebuilt.toFixed(1)} ms (${(d.rebuilt / d.direct).toFixed(2)}x direct: the first still frame after a move)`,
     );
   }

@@ -108,11 +108,11 @@ function expectSame(d: Diff, what: string): void {
   expect(d.mean, `${what}: mean channel difference`).toBeLessThan(0.5);
 }
 
-// Put back with a blit where the canvas allows it (headless Chromium does), else with the triangle:
-// both are checked (?static=triangle forces the triangle).
-for (const copy of ['blit', 'triangle'] as const) {
+// Put back with the full-screen triangle (the default) or with a blit (?static=blit, which headless
+// Chromium's canvas allows): both are checked.
+for (const copy of ['triangle', 'blit'] as const) {
   test(`the cached static layer (put back with ${copy === 'blit' ? 'a blit' : 'the triangle'}) draws what the direct path draws, hides what is behind the city, and follows the camera`, async ({ browser }, testInfo) => {
-    const { page, context } = await openTab(browser, copy === 'triangle' ? '?maxFps=10&static=triangle' : '?maxFps=10');
+    const { page, context } = await openTab(browser, copy === 'blit' ? '?maxFps=10&static=blit' : '?maxFps=10');
     const status = await page.evaluate(() => window.__cam.staticCache());
     expect(status.on, 'the cache is on by default').toBe(true);
     expect(status.copy).toBe(copy);

@@ -25,7 +25,7 @@ async function boot(): Promise<void> {
   const app = new App(identity, hubUrl);
   const canvas = document.getElementById('view') as HTMLCanvasElement;
   const ratio = Number(params.get('pixelRatio'));
-  const renderer = new Renderer(canvas, document.getElementById('labels')!, app, { pixelRatio: ratio > 0 && ratio <= 4 ? ratio : undefined, fleet: fleetParam(params.get('fleet')), lod: params.get('lod') !== 'off', staticCache: params.get('static') !== 'direct', staticCopy: params.get('static') === 'triangle' ? 'triangle' : undefined });
+  const renderer = new Renderer(canvas, document.getElementById('labels')!, app, { pixelRatio: ratio > 0 && ratio <= 4 ? ratio : undefined, fleet: fleetParam(params.get('fleet')), lod: params.get('lod') !== 'off', staticCache: params.get('static') !== 'direct', staticCopy: params.get('static') === 'blit' ? 'blit' : undefined });
   const input = new Input(canvas, renderer);
   const panels = new Panels(app, renderer, input);
   input.handlers = {

@@ -138,6 +138,14 @@ describe('static layer cache', () => {
     expect(layer.rebuilds).toBe(n + 1);
   });
 
+  it('puts the cache back with the triangle when a blit is asked for but the context has none', () => {
+    const { frames, layer, renderer } = setup();
+    layer.copyMode = 'blit';
+    frames(STILL_FRAMES + 1);
+    expect(layer.copyMode).toBe('triangle');
+    expect(renderer.passes.at(-2)?.scene).toBe('copy');
+  });
+
   it('is off with setEnabled(false) and forced paths still work', () => {
     const { frames, layer } = setup();
     layer.setEnabled(false);

@@ -5,8 +5,9 @@ import { CameraPose } from './staticPose';
 // the camera moves them. Under software WebGL they are about half of a frame's rasterising, so while
 // the camera is still they are drawn once into a render target (colour and depth), and every frame
 // puts that picture back with a full-screen triangle that copies the colour and writes the depth
-// (gl_FragDepth), or with one blitFramebuffer of colour and depth where the canvas's depth format
-// allows it (checked once; the triangle otherwise), then draws the dynamic objects (fleet, trails,
+// (gl_FragDepth), or on request with one blitFramebuffer of colour and depth where the canvas's depth
+// format allows it (checked once; the triangle otherwise: under SwiftShader the blit measured a little
+// slower than the triangle, so the triangle is the default), then draws the dynamic objects (fleet, trails,
 // overlays...) over it, depth tested
 // against the city, without clearing. While the camera moves the scene is drawn directly as before:
 // there the cache would only add a pass.
@@ -72,8 +73,8 @@ export class StaticLayer {
   rebuilds = 0;
   /** Draw calls of the last frame, over all its passes. */
   drawCalls = 0;
-  /** How the cache is put back; 'blit' until a blit fails (then the triangle for good). */
-  copyMode: CopyMode = 'blit';
+  /** How the cache is put back; a 'blit' that fails turns into the triangle for good. */
+  copyMode: CopyMode = 'triangle';
   private blitChecked = false;
   private stillFrames = 0;
   private dirty = true;
@@ -229,10 +230,12 @@ export class StaticLayer {
       return false;
     }
     if (!this.blitChecked) while (gl.getError() !== gl.NO_ERROR); // earlier errors are not the blit's
-    gl.bindFramebuffer(gl.READ_FRAMEBUFFER, framebuffer);
-    gl.bindFramebuffer(gl.DRAW_FRAMEBUFFER, null);
+    // Through three's state, which keeps its record of the bound framebuffers true.
+    const state = renderer.state;
+    state.bindFramebuffer(gl.READ_FRAMEBUFFER, framebuffer);
+    state.bindFramebuffer(gl.DRAW_FRAMEBUFFER, null);
     gl.blitFramebuffer(0, 0, target.width, target.height, 0, 0, target.width, target.height, gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT, gl.NEAREST);
-    renderer.resetState(); // three's record of the bound framebuffers is stale now
+    state.bindFramebuffer(gl.READ_FRAMEBUFFER, null); // readPixels reads the canvas again
     if (!this.blitChecked) {
       this.blitChecked = true;
       if (gl.getError() !== gl.NO_ERROR) {
