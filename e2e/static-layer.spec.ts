@@ -6,8 +6,9 @@ import { openTab, POLL } from './helpers';
 // grid once into a render target and puts them back every frame before drawing the agents. Here the
 // cached picture is compared with the directly drawn one (same camera, same agents: nearly the same
 // pixels), an agent in front of one of the Bay Bridge's towers must be drawn and one behind it must
-// be hidden (the cached depth is right), and after a camera move the cache is drawn again (the
-// picture changes and matches the direct one again). Pixels are read back from the WebGL canvas
+// be hidden (the cached depth is right), and after a camera move, a drag (with the orbit's damping
+// after it) and a resize the frames are drawn directly until the camera is still, then the cache is
+// drawn again (the picture changes and matches the direct one again). Pixels are read back from the WebGL canvas
 // (preserveDrawingBuffer) in the page and compared there.
 
 type Path = 'direct' | 'cached' | 'rebuilt';
@@ -185,6 +186,52 @@ for (const copy of ['triangle', 'blit'] as const) {
     await page.evaluate(() => window.__cam.staticCache(false));
     await capture(page, 'moved-direct', 'direct');
     expectSame(await diff(page, 'moved-cached', 'moved-direct'), 'after the move, cached against direct');
+
+    // A user's drag: the orbit's damping moves the camera for a while after the release; the frames
+    // are drawn directly meanwhile, then from the cache drawn again, which matches the direct picture.
+    await page.evaluate(() => window.__cam.staticCache(true));
+    await capture(page, 'before-drag', 'cached');
+    const box = (await page.locator('#view').boundingBox())!;
+    await page.mouse.move(box.x + box.width * 0.3, box.y + box.height * 0.5);
+    await page.mouse.down();
+    for (let i = 1; i <= 5; i++) await page.mouse.move(box.x + box.width * (0.3 + 0.04 * i), box.y + box.height * 0.5);
+    await page.mouse.up();
+    const dragged = page.evaluate(
+      () =>
+        new Promise<Path[]>((resolve) => {
+          const paths: Path[] = [];
+          let seen = window.__cam.staticCache().frames;
+          const deadline = performance.now() + 45_000;
+          const step = () => {
+            const s = window.__cam.staticCache();
+            if (s.frames !== seen) {
+              seen = s.frames;
+              paths.push(s.path);
+            }
+            if (paths.at(-1) === 'cached' || performance.now() > deadline) resolve(paths);
+            else requestAnimationFrame(step);
+          };
+          requestAnimationFrame(step);
+        }),
+    );
+    const dragPaths = await dragged;
+    expect(dragPaths.slice(0, 3), `drawn directly while the camera glides on (${dragPaths.join(' ')})`).toEqual(['direct', 'direct', 'direct']);
+    expect(dragPaths.at(-1), `cached again once still (${dragPaths.length} frames)`).toBe('cached');
+    await capture(page, 'dragged-cached', 'cached');
+    await page.evaluate(() => window.__cam.staticCache(false));
+    await capture(page, 'dragged-direct', 'direct');
+    expectSame(await diff(page, 'dragged-cached', 'dragged-direct'), 'after a drag, cached against direct');
+
+    // A resize: a new drawing-buffer size, a new cache of that size.
+    await page.evaluate(() => window.__cam.staticCache(true));
+    const sized = await page.evaluate(() => window.__cam.staticCache().rebuilds);
+    await page.setViewportSize({ width: 900, height: 640 });
+    const resized = await capture(page, 'resized-cached', 'cached', 2);
+    expect(resized.rebuilds).toBeGreaterThan(sized);
+    expect(await page.evaluate(() => (document.getElementById('view') as HTMLCanvasElement).width)).toBe(await page.evaluate(() => (window as unknown as { __shots: Record<string, ImageData> }).__shots['resized-cached'].width));
+    await page.evaluate(() => window.__cam.staticCache(false));
+    await capture(page, 'resized-direct', 'direct');
+    expectSame(await diff(page, 'resized-cached', 'resized-direct'), 'after a resize, cached against direct');
 
     expect((await page.evaluate(() => window.__cam.staticCache())).copy, 'the copy mode held').toBe(copy);
     expect(await page.evaluate(() => window.__cam.timeDraw(2, 'cached').length)).toBe(2);

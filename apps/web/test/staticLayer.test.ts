@@ -115,7 +115,7 @@ describe('static layer cache', () => {
     }
     expect(paths.every((p) => p === 'cached')).toBe(true);
     expect(layer.rebuilds).toBe(rebuilds);
-    // Steps just under the threshold (still, frame to frame) redraw the cache once they add up.
+    // Steps of 0.04 px (still, frame to frame) redraw the cache once they add up past the threshold.
     for (let i = 0; i < 10; i++) {
       camera.position.y += 2e-3;
       paths.push(...frames(1));

@@ -24,7 +24,7 @@ import { CameraPose } from './staticPose';
 export const STATIC_LAYER = 1;
 
 /** Pixels of picture motion under which the camera counts as still (see staticPose.ts). */
-export const STILL_PX = 0.05;
+export const STILL_PX = 0.25;
 /** Frames the camera must have been still before the cache is used (a moving camera renders directly). */
 export const STILL_FRAMES = 3;
 

@@ -7,7 +7,7 @@ import type * as THREE from 'three';
 // focal the vertical focal length in pixels (projection[5] * height / 2), rotation the largest
 // change of an element of the camera's axes (about the angle, in radians, for small turns) and
 // translation the camera's move in metres, seen at the depth of the nearest things one usually
-// looks at (the orbit's minimum distance). A change of projection or of the buffer's size is always
+// looks at (the orbit's minimum distance): a worst case, several times the motion at the orbit's target. A change of projection or of the buffer's size is always
 // a new pose (those do not creep).
 
 /** Depth (m) at which a camera translation is converted to pixels. */
