@@ -128,9 +128,7 @@ export class WorldTab {
       await page.addInitScript({ content: TIME_SOCKET_HANDLERS });
       // BENCH_TAB_FLEET=full (or naive) draws with a baseline fleet (apps/web README, URL parameters).
       const fleet = process.env.BENCH_TAB_FLEET ? `&fleet=${encodeURIComponent(process.env.BENCH_TAB_FLEET)}` : '';
-      // BENCH_TAB_PACED=0: the tab's region states not paced by its StatesReceived (?paced=off), the baseline.
-      const paced = process.env.BENCH_TAB_PACED === '0' ? '&paced=off' : '';
-      await page.goto(`${hubUrl}/?pixelRatio=0.5${fleet}${paced}`, { timeout: 120_000 });
+      await page.goto(`${hubUrl}/?pixelRatio=0.5${fleet}`, { timeout: 120_000 });
       await page.waitForFunction(() => window.__cam?.connected() === true, undefined, { polling: 100, timeout: 120_000 });
       await page.evaluate(`window.__cam.view(${JSON.stringify(eye)}, ${JSON.stringify(target)})`);
       return new WorldTab(browser, page);

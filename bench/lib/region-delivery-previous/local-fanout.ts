@@ -121,9 +121,6 @@ export class LocalFanout implements Fanout {
     if (interest) this.regions.sendLatest(connectionId, this.interest.get(connectionId)!.topics, entered, this.index);
   }
 
-  /** The delivery before pacing: nothing waits for a subscriber's StatesReceived. */
-  statesReceived(_connectionId: string): void {}
-
   dropConnection(connectionId: string): void {
     this.table.drop(connectionId);
     this.interest.drop(connectionId);

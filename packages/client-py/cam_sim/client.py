@@ -122,8 +122,6 @@ class CamClient(TopicHandlers):
         self._subscribing = 0
         self._held_frames: list[Any] = []
         self._subscriptions: list[Subscription] = []
-        # A paced state subscription (Subscription.paced): each message of states is answered with StatesReceived.
-        self._paced = False
         self._sr: SignalRClient | None = None
         self._pending: set[asyncio.Future[Any]] = set()
         self._connected = asyncio.Event()
@@ -234,7 +232,6 @@ class CamClient(TopicHandlers):
         """Subscribes (again after every reconnect) and returns the world snapshot. encoding="compact": states
         arrive as AgentStateFrame (see on_state_frame); region: only states of agents in it (ENU metres)."""
         sub = _subscription(topics, agent_ids, batched, encoding, region)
-        self._pace(sub)
         self._subscribing += 1
         try:
             snapshot: WorldSnapshot = await self.invoke("Subscribe", sub)
@@ -477,7 +474,6 @@ class CamClient(TopicHandlers):
             self.clock_offset_ms = await self._measure_offset(sr)
             self._sr = sr
             for sub in list(self._subscriptions):
-                self._pace(sub)
                 self._subscribing += 1
                 try:
                     snapshot = await self._invoke_on(sr, "Subscribe", (sub,))
@@ -514,15 +510,8 @@ class CamClient(TopicHandlers):
             elif topic == "AgentStateFrame" and self._frame_handlers:
                 await self._deliver_frame(payload)
             await self._emit(self._handlers.get(topic, []), payload)
-            if self._paced and topic in ("AgentStateFrame", "AgentStateBatch"):
-                self.send("StatesReceived")  # handled: the hub may send the next message of states
 
         return dispatch
-
-    def _pace(self, sub: Subscription) -> None:
-        # As on the hub: the latest subscription to states says whether they are paced.
-        if any(t in ("AgentState", "AgentStateBatch", "AgentStateFrame") for t in sub["topics"]):
-            self._paced = bool(sub.get("paced", False))
 
     async def _subscribed(self) -> None:
         self._subscribing -= 1

@@ -662,11 +662,6 @@ class Subscription(TypedDict):
     #: only states of agents in this region, at the rates its level of detail says; other topics are
     #: not narrowed. Not with agentIds
     region: NotRequired[Region]
-    #: while the connection's states follow a region: after each message of region states the hub
-    #: sends the next only once the connection called StatesReceived, with the newest state of every
-    #: agent that changed meanwhile, so a slow reader gets fresh states instead of a queue in socket
-    #: buffers. Needs encoding 'compact' or batched; default false
-    paced: NotRequired[bool]
 
 
 class VertiportPad(TypedDict):
@@ -922,7 +917,6 @@ MethodName = Literal[
     "GetSnapshot",
     "Time",
     "UpdateRegion",
-    "StatesReceived",
     "AcquireLease",
     "ReleaseLease",
 ]
@@ -947,7 +941,6 @@ METHODS: dict[str, tuple[Any, Any]] = {
     "GetSnapshot": (None, WorldSnapshot),
     "Time": (None, HubTime),
     "UpdateRegion": (RegionUpdate, None),
-    "StatesReceived": (None, None),
     "AcquireLease": (LeaseRequest, LeaseResult),
     "ReleaseLease": (LeaseRelease, None),
 }
@@ -1076,9 +1069,6 @@ class HubMethods:
 
     async def update_region(self, argument: RegionUpdate) -> None:
         await self._invoke("UpdateRegion", argument)
-
-    async def states_received(self) -> None:
-        await self._invoke("StatesReceived")
 
     async def acquire_lease(self, argument: LeaseRequest) -> LeaseResult:
         return await self._invoke("AcquireLease", argument)  # type: ignore[no-any-return]

@@ -290,32 +290,6 @@ def test_a_region_subscription_gets_states_inside_not_outside_and_update_region_
 
 
 
-def test_a_paced_region_subscription_is_answered_by_the_client_so_every_round_arrives(hub: str) -> None:
-    async def body() -> None:
-        rng = random.Random(4)
-        agent = "cf-paced"
-        def at(seq: int) -> dict[str, Any]:
-            return dict(random_state(rng, agent, seq), position=[500.0, 500.0, 60.0])
-
-        owner, _ = await own(hub, "cf-paced-owner", {agent: at(0)})
-        watcher = await CamClient.connect(hub, "cf-paced-watch", access_token=token("viewer"), protocol="messagepack")
-        try:
-            frames = Frames(watcher)
-            box = {"kind": "box", "min": [0.0, 0.0, 0.0], "max": [1_000.0, 1_000.0, 200.0]}
-            # The hub sends a paced subscriber its next message only after StatesReceived: without the
-            # client's answer, round 2 would never come.
-            await watcher.subscribe({"topics": ["AgentState"], "encoding": "compact", "region": box, "paced": True})  # type: ignore[arg-type]
-            for seq in (1, 2, 3, 4):
-                owner.publish_states([at(seq)])
-                await frames.until(has_seq(frames, [agent], seq), f"{agent} seq {seq}")
-            assert watcher._paced
-        finally:
-            await watcher.close()
-            await owner.close()
-
-    run(body())
-
-
 def test_a_frame_that_arrives_before_the_snapshot_waits_for_it_and_is_named_by_it(hub: str) -> None:
     async def body() -> None:
         rng = random.Random(2)

@@ -109,8 +109,6 @@ export class CamClient {
   private holding = 0;
   /** The last UpdateRegion, replayed after the subscriptions on a full reconnect. */
   private regionLog: HubMethodArgs<'UpdateRegion'>[0] | undefined;
-  /** The state subscription is paced: every message of states is answered with StatesReceived once handled. */
-  private paced = false;
   private held: [TopicName, unknown][] = [];
   private readonly batcher: StateBatcher;
   private currentStatus: CamStatus = 'disconnected';
@@ -415,8 +413,6 @@ export class CamClient {
   }
 
   private async runSubscribe(value: Subscription): Promise<WorldSnapshot> {
-    // As on the hub: the latest subscription to states says whether they are paced.
-    if (value.topics.some((t) => t === 'AgentState' || t === 'AgentStateBatch' || t === 'AgentStateFrame')) this.paced = value.paced === true;
     this.holding++;
     try {
       const snapshot = await this.call('Subscribe', value);
@@ -441,9 +437,8 @@ export class CamClient {
     if (topic === 'AgentAnnouncement') this.frames.announced(payload as AgentAnnouncement);
     else if (topic === 'AgentStateFrame' && this.frameHandlers.size > 0) this.deliverFrame(payload);
     const set = this.handlers.get(topic);
-    if (set) for (const handler of set) this.safely(() => handler(payload));
-    // Handled: a paced subscription's next message of states may leave the hub (Subscription.paced).
-    if (this.paced && (topic === 'AgentStateFrame' || topic === 'AgentStateBatch')) this.sendNow('StatesReceived');
+    if (!set) return;
+    for (const handler of set) this.safely(() => handler(payload));
   }
 
   private deliverFrame(payload: unknown): void {

@@ -184,8 +184,6 @@ const METHOD_SUMMARY: Record<HubMethodName, string> = {
   Time: "The hub's clock, for estimating your offset to it.",
   UpdateRegion:
     'Move the region of your state subscription (null: the whole world). Agents that come into it are sent with their latest state before this call completes; others stop when they leave it.',
-  StatesReceived:
-    'Sent without waiting by a `paced` region subscriber after it handled a message of region states: the hub sends the next one (the newest state of every agent that changed meanwhile) only then.',
   AcquireLease: 'Take or renew the lease of a SAR operation or a convoy (services): only the holder handles it. Renew at a third of `ttlMs`; a lease not renewed expires and the next instance that asks takes it over.',
   ReleaseLease: 'Give up a lease you hold (the operation ended, the service stops).',
 };

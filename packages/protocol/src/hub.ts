@@ -74,8 +74,6 @@ export const Subscription = z.object({
   encoding: z.enum(['json', 'compact']).optional().describe("'compact': states arrive as AgentStateFrame messages (binary columns, agents named by handle) instead of AgentState / AgentStateBatch; default 'json'"),
   /** Only states of agents in this region (level of detail inside); announcements and removals still come for every agent. */
   region: Region.optional().describe('only states of agents in this region, at the rates its level of detail says; other topics are not narrowed. Not with agentIds'),
-  /** Region states wait for the subscriber's StatesReceived before the next message (no queue in socket buffers). */
-  paced: z.boolean().optional().describe("while the connection's states follow a region: after each message of region states the hub sends the next only once the connection called StatesReceived, with the newest state of every agent that changed meanwhile, so a slow reader gets fresh states instead of a queue in socket buffers. Needs encoding 'compact' or batched; default false"),
 }).meta({ id: 'Subscription', description: 'which topics (and agents) a connection receives' });
 export type Subscription = z.infer<typeof Subscription>;
 
@@ -199,7 +197,6 @@ export const HUB_METHODS = {
   GetSnapshot: { argument: null, result: named('WorldSnapshot', WorldSnapshot) },
   Time: { argument: null, result: named('HubTime', HubTime) },
   UpdateRegion: { argument: named('RegionUpdate', RegionUpdate), result: null },
-  StatesReceived: { argument: null, result: null, nonBlocking: true },
   AcquireLease: { argument: named('LeaseRequest', LeaseRequest), result: named('LeaseResult', LeaseResult) },
   ReleaseLease: { argument: named('LeaseRelease', LeaseRelease), result: null },
 } as const satisfies Record<string, HubMethodSpec>;
@@ -218,7 +215,7 @@ export type HubMethodArg<M extends HubMethodName> = HubMethods[M]['argument'] ex
 export type HubMethodArgs<M extends HubMethodName> = HubMethods[M]['argument'] extends null ? [] : [argument: z.input<ArgumentSchema<M>>];
 /** What the method answers with; void for a bare completion. */
 export type HubMethodResult<M extends HubMethodName> = HubMethods[M]['result'] extends null ? void : z.output<ResultSchema<M>>;
-/** The methods a client sends without waiting (PublishState, PublishStates, StatesReceived). */
+/** The methods a client sends without waiting (PublishState, PublishStates). */
 export type HubSendMethodName = { [M in HubMethodName]: HubMethods[M] extends { nonBlocking: true } ? M : never }[HubMethodName];
 export const HUB_SEND_METHODS = HUB_METHOD_NAMES.filter((m) => 'nonBlocking' in HUB_METHODS[m]) as HubSendMethodName[];
 

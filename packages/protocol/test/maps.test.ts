@@ -27,7 +27,7 @@ describe('HUB_METHODS and CLIENT_METHODS', () => {
     expect(HUB_METHOD_NAMES).toEqual([
       'Hello', 'Subscribe', 'Unsubscribe', 'Announce', 'PublishState', 'PublishStates', 'SendCommand', 'RemoveAgent',
       'ReleaseAgents', 'PublishNoFlyZone', 'PublishSarOperation', 'PublishConvoyPlan', 'PublishConflictAdvisory',
-      'PublishVertiport', 'RequestVertiportSlot', 'PublishVertiportSlot', 'GetSnapshot', 'Time', 'UpdateRegion', 'StatesReceived', 'AcquireLease', 'ReleaseLease',
+      'PublishVertiport', 'RequestVertiportSlot', 'PublishVertiportSlot', 'GetSnapshot', 'Time', 'UpdateRegion', 'AcquireLease', 'ReleaseLease',
     ]);
     for (const name of HUB_METHOD_NAMES) {
       const { argument, result } = HUB_METHODS[name];
@@ -39,7 +39,7 @@ describe('HUB_METHODS and CLIENT_METHODS', () => {
   });
 
   it('mark only the state methods as sent without waiting', () => {
-    expect(HUB_SEND_METHODS).toEqual(['PublishState', 'PublishStates', 'StatesReceived']);
+    expect(HUB_SEND_METHODS).toEqual(['PublishState', 'PublishStates']);
   });
 
   it('hold every topic and the one-connection client methods', () => {
@@ -56,7 +56,7 @@ describe('HUB_METHODS and CLIENT_METHODS', () => {
     expectTypeOf<HubMethodResult<'Announce'>>().toEqualTypeOf<{ epoch: number }>();
     expectTypeOf<HubMethodResult<'Time'>>().toEqualTypeOf<number>();
     expectTypeOf<HubMethodResult<'PublishNoFlyZone'>>().toEqualTypeOf<void>();
-    expectTypeOf<HubSendMethodName>().toEqualTypeOf<'PublishState' | 'PublishStates' | 'StatesReceived'>();
+    expectTypeOf<HubSendMethodName>().toEqualTypeOf<'PublishState' | 'PublishStates'>();
     expectTypeOf<ClientMethodArg<'StatesRefused'>>().toEqualTypeOf<StatesRefused>();
     // A sender may leave out a zone's floor and ceiling (defaults); the handler always gets both.
     const zone: HubMethodArgs<'PublishNoFlyZone'>[0] = { id: 'z', area: { kind: 'circle', center: { lat: 0, lon: 0 }, radius: 1 }, active: true };

@@ -23,8 +23,6 @@ export interface Fanout {
    * when the connection has no state subscription or the region is too large.
    */
   updateRegion(connectionId: string, region: Region | null): void;
-  /** A paced region subscriber handled a message of region states: its next one may leave (Subscription.paced). */
-  statesReceived(connectionId: string): void;
   /** Forgets a connection's subscriptions (it closed). */
   dropConnection(connectionId: string): void;
   /** Delivers an event to its subscribers, reliably and in order per sender. */

@@ -180,10 +180,6 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
         if (subscription.agentIds) throw new CamError('invalid', 'Subscription: region: cannot be combined with agentIds');
         regionCells(subscription.region, 'Subscription');
       }
-      if (subscription.paced && subscription.encoding !== 'compact' && !subscription.batched) {
-        // One message per state would need one StatesReceived per state.
-        throw new CamError('invalid', "Subscription: paced: needs encoding 'compact' or batched: true (states one message each cannot be paced)");
-      }
       quotas.subscribe(session.connectionId, subscription);
       // One snapshot in flight per connection: a Subscribe waits for the one before to leave.
       const release = await flights.begin(session.connectionId);
@@ -336,10 +332,6 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
 
     async UpdateRegion({ session }, update) {
       fanout.updateRegion(session.connectionId, update.region ?? null);
-    },
-
-    async StatesReceived({ session }) {
-      fanout.statesReceived(session.connectionId);
     },
 
     // Service leases (leases.ts): held under the caller's ownerId, so a reconnected instance keeps its own.

@@ -63,8 +63,6 @@ export class LocalFanout implements Fanout {
 
   subscribe(connectionId: string, subscription: Subscription): void {
     const stateTopics = deliveryTopics(subscription).filter(isStateTopic);
-    // The latest subscription to states says whether they are paced.
-    if (stateTopics.length > 0) this.regions.pace(connectionId, subscription.paced === true);
     if (subscription.region) {
       if (subscription.agentIds) throw new CamError('invalid', 'Subscription: region: cannot be combined with agentIds');
       const cells = regionCells(subscription.region, 'Subscription');
@@ -120,15 +118,10 @@ export class LocalFanout implements Fanout {
     if (interest) this.regions.sendLatest(connectionId, this.interest.get(connectionId)!.topics, entered);
   }
 
-  statesReceived(connectionId: string): void {
-    this.regions.received(connectionId);
-  }
-
   dropConnection(connectionId: string): void {
     this.table.drop(connectionId);
     this.interest.drop(connectionId);
     this.regions.drop(connectionId);
-    this.regions.pace(connectionId, false);
     this.index.dropSender(connectionId);
     // The SignalR layer already took a closed connection out of its groups.
     this.joined.delete(connectionId);

@@ -23,7 +23,6 @@ export const PERMISSIONS: { readonly [M in HubMethodName]: MethodPermission } = 
   GetSnapshot: { roles: EVERYONE },
   Time: { roles: EVERYONE },
   UpdateRegion: { roles: EVERYONE, scope: "the caller's own state subscription" },
-  StatesReceived: { roles: EVERYONE, scope: "the caller's own paced region subscription" },
   Announce: { roles: OWNERS, scope: "the caller's own ownerId and ownerKind only" },
   PublishState: { roles: OWNERS, scope: "agents the caller's connection holds" },
   PublishStates: { roles: OWNERS, scope: "agents the caller's connection holds" },

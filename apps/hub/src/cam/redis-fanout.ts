@@ -141,10 +141,6 @@ export class RedisFanout implements Fanout {
     this.local.updateRegion(connectionId, region);
   }
 
-  statesReceived(connectionId: string): void {
-    this.local.statesReceived(connectionId);
-  }
-
   dropConnection(connectionId: string): void {
     this.local.dropConnection(connectionId);
   }

@@ -23,11 +23,7 @@ import type { SpatialIndex } from './spatial-index';
 //
 // A slow subscriber never builds a backlog: while its previous message has not left for its
 // transport (the send's receipt), its marks stay, one per agent, and the next message carries the
-// newest states of those agents. So memory per subscriber is bounded by the handle count. A message
-// has left for the transport once it is in the kernel's socket buffer, which on a fast link holds
-// seconds of states for a reader that takes them slowly (a tab whose main thread is drawing): a
-// paced subscriber (Subscription.paced) is also waited for until it says it handled the message
-// (StatesReceived), so at most one message is on its way and nothing queues in socket buffers.
+// newest states of those agents. So memory per subscriber is bounded by the handle count.
 
 /** How long a state may wait for the next message to its subscribers, in ms. */
 export const FLUSH_MS = 10;
@@ -47,9 +43,7 @@ class Subscriber {
   /** Handles pending. */
   size = 0;
   /** Set while a message to the subscriber has not reached its transport. */
-  sending = false;
-  /** Set while a paced subscriber has not said it handled its last message. */
-  unacked = false;
+  inFlight = false;
 
   constructor(
     readonly connectionId: string,
@@ -131,8 +125,6 @@ const NONE: Targets = { near: [], far: [] };
 
 export class RegionDelivery {
   private readonly subscribers = new Map<string, Subscriber>();
-  /** Connections whose region states are paced by their StatesReceived. */
-  private readonly paced = new Set<string>();
   /** cell -> its targets, derived from the InterestTable at `cachedVersion` (built per cell on use). */
   private readonly byCell = new Map<number, Targets>();
   /** handle -> the cell whose targets `targetsOf[handle]` holds (NaN: none), so a state of an agent that stays in its cell finds them without a lookup. */
@@ -248,25 +240,6 @@ export class RegionDelivery {
     }
   }
 
-  /** Paces a connection's region states by its StatesReceived (or stops pacing them). */
-  pace(connectionId: string, on: boolean): void {
-    if (on) {
-      this.paced.add(connectionId);
-      return;
-    }
-    this.paced.delete(connectionId);
-    const s = this.subscribers.get(connectionId);
-    if (s?.unacked) this.received(connectionId);
-  }
-
-  /** A paced subscriber handled its last message: the next may leave. Ignored when none waits for it. */
-  received(connectionId: string): void {
-    const s = this.subscribers.get(connectionId);
-    if (!s || !s.unacked) return;
-    s.unacked = false;
-    if (!s.sending && s.size > 0) this.schedule();
-  }
-
   /** A connection that left (or dropped its region): nothing more is kept for it. */
   drop(connectionId: string): void {
     this.subscribers.delete(connectionId);
@@ -290,7 +263,10 @@ export class RegionDelivery {
     let left = false;
     for (const [connectionId, s] of this.subscribers) {
       if (s.size === 0) continue;
-      if (s.sending || s.unacked) continue; // sent when the message before has left (see `sent`) or was handled (`received`)
+      if (s.inFlight) {
+        left = true; // sent when the message before has left (see `sent`)
+        continue;
+      }
       const interest = this.interest.get(connectionId);
       if (!interest) {
         this.drop(connectionId);
@@ -299,8 +275,7 @@ export class RegionDelivery {
       const count = this.take(s, interest);
       if (s.size > 0) left = true;
       if (count === 0) continue;
-      s.sending = true;
-      s.unacked = this.paced.has(connectionId);
+      s.inFlight = true;
       this.send(connectionId, interest.topics, this.gathered, count, (sent) => this.sent(connectionId, s, sent));
     }
     if (left) this.schedule();
@@ -326,14 +301,14 @@ export class RegionDelivery {
   }
 
   private sent(connectionId: string, s: Subscriber, sent: boolean): void {
-    s.sending = false;
+    s.inFlight = false;
     // Not sent and no region any more: the connection is gone (a message replaced in its queue by a
     // newer one of the same agent also reports false, and the subscriber carries on).
     if (!sent && !this.interest.get(connectionId)) {
       if (this.subscribers.get(connectionId) === s) this.drop(connectionId);
       return;
     }
-    if (s.size > 0 && !s.unacked) this.schedule();
+    if (s.size > 0) this.schedule();
   }
 
   /**

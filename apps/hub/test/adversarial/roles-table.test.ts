@@ -20,7 +20,7 @@ describe('permission table', () => {
   it('has an entry for every hub method, and a viewer may only watch', () => {
     expect(Object.keys(PERMISSIONS).sort()).toEqual([...HUB_METHOD_NAMES].sort());
     const viewer = HUB_METHOD_NAMES.filter((m) => PERMISSIONS[m].roles.includes('viewer'));
-    expect(viewer.sort()).toEqual(['GetSnapshot', 'Hello', 'StatesReceived', 'Subscribe', 'Time', 'Unsubscribe', 'UpdateRegion']);
+    expect(viewer.sort()).toEqual(['GetSnapshot', 'Hello', 'Subscribe', 'Time', 'Unsubscribe', 'UpdateRegion']);
     expect(() => checkMethod('PublishNoFlyZone', ['pilot'])).toThrow('PublishNoFlyZone: needs one of the roles operator, service (you have: pilot)');
     expect(() => checkMethod('Announce', [])).toThrow('Announce: needs one of the roles pilot, service, worker, bridge (you have: none)');
   });
@@ -38,7 +38,7 @@ describe('permission table', () => {
         for (const method of HUB_METHOD_NAMES) {
           if (method === 'Hello' || PERMISSIONS[method].roles.includes(role)) continue;
           // A malformed argument: the role check comes first, so the refusal is about the role.
-          const call = c.call(method as Exclude<HubMethodName, 'Hello' | 'GetSnapshot' | 'Time' | 'StatesReceived'>, {} as never);
+          const call = c.call(method as Exclude<HubMethodName, 'Hello' | 'GetSnapshot' | 'Time'>, {} as never);
           await expect(call, `${role} ${method}`).rejects.toThrow(`${method}: needs`);
         }
       }

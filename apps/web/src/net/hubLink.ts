@@ -40,8 +40,6 @@ export class HubLink {
   private timer: ReturnType<typeof setTimeout> | undefined;
   /** States come as compact frames of the region the camera looks at (`?region=off`: the whole world). */
   private readonly followView = typeof location === 'undefined' || new URLSearchParams(location.search).get('region') !== 'off';
-  /** Region states paced by this tab's StatesReceived (`?paced=off`: as fast as the hub writes them, the benchmarks' baseline). */
-  private readonly paced = typeof location === 'undefined' || new URLSearchParams(location.search).get('paced') !== 'off';
   /**
    * MessagePack by default: compact frames arrive as binary (no base64 text to decode) and the rest
    * decodes cheaper than JSON on the main thread; `?protocol=json` speaks JSON.
@@ -112,9 +110,7 @@ export class HubLink {
     try {
       const region = this.followView && this.lastView ? regionFor(this.lastView.target, this.lastView.eye) : undefined;
       this.region.reset(region);
-      // Paced: while this tab's main thread draws, the hub keeps the newest state per agent for it
-      // instead of queueing ever older ones in socket buffers (Subscription.paced).
-      await client.subscribe({ topics: SUBSCRIBED_TOPICS, encoding: 'compact', paced: this.paced, ...(region ? { region } : {}) });
+      await client.subscribe({ topics: SUBSCRIBED_TOPICS, encoding: 'compact', ...(region ? { region } : {}) });
       this.set('connected');
     } catch (err) {
       this.set('unreachable', `subscribe failed: ${(err as Error).message}`);

@@ -2,8 +2,7 @@
 // sends (no SignalR server): what a region subscriber's messages hold after the agents changed
 // between a state's arrival and the flush (removed, re-published by the subscriber itself, moved
 // away), that a flushed state is not sent again, the message size limit, many more agents than the
-// columns first hold, a subscriber whose receipts are held, a paced subscriber (StatesReceived), and
-// frames that hold exactly the states.
+// columns first hold, a subscriber whose receipts are held, and frames that hold exactly the states.
 import { describe, expect, it } from 'vitest';
 import { rng } from '@cam/testing';
 import { NO_EPOCH, REGION_CELL_M, StateFrameDecoder, type AgentState, type Region, type Subscription } from '@cam/protocol';
@@ -157,58 +156,6 @@ describe('region delivery', () => {
     const got = frames(hub, 'slow', fanout, ids);
     expect(got.sizes).toEqual([3, 3]);
     expect(got.states.slice(3).map((s) => [s.id, s.seq])).toEqual(ids.map((id) => [id, 20]));
-  });
-
-  it('paced: sends the next message only after StatesReceived, with the newest state of each agent marked meanwhile', () => {
-    const { hub, clock, fanout } = setup();
-    fanout.subscribe('paced', { ...COMPACT, paced: true });
-    fanout.subscribe('free', COMPACT);
-    const ids = ['p-0', 'p-1', 'p-2'];
-    const round = (seq: number) => fanout.publishStates(ids.map((id, i) => at(id, seq, [500 + i * 1_000, 500, 100])), 'pub');
-    round(1);
-    clock.advance(FLUSH_MS);
-    for (let seq = 2; seq <= 10; seq++) {
-      round(seq);
-      clock.advance(FLUSH_MS);
-    }
-    // The transport took every message at once; the paced subscriber still waits for its word.
-    expect(hub.of('paced', 'AgentStateFrame')).toHaveLength(1);
-    expect(hub.of('free', 'AgentStateFrame')).toHaveLength(10);
-    fanout.statesReceived('paced');
-    clock.advance(FLUSH_MS);
-    let got = frames(hub, 'paced', fanout, ids);
-    expect(got.sizes).toEqual([3, 3]);
-    expect(got.states.slice(3).map((s) => [s.id, s.seq])).toEqual(ids.map((id) => [id, 10]));
-    // Nothing marked: a word now is ignored, and the next state waits for the next word only.
-    fanout.statesReceived('paced');
-    fanout.statesReceived('paced');
-    round(11);
-    clock.advance(FLUSH_MS);
-    round(12);
-    clock.advance(FLUSH_MS);
-    got = frames(hub, 'paced', fanout, ids);
-    expect(got.sizes).toEqual([3, 3, 3]);
-    expect(got.states.slice(6).map((s) => s.seq)).toEqual([11, 11, 11]);
-    // Subscribing again without `paced` stops the waiting: the marks go at the next flush.
-    fanout.subscribe('paced', COMPACT);
-    clock.advance(FLUSH_MS);
-    got = frames(hub, 'paced', fanout, ids);
-    expect(got.sizes).toEqual([3, 3, 3, 3]);
-    expect(got.states.slice(9).map((s) => s.seq)).toEqual([12, 12, 12]);
-  });
-
-  it('paced: a word for a connection that never subscribed, or left, changes nothing', () => {
-    const { hub, clock, fanout } = setup();
-    fanout.statesReceived('nobody');
-    fanout.subscribe('paced', { ...COMPACT, paced: true });
-    fanout.publishStates([at('x', 1, [100, 100, 50])], 'pub');
-    clock.advance(FLUSH_MS);
-    expect(hub.of('paced', 'AgentStateFrame')).toHaveLength(1);
-    fanout.dropConnection('paced');
-    fanout.statesReceived('paced');
-    fanout.publishStates([at('x', 2, [100, 100, 50])], 'pub');
-    clock.advance(FLUSH_MS);
-    expect(hub.of('paced', 'AgentStateFrame')).toHaveLength(1);
   });
 
   it('sends an agent brought into view by UpdateRegion once, with its latest state, not again from its pending mark', () => {

@@ -64,7 +64,6 @@ export interface HubCalls {
   GetSnapshot: [undefined, WorldSnapshot];
   Time: [undefined, number];
   UpdateRegion: [RegionUpdate, void];
-  StatesReceived: [undefined, void];
   AcquireLease: [LeaseRequest, LeaseResult];
   ReleaseLease: [LeaseRelease, void];
 }

@@ -13,7 +13,6 @@ export class RecordingFanout implements Fanout {
   subscribe(_connectionId: string, _subscription: Subscription): void {}
   unsubscribe(_connectionId: string, _subscription: Subscription): void {}
   updateRegion(_connectionId: string, _region: Region | null): void {}
-  statesReceived(_connectionId: string): void {}
   dropConnection(_connectionId: string): void {}
 
   publishEvent<T extends EventTopic>(topic: T, payload: TopicPayload<T>, options: EventOptions = {}): void {
