@@ -10,6 +10,7 @@
 //   compare another young generation with the 64 MB semi-spaces the hub runs with, as `npm start`);
 //   BENCH_HUB_PROFILE=DIR writes the hub's CPU profile there; BENCH_TAB_PROFILE=FILE the tab's main-thread CPU
 //   profile, BENCH_TAB_TRACE=FILE a Chromium trace of the tab's window (every thread's tasks: layout, GPU waits);
+//   BENCH_TAB_QUERY=static=direct (say) opens the tab with more URL parameters of the app, for a baseline run;
 //   BENCH_TAB_GPU=1 runs the tab's Chromium with GPU compositing on SwiftShader (as a browser with a GPU composites)
 //   instead of the software compositing of --disable-gpu, which the e2e tests use: that one reads every WebGL
 //   frame back on the tab's main thread.

@@ -128,7 +128,9 @@ export class WorldTab {
       await page.addInitScript({ content: TIME_SOCKET_HANDLERS });
       // BENCH_TAB_FLEET=full (or naive) draws with a baseline fleet (apps/web README, URL parameters).
       const fleet = process.env.BENCH_TAB_FLEET ? `&fleet=${encodeURIComponent(process.env.BENCH_TAB_FLEET)}` : '';
-      await page.goto(`${hubUrl}/?pixelRatio=0.5${fleet}`, { timeout: 120_000 });
+      // BENCH_TAB_QUERY=static=direct (say) adds URL parameters of the app (apps/web README), for a baseline run.
+      const query = process.env.BENCH_TAB_QUERY ? `&${process.env.BENCH_TAB_QUERY}` : '';
+      await page.goto(`${hubUrl}/?pixelRatio=0.5${fleet}${query}`, { timeout: 120_000 });
       await page.waitForFunction(() => window.__cam?.connected() === true, undefined, { polling: 100, timeout: 120_000 });
       await page.evaluate(`window.__cam.view(${JSON.stringify(eye)}, ${JSON.stringify(target)})`);
       return new WorldTab(browser, page);
