@@ -103,6 +103,32 @@ async function diff(page: Page, a: string, b: string, around?: [number, number],
   );
 }
 
+/**
+ * The path of every frame drawn from now on, until a frame came from the cache and at least
+ * `frames` were drawn (or `ms` passed): start it before the camera moves.
+ */
+function tracePaths(page: Page, frames: number, ms: number): Promise<Path[]> {
+  return page.evaluate(
+    ([frames, ms]) =>
+      new Promise<Path[]>((resolve) => {
+        const paths: Path[] = [];
+        let seen = window.__cam.staticCache().frames;
+        const deadline = performance.now() + ms;
+        const step = () => {
+          const s = window.__cam.staticCache();
+          if (s.frames !== seen) {
+            seen = s.frames;
+            paths.push(s.path);
+          }
+          if ((paths.includes('cached') && paths.length >= frames) || performance.now() > deadline) resolve(paths);
+          else requestAnimationFrame(step);
+        };
+        requestAnimationFrame(step);
+      }),
+    [frames, ms] as const,
+  );
+}
+
 /** Nearly the same picture: at most 0.2 % of the pixels visibly different, a tiny mean difference. */
 function expectSame(d: Diff, what: string): void {
   expect(d.differing / d.pixels, `${what}: share of differing pixels (${JSON.stringify(d)})`).toBeLessThan(0.002);
@@ -155,24 +181,7 @@ for (const copy of ['triangle', 'blit'] as const) {
 
     // A camera move: drawn directly while the pose changes, then the cache is drawn again and used.
     const before = await page.evaluate(() => window.__cam.staticCache());
-    const trace = page.evaluate(
-      () =>
-        new Promise<Path[]>((resolve) => {
-          const paths: Path[] = [];
-          let seen = window.__cam.staticCache().frames;
-          const deadline = performance.now() + 30_000;
-          const step = () => {
-            const s = window.__cam.staticCache();
-            if (s.frames !== seen) {
-              seen = s.frames;
-              paths.push(s.path);
-            }
-            if ((paths.includes('cached') && paths.length >= 2) || performance.now() > deadline) resolve(paths);
-            else requestAnimationFrame(step);
-          };
-          requestAnimationFrame(step);
-        }),
-    );
+    const trace = tracePaths(page, 2, 30_000);
     // To the overview of the ballpark: city, grid over the land, fog in the distance.
     await page.evaluate(() => window.__cam.view([-420, -760, 420], [0, -100, 60]));
     const paths = await trace;
@@ -196,24 +205,7 @@ for (const copy of ['triangle', 'blit'] as const) {
     await page.mouse.down();
     for (let i = 1; i <= 5; i++) await page.mouse.move(box.x + box.width * (0.3 + 0.04 * i), box.y + box.height * 0.5);
     await page.mouse.up();
-    const dragged = page.evaluate(
-      () =>
-        new Promise<Path[]>((resolve) => {
-          const paths: Path[] = [];
-          let seen = window.__cam.staticCache().frames;
-          const deadline = performance.now() + 45_000;
-          const step = () => {
-            const s = window.__cam.staticCache();
-            if (s.frames !== seen) {
-              seen = s.frames;
-              paths.push(s.path);
-            }
-            if (paths.at(-1) === 'cached' || performance.now() > deadline) resolve(paths);
-            else requestAnimationFrame(step);
-          };
-          requestAnimationFrame(step);
-        }),
-    );
+    const dragged = tracePaths(page, 1, 45_000);
     const dragPaths = await dragged;
     expect(dragPaths.slice(0, 3), `drawn directly while the camera glides on (${dragPaths.join(' ')})`).toEqual(['direct', 'direct', 'direct']);
     expect(dragPaths.at(-1), `cached again once still (${dragPaths.length} frames)`).toBe('cached');

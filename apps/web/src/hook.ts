@@ -155,8 +155,12 @@ const v = new THREE.Vector3();
 
 /** The q-quantile (nearest rank) of some values; NaN for none. */
 function quantile(values: readonly number[], q: number): number {
-  if (values.length === 0) return NaN;
-  const s = [...values].sort((a, b) => a - b);
+  return sortedQuantile([...values].sort((a, b) => a - b), q);
+}
+
+/** The same of values already sorted ascending. */
+function sortedQuantile(s: ArrayLike<number>, q: number): number {
+  if (s.length === 0) return NaN;
   return s[Math.min(s.length - 1, Math.max(0, Math.ceil(q * s.length) - 1))];
 }
 
@@ -372,7 +376,6 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
           const recorded = app.drawAges.disarm();
           const ages = recorded.drawn.sort();
           const receipts = recorded.received.sort();
-          const at = (v: Float32Array, f: number) => (v.length ? v[Math.min(v.length - 1, Math.max(0, Math.ceil(f * v.length) - 1))] : NaN);
           const sorted = [...times].sort((a, b) => a - b);
           const q = (f: number) => (sorted.length ? sorted[Math.min(sorted.length - 1, Math.floor(f * sorted.length))] : 0);
           const med = (values: number[]) => {
@@ -395,10 +398,10 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
             agentsLive: renderer.stats.agentsLive,
             agentsFull: renderer.stats.agentsFull,
             // Publish-to-draw of the remote states taken in during the window (drawAge.ts).
-            drawAgeP50Ms: at(ages, 0.5),
-            drawAgeP99Ms: at(ages, 0.99),
-            receiptAgeP50Ms: at(receipts, 0.5),
-            receiptAgeP99Ms: at(receipts, 0.99),
+            drawAgeP50Ms: sortedQuantile(ages, 0.5),
+            drawAgeP99Ms: sortedQuantile(ages, 0.99),
+            receiptAgeP50Ms: sortedQuantile(receipts, 0.5),
+            receiptAgeP99Ms: sortedQuantile(receipts, 0.99),
             drawAgeStates: ages.length,
             drawAgeDropped: dropped,
           });
