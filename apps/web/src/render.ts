@@ -161,7 +161,7 @@ export class Renderer {
     const store = this.source.store;
     this.fleet.sync(store, store.membership + this.sourceBase);
     this.fleet.update(now, camera, height, this.selected, this.hovered);
-    this.trails.update(now, (fn) => this.fleet.forEachLive(fn), this.fleet.liveCount());
+    this.trails.update(now, (fn) => this.fleet.forEachLive(fn), this.fleet.liveCount(), { eye: camera.position, always: this.selected });
     this.updateConflictsAndWeather(now);
     const specs: LabelSpec[] = [];
     if (this.labelsEnabled && this.selected.size + (this.hovered ? 1 : 0) <= 50) {

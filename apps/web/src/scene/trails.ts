@@ -2,14 +2,20 @@ import * as THREE from 'three';
 import type { AgentRecord } from '../store';
 import { ownerColor } from './fleet';
 
-// Short trails behind every live agent (one with states coming in: a stale agent does not move, so
-// it has no trail), all in one LineSegments buffer (one draw call). Each agent keeps a ring of its
+// Short trails behind live agents (ones with states coming in: a stale agent does not move, so it
+// has no trail), all in one LineSegments buffer (one draw call). Each live agent keeps a ring of its
 // last POINTS positions, sampled at SAMPLE_HZ; the buffer is rewritten only when a sample is taken,
-// so the GPU upload happens a few times a second, not every frame.
+// so the GPU upload happens a few times a second, not every frame. Only the MAX_DRAWN agents nearest
+// the camera (and every one in `always`: the selection) have their trail drawn: measured under a
+// software rasteriser, 3,000 trails of 12 segments cost a third of a frame (13 of 40 ms) for lines a
+// few pixels long among vehicles drawn 14 px large. Every live agent's ring is still sampled, so a
+// trail that comes into the nearest set is drawn with its history at once.
 
 const POINTS = 13;
 const SEGMENTS = POINTS - 1;
 const SAMPLE_HZ = 4;
+/** Trails drawn at most (beyond the ones `always` names). */
+export const MAX_DRAWN_TRAILS = 300;
 
 interface Ring {
   xyz: Float32Array;
@@ -19,6 +25,12 @@ interface Ring {
   seen: number;
 }
 
+/** Where the camera is and which agents always get their trail drawn. */
+export interface TrailFocus {
+  eye: { x: number; y: number; z: number };
+  always?: ReadonlySet<string>;
+}
+
 export class Trails {
   readonly lines: THREE.LineSegments;
   private readonly rings = new Map<string, Ring>();
@@ -26,6 +38,8 @@ export class Trails {
   private lastSample = 0;
   private samples = 0;
   private readonly geometry = new THREE.BufferGeometry();
+  private distances = new Float64Array(0);
+  private drawnCount = 0;
   enabled = true;
 
   constructor() {
@@ -45,25 +59,39 @@ export class Trails {
     this.geometry.setDrawRange(0, 0);
   }
 
-  /** Agents with a trail now. */
+  /** Agents whose trail is sampled (every live one passed in; see `drawn`). */
   get count(): number {
     return this.rings.size;
   }
 
-  /** Call once per frame with the agents to trail; samples and rewrites at SAMPLE_HZ. */
-  update(nowMs: number, each: (fn: (r: AgentRecord, x: number, y: number, z: number) => void) => void, count: number): void {
+  /** Agents with a trail drawn after the last sample. */
+  get drawn(): number {
+    return this.drawnCount;
+  }
+
+  /**
+   * Call once per frame with the agents to trail (`count` of them); samples and rewrites at
+   * SAMPLE_HZ. With `focus`, only the MAX_DRAWN_TRAILS nearest its eye (and its `always`) are drawn.
+   */
+  update(nowMs: number, each: (fn: (r: AgentRecord, x: number, y: number, z: number) => void) => void, count: number, focus?: TrailFocus): void {
     this.lines.visible = this.enabled;
     if (!this.enabled || nowMs - this.lastSample < 1000 / SAMPLE_HZ) return;
     this.lastSample = nowMs;
-    if (count > this.capacity) {
+    const sample = ++this.samples;
+    const limit = focus && count > MAX_DRAWN_TRAILS ? this.nearestBound(each, count, focus) : Infinity;
+    const always = focus?.always;
+    const drawnMax = Math.min(count, MAX_DRAWN_TRAILS + (always?.size ?? 0));
+    if (drawnMax > this.capacity) {
       let c = this.capacity;
-      while (c < count) c *= 2;
+      while (c < drawnMax) c *= 2;
       this.grow(c);
     }
     const pos = this.geometry.getAttribute('position').array as Float32Array;
     const col = this.geometry.getAttribute('color').array as Float32Array;
-    const sample = ++this.samples;
     let v = 0; // vertex index
+    let near = 0; // drawn for being near (ties at the bound stop at MAX_DRAWN_TRAILS)
+    let drawn = 0;
+    const eye = focus?.eye;
     each((r, x, y, z) => {
       let ring = this.rings.get(r.id);
       if (!ring) {
@@ -76,6 +104,14 @@ export class Trails {
       ring.xyz[ring.head * 3 + 2] = z;
       ring.head = (ring.head + 1) % POINTS;
       ring.n = Math.min(POINTS, ring.n + 1);
+      if (always?.has(r.id)) {
+        // drawn whatever its distance
+      } else if (eye) {
+        const d = (x - eye.x) ** 2 + (y - eye.y) ** 2 + (z - eye.z) ** 2;
+        if (d > limit || near >= MAX_DRAWN_TRAILS) return;
+        near++;
+      }
+      drawn++;
       const c = ownerColor(r);
       // Oldest to newest; fade the colour towards grey with age.
       for (let s = 0; s < ring.n - 1; s++) {
@@ -86,6 +122,7 @@ export class Trails {
         v = put(pos, col, v, ring.xyz, b, fade, c);
       }
     });
+    this.drawnCount = drawn;
     for (const [id, ring] of this.rings) if (ring.seen !== sample) this.rings.delete(id);
     this.geometry.setDrawRange(0, v);
     const pa = this.geometry.getAttribute('position') as THREE.BufferAttribute;
@@ -96,6 +133,21 @@ export class Trails {
     ca.clearUpdateRanges();
     ca.addUpdateRange(0, v * 3);
     ca.needsUpdate = true;
+  }
+
+  /** The squared distance from the eye of the MAX_DRAWN_TRAILS-th nearest agent not in `always`. */
+  private nearestBound(each: (fn: (r: AgentRecord, x: number, y: number, z: number) => void) => void, count: number, focus: TrailFocus): number {
+    if (this.distances.length < count) this.distances = new Float64Array(Math.max(count, this.distances.length * 2));
+    const { eye, always } = focus;
+    let n = 0;
+    each((r, x, y, z) => {
+      if (always?.has(r.id) || n >= this.distances.length) return;
+      this.distances[n++] = (x - eye.x) ** 2 + (y - eye.y) ** 2 + (z - eye.z) ** 2;
+    });
+    if (n <= MAX_DRAWN_TRAILS) return Infinity;
+    // A typed sort of a few thousand numbers, four times a second.
+    const sorted = this.distances.subarray(0, n).sort();
+    return sorted[MAX_DRAWN_TRAILS - 1];
   }
 }
 
