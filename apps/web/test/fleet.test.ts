@@ -125,7 +125,7 @@ describe('Fleet', () => {
     expect(stale.mesh.name).toBe('fleet-vtol-stale');
     expect(stale.count).toBe(200);
     const k = stale.verticesPerAgent;
-    expect(k).toBe(6);
+    expect(k).toBe(4);
     const vertices = (l: MergedLayer) => l.attribute('position');
     vertices(stale).clearUpdateRanges(); // as the renderer does once it uploaded them
     const holes = ['x150', 'x7', 'x99'].map((id) => fleet.instanceOf(id)!.index);
@@ -377,19 +377,23 @@ describe('Fleet level of detail', () => {
 });
 
 describe('far and stale models', () => {
-  it('are a dozen shared vertices at most, against about a thousand for the full models; the octahedron is wound outwards', async () => {
+  it('are 8 shared vertices at most, against about a thousand for the full models; the tetrahedron is wound outwards', async () => {
     const g = await import('../src/scene/vehicleGeometry');
     for (const far of [g.vtolFarGeometry(), g.quadrotorFarGeometry()]) {
-      expect(far.getAttribute('position').count).toBeLessThanOrEqual(12);
-      expect(far.index!.count).toBe(48); // 16 faces
+      expect(far.getAttribute('position').count).toBeLessThanOrEqual(8);
+      expect(far.index!.count).toBe(24); // 8 faces
     }
     expect(g.vtolGeometry().getAttribute('position').count).toBeGreaterThan(1000);
     expect(g.quadrotorGeometry().getAttribute('position').count).toBeGreaterThan(700);
     // Front faces (counter-clockwise from outside) face away from the centre, so none is culled from outside.
-    const o = g.octahedron(2, 1, 0.5);
+    const o = g.tetrahedron(2, 1, 0.5);
     const pos = o.getAttribute('position');
     const idx = o.index!;
-    expect(pos.count).toBe(6);
+    expect(pos.count).toBe(4);
+    expect(idx.count).toBe(12);
+    o.computeBoundingBox();
+    expect(o.boundingBox!.min.toArray()).toEqual([-1, -0.5, -0.25]);
+    expect(o.boundingBox!.max.toArray()).toEqual([1, 0.5, 0.25]);
     const [a, b, c] = [new THREE.Vector3(), new THREE.Vector3(), new THREE.Vector3()];
     for (let f = 0; f < idx.count; f += 3) {
       a.fromBufferAttribute(pos, idx.getX(f));

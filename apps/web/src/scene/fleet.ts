@@ -3,13 +3,13 @@ import type { VehicleType } from '@cam/protocol';
 import { newPose } from '../interpolation';
 import { STALE_MS, type AgentRecord, type AgentStore } from '../store';
 import { InstancedLayer, MergedLayer, type Detail, type Layer, type Slot } from './fleetLayers';
-import { octahedron, quadrotorFarGeometry, quadrotorGeometry, vtolFarGeometry, vtolGeometry } from './vehicleGeometry';
+import { tetrahedron, quadrotorFarGeometry, quadrotorGeometry, vtolFarGeometry, vtolGeometry } from './vehicleGeometry';
 
 export { writeMatrix, type Detail } from './fleetLayers';
 
 // Draws every agent the tab knows: per vehicle type, one InstancedMesh for the live agents drawn
 // large enough to show their full model, one for the live agents drawn small (a 12-vertex far model)
-// and one for the stale ones (a 6-vertex marker): six draw calls whatever the count. The per-frame
+// and one for the stale ones (a 4-vertex marker): six draw calls whatever the count. The per-frame
 // work follows what changed, not the world's size:
 // - an instance is rewritten only while its agent interpolates: after a new state, until the track
 //   settles (a single state, or extrapolation at its limit); a settled agent costs nothing;
@@ -144,9 +144,9 @@ function mergedMaterial(size: number, pxFactor: { value: number }): THREE.MeshLa
   );
 }
 
-/** The stale marker: an elongated octahedron along the body's x axis, `length` metres long (6 vertices). */
+/** The stale marker: an elongated tetrahedron along the body's x axis, `length` metres long (4 vertices). */
 function staleGeometry(length: number): THREE.BufferGeometry {
-  return octahedron(length, length * 0.55, length * 0.3);
+  return tetrahedron(length, length * 0.55, length * 0.3);
 }
 
 export class Fleet implements FleetLike {

@@ -9,7 +9,7 @@ import type { AgentRecord } from '../store';
 //   when its pose changes, for the far models and the stale markers. A software rasteriser
 //   (SwiftShader) runs an instanced draw as one internal draw per instance, about 25-40 µs each
 //   however small the model (measured here: 7,000 six-vertex markers cost 150-240 ms a frame), while
-//   a merged mesh is one draw whatever the count; its 6 or 12 vertices per agent cost little to
+//   a merged mesh is one draw whatever the count; its 4 or 8 vertices per agent cost little to
 //   write. The minimum on-screen size is applied in both vertex shaders around each agent's centre.
 // Both keep each agent's matrix (rotation and position, unit scale) and colour on the CPU, so an
 // agent moves between any two layers as drawn, and both fill a hole with their last instance.

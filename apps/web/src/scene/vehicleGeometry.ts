@@ -55,29 +55,41 @@ export function quadrotorGeometry(): THREE.BufferGeometry {
 }
 
 /**
- * An octahedron stretched to `x` x `y` x `z` metres, indexed: 6 vertices shared by its 8 faces (the
- * material shades it flat from screen-space derivatives), so a rasteriser on the CPU transforms 6
- * vertices per instance instead of 24.
+ * A tetrahedron spanning `x` x `y` x `z` metres: a ridge along x (its two ends on the axis) under a
+ * cross edge along y at the top, centred, indexed (the material shades it flat from screen-space
+ * derivatives). Seen from above it is an x by y rhombus, from the side and the front a triangle
+ * (never a sliver: no view of a tetrahedron is degenerate), in 4 vertices and 4 faces where the
+ * octahedron it replaced had 6 and 8: a rasteriser on the CPU pays per vertex and per face even for a
+ * model a few pixels large. Faces are wound outwards.
  */
-export function octahedron(x: number, y: number, z: number): THREE.BufferGeometry {
+export function tetrahedron(x: number, y: number, z: number): THREE.BufferGeometry {
   const g = new THREE.BufferGeometry();
-  const [a, b, c] = [x / 2, y / 2, z / 2];
-  g.setAttribute('position', new THREE.Float32BufferAttribute([a, 0, 0, -a, 0, 0, 0, b, 0, 0, -b, 0, 0, 0, c, 0, 0, -c], 3));
-  // Counter-clockwise seen from outside: +x +y +z, then round the other seven octants.
-  g.setIndex([0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5]);
+  const [a, b, h] = [x / 2, y / 2, z / 2];
+  const p = [a, 0, -h, -a, 0, -h, 0, b, h, 0, -b, h];
+  g.setAttribute('position', new THREE.Float32BufferAttribute(p, 3));
+  const faces = [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]];
+  const v = (i: number) => new THREE.Vector3(p[i * 3], p[i * 3 + 1], p[i * 3 + 2]);
+  const index: number[] = [];
+  for (const [i, j, k] of faces) {
+    // The vertex not in this face is inside its back: the normal must point away from it.
+    const other = v(6 - i - j - k);
+    const normal = v(j).sub(v(i)).cross(v(k).sub(v(i)));
+    index.push(...(normal.dot(other.sub(v(i))) < 0 ? [i, j, k] : [i, k, j]));
+  }
+  g.setIndex(index);
   g.computeVertexNormals();
   return g;
 }
 
-// Far models: what a vehicle a few pixels large still shows (its outline and heading) in 12 shared
+// Far models: what a vehicle a few pixels large still shows (its outline and heading) in 8 shared
 // vertices instead of about a thousand. No vertex colours: the instance colour tints the whole model.
 
-/** VTOL far model: the fuselage and the wing, each an octahedron (12 vertices, 16 faces). */
+/** VTOL far model: the fuselage and the wing, each a tetrahedron (8 vertices, 8 faces). */
 export function vtolFarGeometry(): THREE.BufferGeometry {
-  return mergeGeometries([octahedron(7, 1.7, 1.5), octahedron(1.6, 11.5, 0.3).translate(0.4, 0, 0.55)]);
+  return mergeGeometries([tetrahedron(7, 1.7, 1.5), tetrahedron(1.6, 11.5, 0.3).translate(0.4, 0, 0.55)]);
 }
 
-/** Quadrotor far model: the X frame as two crossed flat octahedra (12 vertices, 16 faces). */
+/** Quadrotor far model: the X frame as two crossed flat tetrahedra (8 vertices, 8 faces). */
 export function quadrotorFarGeometry(): THREE.BufferGeometry {
-  return mergeGeometries([octahedron(0.75, 0.14, 0.1).rotateZ(Math.PI / 4), octahedron(0.75, 0.14, 0.1).rotateZ(-Math.PI / 4)]);
+  return mergeGeometries([tetrahedron(0.75, 0.14, 0.1).rotateZ(Math.PI / 4), tetrahedron(0.75, 0.14, 0.1).rotateZ(-Math.PI / 4)]);
 }
