@@ -100,6 +100,8 @@ interface Sample {
   cachedShare: number;
   /** ms of one frame drawn alone with a 1-pixel readPixels (medians), in the cached tab only. */
   draw?: { cached: number; direct: number; rebuilt: number };
+  /** Where a cached frame's drawing time goes (timeParts), in the cached tab only. */
+  parts?: { all: number; withoutTrails: number; withoutFleet: number; staticOnly: number };
   /** How the cache is put back: blitFramebuffer or the full-screen triangle. */
   copy: string;
 }
@@ -126,14 +128,16 @@ async function measure(browser: Browser, url: string, c: Case): Promise<Sample> 
   const copy = await page.evaluate(() => window.__cam.staticCache().copy);
   const isolated = await page.evaluate(() => window.__cam.timeUpdates(30));
   let draw: Sample['draw'];
+  let parts: Sample['parts'];
   if (c.group === 'world' && !c.staticDirect && !c.lodOff && c.fleet === 'instanced') {
     draw = await page.evaluate<{ cached: number; direct: number; rebuilt: number }>(TIME_DRAWS);
+    parts = await page.evaluate(() => window.__cam.timeParts(15));
   }
   if (process.env.BENCH_DEBUG) console.log(c.label, s);
   await context.close();
   if (s.agentsDrawn !== c.agents) throw new Error(`${c.label}: ${s.agentsDrawn} agents drawn, expected ${c.agents}`);
   if (s.agentsLive !== live) throw new Error(`${c.label}: ${s.agentsLive} agents live, expected ${live}`);
-  return { ...s, isolatedMedianMs: median(isolated), cachedShare, draw, copy };
+  return { ...s, isolatedMedianMs: median(isolated), cachedShare, draw, parts, copy };
 }
 
 async function main(): Promise<void> {
@@ -177,6 +181,7 @@ async function main(): Promise<void> {
       intervalP50Ms: median(s.map((x) => x.intervalP50Ms)),
       intervalP99Ms: median(s.map((x) => x.intervalP99Ms)),
       cachedShare: median(s.map((x) => x.cachedShare)),
+      parts: s[0].parts ? { all: median(s.map((x) => x.parts!.all)), withoutTrails: median(s.map((x) => x.parts!.withoutTrails)), withoutFleet: median(s.map((x) => x.parts!.withoutFleet)), staticOnly: median(s.map((x) => x.parts!.staticOnly)) } : undefined,
       draw: s[0].draw ? { cached: median(s.map((x) => x.draw!.cached)), direct: median(s.map((x) => x.draw!.direct)), rebuilt: median(s.map((x) => x.draw!.rebuilt)) } : undefined,
     };
   });
@@ -229,6 +234,13 @@ async function main(): Promise<void> {
     console.log(
       `one frame alone (renderer.render + 1-pixel readPixels, same page, medians of 5; cache put back with ${results.get(r.case)![0].copy}): cached ${d.cached.toFixed(1)} ms, direct ${d.direct.toFixed(1)} ms ` +
         `(${(d.direct / d.cached).toFixed(2)}x), rebuilding the cache ${d.rebuilt.toFixed(1)} ms (${(d.rebuilt / d.direct).toFixed(2)}x direct: the first still frame after a move)`,
+    );
+  }
+  if (changes?.parts) {
+    const p = changes.parts;
+    console.log(
+      `where a cached frame's drawing goes (each form drawn alone 15 times, interleaved, medians): all ${p.all.toFixed(1)} ms = trails ${(p.all - p.withoutTrails).toFixed(1)} ` +
+        `(of the nearest agents) + fleet ${(p.withoutTrails - p.withoutFleet).toFixed(1)} + other overlays ${(p.withoutFleet - p.staticOnly).toFixed(1)} + static layer put back ${p.staticOnly.toFixed(1)}`,
     );
   }
 }

@@ -175,6 +175,12 @@ for (const copy of ['triangle', 'blit'] as const) {
       const far = await diff(page, shot, 'static-cached', atBehind, 5);
       expect(far.differing, `${shot}: the agent behind the tower is hidden (${JSON.stringify(far)})`).toBe(0);
     }
+    // timeParts hides parts of the scene while it draws and shows them again: the air taxi in front is drawn after it.
+    const parts = await page.evaluate(() => window.__cam.timeParts(2));
+    for (const [form, ms] of Object.entries(parts)) expect(ms, `timeParts: ${form}`).toBeGreaterThan(0);
+    await capture(page, 'parts-after', 'cached', 2);
+    expectSame(await diff(page, 'agents-cached', 'parts-after'), 'after timeParts against before');
+    expect((await diff(page, 'parts-after', 'static-cached', atFront, 5)).differing, 'after timeParts the agent in front is drawn').toBeGreaterThan(10);
     const shot = testInfo.outputPath(`static-layer-cached-${copy}.png`);
     await page.locator('#view').screenshot({ path: shot });
     await testInfo.attach('cached', { path: shot, contentType: 'image/png' });
@@ -227,6 +233,7 @@ for (const copy of ['triangle', 'blit'] as const) {
 
     expect((await page.evaluate(() => window.__cam.staticCache())).copy, 'the copy mode held').toBe(copy);
     expect(await page.evaluate(() => window.__cam.timeDraw(2, 'cached').length)).toBe(2);
+    await expect(page.evaluate(() => window.__cam.timeParts(0))).rejects.toThrow('timeParts: rounds: must be a whole number from 1 to 200, got 0');
     await expect(page.evaluate(() => window.__cam.staticCache('yes' as unknown as boolean))).rejects.toThrow("staticCache: on: must be true or false, got yes");
     await context.close();
   });

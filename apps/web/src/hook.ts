@@ -78,6 +78,11 @@ export interface CamHook extends CockpitHook, ConvoyHook, ScenarioHook {
    * returns ms per frame.
    */
   timeDraw(frames: number, path?: 'direct' | 'cached' | 'rebuilt'): number[];
+  /**
+   * Benchmarks: median ms of a cached frame drawn alone (as timeDraw) over `rounds` (1 to 200) of four
+   * forms interleaved: everything, without the trails, without the trails and the fleet, the static layer alone.
+   */
+  timeParts(rounds: number): { all: number; withoutTrails: number; withoutFleet: number; staticOnly: number };
   /** Compact state frames received since the page loaded: count, states, main-thread ms spent applying them to the store. */
   stateFrames(): { frames: number; states: number; applyMs: number };
   ownerId(): string;
@@ -283,6 +288,10 @@ export function installHook(app: App, renderer: Renderer, replay: ReplayControll
       if (!Number.isInteger(frames) || frames < 1 || frames > 1000) throw new Error(`timeDraw: frames: must be a whole number from 1 to 1000, got ${String(frames)}`);
       if (path !== 'direct' && path !== 'cached' && path !== 'rebuilt') throw new Error(`timeDraw: path: must be 'direct', 'cached' or 'rebuilt', got ${String(path)}`);
       return renderer.timeDraw(frames, path);
+    },
+    timeParts: (rounds) => {
+      if (!Number.isInteger(rounds) || rounds < 1 || rounds > 200) throw new Error(`timeParts: rounds: must be a whole number from 1 to 200, got ${String(rounds)}`);
+      return renderer.timeParts(rounds);
     },
     stateFrames: () => ({ ...app.stateFrames }),
     ownerId: () => app.ownerId,

@@ -249,6 +249,27 @@ export class Renderer {
     return out;
   }
 
+  /**
+   * Benchmarks: where a cached frame's drawing time goes. Draws it `rounds` times in each of four
+   * forms, interleaved (so drifting load hits each alike): everything, without the trails, without
+   * the trails and the fleet, and the static layer alone (no dynamic object); median ms per frame of each.
+   */
+  timeParts(rounds: number): { all: number; withoutTrails: number; withoutFleet: number; staticOnly: number } {
+    const dynamic = [this.fleet.group, this.trails.lines, this.overlays.group, this.conflictLines.lines, this.weather.group];
+    const forms: THREE.Object3D[][] = [[], [this.trails.lines], [this.trails.lines, this.fleet.group], dynamic];
+    const times: number[][] = forms.map(() => []);
+    for (let r = 0; r < rounds; r++) {
+      forms.forEach((hidden, f) => {
+        const was = hidden.map((o) => o.visible);
+        for (const o of hidden) o.visible = false;
+        times[f].push(this.timeDraw(1, 'cached')[0]);
+        hidden.forEach((o, i) => (o.visible = was[i]));
+      });
+    }
+    const [all, withoutTrails, withoutFleet, staticOnly] = times.map(median);
+    return { all, withoutTrails, withoutFleet, staticOnly };
+  }
+
   private updateScaleBar(target: THREE.Vector3): void {
     if (!this.scaleBar || !this.scaleText) return;
     const h = this.stage.size.height;
