@@ -435,6 +435,7 @@ export class CamClient {
       return;
     }
     if (topic === 'AgentAnnouncement') this.frames.announced(payload as AgentAnnouncement);
+    else if (topic === 'AgentRemoved') this.frames.removed(payload as AgentRemoved);
     else if (topic === 'AgentStateFrame' && this.frameHandlers.size > 0) this.deliverFrame(payload);
     const set = this.handlers.get(topic);
     if (!set) return;

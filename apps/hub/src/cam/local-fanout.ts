@@ -34,7 +34,10 @@ const groupOf = (topic: TopicName) => `cam:${topic}`;
 export interface LocalFanoutOptions {
   /** Hub time for the far-rate slots of region subscriptions; the system clock by default. */
   clock?: Clock;
-  /** Agent handles of compact frames (shared with the snapshots); a fresh numbering by default. */
+  /**
+   * Agent handles of compact frames (shared with the snapshots); a fresh numbering on `clock` by
+   * default. Given, they must read the same clock (frames are keyed by the reuse delay's period).
+   */
   handles?: AgentHandles;
 }
 
@@ -46,7 +49,8 @@ export class LocalFanout implements Fanout {
   readonly index: SpatialIndex;
   readonly handles: AgentHandles;
   private readonly clock: Clock;
-  private readonly regions: RegionDelivery;
+  /** States to region subscribers. */
+  readonly regions: RegionDelivery;
   /** connectionId -> topics whose group it is in. */
   private readonly joined = new Map<string, Set<TopicName>>();
 
@@ -56,7 +60,7 @@ export class LocalFanout implements Fanout {
     options: LocalFanoutOptions = {},
   ) {
     this.clock = options.clock ?? systemClock;
-    this.handles = options.handles ?? new AgentHandles();
+    this.handles = options.handles ?? new AgentHandles(undefined, { clock: this.clock });
     this.index = new SpatialIndex(this.handles);
     this.regions = new RegionDelivery(hub, metrics, this.interest, this.index, this.handles.space, this.clock);
   }
@@ -129,14 +133,17 @@ export class LocalFanout implements Fanout {
 
   publishEvent<T extends EventTopic>(topic: T, payload: TopicPayload<T>, options: EventOptions = {}): void {
     if (topic === 'AgentAnnouncement') {
-      // Every announcement names the agent's handle (for compact frames) and places it in the grid.
+      // Every announcement names the agent's handle (for compact frames) and places it in the grid. A
+      // handle another agent had goes out in this announcement before any frame names it.
       const a = payload as AgentAnnouncement;
-      payload = { ...a, handle: this.handles.of(a.id) } as TopicPayload<T>;
+      payload = { ...a, handle: this.handles.announced(a.id) } as TopicPayload<T>;
       this.index.update(a.state, '', this.clock.now(), { far: false, handle: 0 });
     } else if (topic === 'AgentRemoved') {
+      // Whatever is kept by the handle goes first; then the handle cools off (handles.ts).
       const id = (payload as TopicPayload<'AgentRemoved'>).id;
       this.index.remove(id);
       this.regions.forget(id);
+      this.handles.release(id);
     }
     const { agentId, except } = options;
     // One Outbound for every receiver: the message is serialized once per protocol.
@@ -152,6 +159,9 @@ export class LocalFanout implements Fanout {
   }
 
   publishStates(states: readonly AgentState[], sender: string): void {
+    // A state the store took in before its agent's removal but delivered after it (another process's,
+    // or a call that raced the removal) is not sent: no state names an agent after its AgentRemoved.
+    if (this.handles.cooling > 0) states = this.withoutRemoved(states);
     if (states.length === 0) return;
     // The grid follows every state (UpdateRegion sends the latest ones), regions or not; its columns
     // take each state's fields once, and every frame is gathered from them.
@@ -241,9 +251,23 @@ export class LocalFanout implements Fanout {
     const space = this.handles.space;
     const now = this.clock.now();
     const frame = repeats ? encodeStateFrameWithHandles(states, handles, space, now) : encodeStateFrameFromColumns(this.index.columns, handles, handles.length, space, now);
-    const key = `AgentStateFrame:${sender}:${states[0].id}:${states.length}`;
+    // Keyed by the reuse delay's period too: a handle is given again a full delay after the last frame
+    // naming its old agent, so a frame naming it for the new agent never takes that frame's place in
+    // a queue (ahead of the AgentRemoved and the new announcement queued after it).
+    const key = `AgentStateFrame:${sender}:${states[0].id}:${states.length}:${Math.floor(now / this.handles.reuseDelayMs)}`;
     sendClientMethod(this.groupProxyExcept('AgentStateFrame', sender), 'AgentStateFrame', { frame }, { coalesceKey: key });
     this.metrics.out('AgentStateFrame', receivers);
+  }
+
+  /** The states but those of removed agents (the same array when there is none). */
+  private withoutRemoved(states: readonly AgentState[]): readonly AgentState[] {
+    const handles = this.handles;
+    let i = 0;
+    while (i < states.length && !handles.removed(states[i].id)) i++;
+    if (i === states.length) return states;
+    const kept = states.slice(0, i);
+    for (i++; i < states.length; i++) if (!handles.removed(states[i].id)) kept.push(states[i]);
+    return kept;
   }
 
   /** The group of a topic without one connection: the SignalR layer skips it while it walks the group. */

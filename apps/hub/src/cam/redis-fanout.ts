@@ -207,9 +207,14 @@ export class RedisFanout implements Fanout {
   /**
    * After an outage: what was published meanwhile is lost to this process, so its subscribers get the
    * store's records again as events (every agent's announcement with its newest state and epoch, every
-   * zone, operation and plan), and AgentRemoved (reason `removed`) for agents they knew that are gone.
+   * zone, operation and plan), and AgentRemoved (reason `removed`) for agents they knew that are gone:
+   * those announced to them, and those only a snapshot named (each holds a compact-frame handle here,
+   * which the removal lets go: a removal lost in the outage must not hold a handle for good). Taken as
+   * of before the store is read and still known after it, so an agent announced while it is read is
+   * not taken for gone, and one removed meanwhile is not told twice.
    */
   async resync(): Promise<void> {
+    const knew = new Set([...this.known, ...this.local.handles.heldIds()]);
     const contents = await this.options.contents();
     this.counts.resyncs++;
     const live = new Set<string>();
@@ -217,7 +222,12 @@ export class RedisFanout implements Fanout {
       live.add(record.announcement.id);
       this.deliver('AgentAnnouncement', { ...record.announcement, state: record.state }, { agentId: record.announcement.id });
     }
-    for (const id of [...this.known]) if (!live.has(id)) this.deliver('AgentRemoved', { id, reason: 'removed' }, { agentId: id });
+    const handles = this.local.handles;
+    for (const id of knew) {
+      // Not those whose removal came while the store was read: they were told.
+      if (live.has(id) || (!this.known.has(id) && handles.get(id) === undefined)) continue;
+      this.deliver('AgentRemoved', { id, reason: 'removed' }, { agentId: id });
+    }
     for (const zone of contents.zones) this.deliver('NoFlyZone', zone, {});
     for (const operation of contents.operations) this.deliver('SarOperation', operation, {});
     for (const plan of contents.convoys) this.deliver('ConvoyPlan', plan, {});

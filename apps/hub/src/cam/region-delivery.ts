@@ -131,11 +131,16 @@ export class RegionDelivery {
   private cachedCell = new Float64Array(0);
   private readonly targetsOf: Targets[] = [];
   private cachedVersion = -1;
-  /** Handles below this fit the per-handle arrays here and of every subscriber. */
-  private capacity = 0;
+  /** Handles below this fit the per-handle arrays here and of every subscriber (the index's capacity at the last delivery). */
+  private sized = 0;
   private timer: Timer | undefined;
   /** The handles of one flushed message. */
   private readonly gathered = new Uint32Array(MAX_STATES_PER_MESSAGE);
+
+  /** Handles below this fit the per-handle arrays here and of every subscriber. */
+  get capacity(): number {
+    return this.sized;
+  }
 
   constructor(
     private readonly hub: () => HubContext,
@@ -151,7 +156,7 @@ export class RegionDelivery {
    * newest state and cell are in the index) and `far[i]` is 1 when that state also goes out at the far rate.
    */
   deliver(sender: string, handles: Uint32Array, far: Uint8Array, count: number): void {
-    if (this.capacity < this.index.capacity) this.grow(this.index.capacity);
+    if (this.sized < this.index.capacity) this.grow(this.index.capacity);
     if (this.cachedVersion !== this.interest.version) {
       this.byCell.clear();
       this.cachedCell.fill(Number.NaN);
@@ -213,7 +218,7 @@ export class RegionDelivery {
 
   private subscriberOf(connectionId: string): Subscriber {
     let subscriber = this.subscribers.get(connectionId);
-    if (!subscriber) this.subscribers.set(connectionId, (subscriber = new Subscriber(connectionId, this.capacity)));
+    if (!subscriber) this.subscribers.set(connectionId, (subscriber = new Subscriber(connectionId, this.sized)));
     return subscriber;
   }
 
@@ -223,7 +228,7 @@ export class RegionDelivery {
     this.cachedCell = cachedCell;
     while (this.targetsOf.length < capacity) this.targetsOf.push(NONE);
     for (const s of this.subscribers.values()) s.reserve(capacity);
-    this.capacity = capacity;
+    this.sized = capacity;
   }
 
   /** The latest state of every agent in `cells` (but the connection's own), to one connection now. */
@@ -247,7 +252,11 @@ export class RegionDelivery {
     this.cachedVersion = -1;
   }
 
-  /** A removed agent: its pending marks are cleared, so no state of it is sent after its removal. */
+  /**
+   * A removed agent: its pending marks are cleared, so no state of it is sent after its removal (call
+   * before its handle is released: the handle may name another agent later). A message already
+   * gathered is in the connection's queue ahead of the AgentRemoved.
+   */
   forget(agentId: string): void {
     const handle = this.index.handles.get(agentId);
     if (handle === undefined) return;

@@ -55,8 +55,12 @@ export function snapshotBuilder(store: WorldStore, now: () => number, handles?: 
   const entryOf = (record: AgentRecord): PreEncoded => {
     let kept = entries.get(record);
     if (kept === undefined) {
-      // An agent's handle never changes while the process runs, so it is part of the kept announcement.
-      const handle = handles?.of(record.announcement.id);
+      // An agent's handle does not change while it is in the world, so it is part of the kept
+      // announcement. An agent removed while the store was read keeps the handle it had (cooling off,
+      // pinned by the build): giving it a new one would hold that forever. An id with none at all (a
+      // record from before this process started) gets one never given before.
+      const id = record.announcement.id;
+      const handle = handles ? (handles.peek(id) ?? handles.of(id)) : undefined;
       const announcement = handle === undefined ? record.announcement : { ...record.announcement, handle };
       kept = { state: record.state, stateAt: record.stateAt, announcement, handle, entry: new PreEncoded(entryValue(record, announcement, handle)) };
       entries.set(record, kept);
@@ -69,16 +73,22 @@ export function snapshotBuilder(store: WorldStore, now: () => number, handles?: 
     return kept.entry;
   };
   return async (agentIds) => {
-    const contents = await store.contents(agentIds ? new Set(agentIds) : undefined);
-    return new PreEncoded({
-      world: store.world,
-      hubTime: now(),
-      agents: contents.agents.map(entryOf),
-      ...(handles ? { handleSpace: handles.space } : {}),
-      zones: contents.zones,
-      convoys: contents.convoys,
-      operations: contents.operations,
-    }) as SharedSnapshot;
+    // From before the read until the handles are named: no handle released meanwhile goes to another agent.
+    const unpin = handles?.pin();
+    try {
+      const contents = await store.contents(agentIds ? new Set(agentIds) : undefined);
+      return new PreEncoded({
+        world: store.world,
+        hubTime: now(),
+        agents: contents.agents.map(entryOf),
+        ...(handles ? { handleSpace: handles.space } : {}),
+        zones: contents.zones,
+        convoys: contents.convoys,
+        operations: contents.operations,
+      }) as SharedSnapshot;
+    } finally {
+      unpin?.();
+    }
   };
 }
 

@@ -6,7 +6,9 @@ import { AgentHandles } from './handles';
 // agent's newest state. Region subscriptions (interest.ts) are matched against cells, never against
 // agents, so the cost per state does not grow with the number of regions.
 //
-// Everything is kept by handle (handles.ts: dense from 1, never reused), in arrays rather than maps:
+// Everything is kept by handle (handles.ts: dense from 1, a removed agent's handle given to another
+// agent after a delay, so the arrays are as long as the agents live at once plus those cooling off), in
+// arrays rather than maps:
 // the newest state's fields in the columns a compact frame is made of (StateColumns, written once per
 // state as it arrives, so a frame for any subscriber is gathered from them by handle list), the state
 // object itself (the JSON forms), its sender (by number), its cell and its far-rate slot.
@@ -116,6 +118,7 @@ export class SpatialIndex {
     return repeats;
   }
 
+  /** An agent left: its slot is cleared (before its handle is released, which may give it to another agent). */
   remove(id: string): void {
     const handle = this.handles.get(id);
     if (handle === undefined || this.states[handle] === undefined) return;

@@ -40,7 +40,7 @@ interface Decoded {
 
 /** Every state of every AgentStateFrame a connection got, decoded, in order, with message sizes. */
 function frames(hub: RecordingHub, connectionId: string, fanout: LocalFanout, ids: readonly string[]): { states: Decoded[]; sizes: number[] } {
-  const byHandle = new Map(ids.map((id) => [fanout.handles.of(id), id]));
+  const byHandle = new Map(ids.map((id) => [fanout.handles.peek(id), id]));
   const d = new StateFrameDecoder();
   const states: Decoded[] = [];
   const sizes: number[] = [];
