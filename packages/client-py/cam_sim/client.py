@@ -115,7 +115,7 @@ class CamClient(TopicHandlers):
         self._status_handlers: list[Handler[Status]] = []
         self._frame_handlers: list[Handler[StateFrame]] = []
         self._frame_error_handlers: list[Handler[FrameError]] = []
-        # handle -> agent id for compact state frames, from snapshots and announcements
+        # handle -> agent id for compact state frames, from snapshots and announcements, forgotten on removals
         self.frames = HandleTable()
         self.frame_errors = 0  # frames that could not be decoded
         # Frames that arrive while a Subscribe is under way wait for its snapshot, which names their handles.
@@ -507,6 +507,8 @@ class CamClient(TopicHandlers):
             payload = arguments[0] if isinstance(arguments, list) and arguments else arguments
             if topic == "AgentAnnouncement" and isinstance(payload, dict):
                 self.frames.announced(payload)  # type: ignore[arg-type]
+            elif topic == "AgentRemoved" and isinstance(payload, dict) and isinstance(payload.get("id"), str):
+                self.frames.removed(payload["id"])
             elif topic == "AgentStateFrame" and self._frame_handlers:
                 await self._deliver_frame(payload)
             await self._emit(self._handlers.get(topic, []), payload)

@@ -6,7 +6,8 @@ Layout (docs/protocol.md, "Compact state frames"), little-endian, offsets from t
   each block, starting at a multiple of 8: u32 n | u32 0 | f64 t[n] | f32 position[3n] | f32 velocity[3n]
                     | f32 attitude[3n] | u32 handle[n] | u32 seq[n] | u32 epoch[n] (0xFFFFFFFF: none) | u8 mode[n]
                     | zero padding to a multiple of 8
-Agents are named by the numeric handle of their announcement and snapshot entry; `HandleTable` keeps the map and
+Agents are named by the numeric handle of their announcement and snapshot entry; `HandleTable` keeps the map (a
+removal forgets its handle, which the hub may give another agent later, in its announcement) and
 drops frames of another handleSpace (another hub process), as the protocol says.
 """
 
@@ -169,29 +170,48 @@ def decode_frame(frame: Any, ids: "dict[int, str] | None" = None) -> StateFrame:
 
 
 class HandleTable:
-    """handle -> agent id, from snapshots (each names its handleSpace) and announcements. A frame of another
+    """handle -> agent id, from snapshots (each names its handleSpace) and announcements, forgotten on removals: a hub
+    gives a removed agent's handle to another agent later, in that agent's announcement. A frame of another
     handleSpace than the last snapshot's is from another hub process: `decode` returns None and counts it."""
 
     def __init__(self) -> None:
         self.space: int | None = None
         self.ids: dict[int, str] = {}
+        self.handles: dict[str, int] = {}  # id -> handle, so a removal forgets its handle
         self.foreign = 0  # frames ignored: another handleSpace
         self.unknown = 0  # states whose handle this table did not know
 
     def snapshot(self, snapshot: WorldSnapshot) -> None:
         space = snapshot.get("handleSpace")
         if space is not None and space != self.space:
-            self.space, self.ids = space, {}
+            self.space, self.ids, self.handles = space, {}, {}
         for entry in snapshot.get("agents", []):
             announcement = entry.get("announcement", {})
             handle = entry.get("handle", announcement.get("handle"))
             if handle is not None and "id" in announcement:
-                self.ids[handle] = announcement["id"]
+                self._name(handle, announcement["id"])
 
     def announced(self, announcement: AgentAnnouncement) -> None:
+        """An announcement names its agent's handle, which may have been another (removed) agent's."""
         handle = announcement.get("handle")
         if handle is not None:
-            self.ids[handle] = announcement["id"]
+            self._name(handle, announcement["id"])
+
+    def removed(self, agent_id: str) -> None:
+        """A removed agent's handle names nobody until an announcement gives it again."""
+        handle = self.handles.pop(agent_id, None)
+        if handle is not None and self.ids.get(handle) == agent_id:
+            del self.ids[handle]
+
+    def _name(self, handle: int, agent_id: str) -> None:
+        was = self.ids.get(handle)
+        if was is not None and was != agent_id and self.handles.get(was) == handle:
+            del self.handles[was]
+        old = self.handles.get(agent_id)
+        if old is not None and old != handle and self.ids.get(old) == agent_id:
+            del self.ids[old]
+        self.ids[handle] = agent_id
+        self.handles[agent_id] = handle
 
     def id_of(self, handle: int) -> str | None:
         return self.ids.get(handle)

@@ -16,7 +16,7 @@ from hubproc import REPO, token
 
 from cam_sim import CamClient, FrameError, StateFrame, decode_frame
 from cam_sim.analysis import StateStream
-from cam_sim.frames import FLIGHT_MODES, NO_EPOCH
+from cam_sim.frames import FLIGHT_MODES, NO_EPOCH, HandleTable
 
 PROTOCOLS = ["json", "messagepack"]
 SCHEMA = REPO / "packages/protocol/schema/AgentStateFrame.schema.json"
@@ -311,5 +311,56 @@ def test_a_frame_that_arrives_before_the_snapshot_waits_for_it_and_is_named_by_i
         finally:
             await watcher.close()
             await owner.close()
+
+    run(body())
+
+
+def test_a_removed_agents_handle_is_forgotten_and_names_the_agent_announced_with_it_next() -> None:
+    table = HandleTable()
+    table.snapshot({"handleSpace": 9, "agents": [{"announcement": {"id": "a", "handle": 1}, "handle": 1},  # type: ignore[typeddict-item]
+                                                 {"announcement": {"id": "b", "handle": 2}, "handle": 2}]})
+    table.announced({"id": "c", "handle": 3})  # type: ignore[typeddict-item]
+    assert (table.id_of(1), table.id_of(3), len(table.handles)) == ("a", "c", 3)
+    table.removed("a")
+    assert table.id_of(1) is None and "a" not in table.handles
+    table.removed("a")  # again, or an agent never known: nothing happens
+    table.removed("zz")
+    assert decode_frame(ts_encode([{"id": "x", "seq": 1, "t": 0.5, "position": [1, 2, 3], "velocity": [0, 0, 0],
+                                    "attitude": [0, 0, 0], "mode": "hold"}], {"x": 1}, 9, 0.0), table.ids).ids == [None]
+    # The hub gives the handle to the next agent announced after its reuse delay.
+    table.announced({"id": "d", "handle": 1})  # type: ignore[typeddict-item]
+    assert table.id_of(1) == "d"
+    # A late removal of the old holder (a client that missed it) leaves the new one; an id announced with another
+    # handle leaves its old one naming nobody.
+    table.announced({"id": "b", "handle": 5})  # type: ignore[typeddict-item]
+    table.removed("a")
+    assert (table.id_of(1), table.id_of(2), table.id_of(5), sorted(table.handles)) == ("d", None, "b", ["b", "c", "d"])
+    # A snapshot of another handle space starts afresh.
+    table.snapshot({"handleSpace": 10, "agents": []})  # type: ignore[typeddict-item]
+    assert table.ids == {} and table.handles == {}
+
+
+def test_a_compact_subscriber_forgets_the_handle_of_an_agent_removed_at_the_hub(hub: str) -> None:
+    async def body() -> None:
+        rng = random.Random(11)
+        watcher = await CamClient.connect(hub, "cf-removed-watch", access_token=token("viewer"))
+        owner = None
+        try:
+            removed = asyncio.Event()
+            watcher.on("AgentRemoved", lambda r: removed.set() if r["id"] == "cf-gone" else None)
+            await watcher.subscribe(["AgentAnnouncement", "AgentRemoved", "AgentState"], encoding="compact")
+            owner, _ = await own(hub, "cf-removed-owner", {"cf-gone": random_state(rng, "cf-gone", 0)})
+            frames = Frames(watcher)
+            owner.publish_state(random_state(rng, "cf-gone", 1))
+            await frames.until(lambda: frames.latest("cf-gone"), "a frame naming cf-gone")
+            handle = watcher.frames.handles["cf-gone"]
+            assert watcher.frames.id_of(handle) == "cf-gone"
+            await owner.remove_agent({"id": "cf-gone", "reason": "removed"})
+            await asyncio.wait_for(removed.wait(), 15)
+            assert watcher.frames.id_of(handle) is None and "cf-gone" not in watcher.frames.handles
+        finally:
+            await watcher.close()
+            if owner is not None:
+                await owner.close()
 
     run(body())
