@@ -74,8 +74,8 @@ class AgentAnnouncement(TypedDict):
     state: AgentState
     #: ownership epoch, set by the hub
     epoch: NotRequired[int]
-    #: numeric handle naming the agent in compact state frames, set by the hub (stable while the hub
-    #: process runs)
+    #: numeric handle naming the agent in compact state frames, set by the hub: the agent's until its
+    #: removal, then possibly another agent's (in that agent's announcement, after a reuse delay)
     handle: NotRequired[int]
 
 
@@ -852,7 +852,8 @@ class WorldSnapshotAgentsItem(TypedDict):
     receivedAt: NotRequired[HubTime]
     #: current ownership epoch
     epoch: int
-    #: the numeric handle naming this agent in compact state frames
+    #: the numeric handle naming this agent in compact state frames until its removal (then, after a
+    #: delay, possibly another agent, from that agent's announcement)
     handle: NotRequired[int]
 
 

@@ -30,7 +30,7 @@ export const AgentAnnouncement = z.object({
   name: z.string().min(1).max(80).describe('display name'),
   state: AgentState.describe('initial state'),
   epoch: z.number().int().nonnegative().optional().describe('ownership epoch, set by the hub'),
-  handle: z.number().int().positive().optional().describe('numeric handle naming the agent in compact state frames, set by the hub (stable while the hub process runs)'),
+  handle: z.number().int().positive().optional().describe('numeric handle naming the agent in compact state frames, set by the hub: the agent\'s until its removal, then possibly another agent\'s (in that agent\'s announcement, after a reuse delay)'),
 }).meta({ id: 'AgentAnnouncement', description: 'a new agent enters the world, owned by its announcer' });
 export type AgentAnnouncement = z.infer<typeof AgentAnnouncement>;
 

@@ -85,7 +85,7 @@ export const WorldSnapshot = z.object({
     .array(
       AgentSnapshot.extend({
         epoch: z.number().int().nonnegative().describe('current ownership epoch'),
-        handle: z.number().int().positive().optional().describe('the numeric handle naming this agent in compact state frames'),
+        handle: z.number().int().positive().optional().describe('the numeric handle naming this agent in compact state frames until its removal (then, after a delay, possibly another agent, from that agent\'s announcement)'),
       }),
     )
     .describe('every live agent with its last state, active command and ownership epoch'),

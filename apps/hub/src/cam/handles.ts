@@ -21,7 +21,7 @@ import { systemClock, type Clock } from '../signalr/clock';
 // new agent first. States and snapshots of an id without a handle get a handle never given before.
 // `space` names this numbering: a restarted process (or another hub of a cluster) numbers under another.
 
-/** Hub time a released handle waits before it is given to another agent, in ms. */
+/** Hub time a released handle waits before it is given to another agent, in ms (docs/protocol.md, "Handles.", states it). */
 export const HANDLE_REUSE_DELAY_MS = 10_000;
 
 export interface AgentHandlesOptions {
