@@ -4,7 +4,8 @@
 // late state of a removed agent goes nowhere; whole-world frames are keyed by the delay's period),
 // and the snapshot builder over a store whose read is held (an agent removed meanwhile keeps the
 // handle it had, and that handle is not given to anyone until the build is done), and RedisFanout
-// fed messages of another process (its removals let handles go; a resync lets go of a lost one).
+// fed messages of another process (its removals let handles go; a resync lets go of a lost one); then
+// the hub's other ways out of the world (owner-left, held-TTL expiry) and a hand-over, in memory.
 import { describe, expect, it } from 'vitest';
 import { DEFAULT_WORLD, StateFrameDecoder, type AgentSnapshot, type AgentState, type Region } from '@cam/protocol';
 import { CamMetrics } from '../../../src/metrics';
@@ -17,6 +18,7 @@ import { snapshotBuilder } from '../../../src/cam/snapshots';
 import type { WorldContents, WorldStore } from '../../../src/cam/store';
 import { RedisFanout } from '../../../src/cam/redis-fanout';
 import { keysFor } from '../../../src/cam/redis/keys';
+import { CamTestHub } from './support/cam-hub';
 import { RecordingHub } from './support/recording-hub';
 import { announcement, state } from './support/samples';
 
@@ -281,3 +283,48 @@ async function liveRecord(id: string) {
   if (!claim.ok) throw new Error('claim');
   return claim.record;
 }
+
+describe('every way an agent leaves the world lets its handle go; a hand-over keeps it', () => {
+  it('owner-left and held-TTL expiry release the handle; a worker adopting the agents keeps theirs', async () => {
+    // No worker: an owner's agents leave with it (owner-left).
+    let hub = CamTestHub.create();
+    try {
+      const tab = await hub.connect('tab-l');
+      for (const id of ['l1', 'l2']) await tab.call('Announce', announcement(id, 'tab-l'));
+      const handles = hub.cam.localFanout.handles;
+      expect(handles.size).toBe(2);
+      tab.close();
+      await hub.settle();
+      expect([handles.size, handles.cooling, handles.removed('l1'), handles.removed('l2')]).toEqual([0, 2, true, true]);
+      expect(hub.cam.localFanout.index.size).toBe(0);
+    } finally {
+      await hub.close();
+    }
+
+    // Hand-over: the worker's agents keep their handles; with no room, held agents expire and let theirs go.
+    hub = CamTestHub.create({ handover: { graceMs: 0, retryMs: 1_000, heldTtlMs: 5_000 } });
+    try {
+      const worker = await hub.connect('worker-h', 'worker', { capacity: 1 });
+      const tab = await hub.connect('tab-h');
+      for (const id of ['h1', 'h2']) await tab.call('Announce', announcement(id, 'tab-h'));
+      const handles = hub.cam.localFanout.handles;
+      const before = { h1: handles.get('h1'), h2: handles.get('h2') };
+      tab.close();
+      await hub.settle();
+      const adopted = worker.received('AdoptAgents').flatMap((a) => a.agents.map((s) => s.announcement.id));
+      expect(adopted).toHaveLength(1);
+      const kept = adopted[0] as 'h1' | 'h2';
+      const held = kept === 'h1' ? 'h2' : 'h1';
+      expect(handles.get(kept)).toBe(before[kept]);
+      expect(handles.get(held)).toBe(before[held]);
+      for (let t = 0; t < 6_000; t += 1_000) {
+        await worker.call('Time');
+        await hub.advance(1_000);
+      }
+      expect(handles.get(kept)).toBe(before[kept]);
+      expect([handles.get(held), handles.removed(held), handles.cooling]).toEqual([undefined, true, 1]);
+    } finally {
+      await hub.close();
+    }
+  });
+});
