@@ -12,7 +12,8 @@ import { systemClock, type Clock } from '../signalr/clock';
 // (a snapshot is read from the store asynchronously and names handles afterwards; a queued compact
 // frame is replaced in place by a newer one). The delay, far longer than a snapshot build, keeps
 // such a message from naming a handle that meanwhile went to another agent; a build under way also
-// pins every handle released since it began (`pin`), however long it takes. LocalFanout keys its
+// pins every handle released since it began (`pin`), however long it takes, and so does each snapshot
+// caller until its bytes of the snapshot exist and its Completion is queued (hub.ts). LocalFanout keys its
 // coalescible frames by the delay's period, so a frame built after a reuse never takes the place
 // of a queued one built before it (local-fanout.ts).
 //
@@ -152,6 +153,13 @@ export class AgentHandles {
   /** How many agents hold a handle. */
   get size(): number {
     return this.byId.size;
+  }
+
+  /** Pins not ended yet (snapshot builds and callers whose snapshot is not encoded yet). */
+  get pinned(): number {
+    let n = 0;
+    for (const count of this.pins.values()) n += count;
+    return n;
   }
 
   /** Released handles nobody took yet. */

@@ -79,11 +79,21 @@ export function createCamHub(deps: CamHubDeps): HubDefinition {
    * one of its own for some agents; sent with a receipt that frees the slot once it left.
    */
   async function snapshotFor(invocation: HubInvocationContext, release: () => void, agentIds?: readonly string[]): Promise<Receipted<WorldSnapshot>> {
+    // No handle released from the call until the caller's bytes of its snapshot exist goes to another
+    // agent (handles.ts): the layer queues the Completion right after those bytes, so a handle it names
+    // for an agent removed meanwhile is never given to another agent whose announcement would be queued
+    // ahead of it. Bounded by the encoding, not by how fast the caller reads.
+    const unpin = handles?.pin() ?? (() => {});
     try {
       if (invocation.signal.aborted) throw new CamError('invalid', 'the connection closed before its snapshot was taken');
       const snapshot = agentIds ? await build(agentIds) : await snapshots.get();
-      return receipted<WorldSnapshot>(snapshot, release);
+      void snapshot.whenEncoded(invocation.context.protocol).then(unpin);
+      return receipted<WorldSnapshot>(snapshot, () => {
+        unpin();
+        release();
+      });
     } catch (error) {
+      unpin();
       release();
       throw error;
     }

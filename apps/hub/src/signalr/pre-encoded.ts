@@ -22,8 +22,31 @@ export class PreEncoded {
   private readonly byProtocol = new Map<string, readonly Buffer[]>();
   private readonly joined = new Map<string, Buffer>();
   private readonly preparing = new Map<string, Promise<void>>();
+  /** Protocol name -> who waits for its bytes (whenEncoded) before anyone started them. */
+  private waiters: Map<string, () => void> | undefined;
 
   constructor(readonly value: unknown) {}
+
+  /**
+   * Resolves once the value's bytes in the protocol named `name` exist, or its encoding failed: the
+   * layer queues a caller's Completion right after (an app may hold something until then).
+   */
+  whenEncoded(name: string): Promise<void> {
+    if (this.byProtocol.has(name)) return Promise.resolve();
+    const running = this.preparing.get(name);
+    if (running) return running;
+    return new Promise((resolve) => {
+      const before = this.waiters?.get(name);
+      (this.waiters ??= new Map()).set(name, before ? () => (before(), resolve()) : resolve);
+    });
+  }
+
+  private encodedFor(name: string): void {
+    const waiting = this.waiters?.get(name);
+    if (!waiting) return;
+    this.waiters!.delete(name);
+    waiting();
+  }
 
   /** True once the value's bytes in `protocol` exist. */
   has(protocol: HubProtocolCodec): boolean {
@@ -48,7 +71,10 @@ export class PreEncoded {
           },
           () => undefined,
         )
-        .finally(() => this.preparing.delete(protocol.name));
+        .finally(() => {
+          this.preparing.delete(protocol.name);
+          this.encodedFor(protocol.name);
+        });
       this.preparing.set(protocol.name, running);
     }
     return running;
@@ -60,6 +86,7 @@ export class PreEncoded {
     if (!chunks) {
       chunks = [protocol.encodeValue(this.value)];
       this.byProtocol.set(protocol.name, chunks);
+      this.encodedFor(protocol.name);
     }
     return chunks;
   }

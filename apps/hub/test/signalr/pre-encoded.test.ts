@@ -4,6 +4,8 @@
 import { afterAll, beforeAll, describe, expect, it } from 'vitest';
 import type { RunningHub } from '../../src/server';
 import { PreEncoded, withReceipt } from '../../src/signalr/pre-encoded';
+import { jsonProtocol } from '../../src/signalr/protocols/json';
+import { messagePackProtocol } from '../../src/signalr/protocols/messagepack';
 import type { HubInvocationContext } from '../../src/signalr/types';
 import { MATRIX, connect, startDiag, until } from './helpers';
 
@@ -87,5 +89,30 @@ describe('pre-encoded results', () => {
     await until(() => receipts.length === 3, 5_000, 'the receipt of a send');
     expect(receipts[2]).toBe(false);
     await c.stop();
+  });
+});
+
+describe('PreEncoded.whenEncoded', () => {
+  it('resolves once the bytes of that protocol exist (prepared or encoded at once), or their encoding failed; not for another protocol', async () => {
+    const shared = new PreEncoded({ items: Array.from({ length: 3_000 }, (_, i) => ({ i, text: `item ${i}` })) });
+    const seen: string[] = [];
+    const json = shared.whenEncoded('json').then(() => seen.push('json'));
+    void shared.whenEncoded('json').then(() => seen.push('json again'));
+    void shared.whenEncoded('messagepack').then(() => seen.push('messagepack'));
+    await new Promise((resolve) => setImmediate(resolve));
+    expect(seen).toEqual([]);
+    await shared.prepare(jsonProtocol);
+    await json;
+    expect(seen).toEqual(['json', 'json again']);
+    // Already there: at once. Encoded without prepare (chunks): told too.
+    await shared.whenEncoded('json');
+    shared.chunks(messagePackProtocol);
+    await new Promise((resolve) => setImmediate(resolve));
+    expect(seen).toEqual(['json', 'json again', 'messagepack']);
+    // An encoding that fails still ends the wait (the caller's Completion reports the error).
+    const bad = new PreEncoded({ n: 10n });
+    const waited = bad.whenEncoded('json');
+    await bad.prepare(jsonProtocol);
+    await waited;
   });
 });

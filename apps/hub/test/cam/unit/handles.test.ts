@@ -7,7 +7,7 @@
 // fed messages of another process (its removals let handles go; a resync lets go of a lost one); then
 // the hub's other ways out of the world (owner-left, held-TTL expiry) and a hand-over, in memory.
 import { describe, expect, it } from 'vitest';
-import { DEFAULT_WORLD, StateFrameDecoder, type AgentSnapshot, type AgentState, type Region } from '@cam/protocol';
+import { DEFAULT_WORLD, StateFrameDecoder, type AgentSnapshot, type AgentState, type Region, type WorldSnapshot } from '@cam/protocol';
 import { CamMetrics } from '../../../src/metrics';
 import { ManualClock } from '../../../src/signalr/clock';
 import { AgentHandles, HANDLE_REUSE_DELAY_MS } from '../../../src/cam/handles';
@@ -328,3 +328,67 @@ describe('every way an agent leaves the world lets its handle go; a hand-over ke
     }
   });
 });
+
+describe('a snapshot caller pins the handles until its bytes exist', () => {
+  it('a handle released while the caller’s snapshot is encoded (its build done) goes to nobody until it is; no pin outlives its caller', async () => {
+    const hub = CamTestHub.create();
+    try {
+      const handles = hub.cam.localFanout.handles;
+      const owner = { ownerId: 'o', ownerKind: 'tab' as const, connectionId: 'elsewhere' };
+      // Enough agents that the snapshot is encoded a slice at a time, over several turns of the loop.
+      for (let i = 0; i < 3_000; i++) {
+        const claim = await hub.cam.store.claimAgent(announcement(`s${i}`, 'o'), owner);
+        if (claim.ok) hub.cam.fanout.publishEvent('AgentAnnouncement', claim.record.announcement);
+      }
+      const viewer = await hub.connect('viewer-p', 'external');
+      const answer = viewer.invoke('GetSnapshot');
+      viewer.link.deliverToServer();
+      // The build is done (its own pin ended), the caller's bytes are not yet: the caller's pin holds.
+      const turn = () => new Promise<void>((resolve) => setImmediate(resolve));
+      let turns = 0;
+      while (!(hub.cam.snapshots.builds === 1 && handles.pinned === 1)) {
+        if (++turns > 1_000) throw new Error(`never saw the caller's pin alone (pinned ${handles.pinned}, builds ${hub.cam.snapshots.builds})`);
+        await turn();
+      }
+      const h0 = handles.get('s0')!;
+      await hub.cam.store.removeAgent('s0', null);
+      hub.cam.fanout.publishEvent('AgentRemoved', { id: 's0', reason: 'removed' });
+      hub.clock.advance(D);
+      hub.cam.fanout.publishEvent('AgentAnnouncement', announcement('n1', 'o'));
+      expect(handles.get('n1')).toBe(3_001);
+      // Released while the caller's bytes are made, delay over: still not given (n1 got a new one).
+      const snapshot = await answered(hub, answer);
+      // The snapshot names s0 by it; now that it is queued, the next announced agent gets it.
+      expect(snapshot.agents.find((e) => e.announcement.id === 's0')?.handle).toBe(h0);
+      expect(snapshot.agents).toHaveLength(3_000);
+      expect(handles.pinned).toBe(0);
+      hub.cam.fanout.publishEvent('AgentAnnouncement', announcement('n2', 'o'));
+      expect(handles.get('n2')).toBe(h0);
+
+      // A caller that leaves with its snapshot on its way, and one that calls again, hold no pin afterwards.
+      const leaving = await hub.connect('viewer-q', 'external');
+      void leaving.invoke('Subscribe', { topics: ['AgentAnnouncement'] }).catch(() => undefined);
+      leaving.link.deliverToServer();
+      leaving.drop();
+      const again = await hub.connect('viewer-r', 'external');
+      await answered(hub, again.invoke('Subscribe', { topics: ['AgentState'], agentIds: ['s1', 's2'] }));
+      await answered(hub, again.invoke('GetSnapshot'));
+      await hub.settle();
+      expect(handles.pinned).toBe(0);
+    } finally {
+      await hub.close();
+    }
+  });
+});
+
+/** Settles the in-memory network until `call` is answered: a snapshot is encoded over turns of the loop with nothing on the wire meanwhile. */
+async function answered<T>(hub: CamTestHub, call: Promise<T>): Promise<T> {
+  let done = false;
+  const result = call.finally(() => (done = true));
+  result.catch(() => undefined);
+  for (let i = 0; !done; i++) {
+    if (i > 1_000) throw new Error('no answer after 1,000 settles');
+    await hub.settle();
+  }
+  return result;
+}
