@@ -12,10 +12,10 @@ import { systemClock, type Clock } from '../signalr/clock';
 // (a snapshot is read from the store asynchronously and names handles afterwards; a queued compact
 // frame is replaced in place by a newer one). The delay, far longer than a snapshot build, keeps
 // such a message from naming a handle that meanwhile went to another agent; a build under way also
-// pins every handle released since it began (`pin`), however long it takes, and so does each snapshot
-// caller until its bytes of the snapshot exist and its Completion is queued (hub.ts). LocalFanout keys its
-// coalescible frames by the delay's period, so a frame built after a reuse never takes the place
-// of a queued one built before it (local-fanout.ts).
+// pins every handle released since it began (`pin`), however long it takes, and so does each
+// snapshot caller until its bytes of the snapshot exist and its Completion is queued (hub.ts).
+// LocalFanout keys its coalescible frames by the delay's period, so a frame built after a reuse never
+// takes the place of a queued one built before it (local-fanout.ts).
 //
 // Only an announcement gives a handle released by another agent (`announced`), and the hub sends the
 // announcement, which carries the handle, before any frame naming it: a client maps the handle to the
@@ -49,8 +49,10 @@ export class AgentHandles {
   /** Ids of agents in the world (as this process knows it) -> their handle. */
   private readonly byId = new Map<string, number>();
   /**
-   * Released handles, oldest first, from `head`. Bounded by the handles given (`end`): each entry is a
-   * handle nobody holds, and an entry leaves when an announcement takes its handle.
+   * Released handles, oldest first, from `head`: the removals of the last delay, plus older ones no
+   * announcement took yet (each a handle nobody holds, so never more than `end`). `end` grows only when
+   * no released handle may be given, so both stay within the peak of live agents plus the removals of
+   * one delay (plus those released while a snapshot pinned them).
    */
   private queue: (Cooling | undefined)[] = [];
   private head = 0;
