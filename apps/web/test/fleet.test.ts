@@ -1,7 +1,7 @@
 import { describe, expect, it } from 'vitest';
 import * as THREE from 'three';
 import type { AgentAnnouncement, AgentState, VehicleType } from '@cam/protocol';
-import { drawnColor, Fleet, FULL_MODEL_LEAVE_PX, FULL_MODEL_PX, OWNER_COLORS, SIZE } from '../src/scene/fleet';
+import { drawnColor, Fleet, FULL_MODEL_LEAVE_PX, FULL_MODEL_PX, OWNER_COLORS, SIZE, STALE_MIN_SCALE } from '../src/scene/fleet';
 import { pickAgent } from '../src/scene/picking';
 import type { MergedLayer } from '../src/scene/fleetLayers';
 import { AgentStore, STALE_MS } from '../src/store';
@@ -126,6 +126,9 @@ describe('Fleet', () => {
     expect(stale.count).toBe(200);
     const k = stale.verticesPerAgent;
     expect(k).toBe(4);
+    // Its minimum on-screen size is STALE_MIN_SCALE of a live one's: the shader takes it for a model that much larger.
+    expect(STALE_MIN_SCALE).toBeLessThan(1);
+    expect((stale.mesh.material as THREE.Material).userData.camSize).toBeCloseTo(SIZE.vtol / STALE_MIN_SCALE, 9);
     const vertices = (l: MergedLayer) => l.attribute('position');
     vertices(stale).clearUpdateRanges(); // as the renderer does once it uploaded them
     const holes = ['x150', 'x7', 'x99'].map((id) => fleet.instanceOf(id)!.index);
@@ -134,6 +137,7 @@ describe('Fleet', () => {
     expect(fleet.liveCount()).toBe(3);
     const live = fleet.instanceOf('x7')!.layer as MergedLayer;
     expect(live.mesh.name).toBe('fleet-vtol-far'); // 2 km from the camera: the far model
+    expect((live.mesh.material as THREE.Material).userData.camSize).toBe(SIZE.vtol);
     expect(['x150', 'x7', 'x99'].map((id) => fleet.instanceOf(id)!.index).sort()).toEqual([0, 1, 2]);
     expect(stale.count).toBe(197);
     // The stale layer filled the three holes from its end: one range over the holes' vertices, nothing else.

@@ -33,6 +33,12 @@ export const VEHICLE_TYPES: readonly VehicleType[] = ['vtol', 'quadrotor'];
 
 /** Characteristic size (m) of each type, used for the minimum on-screen size. */
 export const SIZE: Record<VehicleType, number> = { vtol: 11.5, quadrotor: 0.75 };
+/**
+ * Stale markers are drawn at least this share of the live agents' minimum size: a smaller, dimmed
+ * marker says "no live state" at a glance, and under a software rasteriser the 7,000 markers of a
+ * 10,000-agent world cost a share of the frame that grows with their pixels.
+ */
+export const STALE_MIN_SCALE = 0.6;
 
 /** A live agent drawn at least this large (CSS px, its size after the minimum on-screen size) gets its full model. */
 export const FULL_MODEL_PX = 32;
@@ -105,6 +111,8 @@ export interface FleetLike {
  */
 function sizedLambert(size: number, pxFactor: { value: number }, options: THREE.MeshLambertMaterialParameters, declarations: string, vertex: string, key: string): THREE.MeshLambertMaterial {
   const material = new THREE.MeshLambertMaterial({ color: 0xffffff, ...options });
+  // The model size in metres the minimum on-screen size applies to (smaller on screen for a larger one).
+  material.userData.camSize = size;
   material.onBeforeCompile = (shader) => {
     shader.uniforms.camPxFactor = pxFactor;
     shader.uniforms.camSize = { value: size };
@@ -184,7 +192,9 @@ export class Fleet implements FleetLike {
     const merged = (type: VehicleType, detail: Detail, geometry: THREE.BufferGeometry) => new MergedLayer(type, detail, geometry, mergedMaterial(SIZE[type], this.pxFactor), this.group);
     this.layers = { vtol: full('vtol', vtolGeometry()), quadrotor: full('quadrotor', quadrotorGeometry()) };
     this.far = { vtol: merged('vtol', 'far', vtolFarGeometry()), quadrotor: merged('quadrotor', 'far', quadrotorFarGeometry()) };
-    this.stale = { vtol: merged('vtol', 'stale', staleGeometry(SIZE.vtol)), quadrotor: merged('quadrotor', 'stale', staleGeometry(SIZE.quadrotor)) };
+    // A stale marker's minimum size is STALE_MIN_SCALE of a live agent's (its material takes it for a larger model).
+    const stale = (type: VehicleType) => new MergedLayer(type, 'stale', staleGeometry(SIZE[type]), mergedMaterial(SIZE[type] / STALE_MIN_SCALE, this.pxFactor), this.group);
+    this.stale = { vtol: stale('vtol'), quadrotor: stale('quadrotor') };
     this.all = [this.layers.vtol, this.layers.quadrotor, this.far.vtol, this.far.quadrotor, this.stale.vtol, this.stale.quadrotor];
   }
 
