@@ -51,6 +51,14 @@ describe('Trails', () => {
   });
 
   it('draws every trail when no focus is given or when there are few agents', () => {
+    const all = new Trails();
+    const many = Array.from({ length: MAX_DRAWN_TRAILS * 2 }, (_, i) => rec(`m${i}`));
+    // 13 samples: full rings of 12 segments, more than the buffer first made holds.
+    for (let k = 0; k < 13; k++) all.update(300 * (k + 1), (fn) => many.forEach((r, i) => fn(r, i, k, 0)), many.length);
+    expect(all.drawn).toBe(many.length);
+    expect(all.lines.geometry.drawRange.count).toBe(many.length * 12 * 2);
+    const pos = all.lines.geometry.getAttribute('position').array as Float32Array;
+    expect(pos[(many.length * 12 * 2 - 1) * 3]).toBe(many.length - 1); // the last trail's last vertex was written
     const trails = new Trails();
     const agents = Array.from({ length: 10 }, (_, i) => rec(`b${i}`));
     let now = 0;

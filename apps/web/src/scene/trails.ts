@@ -5,7 +5,7 @@ import { ownerColor } from './fleet';
 // Short trails behind live agents (ones with states coming in: a stale agent does not move, so it
 // has no trail), all in one LineSegments buffer (one draw call). Each live agent keeps a ring of its
 // last POINTS positions, sampled at SAMPLE_HZ; the buffer is rewritten only when a sample is taken,
-// so the GPU upload happens a few times a second, not every frame. Only the MAX_DRAWN agents nearest
+// so the GPU upload happens a few times a second, not every frame. Only the MAX_DRAWN_TRAILS agents nearest
 // the camera (and every one in `always`: the selection) have their trail drawn: measured under a
 // software rasteriser, 3,000 trails of 12 segments cost a third of a frame (13 of 40 ms) for lines a
 // few pixels long among vehicles drawn 14 px large. Every live agent's ring is still sampled, so a
@@ -80,7 +80,7 @@ export class Trails {
     const sample = ++this.samples;
     const limit = focus && count > MAX_DRAWN_TRAILS ? this.nearestBound(each, count, focus) : Infinity;
     const always = focus?.always;
-    const drawnMax = Math.min(count, MAX_DRAWN_TRAILS + (always?.size ?? 0));
+    const drawnMax = focus ? Math.min(count, MAX_DRAWN_TRAILS + (always?.size ?? 0)) : count;
     if (drawnMax > this.capacity) {
       let c = this.capacity;
       while (c < drawnMax) c *= 2;
