@@ -53,6 +53,8 @@ export class Renderer {
   /** Draws the static stage once per camera pose and reuses it while the camera is still. */
   readonly staticLayer: StaticLayer;
   readonly fleet: FleetLike;
+  /** What is drawn over the static layer every frame (layer 0): fleet, trails, overlays, conflict lines, weather. */
+  private readonly dynamic: THREE.Object3D[];
   readonly trails = new Trails();
   readonly overlays: Overlays;
   readonly conflictLines = new ConflictLines();
@@ -87,7 +89,8 @@ export class Renderer {
     this.overlays = new Overlays(app.toEnu);
     this.labels = new Labels(labelRoot);
     this.weather = new WeatherOverlay(app.toEnu);
-    this.stage.scene.add(this.fleet.group, this.trails.lines, this.overlays.group, this.conflictLines.lines, this.weather.group);
+    this.dynamic = [this.fleet.group, this.trails.lines, this.overlays.group, this.conflictLines.lines, this.weather.group];
+    this.stage.scene.add(...this.dynamic);
     this.scaleBar = document.querySelector('#scalebar .bar');
     this.scaleText = document.querySelector('#scalebar span');
     this.source = app;
@@ -255,8 +258,7 @@ export class Renderer {
    * the trails and the fleet, and the static layer alone (no dynamic object); median ms per frame of each.
    */
   timeParts(rounds: number): { all: number; withoutTrails: number; withoutFleet: number; staticOnly: number } {
-    const dynamic = [this.fleet.group, this.trails.lines, this.overlays.group, this.conflictLines.lines, this.weather.group];
-    const forms: THREE.Object3D[][] = [[], [this.trails.lines], [this.trails.lines, this.fleet.group], dynamic];
+    const forms: THREE.Object3D[][] = [[], [this.trails.lines], [this.trails.lines, this.fleet.group], this.dynamic];
     const times: number[][] = forms.map(() => []);
     for (let r = 0; r < rounds; r++) {
       forms.forEach((hidden, f) => {

@@ -8,7 +8,7 @@ import { tetrahedron, quadrotorFarGeometry, quadrotorGeometry, vtolFarGeometry, 
 export { writeMatrix, type Detail } from './fleetLayers';
 
 // Draws every agent the tab knows: per vehicle type, one InstancedMesh for the live agents drawn
-// large enough to show their full model, one for the live agents drawn small (a 12-vertex far model)
+// large enough to show their full model, one for the live agents drawn small (an 8-vertex far model)
 // and one for the stale ones (a 4-vertex marker): six draw calls whatever the count. The per-frame
 // work follows what changed, not the world's size:
 // - an instance is rewritten only while its agent interpolates: after a new state, until the track
@@ -189,11 +189,11 @@ export class Fleet implements FleetLike {
   constructor() {
     this.group.name = 'fleet';
     const full = (type: VehicleType, geometry: THREE.BufferGeometry) => new InstancedLayer(type, 'full', geometry, minSizeMaterial(SIZE[type], this.pxFactor, true), this.group);
-    const merged = (type: VehicleType, detail: Detail, geometry: THREE.BufferGeometry) => new MergedLayer(type, detail, geometry, mergedMaterial(SIZE[type], this.pxFactor), this.group);
+    // `size`: the model size the minimum on-screen size applies to (a stale marker takes it for a larger model: drawn smaller).
+    const merged = (type: VehicleType, detail: Detail, geometry: THREE.BufferGeometry, size = SIZE[type]) => new MergedLayer(type, detail, geometry, mergedMaterial(size, this.pxFactor), this.group);
     this.layers = { vtol: full('vtol', vtolGeometry()), quadrotor: full('quadrotor', quadrotorGeometry()) };
     this.far = { vtol: merged('vtol', 'far', vtolFarGeometry()), quadrotor: merged('quadrotor', 'far', quadrotorFarGeometry()) };
-    // A stale marker's minimum size is STALE_MIN_SCALE of a live agent's (its material takes it for a larger model).
-    const stale = (type: VehicleType) => new MergedLayer(type, 'stale', staleGeometry(SIZE[type]), mergedMaterial(SIZE[type] / STALE_MIN_SCALE, this.pxFactor), this.group);
+    const stale = (type: VehicleType) => merged(type, 'stale', staleGeometry(SIZE[type]), SIZE[type] / STALE_MIN_SCALE);
     this.stale = { vtol: stale('vtol'), quadrotor: stale('quadrotor') };
     this.all = [this.layers.vtol, this.layers.quadrotor, this.far.vtol, this.far.quadrotor, this.stale.vtol, this.stale.quadrotor];
   }

@@ -57,10 +57,6 @@ export class Input {
     requestAnimationFrame(hover);
   }
 
-  private size(): { width: number; height: number } {
-    return { width: this.canvas.clientWidth, height: this.canvas.clientHeight };
-  }
-
   armFlyTo(): void {
     this.armed = { kind: 'flyto' };
     this.canvas.dataset.armed = 'flyto';
@@ -85,7 +81,7 @@ export class Input {
   }
 
   private click(x: number, y: number, shift: boolean): void {
-    const { width, height } = this.size();
+    const { width, height } = this.renderer.stage.size; // as hover picking sees it
     const camera = this.renderer.stage.camera;
     const armed = this.armed;
     if (armed) {
